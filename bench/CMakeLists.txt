@@ -1,0 +1,12 @@
+find_package(benchmark REQUIRED)
+
+# One program per subject; numbers and the command that reproduces them: docs/PERFORMANCE.md.
+function(tjc_add_benchmark name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE benchmark::benchmark tjc_warnings ${ARGN})
+endfunction()
+
+tjc_add_benchmark(bench_control_step tjc_control)
+if(TARGET tjc_sim_hal)
+  tjc_add_benchmark(bench_plant tjc_sim_hal)
+endif()

@@ -1,0 +1,69 @@
+// Run-time half of cascade_design.hpp: N first-order sections sharing one pole, and an output
+// combination of their states. O(N) per step, no allocation, no branches on data.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <type_traits>
+
+#include "control/cascade_design.hpp"
+#include "control/scalar.hpp"
+
+namespace tjc::control {
+
+template <typename S>
+class CascadeFilter {
+ public:
+  using Ops = ScalarOps<S>;
+
+  // Configuration time. `max_abs_input` is the largest input magnitude expected; in fixed point the
+  // input is scaled by a power of two so the states use the whole range (more resolution for the
+  // small signals the DOB sees), and the output coefficients undo the scale.
+  void configure(const CascadeDesign& design, double max_abs_input) noexcept {
+    order_ = static_cast<std::size_t>(design.order);
+    section_gain_ = Ops::coef(design.section_gain);
+    input_shift_ = 0;
+    if constexpr (!Ops::kIsFloatingPoint) {
+      while (input_shift_ < 20 &&
+             max_abs_input * std::ldexp(1.0, input_shift_ + 1) <= Ops::kHeadroom) {
+        ++input_shift_;
+      }
+    }
+    std::array<double, kMaxCascadeOrder> scaled{};
+    for (std::size_t i = 0; i < order_; ++i) {
+      scaled[i] = design.output[i] / std::ldexp(1.0, input_shift_);
+    }
+    output_ = Ops::template CoefVector<kMaxCascadeOrder>::from_doubles(scaled);
+    reset(S{});
+  }
+
+  // Puts every section at the steady state of a constant input (bumpless start).
+  void reset(S steady_input) noexcept {
+    const S scaled = Ops::scale_pow2(steady_input, input_shift_);
+    for (auto& w : state_) w = scaled;
+    for (std::size_t i = order_; i < state_.size(); ++i) state_[i] = S{};
+  }
+
+  // One period: `input` is the value held over the period that just ended.
+  S step(S input) noexcept {
+    S upstream_previous = Ops::scale_pow2(input, input_shift_);
+    for (std::size_t i = 0; i < order_; ++i) {
+      const S old = state_[i];
+      state_[i] = old + (upstream_previous - old) * section_gain_;
+      upstream_previous = old;
+    }
+    return output();
+  }
+
+  S output() const noexcept { return output_.dot(state_, order_); }
+  std::size_t order() const noexcept { return order_; }
+
+ private:
+  std::array<S, kMaxCascadeOrder> state_{};
+  typename Ops::template CoefVector<kMaxCascadeOrder> output_{};
+  CoefOf<S> section_gain_{};
+  std::size_t order_ = 0;
+  int input_shift_ = 0;
+};
+
+}  // namespace tjc::control

@@ -1,0 +1,85 @@
+// Disturbance observer (paper Eq. 6-7), realised with proper filters only:
+//   tau_e = Q[tau_m applied] - (Q/Pn)[theta_m],   Pn(s) = 1 / (Jm^ s^2 + bm^ s).
+// The encoder is never differentiated twice: (Q/Pn)[theta] = Q(s) (Jm^ s + bm^) [s theta], and
+// s theta enters as the encoder increment per period (counts), i.e. the velocity averaged over the
+// period. That keeps accuracy independent of the absolute angle, in float as in fixed point.
+#pragma once
+
+#include <cstdint>
+
+#include "control/cascade_filter.hpp"
+#include "control/config_error.hpp"
+#include "control/scalar.hpp"
+
+namespace tjc::control {
+
+struct DobConfig {
+  double nominal_inertia_kg_m2 = 33.3e-7;         // Jm^ (motor side); err towards low
+  double nominal_damping_nm_s_per_rad = 1.14e-5;  // bm^
+  double filter_time_constant_s = 0.003;          // fc of Q; 2-4 ms is robust at 1 kHz
+  BinomialQShape q_shape{};                       // the paper's Q31 by default
+  double estimate_limit_nm = 0.3;                 // |tau_e| bound (motor side)
+};
+
+// What the observer needs to know about the signals it sees.
+struct DobSignals {
+  double period_s = 1e-3;
+  double motor_rad_per_count = 0.0;
+  double max_motor_torque_nm = 0.3;   // largest applied torque (sets fixed-point scaling)
+  double max_counts_per_period = 0.0; // largest encoder increment per period
+};
+
+ConfigError validate(const DobConfig& config, double period_s) noexcept;
+
+template <typename S>
+class DisturbanceObserver {
+ public:
+  using Ops = ScalarOps<S>;
+
+  // Precondition: validate(config, signals.period_s) passed.
+  void configure(const DobConfig& config, const DobSignals& signals) noexcept {
+    const double tau = config.filter_time_constant_s;
+    const PolynomialInP q = binomial_q_numerator(config.q_shape);
+    torque_branch_.configure(design_cascade(q, config.q_shape.order, tau, signals.period_s),
+                             signals.max_motor_torque_nm);
+    // Q(s) (Jm s + bm) acting on the velocity counts/period * rad_per_count / T.
+    const double velocity_per_count = signals.motor_rad_per_count / signals.period_s;
+    PolynomialInP inverse_plant;
+    inverse_plant.degree = 1;
+    inverse_plant.coeff[0] = config.nominal_damping_nm_s_per_rad * velocity_per_count;
+    inverse_plant.coeff[1] = config.nominal_inertia_kg_m2 / tau * velocity_per_count;
+    velocity_branch_.configure(
+        design_cascade(multiply(q, inverse_plant), config.q_shape.order, tau, signals.period_s),
+        signals.max_counts_per_period);
+    limit_ = Ops::from_double(config.estimate_limit_nm);
+    reset(S{});
+  }
+
+  // At rest with `applied_torque` held: the estimate starts at the torque the motor holds.
+  void reset(S applied_torque) noexcept {
+    torque_branch_.reset(applied_torque);
+    velocity_branch_.reset(S{});
+    estimate_ = clamp(torque_branch_.output() - velocity_branch_.output(), -limit_, limit_);
+  }
+
+  // One period. `applied_torque`: motor torque held over the period that just ended;
+  // `counts_delta`: motor encoder increment over that period. Returns tau_e, bounded.
+  S update(S applied_torque, int32_t counts_delta) noexcept {
+    const S raw = torque_branch_.step(applied_torque) - velocity_branch_.step(Ops::from_int(counts_delta));
+    saturated_ = raw < -limit_ || limit_ < raw;
+    estimate_ = clamp(raw, -limit_, limit_);
+    return estimate_;
+  }
+
+  S estimate() const noexcept { return estimate_; }
+  bool saturated() const noexcept { return saturated_; }
+
+ private:
+  CascadeFilter<S> torque_branch_;
+  CascadeFilter<S> velocity_branch_;
+  S limit_{};
+  S estimate_{};
+  bool saturated_ = false;
+};
+
+}  // namespace tjc::control

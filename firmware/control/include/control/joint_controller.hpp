@@ -1,0 +1,157 @@
+// The paper's controller, composed (Fig. 3, Eq. 9-11): [PD position loop ->] PI torque loop, plus
+// one compensation: the disturbance observer, the friction compensator (the baseline) or none.
+// One template for float and fixed point; O(1), noexcept, no allocation, no virtual calls.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+#include "control/config_error.hpp"
+#include "control/dob.hpp"
+#include "control/friction_compensator.hpp"
+#include "control/pd_position_controller.hpp"
+#include "control/pi_controller.hpp"
+#include "control/scalar.hpp"
+#include "control/velocity_estimator.hpp"
+
+namespace tjc::control {
+
+enum class Compensation : uint8_t { none, dob, friction };
+enum class LoopMode : uint8_t { torque, position };
+
+struct ControllerConfig {
+  double period_s = 1e-3;
+  Compensation compensation = Compensation::dob;
+  double motor_counts_per_rev = 16384;  // quadrature counts per motor revolution
+  double link_counts_per_rev = 524288;  // absolute link encoder, 19 bit
+  double max_motor_velocity_rad_s = 900;
+  double motor_velocity_filter_s = 0.002;  // for the friction compensator
+  double link_velocity_filter_s = 0.005;   // for the PD loop
+  double torque_ref_limit_nm = 40.0;       // |tau_r| bound in both modes (joint side)
+  PiConfig pi{};
+  DobConfig dob{};
+  PdConfig pd{};
+  FrictionCompensatorConfig friction{};
+};
+
+// Rejects anything non-finite, out of range or inconsistent, naming the field.
+ConfigError validate(const ControllerConfig& config) noexcept;
+
+template <typename S>
+struct ControlInput {
+  S torque_ref_nm{};        // torque mode: joint torque reference
+  S angle_ref_rad{};        // position mode: q_r
+  S velocity_ref_rad_s{};   // position mode: q_r'
+  S joint_torque_nm{};      // torque sensor
+  S link_angle_rad{};       // q
+  int32_t link_counts_delta = 0;   // link encoder increment over the last period
+  int32_t motor_counts_delta = 0;  // motor encoder increment over the last period
+  S applied_motor_torque_nm{};     // what the drive held over the last period
+};
+
+template <typename S>
+struct ControlOutput {
+  S motor_torque_nm{};   // tau_m command, within the PI output limits
+  S torque_ref_nm{};     // tau_r the torque loop tracked
+  S compensation_nm{};   // tau_e (DOB) or tau_F^ (friction), 0 for none
+  S link_velocity_rad_s{};
+  S motor_velocity_rad_s{};
+  bool output_saturated = false;
+  bool torque_ref_limited = false;
+  bool dob_saturated = false;
+  bool invalid_input = false;  // a non-finite input: command is 0 and no state changed
+};
+
+template <typename S>
+class JointController {
+ public:
+  using Ops = ScalarOps<S>;
+
+  ConfigError configure(const ControllerConfig& config) noexcept {
+    if (const ConfigError e = validate(config)) return e;
+    compensation_ = config.compensation;
+    torque_ref_limit_ = Ops::from_double(config.torque_ref_limit_nm);
+    const double motor_rad_per_count = 2.0 * kPi / config.motor_counts_per_rev;
+    const double link_rad_per_count = 2.0 * kPi / config.link_counts_per_rev;
+    pi_.configure(config.pi, config.period_s);
+    pd_.configure(config.pd);
+    friction_.configure(config.friction);
+    DobSignals signals;
+    signals.period_s = config.period_s;
+    signals.motor_rad_per_count = motor_rad_per_count;
+    signals.max_motor_torque_nm =
+        std::fmax(std::fabs(config.pi.output_min_nm), std::fabs(config.pi.output_max_nm));
+    signals.max_counts_per_period =
+        config.max_motor_velocity_rad_s * config.period_s / motor_rad_per_count;
+    dob_.configure(config.dob, signals);
+    motor_velocity_.configure(motor_rad_per_count, config.period_s, config.motor_velocity_filter_s);
+    link_velocity_.configure(link_rad_per_count, config.period_s, config.link_velocity_filter_s);
+    configured_ = true;
+    return {};
+  }
+
+  bool configured() const noexcept { return configured_; }
+  Compensation compensation() const noexcept { return compensation_; }
+
+  // Bumpless start: the joint at rest with `applied_torque` held by the motor.
+  void reset(S applied_torque) noexcept {
+    motor_velocity_.reset(S{});
+    link_velocity_.reset(S{});
+    dob_.reset(applied_torque);
+    pi_.reset(compensation_ == Compensation::dob ? S{} : applied_torque);
+  }
+
+  ControlOutput<S> step(LoopMode mode, const ControlInput<S>& in) noexcept {
+    ControlOutput<S> out;
+    if (!inputs_finite(in)) {
+      out.invalid_input = true;
+      return out;
+    }
+    // Estimate.
+    out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
+    out.link_velocity_rad_s = link_velocity_.update(in.link_counts_delta);
+    // Reference.
+    const S requested = mode == LoopMode::position
+                            ? pd_.step(in.angle_ref_rad, in.velocity_ref_rad_s, in.link_angle_rad,
+                                       out.link_velocity_rad_s)
+                            : in.torque_ref_nm;
+    out.torque_ref_limited = requested < -torque_ref_limit_ || torque_ref_limit_ < requested;
+    out.torque_ref_nm = clamp(requested, -torque_ref_limit_, torque_ref_limit_);
+    // Compensation; the DOB runs in every mode so it is converged when it is switched in.
+    const S dob_estimate = dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
+    out.dob_saturated = dob_.saturated();
+    switch (compensation_) {
+      case Compensation::dob: out.compensation_nm = dob_estimate; break;
+      case Compensation::friction:
+        out.compensation_nm = friction_.compensation(out.motor_velocity_rad_s);
+        break;
+      case Compensation::none: break;
+    }
+    // Torque loop.
+    const PiOutput<S> pi = pi_.step(out.torque_ref_nm - in.joint_torque_nm, out.compensation_nm);
+    out.motor_torque_nm = pi.total;
+    out.output_saturated = pi.saturated;
+    return out;
+  }
+
+  S dob_estimate() const noexcept { return dob_.estimate(); }
+
+ private:
+  static bool inputs_finite(const ControlInput<S>& in) noexcept {
+    return Ops::is_finite(in.torque_ref_nm) && Ops::is_finite(in.angle_ref_rad) &&
+           Ops::is_finite(in.velocity_ref_rad_s) && Ops::is_finite(in.joint_torque_nm) &&
+           Ops::is_finite(in.link_angle_rad) && Ops::is_finite(in.applied_motor_torque_nm);
+  }
+
+  PiController<S> pi_;
+  PdPositionController<S> pd_;
+  FrictionCompensator<S> friction_;
+  DisturbanceObserver<S> dob_;
+  VelocityEstimator<S> motor_velocity_;
+  VelocityEstimator<S> link_velocity_;
+  S torque_ref_limit_{};
+  Compensation compensation_ = Compensation::dob;
+  bool configured_ = false;
+};
+
+}  // namespace tjc::control

@@ -1,0 +1,71 @@
+// PI torque controller (paper Eq. 8) with output saturation, anti-windup by conditional
+// integration and a bumpless reset. The integral is kept as the plain sum of errors (exact in
+// fixed point, as the paper's per-sample I += KI e), scaled by Ki*T on output.
+#pragma once
+
+#include "control/config_error.hpp"
+#include "control/scalar.hpp"
+
+namespace tjc::control {
+
+struct PiConfig {
+  double kp = 0.0109;  // Nm motor per Nm joint-torque error (paper KP = 420, see paper_gains.hpp)
+  double ki = 1.04;    // 1/s                                  (paper KI = 40)
+  double output_min_nm = -0.3;
+  double output_max_nm = 0.3;
+};
+
+ConfigError validate(const PiConfig& config, double period_s) noexcept;
+
+template <typename S>
+struct PiOutput {
+  S total;         // clamped to [min, max]: PI + offset
+  bool saturated;  // the unclamped total was outside the limits
+};
+
+template <typename S>
+class PiController {
+ public:
+  using Ops = ScalarOps<S>;
+
+  // Precondition: validate(config, period_s) passed.
+  void configure(const PiConfig& config, double period_s) noexcept {
+    kp_ = Ops::coef(config.kp);
+    const double ki_t = config.ki * period_s;
+    ki_t_ = Ops::coef(ki_t);
+    inv_ki_t_ = Ops::coef(ki_t > 0.0 ? 1.0 / ki_t : 0.0);
+    min_ = Ops::from_double(config.output_min_nm);
+    max_ = Ops::from_double(config.output_max_nm);
+    error_sum_ = S{};
+  }
+
+  // `offset` is added to the PI output before the limits (the DOB or friction compensation), so
+  // anti-windup sees the command the motor actually gets.
+  PiOutput<S> step(S error, S offset) noexcept {
+    const S proportional = error * kp_;
+    const S candidate_sum = error_sum_ + error;
+    const S candidate = proportional + candidate_sum * ki_t_ + offset;
+    // Integrate only while that does not drive the output further into a limit.
+    const bool winds_up = (max_ < candidate && S{} < error) || (candidate < min_ && error < S{});
+    if (!winds_up) error_sum_ = candidate_sum;
+    const S unclamped = proportional + error_sum_ * ki_t_ + offset;
+    return {clamp(unclamped, min_, max_), unclamped < min_ || max_ < unclamped};
+  }
+
+  // Bumpless transfer: choose the integral so that, with zero error, the output is `output`.
+  void reset(S integral_output) noexcept {
+    error_sum_ = clamp(integral_output, min_, max_) * inv_ki_t_;
+  }
+
+  S integral_output() const noexcept { return error_sum_ * ki_t_; }
+
+ private:
+  CoefOf<S> kp_{};
+  CoefOf<S> ki_t_{};
+  CoefOf<S> inv_ki_t_{};
+  S min_{};
+  S max_{};
+  S error_sum_{};
+};
+
+}  // namespace tjc::control

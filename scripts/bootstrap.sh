@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Installs, with apt-get, exactly the Debian packages the build, the tests and the demo need
+# that are not yet installed. Idempotent; prints nothing when everything is present.
+set -euo pipefail
+
+packages=(
+  cmake ninja-build g++ clang clang-tidy clang-format   # host build and code hygiene
+  libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev  # libraries
+  libcli11-dev libtomlplusplus-dev                         # host tools: CLI and config
+  python3-matplotlib python3-numpy                         # plots (Debian's /usr/bin/python3)
+  gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib  # MCU cross build
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  status=$(dpkg-query -W -f='${Status}' "$p" 2>/dev/null || true)
+  [[ "$status" == "install ok installed" ]] || missing+=("$p")
+done
+[[ ${#missing[@]} -eq 0 ]] && exit 0
+
+echo "bootstrap: installing ${missing[*]}"
+sudo=""
+[[ $(id -u) -eq 0 ]] || sudo="sudo"
+export DEBIAN_FRONTEND=noninteractive
+$sudo apt-get update -qq
+$sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+echo "bootstrap: done"
