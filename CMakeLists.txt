@@ -11,8 +11,9 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 include(cmake/ProjectOptions.cmake)
 
-# The firmware subset (control core, protocol, application, HAL interfaces) builds everywhere;
+# The firmware subset (HAL interfaces, control core, protocol, application) builds everywhere;
 # host-only parts (simulator, tools, tests, benchmarks) only when not cross compiling.
+add_subdirectory(hal)
 add_subdirectory(firmware)
 
 if(NOT CMAKE_CROSSCOMPILING)

@@ -2,7 +2,8 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # One test executable per layer; each folder registers its own.
-foreach(part control sim_hal app tools)
+set(TJC_TEST_PARTS control sim_hal app tools CACHE STRING "test folders to build")
+foreach(part ${TJC_TEST_PARTS})
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <type_traits>
 
 #include "control/fixed_point.hpp"
@@ -26,7 +27,10 @@ struct ScalarOps<T> {
   static constexpr T from_double(double v) noexcept { return static_cast<T>(v); }
   static constexpr T from_int(int32_t v) noexcept { return static_cast<T>(v); }
   static constexpr double to_double(T v) noexcept { return static_cast<double>(v); }
+  static constexpr float to_float(T v) noexcept { return static_cast<float>(v); }
   static constexpr Coef coef(double v) noexcept { return static_cast<T>(v); }
+  // An integer count times a coefficient (encoder counts to radians, converter codes to Nm).
+  static constexpr T scale_int(int32_t v, Coef c) noexcept { return static_cast<T>(v) * c; }
   static bool is_finite(T v) noexcept { return std::isfinite(v); }
   // Nearest integer (half away from zero); NaN gives 0, saturates outside int32.
   static int32_t round_to_int(T v) noexcept {
@@ -67,7 +71,21 @@ struct ScalarOps<Fixed<F>> {
   static constexpr S from_double(double v) noexcept { return S::from_double(v); }
   static constexpr S from_int(int32_t v) noexcept { return S::from_int(v); }
   static constexpr double to_double(S v) noexcept { return v.to_double(); }
+  static constexpr float to_float(S v) noexcept {
+    return static_cast<float>(v.raw) * static_cast<float>(S::kLsb);
+  }
   static constexpr Coef coef(double v) noexcept { return ScaledCoef::from_double(v); }
+  // An integer count times a coefficient, rounded once (the count may exceed the Q range).
+  static constexpr S scale_int(int32_t v, Coef c) noexcept {
+    const int64_t product = int64_t{v} * c.mantissa;
+    const int shift = c.shift - F;
+    if (shift >= 0) return S::from_raw(fixed_detail::saturate32(fixed_detail::shift_round(product, shift)));
+    const int up = -shift > 32 ? 32 : -shift;
+    const int64_t limit = std::numeric_limits<int64_t>::max() >> up;
+    if (product > limit) return S::max();
+    if (product < -limit) return S::lowest();
+    return S::from_raw(fixed_detail::saturate32(product * (int64_t{1} << up)));
+  }
   static constexpr bool is_finite(S) noexcept { return true; }
   static constexpr int32_t round_to_int(S v) noexcept {
     return static_cast<int32_t>(fixed_detail::shift_round(v.raw, F));

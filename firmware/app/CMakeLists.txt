@@ -1,0 +1,5 @@
+# The joint application: the 1 kHz tick, modes, limits, faults, telemetry. Templates over the HAL
+# bundle and the scalar; configuration validation compiled here.
+add_library(tjc_app STATIC src/joint_config.cpp)
+target_include_directories(tjc_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(tjc_app PUBLIC tjc_control tjc_hal_interface PRIVATE tjc_warnings)

@@ -1,0 +1,3 @@
+# HAL interfaces (concepts only: zero cost on target, easy to fake in tests).
+add_library(tjc_hal_interface INTERFACE)
+target_include_directories(tjc_hal_interface INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,0 +1,103 @@
+// The software-in-the-loop HAL bundle: the flexible-joint plant with its sensors and drive,
+// presented through the same device concepts (hal/joint_hal.hpp) as the MCU's drivers.
+// The firmware cannot tell: it reads codes and counts and commands a torque.
+#pragma once
+
+#include <cstdint>
+
+#include "hal/joint_hal.hpp"
+#include "sim_hal/flexible_joint_plant.hpp"
+#include "sim_hal/sensor_models.hpp"
+
+namespace tjc::sim {
+
+struct SilJointParams {
+  PlantParams plant{};
+  MotorEncoderParams motor_encoder{};
+  LinkEncoderParams link_encoder{};
+  TorqueSensorParams torque_sensor{};
+  DriveParams drive{};
+  double period_s = 1e-3;
+  int substeps = 10;
+  uint64_t seed = 1;
+};
+
+// Owns the simulated joint. Sensors sample the plant when the firmware reads them; advance()
+// moves the plant one period with the torque the drive holds.
+class SilJoint {
+ public:
+  // Precondition: every params struct passed its validate().
+  explicit SilJoint(const SilJointParams& p)
+      : plant_(p.plant, p.period_s, p.substeps),
+        motor_encoder_model_(p.motor_encoder),
+        link_encoder_model_(p.link_encoder),
+        torque_sensor_model_(p.torque_sensor, p.seed),
+        drive_model_(p.drive),
+        max_drive_torque_nm_(p.drive.max_torque_nm),
+        hal{MotorEncoderPort{this}, LinkEncoderPort{this}, TorqueSensorPort{this}, DrivePort{this},
+            ClockPort{this}} {}
+
+  SilJoint(const SilJoint&) = delete;
+  SilJoint& operator=(const SilJoint&) = delete;
+
+  struct MotorEncoderPort {
+    SilJoint* joint;
+    int32_t read_counts() { return joint->motor_encoder_model_.counts(joint->plant_.state().motor_angle_rad); }
+  };
+  struct LinkEncoderPort {
+    SilJoint* joint;
+    uint32_t read_code() { return joint->link_encoder_model_.code(joint->plant_.state().link_angle_rad); }
+    uint32_t counts_per_rev() const { return joint->link_encoder_model_.code_count(); }
+  };
+  struct TorqueSensorPort {
+    SilJoint* joint;
+    int32_t read_code() {
+      return joint->torque_sensor_model_.sample(joint->plant_.joint_torque_nm());
+    }
+    int32_t full_scale_code() const { return joint->torque_sensor_model_.max_code(); }
+  };
+  struct DrivePort {
+    SilJoint* joint;
+    // Returns the saturated command: what the drive will hold once its delay has passed.
+    float apply(float torque_nm) {
+      joint->held_torque_nm_ = joint->drive_model_.update(static_cast<double>(torque_nm));
+      const auto max = static_cast<float>(joint->max_drive_torque_nm_);
+      return torque_nm > max ? max : (torque_nm < -max ? -max : torque_nm);
+    }
+    void disable() { joint->held_torque_nm_ = joint->drive_model_.update(0.0); }
+  };
+  struct ClockPort {
+    SilJoint* joint;
+    uint64_t now_us() { return static_cast<uint64_t>(joint->plant_.time_s() * 1e6 + 0.5); }
+  };
+  struct Hal {
+    MotorEncoderPort motor_encoder;
+    LinkEncoderPort link_encoder;
+    TorqueSensorPort torque_sensor;
+    DrivePort drive;
+    ClockPort clock;
+  };
+
+  // One control period of physics with the torque the drive now holds.
+  void advance() { plant_.step(held_torque_nm_); }
+
+  FlexibleJointPlant& plant() { return plant_; }
+  const FlexibleJointPlant& plant() const { return plant_; }
+  double held_motor_torque_nm() const { return held_torque_nm_; }
+
+ private:
+  FlexibleJointPlant plant_;
+  MotorEncoderModel motor_encoder_model_;
+  LinkEncoderModel link_encoder_model_;
+  TorqueSensorModel torque_sensor_model_;
+  DriveModel drive_model_;
+  double max_drive_torque_nm_;
+  double held_torque_nm_ = 0.0;  // what the motor produces over the coming period
+
+ public:
+  Hal hal;  // what the firmware's Joint<Hal, S> is instantiated with
+};
+
+static_assert(hal::JointHal<SilJoint::Hal>);
+
+}  // namespace tjc::sim

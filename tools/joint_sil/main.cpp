@@ -1,0 +1,188 @@
+// joint_sil: the joint firmware on a desktop, against a simulated flexible joint.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <unistd.h>
+
+#include "metrics.hpp"
+#include "scenarios.hpp"
+#include "sil_config.hpp"
+#include "sil_runner.hpp"
+
+namespace {
+
+using tjc::control::Compensation;
+using namespace tjc::sil;
+
+void write_csv(const std::string& path, const RunResult& run) {
+  std::ofstream out(path);
+  out << "t,q,q_ref,dq,theta_m,tau,tau_true,tau_ref,tau_m,tau_e,mode,fault,status\n";
+  char line[320];
+  for (const Sample& s : run.samples) {
+    std::snprintf(line, sizeof line, "%.4f,%.7g,%.7g,%.7g,%.9g,%.7g,%.7g,%.7g,%.7g,%.7g,%u,%u,%u\n",
+                  s.t_s, s.q_rad, s.q_ref_rad, s.dq_rad_s, s.theta_m_rad, s.tau_nm,
+                  s.tau_true_nm, s.tau_ref_nm, s.tau_m_nm, s.tau_e_nm, s.mode, s.fault, s.status);
+    out << line;
+  }
+}
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  std::ostringstream s;
+  s.precision(9);
+  s << v;
+  return s.str();
+}
+
+std::string with_suffix(const std::string& path, const std::string& suffix) {
+  const std::filesystem::path p(path);
+  return (p.parent_path() / (p.stem().string() + "-" + suffix + p.extension().string())).string();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App cli{"joint_sil: the joint firmware (the same Joint application as on the MCU) running\n"
+               "against a simulated flexible joint (paper Eq. 1-3), deterministic and as fast as\n"
+               "possible unless --realtime. Scenarios:\n" + [] {
+                 std::string s;
+                 for (const auto& sc : scenarios()) s += "  " + sc.name + ": " + sc.description + "\n";
+                 return s;
+               }()};
+  std::string config_path, scenario_name = "paper", controller = "dob", csv, plot, summary;
+  std::string link = "free";
+  double duration = 0;
+  bool realtime = false, quiet = false;
+  int64_t seed = -1;
+  cli.add_option("--config", config_path, "TOML configuration (default: the built-in defaults, "
+                                          "documented in tools/joint_sil/configs/default.toml)");
+  std::vector<std::string> names;
+  for (const auto& sc : scenarios()) names.push_back(sc.name);
+  cli.add_option("--scenario", scenario_name, "what the joint is asked to do")
+      ->check(CLI::IsMember(names))->capture_default_str();
+  cli.add_option("--controller", controller,
+                 "dob: PI + disturbance observer; friction: PI + friction compensator (the "
+                 "paper's baseline); none: PI only; both: dob and friction, one after the other")
+      ->check(CLI::IsMember({"dob", "friction", "none", "both"}))->capture_default_str();
+  cli.add_option("--duration", duration, "simulated seconds (default: the scenario's)")
+      ->check(CLI::Range(1e-3, 1e6));
+  cli.add_option("--link", link, "free, or locked (contact: the link held at its angle)")
+      ->check(CLI::IsMember({"free", "locked"}))->capture_default_str();
+  cli.add_option("--csv", csv, "per-tick log; with --controller both, -dob/-friction suffixes");
+  cli.add_option("--plot", plot, "PNG: reference vs measured torque and the torque error");
+  cli.add_option("--summary-json", summary, "metrics as JSON");
+  cli.add_flag("--realtime", realtime, "pace the 1 kHz tick on the wall clock, report jitter");
+  cli.add_option("--seed", seed, "random seed for sensor noise (overrides the config)")
+      ->check(CLI::Range(int64_t{0}, INT64_MAX));
+  cli.add_flag("--quiet", quiet, "no progress and no table");
+  bool print_config = false;
+  cli.add_flag("--print-config", print_config,
+               "print the effective configuration (defaults + --config) as TOML and exit");
+  CLI11_PARSE(cli, argc, argv);
+
+  SilConfig config = default_config();
+  if (!config_path.empty()) {
+    const auto issues = load_config_file(config_path, &config);
+    if (!issues.empty()) {
+      for (const auto& i : issues) std::cerr << "error: " << i.to_string() << "\n";
+      return 2;
+    }
+  }
+  if (seed >= 0) config.seed = static_cast<uint64_t>(seed);
+  if (print_config) {
+    std::cout << to_toml(config);
+    return 0;
+  }
+
+  const ScenarioInfo scenario = *find_scenario(scenario_name);
+  std::vector<Compensation> variants;
+  if (controller == "both") {
+    variants = {Compensation::dob, Compensation::friction};
+  } else {
+    variants = {controller == "dob" ? Compensation::dob
+                : controller == "friction" ? Compensation::friction : Compensation::none};
+  }
+
+  RunOptions options;
+  options.duration_s = duration;
+  options.link_locked = link == "locked";
+  options.realtime = realtime;
+  const bool show_progress = !quiet && (realtime || isatty(STDERR_FILENO));
+
+  std::vector<std::string> csv_paths;
+  std::vector<std::pair<std::string, Metrics>> results;
+  for (const Compensation variant : variants) {
+    const std::string name = compensation_name(variant);
+    if (show_progress) {
+      options.progress = [&](double f) {
+        std::fprintf(stderr, "\r[joint_sil] %s %s: %3.0f %%", scenario.name.c_str(), name.c_str(), f * 100);
+        if (f >= 1.0) std::fprintf(stderr, "\n");
+      };
+    }
+    const RunResult run = run_scenario(config, scenario, variant, options);
+    const Metrics m = compute_metrics(run, scenario);
+    results.emplace_back(name, m);
+    if (run.realtime.enabled) {
+      std::printf("realtime %s: %s; jitter p50 %.1f us, p99 %.1f us, max %.1f us; overruns %llu\n",
+                  name.c_str(), run.realtime.sched_message.c_str(), run.realtime.jitter_p50_us,
+                  run.realtime.jitter_p99_us, run.realtime.jitter_max_us,
+                  static_cast<unsigned long long>(run.realtime.overruns));
+    }
+    std::string path = csv;
+    if (path.empty() && !plot.empty()) {
+      path = (std::filesystem::temp_directory_path() /
+              ("joint_sil-" + std::to_string(getpid()) + "-" + name + ".csv")).string();
+    } else if (!path.empty() && variants.size() > 1) {
+      path = with_suffix(path, name);
+    }
+    if (!path.empty()) {
+      write_csv(path, run);
+      csv_paths.push_back(path);
+    }
+  }
+
+  if (!quiet) {
+    std::printf("%-30s", ("scenario " + scenario.name).c_str());
+    for (const auto& r : results) std::printf("%14s", r.first.c_str());
+    std::printf("\n");
+    const auto names_only = metric_fields(results.front().second);
+    for (size_t i = 0; i < names_only.size(); ++i) {
+      std::printf("%-30s", names_only[i].first.c_str());
+      for (const auto& r : results) std::printf("%14.6g", metric_fields(r.second)[i].second);
+      std::printf("\n");
+    }
+  }
+  if (!summary.empty()) {
+    std::ofstream out(summary);
+    out << "{\n  \"scenario\": \"" << scenario.name << "\",\n  \"link\": \"" << link
+        << "\",\n  \"seed\": " << config.seed << ",\n  \"controllers\": {";
+    for (size_t r = 0; r < results.size(); ++r) {
+      out << (r ? "," : "") << "\n    \"" << results[r].first << "\": {";
+      const auto fields = metric_fields(results[r].second);
+      for (size_t i = 0; i < fields.size(); ++i) {
+        out << (i ? ", " : "") << "\n      \"" << fields[i].first << "\": " << json_number(fields[i].second);
+      }
+      out << "\n    }";
+    }
+    out << "\n  }\n}\n";
+  }
+  if (!plot.empty()) {
+    std::string cmd = "/usr/bin/python3 '" TJC_PLOT_SCRIPT "' --title '" + scenario.name + "' --out '" + plot + "'";
+    for (size_t i = 0; i < csv_paths.size(); ++i) cmd += " '" + results[i].first + "=" + csv_paths[i] + "'";
+    const int rc = std::system(cmd.c_str());
+    if (csv.empty()) {
+      for (const auto& p : csv_paths) std::filesystem::remove(p);
+    }
+    if (rc != 0) {
+      std::cerr << "error: plotting failed (" << cmd << ")\n";
+      return 1;
+    }
+    if (!quiet) std::printf("plot: %s\n", plot.c_str());
+  }
+  return 0;
+}

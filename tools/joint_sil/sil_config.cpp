@@ -1,0 +1,411 @@
+#include "sil_config.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "control/paper_gains.hpp"
+
+namespace tjc::sil {
+
+namespace {
+
+// Binds the keys of one TOML table to fields, checks types and ranges, and reports unknown keys.
+class Section {
+ public:
+  Section(const toml::table* table, std::string path, const std::string& file,
+          std::vector<ConfigIssue>* issues, std::map<std::string, int>* lines)
+      : table_(table), path_(std::move(path)), file_(file), issues_(issues), lines_(lines) {}
+
+  ~Section() {
+    if (!table_) return;
+    for (auto&& [key, node] : *table_) {
+      const std::string k(key.str());
+      if (!used_.count(k)) {
+        report(node.source().begin.line,
+               "unknown key '" + qualified(k) + "'" + (known_hint()));
+      }
+    }
+  }
+
+  void number(const char* key, double& field, double lo, double hi) {
+    const toml::node* n = find(key);
+    if (!n) return;
+    const auto v = n->value<double>();
+    if (!v || !(n->is_floating_point() || n->is_integer())) {
+      report(n->source().begin.line, qualified(key) + ": expected a number");
+      return;
+    }
+    if (!std::isfinite(*v) || *v < lo || *v > hi) {
+      std::ostringstream m;
+      m << qualified(key) << ": " << *v << " is out of range (allowed " << lo << " .. " << hi << ")";
+      report(n->source().begin.line, m.str());
+      return;
+    }
+    field = *v;
+  }
+  template <typename Int>
+  void integer(const char* key, Int& field, int64_t lo, int64_t hi) {
+    const toml::node* n = find(key);
+    if (!n) return;
+    const auto v = n->value_exact<int64_t>();
+    if (!v) {
+      report(n->source().begin.line, qualified(key) + ": expected an integer");
+      return;
+    }
+    if (*v < lo || *v > hi) {
+      std::ostringstream m;
+      m << qualified(key) << ": " << *v << " is out of range (allowed " << lo << " .. " << hi << ")";
+      report(n->source().begin.line, m.str());
+      return;
+    }
+    field = static_cast<Int>(*v);
+  }
+  void boolean(const char* key, bool& field) {
+    const toml::node* n = find(key);
+    if (!n) return;
+    const auto v = n->value_exact<bool>();
+    if (!v) {
+      report(n->source().begin.line, qualified(key) + ": expected true or false");
+      return;
+    }
+    field = *v;
+  }
+  template <class Body>
+  void section(const char* key, Body&& body) {
+    Section s = sub(key);
+    body(s);
+  }
+  Section sub(const char* key) {
+    const toml::node* n = find(key);
+    const toml::table* t = nullptr;
+    if (n) {
+      t = n->as_table();
+      if (!t) report(n->source().begin.line, qualified(key) + ": expected a table");
+    }
+    return Section(t, qualified(key), file_, issues_, lines_);
+  }
+
+ private:
+  const toml::node* find(const char* key) {
+    used_.insert(key);
+    known_.push_back(key);
+    if (!table_) return nullptr;
+    const toml::node* n = table_->get(key);
+    if (n) (*lines_)[qualified(key)] = static_cast<int>(n->source().begin.line);
+    return n;
+  }
+  std::string qualified(const std::string& key) const {
+    return path_.empty() ? key : path_ + "." + key;
+  }
+  std::string known_hint() const {
+    // Called from the destructor, after every bind: all known keys are listed.
+    std::string s = " (known here: ";
+    for (size_t i = 0; i < known_.size(); ++i) s += (i ? ", " : "") + known_[i];
+    return s + ")";
+  }
+  void report(uint32_t line, std::string message) {
+    issues_->push_back({file_, static_cast<int>(line), std::move(message)});
+  }
+
+  const toml::table* table_;
+  std::string path_;
+  const std::string& file_;
+  std::vector<ConfigIssue>* issues_;
+  std::map<std::string, int>* lines_;
+  std::set<std::string> used_;
+  std::vector<std::string> known_;
+};
+
+// Every field of the TOML form, declared once. The parser and the writer both walk this list, so
+// a field cannot be readable but not printable, or the other way round.
+template <class Visitor>
+void visit_gains(Visitor& v, GainSet& g) {
+  v.number("torque_kp", g.torque_kp, 0.0, 100.0);
+  v.number("torque_ki", g.torque_ki, 0.0, 1e4);
+  v.number("position_kp", g.position_kp, 0.0, 1e4);
+  v.number("position_kd", g.position_kd, 0.0, 1e3);
+}
+
+template <class Visitor>
+void visit_fields(Visitor& top, SilConfig& c) {
+  top.section("simulation", [&](auto& s) {
+    s.number("period_s", c.period_s, 1e-5, 0.1);
+    s.integer("substeps", c.substeps, 1, 1000);
+    s.integer("seed", c.seed, 0, INT64_MAX);
+  });
+  top.section("plant", [&](auto& s) {
+    sim::PlantParams& p = c.plant;
+    s.number("motor_inertia_kg_m2", p.motor_inertia_kg_m2, 1e-10, 1.0);
+    s.number("motor_damping_nm_s_per_rad", p.motor_damping_nm_s_per_rad, 0.0, 1.0);
+    s.number("link_mass_kg", p.link_mass_kg, 1e-6, 1e3);
+    s.number("link_com_m", p.link_com_m, 0.0, 10.0);
+    s.number("link_inertia_kg_m2", p.link_inertia_kg_m2, 1e-6, 1e3);
+    s.number("joint_stiffness_nm_per_rad", p.joint_stiffness_nm_per_rad, 1e-3, 1e7);
+    s.number("joint_damping_nm_s_per_rad", p.joint_damping_nm_s_per_rad, 0.0, 1e4);
+    s.number("gear_ratio", p.gear_ratio, 1.0, 1e4);
+    s.number("gravity_m_s2", p.gravity_m_s2, 0.0, 100.0);
+    s.boolean("link_locked", p.link_locked);
+    s.number("locked_angle_rad", p.locked_angle_rad, -100.0, 100.0);
+    s.section("friction", [&](auto& f) {
+      f.number("coulomb_nm", p.friction.coulomb_nm, 0.0, 10.0);
+      f.number("viscous_nm_s_per_rad", p.friction.viscous_nm_s_per_rad, 0.0, 1.0);
+      f.number("stribeck_nm", p.friction.stribeck_nm, 0.0, 10.0);
+      f.number("stribeck_velocity_rad_s", p.friction.stribeck_velocity_rad_s, 1e-6, 1e4);
+      f.number("smoothing_velocity_rad_s", p.friction.smoothing_velocity_rad_s, 1e-6, 1e3);
+    });
+    s.section("disturbance", [&](auto& d) {
+      d.number("step_nm", p.disturbance.step_nm, -10.0, 10.0);
+      d.number("step_time_s", p.disturbance.step_time_s, 0.0, 1e6);
+      d.number("ripple_amplitude_nm", p.disturbance.ripple_amplitude_nm, 0.0, 10.0);
+      d.number("ripple_per_motor_rev", p.disturbance.ripple_per_motor_rev, 0.0, 1e3);
+      d.number("ripple_phase_rad", p.disturbance.ripple_phase_rad, -100.0, 100.0);
+    });
+  });
+  top.section("motor_encoder", [&](auto& s) {
+    s.integer("counts_per_rev", c.motor_encoder.counts_per_rev, 4, 1 << 24);
+  });
+  top.section("link_encoder", [&](auto& s) { s.integer("bits", c.link_encoder.bits, 8, 24); });
+  top.section("torque_sensor", [&](auto& s) {
+    sim::TorqueSensorParams& t = c.torque_sensor;
+    s.number("range_nm", t.range_nm, 1e-3, 1e5);
+    s.integer("bits", t.bits, 8, 24);
+    s.number("noise_std_nm", t.noise_std_nm, 0.0, 100.0);
+    s.number("offset_nm", t.offset_nm, -1e3, 1e3);
+    s.number("gain_error", t.gain_error, -0.5, 0.5);
+  });
+  top.section("drive", [&](auto& s) {
+    s.number("max_torque_nm", c.drive.max_torque_nm, 1e-4, 100.0);
+    s.integer("delay_ticks", c.drive.delay_ticks, 0, 8);
+    s.number("torque_constant_nm_per_a", c.torque_constant_nm_per_a, 1e-5, 10.0);
+  });
+  top.section("controller", [&](auto& s) {
+    control::ControllerConfig& k = c.joint.control;
+    s.number("max_motor_velocity_rad_s", k.max_motor_velocity_rad_s, 1.0, 1e5);
+    s.number("motor_velocity_filter_s", k.motor_velocity_filter_s, 0.0, 1.0);
+    s.number("link_velocity_filter_s", k.link_velocity_filter_s, 0.0, 1.0);
+    s.number("torque_ref_limit_nm", k.torque_ref_limit_nm, 1e-3, 1e4);
+    s.number("motor_torque_limit_nm", k.pi.output_max_nm, 1e-4, 100.0);
+    s.boolean("gravity_feedforward", c.gravity_feedforward);
+    s.section("dob", [&](auto& d) {
+      d.number("nominal_inertia_kg_m2", k.dob.nominal_inertia_kg_m2, 1e-10, 1.0);
+      d.number("nominal_damping_nm_s_per_rad", k.dob.nominal_damping_nm_s_per_rad, 0.0, 1.0);
+      d.number("filter_time_constant_s", k.dob.filter_time_constant_s, 1e-5, 1.0);
+      d.integer("q_order", k.dob.q_shape.order, 2, 6);
+      d.integer("q_numerator_order", k.dob.q_shape.numerator_order, 0, 4);
+      d.number("estimate_limit_nm", k.dob.estimate_limit_nm, 1e-6, 100.0);
+    });
+    s.section("friction", [&](auto& f) {
+      f.number("coulomb_nm", k.friction.coulomb_nm, 0.0, 10.0);
+      f.number("viscous_nm_s_per_rad", k.friction.viscous_nm_s_per_rad, 0.0, 1.0);
+      f.number("tanh_sharpness_s_per_rad", k.friction.tanh_sharpness_s_per_rad, 1e-3, 1e4);
+    });
+  });
+  top.section("gains", [&](auto& s) {
+    s.section("dob", [&](auto& g) { visit_gains(g, c.dob_gains); });
+    s.section("friction", [&](auto& g) { visit_gains(g, c.friction_gains); });
+    s.section("none", [&](auto& g) { visit_gains(g, c.none_gains); });
+  });
+  top.section("limits", [&](auto& s) {
+    app::JointLimits& l = c.joint.limits;
+    s.number("max_joint_torque_nm", l.max_joint_torque_nm, 1e-3, 1e4);
+    s.number("max_link_velocity_rad_s", l.max_link_velocity_rad_s, 1e-3, 1e3);
+    s.number("min_angle_rad", l.min_angle_rad, -1e4, 1e4);
+    s.number("max_angle_rad", l.max_angle_rad, -1e4, 1e4);
+    s.number("angle_margin_rad", l.angle_margin_rad, 0.0, 10.0);
+  });
+}
+
+// Prints the fields as TOML (the visitor's other side).
+class Writer {
+ public:
+  explicit Writer(std::ostringstream* out, std::string path = "") : out_(out), path_(std::move(path)) {}
+  void number(const char* key, double& v, double, double) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    std::string text = buf;
+    if (text.find_first_of(".eEn") == std::string::npos) text += ".0";  // keep it a TOML float
+    *out_ << key << " = " << text << "\n";
+  }
+  template <typename Int>
+  void integer(const char* key, Int& v, int64_t, int64_t) {
+    *out_ << key << " = " << static_cast<int64_t>(v) << "\n";
+  }
+  void boolean(const char* key, bool& v) { *out_ << key << " = " << (v ? "true" : "false") << "\n"; }
+  template <class Body>
+  void section(const char* key, Body&& body) {
+    const std::string path = path_.empty() ? key : path_ + "." + key;
+    *out_ << "\n[" << path << "]\n";
+    Writer sub(out_, path);
+    body(sub);
+  }
+
+ private:
+  std::ostringstream* out_;
+  std::string path_;
+};
+
+void bind_config(const toml::table& root, const std::string& file, SilConfig& c,
+                 std::vector<ConfigIssue>* issues, std::map<std::string, int>* lines) {
+  Section top(&root, "", file, issues, lines);
+  visit_fields(top, c);
+}
+
+int line_of(const std::map<std::string, int>& lines, const std::string& field) {
+  // Plant and controller validation name fields by their own paths; try the config's prefixes.
+  const auto it = lines.find(field);
+  return it == lines.end() ? 0 : it->second;
+}
+
+}  // namespace
+
+std::string ConfigIssue::to_string() const {
+  std::ostringstream s;
+  s << (file.empty() ? "<config>" : file);
+  if (line > 0) s << ":" << line;
+  s << ": " << message;
+  return s.str();
+}
+
+SilConfig default_config() {
+  SilConfig c;
+  const double period = c.period_s;
+  const auto dob = control::to_si(control::kPaperDobGains, c.torque_constant_nm_per_a, period);
+  const auto fric = control::to_si(control::kPaperFrictionGains, c.torque_constant_nm_per_a, period);
+  c.dob_gains = {dob.kp, dob.ki, control::kPaperDobGains.kpp, control::kPaperDobGains.kpd};
+  c.friction_gains = {fric.kp, fric.ki, control::kPaperFrictionGains.kpp,
+                      control::kPaperFrictionGains.kpd};
+  c.none_gains = c.friction_gains;
+  c.joint.control.pi.output_max_nm = c.drive.max_torque_nm;
+  return c;
+}
+
+app::JointConfig joint_config_for(const SilConfig& c, control::Compensation compensation) {
+  app::JointConfig j = c.joint;
+  control::ControllerConfig& k = j.control;
+  k.period_s = c.period_s;
+  k.compensation = compensation;
+  const GainSet& g = compensation == control::Compensation::dob        ? c.dob_gains
+                     : compensation == control::Compensation::friction ? c.friction_gains
+                                                                       : c.none_gains;
+  k.pi.kp = g.torque_kp;
+  k.pi.ki = g.torque_ki;
+  k.pi.output_min_nm = -k.pi.output_max_nm;
+  k.pd.kp_nm_per_rad = g.position_kp;
+  k.pd.kd_nm_s_per_rad = g.position_kd;
+  k.pd.gravity_torque_nm =
+      c.gravity_feedforward ? c.plant.link_mass_kg * c.plant.gravity_m_s2 * c.plant.link_com_m : 0.0;
+  k.motor_counts_per_rev = c.motor_encoder.counts_per_rev;
+  k.link_counts_per_rev = std::ldexp(1.0, c.link_encoder.bits);
+  j.torque_sensor.nm_per_code = c.torque_sensor.range_nm / std::ldexp(1.0, c.torque_sensor.bits - 1);
+  j.torque_sensor.offset_code = 0;  // the firmware does not know the sensor's offset error
+  return j;
+}
+
+namespace {
+
+const char* variant_name(control::Compensation c) {
+  switch (c) {
+    case control::Compensation::dob: return "dob";
+    case control::Compensation::friction: return "friction";
+    case control::Compensation::none: return "none";
+  }
+  return "?";
+}
+
+// Where a controller-side field lives in the SIL's TOML.
+std::string config_path_of(const std::string& field, control::Compensation variant) {
+  const std::string gains = std::string("gains.") + variant_name(variant) + ".";
+  if (field == "pi.kp") return gains + "torque_kp";
+  if (field == "pi.ki") return gains + "torque_ki";
+  if (field == "pd.kp_nm_per_rad") return gains + "position_kp";
+  if (field == "pd.kd_nm_s_per_rad") return gains + "position_kd";
+  if (field == "pi.output_max_nm" || field == "pi.output_min_nm") {
+    return "controller.motor_torque_limit_nm";
+  }
+  if (field == "control.torque_ref_limit_nm") return "controller.torque_ref_limit_nm";
+  if (field.rfind("limits.", 0) == 0) return field;
+  if (field == "dob.q_order" || field == "dob.q_numerator_order") return "controller." + field;
+  return "controller." + field;
+}
+
+std::vector<ConfigIssue> validate_with_lines(const SilConfig& c, const std::string& file,
+                                             const std::map<std::string, int>& lines) {
+  std::vector<ConfigIssue> issues;
+  auto add_param_errors = [&](const sim::ParamErrors& errors, const std::string& prefix) {
+    for (const sim::ParamError& e : errors) {
+      const std::string path = prefix + e.field;
+      std::ostringstream m;
+      m << path << ": " << e.value << " is not allowed (allowed " << e.allowed << ")";
+      issues.push_back({file, line_of(lines, path), m.str()});
+    }
+  };
+  add_param_errors(sim::validate(c.plant), "plant.");
+  add_param_errors(sim::validate(c.motor_encoder), "motor_encoder.");
+  add_param_errors(sim::validate(c.link_encoder), "link_encoder.");
+  add_param_errors(sim::validate(c.torque_sensor), "torque_sensor.");
+  add_param_errors(sim::validate(c.drive), "drive.");
+  for (const auto variant : {control::Compensation::dob, control::Compensation::friction,
+                             control::Compensation::none}) {
+    const control::ConfigError e = app::validate(joint_config_for(c, variant));
+    if (!e) continue;
+    const std::string path = config_path_of(e.field, variant);
+    std::ostringstream m;
+    m << path << ": " << e.value << " is not allowed (allowed " << e.allowed << ")";
+    ConfigIssue issue{file, line_of(lines, path), m.str()};
+    const bool seen = std::any_of(issues.begin(), issues.end(), [&](const ConfigIssue& i) {
+      return i.message == issue.message;
+    });
+    if (!seen) issues.push_back(issue);
+  }
+  return issues;
+}
+
+}  // namespace
+
+std::vector<ConfigIssue> validate(const SilConfig& c, const std::string& file) {
+  return validate_with_lines(c, file, {});
+}
+
+std::vector<ConfigIssue> parse_config(const std::string& text, const std::string& file,
+                                      const SilConfig& base, SilConfig* out) {
+  std::vector<ConfigIssue> issues;
+  toml::table root;
+  try {
+    root = toml::parse(text, file);
+  } catch (const toml::parse_error& e) {
+    issues.push_back({file, static_cast<int>(e.source().begin.line), std::string(e.description())});
+    return issues;
+  }
+  SilConfig c = base;
+  std::map<std::string, int> lines;
+  bind_config(root, file, c, &issues, &lines);
+  if (!issues.empty()) return issues;
+  issues = validate_with_lines(c, file, lines);
+  if (issues.empty()) *out = c;
+  return issues;
+}
+
+std::string to_toml(const SilConfig& config) {
+  std::ostringstream out;
+  out << "# joint_sil configuration (every field; units in the names)\n";
+  SilConfig copy = config;
+  Writer w(&out);
+  visit_fields(w, copy);
+  return out.str();
+}
+
+std::vector<ConfigIssue> load_config_file(const std::string& path, SilConfig* out) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return {{path, 0, "cannot open the file"}};
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_config(text.str(), path, default_config(), out);
+}
+
+}  // namespace tjc::sil

@@ -1,0 +1,70 @@
+// The SIL's whole configuration (plant, sensors, drive, controller, gains) and its TOML form.
+// Every field has a documented default (configs/default.toml mirrors them; a test keeps the two
+// equal). Unknown keys, wrong types and out-of-range values are reported with file and line.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "app/joint_config.hpp"
+#include "sim_hal/flexible_joint_plant.hpp"
+#include "sim_hal/sensor_models.hpp"
+
+namespace tjc::sil {
+
+// PI and PD gains of one controller variant, in SI (paper_gains.hpp converts Table 2).
+struct GainSet {
+  double torque_kp = 0.0;    // Nm motor per Nm joint
+  double torque_ki = 0.0;    // 1/s
+  double position_kp = 0.0;  // Nm/rad
+  double position_kd = 0.0;  // Nm s/rad
+};
+
+struct SilConfig {
+  double period_s = 1e-3;
+  int substeps = 10;
+  uint64_t seed = 1;
+  double torque_constant_nm_per_a = 25.9e-3;
+
+  sim::PlantParams plant{};
+  sim::MotorEncoderParams motor_encoder{};
+  sim::LinkEncoderParams link_encoder{};
+  sim::TorqueSensorParams torque_sensor{};
+  sim::DriveParams drive{};
+
+  app::JointConfig joint{};  // controller and limits; gains below override per variant
+  GainSet dob_gains{};
+  GainSet friction_gains{};
+  GainSet none_gains{};
+  bool gravity_feedforward = false;
+};
+
+// The documented defaults: the paper's Table 1 plant at n = 100, realistic sensors and friction,
+// and the paper's Table 2 gains converted to SI.
+SilConfig default_config();
+
+// The controller configuration for one compensation, with that variant's gains and the sensors'
+// resolutions filled in.
+app::JointConfig joint_config_for(const SilConfig& config, control::Compensation compensation);
+
+struct ConfigIssue {
+  std::string file;
+  int line = 0;  // 0 when not tied to a line
+  std::string message;
+  std::string to_string() const;
+};
+
+// Parses TOML text over `base` (keys absent from the file keep base's values). Returns every
+// issue found; `out` is only written when there is none.
+std::vector<ConfigIssue> parse_config(const std::string& toml_text, const std::string& file_name,
+                                      const SilConfig& base, SilConfig* out);
+// The configuration as TOML, every field (what --print-config shows; parses back to the same).
+std::string to_toml(const SilConfig& config);
+
+std::vector<ConfigIssue> load_config_file(const std::string& path, SilConfig* out);
+
+// Whole-configuration checks that span sections (plant validate(), controller validate(), ...).
+std::vector<ConfigIssue> validate(const SilConfig& config, const std::string& file_name);
+
+}  // namespace tjc::sil

@@ -1,0 +1,156 @@
+#include "sil_runner.hpp"
+
+#include <sched.h>
+#include <time.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+
+#include "app/joint.hpp"
+#include "sim_hal/sil_joint_hal.hpp"
+
+namespace tjc::sil {
+
+const char* compensation_name(control::Compensation c) {
+  switch (c) {
+    case control::Compensation::dob: return "dob";
+    case control::Compensation::friction: return "friction";
+    case control::Compensation::none: return "none";
+  }
+  return "?";
+}
+
+namespace {
+
+// 1 kHz on the wall clock with absolute-time sleeps, so errors do not accumulate.
+class WallClockPacer {
+ public:
+  WallClockPacer(double period_s, RealtimeStats* stats) : period_ns_(std::llround(period_s * 1e9)), stats_(stats) {
+    stats_->enabled = true;
+    sched_param sp{};
+    sp.sched_priority = 80;
+    if (sched_setscheduler(0, SCHED_FIFO, &sp) == 0) {
+      stats_->sched_fifo = true;
+      stats_->sched_message = "SCHED_FIFO priority 80";
+    } else {
+      stats_->sched_message = std::string("SCHED_FIFO not permitted (") + std::strerror(errno) +
+                              "): running at normal priority; expect more jitter";
+    }
+    clock_gettime(CLOCK_MONOTONIC, &next_);
+  }
+  void wait_next() {
+    add_ns(&next_, period_ns_);
+    timespec now{};
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    if (diff_ns(now, next_) > 0) {
+      ++stats_->overruns;  // already late: run at once, keep the schedule
+    } else {
+      while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next_, nullptr) == EINTR) {
+      }
+      clock_gettime(CLOCK_MONOTONIC, &now);
+    }
+    jitter_us_.push_back(static_cast<double>(diff_ns(now, next_)) * 1e-3);
+  }
+  void finish() {
+    if (jitter_us_.empty()) return;
+    std::sort(jitter_us_.begin(), jitter_us_.end());
+    auto pct = [&](double p) {
+      return jitter_us_[std::min(jitter_us_.size() - 1, static_cast<size_t>(p * static_cast<double>(jitter_us_.size())))];
+    };
+    stats_->jitter_p50_us = pct(0.50);
+    stats_->jitter_p99_us = pct(0.99);
+    stats_->jitter_max_us = jitter_us_.back();
+  }
+
+ private:
+  static void add_ns(timespec* t, int64_t ns) {
+    t->tv_nsec += ns;
+    while (t->tv_nsec >= 1000000000) {
+      t->tv_nsec -= 1000000000;
+      ++t->tv_sec;
+    }
+  }
+  static int64_t diff_ns(const timespec& a, const timespec& b) {  // a - b
+    return (static_cast<int64_t>(a.tv_sec) - b.tv_sec) * 1000000000 + (a.tv_nsec - b.tv_nsec);
+  }
+  int64_t period_ns_;
+  RealtimeStats* stats_;
+  timespec next_{};
+  std::vector<double> jitter_us_;
+};
+
+sim::SilJointParams sim_params(const SilConfig& c, const ScenarioInfo& scenario, bool locked) {
+  sim::SilJointParams p;
+  p.plant = c.plant;
+  if (locked) {
+    p.plant.link_locked = true;
+  }
+  const PlantOverrides o = plant_overrides(scenario);
+  if (o.set_disturbance_step) {
+    p.plant.disturbance.step_nm = o.disturbance_step_nm;
+    p.plant.disturbance.step_time_s = o.disturbance_step_time_s;
+  }
+  p.motor_encoder = c.motor_encoder;
+  p.link_encoder = c.link_encoder;
+  p.torque_sensor = c.torque_sensor;
+  p.drive = c.drive;
+  p.period_s = c.period_s;
+  p.substeps = c.substeps;
+  p.seed = c.seed;
+  return p;
+}
+
+}  // namespace
+
+RunResult run_scenario(const SilConfig& config, const ScenarioInfo& scenario,
+                       control::Compensation compensation, const RunOptions& options) {
+  RunResult result;
+  result.scenario = scenario.name;
+  result.compensation = compensation;
+  const double duration = options.duration_s > 0 ? options.duration_s : scenario.default_duration_s;
+  const auto ticks = static_cast<int64_t>(std::llround(duration / config.period_s));
+  result.samples.reserve(static_cast<size_t>(ticks));
+
+  sim::SilJoint sim(sim_params(config, scenario, options.link_locked));
+  app::Joint<sim::SilJoint::Hal, float> joint(sim.hal);
+  // The config was validated as a whole, so this cannot fail; check anyway.
+  if (joint.configure(joint_config_for(config, compensation))) return result;
+
+  std::optional<WallClockPacer> pacer;
+  if (options.realtime) pacer.emplace(config.period_s, &result.realtime);
+
+  const int64_t progress_every = std::max<int64_t>(1, ticks / 100);
+  for (int64_t k = 0; k < ticks; ++k) {
+    const double t = static_cast<double>(k) * config.period_s;
+    // What the host would send over CAN: the mode once, then a setpoint every tick.
+    if (k == 0) joint.submit({app::Command::Kind::set_mode, scenario.mode});
+    const Reference r = reference_at(scenario, t, duration);
+    if (scenario.mode == app::Mode::position) {
+      joint.submit({app::Command::Kind::position_setpoint, app::Mode::position, 0,
+                    static_cast<float>(r.angle_rad), static_cast<float>(r.velocity_rad_s)});
+    } else {
+      joint.submit({app::Command::Kind::torque_setpoint, app::Mode::torque,
+                    static_cast<float>(r.torque_nm)});
+    }
+    if (pacer) pacer->wait_next();
+    const double true_torque = sim.plant().joint_torque_nm();
+    joint.tick();  // the control interrupt
+    const app::Telemetry& tm = joint.telemetry();
+    result.samples.push_back({t, double{tm.link_angle_rad}, double{tm.angle_ref_rad},
+                              double{tm.link_velocity_rad_s}, double{tm.motor_angle_rad},
+                              double{tm.joint_torque_nm}, true_torque, double{tm.torque_ref_nm},
+                              double{tm.motor_torque_nm}, double{tm.compensation_nm},
+                              static_cast<uint8_t>(tm.mode), tm.faults, tm.status});
+    sim.advance();
+    if (options.progress && k % progress_every == 0) {
+      options.progress(static_cast<double>(k) / static_cast<double>(ticks));
+    }
+  }
+  if (pacer) pacer->finish();
+  if (options.progress) options.progress(1.0);
+  return result;
+}
+
+}  // namespace tjc::sil

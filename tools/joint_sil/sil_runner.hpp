@@ -1,0 +1,56 @@
+// Runs one scenario: the firmware's Joint application against the simulated joint, the timer
+// interrupt played by a deterministic scheduler (or the wall clock in real-time mode).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "scenarios.hpp"
+#include "sil_config.hpp"
+
+namespace tjc::sil {
+
+// One tick as logged (the CSV row): firmware telemetry plus the simulator's ground truth.
+struct Sample {
+  double t_s;
+  double q_rad, q_ref_rad, dq_rad_s, theta_m_rad;
+  double tau_nm;       // measured (torque sensor, as the firmware saw it)
+  double tau_true_nm;  // the plant's joint torque
+  double tau_ref_nm, tau_m_nm, tau_e_nm;
+  uint8_t mode;
+  uint16_t fault;
+  uint8_t status;
+};
+
+struct RealtimeStats {
+  bool enabled = false;
+  bool sched_fifo = false;
+  std::string sched_message;
+  double jitter_p50_us = 0, jitter_p99_us = 0, jitter_max_us = 0;
+  uint64_t overruns = 0;
+};
+
+struct RunOptions {
+  double duration_s = 0;  // 0: the scenario's default
+  bool link_locked = false;
+  bool realtime = false;
+  // Called about every 1 % of the run with the fraction done (progress display).
+  std::function<void(double)> progress;
+};
+
+struct RunResult {
+  std::string scenario;
+  control::Compensation compensation;
+  std::vector<Sample> samples;
+  RealtimeStats realtime;
+};
+
+// Precondition: the config passed validate(). Deterministic for a given config (seed included).
+RunResult run_scenario(const SilConfig& config, const ScenarioInfo& scenario,
+                       control::Compensation compensation, const RunOptions& options);
+
+const char* compensation_name(control::Compensation c);
+
+}  // namespace tjc::sil

@@ -1,0 +1,86 @@
+#!/usr/bin/python3
+"""Plots joint_sil CSV logs in the style of the paper's Fig. 5 and 6: for each controller the
+reference and measured joint torque, then the torque errors of all controllers together (and the
+link angle against its reference for position scenarios).
+
+usage: plot_sil.py --out OUT.png [--title T] LABEL=FILE.csv [LABEL=FILE.csv ...]
+"""
+import argparse
+import csv
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+COLUMNS = ["t", "q", "q_ref", "dq", "theta_m", "tau", "tau_true", "tau_ref", "tau_m", "tau_e",
+           "mode", "fault", "status"]
+
+
+def load(path):
+    with open(path, newline="") as f:
+        reader = csv.reader(f)
+        header = next(reader)
+        if header != COLUMNS:
+            sys.exit(f"{path}: unexpected columns {header}")
+        cols = {name: [] for name in header}
+        for row in reader:
+            for name, value in zip(header, row):
+                cols[name].append(float(value))
+    return cols
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--title", default="")
+    ap.add_argument("runs", nargs="+", help="LABEL=FILE.csv")
+    args = ap.parse_args()
+    runs = []
+    for spec in args.runs:
+        label, _, path = spec.partition("=")
+        runs.append((label, load(path)))
+
+    position = any(max(abs(v) for v in d["q_ref"]) > 0 for _, d in runs)
+    rows = len(runs) + 1 + (1 if position else 0)
+    fig, axes = plt.subplots(rows, 1, figsize=(10, 2.6 * rows), sharex=True, squeeze=False)
+    axes = axes[:, 0]
+    names = {"dob": "PI + disturbance observer", "friction": "PI + friction compensator",
+             "none": "PI only"}
+    colours = {"dob": "tab:blue", "friction": "tab:red", "none": "tab:green"}
+    for ax, (label, d) in zip(axes, runs):
+        ax.plot(d["t"], d["tau_ref"], "k--", lw=1.2, label="reference torque")
+        ax.plot(d["t"], d["tau"], color=colours.get(label, "tab:blue"), lw=0.8,
+                label="measured torque")
+        ax.set_ylabel("torque [Nm]")
+        ax.set_title(names.get(label, label))
+        ax.legend(loc="upper right", fontsize=8)
+        ax.grid(alpha=0.3)
+    ax = axes[len(runs)]
+    for label, d in runs:
+        err = [r - m for r, m in zip(d["tau_ref"], d["tau_true"])]
+        rms = (sum(e * e for e in err) / len(err)) ** 0.5
+        ax.plot(d["t"], err, color=colours.get(label, None), lw=0.8,
+                label=f"{names.get(label, label)} (RMS {rms:.4f} Nm)")
+    ax.set_ylabel("torque error [Nm]")
+    ax.set_title("torque error (reference - joint torque)")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.grid(alpha=0.3)
+    if position:
+        ax = axes[-1]
+        ax.plot(runs[0][1]["t"], runs[0][1]["q_ref"], "k--", lw=1.2, label="q_ref")
+        for label, d in runs:
+            ax.plot(d["t"], d["q"], color=colours.get(label, None), lw=0.8, label=f"q ({label})")
+        ax.set_ylabel("link angle [rad]")
+        ax.legend(loc="upper right", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    if args.title:
+        fig.suptitle(f"joint_sil: {args.title}")
+    fig.tight_layout()
+    fig.savefig(args.out, dpi=110)
+
+
+if __name__ == "__main__":
+    main()
