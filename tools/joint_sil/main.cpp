@@ -76,6 +76,9 @@ int main(int argc, char** argv) {
   cli.add_option("--csv", csv, "per-tick log; with --controller both, -dob/-friction suffixes");
   cli.add_option("--plot", plot, "PNG: reference vs measured torque and the torque error");
   cli.add_option("--summary-json", summary, "metrics as JSON");
+  std::string scalar = "float";
+  cli.add_option("--scalar", scalar, "the firmware's control arithmetic: float or fixed (Q16.16)")
+      ->check(CLI::IsMember({"float", "fixed"}))->capture_default_str();
   cli.add_flag("--realtime", realtime, "pace the 1 kHz tick on the wall clock, report jitter");
   cli.add_option("--seed", seed, "random seed for sensor noise (overrides the config)")
       ->check(CLI::Range(int64_t{0}, INT64_MAX));
@@ -112,6 +115,7 @@ int main(int argc, char** argv) {
   options.duration_s = duration;
   options.link_locked = link == "locked";
   options.realtime = realtime;
+  options.scalar = scalar == "fixed" ? ControlScalar::fixed_q16 : ControlScalar::float32;
   const bool show_progress = !quiet && (realtime || isatty(STDERR_FILENO));
 
   std::vector<std::string> csv_paths;

@@ -5,25 +5,45 @@
 
 namespace tjc::sil {
 
+namespace {
+
+// Second-order section, bilinear transform with pre-warping; two make a 4th-order Butterworth
+// (the 1/Q values of its pole pairs are 2 sin(pi/8) and 2 sin(3 pi/8)).
+struct Biquad {
+  double b0, b1, b2, a1, a2, z1 = 0, z2 = 0;
+  static Biquad butterworth_high_pass(double cutoff_hz, double dt, double inv_q) {
+    const double k = std::tan(3.14159265358979323846 * cutoff_hz * dt);
+    const double norm = 1.0 / (1.0 + inv_q * k + k * k);
+    return {norm, -2.0 * norm, norm, 2.0 * (k * k - 1.0) * norm, (1.0 - inv_q * k + k * k) * norm};
+  }
+  double step(double x) {  // transposed direct form II
+    const double y = b0 * x + z1;
+    z1 = b1 * x - a1 * y + z2;
+    z2 = b2 * x - a2 * y;
+    return y;
+  }
+};
+
+}  // namespace
+
 Metrics compute_metrics(const RunResult& run, const ScenarioInfo& scenario) {
   Metrics m;
   const auto& s = run.samples;
   if (s.empty()) return m;
   const double dt = s.size() > 1 ? s[1].t_s - s[0].t_s : 1e-3;
-  // Oscillation: the torque error above 2 Hz (two cascaded first-order high-passes), i.e. with
-  // the tracking lag at the reference frequencies (<= 0.5 Hz in the paper's run) removed.
-  const double a = std::exp(-2.0 * 3.14159265358979323846 * 2.0 * dt);
-  double lp1 = 0, lp2 = 0, sq = 0, sq_meas = 0, sq_osc = 0, sq_pos = 0;
+  // Oscillation: the torque error above 2 Hz (4th-order Butterworth high-pass), i.e. with the
+  // tracking lag at the reference frequency (0.5 Hz in the paper's run) and its first harmonics
+  // removed: what is left is ringing and chatter.
+  Biquad hp1 = Biquad::butterworth_high_pass(2.0, dt, 0.54119610);
+  Biquad hp2 = Biquad::butterworth_high_pass(2.0, dt, 1.30656296);
+  double sq = 0, sq_meas = 0, sq_osc = 0, sq_pos = 0;
   size_t saturated = 0, counted = 0;
   for (const Sample& x : s) {
-    const double e_all = x.tau_ref_nm - x.tau_true_nm;
-    lp1 = a * lp1 + (1 - a) * e_all;
-    const double hp1 = e_all - lp1;
-    lp2 = a * lp2 + (1 - a) * hp1;
-    const double oscillation = hp1 - lp2;
+    const double oscillation = hp2.step(hp1.step(x.tau_ref_nm - x.tau_true_nm));
     if (x.t_s < scenario.metrics_start_s) continue;
     ++counted;
     sq_osc += oscillation * oscillation;
+    m.oscillation_peak_nm = std::fmax(m.oscillation_peak_nm, std::fabs(oscillation));
     const double e = x.tau_ref_nm - x.tau_true_nm;
     const double em = x.tau_ref_nm - x.tau_nm;
     sq += e * e;
@@ -38,7 +58,7 @@ Metrics compute_metrics(const RunResult& run, const ScenarioInfo& scenario) {
   const double n = static_cast<double>(counted > 0 ? counted : 1);
   m.rms_torque_error_nm = std::sqrt(sq / n);
   m.rms_torque_error_measured_nm = std::sqrt(sq_meas / n);
-  m.oscillation_nm = std::sqrt(sq_osc / n);
+  m.oscillation_rms_nm = std::sqrt(sq_osc / n);
   m.saturation_fraction = static_cast<double>(saturated) / n;
   if (scenario.mode == app::Mode::position) {
     m.rms_position_error_rad = std::sqrt(sq_pos / n);
@@ -78,7 +98,8 @@ std::vector<std::pair<std::string, double>> metric_fields(const Metrics& m) {
   return {{"rms_torque_error_nm", m.rms_torque_error_nm},
           {"max_torque_error_nm", m.max_torque_error_nm},
           {"rms_torque_error_measured_nm", m.rms_torque_error_measured_nm},
-          {"oscillation_nm", m.oscillation_nm},
+          {"oscillation_peak_nm", m.oscillation_peak_nm},
+          {"oscillation_rms_nm", m.oscillation_rms_nm},
           {"rms_position_error_rad", m.rms_position_error_rad},
           {"max_position_error_rad", m.max_position_error_rad},
           {"overshoot_pct", m.overshoot_pct},

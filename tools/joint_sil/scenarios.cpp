@@ -17,7 +17,7 @@ const std::vector<ScenarioInfo>& scenarios() {
       {"torque-step", "tau_r steps 0 -> 5 Nm at t = 0.5 s", 2.0, app::Mode::torque,
        StepSignal::joint_torque, 0.5, 5.0, 0.0},
       {"torque-sine", "tau_r = 3 sin(2 pi 2 t) Nm", 3.0, app::Mode::torque, StepSignal::none, 0, 0, 0.5},
-      {"torque-chirp", "tau_r = 2 sin(phase), frequency sweeping 0.5 -> 30 Hz (logarithmic)", 10.0,
+      {"torque-chirp", "tau_r = 2 sin(phase), frequency sweeping 2 -> 30 Hz (logarithmic)", 10.0,
        app::Mode::torque, StepSignal::none, 0, 0, 0.0},
       {"disturbance-step", "hold q = 0 while a 0.02 Nm motor-side disturbance steps in at t = 1 s",
        3.0, app::Mode::position, StepSignal::none, 0, 0, 0.5},
@@ -44,7 +44,7 @@ Reference reference_at(const ScenarioInfo& s, double t, double duration) {
     r.torque_nm = 3.0 * std::sin(2 * kPi * 2.0 * t);
   } else if (s.name == "torque-chirp") {
     // Logarithmic sweep f(t) = f0 (f1/f0)^(t/T); phase is its integral.
-    const double f0 = 0.5, f1 = 30.0, k = std::log(f1 / f0) / duration;
+    const double f0 = 2.0, f1 = 30.0, k = std::log(f1 / f0) / duration;
     r.torque_nm = 2.0 * std::sin(2 * kPi * f0 * std::expm1(k * t) / k);
   }
   return r;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <set>
@@ -226,8 +227,12 @@ class Writer {
  public:
   explicit Writer(std::ostringstream* out, std::string path = "") : out_(out), path_(std::move(path)) {}
   void number(const char* key, double& v, double, double) {
+    // The shortest form that reads back as the same double.
     char buf[64];
-    std::snprintf(buf, sizeof buf, "%.17g", v);
+    for (int precision = 15; precision <= 17; ++precision) {
+      std::snprintf(buf, sizeof buf, "%.*g", precision, v);
+      if (std::strtod(buf, nullptr) == v) break;
+    }
     std::string text = buf;
     if (text.find_first_of(".eEn") == std::string::npos) text += ".0";  // keep it a TOML float
     *out_ << key << " = " << text << "\n";
@@ -385,6 +390,8 @@ std::vector<ConfigIssue> parse_config(const std::string& text, const std::string
   SilConfig c = base;
   std::map<std::string, int> lines;
   bind_config(root, file, c, &issues, &lines);
+  std::stable_sort(issues.begin(), issues.end(),
+                   [](const ConfigIssue& a, const ConfigIssue& b) { return a.line < b.line; });
   if (!issues.empty()) return issues;
   issues = validate_with_lines(c, file, lines);
   if (issues.empty()) *out = c;

@@ -102,10 +102,9 @@ sim::SilJointParams sim_params(const SilConfig& c, const ScenarioInfo& scenario,
   return p;
 }
 
-}  // namespace
-
-RunResult run_scenario(const SilConfig& config, const ScenarioInfo& scenario,
-                       control::Compensation compensation, const RunOptions& options) {
+template <typename Scalar>
+RunResult run_with(const SilConfig& config, const ScenarioInfo& scenario,
+                   control::Compensation compensation, const RunOptions& options) {
   RunResult result;
   result.scenario = scenario.name;
   result.compensation = compensation;
@@ -114,7 +113,7 @@ RunResult run_scenario(const SilConfig& config, const ScenarioInfo& scenario,
   result.samples.reserve(static_cast<size_t>(ticks));
 
   sim::SilJoint sim(sim_params(config, scenario, options.link_locked));
-  app::Joint<sim::SilJoint::Hal, float> joint(sim.hal);
+  app::Joint<sim::SilJoint::Hal, Scalar> joint(sim.hal);
   // The config was validated as a whole, so this cannot fail; check anyway.
   if (joint.configure(joint_config_for(config, compensation))) return result;
 
@@ -151,6 +150,15 @@ RunResult run_scenario(const SilConfig& config, const ScenarioInfo& scenario,
   if (pacer) pacer->finish();
   if (options.progress) options.progress(1.0);
   return result;
+}
+
+}  // namespace
+
+RunResult run_scenario(const SilConfig& config, const ScenarioInfo& scenario,
+                       control::Compensation compensation, const RunOptions& options) {
+  return options.scalar == ControlScalar::fixed_q16
+             ? run_with<control::Q16>(config, scenario, compensation, options)
+             : run_with<float>(config, scenario, compensation, options);
 }
 
 }  // namespace tjc::sil

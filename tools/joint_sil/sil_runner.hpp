@@ -32,7 +32,11 @@ struct RealtimeStats {
   uint64_t overruns = 0;
 };
 
+// The firmware's control scalar: float (Cortex-M4F) or Q16 fixed point (FPU-less parts).
+enum class ControlScalar { float32, fixed_q16 };
+
 struct RunOptions {
+  ControlScalar scalar = ControlScalar::float32;
   double duration_s = 0;  // 0: the scenario's default
   bool link_locked = false;
   bool realtime = false;

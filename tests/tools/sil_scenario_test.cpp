@@ -1,0 +1,178 @@
+// The SIL end to end: determinism, every scenario, and the paper's result reproduced.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "metrics.hpp"
+#include "scenarios.hpp"
+#include "sil_config.hpp"
+#include "sil_runner.hpp"
+
+namespace {
+
+using namespace tjc::sil;
+using tjc::control::Compensation;
+
+Metrics run(const SilConfig& c, const std::string& scenario, Compensation comp,
+            RunOptions options = {}) {
+  const ScenarioInfo s = *find_scenario(scenario);
+  return compute_metrics(run_scenario(c, s, comp, options), s);
+}
+
+SilConfig tuned_config() {
+  SilConfig c;
+  const auto issues = load_config_file(std::string(TJC_CONFIG_DIR) + "/tuned.toml", &c);
+  EXPECT_TRUE(issues.empty());
+  return c;
+}
+
+bool same_samples(const RunResult& a, const RunResult& b) {
+  if (a.samples.size() != b.samples.size()) return false;
+  for (size_t i = 0; i < a.samples.size(); ++i) {
+    const Sample &x = a.samples[i], &y = b.samples[i];
+    if (std::memcmp(&x.q_rad, &y.q_rad, sizeof(double) * 10) != 0) return false;
+  }
+  return true;
+}
+
+TEST(SilDeterminism, SameSeedIsBitIdenticalOtherSeedDiffers) {
+  const ScenarioInfo s = *find_scenario("paper");
+  RunOptions o;
+  o.duration_s = 1.0;
+  SilConfig c = default_config();
+  const RunResult a = run_scenario(c, s, Compensation::dob, o);
+  const RunResult b = run_scenario(c, s, Compensation::dob, o);
+  EXPECT_TRUE(same_samples(a, b));
+  c.seed = 2;
+  const RunResult d = run_scenario(c, s, Compensation::dob, o);
+  EXPECT_FALSE(same_samples(a, d)) << "the seed must reach the sensor noise";
+}
+
+// Every scenario, every controller: runs to the end without a fault and gives finite metrics.
+class EveryScenario : public ::testing::TestWithParam<std::tuple<std::string, Compensation>> {};
+
+TEST_P(EveryScenario, RunsCleanly) {
+  const auto& [name, comp] = GetParam();
+  const ScenarioInfo s = *find_scenario(name);
+  RunOptions o;
+  o.duration_s = std::min(s.default_duration_s, 3.0);
+  const RunResult r = run_scenario(default_config(), s, comp, o);
+  ASSERT_EQ(r.samples.size(), static_cast<size_t>(std::llround(o.duration_s * 1000)));
+  const Metrics m = compute_metrics(r, s);
+  EXPECT_EQ(m.fault_ticks, 0);
+  EXPECT_TRUE(std::isfinite(m.rms_torque_error_nm));
+  // Torque loop bounded: the RMS error stays well below the references' size (2-5 Nm)...
+  EXPECT_LT(m.rms_torque_error_nm, name == "torque-chirp" || name == "position-step" ? 5.0 : 1.0);
+  // ... and the link follows position commands to within the PD's static error.
+  if (s.mode == tjc::app::Mode::position) {
+    EXPECT_LT(m.max_position_error_rad, 0.6);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Sil, EveryScenario,
+    ::testing::Combine(::testing::Values("paper", "position-step", "torque-step", "torque-sine",
+                                         "torque-chirp", "disturbance-step"),
+                       ::testing::Values(Compensation::dob, Compensation::friction,
+                                         Compensation::none)),
+    [](const auto& test) {
+      std::string n = std::get<0>(test.param) + "_" +
+                      compensation_name(std::get<1>(test.param));
+      for (char& ch : n) {
+        if (ch == '-') ch = '_';
+      }
+      return n;
+    });
+
+// The paper's result (Fig. 5, 6): with Table 2 gains at n = 100, realistic sensors and friction,
+// the DOB controller has the lower torque error and oscillates less. Measured over seeds 1-8
+// (docs/CONTROL.md): friction/DOB RMS error ratio 1.93-2.20, oscillation amplitude ratio
+// 1.16-1.64. The asserted margins (1.5 and 1.1) sit below the smallest measured ratio.
+TEST(PaperResult, DobHasLowerTorqueErrorAndSmallerOscillation) {
+  const SilConfig c = default_config();
+  const Metrics dob = run(c, "paper", Compensation::dob);
+  const Metrics fric = run(c, "paper", Compensation::friction);
+  EXPECT_LT(dob.rms_torque_error_nm * 1.5, fric.rms_torque_error_nm);
+  EXPECT_LT(dob.oscillation_peak_nm * 1.1, fric.oscillation_peak_nm);
+  EXPECT_LT(dob.max_torque_error_nm, fric.max_torque_error_nm);
+  // PAPER.md: sensor noise sets the floor, about 0.02 Nm with 0.05 Nm noise.
+  EXPECT_GT(dob.rms_torque_error_nm, 0.01);
+  EXPECT_LT(dob.rms_torque_error_nm, 0.05);
+}
+
+// Without sensor noise the controllers' own oscillation shows: the DOB's is much smaller
+// (measured RMS above 2 Hz 0.013 vs 0.021 Nm).
+TEST(PaperResult, WithoutSensorNoiseDobOscillationRmsIsLower) {
+  SilConfig c = default_config();
+  c.torque_sensor.noise_std_nm = 0;
+  const Metrics dob = run(c, "paper", Compensation::dob);
+  const Metrics fric = run(c, "paper", Compensation::friction);
+  EXPECT_LT(dob.oscillation_rms_nm * 1.3, fric.oscillation_rms_nm);
+}
+
+TEST(PaperResult, FixedPointFirmwareMatchesFloat) {
+  RunOptions fixed;
+  fixed.scalar = ControlScalar::fixed_q16;
+  const Metrics f = run(default_config(), "paper", Compensation::dob);
+  const Metrics q = run(default_config(), "paper", Compensation::dob, fixed);
+  // Same plant and noise; the arithmetic differs by ~1e-5 Nm motor torque per tick, which the
+  // loop does not amplify: the RMS error agrees to a few percent (measured 0.1 %).
+  EXPECT_NEAR(q.rms_torque_error_nm, f.rms_torque_error_nm, 0.05 * f.rms_torque_error_nm);
+}
+
+// The paper's gains ring on a torque step (lightly damped type-2 loop); the tuned set does not
+// ring on a position step and damps the torque step.
+TEST(TunedGains, PositionStepDoesNotRing) {
+  const SilConfig c = tuned_config();
+  for (Compensation comp : {Compensation::dob, Compensation::friction}) {
+    const Metrics m = run(c, "position-step", comp);
+    EXPECT_LT(m.overshoot_pct, 2.0) << compensation_name(comp);
+    EXPECT_LT(m.settling_time_s, 0.5) << compensation_name(comp);
+    EXPECT_EQ(m.fault_ticks, 0);
+  }
+}
+
+TEST(TunedGains, TorqueStepOvershootFallsFromThePapersGains) {
+  RunOptions locked;
+  locked.link_locked = true;
+  const Metrics paper = run(default_config(), "torque-step", Compensation::dob, locked);
+  const Metrics tuned = run(tuned_config(), "torque-step", Compensation::dob, locked);
+  EXPECT_GT(paper.overshoot_pct, 50.0) << "Table 2 gains are expected to ring (PAPER.md)";
+  EXPECT_LT(tuned.overshoot_pct, 0.5 * paper.overshoot_pct);
+}
+
+TEST(Scenarios, GravityFeedForwardRemovesTheStaticPositionError) {
+  // With the paper's PD (8 Nm/rad) gravity holds the link well short of a 0.5 rad step:
+  // 8 (0.5 - q) = m g lc sin q gives q = 0.2 rad. With m g lc sin(q_r) fed forward the PD only
+  // has to move the link; after 8 s (the lightly damped swing has decayed) it is at the target.
+  const ScenarioInfo s = *find_scenario("position-step");
+  RunOptions o;
+  o.duration_s = 8.0;
+  SilConfig c = default_config();
+  const Sample without = run_scenario(c, s, Compensation::dob, o).samples.back();
+  c.gravity_feedforward = true;
+  const Sample with = run_scenario(c, s, Compensation::dob, o).samples.back();
+  EXPECT_GT(without.q_ref_rad - without.q_rad, 0.25);
+  EXPECT_LT(std::fabs(with.q_ref_rad - with.q_rad), 0.05);
+}
+
+TEST(Scenarios, DobRejectsAMotorSideDisturbanceStep) {
+  // Holding position, a 0.02 Nm step on the motor side: the DOB cancels it before it moves the
+  // link; PI alone (no compensation) lets the position error grow until the integral catches up.
+  const Metrics dob = run(default_config(), "disturbance-step", Compensation::dob);
+  const Metrics none = run(default_config(), "disturbance-step", Compensation::none);
+  EXPECT_LT(dob.max_position_error_rad * 3, none.max_position_error_rad);
+}
+
+TEST(Scenarios, LockedLinkStaysPut) {
+  const ScenarioInfo s = *find_scenario("torque-step");
+  RunOptions o;
+  o.link_locked = true;
+  const RunResult r = run_scenario(default_config(), s, Compensation::dob, o);
+  for (const Sample& x : r.samples) ASSERT_NEAR(x.q_rad, 0.0, 1e-5);
+  // And the torque follows the step: after 1 s it is within 0.2 Nm of 5 Nm.
+  EXPECT_NEAR(r.samples.back().tau_true_nm, 5.0, 0.2);
+}
+
+}  // namespace
