@@ -123,9 +123,15 @@ int main(int argc, char** argv) {
   for (const Compensation variant : variants) {
     const std::string name = compensation_name(variant);
     if (show_progress) {
-      options.progress = [&](double f) {
-        std::fprintf(stderr, "\r[joint_sil] %s %s: %3.0f %%", scenario.name.c_str(), name.c_str(), f * 100);
-        if (f >= 1.0) std::fprintf(stderr, "\n");
+      // On a terminal, one line updated in place; in a log, a line every 10 %.
+      const bool tty = isatty(STDERR_FILENO);
+      options.progress = [&, tty, last_decile = -1](double f) mutable {
+        const int decile = static_cast<int>(f * 10);
+        if (!tty && decile == last_decile) return;
+        last_decile = decile;
+        std::fprintf(stderr, tty ? "\r[joint_sil] %s %s: %3.0f %%" : "[joint_sil] %s %s: %3.0f %%\n",
+                     scenario.name.c_str(), name.c_str(), f * 100);
+        if (tty && f >= 1.0) std::fprintf(stderr, "\n");
       };
     }
     const RunResult run = run_scenario(config, scenario, variant, options);

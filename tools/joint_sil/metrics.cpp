@@ -38,9 +38,11 @@ Metrics compute_metrics(const RunResult& run, const ScenarioInfo& scenario) {
   Biquad hp2 = Biquad::butterworth_high_pass(2.0, dt, 1.30656296);
   double sq = 0, sq_meas = 0, sq_osc = 0, sq_pos = 0;
   size_t saturated = 0, counted = 0;
+  // A run shorter than twice the start-up window is measured from its middle on.
+  const double start_s = std::fmin(scenario.metrics_start_s, 0.5 * (s.back().t_s + dt));
   for (const Sample& x : s) {
     const double oscillation = hp2.step(hp1.step(x.tau_ref_nm - x.tau_true_nm));
-    if (x.t_s < scenario.metrics_start_s) continue;
+    if (x.t_s < start_s) continue;
     ++counted;
     sq_osc += oscillation * oscillation;
     m.oscillation_peak_nm = std::fmax(m.oscillation_peak_nm, std::fabs(oscillation));
