@@ -17,7 +17,10 @@ struct FakeHal {
   struct MotorEncoder {
     int32_t counts = 0;
     int reads = 0;
-    int32_t read_counts() { ++reads; return counts; }
+    int32_t read_counts() {
+      ++reads;
+      return counts;
+    }
   } motor_encoder;
   struct LinkEncoder {
     uint32_t code = 0;
@@ -39,7 +42,10 @@ struct FakeHal {
       last = nm;
       return nm > max ? max : (nm < -max ? -max : nm);
     }
-    void disable() { ++disables; last = 0; }
+    void disable() {
+      ++disables;
+      last = 0;
+    }
   } drive;
   struct Clock {
     uint64_t us = 0;
@@ -95,7 +101,8 @@ TEST_F(JointTest, OutOfRangeAndNonFiniteSetpointsAreRejectedAndCounted) {
   joint.submit({Command::Kind::torque_setpoint, Mode::torque, 1.0f});
   joint.tick();
   joint.submit({Command::Kind::torque_setpoint, Mode::torque, 1e6f});
-  joint.submit({Command::Kind::torque_setpoint, Mode::torque, std::numeric_limits<float>::quiet_NaN()});
+  joint.submit(
+      {Command::Kind::torque_setpoint, Mode::torque, std::numeric_limits<float>::quiet_NaN()});
   joint.submit({Command::Kind::position_setpoint, Mode::position, 0, 100.0f, 0});
   joint.tick();
   EXPECT_EQ(joint.command_counters().accepted, 2u);
@@ -116,7 +123,7 @@ TEST_F(JointTest, EncoderWrapAroundGivesTheTrueIncrement) {
   hal.link_encoder.code = (1u << 19) - 3;  // just below a full turn: -3 counts
   joint.tick();
   hal.motor_encoder.counts = std::numeric_limits<int32_t>::min() + 4;  // +10 counts across the wrap
-  hal.link_encoder.code = 4;                                          // +7 counts across zero
+  hal.link_encoder.code = 4;                                           // +7 counts across zero
   joint.tick();
   const double motor_rad = 10 * 2 * M_PI / 16384;
   EXPECT_NEAR(joint.telemetry().motor_angle_rad, motor_rad, 1e-6);

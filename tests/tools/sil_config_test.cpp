@@ -88,7 +88,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"[plantt]\n", 1, "unknown key 'plantt'"},
         BadCase{"[plant]\ngear_ratio = \"100\"\n", 2, "plant.gear_ratio: expected a number"},
         BadCase{"[drive]\ndelay_ticks = 1.5\n", 2, "drive.delay_ticks: expected an integer"},
-        BadCase{"[plant]\n\ngear_ratio = -3\n", 3, "plant.gear_ratio: -3 is out of range (allowed 1 .. 10000)"},
+        BadCase{"[plant]\n\ngear_ratio = -3\n", 3,
+                "plant.gear_ratio: -3 is out of range (allowed 1 .. 10000)"},
         BadCase{"[torque_sensor]\nnoise_std_nm = nan\n", 2, "noise_std_nm: nan is out of range"},
         BadCase{"[torque_sensor]\nnoise_std_nm = inf\n", 2, "out of range"},
         BadCase{"[plant]\nlink_locked = 1\n", 2, "expected true or false"},
@@ -98,8 +99,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"[controller.dob]\nfilter_time_constant_s = 0.0002\n", 2,
                 "controller.dob.filter_time_constant_s: 0.0002 is not allowed (allowed control "
                 "period..1 s)"},
-        BadCase{"[limits]\nmin_angle_rad = 1.0\nmax_angle_rad = 0.5\n", 3,
-                "limits.max_angle_rad"},
+        BadCase{"[limits]\nmin_angle_rad = 1.0\nmax_angle_rad = 0.5\n", 3, "limits.max_angle_rad"},
         BadCase{"[controller]\ntorque_ref_limit_nm = 100.0\n", 2,
                 "controller.torque_ref_limit_nm"}));
 

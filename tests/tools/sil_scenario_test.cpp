@@ -77,8 +77,7 @@ INSTANTIATE_TEST_SUITE_P(
                        ::testing::Values(Compensation::dob, Compensation::friction,
                                          Compensation::none)),
     [](const auto& test) {
-      std::string n = std::get<0>(test.param) + "_" +
-                      compensation_name(std::get<1>(test.param));
+      std::string n = std::get<0>(test.param) + "_" + compensation_name(std::get<1>(test.param));
       for (char& ch : n) {
         if (ch == '-') ch = '_';
       }

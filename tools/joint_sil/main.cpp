@@ -1,4 +1,5 @@
 // joint_sil: the joint firmware on a desktop, against a simulated flexible joint.
+#include <unistd.h>
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
@@ -7,7 +8,6 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
-#include <unistd.h>
 
 #include "metrics.hpp"
 #include "scenarios.hpp"
@@ -25,8 +25,8 @@ void write_csv(const std::string& path, const RunResult& run) {
   char line[320];
   for (const Sample& s : run.samples) {
     std::snprintf(line, sizeof line, "%.4f,%.7g,%.7g,%.7g,%.9g,%.7g,%.7g,%.7g,%.7g,%.7g,%u,%u,%u\n",
-                  s.t_s, s.q_rad, s.q_ref_rad, s.dq_rad_s, s.theta_m_rad, s.tau_nm,
-                  s.tau_true_nm, s.tau_ref_nm, s.tau_m_nm, s.tau_e_nm, s.mode, s.fault, s.status);
+                  s.t_s, s.q_rad, s.q_ref_rad, s.dq_rad_s, s.theta_m_rad, s.tau_nm, s.tau_true_nm,
+                  s.tau_ref_nm, s.tau_m_nm, s.tau_e_nm, s.mode, s.fault, s.status);
     out << line;
   }
 }
@@ -47,38 +47,45 @@ std::string with_suffix(const std::string& path, const std::string& suffix) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App cli{"joint_sil: the joint firmware (the same Joint application as on the MCU) running\n"
-               "against a simulated flexible joint (paper Eq. 1-3), deterministic and as fast as\n"
-               "possible unless --realtime. Scenarios:\n" + [] {
-                 std::string s;
-                 for (const auto& sc : scenarios()) s += "  " + sc.name + ": " + sc.description + "\n";
-                 return s;
-               }()};
+  CLI::App cli{
+      "joint_sil: the joint firmware (the same Joint application as on the MCU) running\n"
+      "against a simulated flexible joint (paper Eq. 1-3), deterministic and as fast as\n"
+      "possible unless --realtime. Scenarios:\n" +
+      [] {
+        std::string s;
+        for (const auto& sc : scenarios()) s += "  " + sc.name + ": " + sc.description + "\n";
+        return s;
+      }()};
   std::string config_path, scenario_name = "paper", controller = "dob", csv, plot, summary;
   std::string link = "free";
   double duration = 0;
   bool realtime = false, quiet = false;
   int64_t seed = -1;
-  cli.add_option("--config", config_path, "TOML configuration (default: the built-in defaults, "
-                                          "documented in tools/joint_sil/configs/default.toml)");
+  cli.add_option("--config", config_path,
+                 "TOML configuration (default: the built-in defaults, "
+                 "documented in tools/joint_sil/configs/default.toml)");
   std::vector<std::string> names;
   for (const auto& sc : scenarios()) names.push_back(sc.name);
   cli.add_option("--scenario", scenario_name, "what the joint is asked to do")
-      ->check(CLI::IsMember(names))->capture_default_str();
+      ->check(CLI::IsMember(names))
+      ->capture_default_str();
   cli.add_option("--controller", controller,
                  "dob: PI + disturbance observer; friction: PI + friction compensator (the "
                  "paper's baseline); none: PI only; both: dob and friction, one after the other")
-      ->check(CLI::IsMember({"dob", "friction", "none", "both"}))->capture_default_str();
+      ->check(CLI::IsMember({"dob", "friction", "none", "both"}))
+      ->capture_default_str();
   cli.add_option("--duration", duration, "simulated seconds (default: the scenario's)")
       ->check(CLI::Range(1e-3, 1e6));
   cli.add_option("--link", link, "free, or locked (contact: the link held at its angle)")
-      ->check(CLI::IsMember({"free", "locked"}))->capture_default_str();
+      ->check(CLI::IsMember({"free", "locked"}))
+      ->capture_default_str();
   cli.add_option("--csv", csv, "per-tick log; with --controller both, -dob/-friction suffixes");
   cli.add_option("--plot", plot, "PNG: reference vs measured torque and the torque error");
   cli.add_option("--summary-json", summary, "metrics as JSON");
   std::string scalar = "float";
   cli.add_option("--scalar", scalar, "the firmware's control arithmetic: float or fixed (Q16.16)")
-      ->check(CLI::IsMember({"float", "fixed"}))->capture_default_str();
+      ->check(CLI::IsMember({"float", "fixed"}))
+      ->capture_default_str();
   cli.add_flag("--realtime", realtime, "pace the 1 kHz tick on the wall clock, report jitter");
   cli.add_option("--seed", seed, "random seed for sensor noise (overrides the config)")
       ->check(CLI::Range(int64_t{0}, INT64_MAX));
@@ -107,8 +114,9 @@ int main(int argc, char** argv) {
   if (controller == "both") {
     variants = {Compensation::dob, Compensation::friction};
   } else {
-    variants = {controller == "dob" ? Compensation::dob
-                : controller == "friction" ? Compensation::friction : Compensation::none};
+    variants = {controller == "dob"        ? Compensation::dob
+                : controller == "friction" ? Compensation::friction
+                                           : Compensation::none};
   }
 
   RunOptions options;
@@ -129,7 +137,8 @@ int main(int argc, char** argv) {
         const int decile = static_cast<int>(f * 10);
         if (!tty && decile == last_decile) return;
         last_decile = decile;
-        std::fprintf(stderr, tty ? "\r[joint_sil] %s %s: %3.0f %%" : "[joint_sil] %s %s: %3.0f %%\n",
+        std::fprintf(stderr,
+                     tty ? "\r[joint_sil] %s %s: %3.0f %%" : "[joint_sil] %s %s: %3.0f %%\n",
                      scenario.name.c_str(), name.c_str(), f * 100);
         if (tty && f >= 1.0) std::fprintf(stderr, "\n");
       };
@@ -146,7 +155,8 @@ int main(int argc, char** argv) {
     std::string path = csv;
     if (path.empty() && !plot.empty()) {
       path = (std::filesystem::temp_directory_path() /
-              ("joint_sil-" + std::to_string(getpid()) + "-" + name + ".csv")).string();
+              ("joint_sil-" + std::to_string(getpid()) + "-" + name + ".csv"))
+                 .string();
     } else if (!path.empty() && variants.size() > 1) {
       path = with_suffix(path, name);
     }
@@ -175,15 +185,18 @@ int main(int argc, char** argv) {
       out << (r ? "," : "") << "\n    \"" << results[r].first << "\": {";
       const auto fields = metric_fields(results[r].second);
       for (size_t i = 0; i < fields.size(); ++i) {
-        out << (i ? ", " : "") << "\n      \"" << fields[i].first << "\": " << json_number(fields[i].second);
+        out << (i ? ", " : "") << "\n      \"" << fields[i].first
+            << "\": " << json_number(fields[i].second);
       }
       out << "\n    }";
     }
     out << "\n  }\n}\n";
   }
   if (!plot.empty()) {
-    std::string cmd = "/usr/bin/python3 '" TJC_PLOT_SCRIPT "' --title '" + scenario.name + "' --out '" + plot + "'";
-    for (size_t i = 0; i < csv_paths.size(); ++i) cmd += " '" + results[i].first + "=" + csv_paths[i] + "'";
+    std::string cmd = "/usr/bin/python3 '" TJC_PLOT_SCRIPT "' --title '" + scenario.name +
+                      "' --out '" + plot + "'";
+    for (size_t i = 0; i < csv_paths.size(); ++i)
+      cmd += " '" + results[i].first + "=" + csv_paths[i] + "'";
     const int rc = std::system(cmd.c_str());
     if (csv.empty()) {
       for (const auto& p : csv_paths) std::filesystem::remove(p);

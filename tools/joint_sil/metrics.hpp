@@ -10,16 +10,16 @@ namespace tjc::sil {
 
 // Computed from the scenario's metrics_start_s on (step metrics use the whole run).
 struct Metrics {
-  double rms_torque_error_nm = 0;           // tau_ref - tau_true
+  double rms_torque_error_nm = 0;  // tau_ref - tau_true
   double max_torque_error_nm = 0;
   double rms_torque_error_measured_nm = 0;  // tau_ref - tau as the sensor saw it
   // The torque error above 2 Hz (ringing and chatter, the tracking lag removed): its largest
   // excursion (the oscillation's amplitude) and its RMS (which sensor noise dominates).
   double oscillation_peak_nm = 0;
   double oscillation_rms_nm = 0;
-  double rms_position_error_rad = 0;        // q_ref - q (position scenarios)
+  double rms_position_error_rad = 0;  // q_ref - q (position scenarios)
   double max_position_error_rad = 0;
-  double saturation_fraction = 0;           // ticks with the motor command at its limit
+  double saturation_fraction = 0;  // ticks with the motor command at its limit
   // Step scenarios only (NaN otherwise): the stepped signal relative to the step size.
   double overshoot_pct = 0;
   double rise_time_s = 0;      // 10 % -> 90 %

@@ -1,5 +1,6 @@
 #include "sil_config.hpp"
 
+#include <toml++/toml.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -8,7 +9,6 @@
 #include <map>
 #include <set>
 #include <sstream>
-#include <toml++/toml.h>
 
 #include "control/paper_gains.hpp"
 
@@ -28,8 +28,7 @@ class Section {
     for (auto&& [key, node] : *table_) {
       const std::string k(key.str());
       if (!used_.count(k)) {
-        report(node.source().begin.line,
-               "unknown key '" + qualified(k) + "'" + (known_hint()));
+        report(node.source().begin.line, "unknown key '" + qualified(k) + "'" + (known_hint()));
       }
     }
   }
@@ -44,7 +43,8 @@ class Section {
     }
     if (!std::isfinite(*v) || *v < lo || *v > hi) {
       std::ostringstream m;
-      m << qualified(key) << ": " << *v << " is out of range (allowed " << lo << " .. " << hi << ")";
+      m << qualified(key) << ": " << *v << " is out of range (allowed " << lo << " .. " << hi
+        << ")";
       report(n->source().begin.line, m.str());
       return;
     }
@@ -61,7 +61,8 @@ class Section {
     }
     if (*v < lo || *v > hi) {
       std::ostringstream m;
-      m << qualified(key) << ": " << *v << " is out of range (allowed " << lo << " .. " << hi << ")";
+      m << qualified(key) << ": " << *v << " is out of range (allowed " << lo << " .. " << hi
+        << ")";
       report(n->source().begin.line, m.str());
       return;
     }
@@ -225,7 +226,8 @@ void visit_fields(Visitor& top, SilConfig& c) {
 // Prints the fields as TOML (the visitor's other side).
 class Writer {
  public:
-  explicit Writer(std::ostringstream* out, std::string path = "") : out_(out), path_(std::move(path)) {}
+  explicit Writer(std::ostringstream* out, std::string path = "")
+      : out_(out), path_(std::move(path)) {}
   void number(const char* key, double& v, double, double) {
     // The shortest form that reads back as the same double.
     char buf[64];
@@ -241,7 +243,9 @@ class Writer {
   void integer(const char* key, Int& v, int64_t, int64_t) {
     *out_ << key << " = " << static_cast<int64_t>(v) << "\n";
   }
-  void boolean(const char* key, bool& v) { *out_ << key << " = " << (v ? "true" : "false") << "\n"; }
+  void boolean(const char* key, bool& v) {
+    *out_ << key << " = " << (v ? "true" : "false") << "\n";
+  }
   template <class Body>
   void section(const char* key, Body&& body) {
     const std::string path = path_.empty() ? key : path_ + "." + key;
@@ -281,7 +285,8 @@ SilConfig default_config() {
   SilConfig c;
   const double period = c.period_s;
   const auto dob = control::to_si(control::kPaperDobGains, c.torque_constant_nm_per_a, period);
-  const auto fric = control::to_si(control::kPaperFrictionGains, c.torque_constant_nm_per_a, period);
+  const auto fric =
+      control::to_si(control::kPaperFrictionGains, c.torque_constant_nm_per_a, period);
   c.dob_gains = {dob.kp, dob.ki, control::kPaperDobGains.kpp, control::kPaperDobGains.kpd};
   c.friction_gains = {fric.kp, fric.ki, control::kPaperFrictionGains.kpp,
                       control::kPaperFrictionGains.kpd};
@@ -303,11 +308,13 @@ app::JointConfig joint_config_for(const SilConfig& c, control::Compensation comp
   k.pi.output_min_nm = -k.pi.output_max_nm;
   k.pd.kp_nm_per_rad = g.position_kp;
   k.pd.kd_nm_s_per_rad = g.position_kd;
-  k.pd.gravity_torque_nm =
-      c.gravity_feedforward ? c.plant.link_mass_kg * c.plant.gravity_m_s2 * c.plant.link_com_m : 0.0;
+  k.pd.gravity_torque_nm = c.gravity_feedforward
+                               ? c.plant.link_mass_kg * c.plant.gravity_m_s2 * c.plant.link_com_m
+                               : 0.0;
   k.motor_counts_per_rev = c.motor_encoder.counts_per_rev;
   k.link_counts_per_rev = std::ldexp(1.0, c.link_encoder.bits);
-  j.torque_sensor.nm_per_code = c.torque_sensor.range_nm / std::ldexp(1.0, c.torque_sensor.bits - 1);
+  j.torque_sensor.nm_per_code =
+      c.torque_sensor.range_nm / std::ldexp(1.0, c.torque_sensor.bits - 1);
   j.torque_sensor.offset_code = 0;  // the firmware does not know the sensor's offset error
   return j;
 }
@@ -316,9 +323,12 @@ namespace {
 
 const char* variant_name(control::Compensation c) {
   switch (c) {
-    case control::Compensation::dob: return "dob";
-    case control::Compensation::friction: return "friction";
-    case control::Compensation::none: return "none";
+    case control::Compensation::dob:
+      return "dob";
+    case control::Compensation::friction:
+      return "friction";
+    case control::Compensation::none:
+      return "none";
   }
   return "?";
 }
@@ -355,17 +365,16 @@ std::vector<ConfigIssue> validate_with_lines(const SilConfig& c, const std::stri
   add_param_errors(sim::validate(c.link_encoder), "link_encoder.");
   add_param_errors(sim::validate(c.torque_sensor), "torque_sensor.");
   add_param_errors(sim::validate(c.drive), "drive.");
-  for (const auto variant : {control::Compensation::dob, control::Compensation::friction,
-                             control::Compensation::none}) {
+  for (const auto variant :
+       {control::Compensation::dob, control::Compensation::friction, control::Compensation::none}) {
     const control::ConfigError e = app::validate(joint_config_for(c, variant));
     if (!e) continue;
     const std::string path = config_path_of(e.field, variant);
     std::ostringstream m;
     m << path << ": " << e.value << " is not allowed (allowed " << e.allowed << ")";
     ConfigIssue issue{file, line_of(lines, path), m.str()};
-    const bool seen = std::any_of(issues.begin(), issues.end(), [&](const ConfigIssue& i) {
-      return i.message == issue.message;
-    });
+    const bool seen = std::any_of(issues.begin(), issues.end(),
+                                  [&](const ConfigIssue& i) { return i.message == issue.message; });
     if (!seen) issues.push_back(issue);
   }
   return issues;

@@ -9,15 +9,19 @@
 #include <cstring>
 
 #include "app/joint.hpp"
+#include "sim_hal/deterministic_timer.hpp"
 #include "sim_hal/sil_joint_hal.hpp"
 
 namespace tjc::sil {
 
 const char* compensation_name(control::Compensation c) {
   switch (c) {
-    case control::Compensation::dob: return "dob";
-    case control::Compensation::friction: return "friction";
-    case control::Compensation::none: return "none";
+    case control::Compensation::dob:
+      return "dob";
+    case control::Compensation::friction:
+      return "friction";
+    case control::Compensation::none:
+      return "none";
   }
   return "?";
 }
@@ -27,7 +31,8 @@ namespace {
 // 1 kHz on the wall clock with absolute-time sleeps, so errors do not accumulate.
 class WallClockPacer {
  public:
-  WallClockPacer(double period_s, RealtimeStats* stats) : period_ns_(std::llround(period_s * 1e9)), stats_(stats) {
+  WallClockPacer(double period_s, RealtimeStats* stats)
+      : period_ns_(std::llround(period_s * 1e9)), stats_(stats) {
     stats_->enabled = true;
     sched_param sp{};
     sp.sched_priority = 80;
@@ -57,7 +62,8 @@ class WallClockPacer {
     if (jitter_us_.empty()) return;
     std::sort(jitter_us_.begin(), jitter_us_.end());
     auto pct = [&](double p) {
-      return jitter_us_[std::min(jitter_us_.size() - 1, static_cast<size_t>(p * static_cast<double>(jitter_us_.size())))];
+      return jitter_us_[std::min(jitter_us_.size() - 1,
+                                 static_cast<size_t>(p * static_cast<double>(jitter_us_.size())))];
     };
     stats_->jitter_p50_us = pct(0.50);
     stats_->jitter_p99_us = pct(0.99);
@@ -117,6 +123,12 @@ RunResult run_with(const SilConfig& config, const ScenarioInfo& scenario,
   // The config was validated as a whole, so this cannot fail; check anyway.
   if (joint.configure(joint_config_for(config, compensation))) return result;
 
+  using JointApp = app::Joint<sim::SilJoint::Hal, Scalar>;
+  sim::DeterministicTimer timer;  // plays the control interrupt
+  timer.start(
+      static_cast<uint32_t>(std::llround(config.period_s * 1e6)),
+      [](void* j) { static_cast<JointApp*>(j)->tick(); }, &joint);
+
   std::optional<WallClockPacer> pacer;
   if (options.realtime) pacer.emplace(config.period_s, &result.realtime);
 
@@ -135,7 +147,7 @@ RunResult run_with(const SilConfig& config, const ScenarioInfo& scenario,
     }
     if (pacer) pacer->wait_next();
     const double true_torque = sim.plant().joint_torque_nm();
-    joint.tick();  // the control interrupt
+    timer.fire();  // the control interrupt: Joint::tick()
     const app::Telemetry& tm = joint.telemetry();
     result.samples.push_back({t, double{tm.link_angle_rad}, double{tm.angle_ref_rad},
                               double{tm.link_velocity_rad_s}, double{tm.motor_angle_rad},

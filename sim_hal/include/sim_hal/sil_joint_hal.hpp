@@ -42,11 +42,15 @@ class SilJoint {
 
   struct MotorEncoderPort {
     SilJoint* joint;
-    int32_t read_counts() { return joint->motor_encoder_model_.counts(joint->plant_.state().motor_angle_rad); }
+    int32_t read_counts() {
+      return joint->motor_encoder_model_.counts(joint->plant_.state().motor_angle_rad);
+    }
   };
   struct LinkEncoderPort {
     SilJoint* joint;
-    uint32_t read_code() { return joint->link_encoder_model_.code(joint->plant_.state().link_angle_rad); }
+    uint32_t read_code() {
+      return joint->link_encoder_model_.code(joint->plant_.state().link_angle_rad);
+    }
     uint32_t counts_per_rev() const { return joint->link_encoder_model_.code_count(); }
   };
   struct TorqueSensorPort {

@@ -123,8 +123,8 @@ class Joint {
       }
       first_tick_ = false;
     }
-    const auto motor_delta =
-        static_cast<int32_t>(static_cast<uint32_t>(motor_counts) - static_cast<uint32_t>(last_motor_counts_));
+    const auto motor_delta = static_cast<int32_t>(static_cast<uint32_t>(motor_counts) -
+                                                  static_cast<uint32_t>(last_motor_counts_));
     last_motor_counts_ = motor_counts;
     motor_counts_total_ += motor_delta;
     const int32_t link_delta = wrap_link_delta(link_code);
@@ -135,7 +135,8 @@ class Joint {
     in.motor_counts_delta = motor_delta;
     in.link_counts_delta = link_delta;
     in.link_angle_rad = Ops::scale_int(link_counts_, link_rad_per_count_);
-    in.joint_torque_nm = Ops::scale_int(torque_code - config_.torque_sensor.offset_code, nm_per_code_);
+    in.joint_torque_nm =
+        Ops::scale_int(torque_code - config_.torque_sensor.offset_code, nm_per_code_);
     in.applied_motor_torque_nm = applied_;
 
     // 3. Reference: apply queued commands, then the mode's setpoint.
@@ -247,7 +248,8 @@ class Joint {
         }
         return true;
       case Command::Kind::torque_setpoint:
-        if (!finite(c.torque_nm) || c.torque_nm > torque_ref_limit_ || c.torque_nm < -torque_ref_limit_) {
+        if (!finite(c.torque_nm) || c.torque_nm > torque_ref_limit_ ||
+            c.torque_nm < -torque_ref_limit_) {
           return false;
         }
         torque_ref_ = Ops::from_double(c.torque_nm);
