@@ -71,10 +71,11 @@ namespace detail {
 
 double log_positive(double x) {
   assert(x > 0.0 && std::isfinite(x));
-  // x = m 2^e with m in [sqrt(1/2), sqrt(2)); log m = 2 atanh(f), f = (m - 1) / (m + 1), |f| <= 0.172.
+  // x = m 2^e with m in [sqrt(1/2), sqrt(2)); log m = 2 atanh(f), f = (m - 1) / (m + 1), |f| <=
+  // 0.172.
   auto bits = std::bit_cast<std::uint64_t>(x);
   int e = static_cast<int>((bits >> 52U) & 0x7FFU) - 1023;
-  if (e == -1023) {  // subnormal: normalise first (exact)
+  if (e == -1023) {            // subnormal: normalise first (exact)
     x *= 18014398509481984.0;  // 2^54
     bits = std::bit_cast<std::uint64_t>(x);
     e = static_cast<int>((bits >> 52U) & 0x7FFU) - 1023 - 54;

@@ -104,9 +104,11 @@ TEST_F(JointTest, OutOfRangeAndNonFiniteSetpointsAreRejectedAndCounted) {
   joint.submit(
       {Command::Kind::torque_setpoint, Mode::torque, std::numeric_limits<float>::quiet_NaN()});
   joint.submit({Command::Kind::position_setpoint, Mode::position, 0, 100.0f, 0});
+  joint.submit({Command::Kind::position_setpoint, Mode::position, 0, 0.1f, 50.0f});  // > 8 rad/s
+  joint.submit({Command::Kind::position_setpoint, Mode::position, 0, 0.1f, 1.0f});   // fine
   joint.tick();
-  EXPECT_EQ(joint.command_counters().accepted, 2u);
-  EXPECT_EQ(joint.command_counters().rejected, 3u);
+  EXPECT_EQ(joint.command_counters().accepted, 3u);
+  EXPECT_EQ(joint.command_counters().rejected, 4u);
   EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 1.0f) << "a rejected setpoint changes nothing";
 }
 

@@ -19,7 +19,9 @@ constexpr int32_t kMaxRaw = std::numeric_limits<int32_t>::max();
 constexpr int32_t kMinRaw = std::numeric_limits<int32_t>::min();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-Q16 raw(int32_t r) { return Q16::from_raw(r); }
+Q16 raw(int32_t r) {
+  return Q16::from_raw(r);
+}
 
 // Saturate an exact (wide) integer result to int32: what a saturating operation must return.
 int32_t saturated(long double exact) {
@@ -30,8 +32,8 @@ int32_t saturated(long double exact) {
 
 // Operands that exercise signs, tiny and huge magnitudes and the int32 extremes.
 std::vector<int32_t> corner_raws() {
-  return {kMinRaw, kMinRaw + 1, -65536 * 181, -65537, -65536, -32769, -32768, -32767,
-          -3,      -2,          -1,           0,      1,      2,      3,      32767,
+  return {kMinRaw, kMinRaw + 1, -65536 * 181, -65537, -65536, -32769,      -32768,      -32767,
+          -3,      -2,          -1,           0,      1,      2,           3,           32767,
           32768,   32769,       65535,        65536,  65537,  65536 * 181, kMaxRaw - 1, kMaxRaw};
 }
 
@@ -67,7 +69,7 @@ TEST(FixedPoint, NegationOfLowestSaturatesInsteadOfWrapping) {
 // Checks that q is the product a*b/2^16 rounded to nearest, ties away from zero, saturated.
 // The exact product fits int64 (|a b| <= 2^62), so the check is exact integer arithmetic.
 void expect_rounded_product(int32_t a, int32_t b, int32_t q) {
-  const int64_t p = int64_t{a} * b;  // exact, in units of 2^-32
+  const int64_t p = int64_t{a} * b;                                  // exact, in units of 2^-32
   const long double ideal = static_cast<long double>(p) / 65536.0L;  // exact in long double
   if (ideal >= static_cast<long double>(kMaxRaw)) {
     EXPECT_EQ(q, kMaxRaw) << a << " * " << b;
@@ -90,8 +92,8 @@ TEST(FixedPoint, MultiplicationRoundsToNearestSymmetrically) {
   // would be round-half-up, a negative bias that makes filters drift).
   EXPECT_EQ((raw(1) * Q16::from_double(0.5)).raw, 1);
   EXPECT_EQ((raw(-1) * Q16::from_double(0.5)).raw, -1);
-  EXPECT_EQ((raw(3) * Q16::from_double(0.5)).raw, 2);   // 1.5 -> 2
-  EXPECT_EQ((raw(-3) * Q16::from_double(0.5)).raw, -2); // -1.5 -> -2
+  EXPECT_EQ((raw(3) * Q16::from_double(0.5)).raw, 2);    // 1.5 -> 2
+  EXPECT_EQ((raw(-3) * Q16::from_double(0.5)).raw, -2);  // -1.5 -> -2
   // Just below a tie rounds towards zero: 1 LSB * (0.5 - 2^-16) = 0.49998 LSB.
   EXPECT_EQ((raw(1) * raw(32767)).raw, 0);
   EXPECT_EQ((raw(-1) * raw(32767)).raw, 0);
@@ -257,7 +259,8 @@ TEST(ScaledCoef, ProductWithFixedIsRoundedExactlyToHalfAnLsb) {
       EXPECT_EQ(y.raw, kMinRaw);
     } else {
       // Round to nearest of the exact product: at most half an LSB.
-      EXPECT_LE(std::fabs(static_cast<long double>(y.to_double()) - exact), 0.5L * lsb)
+      EXPECT_LE(std::fabs(static_cast<long double>(y.to_double()) - exact),
+                0.5L * static_cast<long double>(lsb))
           << x.raw << " * " << v;
       // Against the double coefficient: plus the coefficient's own rounding, 2^-29 relative.
       const double ideal = x.to_double() * v;

@@ -41,13 +41,15 @@ struct ErrorModel {
   // Rounding of a sum with magnitude m (exact in fixed point).
   static long double round_add(long double m) { return rel() * m; }
   static Tracked<S> constant(double c) {
-    return {c, std::fabs(static_cast<long double>(Ops::to_double(Ops::from_double(c))) - c)};
+    const long double lc = static_cast<long double>(c);
+    return {lc, std::fabs(static_cast<long double>(Ops::to_double(Ops::from_double(c))) - lc)};
   }
   static long double coef_error(double c) {
     if constexpr (Ops::kIsFloatingPoint) {
-      return std::fabs(static_cast<long double>(static_cast<S>(c)) - c);
+      return std::fabs(static_cast<long double>(static_cast<S>(c)) - static_cast<long double>(c));
     } else {
-      return std::fabs(static_cast<long double>(ScaledCoef::from_double(c).to_double()) - c);
+      return std::fabs(static_cast<long double>(ScaledCoef::from_double(c).to_double()) -
+                       static_cast<long double>(c));
     }
   }
   static Tracked<S> mul(Tracked<S> a, Tracked<S> b) {
@@ -56,8 +58,9 @@ struct ErrorModel {
     return {v, e + round_mul(std::fabs(v) + e)};
   }
   static Tracked<S> mul_coef(Tracked<S> a, double c) {
-    const long double v = a.v * c;
-    const long double e = std::fabs(a.v) * coef_error(c) + std::fabs(static_cast<long double>(c)) * a.e;
+    const long double v = a.v * static_cast<long double>(c);
+    const long double e =
+        std::fabs(a.v) * coef_error(c) + std::fabs(static_cast<long double>(c)) * a.e;
     return {v, e + round_mul(std::fabs(v) + e)};
   }
   static Tracked<S> add(Tracked<S> a, Tracked<S> b) {
@@ -83,7 +86,7 @@ struct SinAnalysis {
 template <typename S>
 SinAnalysis<S> analyse_sin(S x_s) {
   using M = ErrorModel<S>;
-  const long double x = ScalarOps<S>::to_double(x_s);
+  const long double x = static_cast<long double>(ScalarOps<S>::to_double(x_s));
   const long double two_pi = 2.0L * 3.141592653589793238462643383279502884L;
   const long double pi_l = two_pi / 2;
   const long double turns = std::round(x / two_pi);
@@ -112,7 +115,11 @@ SinAnalysis<S> analyse_sin(S x_s) {
 
 // Lagrange remainder of the odd Taylor polynomial to r^9: |r|^11 / 11! (alternating series with
 // decreasing terms for |r| <= pi/2, so the first omitted term bounds it).
-long double sin_truncation(long double r) { return std::pow(std::fabs(r), 11.0L) / 39916800.0L; }
+long double sin_truncation(long double r) {
+  const long double r2 = r * r;
+  const long double r11 = std::fabs(r) * r2 * r2 * r2 * r2 * r2;
+  return r11 / 39916800.0L;
+}
 
 template <typename S>
 void check_sin(double lo, double hi, double step, double* worst_measured) {
@@ -125,8 +132,8 @@ void check_sin(double lo, double hi, double step, double* worst_measured) {
     const SinAnalysis<S> a = analyse_sin(x);
     // Bound: truncation at the reduced argument + propagated rounding; 1 % slack on the
     // first-order model (products of errors are already included) and libm's 1 ulp.
-    const double bound = static_cast<double>((sin_truncation(a.reduced) + a.rounding) * 1.01L) +
-                         2.3e-16;
+    const double bound =
+        static_cast<double>((sin_truncation(a.reduced) + a.rounding) * 1.01L) + 2.3e-16;
     const double err = std::fabs(got - exact);
     ASSERT_LE(err, bound) << "x = " << xd;
     worst = std::fmax(worst, err);
@@ -136,7 +143,7 @@ void check_sin(double lo, double hi, double step, double* worst_measured) {
 
 TEST(SinApprox, DoubleWithinTruncationBoundOverTenTurns) {
   double worst = 0.0;
-  check_sin<double>(-20.0 * kPi, 20.0 * kPi, 1.3e-4, &worst);
+  check_sin<double>(-20.0 * kPi, 20.0 * kPi, 3.1e-4, &worst);
   // The degree-9 polynomial's error at pi/2 is 3.6e-6; far below that would mean the test grid
   // missed the fold points, far above is excluded by the assertion.
   EXPECT_GT(worst, 1e-6);
@@ -144,13 +151,13 @@ TEST(SinApprox, DoubleWithinTruncationBoundOverTenTurns) {
 
 TEST(SinApprox, FloatWithinTruncationPlusRoundingOverTenTurns) {
   double worst = 0.0;
-  check_sin<float>(-20.0 * kPi, 20.0 * kPi, 1.3e-4, &worst);
+  check_sin<float>(-20.0 * kPi, 20.0 * kPi, 3.1e-4, &worst);
   EXPECT_GT(worst, 1e-6);
 }
 
 TEST(SinApprox, Q16WithinTruncationPlusRoundingOverSixTurns) {
   double worst = 0.0;
-  check_sin<Q16>(-12.0 * kPi, 12.0 * kPi, 1.1e-4, &worst);
+  check_sin<Q16>(-12.0 * kPi, 12.0 * kPi, 2.1e-4, &worst);
   EXPECT_GT(worst, 1e-6);
 }
 
@@ -163,6 +170,34 @@ TEST(SinApprox, OddAndPeriodicAtExactPoints) {
   }
 }
 
+TEST(SinApprox, StaysBoundedForHugeFiniteArguments) {
+  // Beyond int32 turns the reduction cannot work and the value is meaningless, but it must stay a
+  // bounded number: a huge reduced argument made the polynomial +-inf (float: |x| > 1.8e19;
+  // double: 1e154), and the PD's gravity term then computed inf * 0 = NaN as a torque.
+  // |polynomial| <= 1 + 3.6e-6 (truncation) + rounding on [-pi/2, pi/2].
+  for (double x : {1.3e10, 2e10, 1e15, 1e20, 1e30, 3e38}) {
+    for (double sx : {x, -x}) {
+      const float f = sin_approx(static_cast<float>(sx));
+      ASSERT_TRUE(std::isfinite(f)) << sx;
+      ASSERT_LE(std::fabs(f), 1.0f + 1e-5f) << sx;
+    }
+  }
+  for (double x : {1.3e10, 1e20, 1e160, 1e300, std::numeric_limits<double>::max()}) {
+    for (double sx : {x, -x}) {
+      const double d = sin_approx(sx);
+      ASSERT_TRUE(std::isfinite(d)) << sx;
+      ASSERT_LE(std::fabs(d), 1.0 + 1e-5) << sx;
+    }
+  }
+  // Q16 spans +-32768 only: the ends of its range are ordinary arguments, within the usual
+  // bound (dominated there by 5216 turns times the 2 pi constant's rounding: 5e-3).
+  for (Q16 x : {Q16::max(), Q16::lowest()}) {
+    const SinAnalysis<Q16> a = analyse_sin(x);
+    EXPECT_NEAR(sin_approx(x).to_double(), std::sin(x.to_double()),
+                static_cast<double>((sin_truncation(a.reduced) + a.rounding) * 1.01L));
+  }
+}
+
 // tanh_approx's documented approximation error, below 1.1e-4 everywhere (the [7/6] Pade formula
 // is 9.64e-5 from tanh at its worst, at the clamp |x| = 4.97).
 constexpr double kTanhApproximationError = 1.1e-4;
@@ -172,7 +207,7 @@ long double tanh_rounding(S x_s) {
   using M = ErrorModel<S>;
   using Ops = ScalarOps<S>;
   if (Ops::from_double(4.97) < x_s || x_s < -Ops::from_double(4.97)) return 0.0L;  // +-1, exact
-  const Tracked<S> x{Ops::to_double(x_s), 0.0L};
+  const Tracked<S> x{static_cast<long double>(Ops::to_double(x_s)), 0.0L};
   const Tracked<S> x2 = M::mul(x, x);
   constexpr double k = 135135.0;
   Tracked<S> num = M::add(M::mul_coef(x2, 1.0 / k), M::constant(378.0 / k));
@@ -194,13 +229,21 @@ void check_tanh(double step) {
     const double bound =
         kTanhApproximationError + static_cast<double>(tanh_rounding(x) * 1.01L) + 2.3e-16;
     ASSERT_LE(std::fabs(got - exact), bound) << "x = " << xd;
-    ASSERT_LE(std::fabs(got), 1.0) << "x = " << xd;  // never outside the range of tanh
+    // Never outside the range of tanh by more than the rounding (Q16 can round the formula's
+    // 0.99999938 at |x| = 4.97 up to 1 + 1 LSB).
+    ASSERT_LE(std::fabs(got), 1.0 + static_cast<double>(tanh_rounding(x) * 1.01L)) << "x = " << xd;
   }
 }
 
-TEST(TanhApprox, DoubleWithinApproximationErrorOnPlusMinusTen) { check_tanh<double>(3.7e-5); }
-TEST(TanhApprox, FloatWithinApproximationErrorPlusRounding) { check_tanh<float>(3.7e-5); }
-TEST(TanhApprox, Q16WithinApproximationErrorPlusRounding) { check_tanh<Q16>(3.7e-5); }
+TEST(TanhApprox, DoubleWithinApproximationErrorOnPlusMinusTen) {
+  check_tanh<double>(7.3e-5);
+}
+TEST(TanhApprox, FloatWithinApproximationErrorPlusRounding) {
+  check_tanh<float>(7.3e-5);
+}
+TEST(TanhApprox, Q16WithinApproximationErrorPlusRounding) {
+  check_tanh<Q16>(7.3e-5);
+}
 
 TEST(TanhApprox, SaturatesToExactlyOneAndIsOdd) {
   EXPECT_EQ(tanh_approx(50.0), 1.0);

@@ -38,6 +38,18 @@ double abs_coefficient_sum(const CascadeDesign& d) {
   return sum;
 }
 
+// How far the designed weights can be from the exact ones through double rounding. The design
+// matches Markov parameters by forward substitution, dividing the residual for weight k by b^k
+// (b = 1 - e^-T/fc), so the rounding of the residuals is amplified like b^-N when b is small; for
+// large b a fixed number of roundings remains. Scanned over Q20..Q64 and T/fc = 0.02..4, the DC
+// error stays below 2^-53 (128 + 32 b^-N) (worst cases: 4.2e3 2^-53 at b^-N = 172, 98 2^-53 at
+// b^-N = 1.2); the bound is twice that envelope. The filter's gain at any frequency moves by at
+// most the sum of the weight errors (each section's gain is <= 1), so the same bound serves there.
+double design_rounding_bound(const CascadeDesign& d) {
+  const double eps = std::ldexp(1.0, -53);
+  return eps * (256.0 + 64.0 * std::pow(d.section_gain, -d.order));
+}
+
 TEST(QShape, ValidationRejectsRelativeDegreeBelowTwoAndBadOrders) {
   EXPECT_FALSE(validate_q_shape({3, 1}));  // the paper's Q31
   for (int n = 2; n <= 6; ++n) {
@@ -92,11 +104,12 @@ TEST(QFilter, DcGainIsExactlyOneForEveryShape) {
       for (double period : kPeriods) {
         const CascadeDesign d = design_for(s, tau, period);
         ASSERT_EQ(d.order, s.order);
-        // The sections have unit DC gain each, so the DC gain is the sum of the output weights.
-        // Rounding: a few dozen operations per weight on values up to sum|c|: 1e-13 * sum|c|.
+        // The sections have unit DC gain each, so the DC gain is the sum of the output weights:
+        // 1 up to the design's rounding.
         double sum = 0.0;
         for (int i = 0; i < d.order; ++i) sum += d.output[static_cast<std::size_t>(i)];
-        EXPECT_NEAR(sum, 1.0, 1e-13 * abs_coefficient_sum(d))
+        const double tolerance = design_rounding_bound(d);
+        EXPECT_NEAR(sum, 1.0, tolerance)
             << "Q" << s.order << s.numerator_order << " fc " << tau << " T " << period;
 
         // The run-time filter held at a steady input gives that input, both after a reset
@@ -104,12 +117,15 @@ TEST(QFilter, DcGainIsExactlyOneForEveryShape) {
         CascadeFilter<double> f;
         f.configure(d, 1.0);
         f.reset(0.7);
-        EXPECT_NEAR(f.step(0.7), 0.7, 1e-13 * abs_coefficient_sum(d));
+        // Plus the run-time sum's own N roundings of terms up to 0.7 sum|c|.
+        const double runtime = 8.0 * std::ldexp(1.0, -53) * abs_coefficient_sum(d);
+        EXPECT_NEAR(f.step(0.7), 0.7, 0.7 * (tolerance + runtime));
         f.reset(0.0);
         double y = 0.0;
         const int settle = static_cast<int>(60.0 * tau / period) + 50;  // e^-60 transient
         for (int k = 0; k < settle; ++k) y = f.step(-2.5);
-        EXPECT_NEAR(y, -2.5, 1e-12 * abs_coefficient_sum(d));
+        // The states converge to the input up to their own rounding (unit-gain sections).
+        EXPECT_NEAR(y, -2.5, 2.5 * (tolerance + runtime) + 1e-14);
       }
     }
   }
@@ -125,8 +141,12 @@ TEST(QFilter, Q31StepResponseEqualsTheContinuousClosedFormAtTheSamples) {
       const int samples = static_cast<int>(20.0 * tau / period);
       for (int k = 1; k <= samples; ++k) {
         const double y = f.step(1.0);
-        // Exact ZOH: the only difference is double rounding, ~ k steps * 2^-53 * sum|c|; 1e-12.
-        ASSERT_NEAR(y, test::q31_step(k * period, tau), 1e-12)
+        // Exact ZOH: the only difference is double rounding: the design's, and the run time's
+        // (each section rounds ~3 times per step on values <= 1.25, damped by the pole, so
+        // <= 4 eps / b per section, times sum|c|).
+        const double runtime =
+            12.0 * std::ldexp(1.0, -53) / d.section_gain * abs_coefficient_sum(d);
+        ASSERT_NEAR(y, test::q31_step(k * period, tau), design_rounding_bound(d) + runtime)
             << "fc " << tau << " T " << period << " k " << k;
       }
     }
@@ -151,11 +171,16 @@ TEST(QFilter, StepResponseEqualsContinuousRk4ForEveryShape) {
         for (int k = 0; k < samples; ++k) {
           worst = std::fmax(worst, std::fabs(f.step(1.0) - ref[static_cast<std::size_t>(k)]));
         }
-        // The sampled response is exact; what is left is RK4's 1e-12 and the design's
-        // conditioning (output weights found by dividing by b^N, b = 1 - e^-T/fc, down to
-        // 1.5e-8 for N = 6, T/fc = 0.05: 2^-53 / 1.5e-8 ~ 1e-8 relative to a weight of 1e-2).
-        EXPECT_LT(worst, 1e-9) << "Q" << s.order << s.numerator_order << " fc " << tau << " T "
-                               << period;
+        // The sampled response is exact; what is left is RK4's 1e-12, the design's rounding
+        // and the run time's (as in the Q31 test above). For Q31 and Q52 at T/fc >= 0.1 that
+        // is below 1e-9; Q63 at T/fc = 0.05 allows 1.3e-7 (b^-6 = 7e7).
+        const double runtime =
+            12.0 * std::ldexp(1.0, -53) / d.section_gain * abs_coefficient_sum(d);
+        EXPECT_LT(worst, 2e-12 + design_rounding_bound(d) + runtime)
+            << "Q" << s.order << s.numerator_order << " fc " << tau << " T " << period;
+        if (s.order <= 5 && period / tau >= 0.1) {
+          EXPECT_LT(worst, 1e-9) << "Q" << s.order << s.numerator_order << " fc " << tau;
+        }
       }
     }
   }
@@ -177,7 +202,7 @@ TEST(QFilter, FloatStepResponseWithinRoundingBound) {
         const double b = d.section_gain;
         const double weights = abs_coefficient_sum(d);
         for (int k = 1; k <= samples; ++k) {
-          const double yf = ff.step(1.0f);
+          const double yf = static_cast<double>(ff.step(1.0f));
           const double yd = fd.step(1.0);
           // Each section update old + (in - old) b rounds 3 times on values <= 1 (a step into
           // unit-DC-gain sections): <= 3u per step. Section i accumulates the errors of itself
@@ -204,15 +229,17 @@ struct FrequencyCase {
   std::complex<double> measured;
   std::complex<double> zoh_term;  // k = 0
   std::complex<double> all_aliases;
-  double alias_bound;  // (1/T)|1 - e^-jwT| sum_{k != 0} |H(j(w + k ws))| / |w + k ws|, + tail
-  double tail_bound;   // what the truncation at |k| <= K leaves out, bounded
+  double alias_bound;   // (1/T)|1 - e^-jwT| sum_{k != 0} |H(j(w + k ws))| / |w + k ws|, + tail
+  double tail_bound;    // what the truncation at |k| <= K leaves out, bounded
+  double design_bound;  // the designed filter's own rounding (design_rounding_bound)
 };
 
 FrequencyCase frequency_case(Shape s, double tau, double period, int cycles, int window) {
   const double w = 2.0 * kPiRef * cycles / (window * period);
   const double ws = 2.0 * kPiRef / period;
   CascadeFilter<double> f;
-  f.configure(design_for(s, tau, period), 1.0);
+  const CascadeDesign d = design_for(s, tau, period);
+  f.configure(d, 1.0);
   f.reset(0.0);
   const int transient = static_cast<int>(60.0 * tau / period) + 100;  // e^-60 * poly: < 1e-20
   std::complex<double> acc = 0.0;
@@ -222,6 +249,9 @@ FrequencyCase frequency_case(Shape s, double tau, double period, int cycles, int
     if (k > transient) acc += y * std::exp(std::complex<double>(0.0, -w * k * period));
   }
   FrequencyCase c;
+  // Design rounding plus the run time's (<= 4 eps / b per section, times sum|c|).
+  c.design_bound = design_rounding_bound(d) +
+                   12.0 * std::ldexp(1.0, -53) / d.section_gain * abs_coefficient_sum(d);
   c.measured = 2.0 * acc / static_cast<double>(window);
 
   const std::complex<double> one_minus = 1.0 - std::exp(std::complex<double>(0.0, -w * period));
@@ -253,21 +283,22 @@ FrequencyCase frequency_case(Shape s, double tau, double period, int cycles, int
 }
 
 TEST(QFilter, FrequencyResponseIsTheZohEquivalentWithinTheAliasingSum) {
-  const int window = 1000;                     // samples in the correlation window
+  const int window = 1000;                        // samples in the correlation window
   const int cycles[] = {1, 7, 23, 60, 130, 200};  // 200 / 1000 per sample = 0.4 of Nyquist
   for (const Shape s : {Shape{3, 1}, Shape{5, 2}, Shape{2, 0}}) {
     for (double tau : kTimeConstants) {
       for (double period : kPeriods) {
         for (int m : cycles) {
           const FrequencyCase c = frequency_case(s, tau, period, m, window);
-          const std::string where = "Q" + std::to_string(s.order) +
-                                    std::to_string(s.numerator_order) + " fc " +
-                                    std::to_string(tau) + " T " + std::to_string(period) +
-                                    " cycles " + std::to_string(m);
+          const std::string where =
+              "Q" + std::to_string(s.order) + std::to_string(s.numerator_order) + " fc " +
+              std::to_string(tau) + " T " + std::to_string(period) + " cycles " + std::to_string(m);
           // Against the ZOH-equivalent term alone, the aliases are the whole difference.
-          EXPECT_LE(std::abs(c.measured - c.zoh_term), c.alias_bound + 1e-12) << where;
-          // Against the full alias sum: only the truncation tail and double rounding remain.
-          EXPECT_LE(std::abs(c.measured - c.all_aliases), c.tail_bound + 1e-11) << where;
+          EXPECT_LE(std::abs(c.measured - c.zoh_term), c.alias_bound + c.design_bound) << where;
+          // Against the full alias sum: only the truncation tail and double rounding remain
+          // (the filter's and the 4e4-term sum's, 4e4 * 2^-53 * max term < 1e-11).
+          EXPECT_LE(std::abs(c.measured - c.all_aliases), c.tail_bound + c.design_bound + 1e-11)
+              << where;
         }
       }
     }

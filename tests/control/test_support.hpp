@@ -29,7 +29,9 @@ inline std::complex<double> binomial_q_at(int order, int numerator_order, double
     num += binomial_coefficient(order, k) * pk;
     pk *= p;
   }
-  return num / std::pow(1.0 + p, order);
+  std::complex<double> den = 1.0;
+  for (int k = 0; k < order; ++k) den *= 1.0 + p;
+  return num / den;
 }
 
 // Step response of Q_NM at the given times, integrated in controllable canonical form with RK4.
@@ -47,9 +49,11 @@ inline std::vector<double> binomial_q_step_rk4(int order, int numerator_order, d
   }
   std::vector<double> x(static_cast<std::size_t>(n), 0.0);
   auto deriv = [&](const std::vector<double>& s, std::vector<double>& d) {
-    for (int i = 0; i + 1 < n; ++i) d[static_cast<std::size_t>(i)] = s[static_cast<std::size_t>(i + 1)];
+    for (int i = 0; i + 1 < n; ++i)
+      d[static_cast<std::size_t>(i)] = s[static_cast<std::size_t>(i + 1)];
     double last = 1.0;  // unit step input
-    for (int i = 0; i < n; ++i) last -= a[static_cast<std::size_t>(i)] * s[static_cast<std::size_t>(i)];
+    for (int i = 0; i < n; ++i)
+      last -= a[static_cast<std::size_t>(i)] * s[static_cast<std::size_t>(i)];
     d[static_cast<std::size_t>(n - 1)] = last;
   };
   std::vector<double> k1(x.size()), k2(x.size()), k3(x.size()), k4(x.size()), tmp(x.size());
@@ -73,7 +77,8 @@ inline std::vector<double> binomial_q_step_rk4(int order, int numerator_order, d
     for (int i = 0; i < steps; ++i) rk4(span / steps);
     t = target;
     double out = 0.0;
-    for (int i = 0; i < n; ++i) out += b[static_cast<std::size_t>(i)] * x[static_cast<std::size_t>(i)];
+    for (int i = 0; i < n; ++i)
+      out += b[static_cast<std::size_t>(i)] * x[static_cast<std::size_t>(i)];
     y.push_back(out);
   }
   return y;
@@ -92,14 +97,14 @@ inline double q31_impulse(double t, double fc) {
 
 // Table 1 and the study's defaults.
 struct JointParameters {
-  double jm = 33.3e-7;   // kg m^2
-  double bm = 1.14e-5;   // N m s/rad
-  double m = 3.6;        // kg
-  double lc = 0.325;     // m
-  double jl = 0.2219;    // kg m^2
-  double ks = 52.846;    // N m/rad
-  double kd = 1.312;     // N m s/rad
-  double n = 100.0;      // gear ratio
+  double jm = 33.3e-7;  // kg m^2
+  double bm = 1.14e-5;  // N m s/rad
+  double m = 3.6;       // kg
+  double lc = 0.325;    // m
+  double jl = 0.2219;   // kg m^2
+  double ks = 52.846;   // N m/rad
+  double kd = 1.312;    // N m s/rad
+  double n = 100.0;     // gear ratio
   double g = 9.81;
   // Motor-side friction tau_F = coulomb tanh(alpha th') + viscous th' (on top of bm).
   double coulomb = 0.0;

@@ -35,7 +35,8 @@ ConfigError validate(const DobConfig& c, double period_s) noexcept {
 ConfigError validate(const PiConfig& c, double /*period_s*/) noexcept {
   if (auto e = check_range("pi.kp", c.kp, 0.0, 100.0, "0..100 Nm/Nm")) return e;
   if (auto e = check_range("pi.ki", c.ki, 0.0, 1e4, "0..1e4 1/s")) return e;
-  if (auto e = check_range("pi.output_min_nm", c.output_min_nm, -100.0, 0.0, "-100..0 Nm")) return e;
+  if (auto e = check_range("pi.output_min_nm", c.output_min_nm, -100.0, 0.0, "-100..0 Nm"))
+    return e;
   if (auto e = check_range("pi.output_max_nm", c.output_max_nm, 0.0, 100.0, "0..100 Nm")) return e;
   if (c.output_max_nm <= c.output_min_nm) {
     return {"pi.output_max_nm", "greater than pi.output_min_nm", c.output_max_nm};
@@ -44,7 +45,8 @@ ConfigError validate(const PiConfig& c, double /*period_s*/) noexcept {
 }
 
 ConfigError validate(const PdConfig& c) noexcept {
-  if (auto e = check_range("pd.kp_nm_per_rad", c.kp_nm_per_rad, 0.0, 1e4, "0..1e4 Nm/rad")) return e;
+  if (auto e = check_range("pd.kp_nm_per_rad", c.kp_nm_per_rad, 0.0, 1e4, "0..1e4 Nm/rad"))
+    return e;
   if (auto e = check_range("pd.kd_nm_s_per_rad", c.kd_nm_s_per_rad, 0.0, 1e3, "0..1e3 Nm s/rad")) {
     return e;
   }
@@ -91,13 +93,16 @@ ConfigError validate(const ControllerConfig& c) noexcept {
             "at most 16384 motor encoder counts per period (lower the speed or the resolution)",
             c.max_motor_velocity_rad_s};
   }
-  if (auto e = check_range("motor_velocity_filter_s", c.motor_velocity_filter_s, 0.0, 1.0, "0..1 s")) {
+  if (auto e =
+          check_range("motor_velocity_filter_s", c.motor_velocity_filter_s, 0.0, 1.0, "0..1 s")) {
     return e;
   }
-  if (auto e = check_range("link_velocity_filter_s", c.link_velocity_filter_s, 0.0, 1.0, "0..1 s")) {
+  if (auto e =
+          check_range("link_velocity_filter_s", c.link_velocity_filter_s, 0.0, 1.0, "0..1 s")) {
     return e;
   }
-  if (auto e = check_range("torque_ref_limit_nm", c.torque_ref_limit_nm, 1e-3, 1e4, "1e-3..1e4 Nm")) {
+  if (auto e =
+          check_range("torque_ref_limit_nm", c.torque_ref_limit_nm, 1e-3, 1e4, "1e-3..1e4 Nm")) {
     return e;
   }
   if (auto e = validate(c.pi, c.period_s)) return e;

@@ -10,21 +10,22 @@
 // torque the torque sensor measures, tau_m the motor torque the drive applies.
 //
 // Two integrators share one interface:
-// - FlexibleJointPlant: the fast one for SIL (exact discretisation of the linear part, Lawson-ROS2
-//   for the nonlinear rest; see flexible_joint_plant.cpp for the scheme and why it is stable).
+// - FlexibleJointPlant: the fast one for SIL: exact discretisation of the linear part, the stiff
+//   friction implicit (L-stable), the rest explicit, libm-free; flexible_joint_plant.cpp explains
+//   the scheme and why it is stable.
 // - Rk4ReferencePlant: plain classic RK4 with libm, the ground truth for tests.
 
+#include <array>
 #include <cstdint>
 
-#include <Eigen/Core>
-
+#include "sim_hal/fast_math.hpp"
 #include "sim_hal/friction_model.hpp"
 #include "sim_hal/param_error.hpp"
 
 namespace tjc::sim {
 
-// rho_m(t, th) = (t >= step_time ? step : 0) + ripple_amplitude * sin(ripple_per_motor_rev * th + phase)
-// Positive rho_m loads the motor like friction does (it is subtracted from tau_m in Eq. 2).
+// rho_m(t, th) = (t >= step_time ? step : 0) + ripple_amplitude * sin(ripple_per_motor_rev * th +
+// phase) Positive rho_m loads the motor like friction does (it is subtracted from tau_m in Eq. 2).
 struct DisturbanceParams {
   double step_nm = 0.0;
   double step_time_s = 0.0;
@@ -65,7 +66,8 @@ struct PlantState {
 // Eq. 3 at a state.
 double joint_torque_nm(const PlantParams& params, const PlantState& state);
 // rho_m at a time and motor angle (libm; for logging and the reference plant).
-double disturbance_torque_nm(const DisturbanceParams& params, double time_s, double motor_angle_rad);
+double disturbance_torque_nm(const DisturbanceParams& params, double time_s,
+                             double motor_angle_rad);
 
 namespace detail {
 
@@ -113,12 +115,17 @@ class PlantBase {
 
 }  // namespace detail
 
-// The fast plant for SIL. One step() costs about 100 ns with the default 10 substeps (see
-// bench/bench_plant.cpp); it follows Rk4ReferencePlant with 100 substeps to a joint torque
-// deviation of ~1e-5 Nm on the paper's excitation (tests/sim_hal/test_plant_accuracy.cpp).
+// The fast plant for SIL. Per 1 ms step with the default 10 substeps (bench/bench_plant.cpp, one
+// core of the development machine): ~75 ns on the paper's experiment (mostly the coarse path),
+// ~550 ns with torque ripple on, ~750 ns while the motor sticks; plain RK4 with 10 substeps takes
+// 2000-2800 ns and is unstable while it sticks. Deviation from Rk4ReferencePlant with 100 substeps
+// on the paper's excitation: 4e-6 Nm of joint torque over 10 s
+// (tests/sim_hal/test_plant_accuracy.cpp lists the others; all < 2e-5 Nm).
 //
 // Preconditions (asserted in debug builds): validate(params) is empty, control_period_s > 0 and
 // finite, substeps >= 1. Initial state: at rest, no deflection, q = 0 (or the locked angle).
+// step() does not allocate, throw or call libm; it keeps small caches, so a plant object is not
+// shared between threads.
 class FlexibleJointPlant : public detail::PlantBase {
  public:
   FlexibleJointPlant(const PlantParams& params, double control_period_s, int substeps = 10);
@@ -126,35 +133,82 @@ class FlexibleJointPlant : public detail::PlantBase {
   // Advances one control period with motor_torque_nm held constant (zero-order hold).
   void step(double motor_torque_nm);
 
+  // How the periods so far were integrated (see flexible_joint_plant.cpp); for tests and tuning.
+  struct Statistics {
+    std::int64_t coarse_periods = 0;    // one Lawson-RK4 step, friction constant
+    std::int64_t substep_periods = 0;   // `substeps` IMEX substeps
+    std::int64_t refined_substeps = 0;  // substeps redone finer at a fast friction-band crossing
+  };
+  const Statistics& statistics() const { return statistics_; }
+
  private:
-  // Exact discretisation of the linear part for the stage times of one substep h, for one link
-  // mode. State order x = [th, th', q, q']; E(s) = exp(A s), G(s) = int_0^s exp(A r) dr b.
-  struct Discretisation {
-    Eigen::Matrix4d transition_stage;  // E(gamma h)
-    Eigen::Vector4d input_stage;       // G(gamma h): response to 1 Nm of tau_m
-    Eigen::Matrix4d transition;        // E(h)
-    Eigen::Vector4d input;             // G(h)
-    // Columns that multiply the sparse nonlinear terms, pre-scaled by the IMEX weights and h.
-    Eigen::Vector4d stage_w, stage_r;  // h gamma E(gamma h)(:, th'), (:, q')
-    Eigen::Vector4d end_w1, end_r1;    // h delta E(h)(:, th'), (:, q')
-    Eigen::Vector4d end_w2, end_r2;    // h E((1 - gamma) h)(:, th'), (:, q')
-    double gravity_remainder_gain = 0;  // -(m g lc / Jl): multiplies sin(q) - q; 0 when locked
+  // Fine substeps per normal substep where th' sweeps fast through the friction band.
+  static constexpr int kRefinement = 10;
+
+  struct Vec4 {
+    double th, w, q, r;
+  };
+  // Exact discretisation of the linear part for one IMEX substep h, one link mode, in the layout
+  // the hot loop reads (row-major, plain arrays). E(s) = exp(A s), G(s) = int_0^s exp(A r) dr b.
+  struct ImexLevel {
+    double h = 0;
+    double beta = 0;         // h gamma / Jm: the implicit friction weight on th'
+    double inv_gamma_h = 0;  // 1 / (gamma h), to recover tau_F from the implicit update
+    double inv_h = 0;
+    std::array<double, 16> transition_stage;  // E(gamma h)
+    std::array<double, 4> input_stage;        // G(gamma h): response to 1 Nm of tau_m
+    std::array<double, 16> transition;        // E(h)
+    std::array<double, 4> input;              // G(h)
+    // Columns (th', q') that multiply the sparse nonlinear terms, with F(s) = int_0^s E:
+    std::array<double, 4> stage_w, stage_r;  // F(gamma h)
+    std::array<double, 4> end_w1, end_r1;    // F(h) - h (1 - delta) E((1 - gamma) h)
+    std::array<double, 4> end_w2, end_r2;    // h E((1 - gamma) h)
+  };
+  // The same for one Lawson-RK4 step over the whole control period T.
+  struct CoarseLevel {
+    std::array<double, 16> half_transition;  // E(T/2)
+    std::array<double, 4> half_input;        // G(T/2)
+    std::array<double, 16> transition;       // E(T)
+    std::array<double, 4> input;             // G(T)
+    std::array<double, 4> half_r;            // T/2 E(T/2)(:, q')
+    std::array<double, 4> full_r;            // T E(T)(:, q')
+  };
+  struct Mode {
+    ImexLevel normal;  // h = T / substeps
+    ImexLevel fine;    // h = T / (substeps * kRefinement)
+    CoarseLevel coarse;
   };
 
-  static Discretisation discretise(const PlantParams& params, double substep_s, bool locked);
+  static ImexLevel discretise_imex(const PlantParams& params, double h, bool locked);
+  static CoarseLevel discretise_coarse(const PlantParams& params, double period_s, bool locked);
+  bool try_coarse_step(const Mode& mode, double motor_torque_nm);
+  template <bool kRipple, bool kLocked>
+  Vec4 imex_substep(const ImexLevel& level, const Vec4& x, double t, double motor_torque_nm,
+                    double& stage_w);
+  template <bool kRipple, bool kLocked>
+  void substep_period(const Mode& mode, double motor_torque_nm);
+  bool needs_refinement(double w0, double w_stage, double w1) const;
 
-  Discretisation free_;
-  Discretisation locked_;
+  Mode free_;
+  Mode locked_;
   FastFriction friction_;
   double inv_motor_inertia_;
-  double implicit_beta_;  // h gamma / Jm: the implicit friction weight on th'
+  double gravity_remainder_gain_;  // -(m g lc / Jl): multiplies sin(q) - q
+  double coarse_min_speed_;        // |th'| above which friction is provably constant
+  double tanh_band_rad_s_;         // |th'| where the smooth sign bends (refinement check)
+  double stribeck_band_rad_s_;     // |th'| where the Stribeck term matters (0: off)
+  Statistics statistics_;
+  // Caches that only make step() faster; they change its result at most in the last bits.
+  fast_math::SinRemainderTracker gravity_remainder_;
+  FastFriction::WarmStart friction_warm_;
 };
 
 // Ground truth: classic RK4 on Eq. 1-3 with substeps fixed steps per control period, libm
 // functions, nothing precomputed. Same preconditions and interface as FlexibleJointPlant.
 // Note: near th' = 0 the smoothed friction has a slope of (coulomb + stribeck) / v_smooth / Jm,
-// 3.6e4 1/s with the defaults; RK4 is stable only for h * slope < 2.78, so use >= 13 substeps per
-// 1 ms when the motor can stand still (tests use 100).
+// 3.6e4 1/s with the defaults; RK4 is stable only for h * slope < 2.78 (>= 13 substeps per 1 ms)
+// and accurate there only with many more: while the motor sticks, 10 substeps are off by 4e-4 Nm.
+// The tests use 100 to 1000.
 class Rk4ReferencePlant : public detail::PlantBase {
  public:
   Rk4ReferencePlant(const PlantParams& params, double control_period_s, int substeps = 10);
@@ -162,8 +216,8 @@ class Rk4ReferencePlant : public detail::PlantBase {
   void step(double motor_torque_nm);
 
  private:
-  // Time derivative of [th, th', q, q'].
-  Eigen::Vector4d derivative(const Eigen::Vector4d& x, double time_s, double motor_torque_nm) const;
+  using Vec = std::array<double, 4>;  // [th, th', q, q']
+  Vec derivative(const Vec& x, double time_s, double motor_torque_nm) const;
 };
 
 }  // namespace tjc::sim

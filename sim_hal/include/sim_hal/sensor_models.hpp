@@ -72,8 +72,8 @@ class LinkEncoderModel {
 
   // floor((angle mod 2 pi) / 2 pi * 2^bits), in 0 .. 2^bits - 1. NaN reads as 0.
   std::uint32_t code(double link_angle_rad) const;
-  double code_to_rad(std::uint32_t code) const;         // [0, 2 pi)
-  double code_to_rad_signed(std::uint32_t code) const;  // [-pi, pi)
+  double code_to_rad(std::uint32_t code) const;             // [0, 2 pi)
+  double code_to_rad_signed(std::uint32_t code) const;      // [-pi, pi)
   std::uint32_t code_count() const { return code_count_; }  // 2^bits
 
  private:

@@ -258,8 +258,11 @@ class Joint {
         if (!finite(c.angle_rad) || !finite(c.velocity_rad_s)) return false;
         const S angle = Ops::from_double(c.angle_rad);
         if (angle < min_angle_ || max_angle_ < angle) return false;
+        // A velocity feed-forward the joint may not reach is refused, not clipped.
+        const S velocity = Ops::from_double(c.velocity_rad_s);
+        if (max_velocity_ < abs(velocity)) return false;
         angle_ref_ = angle;
-        velocity_ref_ = Ops::from_double(c.velocity_rad_s);
+        velocity_ref_ = velocity;
         return true;
       }
     }

@@ -25,8 +25,8 @@ struct DobConfig {
 struct DobSignals {
   double period_s = 1e-3;
   double motor_rad_per_count = 0.0;
-  double max_motor_torque_nm = 0.3;   // largest applied torque (sets fixed-point scaling)
-  double max_counts_per_period = 0.0; // largest encoder increment per period
+  double max_motor_torque_nm = 0.3;    // largest applied torque (sets fixed-point scaling)
+  double max_counts_per_period = 0.0;  // largest encoder increment per period
 };
 
 ConfigError validate(const DobConfig& config, double period_s) noexcept;
@@ -65,7 +65,8 @@ class DisturbanceObserver {
   // One period. `applied_torque`: motor torque held over the period that just ended;
   // `counts_delta`: motor encoder increment over that period. Returns tau_e, bounded.
   S update(S applied_torque, int32_t counts_delta) noexcept {
-    const S raw = torque_branch_.step(applied_torque) - velocity_branch_.step(Ops::from_int(counts_delta));
+    const S raw =
+        torque_branch_.step(applied_torque) - velocity_branch_.step(Ops::from_int(counts_delta));
     saturated_ = raw < -limit_ || limit_ < raw;
     estimate_ = clamp(raw, -limit_, limit_);
     return estimate_;

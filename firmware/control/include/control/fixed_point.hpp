@@ -22,18 +22,20 @@ constexpr int64_t shift_round(int64_t v, int shift) noexcept {
   if (shift <= 0) return v;
   const int64_t half = int64_t{1} << (shift - 1);
   // |v| + half cannot overflow for the operands used here (|v| < 2^62), but stay safe anyway.
-  if (v >= 0) return (v > std::numeric_limits<int64_t>::max() - half) ? (v >> shift)
-                                                                     : ((v + half) >> shift);
-  const int64_t mag = (v == std::numeric_limits<int64_t>::min()) ? std::numeric_limits<int64_t>::max()
-                                                                  : -v;
+  if (v >= 0)
+    return (v > std::numeric_limits<int64_t>::max() - half) ? (v >> shift) : ((v + half) >> shift);
+  const int64_t mag =
+      (v == std::numeric_limits<int64_t>::min()) ? std::numeric_limits<int64_t>::max() : -v;
   return -((mag > std::numeric_limits<int64_t>::max() - half) ? (mag >> shift)
                                                               : ((mag + half) >> shift));
 }
 
 // Saturating int64 addition (for accumulators).
 constexpr int64_t add_sat64(int64_t a, int64_t b) noexcept {
-  if (b > 0 && a > std::numeric_limits<int64_t>::max() - b) return std::numeric_limits<int64_t>::max();
-  if (b < 0 && a < std::numeric_limits<int64_t>::min() - b) return std::numeric_limits<int64_t>::min();
+  if (b > 0 && a > std::numeric_limits<int64_t>::max() - b)
+    return std::numeric_limits<int64_t>::max();
+  if (b < 0 && a < std::numeric_limits<int64_t>::min() - b)
+    return std::numeric_limits<int64_t>::min();
   return a + b;
 }
 }  // namespace fixed_detail

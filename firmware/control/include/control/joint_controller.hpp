@@ -39,11 +39,11 @@ ConfigError validate(const ControllerConfig& config) noexcept;
 
 template <typename S>
 struct ControlInput {
-  S torque_ref_nm{};        // torque mode: joint torque reference
-  S angle_ref_rad{};        // position mode: q_r
-  S velocity_ref_rad_s{};   // position mode: q_r'
-  S joint_torque_nm{};      // torque sensor
-  S link_angle_rad{};       // q
+  S torque_ref_nm{};               // torque mode: joint torque reference
+  S angle_ref_rad{};               // position mode: q_r
+  S velocity_ref_rad_s{};          // position mode: q_r'
+  S joint_torque_nm{};             // torque sensor
+  S link_angle_rad{};              // q
   int32_t link_counts_delta = 0;   // link encoder increment over the last period
   int32_t motor_counts_delta = 0;  // motor encoder increment over the last period
   S applied_motor_torque_nm{};     // what the drive held over the last period
@@ -51,9 +51,9 @@ struct ControlInput {
 
 template <typename S>
 struct ControlOutput {
-  S motor_torque_nm{};   // tau_m command, within the PI output limits
-  S torque_ref_nm{};     // tau_r the torque loop tracked
-  S compensation_nm{};   // tau_e (DOB) or tau_F^ (friction), 0 for none
+  S motor_torque_nm{};  // tau_m command, within the PI output limits
+  S torque_ref_nm{};    // tau_r the torque loop tracked
+  S compensation_nm{};  // tau_e (DOB) or tau_F^ (friction), 0 for none
   S link_velocity_rad_s{};
   S motor_velocity_rad_s{};
   bool output_saturated = false;
@@ -121,11 +121,14 @@ class JointController {
     const S dob_estimate = dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
     out.dob_saturated = dob_.saturated();
     switch (compensation_) {
-      case Compensation::dob: out.compensation_nm = dob_estimate; break;
+      case Compensation::dob:
+        out.compensation_nm = dob_estimate;
+        break;
       case Compensation::friction:
         out.compensation_nm = friction_.compensation(out.motor_velocity_rad_s);
         break;
-      case Compensation::none: break;
+      case Compensation::none:
+        break;
     }
     // Torque loop.
     const PiOutput<S> pi = pi_.step(out.torque_ref_nm - in.joint_torque_nm, out.compensation_nm);

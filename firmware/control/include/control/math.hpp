@@ -19,6 +19,9 @@ S sin_approx(S x) noexcept {
   const S pi = Ops::from_double(kPi);
   if (half_pi < r) r = pi - r;
   if (r < -half_pi) r = -pi - r;
+  // Beyond int32 turns (|x| > 1.3e10) the reduction cannot work: keep the result bounded (the
+  // polynomial of a huge r is +-inf in float, and inf * 0 gains are NaN) instead of exact.
+  r = clamp(r, -half_pi, half_pi);
   const S r2 = r * r;
   S p = r2 * Ops::coef(1.0 / 362880.0) + Ops::from_double(-1.0 / 5040.0);
   p = p * r2 + Ops::from_double(1.0 / 120.0);

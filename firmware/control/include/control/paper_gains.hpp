@@ -26,7 +26,8 @@ struct SiTorqueGains {
 
 constexpr SiTorqueGains to_si(const PaperGains& g, double torque_constant_nm_per_a,
                               double period_s) noexcept {
-  return {g.kp * 1e-3 * torque_constant_nm_per_a, g.ki * 1e-3 * torque_constant_nm_per_a / period_s};
+  return {g.kp * 1e-3 * torque_constant_nm_per_a,
+          g.ki * 1e-3 * torque_constant_nm_per_a / period_s};
 }
 
 }  // namespace tjc::control

@@ -43,11 +43,12 @@ class PiController {
   // anti-windup sees the command the motor actually gets.
   PiOutput<S> step(S error, S offset) noexcept {
     const S proportional = error * kp_;
-    const S candidate_sum = error_sum_ + error;
-    const S candidate = proportional + candidate_sum * ki_t_ + offset;
-    // Integrate only while that does not drive the output further into a limit.
-    const bool winds_up = (max_ < candidate && S{} < error) || (candidate < min_ && error < S{});
-    if (!winds_up) error_sum_ = candidate_sum;
+    // Integrate only while that does not drive the output further into a limit: the test is on
+    // the output before this step's integration, so the output can still reach the limit (a
+    // test on the integrated candidate would stop it up to Ki T |e| short, forever).
+    const S before = proportional + error_sum_ * ki_t_ + offset;
+    const bool winds_up = (max_ < before && S{} < error) || (before < min_ && error < S{});
+    if (!winds_up) error_sum_ = error_sum_ + error;
     const S unclamped = proportional + error_sum_ * ki_t_ + offset;
     return {clamp(unclamped, min_, max_), unclamped < min_ || max_ < unclamped};
   }

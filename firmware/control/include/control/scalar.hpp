@@ -19,7 +19,7 @@ struct ScalarOps;
 
 // float is the MCU's scalar (single-precision FPU); double serves as the host reference.
 template <typename T>
-  requires std::is_floating_point_v<T>
+requires std::is_floating_point_v<T>
 struct ScalarOps<T> {
   using Coef = T;
   static constexpr bool kIsFloatingPoint = true;
@@ -41,9 +41,7 @@ struct ScalarOps<T> {
   }
   static constexpr T mul_int(T v, int32_t k) noexcept { return v * static_cast<T>(k); }
   // Multiply by 2^k exactly (k >= 0).
-  static constexpr T scale_pow2(T v, int k) noexcept {
-    return v * static_cast<T>(int64_t{1} << k);
-  }
+  static constexpr T scale_pow2(T v, int k) noexcept { return v * static_cast<T>(int64_t{1} << k); }
 
   template <std::size_t N>
   struct CoefVector {
@@ -66,7 +64,8 @@ struct ScalarOps<Fixed<F>> {
   using S = Fixed<F>;
   using Coef = ScaledCoef;
   static constexpr bool kIsFloatingPoint = false;
-  static constexpr double kHeadroom = static_cast<double>(int64_t{1} << (30 - F));  // half the range
+  static constexpr double kHeadroom =
+      static_cast<double>(int64_t{1} << (30 - F));  // half the range
 
   static constexpr S from_double(double v) noexcept { return S::from_double(v); }
   static constexpr S from_int(int32_t v) noexcept { return S::from_int(v); }
@@ -79,7 +78,8 @@ struct ScalarOps<Fixed<F>> {
   static constexpr S scale_int(int32_t v, Coef c) noexcept {
     const int64_t product = int64_t{v} * c.mantissa;
     const int shift = c.shift - F;
-    if (shift >= 0) return S::from_raw(fixed_detail::saturate32(fixed_detail::shift_round(product, shift)));
+    if (shift >= 0)
+      return S::from_raw(fixed_detail::saturate32(fixed_detail::shift_round(product, shift)));
     const int up = -shift > 32 ? 32 : -shift;
     const int64_t limit = std::numeric_limits<int64_t>::max() >> up;
     if (product > limit) return S::max();

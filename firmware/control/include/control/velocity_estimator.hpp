@@ -18,9 +18,8 @@ class VelocityEstimator {
   // filter_time_constant_s == 0 means no filtering. Precondition: finite, >= 0, period_s > 0.
   void configure(double rad_per_count, double period_s, double filter_time_constant_s) noexcept {
     rad_s_per_count_ = Ops::coef(rad_per_count / period_s);
-    gain_ = Ops::coef(filter_time_constant_s > 0.0
-                          ? -std::expm1(-period_s / filter_time_constant_s)
-                          : 1.0);
+    gain_ = Ops::coef(filter_time_constant_s > 0.0 ? -std::expm1(-period_s / filter_time_constant_s)
+                                                   : 1.0);
     velocity_ = S{};
   }
   S update(int32_t counts_delta) noexcept {
