@@ -163,7 +163,8 @@ std::uint32_t LinkEncoderModel::code(double link_angle_rad) const {
   if (wrapped < 0.0) wrapped += kTwoPi;
   const double c = std::floor(wrapped / rad_per_code_);
   // wrapped + 2 pi can round up to 2 pi, and the division can land on code_count_: both mean 0.
-  const auto code = static_cast<std::uint32_t>(std::clamp(c, 0.0, double(code_count_)));
+  const auto code =
+      static_cast<std::uint32_t>(std::clamp(c, 0.0, static_cast<double>(code_count_)));
   return code >= code_count_ ? 0U : code;
 }
 

@@ -10,7 +10,8 @@ namespace {
 
 using namespace tjc;
 using app::Command;
-using app::Mode;
+using app::ControlMode;
+using app::DriveState;
 
 // Devices that return what the test sets and record what the firmware does.
 struct FakeHal {
@@ -64,59 +65,131 @@ app::JointConfig test_config() {
 class JointTest : public ::testing::Test {
  protected:
   void SetUp() override { ASSERT_FALSE(joint.configure(test_config())); }
-  void command_mode(Mode m) { ASSERT_TRUE(joint.submit({Command::Kind::set_mode, m})); }
+  void send(Command::Kind k) { ASSERT_TRUE(joint.submit({k})); }
+  void select(ControlMode m) { ASSERT_TRUE(joint.submit({Command::Kind::select_mode, m})); }
+  void torque(float nm) {
+    Command c{Command::Kind::torque_setpoint};
+    c.torque_nm = nm;
+    c.sequence = ++sequence;
+    ASSERT_TRUE(joint.submit(c));
+  }
+  void position(float angle, float velocity = 0) {
+    Command c{Command::Kind::position_setpoint};
+    c.angle_rad = angle;
+    c.velocity_rad_s = velocity;
+    c.sequence = ++sequence;
+    ASSERT_TRUE(joint.submit(c));
+  }
+  void enable_torque_mode() {
+    select(ControlMode::torque);
+    send(Command::Kind::enable);
+    joint.tick();
+    ASSERT_EQ(joint.state(), DriveState::enabled);
+  }
+  // Sets the link velocity the firmware sees by moving the link encoder every tick.
+  void move_link(double rad_per_s, int ticks) {
+    for (int i = 0; i < ticks; ++i) {
+      link_position += rad_per_s * 1e-3;
+      hal.link_encoder.code = static_cast<uint32_t>(std::llround(
+                                  link_position / (2 * M_PI) * (1 << 19))) &
+                              ((1u << 19) - 1);
+      torque(0.0f);  // keep the command fresh
+      joint.tick();
+    }
+  }
   FakeHal hal;
   app::Joint<FakeHal, float> joint{hal};
+  uint8_t sequence = 0;
+  double link_position = 0;
 };
 
 TEST_F(JointTest, StartsDisabledAndKeepsTheDriveOff) {
   joint.tick();
-  EXPECT_EQ(joint.mode(), Mode::disabled);
+  EXPECT_EQ(joint.state(), DriveState::disabled);
   EXPECT_EQ(hal.drive.disables, 1);
   EXPECT_EQ(hal.drive.applies, 0);
   EXPECT_EQ(hal.motor_encoder.reads, 1) << "each tick reads the sensors once";
 }
 
-TEST_F(JointTest, TorqueModeCommandsTheDriveTowardsTheReference) {
-  command_mode(Mode::torque);
-  ASSERT_TRUE(joint.submit({Command::Kind::torque_setpoint, Mode::torque, 2.0f}));
+TEST_F(JointTest, ReadyThenEnableThenDisable) {
+  send(Command::Kind::ready);
   joint.tick();
-  EXPECT_EQ(joint.mode(), Mode::torque);
+  EXPECT_EQ(joint.state(), DriveState::ready);
+  EXPECT_EQ(hal.drive.applies, 0) << "ready keeps the power stage off";
+  send(Command::Kind::enable);
+  joint.tick();
+  EXPECT_EQ(joint.state(), DriveState::enabled);
   EXPECT_EQ(hal.drive.applies, 1);
-  // Positive torque error with the joint at rest: a positive motor torque, kp * 2 Nm in the first
-  // tick (plus one tick of integral), and the DOB at zero.
+  send(Command::Kind::disable);
+  joint.tick();
+  EXPECT_EQ(joint.state(), DriveState::disabled);
+  EXPECT_EQ(hal.drive.applies, 1);
+}
+
+TEST_F(JointTest, TransitionsNotAllowedFromHereAreRejectedAndCounted) {
+  send(Command::Kind::quick_stop);  // only from enabled
+  joint.tick();
+  EXPECT_EQ(joint.state(), DriveState::disabled);
+  EXPECT_EQ(joint.command_counters().rejected, 1u);
+  enable_torque_mode();
+  send(Command::Kind::ready);  // enabled -> ready is not a transition
+  joint.tick();
+  EXPECT_EQ(joint.state(), DriveState::enabled);
+  EXPECT_EQ(joint.command_counters().rejected, 2u);
+}
+
+TEST_F(JointTest, TorqueModeCommandsTheDriveTowardsTheReference) {
+  enable_torque_mode();
+  torque(2.0f);
+  joint.tick();
+  // Positive torque error with the joint at rest: kp * 2 Nm plus one tick of integral (the DOB
+  // sees no motion and no applied torque, so it contributes nothing).
   const double kp = test_config().control.pi.kp, ki = test_config().control.pi.ki;
   EXPECT_NEAR(hal.drive.last, kp * 2.0 + ki * 1e-3 * 2.0, 1e-6);
   EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 2.0f);
 }
 
 TEST_F(JointTest, CalibratesTheTorqueSensor) {
-  hal.torque_sensor.code = 6554;  // 6554 * 50/32768 Nm
+  hal.torque_sensor.code = 6554;
   joint.tick();
   EXPECT_NEAR(joint.telemetry().joint_torque_nm, 6554 * 50.0 / 32768.0, 1e-4);
 }
 
 TEST_F(JointTest, OutOfRangeAndNonFiniteSetpointsAreRejectedAndCounted) {
-  command_mode(Mode::torque);
-  joint.submit({Command::Kind::torque_setpoint, Mode::torque, 1.0f});
+  enable_torque_mode();
+  torque(1.0f);
   joint.tick();
-  joint.submit({Command::Kind::torque_setpoint, Mode::torque, 1e6f});
-  joint.submit(
-      {Command::Kind::torque_setpoint, Mode::torque, std::numeric_limits<float>::quiet_NaN()});
-  joint.submit({Command::Kind::position_setpoint, Mode::position, 0, 100.0f, 0});
-  joint.submit({Command::Kind::position_setpoint, Mode::position, 0, 0.1f, 50.0f});  // > 8 rad/s
-  joint.submit({Command::Kind::position_setpoint, Mode::position, 0, 0.1f, 1.0f});   // fine
+  torque(1e6f);
+  torque(std::numeric_limits<float>::quiet_NaN());
+  position(100.0f);        // outside the angle limits
+  position(0.1f, 50.0f);   // velocity beyond 8 rad/s
+  position(0.1f, 1.0f);    // fine
   joint.tick();
-  EXPECT_EQ(joint.command_counters().accepted, 3u);
   EXPECT_EQ(joint.command_counters().rejected, 4u);
   EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 1.0f) << "a rejected setpoint changes nothing";
 }
 
+TEST_F(JointTest, ARepeatedSequenceNumberIsStale) {
+  enable_torque_mode();
+  Command c{Command::Kind::torque_setpoint};
+  c.sequence = 7;
+  c.torque_nm = 1.0f;
+  joint.submit(c);
+  joint.tick();
+  c.torque_nm = 3.0f;  // same sequence number, new value: a stale repeat, not applied
+  joint.submit(c);
+  joint.tick();
+  EXPECT_EQ(joint.command_counters().stale, 1u);
+  EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 1.0f);
+  EXPECT_EQ(joint.telemetry().last_sequence, 7);
+  EXPECT_EQ(joint.telemetry().command_age_ticks, 2u) << "a stale repeat does not refresh the age";
+}
+
 TEST_F(JointTest, AFullQueueDropsAndCounts) {
   for (size_t i = 0; i < app::Joint<FakeHal, float>::kCommandQueueDepth; ++i) {
-    ASSERT_TRUE(joint.submit({Command::Kind::torque_setpoint, Mode::torque, 0.5f}));
+    ASSERT_TRUE(joint.submit({Command::Kind::heartbeat}));
   }
-  EXPECT_FALSE(joint.submit({Command::Kind::torque_setpoint, Mode::torque, 0.5f}));
+  EXPECT_FALSE(joint.submit({Command::Kind::heartbeat}));
   EXPECT_EQ(joint.command_counters().dropped, 1u);
 }
 
@@ -125,39 +198,121 @@ TEST_F(JointTest, EncoderWrapAroundGivesTheTrueIncrement) {
   hal.link_encoder.code = (1u << 19) - 3;  // just below a full turn: -3 counts
   joint.tick();
   hal.motor_encoder.counts = std::numeric_limits<int32_t>::min() + 4;  // +10 counts across the wrap
-  hal.link_encoder.code = 4;                                           // +7 counts across zero
+  hal.link_encoder.code = 4;                                          // +7 counts across zero
   joint.tick();
-  const double motor_rad = 10 * 2 * M_PI / 16384;
-  EXPECT_NEAR(joint.telemetry().motor_angle_rad, motor_rad, 1e-6);
+  EXPECT_NEAR(joint.telemetry().motor_angle_rad, 10 * 2 * M_PI / 16384, 1e-6);
   EXPECT_NEAR(joint.telemetry().link_angle_rad, 4 * 2 * M_PI / (1 << 19), 1e-7);
 }
 
 TEST_F(JointTest, OverTorqueFaultsLatchesAndNeedsAnExplicitClear) {
-  command_mode(Mode::torque);
-  joint.tick();
-  ASSERT_EQ(joint.mode(), Mode::torque);
+  enable_torque_mode();
   hal.torque_sensor.code = static_cast<int32_t>(46.0 / (50.0 / 32768.0));  // above 45 Nm
   joint.tick();
-  EXPECT_EQ(joint.mode(), Mode::disabled);
+  EXPECT_EQ(joint.state(), DriveState::fault);
   EXPECT_TRUE(joint.faults() & app::kFaultOverTorque);
   const int disables = hal.drive.disables;
   hal.torque_sensor.code = 0;
-  command_mode(Mode::torque);  // refused while the fault is latched
+  send(Command::Kind::enable);   // refused while latched
+  send(Command::Kind::disable);  // so is disable: only clear_faults leaves the fault
   joint.tick();
-  EXPECT_EQ(joint.mode(), Mode::disabled);
-  EXPECT_GT(hal.drive.disables, disables);
-  EXPECT_EQ(joint.command_counters().rejected, 1u);
-  joint.submit({Command::Kind::clear_faults});
-  command_mode(Mode::torque);
+  EXPECT_EQ(joint.state(), DriveState::fault);
+  EXPECT_GT(hal.drive.disables, disables) << "zero-torque reaction keeps the drive off";
+  EXPECT_EQ(joint.command_counters().rejected, 2u);
+  send(Command::Kind::clear_faults);
   joint.tick();
+  EXPECT_EQ(joint.state(), DriveState::disabled);
   EXPECT_EQ(joint.faults(), 0);
-  EXPECT_EQ(joint.mode(), Mode::torque);
+  send(Command::Kind::enable);
+  joint.tick();
+  EXPECT_EQ(joint.state(), DriveState::enabled);
 }
 
-TEST_F(JointTest, TorqueSensorAtFullScaleIsAFault) {
-  hal.torque_sensor.code = 32767;
+TEST_F(JointTest, CommandTimeoutDampsAndLatches) {
+  enable_torque_mode();
+  move_link(1.0, 20);  // moving at 1 rad/s with fresh setpoints: no timeout
+  ASSERT_EQ(joint.state(), DriveState::enabled);
+  // No more setpoints: 50 ms later the command-timeout fault applies the damp reaction.
+  for (int i = 0; i < 50; ++i) joint.tick();
+  EXPECT_EQ(joint.state(), DriveState::enabled) << "not yet: 50 ticks is the limit itself";
+  for (int i = 0; i < 2; ++i) joint.tick();
+  EXPECT_EQ(joint.state(), DriveState::fault);
+  EXPECT_TRUE(joint.faults() & app::kFaultCommandTimeout);
+  // Damp: the drive stays on and the torque reference opposes the motion.
+  const int applies = hal.drive.applies;
+  link_position += 1e-3;
+  hal.link_encoder.code = static_cast<uint32_t>(std::llround(link_position / (2 * M_PI) * (1 << 19)));
   joint.tick();
+  EXPECT_EQ(hal.drive.applies, applies + 1);
+  EXPECT_LT(joint.telemetry().torque_ref_nm, 0.0f);
+}
+
+TEST_F(JointTest, StaleRepeatsDoNotKeepTheJointAlive) {
+  enable_torque_mode();
+  Command c{Command::Kind::torque_setpoint};
+  c.sequence = 1;
+  for (int i = 0; i < 60; ++i) {
+    joint.submit(c);  // the same frame, over and over
+    joint.tick();
+  }
+  EXPECT_EQ(joint.state(), DriveState::fault);
+  EXPECT_TRUE(joint.faults() & app::kFaultCommandTimeout);
+  EXPECT_GE(joint.command_counters().stale, 50u);
+}
+
+TEST_F(JointTest, HeartbeatLossHoldsPosition) {
+  app::JointConfig c = test_config();
+  c.safety.heartbeat_timeout_s = 0.02;
+  c.safety.heartbeat_reaction = app::Reaction::hold_position;
+  c.safety.command_timeout_s = 0;  // off, so only the heartbeat matters
+  ASSERT_FALSE(joint.configure(c));
+  link_position = 0.3;
+  hal.link_encoder.code = static_cast<uint32_t>(0.3 / (2 * M_PI) * (1 << 19));
+  enable_torque_mode();
+  for (int i = 0; i < 15; ++i) {
+    send(Command::Kind::heartbeat);
+    joint.tick();
+  }
+  EXPECT_EQ(joint.state(), DriveState::enabled);
+  for (int i = 0; i < 25; ++i) joint.tick();
+  EXPECT_EQ(joint.state(), DriveState::fault);
+  EXPECT_TRUE(joint.faults() & app::kFaultHeartbeatLoss);
+  // Hold: a position loop on the angle where the fault happened; pushed away, it pulls back.
+  EXPECT_NEAR(joint.telemetry().angle_ref_rad, 0.3, 1e-4);
+  hal.link_encoder.code = static_cast<uint32_t>(0.35 / (2 * M_PI) * (1 << 19));
+  joint.tick();
+  EXPECT_LT(joint.telemetry().torque_ref_nm, 0.0f);
+}
+
+TEST_F(JointTest, SensorFaultsAlwaysCutTheTorque) {
+  app::JointConfig c = test_config();
+  c.safety.limit_fault_reaction = app::Reaction::hold_position;
+  ASSERT_FALSE(joint.configure(c));
+  enable_torque_mode();
+  hal.torque_sensor.code = 32767;  // full scale: the sensor cannot be trusted
+  const int disables = hal.drive.disables;
+  joint.tick();
+  EXPECT_EQ(joint.state(), DriveState::fault);
   EXPECT_TRUE(joint.faults() & app::kFaultTorqueSensorRange);
+  EXPECT_EQ(hal.drive.disables, disables + 1);
+}
+
+TEST_F(JointTest, QuickStopDampsThenHoldsAndEnableResumes) {
+  enable_torque_mode();
+  move_link(2.0, 30);
+  send(Command::Kind::quick_stop);
+  torque(0.0f);
+  joint.tick();
+  EXPECT_EQ(joint.state(), DriveState::quick_stop);
+  EXPECT_LT(joint.telemetry().torque_ref_nm, 0.0f) << "damping against the motion";
+  // The link comes to rest: quick stop holds where it stopped.
+  for (int i = 0; i < 100; ++i) joint.tick();
+  EXPECT_NEAR(joint.telemetry().angle_ref_rad, joint.telemetry().link_angle_rad, 1e-3);
+  EXPECT_EQ(joint.state(), DriveState::quick_stop) << "no command timeout in quick stop";
+  send(Command::Kind::enable);
+  torque(0.5f);
+  joint.tick();
+  EXPECT_EQ(joint.state(), DriveState::enabled);
+  EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 0.5f);
 }
 
 TEST_F(JointTest, LinkBeyondTheAngleLimitsFaults) {
@@ -175,22 +330,25 @@ TEST_F(JointTest, LinkBeyondTheAngleLimitsFaults) {
 TEST_F(JointTest, PositionModeStartsHoldingWhereTheLinkIs) {
   hal.link_encoder.code = static_cast<uint32_t>(0.3 / (2 * M_PI) * (1 << 19));
   joint.tick();
-  command_mode(Mode::position);
+  select(ControlMode::position);
+  send(Command::Kind::enable);
   joint.tick();
   EXPECT_NEAR(joint.telemetry().angle_ref_rad, 0.3, 1e-4);
-  // Holding there with no gravity feed-forward: the PD asks for ~0 Nm.
-  EXPECT_NEAR(joint.telemetry().torque_ref_nm, 0.0, 1e-3);
+  EXPECT_NEAR(joint.telemetry().torque_ref_nm, 0.0, 1e-3);  // no gravity feed-forward configured
 }
 
 TEST_F(JointTest, FixedPointJointRunsTheSameLogic) {
   FakeHal h;
   app::Joint<FakeHal, control::Q16> fixed(h);
   ASSERT_FALSE(fixed.configure(test_config()));
-  fixed.submit({Command::Kind::set_mode, Mode::torque});
-  fixed.submit({Command::Kind::torque_setpoint, Mode::torque, 2.0f});
+  fixed.submit({Command::Kind::enable});
+  Command c{Command::Kind::torque_setpoint};
+  c.torque_nm = 2.0f;
+  c.sequence = 1;
+  fixed.submit(c);
   fixed.tick();
-  command_mode(Mode::torque);
-  joint.submit({Command::Kind::torque_setpoint, Mode::torque, 2.0f});
+  send(Command::Kind::enable);
+  joint.submit(c);
   joint.tick();
   EXPECT_NEAR(h.drive.last, hal.drive.last, 1e-4);
 }

@@ -3,6 +3,7 @@
 // that both integrators can be run closed loop on the same excitation.
 
 #include <cmath>
+#include <cstddef>
 #include <cstdio>
 #include <numbers>
 #include <string>

@@ -93,6 +93,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"[torque_sensor]\nnoise_std_nm = nan\n", 2, "noise_std_nm: nan is out of range"},
         BadCase{"[torque_sensor]\nnoise_std_nm = inf\n", 2, "out of range"},
         BadCase{"[plant]\nlink_locked = 1\n", 2, "expected true or false"},
+        BadCase{"[safety]\ncommand_timeout_reaction = \"explode\"\n", 2,
+                "safety.command_timeout_reaction: expected one of zero_torque, damp, hold_position"},
         BadCase{"plant = 3\n", 1, "plant: expected a table"},
         BadCase{"[plant\n", 1, ""},  // TOML syntax error, reported by the parser with its line
         // Cross-field checks run after binding, and still find the line.

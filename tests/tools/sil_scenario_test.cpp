@@ -65,7 +65,7 @@ TEST_P(EveryScenario, RunsCleanly) {
   // Torque loop bounded: the RMS error stays well below the references' size (2-5 Nm)...
   EXPECT_LT(m.rms_torque_error_nm, name == "torque-chirp" || name == "position-step" ? 5.0 : 1.0);
   // ... and the link follows position commands to within the PD's static error.
-  if (s.mode == tjc::app::Mode::position) {
+  if (s.mode == tjc::app::ControlMode::position) {
     EXPECT_LT(m.max_position_error_rad, 0.6);
   }
 }
@@ -86,8 +86,8 @@ INSTANTIATE_TEST_SUITE_P(
 
 // The paper's result (Fig. 5, 6): with Table 2 gains at n = 100, realistic sensors and friction,
 // the DOB controller has the lower torque error and oscillates less. Measured over seeds 1-8
-// (docs/CONTROL.md): friction/DOB RMS error ratio 1.93-2.20, oscillation amplitude ratio
-// 1.16-1.64. The asserted margins (1.5 and 1.1) sit below the smallest measured ratio.
+// (docs/CONTROL.md): friction/DOB RMS error ratio 1.92-2.19, oscillation amplitude ratio
+// 1.19-1.55. The asserted margins (1.5 and 1.1) sit below the smallest measured ratio.
 TEST(PaperResult, DobHasLowerTorqueErrorAndSmallerOscillation) {
   const SilConfig c = default_config();
   const Metrics dob = run(c, "paper", Compensation::dob);
@@ -101,7 +101,7 @@ TEST(PaperResult, DobHasLowerTorqueErrorAndSmallerOscillation) {
 }
 
 // Without sensor noise the controllers' own oscillation shows: the DOB's is much smaller
-// (measured RMS above 2 Hz 0.013 vs 0.021 Nm).
+// (measured RMS above 2 Hz 0.013 vs 0.020 Nm).
 TEST(PaperResult, WithoutSensorNoiseDobOscillationRmsIsLower) {
   SilConfig c = default_config();
   c.torque_sensor.noise_std_nm = 0;
@@ -162,6 +162,34 @@ TEST(Scenarios, DobRejectsAMotorSideDisturbanceStep) {
   const Metrics dob = run(default_config(), "disturbance-step", Compensation::dob);
   const Metrics none = run(default_config(), "disturbance-step", Compensation::none);
   EXPECT_LT(dob.max_position_error_rad * 3, none.max_position_error_rad);
+}
+
+// The host stops sending setpoints mid-sine: within the command timeout (50 ms) plus one tick the
+// joint latches the timeout fault and damps the link (the default reaction), and the measured
+// torque stays within the limits throughout.
+TEST(Scenarios, CommandTimeoutInTheSilLatchesAndDamps) {
+  const ScenarioInfo s = *find_scenario("torque-sine");
+  RunOptions o;
+  o.command_dropout_s = 1.0;
+  const RunResult r = run_scenario(default_config(), s, Compensation::dob, o);
+  double fault_time = -1;
+  double max_speed_after = 0, max_torque_after = 0;
+  for (const Sample& x : r.samples) {
+    if (fault_time < 0 && (x.fault & tjc::app::kFaultCommandTimeout)) fault_time = x.t_s;
+    if (fault_time >= 0 && x.t_s > fault_time + 1.0) {
+      max_speed_after = std::fmax(max_speed_after, std::fabs(x.dq_rad_s));
+      max_torque_after = std::fmax(max_torque_after, std::fabs(x.tau_true_nm));
+    }
+    EXPECT_LT(std::fabs(x.tau_true_nm), default_config().joint.limits.max_joint_torque_nm);
+  }
+  ASSERT_GE(fault_time, 0.0) << "the timeout never fired";
+  EXPECT_GT(fault_time, 1.0 + 0.050 - 1e-9);
+  EXPECT_LE(fault_time, 1.0 + 0.050 + 0.002);
+  EXPECT_EQ(r.samples.back().mode, static_cast<uint8_t>(tjc::app::DriveState::fault));
+  // Damped: a second after the fault the link has nearly stopped, and the damping loop does not
+  // ring (with 5 Nm s/rad instead of the default 1 it does, at +-19 Nm: measured).
+  EXPECT_LT(max_speed_after, 0.3);
+  EXPECT_LT(max_torque_after, 0.5);
 }
 
 TEST(Scenarios, LockedLinkStaysPut) {

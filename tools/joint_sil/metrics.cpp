@@ -62,7 +62,7 @@ Metrics compute_metrics(const RunResult& run, const ScenarioInfo& scenario) {
   m.rms_torque_error_measured_nm = std::sqrt(sq_meas / n);
   m.oscillation_rms_nm = std::sqrt(sq_osc / n);
   m.saturation_fraction = static_cast<double>(saturated) / n;
-  if (scenario.mode == app::Mode::position) {
+  if (scenario.mode == app::ControlMode::position) {
     m.rms_position_error_rad = std::sqrt(sq_pos / n);
   } else {
     m.rms_position_error_rad = m.max_position_error_rad = std::numeric_limits<double>::quiet_NaN();

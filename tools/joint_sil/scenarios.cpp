@@ -11,17 +11,17 @@ constexpr double kPi = 3.14159265358979323846;
 const std::vector<ScenarioInfo>& scenarios() {
   static const std::vector<ScenarioInfo> list = {
       {"paper", "the paper's experiment: q_r = 0.5 sin(2 pi 0.5 t) rad -> PD -> torque loop", 10.0,
-       app::Mode::position, StepSignal::none, 0, 0, 1.0},
-      {"position-step", "q_r steps 0 -> 0.5 rad at t = 0.5 s", 3.0, app::Mode::position,
+       app::ControlMode::position, StepSignal::none, 0, 0, 1.0},
+      {"position-step", "q_r steps 0 -> 0.5 rad at t = 0.5 s", 3.0, app::ControlMode::position,
        StepSignal::link_angle, 0.5, 0.5, 0.0},
-      {"torque-step", "tau_r steps 0 -> 5 Nm at t = 0.5 s", 2.0, app::Mode::torque,
+      {"torque-step", "tau_r steps 0 -> 5 Nm at t = 0.5 s", 2.0, app::ControlMode::torque,
        StepSignal::joint_torque, 0.5, 5.0, 0.0},
-      {"torque-sine", "tau_r = 3 sin(2 pi 2 t) Nm", 3.0, app::Mode::torque, StepSignal::none, 0, 0,
+      {"torque-sine", "tau_r = 3 sin(2 pi 2 t) Nm", 3.0, app::ControlMode::torque, StepSignal::none, 0, 0,
        0.5},
       {"torque-chirp", "tau_r = 2 sin(phase), frequency sweeping 2 -> 30 Hz (logarithmic)", 10.0,
-       app::Mode::torque, StepSignal::none, 0, 0, 0.0},
+       app::ControlMode::torque, StepSignal::none, 0, 0, 0.0},
       {"disturbance-step", "hold q = 0 while a 0.02 Nm motor-side disturbance steps in at t = 1 s",
-       3.0, app::Mode::position, StepSignal::none, 0, 0, 0.5},
+       3.0, app::ControlMode::position, StepSignal::none, 0, 0, 0.5},
   };
   return list;
 }
@@ -40,7 +40,7 @@ Reference reference_at(const ScenarioInfo& s, double t, double duration) {
     r.velocity_rad_s = 0.5 * 2 * kPi * 0.5 * std::cos(2 * kPi * 0.5 * t);
   } else if (s.name == "position-step" || s.name == "torque-step") {
     const double v = t >= s.step_time_s ? s.step_size : 0.0;
-    (s.mode == app::Mode::position ? r.angle_rad : r.torque_nm) = v;
+    (s.mode == app::ControlMode::position ? r.angle_rad : r.torque_nm) = v;
   } else if (s.name == "torque-sine") {
     r.torque_nm = 3.0 * std::sin(2 * kPi * 2.0 * t);
   } else if (s.name == "torque-chirp") {

@@ -15,7 +15,7 @@ struct ScenarioInfo {
   std::string name;
   std::string description;
   double default_duration_s;
-  app::Mode mode;
+  app::ControlMode mode;
   StepSignal step_signal;  // which response the step metrics describe
   double step_time_s;
   double step_size;

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <initializer_list>
 #include <map>
 #include <set>
 #include <sstream>
@@ -77,6 +78,23 @@ class Section {
       return;
     }
     field = *v;
+  }
+  // An enum written as one of its names (index i of `names` is the enum value i).
+  template <typename Enum>
+  void choice(const char* key, Enum& field, std::initializer_list<const char*> names) {
+    const toml::node* n = find(key);
+    if (!n) return;
+    const auto v = n->value_exact<std::string>();
+    std::string allowed;
+    int index = 0;
+    for (const char* name : names) {
+      if (v && *v == name) {
+        field = static_cast<Enum>(index);
+        return;
+      }
+      allowed += (index++ ? ", " : "") + std::string(name);
+    }
+    report(n->source().begin.line, qualified(key) + ": expected one of " + allowed);
   }
   template <class Body>
   void section(const char* key, Body&& body) {
@@ -213,6 +231,17 @@ void visit_fields(Visitor& top, SilConfig& c) {
     s.section("friction", [&](auto& g) { visit_gains(g, c.friction_gains); });
     s.section("none", [&](auto& g) { visit_gains(g, c.none_gains); });
   });
+  top.section("safety", [&](auto& s) {
+    app::SafetyConfig& f = c.joint.safety;
+    const auto reactions = {"zero_torque", "damp", "hold_position"};
+    s.number("command_timeout_s", f.command_timeout_s, 0.0, 60.0);
+    s.choice("command_timeout_reaction", f.command_timeout_reaction, reactions);
+    s.number("heartbeat_timeout_s", f.heartbeat_timeout_s, 0.0, 60.0);
+    s.choice("heartbeat_reaction", f.heartbeat_reaction, reactions);
+    s.choice("limit_fault_reaction", f.limit_fault_reaction, reactions);
+    s.number("damping_nm_s_per_rad", f.damping_nm_s_per_rad, 0.0, 1e3);
+    s.number("quick_stop_hold_velocity_rad_s", f.quick_stop_hold_velocity_rad_s, 1e-4, 10.0);
+  });
   top.section("limits", [&](auto& s) {
     app::JointLimits& l = c.joint.limits;
     s.number("max_joint_torque_nm", l.max_joint_torque_nm, 1e-3, 1e4);
@@ -245,6 +274,10 @@ class Writer {
   }
   void boolean(const char* key, bool& v) {
     *out_ << key << " = " << (v ? "true" : "false") << "\n";
+  }
+  template <typename Enum>
+  void choice(const char* key, Enum& v, std::initializer_list<const char*> names) {
+    *out_ << key << " = \"" << names.begin()[static_cast<size_t>(v)] << "\"\n";
   }
   template <class Body>
   void section(const char* key, Body&& body) {
@@ -344,7 +377,7 @@ std::string config_path_of(const std::string& field, control::Compensation varia
     return "controller.motor_torque_limit_nm";
   }
   if (field == "control.torque_ref_limit_nm") return "controller.torque_ref_limit_nm";
-  if (field.rfind("limits.", 0) == 0) return field;
+  if (field.rfind("limits.", 0) == 0 || field.rfind("safety.", 0) == 0) return field;
   if (field == "dob.q_order" || field == "dob.q_numerator_order") return "controller." + field;
   return "controller." + field;
 }

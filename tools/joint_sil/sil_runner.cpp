@@ -135,16 +135,24 @@ RunResult run_with(const SilConfig& config, const ScenarioInfo& scenario,
   const int64_t progress_every = std::max<int64_t>(1, ticks / 100);
   for (int64_t k = 0; k < ticks; ++k) {
     const double t = static_cast<double>(k) * config.period_s;
-    // What the host would send over CAN: the mode once, then a setpoint every tick.
-    if (k == 0) joint.submit({app::Command::Kind::set_mode, scenario.mode});
-    const Reference r = reference_at(scenario, t, duration);
-    if (scenario.mode == app::Mode::position) {
-      joint.submit({app::Command::Kind::position_setpoint, app::Mode::position, 0,
-                    static_cast<float>(r.angle_rad), static_cast<float>(r.velocity_rad_s)});
-    } else {
-      joint.submit({app::Command::Kind::torque_setpoint, app::Mode::torque,
-                    static_cast<float>(r.torque_nm)});
+    // What the host would send over CAN: mode and enable once, then a fresh setpoint every tick.
+    if (k == 0) {
+      joint.submit({app::Command::Kind::select_mode, scenario.mode});
+      joint.submit({app::Command::Kind::enable});
     }
+    const Reference r = reference_at(scenario, t, duration);
+    app::Command setpoint;
+    setpoint.sequence = static_cast<uint8_t>(k);
+    if (scenario.mode == app::ControlMode::position) {
+      setpoint.kind = app::Command::Kind::position_setpoint;
+      setpoint.angle_rad = static_cast<float>(r.angle_rad);
+      setpoint.velocity_rad_s = static_cast<float>(r.velocity_rad_s);
+    } else {
+      setpoint.kind = app::Command::Kind::torque_setpoint;
+      setpoint.torque_nm = static_cast<float>(r.torque_nm);
+    }
+    const bool host_silent = options.command_dropout_s >= 0 && t >= options.command_dropout_s;
+    if (!host_silent) joint.submit(setpoint);
     if (pacer) pacer->wait_next();
     const double true_torque = sim.plant().joint_torque_nm();
     timer.fire();  // the control interrupt: Joint::tick()
@@ -153,7 +161,7 @@ RunResult run_with(const SilConfig& config, const ScenarioInfo& scenario,
                               double{tm.link_velocity_rad_s}, double{tm.motor_angle_rad},
                               double{tm.joint_torque_nm}, true_torque, double{tm.torque_ref_nm},
                               double{tm.motor_torque_nm}, double{tm.compensation_nm},
-                              static_cast<uint8_t>(tm.mode), tm.faults, tm.status});
+                              static_cast<uint8_t>(tm.state), tm.faults, tm.status});
     sim.advance();
     if (options.progress && k % progress_every == 0) {
       options.progress(static_cast<double>(k) / static_cast<double>(ticks));

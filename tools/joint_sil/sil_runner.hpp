@@ -40,6 +40,9 @@ struct RunOptions {
   double duration_s = 0;  // 0: the scenario's default
   bool link_locked = false;
   bool realtime = false;
+  // The host goes silent from this time on (no more setpoints): exercises the command timeout.
+  // Negative: never.
+  double command_dropout_s = -1.0;
   // Called about every 1 % of the run with the fraction done (progress display).
   std::function<void(double)> progress;
 };

@@ -1,5 +1,7 @@
 #include "app/joint_config.hpp"
 
+#include <utility>
+
 namespace tjc::app {
 
 using control::check_range;
@@ -30,6 +32,30 @@ ConfigError validate(const JointConfig& c) noexcept {
     return {"limits.max_angle_rad", "greater than limits.min_angle_rad", l.max_angle_rad};
   }
   if (auto e = check_range("limits.angle_margin_rad", l.angle_margin_rad, 0.0, 10.0, "0..10 rad")) {
+    return e;
+  }
+  const SafetyConfig& f = c.safety;
+  if (auto e = check_range("safety.command_timeout_s", f.command_timeout_s, 0.0, 60.0,
+                           "0 (off) or up to 60 s")) {
+    return e;
+  }
+  if (auto e = check_range("safety.heartbeat_timeout_s", f.heartbeat_timeout_s, 0.0, 60.0,
+                           "0 (off) or up to 60 s")) {
+    return e;
+  }
+  for (const auto& [field, r] : {std::pair{"safety.command_timeout_reaction", f.command_timeout_reaction},
+                                 std::pair{"safety.heartbeat_reaction", f.heartbeat_reaction},
+                                 std::pair{"safety.limit_fault_reaction", f.limit_fault_reaction}}) {
+    if (static_cast<unsigned>(r) > static_cast<unsigned>(Reaction::hold_position)) {
+      return {field, "zero_torque (0), damp (1) or hold_position (2)", static_cast<double>(r)};
+    }
+  }
+  if (auto e = check_range("safety.damping_nm_s_per_rad", f.damping_nm_s_per_rad, 0.0, 1e3,
+                           "0..1e3 Nm s/rad")) {
+    return e;
+  }
+  if (auto e = check_range("safety.quick_stop_hold_velocity_rad_s",
+                           f.quick_stop_hold_velocity_rad_s, 1e-4, 10.0, "1e-4..10 rad/s")) {
     return e;
   }
   if (c.control.torque_ref_limit_nm > l.max_joint_torque_nm) {

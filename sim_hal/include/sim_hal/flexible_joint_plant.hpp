@@ -116,16 +116,17 @@ class PlantBase {
 }  // namespace detail
 
 // The fast plant for SIL. Per 1 ms step with the default 10 substeps (bench/bench_plant.cpp, one
-// core of the development machine): ~75 ns on the paper's experiment (mostly the coarse path),
-// ~550 ns with torque ripple on, ~750 ns while the motor sticks; plain RK4 with 10 substeps takes
-// 2000-2800 ns and is unstable while it sticks. Deviation from Rk4ReferencePlant with 100 substeps
-// on the paper's excitation: 4e-6 Nm of joint torque over 10 s
-// (tests/sim_hal/test_plant_accuracy.cpp lists the others; all < 2e-5 Nm).
+// core of the development machine): ~80 ns on the paper's experiment (mostly the coarse path),
+// ~580 ns with torque ripple on, ~780 ns while the motor sticks. Plain RK4 with 10 substeps takes
+// 2200-2900 ns and, while the motor sticks, is barely stable and 100x less accurate. Deviation
+// from Rk4ReferencePlant with 100 substeps on the paper's excitation: 4e-6 Nm of joint torque
+// over 10 s (tests/sim_hal/test_plant_accuracy.cpp lists the other cases; all < 2e-5 Nm).
 //
 // Preconditions (asserted in debug builds): validate(params) is empty, control_period_s > 0 and
 // finite, substeps >= 1. Initial state: at rest, no deflection, q = 0 (or the locked angle).
-// step() does not allocate, throw or call libm; it keeps small caches, so a plant object is not
-// shared between threads.
+// step() does not allocate or throw, and calls libm only for sin() arguments beyond 1e5 rad (a
+// ripple after very long runs); it keeps small caches, so a plant object is not shared between
+// threads.
 class FlexibleJointPlant : public detail::PlantBase {
  public:
   FlexibleJointPlant(const PlantParams& params, double control_period_s, int substeps = 10);

@@ -18,16 +18,25 @@
 
 namespace tjc::app {
 
-enum class Mode : uint8_t { disabled = 0, torque = 1, position = 2 };
+// The drive state machine (CiA 402 vocabulary, simplified for a torque joint):
+//   disabled --ready--> ready --enable--> enabled --quick_stop--> quick_stop
+//   any --disable--> disabled (except fault);  any --fault--> fault --clear_faults--> disabled
+// `enable` from disabled passes through ready. quick_stop damps the link, then holds it; enable
+// resumes from there. A fault applies its reaction and stays latched until clear_faults.
+enum class DriveState : uint8_t { disabled = 0, ready = 1, enabled = 2, quick_stop = 3, fault = 4 };
+enum class ControlMode : uint8_t { torque = 0, position = 1 };
 
-// Latched fault bits; any fault disables the drive until clear_faults.
+// Latched fault bits; the joint is in the fault state while any is set.
 enum FaultBit : uint16_t {
   kFaultOverTorque = 1u << 0,
   kFaultOverSpeed = 1u << 1,
   kFaultPositionLimit = 1u << 2,
   kFaultInvalidInput = 1u << 3,
   kFaultTorqueSensorRange = 1u << 4,
+  kFaultCommandTimeout = 1u << 5,
+  kFaultHeartbeatLoss = 1u << 6,
 };
+inline constexpr uint16_t kSensorFaults = kFaultInvalidInput | kFaultTorqueSensorRange;
 
 // Status bits of one tick (not latched).
 enum StatusBit : uint8_t {
@@ -37,11 +46,22 @@ enum StatusBit : uint8_t {
 };
 
 struct Command {
-  enum class Kind : uint8_t { set_mode, torque_setpoint, position_setpoint, clear_faults };
-  Kind kind = Kind::set_mode;
-  Mode mode = Mode::disabled;
-  float torque_nm = 0;  // torque_setpoint; feed-forward is not used by the paper's controller
-  float angle_rad = 0;  // position_setpoint
+  enum class Kind : uint8_t {
+    ready,              // disabled -> ready (CiA 402 "shutdown")
+    enable,             // -> enabled (from disabled, ready or quick_stop)
+    disable,            // -> disabled (from anything but fault)
+    quick_stop,         // enabled -> quick_stop
+    clear_faults,       // fault -> disabled
+    select_mode,        // torque or position; allowed in any state but fault
+    torque_setpoint,    // joint torque reference
+    position_setpoint,  // angle + velocity feed-forward
+    heartbeat,          // host alive
+  };
+  Kind kind = Kind::disable;
+  ControlMode mode = ControlMode::torque;  // select_mode
+  uint8_t sequence = 0;  // setpoints: a repeat of the last accepted value is stale
+  float torque_nm = 0;   // torque_setpoint
+  float angle_rad = 0;   // position_setpoint
   float velocity_rad_s = 0;
 };
 
@@ -58,14 +78,18 @@ struct Telemetry {
   float compensation_nm = 0;  // tau_e or tau_F^
   float dob_estimate_nm = 0;  // tau_e, also while another compensation is active
   float angle_ref_rad = 0;
-  Mode mode = Mode::disabled;
+  DriveState state = DriveState::disabled;
+  ControlMode mode = ControlMode::torque;
   uint16_t faults = 0;
   uint8_t status = 0;
+  uint8_t last_sequence = 0;   // of the last accepted setpoint
+  uint32_t command_age_ticks = 0;  // since the last fresh setpoint
 };
 
 struct CommandCounters {
   uint32_t accepted = 0;
-  uint32_t rejected = 0;  // out of range, non-finite, wrong mode
+  uint32_t rejected = 0;  // out of range, non-finite, not allowed in this state
+  uint32_t stale = 0;     // setpoints repeating the last sequence number
   uint32_t dropped = 0;   // queue full
 };
 
@@ -93,9 +117,15 @@ class Joint {
     max_angle_ = Ops::from_double(config.limits.max_angle_rad);
     margin_ = Ops::from_double(config.limits.angle_margin_rad);
     torque_ref_limit_ = static_cast<float>(config.control.torque_ref_limit_nm);
+    damping_ = Ops::coef(config.safety.damping_nm_s_per_rad);
+    hold_velocity_ = Ops::from_double(config.safety.quick_stop_hold_velocity_rad_s);
+    const double period = config.control.period_s;
+    command_timeout_ticks_ = ticks_for(config.safety.command_timeout_s, period);
+    heartbeat_timeout_ticks_ = ticks_for(config.safety.heartbeat_timeout_s, period);
     configured_ = true;
     first_tick_ = true;
-    enter_mode(Mode::disabled);
+    faults_ = 0;
+    enter_state(DriveState::disabled);
     return {};
   }
 
@@ -139,17 +169,20 @@ class Joint {
         Ops::scale_int(torque_code - config_.torque_sensor.offset_code, nm_per_code_);
     in.applied_motor_torque_nm = applied_;
 
-    // 3. Reference: apply queued commands, then the mode's setpoint.
-    drain_commands(in.link_angle_rad);
+    // 3. Reference: queued commands and timeouts first, then what the state asks for.
+    link_angle_ = in.link_angle_rad;
+    drain_commands();
+    check_timeouts();
+    const Behaviour b = behaviour();
     in.torque_ref_nm = torque_ref_;
-    in.angle_ref_rad = angle_ref_;
-    in.velocity_ref_rad_s = velocity_ref_;
+    in.angle_ref_rad = b.loop == control::LoopMode::position && b.holding ? hold_angle_ : angle_ref_;
+    in.velocity_ref_rad_s = b.holding ? S{} : velocity_ref_;
+    if (b.damping) in.torque_ref_nm = -(link_velocity_ * damping_);
+    if (!b.active) in.torque_ref_nm = in.joint_torque_nm;  // keep the estimators running
 
-    // 4. Torque loop. Disabled still runs the estimators so enabling is bumpless.
-    const control::LoopMode loop =
-        mode_ == Mode::position ? control::LoopMode::position : control::LoopMode::torque;
-    if (mode_ == Mode::disabled) in.torque_ref_nm = in.joint_torque_nm;
-    control::ControlOutput<S> out = controller_.step(loop, in);
+    // 4. Torque loop.
+    control::ControlOutput<S> out = controller_.step(b.loop, in);
+    link_velocity_ = out.link_velocity_rad_s;
 
     // 5. Limits and faults.
     uint16_t new_faults = 0;
@@ -163,14 +196,16 @@ class Joint {
     if (in.link_angle_rad < min_angle_ - margin_ || max_angle_ + margin_ < in.link_angle_rad) {
       new_faults |= kFaultPositionLimit;
     }
-    if (new_faults != 0) {
-      faults_ |= new_faults;
-      if (mode_ != Mode::disabled) enter_mode(Mode::disabled);
+    if (new_faults != 0) raise_fault(new_faults, config_.safety.limit_fault_reaction);
+    if (state_ == DriveState::quick_stop && !quick_stop_holding_ &&
+        abs(out.link_velocity_rad_s) < hold_velocity_) {
+      quick_stop_holding_ = true;  // slow enough: hold where it is
+      hold_angle_ = in.link_angle_rad;
     }
 
-    // 6. Actuate.
+    // 6. Actuate (a fault raised this tick already changed the behaviour).
     S command{};
-    if (mode_ == Mode::disabled) {
+    if (!behaviour().active) {
       hal_.drive.disable();
       applied_ = S{};
       controller_.reset(S{});
@@ -178,6 +213,8 @@ class Joint {
       command = out.motor_torque_nm;
       applied_ = Ops::from_double(hal_.drive.apply(Ops::to_float(command)));
     }
+    ++command_age_ticks_;
+    ++heartbeat_age_ticks_;
 
     // 7. Telemetry snapshot.
     Telemetry& t = telemetry_;
@@ -186,26 +223,69 @@ class Joint {
     t.link_velocity_rad_s = Ops::to_float(out.link_velocity_rad_s);
     t.motor_angle_rad = static_cast<float>(motor_counts_total_) * motor_rad_per_count_f_;
     t.joint_torque_nm = Ops::to_float(in.joint_torque_nm);
-    t.torque_ref_nm = mode_ == Mode::disabled ? 0.0f : Ops::to_float(out.torque_ref_nm);
+    t.torque_ref_nm = behaviour().active ? Ops::to_float(out.torque_ref_nm) : 0.0f;
     t.motor_torque_nm = Ops::to_float(command);
     t.applied_motor_torque_nm = Ops::to_float(applied_);
     t.compensation_nm = Ops::to_float(out.compensation_nm);
     t.dob_estimate_nm = Ops::to_float(controller_.dob_estimate());
-    t.angle_ref_rad = Ops::to_float(angle_ref_);
+    t.angle_ref_rad = Ops::to_float(in.angle_ref_rad);
+    t.state = state_;
     t.mode = mode_;
     t.faults = faults_;
     t.status = static_cast<uint8_t>((out.output_saturated ? kStatusOutputSaturated : 0) |
                                     (out.torque_ref_limited ? kStatusTorqueRefLimited : 0) |
                                     (out.dob_saturated ? kStatusDobSaturated : 0));
+    t.last_sequence = last_sequence_;
+    t.command_age_ticks = command_age_ticks_;
   }
 
   const Telemetry& telemetry() const noexcept { return telemetry_; }
-  Mode mode() const noexcept { return mode_; }
+  DriveState state() const noexcept { return state_; }
+  ControlMode mode() const noexcept { return mode_; }
   uint16_t faults() const noexcept { return faults_; }
   const CommandCounters& command_counters() const noexcept { return counters_; }
   const JointConfig& config() const noexcept { return config_; }
 
  private:
+  // What the tick does in the current state.
+  struct Behaviour {
+    bool active;   // drive on
+    control::LoopMode loop;
+    bool damping;  // tau_r = -d q'
+    bool holding;  // position loop on hold_angle_
+  };
+
+  Behaviour behaviour() const noexcept {
+    using control::LoopMode;
+    switch (state_) {
+      case DriveState::enabled:
+        return {true, mode_ == ControlMode::position ? LoopMode::position : LoopMode::torque,
+                false, false};
+      case DriveState::quick_stop:
+        return quick_stop_holding_ ? Behaviour{true, LoopMode::position, false, true}
+                                   : Behaviour{true, LoopMode::torque, true, false};
+      case DriveState::fault:
+        return reaction_behaviour(fault_reaction_);
+      case DriveState::disabled:
+      case DriveState::ready:
+        break;
+    }
+    return {false, LoopMode::torque, false, false};
+  }
+
+  static Behaviour reaction_behaviour(Reaction r) noexcept {
+    switch (r) {
+      case Reaction::damp: return {true, control::LoopMode::torque, true, false};
+      case Reaction::hold_position: return {true, control::LoopMode::position, false, true};
+      case Reaction::zero_torque: break;
+    }
+    return {false, control::LoopMode::torque, false, false};
+  }
+
+  static uint32_t ticks_for(double seconds, double period_s) noexcept {
+    return seconds > 0.0 ? static_cast<uint32_t>(seconds / period_s + 0.5) : 0u;
+  }
+
   static S abs(S v) noexcept { return v < S{} ? -v : v; }
 
   int32_t wrap_link_delta(uint32_t code) const noexcept {
@@ -218,60 +298,137 @@ class Joint {
 
   static bool finite(float v) noexcept { return v == v && v - v == 0.0f; }
 
-  void drain_commands(S link_angle) noexcept {
+  void drain_commands() noexcept {
     Command c;
     while (queue_.pop(c)) {
-      if (apply_command(c, link_angle)) {
-        ++counters_.accepted;
-      } else {
-        ++counters_.rejected;
+      switch (apply_command(c)) {
+        case Outcome::accepted: ++counters_.accepted; break;
+        case Outcome::rejected: ++counters_.rejected; break;
+        case Outcome::stale: ++counters_.stale; break;
       }
     }
   }
 
-  bool apply_command(const Command& c, S link_angle) noexcept {
+  enum class Outcome : uint8_t { accepted, rejected, stale };
+
+  Outcome apply_command(const Command& c) noexcept {
+    using K = Command::Kind;
+    const bool faulted = state_ == DriveState::fault;
     switch (c.kind) {
-      case Command::Kind::clear_faults:
+      case K::heartbeat:
+        heartbeat_age_ticks_ = 0;
+        return Outcome::accepted;
+      case K::clear_faults:
+        if (!faulted) return Outcome::accepted;  // nothing latched: harmless
         faults_ = 0;
-        return true;
-      case Command::Kind::set_mode:
-        if (c.mode != Mode::disabled && faults_ != 0) return false;  // latched until cleared
-        if (c.mode != Mode::disabled && c.mode != Mode::torque && c.mode != Mode::position) {
-          return false;
+        enter_state(DriveState::disabled);
+        return Outcome::accepted;
+      case K::ready:
+        if (state_ != DriveState::disabled && state_ != DriveState::ready) return Outcome::rejected;
+        enter_state(DriveState::ready);
+        return Outcome::accepted;
+      case K::enable:
+        if (faulted) return Outcome::rejected;
+        if (state_ != DriveState::enabled) enter_state(DriveState::enabled);
+        return Outcome::accepted;
+      case K::disable:
+        if (faulted) return Outcome::rejected;  // only clear_faults leaves the fault state
+        enter_state(DriveState::disabled);
+        return Outcome::accepted;
+      case K::quick_stop:
+        if (state_ != DriveState::enabled) return Outcome::rejected;
+        enter_state(DriveState::quick_stop);
+        return Outcome::accepted;
+      case K::select_mode:
+        if (faulted) return Outcome::rejected;
+        if (c.mode != ControlMode::torque && c.mode != ControlMode::position) {
+          return Outcome::rejected;
         }
         if (c.mode != mode_) {
-          // Bumpless: position mode starts holding where the link is, torque mode at zero.
-          angle_ref_ = link_angle;
-          velocity_ref_ = S{};
-          torque_ref_ = S{};
-          enter_mode(c.mode);
+          mode_ = c.mode;
+          hold_here();  // position mode starts holding where the link is, torque mode at zero
         }
-        return true;
-      case Command::Kind::torque_setpoint:
+        return Outcome::accepted;
+      case K::torque_setpoint:
         if (!finite(c.torque_nm) || c.torque_nm > torque_ref_limit_ ||
             c.torque_nm < -torque_ref_limit_) {
-          return false;
+          return Outcome::rejected;
         }
+        if (stale(c.sequence)) return Outcome::stale;
         torque_ref_ = Ops::from_double(c.torque_nm);
-        return true;
-      case Command::Kind::position_setpoint: {
-        if (!finite(c.angle_rad) || !finite(c.velocity_rad_s)) return false;
+        fresh_setpoint(c.sequence);
+        return Outcome::accepted;
+      case K::position_setpoint: {
+        if (!finite(c.angle_rad) || !finite(c.velocity_rad_s)) return Outcome::rejected;
         const S angle = Ops::from_double(c.angle_rad);
-        if (angle < min_angle_ || max_angle_ < angle) return false;
+        if (angle < min_angle_ || max_angle_ < angle) return Outcome::rejected;
         // A velocity feed-forward the joint may not reach is refused, not clipped.
         const S velocity = Ops::from_double(c.velocity_rad_s);
-        if (max_velocity_ < abs(velocity)) return false;
+        if (max_velocity_ < abs(velocity)) return Outcome::rejected;
+        if (stale(c.sequence)) return Outcome::stale;
         angle_ref_ = angle;
         velocity_ref_ = velocity;
-        return true;
+        fresh_setpoint(c.sequence);
+        return Outcome::accepted;
       }
     }
-    return false;
+    return Outcome::rejected;
   }
 
-  void enter_mode(Mode m) noexcept {
-    if (mode_ == Mode::disabled && m != Mode::disabled) controller_.reset(applied_);
-    mode_ = m;
+  // A setpoint repeating the last accepted sequence number is a stale repeat (a host stuck
+  // resending): it neither changes the reference nor feeds the command timeout.
+  bool stale(uint8_t sequence) const noexcept { return have_sequence_ && sequence == last_sequence_; }
+  void fresh_setpoint(uint8_t sequence) noexcept {
+    last_sequence_ = sequence;
+    have_sequence_ = true;
+    command_age_ticks_ = 0;
+  }
+
+  void hold_here() noexcept {
+    angle_ref_ = link_angle_;
+    hold_angle_ = link_angle_;
+    velocity_ref_ = S{};
+    torque_ref_ = S{};
+  }
+
+  void check_timeouts() noexcept {
+    const bool commanded = state_ == DriveState::enabled;
+    if (commanded && command_timeout_ticks_ > 0 && command_age_ticks_ > command_timeout_ticks_) {
+      raise_fault(kFaultCommandTimeout, config_.safety.command_timeout_reaction);
+    }
+    const bool live = state_ == DriveState::enabled || state_ == DriveState::quick_stop;
+    if (live && heartbeat_timeout_ticks_ > 0 && heartbeat_age_ticks_ > heartbeat_timeout_ticks_) {
+      raise_fault(kFaultHeartbeatLoss, config_.safety.heartbeat_reaction);
+    }
+  }
+
+  // Latches the bits; the first fault chooses the reaction, sensor faults force zero torque (a
+  // torque or position loop on a sensor that cannot be trusted is no reaction at all).
+  void raise_fault(uint16_t bits, Reaction reaction) noexcept {
+    faults_ |= bits;
+    if (state_ != DriveState::fault) {
+      fault_reaction_ = reaction;
+      hold_angle_ = link_angle_;
+      enter_state(DriveState::fault);
+    }
+    if (faults_ & kSensorFaults) fault_reaction_ = Reaction::zero_torque;
+  }
+
+  void enter_state(DriveState next) noexcept {
+    const bool was_active = behaviour().active;
+    if (next == DriveState::enabled && state_ != DriveState::quick_stop) {
+      hold_here();
+      have_sequence_ = false;  // a new session: the first setpoint is fresh whatever its number
+      command_age_ticks_ = 0;
+      heartbeat_age_ticks_ = 0;
+    }
+    if (next == DriveState::enabled && state_ == DriveState::quick_stop) {
+      hold_here();
+      command_age_ticks_ = 0;
+    }
+    if (next == DriveState::quick_stop) quick_stop_holding_ = false;
+    state_ = next;
+    if (!was_active && behaviour().active) controller_.reset(applied_);  // bumpless start
   }
 
   Hal& hal_;
@@ -283,19 +440,30 @@ class Joint {
 
   control::CoefOf<S> link_rad_per_count_{};
   control::CoefOf<S> nm_per_code_{};
+  control::CoefOf<S> damping_{};
   float motor_rad_per_count_f_ = 0;
   float torque_ref_limit_ = 0;
-  S max_torque_{}, max_velocity_{}, min_angle_{}, max_angle_{}, margin_{};
+  S max_torque_{}, max_velocity_{}, min_angle_{}, max_angle_{}, margin_{}, hold_velocity_{};
+  uint32_t command_timeout_ticks_ = 0;
+  uint32_t heartbeat_timeout_ticks_ = 0;
 
   S applied_{};
-  S torque_ref_{}, angle_ref_{}, velocity_ref_{};
+  S torque_ref_{}, angle_ref_{}, velocity_ref_{}, hold_angle_{};
+  S link_angle_{}, link_velocity_{};
   int32_t last_motor_counts_ = 0;
   uint32_t last_link_code_ = 0;
   int32_t link_counts_ = 0;
   int64_t motor_counts_total_ = 0;
   uint32_t tick_count_ = 0;
+  uint32_t command_age_ticks_ = 0;
+  uint32_t heartbeat_age_ticks_ = 0;
   uint16_t faults_ = 0;
-  Mode mode_ = Mode::disabled;
+  uint8_t last_sequence_ = 0;
+  bool have_sequence_ = false;
+  DriveState state_ = DriveState::disabled;
+  ControlMode mode_ = ControlMode::torque;
+  Reaction fault_reaction_ = Reaction::zero_torque;
+  bool quick_stop_holding_ = false;
   bool configured_ = false;
   bool first_tick_ = true;
 };

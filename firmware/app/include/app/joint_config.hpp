@@ -22,10 +22,28 @@ struct JointLimits {
   double angle_margin_rad = 0.2;
 };
 
+// Graded reactions (CiA 402 vocabulary): what the joint does when it must stop being commanded.
+enum class Reaction : uint8_t {
+  zero_torque = 0,    // drive off: the link is free (sensor faults always get this one)
+  damp = 1,           // torque loop on tau_r = -damping * q': the link slows down, gravity wins
+  hold_position = 2,  // position loop holding the angle where the reaction started
+};
+
+struct SafetyConfig {
+  double command_timeout_s = 0.05;  // enabled and no fresh setpoint for this long: fault; 0 = off
+  Reaction command_timeout_reaction = Reaction::damp;
+  double heartbeat_timeout_s = 0.0;  // no host heartbeat for this long: fault; 0 = off
+  Reaction heartbeat_reaction = Reaction::damp;
+  Reaction limit_fault_reaction = Reaction::zero_torque;  // over-torque, over-speed, position
+  double damping_nm_s_per_rad = 1.0;  // damp and quick stop; 5 rings with Table 2 gains
+  double quick_stop_hold_velocity_rad_s = 0.05;  // quick stop: damp until slower, then hold
+};
+
 struct JointConfig {
   control::ControllerConfig control{};
   TorqueSensorCalibration torque_sensor{};
   JointLimits limits{};
+  SafetyConfig safety{};
 };
 
 control::ConfigError validate(const JointConfig& config) noexcept;
