@@ -352,9 +352,7 @@ app::JointConfig joint_config_for(const SilConfig& c, control::Compensation comp
   return j;
 }
 
-namespace {
-
-const char* variant_name(control::Compensation c) {
+const char* compensation_name(control::Compensation c) {
   switch (c) {
     case control::Compensation::dob:
       return "dob";
@@ -366,9 +364,11 @@ const char* variant_name(control::Compensation c) {
   return "?";
 }
 
+namespace {
+
 // Where a controller-side field lives in the SIL's TOML.
 std::string config_path_of(const std::string& field, control::Compensation variant) {
-  const std::string gains = std::string("gains.") + variant_name(variant) + ".";
+  const std::string gains = std::string("gains.") + compensation_name(variant) + ".";
   if (field == "pi.kp") return gains + "torque_kp";
   if (field == "pi.ki") return gains + "torque_ki";
   if (field == "pd.kp_nm_per_rad") return gains + "position_kp";

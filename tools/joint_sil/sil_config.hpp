@@ -44,6 +44,9 @@ struct SilConfig {
 // and the paper's Table 2 gains converted to SI.
 SilConfig default_config();
 
+// "dob", "friction" or "none": the variant's name in the TOML ([gains.<name>]) and on the CLI.
+const char* compensation_name(control::Compensation c);
+
 // The controller configuration for one compensation, with that variant's gains and the sensors'
 // resolutions filled in.
 app::JointConfig joint_config_for(const SilConfig& config, control::Compensation compensation);

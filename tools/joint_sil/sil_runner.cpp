@@ -14,18 +14,6 @@
 
 namespace tjc::sil {
 
-const char* compensation_name(control::Compensation c) {
-  switch (c) {
-    case control::Compensation::dob:
-      return "dob";
-    case control::Compensation::friction:
-      return "friction";
-    case control::Compensation::none:
-      return "none";
-  }
-  return "?";
-}
-
 namespace {
 
 // 1 kHz on the wall clock with absolute-time sleeps, so errors do not accumulate.

@@ -58,6 +58,4 @@ struct RunResult {
 RunResult run_scenario(const SilConfig& config, const ScenarioInfo& scenario,
                        control::Compensation compensation, const RunOptions& options);
 
-const char* compensation_name(control::Compensation c);
-
 }  // namespace tjc::sil
