@@ -101,6 +101,7 @@ struct Fixed {
   constexpr Fixed& operator-=(Fixed b) noexcept { return *this = *this - b; }
   constexpr Fixed& operator*=(Fixed b) noexcept { return *this = *this * b; }
 
+  // NOLINTNEXTLINE(modernize-use-nullptr): clang-tidy 14 misreads a defaulted <=>.
   friend constexpr auto operator<=>(Fixed a, Fixed b) noexcept = default;
 };
 
@@ -129,7 +130,8 @@ struct ScaledCoef {
       --s;
     }
     if (m >= limit) m = limit - 1;  // saturate values beyond the mantissa range
-    const auto rounded = static_cast<int64_t>(m + 0.5);
+    // m >= 2^28 unless |value| < 2^-34, so adding 0.5 rounds exactly (and stays constexpr).
+    const auto rounded = static_cast<int64_t>(m + 0.5);  // NOLINT(bugprone-incorrect-roundings)
     c.mantissa = static_cast<int32_t>(value < 0 ? -rounded : rounded);
     c.shift = s;
     return c;

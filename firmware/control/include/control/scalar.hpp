@@ -34,7 +34,7 @@ struct ScalarOps<T> {
   static bool is_finite(T v) noexcept { return std::isfinite(v); }
   // Nearest integer (half away from zero); NaN gives 0, saturates outside int32.
   static int32_t round_to_int(T v) noexcept {
-    if (!(v == v)) return 0;
+    if (std::isnan(v)) return 0;
     if (v >= static_cast<T>(2147483520.0)) return INT32_MAX;
     if (v <= static_cast<T>(-2147483648.0)) return INT32_MIN;
     return static_cast<int32_t>(std::lround(v));
