@@ -2,8 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # One test executable per layer; each folder registers its own.
-set(TJC_TEST_PARTS control protocol hal sim_hal app tools CACHE STRING "test folders to build")
-foreach(part ${TJC_TEST_PARTS})
+foreach(part control protocol hal sim_hal app tools)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

@@ -145,11 +145,13 @@ RunResult run_with(const SilConfig& config, const ScenarioInfo& scenario,
     const double true_torque = sim.plant().joint_torque_nm();
     timer.fire();  // the control interrupt: Joint::tick()
     const app::Telemetry& tm = joint.telemetry();
-    result.samples.push_back({t, double{tm.link_angle_rad}, double{tm.angle_ref_rad},
-                              double{tm.link_velocity_rad_s}, double{tm.motor_angle_rad},
-                              double{tm.joint_torque_nm}, true_torque, double{tm.torque_ref_nm},
-                              double{tm.motor_torque_nm}, double{tm.compensation_nm},
-                              static_cast<uint8_t>(tm.state), tm.faults, tm.status});
+    result.samples.push_back(
+        {t, static_cast<double>(tm.link_angle_rad), static_cast<double>(tm.angle_ref_rad),
+         static_cast<double>(tm.link_velocity_rad_s), static_cast<double>(tm.motor_angle_rad),
+         static_cast<double>(tm.joint_torque_nm), true_torque,
+         static_cast<double>(tm.torque_ref_nm), static_cast<double>(tm.motor_torque_nm),
+         static_cast<double>(tm.compensation_nm), static_cast<uint8_t>(tm.state), tm.faults,
+         tm.status});
     sim.advance();
     if (options.progress && k % progress_every == 0) {
       options.progress(static_cast<double>(k) / static_cast<double>(ticks));

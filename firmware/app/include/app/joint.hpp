@@ -211,7 +211,7 @@ class Joint {
       controller_.reset(S{});
     } else {
       command = out.motor_torque_nm;
-      applied_ = Ops::from_double(hal_.drive.apply(Ops::to_float(command)));
+      applied_ = Ops::from_float(hal_.drive.apply(Ops::to_float(command)));
     }
     ++command_age_ticks_;
     ++heartbeat_age_ticks_;
@@ -355,15 +355,15 @@ class Joint {
           return Outcome::rejected;
         }
         if (stale(c.sequence)) return Outcome::stale;
-        torque_ref_ = Ops::from_double(c.torque_nm);
+        torque_ref_ = Ops::from_float(c.torque_nm);
         fresh_setpoint(c.sequence);
         return Outcome::accepted;
       case K::position_setpoint: {
         if (!finite(c.angle_rad) || !finite(c.velocity_rad_s)) return Outcome::rejected;
-        const S angle = Ops::from_double(c.angle_rad);
+        const S angle = Ops::from_float(c.angle_rad);
         if (angle < min_angle_ || max_angle_ < angle) return Outcome::rejected;
         // A velocity feed-forward the joint may not reach is refused, not clipped.
-        const S velocity = Ops::from_double(c.velocity_rad_s);
+        const S velocity = Ops::from_float(c.velocity_rad_s);
         if (max_velocity_ < abs(velocity)) return Outcome::rejected;
         if (stale(c.sequence)) return Outcome::stale;
         angle_ref_ = angle;

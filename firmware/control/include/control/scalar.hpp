@@ -25,6 +25,7 @@ struct ScalarOps<T> {
   static constexpr bool kIsFloatingPoint = true;
 
   static constexpr T from_double(double v) noexcept { return static_cast<T>(v); }
+  static constexpr T from_float(float v) noexcept { return static_cast<T>(v); }
   static constexpr T from_int(int32_t v) noexcept { return static_cast<T>(v); }
   static constexpr double to_double(T v) noexcept { return static_cast<double>(v); }
   static constexpr float to_float(T v) noexcept { return static_cast<float>(v); }
@@ -68,6 +69,7 @@ struct ScalarOps<Fixed<F>> {
       static_cast<double>(int64_t{1} << (30 - F));  // half the range
 
   static constexpr S from_double(double v) noexcept { return S::from_double(v); }
+  static constexpr S from_float(float v) noexcept { return S::from_double(static_cast<double>(v)); }
   static constexpr S from_int(int32_t v) noexcept { return S::from_int(v); }
   static constexpr double to_double(S v) noexcept { return v.to_double(); }
   static constexpr float to_float(S v) noexcept {
