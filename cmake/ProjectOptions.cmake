@@ -3,6 +3,7 @@ option(TJC_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(TJC_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(TJC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TJC_WERROR "Treat warnings as errors" ON)
+option(TJC_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang++ only)" OFF)
 
 add_library(tjc_warnings INTERFACE)
 target_compile_options(tjc_warnings INTERFACE

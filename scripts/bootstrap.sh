@@ -4,7 +4,8 @@
 set -euo pipefail
 
 packages=(
-  cmake ninja-build g++ clang clang-tidy clang-format   # host build and code hygiene
+  cmake ninja-build g++ clang libclang-rt-14-dev clang-tidy clang-format  # host, sanitizers, fuzzing
+  python3                                                  # protocol generator (tomllib)
   libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev  # libraries
   libcli11-dev libtomlplusplus-dev                         # host tools: CLI and config
   python3-matplotlib python3-numpy                         # plots (Debian's /usr/bin/python3)

@@ -1,0 +1,214 @@
+// What the generated codec (protocol/joint_protocol.hpp) is built from: status codes, the
+// identifier scheme, FD payload lengths, and exact, portable bit packing. Header-only, no heap,
+// no exceptions; everything is constexpr so tests can check it at compile time.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string_view>
+
+namespace tjc::protocol {
+
+enum class EncodeStatus : uint8_t {
+  ok = 0,
+  out_of_range = 1,      // a field outside its min..max, NaN, or an enum outside its values
+  buffer_too_small = 2,  // out is shorter than the frame
+  bad_node = 3,          // encode_frame: node not allowed for this message
+};
+
+// The numeric values of wrong_length .. unknown_id are those of the spec's error_reason enum.
+enum class DecodeStatus : uint8_t {
+  ok = 0,
+  wrong_length = 1,  // neither the classic nor the FD length of the message
+  out_of_range = 2,  // a raw value outside the signal's min..max (NaN for float32)
+  bad_enum = 3,      // an enum signal outside its values
+  unknown_id = 4,    // decode_frame: no message with this function code, or node not allowed
+  ignored = 5,       // decode_frame: the visitor has no on() for this message; not decoded
+};
+
+enum class Direction : uint8_t { host_to_joint = 0, joint_to_host = 1 };
+
+// Which node numbers a message may carry in its identifier.
+enum class NodeScope : uint8_t {
+  unicast = 0,    // 1..63
+  broadcast = 1,  // 0 only
+  any = 2,        // 0..63
+};
+
+constexpr std::string_view to_string(EncodeStatus s) noexcept {
+  switch (s) {
+    case EncodeStatus::ok:
+      return "ok";
+    case EncodeStatus::out_of_range:
+      return "out_of_range";
+    case EncodeStatus::buffer_too_small:
+      return "buffer_too_small";
+    case EncodeStatus::bad_node:
+      return "bad_node";
+  }
+  return "?";
+}
+
+constexpr std::string_view to_string(DecodeStatus s) noexcept {
+  switch (s) {
+    case DecodeStatus::ok:
+      return "ok";
+    case DecodeStatus::wrong_length:
+      return "wrong_length";
+    case DecodeStatus::out_of_range:
+      return "out_of_range";
+    case DecodeStatus::bad_enum:
+      return "bad_enum";
+    case DecodeStatus::unknown_id:
+      return "unknown_id";
+    case DecodeStatus::ignored:
+      return "ignored";
+  }
+  return "?";
+}
+
+// 11-bit identifiers: id = (function << 6) | node.
+inline constexpr unsigned kNodeBits = 6;
+inline constexpr uint8_t kBroadcastNode = 0;
+inline constexpr uint8_t kMaxNode = 63;
+inline constexpr unsigned kFunctionCount = 32;
+inline constexpr uint32_t kMaxStandardId = 0x7FF;
+inline constexpr std::size_t kMaxFdLength = 64;
+
+constexpr uint32_t make_can_id(uint8_t function, uint8_t node) noexcept {
+  return ((uint32_t{function} & 0x1Fu) << kNodeBits) | (uint32_t{node} & 0x3Fu);
+}
+constexpr uint8_t function_of(uint32_t id) noexcept {
+  return static_cast<uint8_t>((id >> kNodeBits) & 0x1Fu);
+}
+constexpr uint8_t node_of(uint32_t id) noexcept {
+  return static_cast<uint8_t>(id & 0x3Fu);
+}
+
+constexpr bool node_in_scope(NodeScope scope, uint8_t node) noexcept {
+  switch (scope) {
+    case NodeScope::unicast:
+      return node >= 1 && node <= kMaxNode;
+    case NodeScope::broadcast:
+      return node == kBroadcastNode;
+    case NodeScope::any:
+      return node <= kMaxNode;
+  }
+  return false;
+}
+
+// CAN FD payload lengths: 0..8, 12, 16, 20, 24, 32, 48, 64.
+constexpr bool is_fd_length(std::size_t n) noexcept {
+  return n <= 8 || n == 12 || n == 16 || n == 20 || n == 24 || n == 32 || n == 48 || n == 64;
+}
+// The FD frame length that carries n bytes (n padded up to the next DLC step); 0 if n > 64.
+constexpr std::size_t fd_padded_length(std::size_t n) noexcept {
+  constexpr std::size_t kSteps[] = {12, 16, 20, 24, 32, 48, 64};
+  if (n <= 8) return n;
+  for (const std::size_t s : kSteps) {
+    if (n <= s) return s;
+  }
+  return 0;
+}
+
+// A frame as a CAN driver sees it (encode_frame fills one); the same fields as hal::CanFrame,
+// which the protocol does not include (it depends on nothing). Standard identifiers only:
+// receivers pass extended (29-bit) and remote frames to neither decode_frame nor decode.
+struct Frame {
+  uint32_t id = 0;
+  uint8_t length = 0;
+  bool fd = false;
+  std::array<uint8_t, kMaxFdLength> data{};
+};
+
+namespace detail {
+
+constexpr uint64_t mask(unsigned length) noexcept {
+  return length >= 64 ? ~uint64_t{0} : (uint64_t{1} << length) - 1u;
+}
+
+// Little-endian (Intel) bit fields: bit k of the frame is bit (k % 8) of byte (k / 8); the field's
+// least significant bit is at `start`. The caller guarantees start + length <= 8 * size and
+// 1 <= length <= 64 (the generator checks every signal).
+constexpr void put_bits(std::span<uint8_t> out, unsigned start, unsigned length,
+                        uint64_t value) noexcept {
+  value &= mask(length);
+  unsigned done = 0;
+  while (done < length) {
+    const unsigned bit = start + done;
+    const unsigned shift = bit % 8u;
+    const unsigned take = (8u - shift) < (length - done) ? (8u - shift) : (length - done);
+    const auto field = static_cast<unsigned>(((1u << take) - 1u) << shift);
+    const auto chunk = static_cast<unsigned>((value >> done) & ((1u << take) - 1u));
+    uint8_t& byte = out[bit / 8u];
+    byte = static_cast<uint8_t>((byte & ~field) | (chunk << shift));
+    done += take;
+  }
+}
+
+constexpr uint64_t get_bits(std::span<const uint8_t> in, unsigned start, unsigned length) noexcept {
+  uint64_t value = 0;
+  unsigned done = 0;
+  while (done < length) {
+    const unsigned bit = start + done;
+    const unsigned shift = bit % 8u;
+    const unsigned take = (8u - shift) < (length - done) ? (8u - shift) : (length - done);
+    const uint64_t chunk = (uint64_t{in[bit / 8u]} >> shift) & ((uint64_t{1} << take) - 1u);
+    value |= chunk << done;
+    done += take;
+  }
+  return value;
+}
+
+// Two's complement in `length` bits <-> int64, on unsigned arithmetic only.
+constexpr int64_t sign_extend(uint64_t bits, unsigned length) noexcept {
+  const uint64_t sign = uint64_t{1} << (length - 1u);
+  return static_cast<int64_t>(((bits & mask(length)) ^ sign) - sign);
+}
+constexpr uint64_t to_field(int64_t raw, unsigned length) noexcept {
+  return static_cast<uint64_t>(raw) & mask(length);
+}
+
+constexpr int64_t get_signed(std::span<const uint8_t> in, unsigned start,
+                             unsigned length) noexcept {
+  return sign_extend(get_bits(in, start, length), length);
+}
+
+constexpr void clear(std::span<uint8_t> out) noexcept {
+  for (uint8_t& b : out) b = 0;
+}
+
+// False for NaN: every comparison with NaN is false.
+constexpr bool in_range(float v, float lo, float hi) noexcept {
+  return v >= lo && v <= hi;
+}
+
+// Physical -> raw for a value already checked against min..max: round half away from zero. The
+// clamp only guards the rounding of the last half LSB; out-of-range values never get here.
+constexpr int64_t scaled_to_raw(float v, double scale, double offset, int64_t raw_min,
+                                int64_t raw_max) noexcept {
+  const double x = (static_cast<double>(v) - offset) / scale;
+  int64_t raw = x < 0.0 ? -static_cast<int64_t>(-x + 0.5) : static_cast<int64_t>(x + 0.5);
+  if (raw < raw_min) raw = raw_min;
+  if (raw > raw_max) raw = raw_max;
+  return raw;
+}
+
+// Raw -> physical in double, rounded once to float.
+constexpr float raw_to_scaled(int64_t raw, double scale, double offset) noexcept {
+  return static_cast<float>(static_cast<double>(raw) * scale + offset);
+}
+
+// double -> integer field for set_signal(): saturating, NaN -> 0, never UB.
+template <class T>
+constexpr T saturate_cast(double v, double lo, double hi) noexcept {
+  if (!(v == v)) return T{};
+  if (v < lo) v = lo;
+  if (v > hi) v = hi;
+  return static_cast<T>(v);
+}
+
+}  // namespace detail
+}  // namespace tjc::protocol
