@@ -2,4 +2,4 @@
 # bundle and the scalar; configuration validation compiled here.
 add_library(tjc_app STATIC src/joint_config.cpp)
 target_include_directories(tjc_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(tjc_app PUBLIC tjc_control tjc_hal_interface PRIVATE tjc_warnings)
+target_link_libraries(tjc_app PUBLIC tjc_control tjc_protocol tjc_hal_interface PRIVATE tjc_warnings)

@@ -1,5 +1,6 @@
 // The joint application against a fake HAL: tick order, modes, commands, limits, faults.
 #include "app/joint.hpp"
+#include "fake_hal.hpp"
 
 #include <gtest/gtest.h>
 
@@ -13,47 +14,7 @@ using app::Command;
 using app::ControlMode;
 using app::DriveState;
 
-// Devices that return what the test sets and record what the firmware does.
-struct FakeHal {
-  struct MotorEncoder {
-    int32_t counts = 0;
-    int reads = 0;
-    int32_t read_counts() {
-      ++reads;
-      return counts;
-    }
-  } motor_encoder;
-  struct LinkEncoder {
-    uint32_t code = 0;
-    uint32_t cpr = 1u << 19;
-    uint32_t read_code() { return code; }
-    uint32_t counts_per_rev() const { return cpr; }
-  } link_encoder;
-  struct TorqueSensor {
-    int32_t code = 0;
-    int32_t read_code() { return code; }
-    int32_t full_scale_code() const { return 32767; }
-  } torque_sensor;
-  struct Drive {
-    float last = 0;
-    int applies = 0, disables = 0;
-    float max = 0.3f;
-    float apply(float nm) {
-      ++applies;
-      last = nm;
-      return nm > max ? max : (nm < -max ? -max : nm);
-    }
-    void disable() {
-      ++disables;
-      last = 0;
-    }
-  } drive;
-  struct Clock {
-    uint64_t us = 0;
-    uint64_t now_us() { return us; }
-  } clock;
-};
-static_assert(hal::JointHal<FakeHal>);
+using test::FakeHal;
 
 app::JointConfig test_config() {
   app::JointConfig c;
@@ -90,9 +51,9 @@ class JointTest : public ::testing::Test {
   void move_link(double rad_per_s, int ticks) {
     for (int i = 0; i < ticks; ++i) {
       link_position += rad_per_s * 1e-3;
-      hal.link_encoder.code = static_cast<uint32_t>(std::llround(
-                                  link_position / (2 * M_PI) * (1 << 19))) &
-                              ((1u << 19) - 1);
+      hal.link_encoder.code =
+          static_cast<uint32_t>(std::llround(link_position / (2 * M_PI) * (1 << 19))) &
+          ((1u << 19) - 1);
       torque(0.0f);  // keep the command fresh
       joint.tick();
     }
@@ -161,9 +122,9 @@ TEST_F(JointTest, OutOfRangeAndNonFiniteSetpointsAreRejectedAndCounted) {
   joint.tick();
   torque(1e6f);
   torque(std::numeric_limits<float>::quiet_NaN());
-  position(100.0f);        // outside the angle limits
-  position(0.1f, 50.0f);   // velocity beyond 8 rad/s
-  position(0.1f, 1.0f);    // fine
+  position(100.0f);       // outside the angle limits
+  position(0.1f, 50.0f);  // velocity beyond 8 rad/s
+  position(0.1f, 1.0f);   // fine
   joint.tick();
   EXPECT_EQ(joint.command_counters().rejected, 4u);
   EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 1.0f) << "a rejected setpoint changes nothing";
@@ -198,7 +159,7 @@ TEST_F(JointTest, EncoderWrapAroundGivesTheTrueIncrement) {
   hal.link_encoder.code = (1u << 19) - 3;  // just below a full turn: -3 counts
   joint.tick();
   hal.motor_encoder.counts = std::numeric_limits<int32_t>::min() + 4;  // +10 counts across the wrap
-  hal.link_encoder.code = 4;                                          // +7 counts across zero
+  hal.link_encoder.code = 4;                                           // +7 counts across zero
   joint.tick();
   EXPECT_NEAR(joint.telemetry().motor_angle_rad, 10 * 2 * M_PI / 16384, 1e-6);
   EXPECT_NEAR(joint.telemetry().link_angle_rad, 4 * 2 * M_PI / (1 << 19), 1e-7);
@@ -240,7 +201,8 @@ TEST_F(JointTest, CommandTimeoutDampsAndLatches) {
   // Damp: the drive stays on and the torque reference opposes the motion.
   const int applies = hal.drive.applies;
   link_position += 1e-3;
-  hal.link_encoder.code = static_cast<uint32_t>(std::llround(link_position / (2 * M_PI) * (1 << 19)));
+  hal.link_encoder.code =
+      static_cast<uint32_t>(std::llround(link_position / (2 * M_PI) * (1 << 19)));
   joint.tick();
   EXPECT_EQ(hal.drive.applies, applies + 1);
   EXPECT_LT(joint.telemetry().torque_ref_nm, 0.0f);
