@@ -193,8 +193,10 @@ int main(int argc, char** argv) {
     out << "\n  }\n}\n";
   }
   if (!plot.empty()) {
+    const double run_s = duration > 0 ? duration : scenario.default_duration_s;
     std::string cmd = "/usr/bin/python3 '" TJC_PLOT_SCRIPT "' --title '" + scenario.name +
-                      "' --out '" + plot + "'";
+                      "' --metrics-from " + std::to_string(metrics_start_s(scenario, run_s)) +
+                      " --out '" + plot + "'";
     for (size_t i = 0; i < csv_paths.size(); ++i)
       cmd += " '" + results[i].first + "=" + csv_paths[i] + "'";
     const int rc = std::system(cmd.c_str());

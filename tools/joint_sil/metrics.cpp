@@ -38,8 +38,7 @@ Metrics compute_metrics(const RunResult& run, const ScenarioInfo& scenario) {
   Biquad hp2 = Biquad::butterworth_high_pass(2.0, dt, 1.30656296);
   double sq = 0, sq_meas = 0, sq_osc = 0, sq_pos = 0;
   size_t saturated = 0, counted = 0;
-  // A run shorter than twice the start-up window is measured from its middle on.
-  const double start_s = std::fmin(scenario.metrics_start_s, 0.5 * (s.back().t_s + dt));
+  const double start_s = metrics_start_s(scenario, s.back().t_s + dt);
   for (const Sample& x : s) {
     const double oscillation = hp2.step(hp1.step(x.tau_ref_nm - x.tau_true_nm));
     if (x.t_s < start_s) continue;
@@ -94,6 +93,10 @@ Metrics compute_metrics(const RunResult& run, const ScenarioInfo& scenario) {
     m.settling_time_s = last_out >= s.back().t_s ? nan : last_out - scenario.step_time_s;
   }
   return m;
+}
+
+double metrics_start_s(const ScenarioInfo& scenario, double duration_s) {
+  return std::fmin(scenario.metrics_start_s, 0.5 * duration_s);
 }
 
 std::vector<std::pair<std::string, double>> metric_fields(const Metrics& m) {

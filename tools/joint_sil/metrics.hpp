@@ -29,6 +29,10 @@ struct Metrics {
 
 Metrics compute_metrics(const RunResult& run, const ScenarioInfo& scenario);
 
+// Where the metrics window starts: the scenario's start-up window, or the middle of a run too
+// short for it.
+double metrics_start_s(const ScenarioInfo& scenario, double duration_s);
+
 // Metric names and values in a fixed order (table and JSON share it).
 std::vector<std::pair<std::string, double>> metric_fields(const Metrics& m);
 

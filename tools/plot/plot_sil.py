@@ -35,6 +35,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", required=True)
     ap.add_argument("--title", default="")
+    ap.add_argument("--metrics-from", type=float, default=0.0,
+                    help="RMS in the legend from this time on (joint_sil's metrics window)")
     ap.add_argument("runs", nargs="+", help="LABEL=FILE.csv")
     args = ap.parse_args()
     runs = []
@@ -60,9 +62,13 @@ def main():
     ax = axes[len(runs)]
     for label, d in runs:
         err = [r - m for r, m in zip(d["tau_ref"], d["tau_true"])]
-        rms = (sum(e * e for e in err) / len(err)) ** 0.5
+        window = [e for t, e in zip(d["t"], err) if t >= args.metrics_from] or err
+        rms = (sum(e * e for e in window) / len(window)) ** 0.5
+        since = f" from {args.metrics_from:g} s" if args.metrics_from > 0 else ""
         ax.plot(d["t"], err, color=colours.get(label, None), lw=0.8,
-                label=f"{names.get(label, label)} (RMS {rms:.4f} Nm)")
+                label=f"{names.get(label, label)} (RMS{since} {rms:.4f} Nm)")
+    if args.metrics_from > 0:
+        ax.axvspan(d["t"][0], args.metrics_from, color="0.9", zorder=0, label="start-up transient")
     ax.set_ylabel("torque error [Nm]")
     ax.set_title("torque error (reference - joint torque)")
     ax.legend(loc="upper right", fontsize=8)
