@@ -2,7 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # One test executable per layer; each folder registers its own.
-foreach(part control protocol hal sim_hal app tools)
+foreach(part control protocol hal sim_hal app tools busload)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()
