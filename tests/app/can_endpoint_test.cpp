@@ -86,6 +86,20 @@ TEST_F(CanEndpointTest, EnableAndTorqueSetpointOverTheBus) {
   EXPECT_EQ(t->mode, p::Mode::torque);
 }
 
+TEST_F(CanEndpointTest, PositionSetpointWithFeedForwardOverTheBus) {
+  host_send(p::StateCommand{p::Command::select_mode, p::Mode::position});
+  host_send(p::StateCommand{p::Command::enable, p::Mode::position});
+  run_ms();
+  p::PositionSetpoint sp;
+  sp.angle_rad = 0.0f;
+  sp.torque_ff_nm = 1.25f;
+  sp.sequence = ++seq;
+  host_send(sp);
+  run_ms();
+  EXPECT_EQ(joint.mode(), app::ControlMode::position);
+  EXPECT_NEAR(joint.telemetry().torque_ref_nm, 1.25f, 1e-3);
+}
+
 TEST_F(CanEndpointTest, WrongLengthIsAnsweredWithAnErrorReportAndChangesNothing) {
   const uint8_t bytes[2] = {0x10, 0x00};  // torque_setpoint is 3 bytes
   host_send_raw(p::TorqueSetpoint::can_id(kNode), bytes);

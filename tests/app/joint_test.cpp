@@ -299,6 +299,25 @@ TEST_F(JointTest, PositionModeStartsHoldingWhereTheLinkIs) {
   EXPECT_NEAR(joint.telemetry().torque_ref_nm, 0.0, 1e-3);  // no gravity feed-forward configured
 }
 
+TEST_F(JointTest, PositionSetpointCarriesATorqueFeedForward) {
+  select(ControlMode::position);
+  send(Command::Kind::enable);
+  joint.tick();
+  Command c{Command::Kind::position_setpoint};
+  c.angle_rad = 0.0f;  // where the link is: the PD asks for nothing
+  c.torque_ff_nm = 2.5f;
+  c.sequence = 1;
+  joint.submit(c);
+  joint.tick();
+  EXPECT_NEAR(joint.telemetry().torque_ref_nm, 2.5f, 1e-4);
+  c.torque_ff_nm = 1e3f;  // beyond the torque reference limit: refused
+  c.sequence = 2;
+  joint.submit(c);
+  joint.tick();
+  EXPECT_EQ(joint.command_counters().rejected, 1u);
+  EXPECT_NEAR(joint.telemetry().torque_ref_nm, 2.5f, 1e-4);
+}
+
 TEST_F(JointTest, FixedPointJointRunsTheSameLogic) {
   FakeHal h;
   app::Joint<FakeHal, control::Q16> fixed(h);

@@ -99,6 +99,24 @@ TEST(JointController, PositionModeComputesThePdReferenceWithGravityFeedForward) 
   }
 }
 
+TEST(JointController, PositionModeAddsTheTorqueFeedForwardAndTorqueModeIgnoresIt) {
+  const ControllerConfig cfg = base_config(Compensation::none);
+  JointController<double> pos, plain, torque;
+  for (auto* c : {&pos, &plain, &torque}) {
+    ASSERT_FALSE(c->configure(cfg));
+    c->reset(0.0);
+  }
+  for (int k = 0; k < 50; ++k) {
+    ControlInput<double> in = varied_input(k);
+    ControlInput<double> with_ff = in;
+    with_ff.torque_ff_nm = 1.5;
+    const double a = pos.step(LoopMode::position, with_ff).torque_ref_nm;
+    const double b = plain.step(LoopMode::position, in).torque_ref_nm;
+    ASSERT_NEAR(a - b, 1.5, 1e-12) << k;
+    ASSERT_EQ(torque.step(LoopMode::torque, with_ff).torque_ref_nm, in.torque_ref_nm);
+  }
+}
+
 TEST(JointController, CompensationSelectsTheRightTerm) {
   for (Compensation comp : {Compensation::none, Compensation::dob, Compensation::friction}) {
     ControllerConfig cfg = base_config(comp);
@@ -208,7 +226,8 @@ void check_non_finite_inputs_change_nothing() {
   S ControlInput<S>::*const fields[] = {
       &ControlInput<S>::torque_ref_nm,      &ControlInput<S>::angle_ref_rad,
       &ControlInput<S>::velocity_ref_rad_s, &ControlInput<S>::joint_torque_nm,
-      &ControlInput<S>::link_angle_rad,     &ControlInput<S>::applied_motor_torque_nm};
+      &ControlInput<S>::link_angle_rad,     &ControlInput<S>::applied_motor_torque_nm,
+      &ControlInput<S>::torque_ff_nm};
   for (Compensation comp : {Compensation::none, Compensation::dob, Compensation::friction}) {
     for (LoopMode mode : {LoopMode::torque, LoopMode::position}) {
       for (std::size_t f = 0; f < std::size(fields); ++f) {

@@ -178,6 +178,7 @@ class CanEndpoint {
       Command c{Command::Kind::position_setpoint};
       c.angle_rad = m.angle_rad;
       c.velocity_rad_s = m.velocity_rad_s;
+      c.torque_ff_nm = m.torque_ff_nm;
       c.sequence = m.sequence;
       submit(c);
     }

@@ -63,6 +63,7 @@ struct Command {
   float torque_nm = 0;   // torque_setpoint
   float angle_rad = 0;   // position_setpoint
   float velocity_rad_s = 0;
+  float torque_ff_nm = 0;  // position_setpoint: added to the PD output (e.g. a dynamics model)
 };
 
 // One tick's snapshot, in float SI units whatever the control scalar.
@@ -82,7 +83,7 @@ struct Telemetry {
   ControlMode mode = ControlMode::torque;
   uint16_t faults = 0;
   uint8_t status = 0;
-  uint8_t last_sequence = 0;   // of the last accepted setpoint
+  uint8_t last_sequence = 0;       // of the last accepted setpoint
   uint32_t command_age_ticks = 0;  // since the last fresh setpoint
 };
 
@@ -175,8 +176,10 @@ class Joint {
     check_timeouts();
     const Behaviour b = behaviour();
     in.torque_ref_nm = torque_ref_;
-    in.angle_ref_rad = b.loop == control::LoopMode::position && b.holding ? hold_angle_ : angle_ref_;
+    in.angle_ref_rad =
+        b.loop == control::LoopMode::position && b.holding ? hold_angle_ : angle_ref_;
     in.velocity_ref_rad_s = b.holding ? S{} : velocity_ref_;
+    in.torque_ff_nm = b.holding ? S{} : torque_ff_;
     if (b.damping) in.torque_ref_nm = -(link_velocity_ * damping_);
     if (!b.active) in.torque_ref_nm = in.joint_torque_nm;  // keep the estimators running
 
@@ -249,7 +252,7 @@ class Joint {
  private:
   // What the tick does in the current state.
   struct Behaviour {
-    bool active;   // drive on
+    bool active;  // drive on
     control::LoopMode loop;
     bool damping;  // tau_r = -d q'
     bool holding;  // position loop on hold_angle_
@@ -259,8 +262,8 @@ class Joint {
     using control::LoopMode;
     switch (state_) {
       case DriveState::enabled:
-        return {true, mode_ == ControlMode::position ? LoopMode::position : LoopMode::torque,
-                false, false};
+        return {true, mode_ == ControlMode::position ? LoopMode::position : LoopMode::torque, false,
+                false};
       case DriveState::quick_stop:
         return quick_stop_holding_ ? Behaviour{true, LoopMode::position, false, true}
                                    : Behaviour{true, LoopMode::torque, true, false};
@@ -275,9 +278,12 @@ class Joint {
 
   static Behaviour reaction_behaviour(Reaction r) noexcept {
     switch (r) {
-      case Reaction::damp: return {true, control::LoopMode::torque, true, false};
-      case Reaction::hold_position: return {true, control::LoopMode::position, false, true};
-      case Reaction::zero_torque: break;
+      case Reaction::damp:
+        return {true, control::LoopMode::torque, true, false};
+      case Reaction::hold_position:
+        return {true, control::LoopMode::position, false, true};
+      case Reaction::zero_torque:
+        break;
     }
     return {false, control::LoopMode::torque, false, false};
   }
@@ -302,9 +308,15 @@ class Joint {
     Command c;
     while (queue_.pop(c)) {
       switch (apply_command(c)) {
-        case Outcome::accepted: ++counters_.accepted; break;
-        case Outcome::rejected: ++counters_.rejected; break;
-        case Outcome::stale: ++counters_.stale; break;
+        case Outcome::accepted:
+          ++counters_.accepted;
+          break;
+        case Outcome::rejected:
+          ++counters_.rejected;
+          break;
+        case Outcome::stale:
+          ++counters_.stale;
+          break;
       }
     }
   }
@@ -359,7 +371,10 @@ class Joint {
         fresh_setpoint(c.sequence);
         return Outcome::accepted;
       case K::position_setpoint: {
-        if (!finite(c.angle_rad) || !finite(c.velocity_rad_s)) return Outcome::rejected;
+        if (!finite(c.angle_rad) || !finite(c.velocity_rad_s) || !finite(c.torque_ff_nm) ||
+            c.torque_ff_nm > torque_ref_limit_ || c.torque_ff_nm < -torque_ref_limit_) {
+          return Outcome::rejected;
+        }
         const S angle = Ops::from_float(c.angle_rad);
         if (angle < min_angle_ || max_angle_ < angle) return Outcome::rejected;
         // A velocity feed-forward the joint may not reach is refused, not clipped.
@@ -368,6 +383,7 @@ class Joint {
         if (stale(c.sequence)) return Outcome::stale;
         angle_ref_ = angle;
         velocity_ref_ = velocity;
+        torque_ff_ = Ops::from_float(c.torque_ff_nm);
         fresh_setpoint(c.sequence);
         return Outcome::accepted;
       }
@@ -377,7 +393,9 @@ class Joint {
 
   // A setpoint repeating the last accepted sequence number is a stale repeat (a host stuck
   // resending): it neither changes the reference nor feeds the command timeout.
-  bool stale(uint8_t sequence) const noexcept { return have_sequence_ && sequence == last_sequence_; }
+  bool stale(uint8_t sequence) const noexcept {
+    return have_sequence_ && sequence == last_sequence_;
+  }
   void fresh_setpoint(uint8_t sequence) noexcept {
     last_sequence_ = sequence;
     have_sequence_ = true;
@@ -389,6 +407,7 @@ class Joint {
     hold_angle_ = link_angle_;
     velocity_ref_ = S{};
     torque_ref_ = S{};
+    torque_ff_ = S{};
   }
 
   void check_timeouts() noexcept {
@@ -448,7 +467,7 @@ class Joint {
   uint32_t heartbeat_timeout_ticks_ = 0;
 
   S applied_{};
-  S torque_ref_{}, angle_ref_{}, velocity_ref_{}, hold_angle_{};
+  S torque_ref_{}, angle_ref_{}, velocity_ref_{}, torque_ff_{}, hold_angle_{};
   S link_angle_{}, link_velocity_{};
   int32_t last_motor_counts_ = 0;
   uint32_t last_link_code_ = 0;

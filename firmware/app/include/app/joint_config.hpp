@@ -35,7 +35,7 @@ struct SafetyConfig {
   double heartbeat_timeout_s = 0.0;  // no host heartbeat for this long: fault; 0 = off
   Reaction heartbeat_reaction = Reaction::damp;
   Reaction limit_fault_reaction = Reaction::zero_torque;  // over-torque, over-speed, position
-  double damping_nm_s_per_rad = 1.0;  // damp and quick stop; 5 rings with Table 2 gains
+  double damping_nm_s_per_rad = 1.0;             // damp and quick stop; 5 rings with Table 2 gains
   double quick_stop_hold_velocity_rad_s = 0.05;  // quick stop: damp until slower, then hold
 };
 

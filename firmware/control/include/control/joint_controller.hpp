@@ -42,6 +42,7 @@ struct ControlInput {
   S torque_ref_nm{};               // torque mode: joint torque reference
   S angle_ref_rad{};               // position mode: q_r
   S velocity_ref_rad_s{};          // position mode: q_r'
+  S torque_ff_nm{};                // position mode: feed-forward added to the PD output
   S joint_torque_nm{};             // torque sensor
   S link_angle_rad{};              // q
   int32_t link_counts_delta = 0;   // link encoder increment over the last period
@@ -113,7 +114,8 @@ class JointController {
     // Reference.
     const S requested = mode == LoopMode::position
                             ? pd_.step(in.angle_ref_rad, in.velocity_ref_rad_s, in.link_angle_rad,
-                                       out.link_velocity_rad_s)
+                                       out.link_velocity_rad_s) +
+                                  in.torque_ff_nm
                             : in.torque_ref_nm;
     out.torque_ref_limited = requested < -torque_ref_limit_ || torque_ref_limit_ < requested;
     out.torque_ref_nm = clamp(requested, -torque_ref_limit_, torque_ref_limit_);
@@ -142,8 +144,9 @@ class JointController {
  private:
   static bool inputs_finite(const ControlInput<S>& in) noexcept {
     return Ops::is_finite(in.torque_ref_nm) && Ops::is_finite(in.angle_ref_rad) &&
-           Ops::is_finite(in.velocity_ref_rad_s) && Ops::is_finite(in.joint_torque_nm) &&
-           Ops::is_finite(in.link_angle_rad) && Ops::is_finite(in.applied_motor_torque_nm);
+           Ops::is_finite(in.velocity_ref_rad_s) && Ops::is_finite(in.torque_ff_nm) &&
+           Ops::is_finite(in.joint_torque_nm) && Ops::is_finite(in.link_angle_rad) &&
+           Ops::is_finite(in.applied_motor_torque_nm);
   }
 
   PiController<S> pi_;
