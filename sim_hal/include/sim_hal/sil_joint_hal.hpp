@@ -87,7 +87,6 @@ class SilJoint {
 
   FlexibleJointPlant& plant() { return plant_; }
   const FlexibleJointPlant& plant() const { return plant_; }
-  double held_motor_torque_nm() const { return held_torque_nm_; }
 
  private:
   FlexibleJointPlant plant_;

@@ -30,14 +30,6 @@ constexpr int64_t shift_round(int64_t v, int shift) noexcept {
                                                               : ((mag + half) >> shift));
 }
 
-// Saturating int64 addition (for accumulators).
-constexpr int64_t add_sat64(int64_t a, int64_t b) noexcept {
-  if (b > 0 && a > std::numeric_limits<int64_t>::max() - b)
-    return std::numeric_limits<int64_t>::max();
-  if (b < 0 && a < std::numeric_limits<int64_t>::min() - b)
-    return std::numeric_limits<int64_t>::min();
-  return a + b;
-}
 }  // namespace fixed_detail
 
 // Q(31-F).F signed fixed point: value = raw / 2^F.
