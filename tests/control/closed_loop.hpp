@@ -13,6 +13,23 @@
 
 namespace tjc::control::test {
 
+// A recorded double-precision input in another scalar (for replaying one sequence on all three).
+template <typename S>
+ControlInput<S> convert_input(const ControlInput<double>& d) {
+  using Ops = ScalarOps<S>;
+  ControlInput<S> s;
+  s.torque_ref_nm = Ops::from_double(d.torque_ref_nm);
+  s.angle_ref_rad = Ops::from_double(d.angle_ref_rad);
+  s.velocity_ref_rad_s = Ops::from_double(d.velocity_ref_rad_s);
+  s.torque_ff_nm = Ops::from_double(d.torque_ff_nm);
+  s.joint_torque_nm = Ops::from_double(d.joint_torque_nm);
+  s.link_angle_rad = Ops::from_double(d.link_angle_rad);
+  s.link_counts_delta = d.link_counts_delta;
+  s.motor_counts_delta = d.motor_counts_delta;
+  s.applied_motor_torque_nm = Ops::from_double(d.applied_motor_torque_nm);
+  return s;
+}
+
 struct LoopRecord {
   std::vector<ControlInput<double>> inputs;
   std::vector<ControlOutput<double>> outputs;

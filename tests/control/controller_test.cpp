@@ -211,18 +211,6 @@ TEST(JointController, ResetIsBumplessForEveryCompensation) {
 template <typename S>
 void check_non_finite_inputs_change_nothing() {
   using Ops = ScalarOps<S>;
-  auto convert = [](const ControlInput<double>& d) {
-    ControlInput<S> s;
-    s.torque_ref_nm = Ops::from_double(d.torque_ref_nm);
-    s.angle_ref_rad = Ops::from_double(d.angle_ref_rad);
-    s.velocity_ref_rad_s = Ops::from_double(d.velocity_ref_rad_s);
-    s.joint_torque_nm = Ops::from_double(d.joint_torque_nm);
-    s.link_angle_rad = Ops::from_double(d.link_angle_rad);
-    s.link_counts_delta = d.link_counts_delta;
-    s.motor_counts_delta = d.motor_counts_delta;
-    s.applied_motor_torque_nm = Ops::from_double(d.applied_motor_torque_nm);
-    return s;
-  };
   S ControlInput<S>::*const fields[] = {
       &ControlInput<S>::torque_ref_nm,      &ControlInput<S>::angle_ref_rad,
       &ControlInput<S>::velocity_ref_rad_s, &ControlInput<S>::joint_torque_nm,
@@ -238,7 +226,7 @@ void check_non_finite_inputs_change_nothing() {
           c.reset(S{});
           twin.reset(S{});
           for (int k = 0; k < 300; ++k) {
-            const ControlInput<S> in = convert(varied_input(k));
+            const ControlInput<S> in = test::convert_input<S>(varied_input(k));
             if (k == 150) {  // the bad step: only `c` sees it
               ControlInput<S> broken = in;
               broken.*fields[f] = static_cast<S>(bad);

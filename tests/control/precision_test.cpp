@@ -52,21 +52,6 @@ Recording record_experiment(Compensation c) {
   return r;
 }
 
-template <typename S>
-ControlInput<S> convert(const ControlInput<double>& d) {
-  using Ops = ScalarOps<S>;
-  ControlInput<S> s;
-  s.torque_ref_nm = Ops::from_double(d.torque_ref_nm);
-  s.angle_ref_rad = Ops::from_double(d.angle_ref_rad);
-  s.velocity_ref_rad_s = Ops::from_double(d.velocity_ref_rad_s);
-  s.joint_torque_nm = Ops::from_double(d.joint_torque_nm);
-  s.link_angle_rad = Ops::from_double(d.link_angle_rad);
-  s.link_counts_delta = d.link_counts_delta;
-  s.motor_counts_delta = d.motor_counts_delta;
-  s.applied_motor_torque_nm = Ops::from_double(d.applied_motor_torque_nm);
-  return s;
-}
-
 struct Deviation {
   double max_motor_torque = 0.0;
   double max_compensation = 0.0;
@@ -80,7 +65,8 @@ Deviation replay(const Recording& r) {
   ctl.reset(Ops::from_double(r.hold));
   Deviation dev;
   for (std::size_t k = 0; k < r.rec.inputs.size(); ++k) {
-    const ControlOutput<S> out = ctl.step(LoopMode::position, convert<S>(r.rec.inputs[k]));
+    const ControlOutput<S> out =
+        ctl.step(LoopMode::position, test::convert_input<S>(r.rec.inputs[k]));
     const ControlOutput<double>& ref = r.rec.outputs[k];
     EXPECT_FALSE(out.invalid_input);
     EXPECT_EQ(out.output_saturated, ref.output_saturated) << k;
@@ -156,7 +142,7 @@ void hold_and_expect(Compensation comp, LoopMode mode, const ControlInput<double
   ASSERT_FALSE(reference.configure(cfg));
   ctl.reset(S{});
   reference.reset(0.0);
-  const ControlInput<S> in = convert<S>(held);
+  const ControlInput<S> in = test::convert_input<S>(held);
   int compared = 0;
   for (int k = 0; k < 300; ++k) {
     const ControlOutput<S> out = ctl.step(mode, in);
