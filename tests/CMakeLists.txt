@@ -1,8 +1,12 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# One test executable per layer; each folder registers its own.
-foreach(part control protocol hal sim_hal app tools busload)
+# One test executable per layer or tool; each folder registers its own (every subfolder with a
+# CMakeLists.txt, so a new part needs no edit here).
+file(GLOB test_parts LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}
+     CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
+list(SORT test_parts)
+foreach(part IN LISTS test_parts)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()
