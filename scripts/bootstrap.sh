@@ -10,6 +10,10 @@ packages=(
   libcli11-dev libtomlplusplus-dev                         # host tools: CLI and config
   python3-matplotlib python3-numpy                         # plots (Debian's /usr/bin/python3)
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib  # MCU cross build
+  qemu-system-arm                                          # the firmware image under QEMU
+  qemu-system-x86 qemu-system-data busybox-static          # the SocketCAN VM (kernel: tests/vm)
+  libsocketcan-dev can-utils python3-can                   # SocketCAN driver, interop peers
+  cppcheck                                                 # static analysis
 )
 
 missing=()
