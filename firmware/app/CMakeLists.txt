@@ -3,3 +3,8 @@
 add_library(tjc_app STATIC src/joint_config.cpp)
 target_include_directories(tjc_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(tjc_app PUBLIC tjc_control tjc_protocol tjc_hal_interface PRIVATE tjc_warnings)
+# firmware_version parameter: major << 16 | minor << 8 | patch of the project.
+math(EXPR tjc_firmware_version
+     "(${PROJECT_VERSION_MAJOR} << 16) | (${PROJECT_VERSION_MINOR} << 8) | ${PROJECT_VERSION_PATCH}"
+     OUTPUT_FORMAT HEXADECIMAL)
+target_compile_definitions(tjc_app PUBLIC TJC_FIRMWARE_VERSION=${tjc_firmware_version}u)

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <bit>
+#include <limits>
 #include <optional>
 
 #include "fake_hal.hpp"
@@ -202,6 +204,256 @@ TEST_F(CanEndpointTest, TelemetryIsClampedIntoTheProtocolRangeNotDropped) {
   EXPECT_GT(joint.telemetry().link_velocity_rad_s, 30.0f);
   EXPECT_FLOAT_EQ(t->link_velocity_rad_s, app::endpoint_detail::kVelocity.max);
   EXPECT_EQ(endpoint.tx_failures(), 0u);
+}
+
+// ---- Parameters ----------------------------------------------------------------------------
+
+class CanEndpointParamTest : public CanEndpointTest {
+ protected:
+  // Sends a request, runs one tick, returns the answer (none if the joint stayed silent).
+  std::optional<p::ParamResponse> read(p::ParamId id) {
+    host_send(p::ParamRead{static_cast<uint16_t>(id)});
+    run_ms();
+    return host_last<p::ParamResponse>();
+  }
+  std::optional<p::ParamResponse> write(p::ParamId id, p::ParamType type, uint32_t bits) {
+    return write_raw(static_cast<uint16_t>(id), type, bits);
+  }
+  std::optional<p::ParamResponse> write_raw(uint16_t id, p::ParamType type, uint32_t bits) {
+    p::ParamWrite w;
+    w.param_id = id;
+    w.type = type;
+    w.value = bits;
+    host_send(w);
+    run_ms();
+    return host_last<p::ParamResponse>();
+  }
+  std::optional<p::ParamResponse> write_float(p::ParamId id, float v) {
+    return write(id, p::ParamType::float32, p::param_bits(v));
+  }
+};
+
+TEST_F(CanEndpointParamTest, EveryParameterOfTheSpecIsReadableWithItsType) {
+  for (const p::ParamInfo& info : p::kParameters) {
+    const auto r = read(static_cast<p::ParamId>(info.id));
+    ASSERT_TRUE(r.has_value()) << info.name;
+    EXPECT_EQ(r->status, p::ParamStatus::ok) << info.name;
+    EXPECT_EQ(r->type, info.type) << info.name;
+    EXPECT_EQ(r->param_id, info.id);
+    if (info.writable && info.id != static_cast<uint16_t>(p::ParamId::store_parameters)) {
+      EXPECT_TRUE(p::param_value_in_range(info, r->value))
+          << info.name << ": the default must lie inside the spec's range";
+    }
+  }
+}
+
+TEST_F(CanEndpointParamTest, ReadsAnswerWhatTheJointRuns) {
+  const auto kp = read(p::ParamId::pi_kp);
+  ASSERT_TRUE(kp.has_value());
+  EXPECT_EQ(p::param_float(kp->value), static_cast<float>(joint.config().control.pi.kp));
+  const auto version = read(p::ParamId::firmware_version);
+  ASSERT_TRUE(version.has_value());
+  EXPECT_EQ(version->value, app::kFirmwareVersion);
+  EXPECT_NE(app::kFirmwareVersion, 0u) << "the build passes the project version";
+  const auto accepted = read(p::ParamId::rx_accepted_count);
+  ASSERT_TRUE(accepted.has_value());
+  EXPECT_EQ(accepted->value, 2u) << "the frames accepted before this read";
+}
+
+TEST_F(CanEndpointParamTest, AWriteWithTheDriveOffChangesTheRunningConfiguration) {
+  const auto r = write_float(p::ParamId::pi_kp, 0.02f);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->status, p::ParamStatus::ok);
+  EXPECT_EQ(p::param_float(r->value), 0.02f);
+  EXPECT_EQ(joint.config().control.pi.kp, static_cast<double>(0.02f));
+  const auto reaction = write(p::ParamId::command_timeout_reaction, p::ParamType::uint8, 2);
+  ASSERT_TRUE(reaction.has_value());
+  EXPECT_EQ(reaction->status, p::ParamStatus::ok);
+  EXPECT_EQ(joint.config().safety.command_timeout_reaction, app::Reaction::hold_position);
+  const auto offset =
+      write(p::ParamId::torque_sensor_offset_code, p::ParamType::int32, p::param_bits(-1234));
+  ASSERT_TRUE(offset.has_value());
+  EXPECT_EQ(offset->status, p::ParamStatus::ok);
+  EXPECT_EQ(joint.config().torque_sensor.offset_code, -1234);
+}
+
+TEST_F(CanEndpointParamTest, GainsDoNotChangeUnderARunningLoop) {
+  host_send(p::StateCommand{p::Command::enable, p::Mode::torque});
+  run_ms();
+  ASSERT_EQ(joint.state(), app::DriveState::enabled);
+  const double before = joint.config().control.pi.kp;
+  const auto r = write_float(p::ParamId::pi_kp, 0.02f);
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->status, p::ParamStatus::refused);
+  EXPECT_EQ(p::param_float(r->value), static_cast<float>(before)) << "answers the value in force";
+  EXPECT_EQ(joint.config().control.pi.kp, before);
+  EXPECT_EQ(joint.state(), app::DriveState::enabled) << "a refused write changes nothing";
+}
+
+TEST_F(CanEndpointParamTest, BadWritesAreRefusedWithTheirReasonAndChangeNothing) {
+  const app::JointConfig before = joint.config();
+  struct Case {
+    uint16_t id;
+    p::ParamType type;
+    uint32_t bits;
+    p::ParamStatus expected;
+  };
+  const Case cases[] = {
+      {200, p::ParamType::uint8, 1, p::ParamStatus::unknown_param},
+      {static_cast<uint16_t>(p::ParamId::firmware_version), p::ParamType::uint32, 7,
+       p::ParamStatus::read_only},
+      {static_cast<uint16_t>(p::ParamId::pi_kp), p::ParamType::uint32, 1,
+       p::ParamStatus::type_mismatch},
+      {static_cast<uint16_t>(p::ParamId::pi_kp), p::ParamType::float32, p::param_bits(101.0f),
+       p::ParamStatus::out_of_range},
+      {static_cast<uint16_t>(p::ParamId::pi_kp), p::ParamType::float32,
+       p::param_bits(std::numeric_limits<float>::quiet_NaN()), p::ParamStatus::out_of_range},
+      {static_cast<uint16_t>(p::ParamId::compensation), p::ParamType::uint8, 3,
+       p::ParamStatus::out_of_range},
+      // In range for the parameter, inconsistent with another one: tau_r bound above the
+      // over-torque limit, min angle above max angle.
+      {static_cast<uint16_t>(p::ParamId::torque_ref_limit_nm), p::ParamType::float32,
+       p::param_bits(100.0f), p::ParamStatus::refused},
+      {static_cast<uint16_t>(p::ParamId::min_angle_rad), p::ParamType::float32,
+       p::param_bits(4.0f), p::ParamStatus::refused},
+      {static_cast<uint16_t>(p::ParamId::can_fd), p::ParamType::boolean, 1,
+       p::ParamStatus::refused},  // the port is classic only
+      {static_cast<uint16_t>(p::ParamId::store_parameters), p::ParamType::boolean, 1,
+       p::ParamStatus::refused},  // no storage on this endpoint
+  };
+  for (const Case& c : cases) {
+    const auto r = write_raw(c.id, c.type, c.bits);
+    ASSERT_TRUE(r.has_value()) << c.id;
+    EXPECT_EQ(r->status, c.expected) << "param " << c.id;
+    EXPECT_EQ(r->param_id, c.id);
+  }
+  const app::JointConfig& after = joint.config();
+  EXPECT_EQ(after.control.pi.kp, before.control.pi.kp);
+  EXPECT_EQ(after.control.compensation, before.control.compensation);
+  EXPECT_EQ(after.control.torque_ref_limit_nm, before.control.torque_ref_limit_nm);
+  EXPECT_EQ(after.limits.min_angle_rad, before.limits.min_angle_rad);
+  EXPECT_FALSE(endpoint.config().fd);
+}
+
+TEST_F(CanEndpointParamTest, EveryWritableParameterTakesItsRangeEndsOrRefusesThemConsistently) {
+  for (const p::ParamInfo& info : p::kParameters) {
+    if (!info.writable || info.id == static_cast<uint16_t>(p::ParamId::store_parameters) ||
+        info.id == static_cast<uint16_t>(p::ParamId::can_fd)) {
+      continue;
+    }
+    for (const double end : {info.min, info.max}) {
+      const uint32_t bits = info.type == p::ParamType::float32
+                                ? p::param_bits(static_cast<float>(end))
+                            : info.type == p::ParamType::int32
+                                ? p::param_bits(static_cast<int32_t>(end))
+                                : static_cast<uint32_t>(end);
+      const auto before = read(static_cast<p::ParamId>(info.id));
+      ASSERT_TRUE(before.has_value());
+      const auto r = write_raw(info.id, info.type, bits);
+      ASSERT_TRUE(r.has_value()) << info.name;
+      ASSERT_TRUE(r->status == p::ParamStatus::ok || r->status == p::ParamStatus::refused)
+          << info.name << " = " << end;
+      const auto now = read(static_cast<p::ParamId>(info.id));
+      ASSERT_TRUE(now.has_value());
+      if (r->status == p::ParamStatus::ok) {
+        EXPECT_EQ(now->value, bits) << info.name << " = " << end << " reads back exactly";
+      } else {
+        EXPECT_EQ(now->value, before->value) << info.name << ": refused, unchanged";
+      }
+      write_raw(info.id, info.type, before->value);  // restore for the next parameter
+    }
+  }
+}
+
+TEST_F(CanEndpointParamTest, TelemetryRatesAndNodeId) {
+  ASSERT_EQ(write(p::ParamId::telemetry_fast_divider, p::ParamType::uint16, 0)->status,
+            p::ParamStatus::ok);
+  run_ms(5);
+  EXPECT_FALSE(host_last<p::TelemetryFast>().has_value()) << "0 = off";
+  ASSERT_EQ(write(p::ParamId::telemetry_fast_divider, p::ParamType::uint16, 2)->status,
+            p::ParamStatus::ok);
+  int fast = 0;
+  for (int i = 0; i < 10; ++i) {
+    run_ms();
+    fast += host_last<p::TelemetryFast>().has_value() ? 1 : 0;
+  }
+  EXPECT_EQ(fast, 5);
+  const auto hb = write(p::ParamId::heartbeat_period_ms, p::ParamType::uint16, 250);
+  ASSERT_EQ(hb->status, p::ParamStatus::ok);
+  EXPECT_EQ(hb->value, 250u);
+  EXPECT_EQ(endpoint.config().heartbeat_divider, 250u);
+  const auto node = write(p::ParamId::node_id, p::ParamType::uint8, 9);
+  ASSERT_EQ(node->status, p::ParamStatus::ok);
+  EXPECT_EQ(node->value, 9u);
+  EXPECT_EQ(endpoint.pending_node(), 9);
+  EXPECT_EQ(read(p::ParamId::node_id)->value, 9u) << "still answering as node 3 until reset";
+}
+
+TEST_F(CanEndpointParamTest, StoreIsAnsweredWhenTheMainLoopHasStored) {
+  app::CanEndpoint<hal::VirtualCanPort, app::Joint<FakeHal, float>> storing{
+      joint_port, joint, app::CanEndpointConfig{.node = kNode, .storage_available = true}};
+  p::ParamWrite w;
+  w.param_id = static_cast<uint16_t>(p::ParamId::store_parameters);
+  w.type = p::ParamType::boolean;
+  w.value = 1;
+  host_send(w);
+  bus.advance_by(500);
+  storing.service_rx(bus.now_us());
+  bus.advance_by(500);
+  EXPECT_FALSE(host_last<p::ParamResponse>().has_value()) << "not stored yet";
+  ASSERT_TRUE(storing.take_store_request());
+  EXPECT_FALSE(storing.take_store_request()) << "once per request";
+  storing.complete_store(false);
+  bus.advance_by(500);
+  const auto r = host_last<p::ParamResponse>();
+  ASSERT_TRUE(r.has_value());
+  EXPECT_EQ(r->status, p::ParamStatus::storage_error);
+}
+
+// ---- The raw-tick stream -------------------------------------------------------------------
+
+struct RawTickCollector {
+  std::optional<p::RawTick> raw;
+  std::optional<p::RawTickTorque> torque;
+  std::optional<p::RawTickOutput> output;
+  void on(const p::RawTick& m, uint8_t) { raw = m; }
+  void on(const p::RawTickTorque& m, uint8_t) { torque = m; }
+  void on(const p::RawTickOutput& m, uint8_t) { output = m; }
+  template <class M>
+  void on(const M&, uint8_t) {}
+};
+
+TEST_F(CanEndpointParamTest, RawTickCarriesTheTicksInputsAndOutputBitExactly) {
+  hal.motor_encoder.counts = -123456;  // from the first tick on: no jump, no over-speed
+  hal.link_encoder.code = 0x5ABCD;     // 19-bit code (-1.83 rad)
+  hal.torque_sensor.code = -4321;
+  ASSERT_EQ(write(p::ParamId::raw_stream, p::ParamType::boolean, 1)->status,
+            p::ParamStatus::ok);
+  host_send(p::StateCommand{p::Command::enable, p::Mode::torque});
+  p::TorqueSetpoint sp;
+  sp.torque_nm = 1.5f;
+  sp.sequence = ++seq;
+  host_send(sp);
+  run_ms();
+  RawTickCollector v;
+  hal::CanFrame f;
+  while (host.receive(f) == hal::CanStatus::ok) p::decode_frame(f.id, f.payload(), v);
+  const auto& [raw, torque, output] = v;
+  ASSERT_TRUE(raw && torque && output);
+  const auto tick = static_cast<uint8_t>(joint.telemetry().tick & 0xFF);
+  EXPECT_EQ(raw->seq, tick);
+  EXPECT_EQ(torque->seq, tick);
+  EXPECT_EQ(output->seq, tick);
+  EXPECT_EQ(raw->motor_counts, -123456);
+  EXPECT_EQ(raw->link_code, 0x5ABCDu);
+  EXPECT_EQ(torque->torque_code, -4321);
+  EXPECT_EQ(std::bit_cast<uint32_t>(output->motor_torque_nm),
+            std::bit_cast<uint32_t>(joint.telemetry().motor_torque_nm));
+  EXPECT_EQ(std::bit_cast<uint32_t>(torque->applied_torque_nm),
+            std::bit_cast<uint32_t>(hal.drive.last));
+  EXPECT_NE(joint.telemetry().motor_torque_nm, 0.0f);
+  EXPECT_EQ(output->command_count, joint.command_counters().taken() & 0xFF);
+  EXPECT_EQ(output->command_count, 2) << "enable, setpoint (raw_stream is the endpoint's)";
 }
 
 }  // namespace

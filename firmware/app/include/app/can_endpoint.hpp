@@ -3,6 +3,11 @@
 // service_rx() runs in the CAN receive context (interrupt or main loop), publish() after each
 // tick. A rejected frame changes nothing but counters, and is answered with one error_report
 // per service_rx() call where the protocol says so (docs/PROTOCOL.md).
+// Parameters: the endpoint answers the ones it owns (node id, CAN FD, telemetry rates, raw stream,
+// storage, counters) at once; the joint's configuration parameters go through the joint's command
+// queue, so they change between ticks (and a replayed log applies them at the same tick), and
+// publish() sends their answers. store_parameters is slow work: the main loop takes the request
+// (take_store_request) and reports the outcome (complete_store), which answers the host.
 #pragma once
 
 #include <cstdint>
@@ -15,11 +20,20 @@
 
 namespace tjc::app {
 
+// Firmware version as the firmware_version parameter reports it: major << 16 | minor << 8 | patch.
+#ifndef TJC_FIRMWARE_VERSION
+#define TJC_FIRMWARE_VERSION 0u
+#endif
+inline constexpr uint32_t kFirmwareVersion = TJC_FIRMWARE_VERSION;
+
 struct CanEndpointConfig {
   uint8_t node = 1;                      // 1..63
   bool fd = false;                       // send the FD layouts
+  uint16_t telemetry_fast_divider = 1;   // telemetry_fast every N ticks; 0 = off
   uint16_t telemetry_slow_divider = 10;  // telemetry_slow every N ticks (100 Hz at 1 kHz)
-  uint16_t heartbeat_divider = 100;      // heartbeat every N ticks (10 Hz)
+  uint16_t heartbeat_divider = 100;      // heartbeat every N ticks (10 Hz); 0 = off
+  bool raw_stream = false;               // raw_tick (+ raw_tick_torque/_output on classic CAN)
+  bool storage_available = false;        // store_parameters is refused without storage
 };
 
 namespace endpoint_detail {
@@ -106,8 +120,64 @@ class CanEndpoint {
     }
   }
 
-  // Publishes one tick's telemetry: telemetry_fast every tick, the slower ones by divider.
+  // Publishes one tick's telemetry (telemetry_fast, the slower ones by divider, the raw tick) and
+  // the answers to the joint parameters the tick handled. Runs right after the tick.
   void publish(const Telemetry& t) noexcept {
+    ParamResult r;
+    while (joint_.take_param_result(r)) send_param_response(r.id, r.type, r.bits, r.status);
+    if (config_.raw_stream) publish_raw(t);
+    publish_telemetry(t);
+  }
+
+  // The main loop's side of store_parameters: true once per host request.
+  bool take_store_request() noexcept {
+    if (!store_requested_) return false;
+    store_requested_ = false;
+    return true;
+  }
+  // Answers the host's store_parameters write with the outcome.
+  void complete_store(bool ok) noexcept {
+    send_param_response(static_cast<uint16_t>(protocol::ParamId::store_parameters),
+                        protocol::ParamType::boolean, 0,
+                        ok ? protocol::ParamStatus::ok : protocol::ParamStatus::storage_error);
+  }
+
+  const CanEndpointConfig& config() const noexcept { return config_; }
+  // The node id a host wrote, in effect after the parameters are stored and the joint resets.
+  uint8_t pending_node() const noexcept { return pending_node_; }
+
+  const protocol::RxCounters& rx_counters() const noexcept { return counters_; }
+  uint32_t tx_failures() const noexcept { return tx_failures_; }
+  uint32_t queue_full() const noexcept { return queue_full_; }
+
+ private:
+  void publish_raw(const Telemetry& t) noexcept {
+    const auto& in = joint_.raw_inputs();
+    const auto seq = static_cast<uint8_t>(t.tick & 0xFF);
+    const auto commands = static_cast<uint8_t>(joint_.command_counters().taken() & 0xFF);
+    protocol::RawTick raw;
+    raw.seq = seq;
+    raw.motor_counts = in.motor_counts;
+    raw.link_code = in.link_code & 0xFFFFFFu;
+    raw.torque_code = in.torque_code;
+    raw.applied_torque_nm = in.applied_motor_torque_nm;
+    raw.motor_torque_nm = t.motor_torque_nm;
+    raw.command_count = commands;
+    send(raw);
+    if (fd_active()) return;  // the FD layout carries the whole tick
+    protocol::RawTickTorque torque;
+    torque.seq = seq;
+    torque.torque_code = in.torque_code;
+    torque.applied_torque_nm = in.applied_motor_torque_nm;
+    send(torque);
+    protocol::RawTickOutput output;
+    output.seq = seq;
+    output.motor_torque_nm = t.motor_torque_nm;
+    output.command_count = commands;
+    send(output);
+  }
+
+  void publish_telemetry(const Telemetry& t) noexcept {
     using namespace endpoint_detail;
     protocol::TelemetryFast fast;
     fast.joint_torque_nm = clamp_to(t.joint_torque_nm, kTorque);
@@ -121,8 +191,8 @@ class CanEndpoint {
     fast.output_saturated = t.status & kStatusOutputSaturated;
     fast.torque_ref_limited = t.status & kStatusTorqueRefLimited;
     fast.dob_saturated = t.status & kStatusDobSaturated;
-    send(fast);
-    if (config_.telemetry_slow_divider > 0 && t.tick % config_.telemetry_slow_divider == 0) {
+    if (divides(config_.telemetry_fast_divider, t.tick)) send(fast);
+    if (divides(config_.telemetry_slow_divider, t.tick)) {
       protocol::TelemetrySlow slow;
       slow.motor_angle_rad = clamp_to(t.motor_angle_rad, kMotorAngle);
       slow.motor_torque_nm = fast.motor_torque_nm;
@@ -141,7 +211,7 @@ class CanEndpoint {
       send(report);
       last_faults_ = t.faults;
     }
-    if (config_.heartbeat_divider > 0 && t.tick % config_.heartbeat_divider == 0) {
+    if (divides(config_.heartbeat_divider, t.tick)) {
       protocol::Heartbeat hb;
       hb.state = fast.state;
       hb.mode = fast.mode;
@@ -151,11 +221,108 @@ class CanEndpoint {
     }
   }
 
-  const protocol::RxCounters& rx_counters() const noexcept { return counters_; }
-  uint32_t tx_failures() const noexcept { return tx_failures_; }
-  uint32_t queue_full() const noexcept { return queue_full_; }
+  static bool divides(uint16_t divider, uint32_t tick) noexcept {
+    return divider > 0 && tick % divider == 0;
+  }
+  bool fd_active() const noexcept { return config_.fd && port_.fd_enabled(); }
 
- private:
+  void send_param_response(uint16_t id, protocol::ParamType type, uint32_t bits,
+                           protocol::ParamStatus status) noexcept {
+    protocol::ParamResponse r;
+    r.param_id = id;
+    r.type = type;
+    r.value = status == protocol::ParamStatus::unknown_param ? 0u : bits;
+    r.status = status;
+    send(r);
+  }
+
+  // Parameters the endpoint owns; false for the joint's.
+  bool read_own_parameter(uint16_t id, uint32_t& bits) const noexcept {
+    using protocol::ParamId;
+    const uint32_t period_us = tick_period_us();
+    switch (static_cast<ParamId>(id)) {
+      case ParamId::node_id:
+        bits = pending_node_;
+        return true;
+      case ParamId::can_fd:
+        bits = config_.fd ? 1u : 0u;
+        return true;
+      case ParamId::telemetry_fast_divider:
+        bits = config_.telemetry_fast_divider;
+        return true;
+      case ParamId::telemetry_slow_divider:
+        bits = config_.telemetry_slow_divider;
+        return true;
+      case ParamId::heartbeat_period_ms:
+        bits = config_.heartbeat_divider * period_us / 1000u;
+        return true;
+      case ParamId::raw_stream:
+        bits = config_.raw_stream ? 1u : 0u;
+        return true;
+      case ParamId::store_parameters:
+        bits = 0;
+        return true;
+      case ParamId::firmware_version:
+        bits = kFirmwareVersion;
+        return true;
+      case ParamId::uptime_ms:
+        bits = static_cast<uint32_t>(now_us_ / 1000u);
+        return true;
+      case ParamId::rx_accepted_count:
+        bits = counters_.accepted;
+        return true;
+      case ParamId::rx_rejected_count:
+        bits = counters_.rejected();
+        return true;
+      default:
+        break;
+    }
+    return false;
+  }
+
+  // Applies a checked write to a parameter the endpoint owns.
+  protocol::ParamStatus write_own_parameter(uint16_t id, uint32_t bits) noexcept {
+    using protocol::ParamId;
+    switch (static_cast<ParamId>(id)) {
+      case ParamId::node_id:
+        pending_node_ = static_cast<uint8_t>(bits);
+        break;
+      case ParamId::can_fd:
+        if (bits != 0 && !port_.fd_enabled()) return protocol::ParamStatus::refused;
+        config_.fd = bits != 0;
+        break;
+      case ParamId::telemetry_fast_divider:
+        config_.telemetry_fast_divider = static_cast<uint16_t>(bits);
+        break;
+      case ParamId::telemetry_slow_divider:
+        config_.telemetry_slow_divider = static_cast<uint16_t>(bits);
+        break;
+      case ParamId::heartbeat_period_ms: {
+        const uint32_t period_us = tick_period_us();
+        const uint32_t ticks = (bits * 1000u + period_us / 2) / period_us;
+        if (bits != 0 && ticks == 0) return protocol::ParamStatus::refused;
+        config_.heartbeat_divider = static_cast<uint16_t>(ticks > 0xFFFF ? 0xFFFF : ticks);
+        break;
+      }
+      case ParamId::raw_stream:
+        config_.raw_stream = bits != 0;
+        break;
+      case ParamId::store_parameters:
+        if (bits == 0) break;  // nothing to do
+        if (!config_.storage_available) return protocol::ParamStatus::refused;
+        store_requested_ = true;
+        return protocol::ParamStatus::ok;  // answered by complete_store()
+      default:
+        return protocol::ParamStatus::unknown_param;
+    }
+    return protocol::ParamStatus::ok;
+  }
+
+  uint32_t tick_period_us() const noexcept {
+    const double us = joint_.config().control.period_s * 1e6;
+    return us >= 1.0 ? static_cast<uint32_t>(us + 0.5) : 1u;
+  }
+
   struct Visitor {
     CanEndpoint* self;
     bool queue_full = false;
@@ -192,6 +359,47 @@ class CanEndpoint {
       submit(c);
     }
     void on(const protocol::HostHeartbeat&, uint8_t) { submit(Command{Command::Kind::heartbeat}); }
+    void on(const protocol::ParamRead& m, uint8_t) {
+      const protocol::ParamInfo* info = protocol::find_parameter(m.param_id);
+      if (info == nullptr) {
+        self->send_param_response(m.param_id, protocol::ParamType::boolean, 0,
+                                  protocol::ParamStatus::unknown_param);
+        return;
+      }
+      uint32_t bits = 0;
+      if (self->read_own_parameter(m.param_id, bits)) {
+        self->send_param_response(m.param_id, info->type, bits, protocol::ParamStatus::ok);
+        return;
+      }
+      Command c{Command::Kind::read_parameter};
+      c.param_id = m.param_id;
+      submit(c);
+    }
+    void on(const protocol::ParamWrite& m, uint8_t) {
+      const protocol::ParamInfo* info = protocol::find_parameter(m.param_id);
+      if (info == nullptr) {
+        self->send_param_response(m.param_id, m.type, 0, protocol::ParamStatus::unknown_param);
+        return;
+      }
+      uint32_t now = 0;
+      if (!self->read_own_parameter(m.param_id, now)) {
+        Command c{Command::Kind::write_parameter};  // the joint's: it checks everything itself
+        c.param_id = m.param_id;
+        c.param_type = m.type;
+        c.param_bits = m.value;
+        submit(c);
+        return;
+      }
+      protocol::ParamStatus s = protocol::check_param_write(m);
+      if (s == protocol::ParamStatus::ok) s = self->write_own_parameter(m.param_id, m.value);
+      if (s == protocol::ParamStatus::ok &&
+          static_cast<protocol::ParamId>(m.param_id) == protocol::ParamId::store_parameters &&
+          m.value != 0) {
+        return;  // answered when the main loop has stored (complete_store)
+      }
+      self->read_own_parameter(m.param_id, now);
+      self->send_param_response(m.param_id, info->type, now, s);
+    }
     void on(const protocol::EchoRequest& m, uint8_t) {
       protocol::EchoReply r;
       r.host_time_us = m.host_time_us;
@@ -204,7 +412,7 @@ class CanEndpoint {
       r.protocol_minor = protocol::kProtocolVersionMinor;
       r.spec_hash = protocol::kSpecHash;
       r.fd_capable = self->port_.fd_enabled();
-      r.raw_capable = false;  // the raw-input stream is not wired yet
+      r.raw_capable = true;
       self->send(r);
     }
   };
@@ -212,7 +420,7 @@ class CanEndpoint {
   template <class Msg>
   void send(const Msg& m) noexcept {
     protocol::Frame f;
-    const bool fd = config_.fd && port_.fd_enabled();
+    const bool fd = fd_active();
     if (protocol::encode_frame(m, config_.node, fd, f) != protocol::EncodeStatus::ok) {
       ++tx_failures_;
       return;
@@ -235,6 +443,8 @@ class CanEndpoint {
   uint32_t queue_full_ = 0;
   uint16_t last_faults_ = 0;
   uint8_t heartbeat_counter_ = 0;
+  uint8_t pending_node_ = config_.node;
+  bool store_requested_ = false;
 };
 
 }  // namespace tjc::app

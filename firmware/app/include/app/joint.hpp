@@ -10,6 +10,7 @@
 #include <cstdint>
 
 #include "app/joint_config.hpp"
+#include "app/joint_parameters.hpp"
 #include "app/spsc_queue.hpp"
 #include "control/joint_controller.hpp"
 #include "control/math.hpp"
@@ -56,6 +57,8 @@ struct Command {
     torque_setpoint,    // joint torque reference
     position_setpoint,  // angle + velocity feed-forward
     heartbeat,          // host alive
+    read_parameter,     // a joint parameter by id: answered through take_param_result()
+    write_parameter,    // checked (id, access, type, range, consistency, drive off) then applied
   };
   Kind kind = Kind::disable;
   ControlMode mode = ControlMode::torque;  // select_mode
@@ -64,6 +67,17 @@ struct Command {
   float angle_rad = 0;   // position_setpoint
   float velocity_rad_s = 0;
   float torque_ff_nm = 0;  // position_setpoint: added to the PD output (e.g. a dynamics model)
+  uint16_t param_id = 0;   // read_parameter, write_parameter
+  protocol::ParamType param_type = protocol::ParamType::boolean;  // write_parameter
+  uint32_t param_bits = 0;                                        // write_parameter
+};
+
+// The answer to a read_parameter or write_parameter command.
+struct ParamResult {
+  uint16_t id = 0;
+  protocol::ParamType type = protocol::ParamType::boolean;
+  uint32_t bits = 0;  // the parameter's value now
+  protocol::ParamStatus status = protocol::ParamStatus::unknown_param;
 };
 
 // One tick's snapshot, in float SI units whatever the control scalar.
@@ -92,6 +106,7 @@ struct CommandCounters {
   uint32_t rejected = 0;  // out of range, non-finite, not allowed in this state
   uint32_t stale = 0;     // setpoints repeating the last sequence number
   uint32_t dropped = 0;   // queue full
+  uint32_t taken() const noexcept { return accepted + rejected + stale; }  // off the queue
 };
 
 template <hal::JointHal Hal, typename S>
@@ -102,9 +117,58 @@ class Joint {
 
   explicit Joint(Hal& hal) noexcept : hal_(hal) {}
 
-  // Validates and applies a configuration; the joint is disabled afterwards. On error nothing
-  // changes and the joint stays as it was.
+  // Validates and applies a configuration; the joint is disabled afterwards with its faults
+  // cleared. On error nothing changes and the joint stays as it was.
   control::ConfigError configure(const JointConfig& config) noexcept {
+    if (const control::ConfigError e = apply_config(config)) return e;
+    configured_ = true;
+    first_tick_ = true;
+    faults_ = 0;
+    enter_state(DriveState::disabled);
+    return {};
+  }
+
+  // Producer side (another context). Returns false if the queue is full.
+  bool submit(const Command& command) noexcept {
+    if (queue_.push(command)) return true;
+    ++counters_.dropped;
+    return false;
+  }
+
+  // Consumer side of the parameter answers (the context that publishes telemetry).
+  bool take_param_result(ParamResult& result) noexcept { return results_.pop(result); }
+
+  void tick() noexcept {
+    if (!configured_) return;
+    // 1. Read sensors.
+    const int32_t motor_counts = hal_.motor_encoder.read_counts();
+    const uint32_t link_code = hal_.link_encoder.read_code();
+    const int32_t torque_code = hal_.torque_sensor.read_code();
+    inputs_.motor_counts = motor_counts;
+    inputs_.link_code = link_code;
+    inputs_.torque_code = torque_code;
+    tick_body(motor_counts, link_code, torque_code);
+  }
+
+  const Telemetry& telemetry() const noexcept { return telemetry_; }
+  // The last tick's HAL inputs as read and what the drive answered (the raw-tick stream).
+  struct RawInputs {
+    int32_t motor_counts = 0;
+    uint32_t link_code = 0;
+    int32_t torque_code = 0;
+    float applied_motor_torque_nm = 0;  // the drive's reply to the tick's command
+  };
+  const RawInputs& raw_inputs() const noexcept { return inputs_; }
+  DriveState state() const noexcept { return state_; }
+  ControlMode mode() const noexcept { return mode_; }
+  uint16_t faults() const noexcept { return faults_; }
+  const CommandCounters& command_counters() const noexcept { return counters_; }
+  const JointConfig& config() const noexcept { return config_; }
+
+ private:
+  // Coefficients and controller from a validated configuration; state, faults and estimator
+  // history stay (used by configure() and by parameter writes with the drive off).
+  control::ConfigError apply_config(const JointConfig& config) noexcept {
     if (const control::ConfigError e = validate(config)) return e;
     if (const control::ConfigError e = controller_.configure(config.control)) return e;
     config_ = config;
@@ -123,27 +187,10 @@ class Joint {
     const double period = config.control.period_s;
     command_timeout_ticks_ = ticks_for(config.safety.command_timeout_s, period);
     heartbeat_timeout_ticks_ = ticks_for(config.safety.heartbeat_timeout_s, period);
-    configured_ = true;
-    first_tick_ = true;
-    faults_ = 0;
-    enter_state(DriveState::disabled);
     return {};
   }
 
-  // Producer side (another context). Returns false if the queue is full.
-  bool submit(const Command& command) noexcept {
-    if (queue_.push(command)) return true;
-    ++counters_.dropped;
-    return false;
-  }
-
-  void tick() noexcept {
-    if (!configured_) return;
-    // 1. Read sensors.
-    const int32_t motor_counts = hal_.motor_encoder.read_counts();
-    const uint32_t link_code = hal_.link_encoder.read_code();
-    const int32_t torque_code = hal_.torque_sensor.read_code();
-
+  void tick_body(int32_t motor_counts, uint32_t link_code, int32_t torque_code) noexcept {
     // 2. Estimate: increments (wrap-safe), multi-turn angles, calibrated torque.
     if (first_tick_) {
       last_motor_counts_ = motor_counts;
@@ -211,10 +258,12 @@ class Joint {
     if (!behaviour().active) {
       hal_.drive.disable();
       applied_ = S{};
+      inputs_.applied_motor_torque_nm = 0.0f;
       controller_.reset(S{});
     } else {
       command = out.motor_torque_nm;
-      applied_ = Ops::from_float(hal_.drive.apply(Ops::to_float(command)));
+      inputs_.applied_motor_torque_nm = hal_.drive.apply(Ops::to_float(command));
+      applied_ = Ops::from_float(inputs_.applied_motor_torque_nm);
     }
     ++command_age_ticks_;
     ++heartbeat_age_ticks_;
@@ -242,14 +291,6 @@ class Joint {
     t.command_age_ticks = command_age_ticks_;
   }
 
-  const Telemetry& telemetry() const noexcept { return telemetry_; }
-  DriveState state() const noexcept { return state_; }
-  ControlMode mode() const noexcept { return mode_; }
-  uint16_t faults() const noexcept { return faults_; }
-  const CommandCounters& command_counters() const noexcept { return counters_; }
-  const JointConfig& config() const noexcept { return config_; }
-
- private:
   // What the tick does in the current state.
   struct Behaviour {
     bool active;  // drive on
@@ -330,6 +371,13 @@ class Joint {
       case K::heartbeat:
         heartbeat_age_ticks_ = 0;
         return Outcome::accepted;
+      case K::read_parameter:
+      case K::write_parameter: {
+        const ParamResult r = c.kind == K::read_parameter ? read_parameter(c.param_id)
+                                                          : write_parameter(c);
+        results_.push(r);  // lost only if the publisher stopped draining (the host times out)
+        return r.status == protocol::ParamStatus::ok ? Outcome::accepted : Outcome::rejected;
+      }
       case K::clear_faults:
         if (!faulted) return Outcome::accepted;  // nothing latched: harmless
         faults_ = 0;
@@ -389,6 +437,51 @@ class Joint {
       }
     }
     return Outcome::rejected;
+  }
+
+  ParamResult read_parameter(uint16_t id) const noexcept {
+    ParamResult r{id};
+    const protocol::ParamInfo* info = protocol::find_parameter(id);
+    if (info == nullptr) return r;
+    r.type = info->type;
+    r.status = protocol::ParamStatus::ok;
+    if (read_joint_parameter(config_, id, r.bits)) return r;
+    switch (static_cast<protocol::ParamId>(id)) {
+      case protocol::ParamId::commands_stale_count:
+        r.bits = counters_.stale;
+        return r;
+      case protocol::ParamId::commands_dropped_count:
+        r.bits = counters_.dropped;
+        return r;
+      default:
+        break;
+    }
+    r.status = protocol::ParamStatus::unknown_param;  // not the joint's (the endpoint's)
+    return r;
+  }
+
+  // Checked in the spec's order (id, access, type, range), then consistency with the rest of
+  // the configuration, then the drive state: gains change only with the drive off, so a write
+  // never bumps a running loop. Nothing changes unless the answer is ok.
+  ParamResult write_parameter(const Command& c) noexcept {
+    ParamResult r = read_parameter(c.param_id);
+    protocol::ParamWrite w;
+    w.param_id = c.param_id;
+    w.type = c.param_type;
+    w.value = c.param_bits;
+    r.status = protocol::check_param_write(w);
+    if (r.status != protocol::ParamStatus::ok) return r;
+    JointConfig next = config_;
+    if (!write_joint_parameter(next, c.param_id, c.param_bits)) {
+      r.status = protocol::ParamStatus::unknown_param;
+      return r;
+    }
+    if (behaviour().active || apply_config(next)) {
+      r.status = protocol::ParamStatus::refused;
+      return r;
+    }
+    read_joint_parameter(config_, c.param_id, r.bits);
+    return r;
   }
 
   // A setpoint repeating the last accepted sequence number is a stale repeat (a host stuck
@@ -454,6 +547,8 @@ class Joint {
   JointConfig config_{};
   control::JointController<S> controller_{};
   SpscQueue<Command, kCommandQueueDepth> queue_{};
+  SpscQueue<ParamResult, kCommandQueueDepth> results_{};
+  RawInputs inputs_{};
   CommandCounters counters_{};
   Telemetry telemetry_{};
 
