@@ -76,23 +76,12 @@ class WallClockPacer {
 };
 
 sim::SilJointParams sim_params(const SilConfig& c, const ScenarioInfo& scenario, bool locked) {
-  sim::SilJointParams p;
-  p.plant = c.plant;
-  if (locked) {
-    p.plant.link_locked = true;
-  }
+  sim::SilJointParams p = sil_joint_params(c, locked);
   const PlantOverrides o = plant_overrides(scenario);
   if (o.set_disturbance_step) {
     p.plant.disturbance.step_nm = o.disturbance_step_nm;
     p.plant.disturbance.step_time_s = o.disturbance_step_time_s;
   }
-  p.motor_encoder = c.motor_encoder;
-  p.link_encoder = c.link_encoder;
-  p.torque_sensor = c.torque_sensor;
-  p.drive = c.drive;
-  p.period_s = c.period_s;
-  p.substeps = c.substeps;
-  p.seed = c.seed;
   return p;
 }
 
@@ -163,6 +152,20 @@ RunResult run_with(const SilConfig& config, const ScenarioInfo& scenario,
 }
 
 }  // namespace
+
+sim::SilJointParams sil_joint_params(const SilConfig& c, bool link_locked) {
+  sim::SilJointParams p;
+  p.plant = c.plant;
+  if (link_locked) p.plant.link_locked = true;
+  p.motor_encoder = c.motor_encoder;
+  p.link_encoder = c.link_encoder;
+  p.torque_sensor = c.torque_sensor;
+  p.drive = c.drive;
+  p.period_s = c.period_s;
+  p.substeps = c.substeps;
+  p.seed = c.seed;
+  return p;
+}
 
 RunResult run_scenario(const SilConfig& config, const ScenarioInfo& scenario,
                        control::Compensation compensation, const RunOptions& options) {

@@ -9,6 +9,7 @@
 
 #include "scenarios.hpp"
 #include "sil_config.hpp"
+#include "sim_hal/sil_joint_hal.hpp"
 
 namespace tjc::sil {
 
@@ -53,6 +54,9 @@ struct RunResult {
   std::vector<Sample> samples;
   RealtimeStats realtime;
 };
+
+// The simulated joint's parameters from the SIL configuration (no scenario overrides).
+sim::SilJointParams sil_joint_params(const SilConfig& config, bool link_locked);
 
 // Precondition: the config passed validate(). Deterministic for a given config (seed included).
 RunResult run_scenario(const SilConfig& config, const ScenarioInfo& scenario,

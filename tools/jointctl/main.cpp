@@ -1,0 +1,382 @@
+// jointctl: the joint protocol from a shell. Talks to joints on a SocketCAN interface (--can) or
+// to simulated joints in-process (--sil N). Subcommands run in the order given, so one line can
+// enable a joint, command it and stream its telemetry:
+//   jointctl --sil 1 mode torque enable torque 2.0 --hold 0.5 stream --duration 0.2 -o t.csv
+// Exit status: 0 done, 1 other failure, 2 usage or invalid value, 3 no answer, 4 refused by the
+// joint, 5 joint in fault, 6 bus error, 7 protocol mismatch (docs/JOINTCTL.md).
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "joint_client.hpp"
+#include "sil_config.hpp"
+#include "sil_transport.hpp"
+#ifdef TJC_HAVE_SOCKETCAN
+#include "socketcan_transport.hpp"
+#endif
+
+namespace {
+
+using namespace tjc;
+using client::ErrorCode;
+namespace p = tjc::protocol;
+
+enum Exit : int {
+  kOk = 0,
+  kFailure = 1,
+  kUsage = 2,
+  kNoAnswer = 3,
+  kRefused = 4,
+  kFault = 5,
+  kTransport = 6,
+  kMismatch = 7,
+};
+
+int exit_code(ErrorCode c) {
+  switch (c) {
+    case ErrorCode::timeout:
+      return kNoAnswer;
+    case ErrorCode::refused:
+      return kRefused;
+    case ErrorCode::fault:
+      return kFault;
+    case ErrorCode::transport:
+      return kTransport;
+    case ErrorCode::invalid_argument:
+      return kUsage;
+    case ErrorCode::mismatch:
+      return kMismatch;
+  }
+  return kFailure;
+}
+
+int fail(const client::ClientError& e) {
+  std::fprintf(stderr, "jointctl: %s\n", e.message.c_str());
+  return exit_code(e.code);
+}
+
+// Telemetry as CSV, one row per telemetry_fast frame (the --telemetry file and `stream`).
+class TelemetryCsv {
+ public:
+  explicit TelemetryCsv(std::ostream& out) : out_(out) {
+    out_ << "time_s,node,state,mode,joint_torque_nm,link_angle_rad,link_velocity_rad_s,"
+            "motor_torque_nm,dob_estimate_nm,seq\n";
+  }
+  void on_frame(const hal::CanFrame& f) {
+    if (p::function_of(f.id) != p::TelemetryFast::kFunction || f.extended || f.remote) return;
+    p::TelemetryFast t;
+    if (p::decode(f.payload(), &t) != p::DecodeStatus::ok) return;
+    char line[256];
+    std::snprintf(line, sizeof line, "%.6f,%u,%s,%s,%.6g,%.7g,%.6g,%.6g,%.6g,%u\n",
+                  static_cast<double>(f.timestamp_us) * 1e-6, p::node_of(f.id),
+                  std::string(p::to_string(t.state)).c_str(),
+                  std::string(p::to_string(t.mode)).c_str(),
+                  static_cast<double>(t.joint_torque_nm), static_cast<double>(t.link_angle_rad),
+                  static_cast<double>(t.link_velocity_rad_s),
+                  static_cast<double>(t.motor_torque_nm), static_cast<double>(t.dob_estimate_nm),
+                  t.seq);
+    out_ << line;
+    ++rows_;
+  }
+  uint64_t rows() const { return rows_; }
+
+ private:
+  std::ostream& out_;
+  uint64_t rows_ = 0;
+};
+
+struct Options {
+  std::string can;
+  int sil = 0;
+  std::string sil_config;
+  bool fd = false;
+  int node = 1;
+  double timeout_ms = 100;
+  std::string telemetry_csv;
+};
+
+// Setpoints at `rate_hz` for `hold_s` (at least one), with host heartbeats every 20 ms; stops
+// early if the joint faults.
+template <class Send>
+int hold(client::JointClient& c, uint8_t node, double hold_s, double rate_hz, Send send_one) {
+  const auto interval = static_cast<uint64_t>(1e6 / rate_hz);
+  const uint64_t start = c.bus().now_us();
+  const uint64_t end = start + static_cast<uint64_t>(hold_s * 1e6);
+  uint64_t next_heartbeat = start;
+  do {
+    const uint64_t t = c.bus().now_us();
+    if (client::Status s = send_one(); !s) return fail(s.error());
+    if (t >= next_heartbeat) {
+      if (client::Status s = c.host_heartbeat(node); !s) return fail(s.error());
+      next_heartbeat = t + 20'000;
+    }
+    c.listen(interval);
+    const client::JointView& v = c.view(node);
+    if (v.fast && v.fast->state == p::State::fault) {
+      const uint16_t faults = v.fault_report ? v.fault_report->faults : 0;
+      std::fprintf(stderr, "jointctl: node %d faulted (%s)\n", node,
+                   client::fault_names(faults).c_str());
+      return kFault;
+    }
+  } while (c.bus().now_us() < end);
+  return kOk;
+}
+
+int list(client::JointClient& c) {
+  const auto nodes = c.discover(std::max<uint64_t>(c.options().timeout_us, 50'000));
+  if (!nodes) return fail(nodes.error());
+  if (nodes->empty()) {
+    std::fprintf(stderr, "jointctl: no joint answered the discovery request\n");
+    return kNoAnswer;
+  }
+  std::printf("node  protocol  spec_hash   fd  raw  state\n");
+  bool all_compatible = true;
+  for (const client::NodeInfo& n : *nodes) {
+    c.poll();
+    const client::JointView& v = c.view(n.node);
+    const std::string state = v.fast ? std::string(p::to_string(v.fast->state))
+                              : v.heartbeat ? std::string(p::to_string(v.heartbeat->state))
+                                            : "?";
+    std::printf("%4u  %u.%-6u  0x%08x  %-3s %-4s %s%s\n", n.node, n.protocol_major,
+                n.protocol_minor, n.spec_hash, n.fd_capable ? "yes" : "no",
+                n.raw_capable ? "yes" : "no", state.c_str(),
+                n.compatible() ? "" : "  (INCOMPATIBLE: other protocol version or spec)");
+    all_compatible = all_compatible && n.compatible();
+  }
+  return all_compatible ? kOk : kMismatch;
+}
+
+int show_param(const client::ParamValue& v) {
+  std::printf("%-34s %s\n", std::string(v.info->name).c_str(), v.to_string().c_str());
+  return kOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"jointctl: list, command and configure torque joints over CAN (or simulated ones)"};
+  app.require_subcommand(1, 0);
+  Options o;
+  auto* can_opt = app.add_option("--can", o.can, "SocketCAN interface (e.g. can0, vcan0)");
+  auto* sil_opt = app.add_option("--sil", o.sil, "simulate N joints (nodes 1..N) in-process instead")
+                      ->check(CLI::Range(1, 63));
+  can_opt->excludes(sil_opt);
+  app.add_option("--sil-config", o.sil_config, "joint_sil TOML configuration for --sil")
+      ->check(CLI::ExistingFile);
+  app.add_flag("--fd", o.fd, "CAN FD layouts (the joints must be FD capable)");
+  app.add_option("-n,--node", o.node, "joint node id")->check(CLI::Range(1, 63));
+  app.add_option("--timeout", o.timeout_ms, "per-request timeout, ms")->check(CLI::Range(1.0, 60000.0));
+  app.add_option("--telemetry", o.telemetry_csv,
+                 "write every telemetry_fast frame of the whole run to this CSV");
+
+  // Subcommands, each with its own options; run in command-line order.
+  auto* cmd_list = app.add_subcommand("list", "discover the joints on the bus");
+  auto* cmd_enable = app.add_subcommand("enable", "enable the drive (disabled/ready -> enabled)");
+  auto* cmd_disable = app.add_subcommand("disable", "disable the drive (the link is free)");
+  auto* cmd_qstop = app.add_subcommand("quick-stop", "damp, then hold where the link stops");
+  auto* cmd_clear = app.add_subcommand("clear-faults", "fault -> disabled");
+  auto* cmd_mode = app.add_subcommand("mode", "select the control mode");
+  std::string mode_name;
+  cmd_mode->add_option("mode", mode_name, "torque or position")
+      ->required()
+      ->check(CLI::IsMember({"torque", "position"}));
+
+  auto* cmd_torque = app.add_subcommand("torque", "joint torque setpoints");
+  float torque_nm = 0;
+  double torque_hold = 0, torque_rate = 500;
+  cmd_torque->add_option("torque_nm", torque_nm, "joint torque, Nm")->required();
+  cmd_torque->add_option("--hold", torque_hold, "keep sending for this long, s (0: one frame)")
+      ->check(CLI::Range(0.0, 3600.0));
+  cmd_torque->add_option("--rate", torque_rate, "setpoints per second")->check(CLI::Range(1.0, 1000.0));
+
+  auto* cmd_position = app.add_subcommand("position", "link position setpoints");
+  float angle_rad = 0, velocity = 0, torque_ff = 0;
+  double position_hold = 0, position_rate = 500;
+  cmd_position->add_option("angle_rad", angle_rad, "link angle, rad")->required();
+  cmd_position->add_option("--velocity", velocity, "velocity feed-forward, rad/s");
+  cmd_position->add_option("--ff", torque_ff, "torque feed-forward, Nm");
+  cmd_position->add_option("--hold", position_hold, "keep sending for this long, s")
+      ->check(CLI::Range(0.0, 3600.0));
+  cmd_position->add_option("--rate", position_rate, "setpoints per second")
+      ->check(CLI::Range(1.0, 1000.0));
+
+  auto* cmd_stream = app.add_subcommand("stream", "telemetry to CSV");
+  double stream_s = 1.0;
+  std::string stream_out = "-";
+  cmd_stream->add_option("-d,--duration", stream_s, "seconds")->check(CLI::Range(0.0, 86400.0));
+  cmd_stream->add_option("-o,--output", stream_out, "CSV file ('-': stdout)");
+
+  auto* cmd_param = app.add_subcommand("param", "read a parameter, or write it with a value");
+  std::string param_name, param_value;
+  cmd_param->add_option("name", param_name, "parameter name or id (see `params`)")->required();
+  cmd_param->add_option("value", param_value, "new value (in the parameter's unit)");
+  auto* cmd_params = app.add_subcommand("params", "read every parameter");
+  auto* cmd_store = app.add_subcommand("store", "store the parameters in non-volatile memory");
+  auto* cmd_faults = app.add_subcommand("faults", "state and latched faults (exit 5 if any)");
+  auto* cmd_latency = app.add_subcommand("latency", "round-trip time of echo requests");
+  int latency_count = 100;
+  double latency_interval_ms = 2;
+  cmd_latency->add_option("-c,--count", latency_count, "requests")->check(CLI::Range(1, 1000000));
+  cmd_latency->add_option("--interval", latency_interval_ms, "ms between requests")
+      ->check(CLI::Range(0.0, 10000.0));
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? kOk : kUsage;
+  }
+  if (o.can.empty() && o.sil == 0) {
+    std::fprintf(stderr, "jointctl: say where the joints are: --can IFACE or --sil N\n");
+    return kUsage;
+  }
+
+  // The transport.
+  std::unique_ptr<client::HostBus> bus;
+  if (o.sil > 0) {
+    sil::SilConfig config = sil::default_config();
+    if (!o.sil_config.empty()) {
+      const auto issues = sil::load_config_file(o.sil_config, &config);
+      if (!issues.empty()) {
+        for (const auto& i : issues) std::fprintf(stderr, "%s\n", i.to_string().c_str());
+        return kUsage;
+      }
+    }
+    std::vector<uint8_t> nodes;
+    for (int i = 1; i <= o.sil; ++i) nodes.push_back(static_cast<uint8_t>(i));
+    sil::SilBusOptions options;
+    options.fd = o.fd;
+    if (o.fd) options.bus.data_bitrate = 5'000'000;
+    bus = std::make_unique<jointctl::SilTransport>(config, nodes, options);
+  } else {
+#ifdef TJC_HAVE_SOCKETCAN
+    auto opened = jointctl::SocketCanTransport::open(o.can, o.fd);
+    if (!opened) {
+      std::fprintf(stderr, "jointctl: %s\n", opened.error().c_str());
+      return kTransport;
+    }
+    bus = std::move(*opened);
+#else
+    std::fprintf(stderr, "jointctl: built without SocketCAN support (hal/socketcan)\n");
+    return kTransport;
+#endif
+  }
+
+  client::ClientOptions copts;
+  copts.timeout_us = static_cast<uint64_t>(o.timeout_ms * 1000);
+  client::JointClient c(*bus, copts);
+  std::ofstream telemetry_file;
+  std::optional<TelemetryCsv> telemetry;
+  std::optional<TelemetryCsv> stream_csv;
+  std::ofstream stream_file;
+  if (!o.telemetry_csv.empty()) {
+    telemetry_file.open(o.telemetry_csv);
+    if (!telemetry_file) {
+      std::fprintf(stderr, "jointctl: cannot write %s\n", o.telemetry_csv.c_str());
+      return kFailure;
+    }
+    telemetry.emplace(telemetry_file);
+  }
+  c.on_frame = [&](const hal::CanFrame& f) {
+    if (telemetry) telemetry->on_frame(f);
+    if (stream_csv) stream_csv->on_frame(f);
+  };
+  const auto node = static_cast<uint8_t>(o.node);
+
+  for (CLI::App* sub : app.get_subcommands()) {
+    int rc = kOk;
+    client::Status s = client::Done{};
+    if (sub == cmd_list) {
+      rc = list(c);
+    } else if (sub == cmd_enable) {
+      s = c.enable(node);
+    } else if (sub == cmd_disable) {
+      s = c.disable(node);
+    } else if (sub == cmd_qstop) {
+      s = c.quick_stop(node);
+    } else if (sub == cmd_clear) {
+      s = c.clear_faults(node);
+    } else if (sub == cmd_mode) {
+      s = c.select_mode(node, mode_name == "position" ? p::Mode::position : p::Mode::torque);
+    } else if (sub == cmd_torque) {
+      rc = hold(c, node, torque_hold, torque_rate, [&] { return c.torque(node, torque_nm); });
+    } else if (sub == cmd_position) {
+      rc = hold(c, node, position_hold, position_rate,
+                [&] { return c.position(node, angle_rad, velocity, torque_ff); });
+    } else if (sub == cmd_stream) {
+      std::ostream* out = &std::cout;
+      if (stream_out != "-") {
+        stream_file.open(stream_out);
+        if (!stream_file) {
+          std::fprintf(stderr, "jointctl: cannot write %s\n", stream_out.c_str());
+          return kFailure;
+        }
+        out = &stream_file;
+      }
+      stream_csv.emplace(*out);
+      c.listen(static_cast<uint64_t>(stream_s * 1e6));
+      const uint64_t rows = stream_csv->rows();
+      stream_csv.reset();
+      out->flush();
+      if (rows == 0) {
+        std::fprintf(stderr, "jointctl: no telemetry from any joint in %.3g s\n", stream_s);
+        rc = kNoAnswer;
+      }
+    } else if (sub == cmd_param) {
+      const p::ParamInfo* info = client::JointClient::find_param(param_name);
+      if (info == nullptr) {
+        std::fprintf(stderr, "jointctl: no parameter '%s' (jointctl params lists them)\n",
+                     param_name.c_str());
+        return kUsage;
+      }
+      if (param_value.empty()) {
+        const auto v = c.get_param(node, info->id);
+        rc = v ? show_param(*v) : fail(v.error());
+      } else {
+        const auto bits = client::JointClient::parse_param_value(*info, param_value);
+        if (!bits) return fail(bits.error());
+        const auto v = c.set_param(node, info->id, *bits);
+        rc = v ? show_param(*v) : fail(v.error());
+      }
+    } else if (sub == cmd_params) {
+      for (const p::ParamInfo& info : p::kParameters) {
+        const auto v = c.get_param(node, info.id);
+        if (!v) return fail(v.error());
+        show_param(*v);
+      }
+    } else if (sub == cmd_store) {
+      const auto v = c.set_param(node, static_cast<uint16_t>(p::ParamId::store_parameters), 1);
+      if (!v) return fail(v.error());
+      std::printf("stored\n");
+    } else if (sub == cmd_faults) {
+      const auto t = c.next_telemetry(node);
+      if (!t) return fail(t.error());
+      c.listen(20'000);  // a telemetry_slow (100 Hz) with the fault bits
+      const client::JointView& v = c.view(node);
+      const uint16_t faults = v.fault_report ? v.fault_report->faults
+                                             : (v.slow ? v.slow->faults : uint16_t{0});
+      const bool latched = v.fast->state == p::State::fault;
+      std::printf("node %u: %s, faults: %s\n", node,
+                  std::string(p::to_string(v.fast->state)).c_str(),
+                  latched ? client::fault_names(faults).c_str() : "none");
+      rc = latched ? kFault : kOk;
+    } else if (sub == cmd_latency) {
+      const auto st = c.latency(node, latency_count,
+                                static_cast<uint64_t>(latency_interval_ms * 1000));
+      if (!st) return fail(st.error());
+      std::printf("echo round trip, %d of %d answered: min %.0f us, median %.0f us, "
+                  "p99 %.0f us, max %.0f us, mean %.1f us\n",
+                  st->received, st->sent, st->min_us, st->median_us, st->p99_us, st->max_us,
+                  st->mean_us);
+    }
+    if (!s) return fail(s.error());
+    if (rc != kOk) return rc;
+  }
+  return kOk;
+}
