@@ -11,3 +11,10 @@ add_executable(joint_sil main.cpp)
 target_link_libraries(joint_sil PRIVATE tjc_sil CLI11::CLI11 tjc_warnings)
 target_compile_definitions(joint_sil PRIVATE
   TJC_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/tools/plot/plot_sil.py")
+
+# --can: the SIL as joint boards on a SocketCAN interface.
+if(TARGET tjc::socketcan)
+  target_sources(joint_sil PRIVATE can_boards.cpp)
+  target_compile_definitions(joint_sil PRIVATE TJC_HAVE_SOCKETCAN=1)
+  target_link_libraries(joint_sil PRIVATE tjc::socketcan)
+endif()

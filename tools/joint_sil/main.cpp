@@ -9,6 +9,9 @@
 #include <iostream>
 #include <sstream>
 
+#ifdef TJC_HAVE_SOCKETCAN
+#include "can_boards.hpp"
+#endif
 #include "metrics.hpp"
 #include "scenarios.hpp"
 #include "sil_config.hpp"
@@ -93,6 +96,17 @@ int main(int argc, char** argv) {
   bool print_config = false;
   cli.add_flag("--print-config", print_config,
                "print the effective configuration (defaults + --config) as TOML and exit");
+  std::string can_interface;
+  std::vector<int> can_nodes{1};
+  bool can_fd = false;
+  auto* can_opt = cli.add_option("--can", can_interface,
+                                 "run as joint board(s) on this SocketCAN interface, in real "
+                                 "time, until --duration or Ctrl-C (host tools: jointctl)");
+  cli.add_option("--node", can_nodes, "with --can: node id(s), e.g. --node 1,2,3")
+      ->delimiter(',')
+      ->check(CLI::Range(1, 63))
+      ->needs(can_opt);
+  cli.add_flag("--fd", can_fd, "with --can: send the CAN FD layouts")->needs(can_opt);
   CLI11_PARSE(cli, argc, argv);
 
   SilConfig config = default_config();
@@ -107,6 +121,38 @@ int main(int argc, char** argv) {
   if (print_config) {
     std::cout << to_toml(config);
     return 0;
+  }
+
+  if (!can_interface.empty()) {
+    if (controller == "both") {
+      std::cerr << "error: --can runs one controller per joint: dob, friction or none\n";
+      return 2;
+    }
+    const Compensation c = controller == "dob"        ? Compensation::dob
+                           : controller == "friction" ? Compensation::friction
+                                                      : Compensation::none;
+#ifdef TJC_HAVE_SOCKETCAN
+    CanBoardsOptions bo;
+    bo.interface = can_interface;
+    for (const int n : can_nodes) {
+      for (const uint8_t seen : bo.nodes) {
+        if (seen == n) {
+          std::cerr << "error: --node " << n << " given twice\n";
+          return 2;
+        }
+      }
+      bo.nodes.push_back(static_cast<uint8_t>(n));
+    }
+    bo.fd = can_fd;
+    bo.duration_s = duration;
+    bo.quiet = quiet;
+    bo.link_locked = link == "locked";
+    return run_boards_on_can(config, c, bo);
+#else
+    (void)c;
+    std::cerr << "error: joint_sil was built without SocketCAN support (hal/socketcan)\n";
+    return 6;
+#endif
   }
 
   const ScenarioInfo scenario = *find_scenario(scenario_name);

@@ -1,0 +1,111 @@
+#include "can_boards.hpp"
+
+#include <time.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <cstdio>
+#include <memory>
+#include <optional>
+
+#include "hal/socketcan_port.hpp"
+#include "sil_board.hpp"
+
+namespace tjc::sil {
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+uint64_t realtime_us() {
+  timespec t{};
+  clock_gettime(CLOCK_REALTIME, &t);
+  return static_cast<uint64_t>(t.tv_sec) * 1'000'000u + static_cast<uint64_t>(t.tv_nsec) / 1000u;
+}
+
+}  // namespace
+
+int run_boards_on_can(const SilConfig& config, control::Compensation compensation,
+                      const CanBoardsOptions& o) {
+  using Board = SilBoard<hal::SocketCanPort>;
+  // One socket per board, as separate boards have separate controllers.
+  std::vector<std::unique_ptr<hal::SocketCanPort>> ports;
+  std::vector<std::unique_ptr<Board>> boards;
+  for (const uint8_t node : o.nodes) {
+    hal::SocketCanOptions so;
+    so.fd = o.fd;
+    hal::SocketCanOpenResult r = hal::SocketCanPort::open(o.interface, so);
+    if (!r) {
+      std::fprintf(stderr, "joint_sil: %s\n", r.error.c_str());
+      return 6;
+    }
+    if (o.fd && !r.port->fd_enabled()) {
+      std::fprintf(stderr, "joint_sil: %s is not CAN FD capable; drop --fd\n", o.interface.c_str());
+      return 6;
+    }
+    ports.push_back(std::make_unique<hal::SocketCanPort>(std::move(*r.port)));
+    app::CanEndpointConfig ep;
+    ep.node = node;
+    ep.fd = o.fd;
+    boards.push_back(std::make_unique<Board>(config, compensation, *ports.back(), ep, o.link_locked));
+    if (const control::ConfigError e = boards.back()->configure_error()) {
+      std::fprintf(stderr, "joint_sil: configuration: %s\n", e.field);
+      return 2;
+    }
+  }
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  if (!o.quiet) {
+    std::fprintf(stderr, "joint_sil: %zu joint(s) on %s (%s), nodes", boards.size(),
+                 o.interface.c_str(), o.fd ? "CAN FD" : "classic CAN");
+    for (const uint8_t n : o.nodes) std::fprintf(stderr, " %u", n);
+    std::fprintf(stderr, "; Ctrl-C stops\n");
+  }
+
+  const auto period_ns = static_cast<int64_t>(config.period_s * 1e9 + 0.5);
+  timespec next{};
+  clock_gettime(CLOCK_MONOTONIC, &next);
+  const uint64_t ticks = o.duration_s > 0
+                             ? static_cast<uint64_t>(o.duration_s / config.period_s + 0.5)
+                             : UINT64_MAX;
+  uint64_t overruns = 0;
+  uint64_t k = 0;
+  for (; k < ticks && !g_stop; ++k) {
+    next.tv_nsec += period_ns;
+    while (next.tv_nsec >= 1'000'000'000) {
+      next.tv_nsec -= 1'000'000'000;
+      ++next.tv_sec;
+    }
+    clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
+    timespec now{};
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    const int64_t late_ns = (now.tv_sec - next.tv_sec) * 1'000'000'000 + (now.tv_nsec - next.tv_nsec);
+    if (late_ns > period_ns) ++overruns;
+    // The endpoint's clock is the wall clock, so echo replies line up with the host's.
+    const uint64_t t_us = realtime_us();
+    for (auto& b : boards) b->step(t_us);
+    if (!o.quiet && isatty(STDERR_FILENO) && k % 1000 == 999) {
+      std::fprintf(stderr, "\r%8.1f s  state", static_cast<double>(k + 1) * config.period_s);
+      for (auto& b : boards) {
+        std::fprintf(stderr, " %u:%u", b->endpoint().config().node,
+                     static_cast<unsigned>(b->joint().state()));
+      }
+      std::fflush(stderr);
+    }
+  }
+  if (!o.quiet) {
+    std::fprintf(stderr, "%sjoint_sil: %llu ticks, %llu overruns\n",
+                 isatty(STDERR_FILENO) ? "\n" : "", static_cast<unsigned long long>(k),
+                 static_cast<unsigned long long>(overruns));
+    for (auto& b : boards) {
+      const auto& rx = b->endpoint().rx_counters();
+      std::fprintf(stderr, "  node %u: rx accepted %u, rejected %u, tx failures %u\n",
+                   b->endpoint().config().node, rx.accepted, rx.rejected(),
+                   b->endpoint().tx_failures());
+    }
+  }
+  return 0;
+}
+
+}  // namespace tjc::sil
