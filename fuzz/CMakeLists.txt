@@ -34,3 +34,26 @@ add_executable(fuzz_protocol_seed_corpus make_seed_corpus.cpp)
 target_link_libraries(fuzz_protocol_seed_corpus PRIVATE tjc_protocol tjc_warnings)
 
 # Further targets: one tjc_add_fuzzer line each, below.
+
+# The parameter loader: ParamStore::load over two arbitrary 1 KiB banks (CRCs optionally fixed up
+# so the checks behind them are reached), then a save and a reload. The storage sources are
+# compiled into the target so the fuzzer's coverage instrumentation sees them.
+tjc_add_fuzzer(param_store_load param_store_load_fuzz.cpp 2100 tjc_hal_interface tjc_sim_hal)
+target_sources(fuzz_param_store_load PRIVATE
+  ${PROJECT_SOURCE_DIR}/firmware/storage/src/crc32.cpp
+  ${PROJECT_SOURCE_DIR}/firmware/storage/src/param_record.cpp)
+target_include_directories(fuzz_param_store_load PRIVATE ${PROJECT_SOURCE_DIR}/firmware/storage/include)
+# Writes its seed corpus (by hand after a record format change:
+#   build/fuzz/fuzz/fuzz_param_store_seed_corpus fuzz/corpus/param_store_load).
+add_executable(fuzz_param_store_seed_corpus make_param_store_corpus.cpp)
+target_link_libraries(fuzz_param_store_seed_corpus PRIVATE tjc_storage tjc_warnings)
+
+# The SIL's TOML configuration parser on arbitrary text. sil_config.cpp is compiled into the
+# target (not linked from tjc_sil) so libFuzzer's coverage instrumentation sees it and toml++.
+find_package(tomlplusplus REQUIRED)
+tjc_add_fuzzer(sil_config sil_config_fuzz.cpp 4096 tjc_app tjc_sim_hal tomlplusplus::tomlplusplus)
+target_sources(fuzz_sil_config PRIVATE ${PROJECT_SOURCE_DIR}/tools/joint_sil/sil_config.cpp)
+target_include_directories(fuzz_sil_config PRIVATE ${PROJECT_SOURCE_DIR}/tools/joint_sil)
+
+# candump log lines (tools/can_replay): parse -> write -> parse is the identity; the reader never crashes.
+tjc_add_fuzzer(candump_line candump_line_fuzz.cpp 4096 tjc_can_log)

@@ -1,5 +1,6 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+include(${PROJECT_SOURCE_DIR}/cmake/VmTest.cmake)  # tjc_add_vm_test: SocketCAN tests in a VM
 
 # One test executable per layer or tool; each folder registers its own (every subfolder with a
 # CMakeLists.txt, so a new part needs no edit here).

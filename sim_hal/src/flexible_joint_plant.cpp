@@ -247,7 +247,9 @@ bool FlexibleJointPlant::try_coarse_step(const Mode& mode, double motor_torque_n
   const double input_nm =
       motor_torque_nm - sign * friction_.coulomb_nm() - (step_on ? dist.step_nm : 0.0);
   const bool locked = params_.link_locked;
-  const auto remainder = [&](double angle) { return locked ? 0.0 : gravity_remainder_(angle); };
+  const auto remainder = [&](double angle) {
+    return locked ? 0.0 : gravity_remainder_(angle) + external_link_accel_;
+  };
 
   // Lawson-RK4 in x; only the q' row carries a nonlinear term (N = [0, 0, 0, n_r(q)]):
   //   X2 = lh + T/2 E(T/2) N1,  X3 = lh + T/2 N2,  X4 = lf + T E(T/2) N3,
@@ -311,7 +313,7 @@ template <bool kRipple, bool kLocked>
       static_cast<void>(q);
       return 0.0;
     } else {
-      return gravity_remainder_(q);
+      return gravity_remainder_(q) + external_link_accel_;
     }
   };
   const double beta = d.beta;

@@ -134,6 +134,15 @@ class FlexibleJointPlant : public detail::PlantBase {
   // Advances one control period with motor_torque_nm held constant (zero-order hold).
   void step(double motor_torque_nm);
 
+  // An external torque on the link (a push, a collision, an overload), constant until changed;
+  // it enters q'' with the gravity term. No effect while the link is locked.
+  void set_external_link_torque(double torque_nm) {
+    external_link_accel_ = torque_nm / params_.link_inertia_kg_m2;
+  }
+  double external_link_torque_nm() const {
+    return external_link_accel_ * params_.link_inertia_kg_m2;
+  }
+
   // How the periods so far were integrated (see flexible_joint_plant.cpp); for tests and tuning.
   struct Statistics {
     std::int64_t coarse_periods = 0;    // one Lawson-RK4 step, friction constant
@@ -195,6 +204,7 @@ class FlexibleJointPlant : public detail::PlantBase {
   FastFriction friction_;
   double inv_motor_inertia_;
   double gravity_remainder_gain_;  // -(m g lc / Jl): multiplies sin(q) - q
+  double external_link_accel_ = 0.0;  // tau_ext / Jl
   double coarse_min_speed_;        // |th'| above which friction is provably constant
   double tanh_band_rad_s_;         // |th'| where the smooth sign bends (refinement check)
   double stribeck_band_rad_s_;     // |th'| where the Stribeck term matters (0: off)

@@ -40,23 +40,41 @@ class SilJoint {
   SilJoint(const SilJoint&) = delete;
   SilJoint& operator=(const SilJoint&) = delete;
 
+  // Sensor faults a test injects (hil_bench, the safety tests): what the firmware reads changes,
+  // the plant does not. A load on the link is plant().set_external_link_torque().
+  struct InjectedFaults {
+    bool torque_sensor_stuck = false;       // the converter repeats its last reading
+    double torque_sensor_offset_nm = 0.0;   // drift: added to the torque the sensor sees
+    int32_t motor_encoder_slip_counts = 0;  // counts lost or gained (slip on the motor shaft)
+    int32_t link_encoder_slip_counts = 0;   // the same on the link encoder
+  };
+  InjectedFaults& faults() { return faults_; }
+
   struct MotorEncoderPort {
     SilJoint* joint;
     int32_t read_counts() {
-      return joint->motor_encoder_model_.counts(joint->plant_.state().motor_angle_rad);
+      const int32_t counts = joint->motor_encoder_model_.counts(joint->plant_.state().motor_angle_rad);
+      return static_cast<int32_t>(static_cast<uint32_t>(counts) +
+                                  static_cast<uint32_t>(joint->faults_.motor_encoder_slip_counts));
     }
   };
   struct LinkEncoderPort {
     SilJoint* joint;
     uint32_t read_code() {
-      return joint->link_encoder_model_.code(joint->plant_.state().link_angle_rad);
+      const uint32_t code = joint->link_encoder_model_.code(joint->plant_.state().link_angle_rad);
+      const auto cpr = static_cast<int64_t>(joint->link_encoder_model_.code_count());
+      const int64_t slipped = (static_cast<int64_t>(code) + joint->faults_.link_encoder_slip_counts) % cpr;
+      return static_cast<uint32_t>(slipped < 0 ? slipped + cpr : slipped);
     }
     uint32_t counts_per_rev() const { return joint->link_encoder_model_.code_count(); }
   };
   struct TorqueSensorPort {
     SilJoint* joint;
     int32_t read_code() {
-      return joint->torque_sensor_model_.sample(joint->plant_.joint_torque_nm());
+      if (joint->faults_.torque_sensor_stuck) return joint->last_torque_code_;
+      joint->last_torque_code_ = joint->torque_sensor_model_.sample(
+          joint->plant_.joint_torque_nm() + joint->faults_.torque_sensor_offset_nm);
+      return joint->last_torque_code_;
     }
     int32_t full_scale_code() const { return joint->torque_sensor_model_.max_code(); }
   };
@@ -96,6 +114,8 @@ class SilJoint {
   DriveModel drive_model_;
   double max_drive_torque_nm_;
   double held_torque_nm_ = 0.0;  // what the motor produces over the coming period
+  InjectedFaults faults_{};
+  int32_t last_torque_code_ = 0;
 
  public:
   Hal hal;  // what the firmware's Joint<Hal, S> is instantiated with

@@ -190,7 +190,12 @@ constexpr bool in_range(float v, float lo, float hi) noexcept {
 constexpr int64_t scaled_to_raw(float v, double scale, double offset, int64_t raw_min,
                                 int64_t raw_max) noexcept {
   const double x = (static_cast<double>(v) - offset) / scale;
-  int64_t raw = x < 0.0 ? -static_cast<int64_t>(-x + 0.5) : static_cast<int64_t>(x + 0.5);
+  // Truncate, then compare the exact remainder with one half (x + 0.5 would round up
+  // 0.49999999999999994; |x| < 2^40 here, so x - trunc(x) is exact).
+  const double magnitude = x < 0.0 ? -x : x;
+  auto whole = static_cast<int64_t>(magnitude);
+  if (magnitude - static_cast<double>(whole) >= 0.5) ++whole;
+  int64_t raw = x < 0.0 ? -whole : whole;
   if (raw < raw_min) raw = raw_min;
   if (raw > raw_max) raw = raw_max;
   return raw;

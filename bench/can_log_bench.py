@@ -1,0 +1,123 @@
+#!/usr/bin/env python3
+"""Benchmark: `can_replay decode` against python-can's CanutilsLogReader and can-utils' log2asc.
+
+Generates a candump -L log of N frames (default 1,000,000: grouped torque setpoints, fast and slow
+telemetry, heartbeats for a few joints, every payload encoded by the protocol codec, via
+`can_replay synth`), then times in the same run, as wall time of each whole process (best of
+--repeat):
+  - can_replay decode LOG -o /dev/null      (every frame decoded into signals, CSV long format)
+  - can_replay decode LOG -o LOG.csv        (the same, written to a file)
+  - python-can: every message of CanutilsLogReader(LOG) iterated (no decoding at all)
+  - log2asc -I LOG -O /dev/null can0        (can-utils' format conversion)
+and prints the ratios of wall time and of CPU time (user + sys; steadier on a shared machine).
+Targets: >= 20x python-can, faster than log2asc. Exit status 1 when a wall-time target is missed.
+
+    python3 bench/can_log_bench.py --build build/host [--frames 1000000] [--joints 4] [--fd]
+"""
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+
+def find_python_can():
+    for exe in (sys.executable, "/usr/bin/python3"):
+        if exe and subprocess.run([exe, "-c", "import can"], capture_output=True).returncode == 0:
+            return exe
+    return None
+
+
+def timed(cmd, repeat):
+    """Best (wall seconds, CPU seconds = user + sys) of `repeat` runs, and the last stderr."""
+    best_wall = best_cpu = None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        err = p.stderr.read()
+        _, status, ru = os.wait4(p.pid, 0)
+        wall = time.perf_counter() - t
+        p.returncode = os.waitstatus_to_exitcode(status)
+        if p.returncode != 0:
+            sys.exit(f"{' '.join(cmd)} failed ({p.returncode}): {err[-2000:]}")
+        cpu = ru.ru_utime + ru.ru_stime
+        best_wall = wall if best_wall is None else min(best_wall, wall)
+        best_cpu = cpu if best_cpu is None else min(best_cpu, cpu)
+    return (best_wall, best_cpu), err
+
+
+PYCAN_READ = """
+import sys, can
+n = 0
+for msg in can.CanutilsLogReader(sys.argv[1]):
+    n += 1
+if n != int(sys.argv[2]):
+    sys.exit(f"python-can read {n} messages, expected {sys.argv[2]}")
+"""
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--build", default="build/host", help="CMake build directory with tools/can_replay")
+    ap.add_argument("--frames", type=int, default=1_000_000)
+    ap.add_argument("--joints", type=int, default=4)
+    ap.add_argument("--fd", action="store_true", help="CAN FD layouts and the raw_tick stream")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each fast tool (best is kept)")
+    ap.add_argument("--pycan-repeat", type=int, default=1, help="runs of python-can")
+    ap.add_argument("--work", help="directory for the log (default: a temporary one)")
+    args = ap.parse_args()
+
+    can_replay = os.path.join(args.build, "tools", "can_replay", "can_replay")
+    if not os.access(can_replay, os.X_OK):
+        sys.exit(f"{can_replay} not found: cmake --build {args.build} --target can_replay")
+    pycan = find_python_can()
+    if pycan is None:
+        sys.exit("python-can not found (apt-get install python3-can)")
+    if shutil.which("log2asc") is None:
+        sys.exit("log2asc not found (apt-get install can-utils)")
+
+    work = args.work or tempfile.mkdtemp(prefix="can_log_bench_")
+    os.makedirs(work, exist_ok=True)
+    log = os.path.join(work, "bench.log")
+    synth = [can_replay, "synth", "-o", log, "--frames", str(args.frames), "--joints", str(args.joints)]
+    if args.fd:
+        synth.append("--fd")
+    subprocess.run(synth, check=True, stderr=subprocess.DEVNULL)
+    size_mb = os.path.getsize(log) / 1e6
+    print(f"log: {args.frames} frames, {args.joints} joints, {'FD' if args.fd else 'classic'}, "
+          f"{size_mb:.1f} MB ({log})")
+
+    ours, summary = timed([can_replay, "decode", log, "-o", "/dev/null"], args.repeat)
+    if f"{args.frames} decoded" not in summary:
+        sys.exit(f"can_replay did not decode every frame:\n{summary}")
+    csv_path = os.path.join(work, "bench.csv")
+    ours_csv, _ = timed([can_replay, "decode", log, "-o", csv_path], args.repeat)
+    csv_mb = os.path.getsize(csv_path) / 1e6
+    os.remove(csv_path)
+    l2a, _ = timed(["log2asc", "-I", log, "-O", "/dev/null", "can0"], args.repeat)
+    pyc, _ = timed([pycan, "-c", PYCAN_READ, log, str(args.frames)], args.pycan_repeat)
+
+    rows = [
+        ("can_replay decode -o /dev/null", ours),
+        (f"can_replay decode -o bench.csv ({csv_mb:.0f} MB)", ours_csv),
+        ("log2asc -O /dev/null", l2a),
+        ("python-can CanutilsLogReader (iterate)", pyc),
+    ]
+    print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs")
+    print(f"{'tool':46s} {'wall s':>8s} {'CPU s':>8s} {'frames/s (wall)':>16s}")
+    for name, (wall, cpu) in rows:
+        print(f"{name:46s} {wall:8.3f} {cpu:8.3f} {args.frames / wall:16,.0f}")
+    for label, i in (("wall", 0), ("CPU", 1)):
+        print(f"{label:4s} ratio python-can / can_replay decode: {pyc[i] / ours[i]:6.1f}x (target >= 20x); "
+              f"log2asc / can_replay decode: {l2a[i] / ours[i]:5.1f}x (target > 1x); "
+              f"to a CSV file: {pyc[i] / ours_csv[i]:.1f}x and {l2a[i] / ours_csv[i]:.1f}x")
+    if not args.work:
+        shutil.rmtree(work)
+    ok = pyc[0] / ours[0] >= 20 and l2a[0] / ours[0] > 1
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,224 @@
+// Decoding through the protocol spec: values equal what the codec encoded, exact decimal
+// formatting, CSV/JSON shape, filters, error kinds at decode, strict mode.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <string>
+
+#include "can_replay/signal_decode.hpp"
+#include "can_replay/synth_log.hpp"
+
+namespace {
+
+using namespace tjc::can_log;
+namespace p = tjc::protocol;
+
+template <class Msg>
+LogFrame encoded(const Msg& m, uint8_t node, bool fd, uint64_t t_ns = 1'000'000'000u) {
+  p::Frame pf;
+  EXPECT_EQ(p::encode_frame(m, node, fd, pf), p::EncodeStatus::ok);
+  LogFrame f;
+  f.timestamp_ns = t_ns;
+  f.set_interface("can0");
+  f.id = pf.id;
+  f.fd = fd;
+  f.length = pf.length;
+  std::memcpy(f.data.data(), pf.data.data(), pf.length);
+  return f;
+}
+
+std::string value_text(const DecodedSignal& s) {
+  char buf[40];
+  return std::string(buf, format_value(s.index, s.value, buf));
+}
+
+TEST(SignalDecode, TelemetryFastClassicAndFd) {
+  p::TelemetryFast m;
+  m.joint_torque_nm = 1.234f;
+  m.link_angle_rad = -0.5f;
+  m.link_velocity_rad_s = 0.006f;
+  m.state = p::State::enabled;
+  m.mode = p::Mode::position;
+  m.seq = 9;
+  m.motor_torque_nm = 0.0123f;
+  m.dob_saturated = true;
+
+  DecodedFrame d;
+  ASSERT_EQ(decode_signals(encoded(m, 5, false), d), p::DecodeStatus::ok);
+  ASSERT_NE(d.message, nullptr);
+  EXPECT_EQ(d.message->name, "telemetry_fast");
+  EXPECT_EQ(d.node, 5);
+  EXPECT_FALSE(d.fd_layout);
+  ASSERT_EQ(d.count, 6);  // the FD-only signals are absent
+  EXPECT_EQ(p::kSignals[d.signals[0].index].name, "joint_torque_nm");
+  EXPECT_EQ(value_text(d.signals[0]), "1.234");
+  EXPECT_EQ(value_text(d.signals[1]), "-0.5");
+  EXPECT_EQ(value_text(d.signals[2]), "0.006");
+  EXPECT_EQ(value_text(d.signals[3]), "2");
+  EXPECT_EQ(enum_label(d.signals[3].index, d.signals[3].value), "enabled");
+  EXPECT_EQ(enum_label(d.signals[4].index, d.signals[4].value), "position");
+  EXPECT_EQ(value_text(d.signals[5]), "9");
+
+  ASSERT_EQ(decode_signals(encoded(m, 5, true), d), p::DecodeStatus::ok);
+  EXPECT_TRUE(d.fd_layout);
+  ASSERT_EQ(d.count, 11);
+  EXPECT_EQ(p::kSignals[d.signals[6].index].name, "motor_torque_nm");
+  EXPECT_EQ(value_text(d.signals[6]), "0.0123");
+  EXPECT_EQ(value_text(d.signals[10]), "1");
+}
+
+TEST(SignalDecode, Float32AndWideIntegers) {
+  p::RawTickOutput m;
+  m.seq = 200;
+  m.motor_torque_nm = 0.1f;
+  m.command_count = 3;
+  DecodedFrame d;
+  ASSERT_EQ(decode_signals(encoded(m, 1, false), d), p::DecodeStatus::ok);
+  EXPECT_EQ(value_text(d.signals[1]), "0.1");  // shortest text of the float 0.1f
+  p::EchoReply e;
+  e.host_time_us = 4'294'967'295u;
+  e.joint_time_us = 7;
+  ASSERT_EQ(decode_signals(encoded(e, 63, false), d), p::DecodeStatus::ok);
+  EXPECT_EQ(value_text(d.signals[0]), "4294967295");
+}
+
+TEST(SignalDecode, NotDecodableFramesSayWhy) {
+  DecodedFrame d;
+  LogFrame f;
+  ASSERT_TRUE(parse_line("(1.0) can0 7C1#00", f).ok);  // function 31: reserved
+  EXPECT_EQ(decode_signals(f, d), p::DecodeStatus::unknown_id);
+  ASSERT_TRUE(parse_line("(1.0) can0 181#00", f).ok);  // telemetry_fast, 1 byte
+  EXPECT_EQ(decode_signals(f, d), p::DecodeStatus::wrong_length);
+  ASSERT_TRUE(parse_line("(1.0) can0 00000181#00112233445566", f).ok);
+  EXPECT_EQ(decode_signals(f, d), p::DecodeStatus::unknown_id);
+  ASSERT_TRUE(parse_line("(1.0) can0 181#R7", f).ok);
+  EXPECT_EQ(decode_signals(f, d), p::DecodeStatus::unknown_id);
+  ASSERT_TRUE(parse_line("(1.0) can0 001#0F", f).ok);  // state_command, command 15
+  EXPECT_EQ(decode_signals(f, d), p::DecodeStatus::bad_enum);
+}
+
+TEST(SignalDecode, CsvRowsAndJson) {
+  p::Heartbeat h;
+  h.state = p::State::fault;
+  h.counter = 7;
+  h.rx_rejected_count = 300;
+  const LogFrame f = encoded(h, 3, false, 1'700'000'000'000'001'000ull);
+  DecodedFrame d;
+  ASSERT_EQ(decode_signals(f, d), p::DecodeStatus::ok);
+  OutputBuffer out;
+  out.open_string();
+  CsvSink csv(out);
+  csv.begin();
+  csv.frame(f, d);
+  out.flush();
+  EXPECT_EQ(out.str(),
+            "time,iface,id,node,message,signal,value,unit,label\n"
+            "1700000000.000001,can0,0x243,3,heartbeat,state,4,,fault\n"
+            "1700000000.000001,can0,0x243,3,heartbeat,mode,0,,torque\n"
+            "1700000000.000001,can0,0x243,3,heartbeat,counter,7,,\n"
+            "1700000000.000001,can0,0x243,3,heartbeat,rx_rejected_count,300,,\n");
+  OutputBuffer jout;
+  jout.open_string();
+  JsonSink json(jout, true);
+  json.begin();
+  json.frame(f, d);
+  json.end();
+  jout.flush();
+  EXPECT_EQ(jout.str(),
+            "{\"t\":1700000000.000001,\"iface\":\"can0\",\"id\":579,\"node\":3,\"message\":\"heartbeat\","
+            "\"fd\":false,\"signals\":[{\"name\":\"state\",\"value\":4,\"unit\":\"\",\"label\":\"fault\"},"
+            "{\"name\":\"mode\",\"value\":0,\"unit\":\"\",\"label\":\"torque\"},"
+            "{\"name\":\"counter\",\"value\":7,\"unit\":\"\"},"
+            "{\"name\":\"rx_rejected_count\",\"value\":300,\"unit\":\"\"}]}\n");
+}
+
+class CountingSink final : public SignalSink {
+ public:
+  void frame(const LogFrame&, const DecodedFrame& d) override {
+    ++frames;
+    last_node = d.node;
+    last_message = d.message->name;
+  }
+  uint64_t frames = 0;
+  uint8_t last_node = 0;
+  std::string_view last_message;
+};
+
+std::string synth_text(uint64_t n) {
+  OutputBuffer out;
+  out.open_string();
+  LogWriter w(out);
+  SynthOptions o;
+  o.frames = n;
+  o.joints = 3;
+  synthesize_log(o, w);
+  out.flush();
+  return out.str();
+}
+
+TEST(RunDecode, FiltersByNodeMessageAndTime) {
+  const std::string text = synth_text(5000);
+  DecodeOptions all;
+  LogReader r;
+  r.open_memory(text);
+  CountingSink sink;
+  const DecodeSummary s = run_decode(r, all, sink, {});
+  EXPECT_EQ(s.frames, 5000u);
+  EXPECT_EQ(s.decoded, 5000u);
+  EXPECT_EQ(sink.frames, 5000u);
+  EXPECT_EQ(s.errors.total(), 0u);
+  const auto fast = p::TelemetryFast::kFunction;
+  EXPECT_GT(s.per_function[fast], 2000u);
+
+  DecodeOptions only;
+  only.node = 2;
+  only.message = find_message_by_name("telemetry_fast");
+  only.from_s = 0.1;
+  only.to_s = 0.2;
+  LogReader r2;
+  r2.open_memory(text);
+  CountingSink sink2;
+  const DecodeSummary s2 = run_decode(r2, only, sink2, {});
+  // One telemetry_fast per joint per 1 ms tick: 100 or 101 ticks in [0.1, 0.2] s.
+  EXPECT_GE(sink2.frames, 100u);
+  EXPECT_LE(sink2.frames, 101u);
+  EXPECT_EQ(sink2.last_node, 2);
+  EXPECT_EQ(sink2.last_message, "telemetry_fast");
+  EXPECT_EQ(s2.decoded, sink2.frames);
+}
+
+TEST(RunDecode, CountsDecodeErrorsAndStrictStops) {
+  const std::string text =
+      "(1.000000) can0 181#000000000000\n"  // telemetry_fast 6 bytes: wrong_length
+      "(1.000001) can0 7C1#00\n"            // unknown_id
+      "(1.000002) can0 123\n"               // malformed (no #)
+      "(1.000003) can0 20000080#0000000000000000\n"  // a CAN error frame: counted, not an error
+      "(1.000004) can0 241#0200FFFF\n";     // heartbeat node 1: ok
+  std::vector<std::pair<uint64_t, ErrorKind>> seen;
+  auto on_error = [&](const LogError& e) { seen.emplace_back(e.line, e.kind); };
+  LogReader r;
+  r.open_memory(text);
+  CountingSink sink;
+  const DecodeSummary s = run_decode(r, DecodeOptions{}, sink, on_error);
+  ASSERT_EQ(seen.size(), 3u);
+  EXPECT_EQ(seen[0], std::make_pair(uint64_t{1}, ErrorKind::wrong_length));
+  EXPECT_EQ(seen[1], std::make_pair(uint64_t{2}, ErrorKind::unknown_id));
+  EXPECT_EQ(seen[2], std::make_pair(uint64_t{3}, ErrorKind::malformed));
+  EXPECT_EQ(s.error_frames, 1u);
+  EXPECT_EQ(s.decoded, 1u);
+  EXPECT_EQ(s.errors.total(), 3u);
+  EXPECT_FALSE(s.stopped);
+
+  seen.clear();
+  DecodeOptions strict;
+  strict.strict = true;
+  LogReader r2;
+  r2.open_memory(text);
+  CountingSink sink2;
+  const DecodeSummary s2 = run_decode(r2, strict, sink2, on_error);
+  EXPECT_TRUE(s2.stopped);
+  EXPECT_EQ(seen.size(), 1u);
+  EXPECT_EQ(sink2.frames, 0u);
+}
+
+}  // namespace

@@ -1,0 +1,30 @@
+# Helpers for VM test scripts (source /test/lib.sh). The script runs with sh -e: the first failing
+# command ends the test. Every wait has a timeout so a lost frame fails fast instead of hanging.
+
+# step TEXT: prints a numbered step header.
+TJC_STEP=0
+step() {
+  TJC_STEP=$((TJC_STEP + 1))
+  echo "--- step $TJC_STEP: $* (uptime $(cut -d" " -f1 /proc/uptime) s)"
+}
+
+# fail TEXT: ends the test with a message.
+fail() {
+  echo "FAIL: $*"
+  exit 1
+}
+
+# expect_fail CMD...: the command must fail (exit status != 0).
+expect_fail() {
+  if "$@"; then fail "expected failure: $*"; fi
+  return 0
+}
+
+# expect_output PATTERN CMD...: the command succeeds and its output contains PATTERN (grep -E).
+expect_output() {
+  pattern=$1
+  shift
+  out=$("$@" 2>&1) || { echo "$out"; fail "command failed: $*"; }
+  echo "$out"
+  echo "$out" | grep -Eq -- "$pattern" || fail "output of '$*' lacks /$pattern/"
+}

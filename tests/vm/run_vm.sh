@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# Boots one SocketCAN test VM and reports its result:
+#   run_vm.sh --name NAME --kernel VMLINUX --initrd INITRD --log LOG --timeout SECONDS [--kvaser]
+# Plain TCG emulation (no KVM), PVH boot of the uncompressed vmlinux with qboot (about 3 s).
+# --kvaser adds two emulated Kvaser PCI cards (SJA1000) on one qemu CAN bus: can0 and can1.
+# Pass: qemu exits 3 (isa-debug-exit byte 1) and the log has "TJC_VM_RESULT: PASS". A guest that
+# does not finish within --timeout is killed and reported as "VM hung". The guest log is printed
+# either way (ctest shows it on failure, -V shows it always).
+set -uo pipefail
+name=vm kernel="" initrd="" log="" timeout_s=60 kvaser=0 qemu=${TJC_QEMU:-qemu-system-x86_64}
+while [[ $# -gt 0 ]]; do
+  case $1 in
+    --name) name=$2; shift 2 ;;
+    --kernel) kernel=$2; shift 2 ;;
+    --initrd) initrd=$2; shift 2 ;;
+    --log) log=$2; shift 2 ;;
+    --timeout) timeout_s=$2; shift 2 ;;
+    --kvaser) kvaser=1; shift ;;
+    *) echo "run_vm.sh: unknown argument $1" >&2; exit 2 ;;
+  esac
+done
+for f in "$kernel" "$initrd"; do
+  [[ -f "$f" ]] || { echo "run_vm.sh: $name: missing $f (build the test's target first)" >&2; exit 2; }
+done
+bios=""
+for b in /usr/share/qemu/qboot.rom /usr/share/seabios/qboot.rom; do
+  [[ -f $b ]] && { bios="-bios $b"; break; }
+done
+append="console=ttyS0 panic=-1 loglevel=4 quiet"
+devices=()
+if [[ $kvaser -eq 1 ]]; then
+  append+=" tjc.kvaser=1"
+  devices+=(-object can-bus,id=canbus0 -device kvaser_pci,canbus=canbus0
+            -device kvaser_pci,canbus=canbus0)
+fi
+: > "$log"
+start=$(date +%s.%N)
+# shellcheck disable=SC2086
+timeout -k 3 "$timeout_s" "$qemu" -M pc -m 256 -smp 1 -nodefaults -no-user-config \
+  -display none -monitor none -serial "file:$log" -no-reboot $bios \
+  -kernel "$kernel" -initrd "$initrd" -append "$append" \
+  -device isa-debug-exit,iobase=0xf4,iosize=0x04 "${devices[@]}" </dev/null
+status=$?
+elapsed=$(awk -v s="$start" -v e="$(date +%s.%N)" 'BEGIN { printf "%.1f", e - s }')
+echo "===== guest log ($name) ====="
+cat "$log"
+echo "===== end of guest log ($name, ${elapsed} s, qemu status $status) ====="
+if [[ $status -eq 124 || $status -eq 137 ]]; then
+  echo "VM hung: $name did not finish within ${timeout_s} s and was killed" \
+       "(last guest line: $(tail -n1 "$log" | tr -d '\r'))"
+  exit 1
+fi
+if [[ $status -eq 3 ]] && grep -q "^TJC_VM_RESULT: PASS" "$log"; then
+  echo "$name: PASS"
+  exit 0
+fi
+case $status in
+  5) echo "$name: FAIL ($(grep -m1 '^TJC_VM_RESULT' "$log" | tr -d '\r'))" ;;
+  0) echo "$name: FAIL (the guest powered off or panicked before reporting: see the log)" ;;
+  1) echo "$name: FAIL (qemu itself failed to start or run: see its message above)" ;;
+  *) echo "$name: FAIL (qemu exit status $status)" ;;
+esac
+exit 1

@@ -1,0 +1,124 @@
+// Frames of a log decoded through the protocol spec (firmware/protocol) into named signals, and
+// written as CSV (one row per signal) or JSON (one object per frame).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <span>
+#include <string_view>
+
+#include "can_replay/candump_format.hpp"
+#include "can_replay/log_io.hpp"
+#include "protocol/protocol.hpp"
+
+namespace tjc::can_log {
+
+inline constexpr std::size_t kMaxSignalsPerMessage = 32;
+
+struct DecodedSignal {
+  uint16_t index = 0;  // in protocol::kSignals
+  double value = 0.0;  // physical value (the codec's float, widened)
+};
+
+struct DecodedFrame {
+  const protocol::MessageInfo* message = nullptr;
+  uint8_t node = 0;
+  bool fd_layout = false;
+  uint8_t count = 0;
+  std::array<DecodedSignal, kMaxSignalsPerMessage> signals{};
+  std::span<const DecodedSignal> view() const { return {signals.data(), count}; }
+};
+
+// Decodes one frame. ok, or the codec's reason (unknown_id for extended, remote and error frames
+// too: the protocol uses 11-bit data frames only).
+protocol::DecodeStatus decode_signals(const LogFrame& frame, DecodedFrame& out);
+
+// The message with this name (nullptr if none).
+const protocol::MessageInfo* find_message_by_name(std::string_view name);
+
+// Formats a signal's value: integers as integers, scaled signals as the exact decimal of
+// raw * scale + offset (e.g. 0.006, not 0.0060000001), float32 signals as the shortest decimal
+// that reads back to the same float. Returns bytes written (at most 32).
+std::size_t format_value(uint16_t signal_index, double value, char* out);
+// The enum value's name for an enum signal ("" otherwise or when undefined).
+std::string_view enum_label(uint16_t signal_index, double value);
+// "1700000000.123456" (9 fraction digits when the time has sub-microsecond digits).
+std::size_t format_time(uint64_t timestamp_ns, char* out);
+
+// format_time with the seconds' digits kept from the previous call (they rarely change).
+class TimeFormatter {
+ public:
+  std::size_t format(uint64_t timestamp_ns, char* out);
+
+ private:
+  uint64_t secs_ = ~uint64_t{0};
+  char text_[24] = {};
+  std::size_t length_ = 0;
+};
+
+class SignalSink {
+ public:
+  virtual ~SignalSink() = default;
+  virtual void begin() {}
+  virtual void frame(const LogFrame& f, const DecodedFrame& d) = 0;
+  virtual void end() {}
+};
+
+// time,iface,id,node,message,signal,value,unit,label
+class CsvSink final : public SignalSink {
+ public:
+  explicit CsvSink(OutputBuffer& out) : out_(out) {}
+  void begin() override;
+  void frame(const LogFrame& f, const DecodedFrame& d) override;
+
+ private:
+  OutputBuffer& out_;
+  TimeFormatter time_;
+};
+
+// JSON: an array of frame objects (lines = false) or one object per line (JSON lines).
+// {"t":..., "iface":..., "id":..., "node":..., "message":..., "fd":...,
+//  "signals":[{"name":..., "value":..., "unit":..., "label":...}, ...]}
+class JsonSink final : public SignalSink {
+ public:
+  JsonSink(OutputBuffer& out, bool lines) : out_(out), lines_(lines) {}
+  void begin() override;
+  void frame(const LogFrame& f, const DecodedFrame& d) override;
+  void end() override;
+
+ private:
+  OutputBuffer& out_;
+  bool lines_;
+  bool first_ = true;
+  TimeFormatter time_;
+};
+
+struct DecodeOptions {
+  std::optional<uint8_t> node;         // only frames of this node (from the identifier)
+  const protocol::MessageInfo* message = nullptr;  // only this message
+  std::optional<double> from_s;        // seconds after the first frame of the log
+  std::optional<double> to_s;
+  bool strict = false;                 // stop at the first error
+};
+
+struct DecodeSummary {
+  uint64_t lines = 0;
+  uint64_t frames = 0;          // frames read (valid lines)
+  uint64_t selected = 0;        // frames that passed the filters
+  uint64_t decoded = 0;         // frames decoded
+  uint64_t signals = 0;         // signal values written
+  uint64_t error_frames = 0;    // CAN error frames in the log (bus errors, not input errors)
+  std::array<uint64_t, protocol::kFunctionCount> per_function{};  // decoded, by function code
+  ErrorCounts errors;           // read and decode errors by kind
+  bool stopped = false;         // strict mode stopped at an error
+};
+
+// Reads every frame of `reader`, decodes the selected ones into `sink`, and counts. on_error is
+// called for each error (line number, kind, message); on_progress every 64k lines.
+DecodeSummary run_decode(LogReader& reader, const DecodeOptions& options, SignalSink& sink,
+                         const std::function<void(const LogError&)>& on_error,
+                         const std::function<void(const LogReader&)>& on_progress = {});
+
+}  // namespace tjc::can_log

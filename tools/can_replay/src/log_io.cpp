@@ -1,0 +1,278 @@
+// Streaming reader and buffered writer for candump logs (POSIX read/write, one buffer each).
+#include "can_replay/log_io.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+namespace tjc::can_log {
+
+namespace {
+
+bool has_binary_bytes(std::string_view line) {
+  for (const char c : line) {
+    const auto u = static_cast<unsigned char>(c);
+    if ((u < 0x20 && c != '\t' && c != '\r') || u >= 0x7F) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+// ---- LogReader ------------------------------------------------------------------------------------
+
+LogReader::LogReader(const ReaderOptions& options) : options_(options) {
+  if (options_.max_line_bytes < 64) options_.max_line_bytes = 64;
+  if (options_.buffer_bytes < 2 * options_.max_line_bytes) {
+    options_.buffer_bytes = 2 * options_.max_line_bytes;
+  }
+}
+
+LogReader::~LogReader() {
+  if (own_fd_ && fd_ >= 0) ::close(fd_);
+}
+
+bool LogReader::open_file(const std::string& path) {
+  if (own_fd_ && fd_ >= 0) ::close(fd_);
+  own_fd_ = false;
+  from_memory_ = false;
+  if (path == "-") {
+    fd_ = STDIN_FILENO;
+  } else {
+    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd_ < 0) {
+      open_error_ = "cannot open " + path + ": " + std::strerror(errno);
+      return false;
+    }
+    own_fd_ = true;
+  }
+  struct stat st {};
+  seekable_ = ::fstat(fd_, &st) == 0 && S_ISREG(st.st_mode);
+  size_ = seekable_ ? static_cast<uint64_t>(st.st_size) : 0;
+  if (!buffer_) buffer_ = std::make_unique<char[]>(options_.buffer_bytes);
+  data_ = buffer_.get();
+  avail_ = 0;
+  eof_ = false;
+  line_ = frames_ = consumed_ = 0;
+  have_last_time_ = false;
+  return true;
+}
+
+void LogReader::open_memory(std::string_view text) {
+  if (own_fd_ && fd_ >= 0) ::close(fd_);
+  own_fd_ = false;
+  fd_ = -1;
+  from_memory_ = true;
+  seekable_ = true;
+  memory_ = text;
+  size_ = text.size();
+  data_ = text.data();
+  avail_ = text.size();
+  eof_ = true;
+  line_ = frames_ = consumed_ = 0;
+  have_last_time_ = false;
+}
+
+bool LogReader::rewind() {
+  if (!seekable_) return false;
+  if (from_memory_) {
+    open_memory(memory_);
+    return true;
+  }
+  if (::lseek(fd_, 0, SEEK_SET) != 0) return false;
+  data_ = buffer_.get();
+  avail_ = 0;
+  eof_ = false;
+  line_ = frames_ = consumed_ = 0;
+  have_last_time_ = false;
+  return true;
+}
+
+bool LogReader::fill() {
+  if (eof_ || from_memory_) return false;
+  char* const base = buffer_.get();
+  if (avail_ > 0 && data_ != base) std::memmove(base, data_, avail_);
+  data_ = base;
+  for (;;) {
+    const ssize_t n = ::read(fd_, base + avail_, options_.buffer_bytes - avail_);
+    if (n > 0) {
+      avail_ += static_cast<std::size_t>(n);
+      return true;
+    }
+    if (n == 0) {
+      eof_ = true;
+      return false;
+    }
+    if (errno == EINTR) continue;
+    message_ = std::string("read failed: ") + std::strerror(errno);
+    eof_ = true;
+    return false;
+  }
+}
+
+bool LogReader::next_line(std::string_view& line, bool& complete, bool& too_long) {
+  complete = true;
+  too_long = false;
+  bool skipping = false;  // inside a line longer than the limit: drop bytes up to its newline
+  for (;;) {
+    const void* nl = avail_ > 0 ? std::memchr(data_, '\n', avail_) : nullptr;
+    if (nl != nullptr) {
+      const auto len = static_cast<std::size_t>(static_cast<const char*>(nl) - data_);
+      line = std::string_view(data_, len);
+      data_ += len + 1;
+      avail_ -= len + 1;
+      consumed_ += len + 1;
+      ++line_;
+      if (skipping || len > options_.max_line_bytes) {
+        too_long = true;
+        line = {};
+      }
+      return true;
+    }
+    if (eof_ || (!from_memory_ && avail_ >= options_.max_line_bytes)) {
+      if (avail_ == 0 && !skipping) return false;
+      if (eof_) {
+        line = std::string_view(data_, avail_);
+        consumed_ += avail_;
+        data_ += avail_;
+        ++line_;
+        complete = false;
+        if (skipping || avail_ > options_.max_line_bytes) {
+          too_long = true;
+          line = {};
+        }
+        avail_ = 0;
+        return true;
+      }
+      // Too long and more to come: drop what we have and keep looking for the newline.
+      skipping = true;
+      consumed_ += avail_;
+      data_ = buffer_.get();
+      avail_ = 0;
+    }
+    fill();
+  }
+}
+
+ReadStatus LogReader::report(ErrorKind kind, std::string_view message, std::size_t column,
+                             bool frame_valid) {
+  counts_.add(kind);
+  error_ = LogError{line_, kind, message, column, frame_valid};
+  return ReadStatus::error;
+}
+
+ReadStatus LogReader::next(LogFrame& frame) {
+  for (;;) {
+    std::string_view line;
+    bool complete = true;
+    bool too_long = false;
+    if (!next_line(line, complete, too_long)) {
+      if (!message_.empty()) {  // a read error ends the file early: report it once
+        error_text_ = message_;
+        message_.clear();
+        return report(ErrorKind::io_error, error_text_, 0, false);
+      }
+      return ReadStatus::end;
+    }
+    if (too_long) {
+      return report(ErrorKind::line_too_long, "line longer than the limit (binary data?)", 0, false);
+    }
+    if ((line.empty() || line[0] != '(') && is_blank_line(line)) continue;
+    const ParseResult r = parse_line(line, frame);
+    if (!r.ok) {
+      if (has_binary_bytes(line)) {
+        return report(ErrorKind::binary, "control or non-ASCII bytes in the line (binary data?)",
+                      r.column, false);
+      }
+      if (!complete) {
+        error_text_ = std::string("last line has no newline and does not parse: ") + r.message;
+        return report(ErrorKind::truncated, error_text_, r.column, false);
+      }
+      return report(r.kind, r.message, r.column, false);
+    }
+    ++frames_;
+    if (options_.check_monotonic && have_last_time_ && frame.timestamp_ns < last_time_ns_) {
+      last_time_ns_ = frame.timestamp_ns;
+      return report(ErrorKind::non_monotonic, "timestamp earlier than the previous frame's", 2, true);
+    }
+    have_last_time_ = true;
+    last_time_ns_ = frame.timestamp_ns;
+    return ReadStatus::frame;
+  }
+}
+
+// ---- OutputBuffer ---------------------------------------------------------------------------------
+
+OutputBuffer::OutputBuffer(std::size_t capacity)
+    : buffer_(std::make_unique<char[]>(capacity < 4096 ? 4096 : capacity)),
+      capacity_(capacity < 4096 ? 4096 : capacity) {}
+
+OutputBuffer::~OutputBuffer() {
+  flush();
+  if (own_fd_ && fd_ >= 0) ::close(fd_);
+}
+
+bool OutputBuffer::open_file(const std::string& path) {
+  to_string_ = false;
+  if (path == "-") {
+    fd_ = STDOUT_FILENO;
+    return true;
+  }
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) {
+    error_ = "cannot create " + path + ": " + std::strerror(errno);
+    return false;
+  }
+  own_fd_ = true;
+  return true;
+}
+
+void OutputBuffer::open_string() {
+  to_string_ = true;
+  string_.clear();
+}
+
+void OutputBuffer::write(std::string_view s) {
+  while (!s.empty()) {
+    const std::size_t room = capacity_ - used_;
+    if (room == 0) {
+      flush_buffer();
+      continue;
+    }
+    const std::size_t n = s.size() < room ? s.size() : room;
+    std::memcpy(buffer_.get() + used_, s.data(), n);
+    used_ += n;
+    s.remove_prefix(n);
+  }
+}
+
+void OutputBuffer::flush_buffer() {
+  if (used_ == 0) return;
+  if (to_string_) {
+    string_.append(buffer_.get(), used_);
+  } else if (fd_ >= 0 && error_.empty()) {
+    const char* p = buffer_.get();
+    std::size_t left = used_;
+    while (left > 0) {
+      const ssize_t n = ::write(fd_, p, left);
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        error_ = std::string("write failed: ") + std::strerror(errno);
+        break;
+      }
+      p += n;
+      left -= static_cast<std::size_t>(n);
+    }
+  }
+  used_ = 0;
+}
+
+bool OutputBuffer::flush() {
+  flush_buffer();
+  return error_.empty();
+}
+
+}  // namespace tjc::can_log
