@@ -1,0 +1,18 @@
+# hil_bench: one scenario runner for the in-process SIL, joint_sil over SocketCAN and a real board
+# (docs/HIL_BENCH.md). The library holds the scenario parser, runner, checks and reports for tests.
+find_package(CLI11 REQUIRED)
+add_library(tjc_hil_bench STATIC scenario.cpp runner.cpp checks.cpp report.cpp)
+target_include_directories(tjc_hil_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
+                                               ${PROJECT_SOURCE_DIR}/tools/jointctl)
+target_link_libraries(tjc_hil_bench PUBLIC tjc_joint_client tjc_sil PRIVATE tjc_warnings)
+if(TARGET tjc::socketcan)
+  target_compile_definitions(tjc_hil_bench PUBLIC TJC_HAVE_SOCKETCAN=1)
+  target_link_libraries(tjc_hil_bench PUBLIC tjc::socketcan)
+endif()
+
+add_executable(hil_bench main.cpp)
+target_link_libraries(hil_bench PRIVATE tjc_hil_bench tjc_can_log CLI11::CLI11 tjc_warnings)
+# Plots with Debian's matplotlib (the interpreter CMake finds may be another one).
+target_compile_definitions(hil_bench PRIVATE
+  TJC_PYTHON="/usr/bin/python3"
+  TJC_PLOT_SCRIPT="${CMAKE_CURRENT_SOURCE_DIR}/plot_run.py")

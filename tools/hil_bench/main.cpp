@@ -1,0 +1,220 @@
+// hil_bench: bench scenarios (TOML) against the in-process SIL, joint_sil over SocketCAN, or a
+// joint on the bench. Exit status: 0 every scenario passed (or was skipped), 1 a scenario
+// failed, 2 an invalid scenario file or usage, 3 the target did not answer.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bench_target.hpp"
+#include "can_replay/candump_format.hpp"
+#include "can_replay/log_io.hpp"
+#include "checks.hpp"
+#include "report.hpp"
+#include "runner.hpp"
+#include "scenario.hpp"
+#include "sil_config.hpp"
+
+namespace {
+
+using namespace tjc;
+namespace fs = std::filesystem;
+
+// The SIL configuration for a scenario: --sil-config, or the scenario's own [sil] config (a path
+// relative to the scenario file), then its seed.
+bool sil_config_for(const bench::Scenario& sc, const std::string& cli_config, sil::SilConfig& out) {
+  out = sil::default_config();
+  std::string path = cli_config;
+  if (!sc.sil.config.empty()) path = (fs::path(sc.file).parent_path() / sc.sil.config).string();
+  if (!path.empty()) {
+    const auto issues = sil::load_config_file(path, &out);
+    for (const auto& i : issues) std::fprintf(stderr, "hil_bench: %s\n", i.to_string().c_str());
+    if (!issues.empty()) return false;
+  }
+  if (sc.sil.seed) out.seed = *sc.sil.seed;
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hil_bench: bench scenarios against the SIL or a joint on a CAN bus"};
+  std::string target_name = "sil", iface, junit, report_dir, sil_config, log_path;
+  int node = 1;
+  bool quiet = false;
+  std::vector<std::string> files;
+  app.add_option("--target", target_name, "sil: in-process, deterministic; can: over SocketCAN")
+      ->check(CLI::IsMember({"sil", "can"}))
+      ->capture_default_str();
+  app.add_option("--can", iface, "SocketCAN interface for --target can");
+  app.add_option("--node", node, "joint node id for --target can")->check(CLI::Range(1, 63));
+  app.add_option("--junit", junit, "JUnit XML results");
+  app.add_option("--report", report_dir, "folder for report.md, a PNG and CSV per scenario, run.log");
+  app.add_option("--log", log_path, "candump log of the whole run (default: REPORT/run.log)");
+  app.add_option("--sil-config", sil_config, "joint_sil TOML for --target sil")
+      ->check(CLI::ExistingFile);
+  app.add_flag("-q,--quiet", quiet, "no progress");
+  app.add_option("scenarios", files, "scenario files")->required()->check(CLI::ExistingFile);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (target_name == "can" && iface.empty()) {
+    std::fprintf(stderr, "hil_bench: --target can needs --can IFACE\n");
+    return 2;
+  }
+
+  // Every file is checked before anything runs: a typo in the fifth file should not cost a
+  // bench session.
+  std::vector<bench::Scenario> scenarios(files.size());
+  bool invalid = false;
+  for (size_t i = 0; i < files.size(); ++i) {
+    for (const auto& issue : bench::load_scenario(files[i], &scenarios[i])) {
+      std::fprintf(stderr, "%s\n", issue.to_string().c_str());
+      invalid = true;
+    }
+  }
+  if (invalid) return 2;
+
+  if (!report_dir.empty()) {
+    std::error_code ec;
+    fs::create_directories(report_dir, ec);
+    if (ec) {
+      std::fprintf(stderr, "hil_bench: cannot create %s: %s\n", report_dir.c_str(),
+                   ec.message().c_str());
+      return 2;
+    }
+    if (log_path.empty()) log_path = (fs::path(report_dir) / "run.log").string();
+  }
+  can_log::OutputBuffer log_out;
+  std::unique_ptr<can_log::LogWriter> log;
+  if (!log_path.empty()) {
+    if (!log_out.open_file(log_path)) {
+      std::fprintf(stderr, "hil_bench: %s\n", log_out.error().c_str());
+      return 2;
+    }
+    log = std::make_unique<can_log::LogWriter>(log_out);
+  }
+
+  // One CAN target for the whole run (the same joint); a fresh SIL joint per scenario.
+  std::unique_ptr<bench::Target> can_target;
+  if (target_name == "can") {
+#ifdef TJC_HAVE_SOCKETCAN
+    auto opened = jointctl::SocketCanTransport::open(iface, false);
+    if (!opened) {
+      std::fprintf(stderr, "hil_bench: %s\n", opened.error().c_str());
+      return 3;
+    }
+    can_target = std::make_unique<bench::CanTarget>(std::move(*opened), iface,
+                                                    static_cast<uint8_t>(node));
+#else
+    std::fprintf(stderr, "hil_bench: built without SocketCAN support (hal/socketcan)\n");
+    return 3;
+#endif
+  }
+  const std::string log_iface = target_name == "can" ? iface : "sil0";
+  // The log's time: the target's clock (kernel time on SocketCAN, the virtual clock in the SIL,
+  // offset per scenario so the SIL log stays monotonic).
+  uint64_t log_offset_us = 0, log_last_us = 0;
+
+  bench::RunnerOptions options;
+  options.on_frame = [&](const hal::CanFrame& f, bool sent) {
+    if (!log) return;
+    can_log::LogFrame lf = can_log::from_can_frame(f, log_iface);
+    const uint64_t t = f.timestamp_us + log_offset_us;
+    log_last_us = std::max(log_last_us, t);
+    lf.timestamp_ns = t * 1000u;
+    lf.direction = sent ? can_log::Direction::tx : can_log::Direction::rx;
+    log->write(lf);
+  };
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  if (!quiet && tty) {
+    options.progress = [](const std::string& what) {
+      std::fprintf(stderr, "\r\033[K%s", what.c_str());
+      std::fflush(stderr);
+    };
+  }
+
+  std::vector<bench::ScenarioResult> results;
+  std::vector<std::string> plots;
+  std::string target_description;
+  bool target_silent = false;
+  for (size_t i = 0; i < scenarios.size(); ++i) {
+    const bench::Scenario& sc = scenarios[i];
+    std::unique_ptr<bench::Target> sil_target;
+    bench::Target* target = can_target.get();
+    if (!target) {
+      sil::SilConfig config;
+      if (!sil_config_for(sc, sil_config, config)) return 2;
+      sil_target = std::make_unique<bench::SilTarget>(config, sc.sil);
+      target = sil_target.get();
+      log_offset_us = log_last_us + 1000;
+    }
+    target_description = target_name == "sil" ? "sil (in-process)" : target->describe();
+    bench::ScenarioResult result;
+    bench::RunRecord record;
+    if (sc.needs_sil() && !target->can_inject()) {
+      result.scenario = sc.name;
+      result.file = sc.file;
+      result.skipped = true;
+    } else {
+      options.seed = i + 1;
+      record = bench::run_scenario(sc, *target, options);
+      result = bench::evaluate(sc, record);
+    }
+    if (!result.error.empty()) target_silent = true;
+    const char* verdict = !result.error.empty() ? "ERROR"
+                          : result.skipped      ? "skip "
+                          : result.passed       ? "pass "
+                                                : "FAIL ";
+    if (!quiet) {
+      std::fprintf(stderr, "%s%s %s (%.2f s)\n", tty ? "\r\033[K" : "", verdict,
+                   sc.name.c_str(), result.duration_s);
+      if (!result.error.empty()) std::fprintf(stderr, "      %s\n", result.error.c_str());
+      for (const auto& c : result.checks) {
+        if (!c.passed) std::fprintf(stderr, "      %s: %s\n", c.name.c_str(), c.message.c_str());
+      }
+    }
+    std::string plot;
+    if (!report_dir.empty() && !record.fast.empty()) {
+      const std::string base = bench::slug(sc.name);
+      const fs::path csv = fs::path(report_dir) / (base + ".csv");
+      if (bench::write_samples_csv(csv.string(), record)) {
+        const fs::path png = fs::path(report_dir) / (base + ".png");
+        const std::string cmd = std::string(TJC_PYTHON) + " " + TJC_PLOT_SCRIPT + " " +
+                                csv.string() + " " + png.string() + " --title '" + sc.name +
+                                "' >/dev/null 2>&1";
+        if (std::system(cmd.c_str()) == 0) plot = base + ".png";
+      }
+    }
+    plots.push_back(plot);
+    results.push_back(std::move(result));
+  }
+  if (log) log_out.flush();
+
+  if (!junit.empty()) {
+    std::ofstream out(junit);
+    out << bench::junit_xml(results, target_description);
+    if (!out) {
+      std::fprintf(stderr, "hil_bench: cannot write %s\n", junit.c_str());
+      return 2;
+    }
+  }
+  if (!report_dir.empty()) {
+    std::ofstream out(fs::path(report_dir) / "report.md");
+    out << bench::markdown_report(results, target_description, plots);
+  }
+  int failed = 0;
+  for (const auto& r : results) failed += (!r.skipped && (!r.passed || !r.error.empty())) ? 1 : 0;
+  if (!quiet) {
+    std::fprintf(stderr, "%zu scenario(s), %d failed\n", results.size(), failed);
+  }
+  if (target_silent) return 3;
+  return failed > 0 ? 1 : 0;
+}
