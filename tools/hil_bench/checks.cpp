@@ -270,7 +270,7 @@ class Evaluator {
     const bool position = w.step->action == Action::position_step;
     double initial = kNaN;
     for (const Sample& s : r_.fast) {
-      const double value = position ? s.angle_rad : s.torque_nm;
+      const auto value = static_cast<double>(position ? s.angle_rad : s.torque_nm);
       if (s.t_s < w.from) initial = value;  // the last value before the step
       if (!w.contains(s.t_s)) continue;
       t.push_back(s.t_s - w.from);
@@ -311,7 +311,7 @@ class Evaluator {
         current = k;
       }
       phase.push_back(ph);
-      y.push_back(smp.torque_nm);
+      y.push_back(static_cast<double>(smp.torque_nm));
       t_sum += t;
     }
     close_window();

@@ -195,7 +195,9 @@ class Run {
     if (record_.aborted) return;
     const SafetyLimits& l = sc_.limits;
     char why[160] = {};
-    const double torque = m.joint_torque_nm, velocity = m.link_velocity_rad_s, angle = m.link_angle_rad;
+    const auto torque = static_cast<double>(m.joint_torque_nm);
+    const auto velocity = static_cast<double>(m.link_velocity_rad_s);
+    const auto angle = static_cast<double>(m.link_angle_rad);
     if (std::fabs(torque) > l.max_joint_torque_nm) {
       std::snprintf(why, sizeof why, "joint torque %.3g Nm beyond the limit %.3g Nm at %.3f s",
                     static_cast<double>(m.joint_torque_nm), l.max_joint_torque_nm, t);
