@@ -5,7 +5,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -93,6 +95,117 @@ TEST(Jointctl, ExitStatusSaysWhatWentWrong) {
   const Outcome healthy = jointctl("--sil 1 faults");
   EXPECT_EQ(healthy.status, 0) << healthy.out;
   EXPECT_EQ(jointctl("--sil 1 enable stream -d 0.1 -o /dev/null clear-faults enable").status, 0);
+}
+
+// One candump -L line: "(secs.usecs) iface id#data D".
+struct LogLine {
+  double time_s = 0;
+  std::string iface, frame;
+  char direction = '?';
+};
+
+std::vector<LogLine> read_log(const std::filesystem::path& path) {
+  std::vector<LogLine> lines;
+  std::ifstream in(path);
+  std::string text;
+  while (std::getline(in, text)) {
+    LogLine l;
+    std::istringstream fields(text);
+    std::string time, dir;
+    fields >> time >> l.iface >> l.frame >> dir;
+    EXPECT_TRUE(time.size() == 19 && time.front() == '(' && time.back() == ')' && time[11] == '.')
+        << "not candump's (%010lu.%06lu): " << text;
+    EXPECT_TRUE(dir == "R" || dir == "T") << text;
+    std::string extra;
+    EXPECT_FALSE(fields >> extra) << text;
+    l.time_s = std::stod(time.substr(1, time.size() - 2));
+    l.direction = dir.empty() ? '?' : dir[0];
+    lines.push_back(l);
+  }
+  return lines;
+}
+
+// can_replay's decode of a log (CSV on stdout), and its exit status (0: no error of any kind).
+Outcome decode(const std::filesystem::path& log) {
+  const std::string cmd = std::string(CAN_REPLAY) + " decode --quiet " + log.string();
+  FILE* pipe = popen(cmd.c_str(), "r");
+  EXPECT_NE(pipe, nullptr);
+  std::string out;
+  char buf[4096];
+  size_t n = 0;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
+  const int raw = pclose(pipe);
+  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, out};
+}
+
+TEST(Jointctl, RecordWritesEveryFrameSentAndReceivedAsACandumpLog) {
+  const auto dir = std::filesystem::temp_directory_path();
+  const auto log = dir / "jointctl_test_record.log";
+  const auto csv = dir / "jointctl_test_record.csv";
+  const Outcome r = jointctl("--sil 2 --record " + log.string() + " --telemetry " + csv.string() +
+                             " mode torque enable torque 1.5 --hold 0.2 --rate 200 disable");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const std::vector<LogLine> lines = read_log(log);
+  ASSERT_GT(lines.size(), 400u);
+  int sent = 0, received = 0, setpoints = 0, fast_rx = 0;
+  for (size_t i = 0; i < lines.size(); ++i) {
+    EXPECT_EQ(lines[i].iface, "sil");
+    if (i > 0) {
+      EXPECT_GE(lines[i].time_s, lines[i - 1].time_s) << "line " << i + 1;
+    }
+    if (lines[i].direction == 'T') {
+      ++sent;
+      // torque_setpoint to node 1: function 3, id 0x0C1; nothing from jointctl to node 2.
+      if (lines[i].frame.rfind("0C1#", 0) == 0) ++setpoints;
+      EXPECT_NE(lines[i].frame.substr(0, 3), "0C2") << "jointctl commanded node 1 only";
+    } else {
+      ++received;
+      if (lines[i].frame.rfind("18", 0) == 0) ++fast_rx;  // telemetry_fast: 0x181, 0x182
+    }
+  }
+  // --sil runs on the virtual clock from 0: the whole run is well under 10 s of log time.
+  EXPECT_LT(lines.back().time_s, 10.0);
+  EXPECT_NEAR(setpoints, 40, 2) << "200/s for 0.2 s";
+  EXPECT_GT(sent, setpoints) << "mode, state commands and host heartbeats are sent too";
+  // Both joints' telemetry at 1 kHz for the whole run (> 0.2 s), every frame the host read.
+  EXPECT_GT(fast_rx, 2 * 200);
+  EXPECT_EQ(received + sent, static_cast<int>(lines.size()));
+
+  // The --telemetry CSV saw exactly the telemetry_fast frames the log holds.
+  std::ifstream in(csv);
+  std::string row;
+  int rows = -1;  // the header
+  while (std::getline(in, row)) ++rows;
+  EXPECT_EQ(rows, fast_rx);
+
+  // can_replay reads it without a single error (time order, grammar, every frame decodes) and
+  // finds the setpoints with their value.
+  const Outcome d = decode(log);
+  EXPECT_EQ(d.status, 0) << d.out.substr(0, 2000);
+  EXPECT_EQ(count(d.out, ",torque_setpoint,torque_nm,1.5,"), setpoints) << d.out.substr(0, 2000);
+  EXPECT_GT(count(d.out, ",enabled\n"), 0) << "the torque hold's telemetry shows the state";
+  std::filesystem::remove(log);
+  std::filesystem::remove(csv);
+}
+
+TEST(Jointctl, RecordSubcommandRecordsOnlyWhileItRuns) {
+  const auto log = std::filesystem::temp_directory_path() / "jointctl_test_record_sub.log";
+  const Outcome r = jointctl("--sil 2 list record -d 0.05 -o " + log.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  const std::vector<LogLine> lines = read_log(log);
+  int fast = 0;
+  for (const LogLine& l : lines) {
+    EXPECT_EQ(l.direction, 'R') << "record only listens; list's request came before: " << l.frame;
+    if (l.frame.rfind("18", 0) == 0) ++fast;
+  }
+  EXPECT_NEAR(fast, 100, 4) << "2 joints at 1 kHz for 50 ms";
+  EXPECT_EQ(decode(log).status, 0);
+  std::filesystem::remove(log);
+
+  const Outcome bad = jointctl("--sil 1 --record /nonexistent/dir/x.log list");
+  EXPECT_EQ(bad.status, 1) << bad.out;
+  EXPECT_NE(bad.out.find("cannot create /nonexistent/dir/x.log"), std::string::npos) << bad.out;
+  EXPECT_EQ(jointctl("--sil 1 record -d 0.01").status, 2) << "-o is required";
 }
 
 TEST(Jointctl, LatencyReportsTheRoundTrip) {

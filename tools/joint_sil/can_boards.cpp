@@ -66,10 +66,17 @@ int run_boards_on_can(const SilConfig& config, control::Compensation compensatio
   const auto period_ns = static_cast<int64_t>(config.period_s * 1e9 + 0.5);
   timespec next{};
   clock_gettime(CLOCK_MONOTONIC, &next);
+  const timespec start = next;
   const uint64_t ticks = o.duration_s > 0
                              ? static_cast<uint64_t>(o.duration_s / config.period_s + 0.5)
                              : UINT64_MAX;
+  // A board's timer does not make up for lost periods in a burst: more than kMaxCatchUp periods
+  // behind (a stalled or starved process, e.g. an overloaded emulator), the schedule restarts
+  // from now and the missed periods are counted as skipped. Shorter delays are caught up, so the
+  // average rate stays 1 kHz through scheduling jitter.
+  constexpr int64_t kMaxCatchUp = 50;
   uint64_t overruns = 0;
+  uint64_t skipped = 0;
   uint64_t k = 0;
   for (; k < ticks && !g_stop; ++k) {
     next.tv_nsec += period_ns;
@@ -82,6 +89,10 @@ int run_boards_on_can(const SilConfig& config, control::Compensation compensatio
     clock_gettime(CLOCK_MONOTONIC, &now);
     const int64_t late_ns = (now.tv_sec - next.tv_sec) * 1'000'000'000 + (now.tv_nsec - next.tv_nsec);
     if (late_ns > period_ns) ++overruns;
+    if (late_ns > kMaxCatchUp * period_ns) {
+      skipped += static_cast<uint64_t>(late_ns / period_ns);
+      next = now;
+    }
     // The endpoint's clock is the wall clock, so echo replies line up with the host's.
     const uint64_t t_us = realtime_us();
     for (auto& b : boards) b->step(t_us);
@@ -95,9 +106,14 @@ int run_boards_on_can(const SilConfig& config, control::Compensation compensatio
     }
   }
   if (!o.quiet) {
-    std::fprintf(stderr, "%sjoint_sil: %llu ticks, %llu overruns\n",
-                 isatty(STDERR_FILENO) ? "\n" : "", static_cast<unsigned long long>(k),
-                 static_cast<unsigned long long>(overruns));
+    timespec end{};
+    clock_gettime(CLOCK_MONOTONIC, &end);
+    const double elapsed_s = static_cast<double>(end.tv_sec - start.tv_sec) +
+                             static_cast<double>(end.tv_nsec - start.tv_nsec) * 1e-9;
+    std::fprintf(stderr, "%sjoint_sil: %llu ticks in %.3f s, %llu overruns, %llu periods skipped\n",
+                 isatty(STDERR_FILENO) ? "\n" : "", static_cast<unsigned long long>(k), elapsed_s,
+                 static_cast<unsigned long long>(overruns),
+                 static_cast<unsigned long long>(skipped));
     for (auto& b : boards) {
       const auto& rx = b->endpoint().rx_counters();
       std::fprintf(stderr, "  node %u: rx accepted %u, rejected %u, tx failures %u\n",

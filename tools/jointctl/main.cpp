@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "joint_client.hpp"
+#include "recording_bus.hpp"
 #include "sil_config.hpp"
 #include "sil_transport.hpp"
 #ifdef TJC_HAVE_SOCKETCAN
@@ -99,6 +100,7 @@ struct Options {
   int node = 1;
   double timeout_ms = 100;
   std::string telemetry_csv;
+  std::string record_log;
 };
 
 // Setpoints at `rate_hz` for `hold_s` (at least one), with host heartbeats every 20 ms; stops
@@ -174,6 +176,8 @@ int main(int argc, char** argv) {
   app.add_option("--timeout", o.timeout_ms, "per-request timeout, ms")->check(CLI::Range(1.0, 60000.0));
   app.add_option("--telemetry", o.telemetry_csv,
                  "write every telemetry_fast frame of the whole run to this CSV");
+  app.add_option("--record", o.record_log,
+                 "write every frame of the whole run (sent and received) to this candump -L log");
 
   // Subcommands, each with its own options; run in command-line order.
   auto* cmd_list = app.add_subcommand("list", "discover the joints on the bus");
@@ -211,6 +215,12 @@ int main(int argc, char** argv) {
   std::string stream_out = "-";
   cmd_stream->add_option("-d,--duration", stream_s, "seconds")->check(CLI::Range(0.0, 86400.0));
   cmd_stream->add_option("-o,--output", stream_out, "CSV file ('-': stdout)");
+
+  auto* cmd_record = app.add_subcommand("record", "every frame on the bus to a candump -L log");
+  double record_s = 1.0;
+  std::string record_out;
+  cmd_record->add_option("-d,--duration", record_s, "seconds")->check(CLI::Range(0.0, 86400.0));
+  cmd_record->add_option("-o,--output", record_out, "candump log file ('-': stdout)")->required();
 
   auto* cmd_param = app.add_subcommand("param", "read a parameter, or write it with a value");
   std::string param_name, param_value;
@@ -270,7 +280,18 @@ int main(int argc, char** argv) {
 
   client::ClientOptions copts;
   copts.timeout_us = static_cast<uint64_t>(o.timeout_ms * 1000);
-  client::JointClient c(*bus, copts);
+  // Every frame passes the recorder: --record's log for the whole run, `record`'s while it runs.
+  const std::string log_iface = o.sil > 0 ? "sil" : o.can;
+  jointctl::FrameLog run_log;
+  jointctl::RecordingBus recorder(*bus);
+  if (!o.record_log.empty()) {
+    if (!run_log.open(o.record_log, log_iface)) {
+      std::fprintf(stderr, "jointctl: --record: %s\n", run_log.error().c_str());
+      return kFailure;
+    }
+    recorder.attach(&run_log);
+  }
+  client::JointClient c(recorder, copts);
   std::ofstream telemetry_file;
   std::optional<TelemetryCsv> telemetry;
   std::optional<TelemetryCsv> stream_csv;
@@ -328,6 +349,23 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "jointctl: no telemetry from any joint in %.3g s\n", stream_s);
         rc = kNoAnswer;
       }
+    } else if (sub == cmd_record) {
+      jointctl::FrameLog log;
+      if (!log.open(record_out, log_iface)) {
+        std::fprintf(stderr, "jointctl: record: %s\n", log.error().c_str());
+        return kFailure;
+      }
+      recorder.attach(&log);
+      c.listen(static_cast<uint64_t>(record_s * 1e6));
+      recorder.detach(&log);
+      if (!log.close()) {
+        std::fprintf(stderr, "jointctl: record: %s: %s\n", record_out.c_str(), log.error().c_str());
+        return kFailure;
+      }
+      if (log.frames() == 0) {
+        std::fprintf(stderr, "jointctl: record: no frame on the bus in %.3g s\n", record_s);
+        rc = kNoAnswer;
+      }
     } else if (sub == cmd_param) {
       const p::ParamInfo* info = client::JointClient::find_param(param_name);
       if (info == nullptr) {
@@ -377,6 +415,11 @@ int main(int argc, char** argv) {
     }
     if (!s) return fail(s.error());
     if (rc != kOk) return rc;
+  }
+  if (!run_log.close()) {
+    std::fprintf(stderr, "jointctl: --record: %s: %s\n", o.record_log.c_str(),
+                 run_log.error().c_str());
+    return kFailure;
   }
   return kOk;
 }
