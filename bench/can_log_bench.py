@@ -6,6 +6,7 @@ telemetry, heartbeats for a few joints, every payload encoded by the protocol co
 `can_replay synth`), then times in the same run, as wall time of each whole process (best of
 --repeat):
   - can_replay decode LOG -o /dev/null      (every frame decoded into signals, CSV long format)
+  - can_replay decode LOG --threads 2 -o /dev/null   (the same, parse | format on two threads)
   - can_replay decode LOG -o LOG.csv        (the same, written to a file)
   - python-can: every message of CanutilsLogReader(LOG) iterated (no decoding at all)
   - log2asc -I LOG -O /dev/null can0        (can-utils' format conversion)
@@ -92,6 +93,7 @@ def main():
     ours, summary = timed([can_replay, "decode", log, "-o", "/dev/null"], args.repeat)
     if f"{args.frames} decoded" not in summary:
         sys.exit(f"can_replay did not decode every frame:\n{summary}")
+    ours_2, _ = timed([can_replay, "decode", log, "--threads", "2", "-o", "/dev/null"], args.repeat)
     csv_path = os.path.join(work, "bench.csv")
     ours_csv, _ = timed([can_replay, "decode", log, "-o", csv_path], args.repeat)
     csv_mb = os.path.getsize(csv_path) / 1e6
@@ -101,6 +103,7 @@ def main():
 
     rows = [
         ("can_replay decode -o /dev/null", ours),
+        ("can_replay decode --threads 2 -o /dev/null", ours_2),
         (f"can_replay decode -o bench.csv ({csv_mb:.0f} MB)", ours_csv),
         ("log2asc -O /dev/null", l2a),
         ("python-can CanutilsLogReader (iterate)", pyc),
@@ -112,7 +115,8 @@ def main():
     for label, i in (("wall", 0), ("CPU", 1)):
         print(f"{label:4s} ratio python-can / can_replay decode: {pyc[i] / ours[i]:6.1f}x (target >= 20x); "
               f"log2asc / can_replay decode: {l2a[i] / ours[i]:5.1f}x (target > 1x); "
-              f"to a CSV file: {pyc[i] / ours_csv[i]:.1f}x and {l2a[i] / ours_csv[i]:.1f}x")
+              f"to a CSV file: {pyc[i] / ours_csv[i]:.1f}x and {l2a[i] / ours_csv[i]:.1f}x; "
+              f"two threads: {pyc[i] / ours_2[i]:.1f}x")
     if not args.work:
         shutil.rmtree(work)
     ok = pyc[0] / ours[0] >= 20 and l2a[0] / ours[0] > 1

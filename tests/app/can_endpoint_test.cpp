@@ -22,7 +22,7 @@ constexpr uint8_t kNode = 3;
 
 class CanEndpointTest : public ::testing::Test {
  protected:
-  CanEndpointTest() { EXPECT_FALSE(joint.configure(app::JointConfig{})); }
+  CanEndpointTest() { EXPECT_FALSE(joint.configure(test::without_model_checks(app::JointConfig{}))); }
 
   template <class Msg>
   void host_send(const Msg& m, uint8_t node = kNode) {

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 
+#include "app/joint_config.hpp"
 #include "hal/joint_hal.hpp"
 
 namespace tjc::test {
@@ -49,5 +50,17 @@ struct FakeHal {
   } clock;
 };
 static_assert(hal::JointHal<FakeHal>);
+
+// The fake's encoders, torque sensor and drive are set independently, with no spring between them
+// and no motor that moves: the checks that compare them with a model of the elastic joint (and
+// the DOB bound, which sees a blocked motor) are off. tests/safety runs them against the plant.
+inline app::JointConfig without_model_checks(app::JointConfig c) {
+  c.detection.deflection_mismatch_nm = 0;
+  c.detection.torque_stuck_change_nm = 0;
+  c.detection.torque_noise_limit_nm = 0;
+  c.detection.encoder_deflection_limit_nm = 0;
+  c.detection.dob_fault_limit_nm = 0;
+  return c;
+}
 
 }  // namespace tjc::test

@@ -20,7 +20,7 @@ app::JointConfig test_config() {
   app::JointConfig c;
   c.control.compensation = control::Compensation::dob;
   c.torque_sensor.nm_per_code = 50.0 / 32768.0;
-  return c;
+  return test::without_model_checks(c);
 }
 
 class JointTest : public ::testing::Test {
@@ -240,7 +240,8 @@ TEST_F(JointTest, HeartbeatLossHoldsPosition) {
   EXPECT_TRUE(joint.faults() & app::kFaultHeartbeatLoss);
   // Hold: a position loop on the angle where the fault happened; pushed away, it pulls back.
   EXPECT_NEAR(joint.telemetry().angle_ref_rad, 0.3, 1e-4);
-  hal.link_encoder.code = static_cast<uint32_t>(0.35 / (2 * M_PI) * (1 << 19));
+  // (0.01 rad in one tick: a larger jump than 2 x max_link_velocity_rad_s allows is encoder slip)
+  hal.link_encoder.code = static_cast<uint32_t>(0.31 / (2 * M_PI) * (1 << 19));
   joint.tick();
   EXPECT_LT(joint.telemetry().torque_ref_nm, 0.0f);
 }

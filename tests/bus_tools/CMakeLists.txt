@@ -21,3 +21,13 @@ tjc_add_vm_test(NAME sil_canbusload SCRIPT vm_sil_canbusload.sh
 # Benchmark (not a test): cmake --build <dir> --target run_vm_bus_tools_bench
 tjc_add_vm_run(NAME bus_tools_bench SCRIPT vm_bench.sh PROGRAMS joint_sil jointctl
                FILES ${bus_lib} TIMEOUT 120)
+
+# hil_bench --target can against joint_sil: a scenario over SocketCAN, JUnit, the run's log,
+# skipping what needs the SIL, exit 3 for a node that does not answer.
+if(TARGET hil_bench)
+  tjc_add_vm_test(NAME hil_bench_vcan SCRIPT vm_hil_bench.sh
+                  PROGRAMS joint_sil jointctl hil_bench can_replay
+                  FILES ${bus_lib} ${CMAKE_CURRENT_SOURCE_DIR}/bench_smoke.toml=/test/bench_smoke.toml
+                        ${PROJECT_SOURCE_DIR}/tools/hil_bench/scenarios/overload.toml=/test/overload.toml
+                  TIMEOUT 90)
+endif()

@@ -37,3 +37,16 @@ add_test(NAME can_replay.interop
     --probe $<TARGET_FILE:can_log_probe> --can-replay $<TARGET_FILE:can_replay>
     --work ${CMAKE_CURRENT_BINARY_DIR}/interop)
 set_tests_properties(can_replay.interop PROPERTIES LABELS can_replay TIMEOUT 120 SKIP_RETURN_CODE 77)
+
+# can_replay firmware: sessions recorded from JointClient over the SIL bus (tools/jointctl's
+# SilTransport), replayed through the firmware's application; also runs the command line.
+add_executable(test_can_firmware_replay firmware_replay_test.cpp)
+target_include_directories(test_can_firmware_replay PRIVATE ${PROJECT_SOURCE_DIR}/tools/jointctl)
+target_link_libraries(test_can_firmware_replay PRIVATE tjc_can_firmware_replay tjc_joint_client tjc_sil
+                      tjc_warnings GTest::gtest GTest::gtest_main)
+target_compile_definitions(test_can_firmware_replay PRIVATE TJC_CAN_REPLAY_EXE="$<TARGET_FILE:can_replay>")
+add_dependencies(test_can_firmware_replay can_replay)
+gtest_discover_tests(test_can_firmware_replay
+  TEST_PREFIX "can_replay."
+  DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS can_replay TIMEOUT 300)

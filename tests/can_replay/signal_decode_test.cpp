@@ -221,4 +221,48 @@ TEST(RunDecode, CountsDecodeErrorsAndStrictStops) {
   EXPECT_EQ(sink2.frames, 0u);
 }
 
+TEST(RunDecode, TwoThreadsWriteTheSameOutput) {
+  // FD too (float32 signals), with errors sprinkled in: the pipelined decoder formats on a second
+  // thread; output, summary and the errors (in line order) must equal the one-thread run.
+  std::string text = synth_text(3000);
+  std::string fd_text;
+  {
+    OutputBuffer out;
+    out.open_string();
+    LogWriter w(out);
+    SynthOptions o;
+    o.frames = 3000;
+    o.fd = true;
+    synthesize_log(o, w);
+    out.flush();
+    fd_text = out.str();
+  }
+  text += "(1.5) can0 181#ZZ\n" + fd_text + "garbage\n(1.000001) can0 7C1#00\n";
+  auto run = [&](unsigned threads, std::string& csv, std::vector<uint64_t>& error_lines) {
+    LogReader r;
+    r.open_memory(text);
+    OutputBuffer out;
+    out.open_string();
+    CsvSink sink(out);
+    DecodeOptions o;
+    o.threads = threads;
+    const DecodeSummary s = run_decode(r, o, sink, [&](const LogError& e) { error_lines.push_back(e.line); });
+    out.flush();
+    csv = out.str();
+    return s;
+  };
+  std::string one, two;
+  std::vector<uint64_t> errors_one, errors_two;
+  const DecodeSummary s1 = run(1, one, errors_one);
+  const DecodeSummary s2 = run(2, two, errors_two);
+  EXPECT_EQ(s1.decoded, 6000u);
+  EXPECT_GE(s1.errors.total(), 3u);
+  EXPECT_EQ(s2.decoded, s1.decoded);
+  EXPECT_EQ(s2.signals, s1.signals);
+  EXPECT_EQ(s2.errors.by_kind, s1.errors.by_kind);
+  EXPECT_EQ(errors_two, errors_one);
+  EXPECT_GT(one.size(), 100000u);
+  EXPECT_TRUE(one == two);
+}
+
 }  // namespace

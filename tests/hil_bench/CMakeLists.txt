@@ -4,3 +4,9 @@ target_compile_definitions(test_hil_bench PRIVATE
   TJC_SCENARIOS="${PROJECT_SOURCE_DIR}/tools/hil_bench/scenarios")
 gtest_discover_tests(test_hil_bench TEST_PREFIX "hil_bench." PROPERTIES LABELS "tools;sil")
 
+# The shipped suite, in-process: every scenario must pass on the SIL.
+file(GLOB shipped_scenarios CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tools/hil_bench/scenarios/*.toml)
+add_test(NAME hil_bench.shipped_suite_sil
+  COMMAND hil_bench --target sil --quiet --junit ${CMAKE_CURRENT_BINARY_DIR}/suite.xml
+          --report ${CMAKE_CURRENT_BINARY_DIR}/suite ${shipped_scenarios})
+set_tests_properties(hil_bench.shipped_suite_sil PROPERTIES LABELS "tools;sil" TIMEOUT 300)

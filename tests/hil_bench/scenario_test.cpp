@@ -127,7 +127,8 @@ TEST(Scenario, TheShippedSuiteParses) {
   for (const char* name :
        {"paper-dob", "paper-friction", "torque-step-free", "torque-step-locked",
         "torque-chirp-free", "torque-chirp-locked", "disturbance-rejection", "command-timeout",
-        "quick-stop", "lost-commands", "overload"}) {
+        "quick-stop", "lost-commands", "overload", "fault-torque-sensor-stuck",
+        "fault-torque-sensor-drift", "fault-encoder-slip"}) {
     Scenario sc;
     const std::string path = std::string(TJC_SCENARIOS) + "/" + name + ".toml";
     const auto issues = load_scenario(path, &sc);

@@ -183,11 +183,18 @@ TEST_F(JointClientTest, DelayedFramesDoNotConfuseTheStateWait) {
   ASSERT_TRUE(client.enable(1));
 }
 
-TEST(FaultNames, NamesEveryBitAndTheUnknownRest) {
+TEST(FaultNames, NamesEveryBitWithTheSpecsNames) {
   EXPECT_EQ(client::fault_names(0), "none");
   EXPECT_EQ(client::fault_names(app::kFaultCommandTimeout | app::kFaultOverTorque),
             "over_torque,command_timeout");
-  EXPECT_EQ(client::fault_names(0x8000), "0x8000");
+  EXPECT_EQ(client::fault_names(app::kFaultWatchdogReset | app::kFaultCanBusOff),
+            "can_bus_off,watchdog_reset");
+  // Every bit of the 16-bit fault word has its name from the spec (enum fault), none is unknown.
+  for (unsigned bit = 0; bit < 16; ++bit) {
+    const std::string name = client::fault_names(static_cast<uint16_t>(1u << bit));
+    EXPECT_EQ(name, std::string(app::kFaultTable[bit].name)) << "bit " << bit;
+    EXPECT_EQ(name.find("0x"), std::string::npos);
+  }
 }
 
 }  // namespace

@@ -21,6 +21,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 
 
 class Cpio:
@@ -92,6 +93,14 @@ def shared_libraries(path: str) -> list[str]:
     return libs
 
 
+def stripped(path: str) -> bytes:
+    with tempfile.TemporaryDirectory() as tmp:
+        out = os.path.join(tmp, "stripped")
+        if subprocess.run(["strip", "--strip-debug", "-o", out, path]).returncode != 0:
+            return open(path, "rb").read()
+        return open(out, "rb").read()
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", required=True)
@@ -129,7 +138,9 @@ def main() -> int:
         elves.append((found, f"usr/bin/{tool}"))
     libs: set[str] = set()
     for src, dst in elves:
-        cpio.file(dst, open(src, "rb").read())
+        # Without debug info: RelWithDebInfo programs are ten times their code, and the guest
+        # unpacks the initramfs into 256 MB of RAM.
+        cpio.file(dst, stripped(src) if is_elf(src) else open(src, "rb").read())
         if is_elf(src):
             libs.update(shared_libraries(src))
     for lib in sorted(libs):

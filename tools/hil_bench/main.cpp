@@ -12,9 +12,8 @@
 #include <vector>
 
 #include "bench_target.hpp"
-#include "can_replay/candump_format.hpp"
-#include "can_replay/log_io.hpp"
 #include "checks.hpp"
+#include "recording_bus.hpp"
 #include "report.hpp"
 #include "runner.hpp"
 #include "scenario.hpp"
@@ -92,14 +91,13 @@ int main(int argc, char** argv) {
     }
     if (log_path.empty()) log_path = (fs::path(report_dir) / "run.log").string();
   }
-  can_log::OutputBuffer log_out;
-  std::unique_ptr<can_log::LogWriter> log;
-  if (!log_path.empty()) {
-    if (!log_out.open_file(log_path)) {
-      std::fprintf(stderr, "hil_bench: %s\n", log_out.error().c_str());
-      return 2;
-    }
-    log = std::make_unique<can_log::LogWriter>(log_out);
+  // The candump log of the run, written as jointctl --record writes it (sent frames marked T
+  // and kept in time order with the kernel-stamped received ones).
+  jointctl::FrameLog log;
+  const std::string log_iface = target_name == "can" ? iface : "sil0";
+  if (!log_path.empty() && !log.open(log_path, log_iface)) {
+    std::fprintf(stderr, "hil_bench: %s\n", log.error().c_str());
+    return 2;
   }
 
   // One CAN target for the whole run (the same joint); a fresh SIL joint per scenario.
@@ -118,20 +116,21 @@ int main(int argc, char** argv) {
     return 3;
 #endif
   }
-  const std::string log_iface = target_name == "can" ? iface : "sil0";
   // The log's time: the target's clock (kernel time on SocketCAN, the virtual clock in the SIL,
   // offset per scenario so the SIL log stays monotonic).
   uint64_t log_offset_us = 0, log_last_us = 0;
 
   bench::RunnerOptions options;
   options.on_frame = [&](const hal::CanFrame& f, bool sent) {
-    if (!log) return;
-    can_log::LogFrame lf = can_log::from_can_frame(f, log_iface);
-    const uint64_t t = f.timestamp_us + log_offset_us;
-    log_last_us = std::max(log_last_us, t);
-    lf.timestamp_ns = t * 1000u;
-    lf.direction = sent ? can_log::Direction::tx : can_log::Direction::rx;
-    log->write(lf);
+    if (log_path.empty()) return;
+    hal::CanFrame shifted = f;
+    shifted.timestamp_us = f.timestamp_us + log_offset_us;
+    log_last_us = std::max(log_last_us, shifted.timestamp_us);
+    if (sent) {
+      log.sent(shifted, shifted.timestamp_us);
+    } else {
+      log.received(shifted);
+    }
   };
   const bool tty = isatty(STDERR_FILENO) != 0;
   if (!quiet && tty) {
@@ -196,7 +195,10 @@ int main(int argc, char** argv) {
     plots.push_back(plot);
     results.push_back(std::move(result));
   }
-  if (log) log_out.flush();
+  if (!log.close()) {
+    std::fprintf(stderr, "hil_bench: %s: %s\n", log_path.c_str(), log.error().c_str());
+    return 2;
+  }
 
   if (!junit.empty()) {
     std::ofstream out(junit);

@@ -79,6 +79,14 @@ double angle_at(const Step& s, double t) {
   }
   return s.angle_rad;
 }
+// The trajectory's velocity, sent as the position setpoint's feed-forward.
+double velocity_at(const Step& s, double t) {
+  if (s.action == Action::position_sine) {
+    const double w = 2 * kPi * s.frequency_hz;
+    return s.amplitude * w * std::cos(w * t);
+  }
+  return 0.0;
+}
 
 class Run {
  public:
@@ -236,6 +244,7 @@ class Run {
         } else if (step != nullptr && (step->action == Action::position_step ||
                                        step->action == Action::position_sine)) {
           angle_cmd_ = angle_at(*step, t);
+          velocity_cmd_ = velocity_at(*step, t);
           torque_cmd_ = kNaN;
         }
         send_setpoint();
@@ -262,7 +271,7 @@ class Run {
     if (!std::isnan(torque_cmd_)) {
       client_.torque(node_, static_cast<float>(torque_cmd_));
     } else {
-      client_.position(node_, static_cast<float>(angle_cmd_));
+      client_.position(node_, static_cast<float>(angle_cmd_), static_cast<float>(velocity_cmd_));
     }
   }
 
@@ -364,6 +373,7 @@ class Run {
   int step_ = -1;
   double torque_cmd_ = kNaN;
   double angle_cmd_ = kNaN;
+  double velocity_cmd_ = 0;
   double drop_probability_ = 0;
   std::vector<std::pair<uint16_t, uint32_t>> restore_;  // parameter id, value before
 };

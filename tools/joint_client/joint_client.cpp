@@ -34,22 +34,16 @@ bool NodeInfo::compatible() const {
 }
 
 std::string fault_names(uint16_t faults) {
-  static constexpr std::pair<uint16_t, const char*> kNames[] = {
-      {app::kFaultOverTorque, "over_torque"},
-      {app::kFaultOverSpeed, "over_speed"},
-      {app::kFaultPositionLimit, "position_limit"},
-      {app::kFaultInvalidInput, "invalid_input"},
-      {app::kFaultTorqueSensorRange, "torque_sensor_range"},
-      {app::kFaultCommandTimeout, "command_timeout"},
-      {app::kFaultHeartbeatLoss, "heartbeat_loss"},
-  };
+  // The spec's enum fault: value k names bit k of the fault words.
   std::string out;
   uint16_t known = 0;
-  for (const auto& [bit, name] : kNames) {
+  for (const p::EnumValueInfo& v : p::kEnumValues) {
+    if (v.enum_name != "fault" || v.value >= 16) continue;
+    const auto bit = static_cast<uint16_t>(1u << v.value);
     known = static_cast<uint16_t>(known | bit);
     if (faults & bit) {
       if (!out.empty()) out += ',';
-      out += name;
+      out += v.name;
     }
   }
   if (const uint16_t rest = static_cast<uint16_t>(faults & ~known)) {

@@ -32,6 +32,7 @@ class SilJoint {
         motor_encoder_model_(p.motor_encoder),
         link_encoder_model_(p.link_encoder),
         torque_sensor_model_(p.torque_sensor, p.seed),
+        fault_rng_(p.seed ^ 0x5AFE'F417'0000'0009u),
         drive_model_(p.drive),
         max_drive_torque_nm_(p.drive.max_torque_nm),
         hal{MotorEncoderPort{this}, LinkEncoderPort{this}, TorqueSensorPort{this}, DrivePort{this},
@@ -45,6 +46,7 @@ class SilJoint {
   struct InjectedFaults {
     bool torque_sensor_stuck = false;       // the converter repeats its last reading
     double torque_sensor_offset_nm = 0.0;   // drift: added to the torque the sensor sees
+    double torque_sensor_extra_noise_nm = 0.0;  // white noise (std dev) on top of the sensor's own
     int32_t motor_encoder_slip_counts = 0;  // counts lost or gained (slip on the motor shaft)
     int32_t link_encoder_slip_counts = 0;   // the same on the link encoder
   };
@@ -72,8 +74,10 @@ class SilJoint {
     SilJoint* joint;
     int32_t read_code() {
       if (joint->faults_.torque_sensor_stuck) return joint->last_torque_code_;
+      const double extra = joint->faults_.torque_sensor_extra_noise_nm;
       joint->last_torque_code_ = joint->torque_sensor_model_.sample(
-          joint->plant_.joint_torque_nm() + joint->faults_.torque_sensor_offset_nm);
+          joint->plant_.joint_torque_nm() + joint->faults_.torque_sensor_offset_nm +
+          (extra > 0.0 ? extra * joint->fault_rng_.gaussian() : 0.0));
       return joint->last_torque_code_;
     }
     int32_t full_scale_code() const { return joint->torque_sensor_model_.max_code(); }
@@ -111,6 +115,7 @@ class SilJoint {
   MotorEncoderModel motor_encoder_model_;
   LinkEncoderModel link_encoder_model_;
   TorqueSensorModel torque_sensor_model_;
+  Rng fault_rng_;  // injected noise only: the sensor's own stream is unchanged by injection
   DriveModel drive_model_;
   double max_drive_torque_nm_;
   double held_torque_nm_ = 0.0;  // what the motor produces over the coming period

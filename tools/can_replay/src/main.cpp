@@ -3,7 +3,10 @@
 //                         [--to T] [--strict] [--progress]
 //   can_replay play LOG --can IFACE [--speed X] [--loop | --loops N] [--remap-node A:B]...
 //   can_replay synth -o LOG [--frames N] [--joints J] [--fd]      (test and benchmark logs)
-// Exit status: 0 clean, 1 the input had errors (or --strict stopped at one), 2 usage or I/O.
+//   can_replay firmware LOG [--config FILE] [--controller dob|friction|none] [--tolerance NM]
+//                           [--node N] [--report OUT.csv] [--plot OUT.png]
+// Exit status: 0 clean, 1 the input had errors (or --strict stopped at one), 2 usage or I/O;
+// firmware: 0 within the tolerance, 1 diverged beyond it, 2 usage or input error.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -11,15 +14,19 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "can_replay/candump_format.hpp"
+#include "can_replay/firmware_replay.hpp"
 #include "can_replay/log_io.hpp"
 #include "can_replay/log_player.hpp"
 #include "can_replay/signal_decode.hpp"
 #include "can_replay/synth_log.hpp"
+#include "sil_config.hpp"
+#include "sim_hal/sensor_models.hpp"
 #if defined(TJC_CAN_REPLAY_HAVE_SOCKETCAN)
 #include "hal/socketcan_port.hpp"
 #endif
@@ -91,11 +98,13 @@ struct DecodeArgs {
   bool progress = false;
   bool quiet = false;
   uint64_t show_errors = 20;
+  unsigned threads = 1;
 };
 
 int run_decode_command(const DecodeArgs& a) {
   DecodeOptions opt;
   opt.strict = a.strict;
+  opt.threads = a.threads;
   opt.from_s = a.from_s;
   opt.to_s = a.to_s;
   if (a.node) opt.node = static_cast<uint8_t>(*a.node);
@@ -323,6 +332,174 @@ int run_play_command(const PlayArgs& a) {
 #endif
 }
 
+// ---- firmware ----
+
+struct FirmwareArgs {
+  std::string log;
+  std::string config;
+  std::string controller = "dob";
+  double tolerance_nm = 0.0;
+  std::optional<int> node;
+  std::string report;
+  std::string plot;
+  bool strict = false;
+  bool progress = false;
+  bool quiet = false;
+  uint64_t show_errors = 20;
+};
+
+const char* state_name(int s) {
+  switch (s) {
+    case 0:
+      return "disabled";
+    case 1:
+      return "ready";
+    case 2:
+      return "enabled";
+    case 3:
+      return "quick_stop";
+    case 4:
+      return "fault";
+    default:
+      return "-";
+  }
+}
+
+int run_firmware_command(const FirmwareArgs& a) {
+  tjc::sil::SilConfig config = tjc::sil::default_config();
+  if (!a.config.empty()) {
+    const std::vector<tjc::sil::ConfigIssue> issues = tjc::sil::load_config_file(a.config, &config);
+    for (const auto& i : issues) std::fprintf(stderr, "can_replay firmware: %s\n", i.to_string().c_str());
+    if (!issues.empty()) return 2;
+  }
+  const tjc::control::Compensation compensation = a.controller == "friction" ? tjc::control::Compensation::friction
+                                                  : a.controller == "none"   ? tjc::control::Compensation::none
+                                                                             : tjc::control::Compensation::dob;
+  FirmwareReplayOptions opt;
+  opt.joint = tjc::sil::joint_config_for(config, compensation);
+  opt.link_counts_per_rev = tjc::sim::LinkEncoderModel(config.link_encoder).code_count();
+  opt.torque_full_scale_code = tjc::sim::TorqueSensorModel(config.torque_sensor, 0).max_code();
+  opt.tolerance_nm = a.tolerance_nm;
+  opt.strict = a.strict;
+  if (a.node) opt.node = static_cast<uint8_t>(*a.node);
+
+  // The per-tick report (also what --plot draws).
+  std::string report_path = a.report;
+  const bool temp_report = report_path.empty() && !a.plot.empty();
+  if (temp_report) report_path = a.plot + ".report.csv";
+  OutputBuffer report;
+  if (!report_path.empty()) {
+    if (!report.open_file(report_path)) {
+      std::fprintf(stderr, "can_replay firmware: %s\n", report.error().c_str());
+      return 2;
+    }
+    report.write("tick,seq,line,time_s,recorded_nm,replayed_nm,diff_nm,recorded_state,replayed_state,diverged\n");
+  }
+
+  ErrorPrinter printer(a.log, a.show_errors);
+  const bool tty = ::isatty(STDERR_FILENO) != 0;
+  const bool progress = (a.progress || tty) && !a.quiet;
+  auto last = std::chrono::steady_clock::now();
+  const auto start = last;
+  bool printed_progress = false;
+  uint64_t notes = 0;
+  FirmwareReplayCallbacks cb;
+  cb.on_error = [&](const LogError& e) { printer(e); };
+  cb.on_note = [&](uint64_t line, std::string_view text) {
+    if (a.quiet || ++notes > a.show_errors) return;
+    std::fprintf(stderr, "%s:%llu: %.*s\n", a.log.c_str(), static_cast<unsigned long long>(line),
+                 static_cast<int>(text.size()), text.data());
+  };
+  if (!report_path.empty()) {
+    cb.on_tick = [&](const ReplayTick& t) {
+      char* o = report.reserve(256);
+      const int n = std::snprintf(o, 256, "%llu,%u,%llu,%.6f,%.9g,%.9g,%.9g,%s,%s,%d\n",
+                                  static_cast<unsigned long long>(t.index), static_cast<unsigned>(t.seq),
+                                  static_cast<unsigned long long>(t.line), t.time_s,
+                                  static_cast<double>(t.recorded_nm), static_cast<double>(t.replayed_nm), t.diff_nm,
+                                  state_name(t.recorded_state), state_name(t.replayed_state), t.diverged ? 1 : 0);
+      report.commit(n > 0 && n < 256 ? static_cast<std::size_t>(n) : 0u);
+    };
+  }
+  if (progress) {
+    cb.on_progress = [&](const LogReader& r) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last < std::chrono::seconds(1)) return;
+      last = now;
+      const double pct = r.size_bytes() > 0 ? 100.0 * static_cast<double>(r.bytes_consumed()) /
+                                                  static_cast<double>(r.size_bytes())
+                                            : 0.0;
+      std::fprintf(stderr, "%sfirmware: %.1f MB (%.0f %%), %llu lines%s", tty ? "\r" : "",
+                   static_cast<double>(r.bytes_consumed()) / 1e6, pct,
+                   static_cast<unsigned long long>(r.line_number()), tty ? "" : "\n");
+      printed_progress = true;
+    };
+  }
+
+  const FirmwareReplaySummary sum = run_firmware_replay(a.log, opt, cb);
+  if (printed_progress && tty) std::fprintf(stderr, "\n");
+  printer.finish();
+  if (!report_path.empty() && !report.flush()) {
+    std::fprintf(stderr, "can_replay firmware: %s\n", report.error().c_str());
+    return 2;
+  }
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!a.quiet) {
+    std::fprintf(stderr, "summary: %llu lines, %llu frames; node %u, %s raw stream, %s controller%s\n",
+                 static_cast<unsigned long long>(sum.lines), static_cast<unsigned long long>(sum.frames),
+                 static_cast<unsigned>(sum.node), sum.fd ? "CAN FD" : "classic CAN", a.controller.c_str(),
+                 sum.from_reset ? ", from the joint's reset" : "");
+    std::fprintf(stderr,
+                 "  raw ticks %llu, replayed %llu, compared %llu, warm-up %llu, diverged %llu (state %llu)\n",
+                 static_cast<unsigned long long>(sum.raw_ticks), static_cast<unsigned long long>(sum.ticks_replayed),
+                 static_cast<unsigned long long>(sum.ticks_compared), static_cast<unsigned long long>(sum.ticks_warmup),
+                 static_cast<unsigned long long>(sum.ticks_diverged),
+                 static_cast<unsigned long long>(sum.state_mismatches));
+    std::fprintf(stderr, "  motor torque |recorded - replayed|: max %.9g Nm, RMS %.9g Nm (tolerance %g Nm%s)\n",
+                 sum.max_abs_diff_nm, sum.rms_diff_nm, a.tolerance_nm, a.tolerance_nm <= 0.0 ? ": bit-exact" : "");
+    std::fprintf(stderr, "  start points %llu, gaps %llu, command mismatches %llu, host frames fed %llu (%.2f s)\n",
+                 static_cast<unsigned long long>(sum.starts), static_cast<unsigned long long>(sum.gaps),
+                 static_cast<unsigned long long>(sum.command_mismatches),
+                 static_cast<unsigned long long>(sum.host_frames), secs);
+    if (sum.first_divergence) {
+      const ReplayTick& d = *sum.first_divergence;
+      std::fprintf(stderr,
+                   "first divergence: raw tick %llu (seq %u, %s:%llu, t = %.6f s): motor torque recorded %.9g Nm, "
+                   "replayed %.9g Nm (diff %.9g Nm), state recorded %s, replayed %s\n",
+                   static_cast<unsigned long long>(d.index), static_cast<unsigned>(d.seq), a.log.c_str(),
+                   static_cast<unsigned long long>(d.line), d.time_s, static_cast<double>(d.recorded_nm),
+                   static_cast<double>(d.replayed_nm), d.diff_nm, state_name(d.recorded_state),
+                   state_name(d.replayed_state));
+    }
+    print_error_counts(sum.errors);
+  }
+  if (!sum.problem.empty()) {
+    std::fprintf(stderr, "can_replay firmware: %s\n", sum.problem.c_str());
+    return 2;
+  }
+  if (sum.stopped) {
+    std::fprintf(stderr, "can_replay firmware: stopped at the first error (--strict)\n");
+    return 2;
+  }
+  if (!a.plot.empty()) {
+    const std::string cmd = std::string("/usr/bin/python3 '") + TJC_PLOT_REPLAY_SCRIPT + "' --report '" + report_path +
+                            "' --out '" + a.plot + "'";
+    const int rc = std::system(cmd.c_str());
+    if (temp_report) std::remove(report_path.c_str());
+    if (rc != 0) {
+      std::fprintf(stderr, "can_replay firmware: plotting failed (%s)\n", cmd.c_str());
+      return 2;
+    }
+  }
+  const bool diverged = sum.ticks_diverged != 0;
+  if (!a.quiet) {
+    std::fprintf(stderr, "result: %s\n",
+                 diverged ? "DIVERGED beyond the tolerance"
+                          : (a.tolerance_nm <= 0.0 ? "bit-exact" : "within the tolerance"));
+  }
+  return diverged ? 1 : 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -343,6 +520,8 @@ int main(int argc, char** argv) {
   dec->add_flag("--progress", d.progress, "progress on stderr even when it is not a terminal");
   dec->add_flag("-q,--quiet", d.quiet, "no progress and no summary");
   dec->add_option("--show-errors", d.show_errors, "print at most N errors (all are counted)");
+  dec->add_option("--threads", d.threads, "1 (default): all on one thread; 2: parse and format on two")
+      ->check(CLI::Range(1u, 2u));
 
   PlayArgs p;
   CLI::App* play = app.add_subcommand("play", "Replay a log onto a CAN interface with its timing");
@@ -366,7 +545,31 @@ int main(int argc, char** argv) {
   syn->add_option("--joints", synth_joints, "joints 1..8")->check(CLI::Range(1, 8));
   syn->add_flag("--fd", s.fd, "CAN FD layouts (BRS) and the raw_tick stream");
 
-  CLI11_PARSE(app, argc, argv);
+  FirmwareArgs fw;
+  CLI::App* fwc = app.add_subcommand(
+      "firmware", "Re-run the firmware's application on a log's raw ticks and diff its outputs");
+  fwc->add_option("log", fw.log, "candump -L log recorded with the joint's raw_stream = 1")->required();
+  fwc->add_option("--config", fw.config, "joint_sil TOML configuration of the replayed joint (default: built-in)");
+  fwc->add_option("--controller", fw.controller, "compensation: dob (default), friction or none")
+      ->check(CLI::IsMember({"dob", "friction", "none"}));
+  fwc->add_option("--tolerance", fw.tolerance_nm, "allowed |motor torque difference| in Nm (0: bit-exact)")
+      ->check(CLI::NonNegativeNumber);
+  fwc->add_option("--node", fw.node, "the joint to replay (default: the first with raw ticks)")->check(CLI::Range(1, 63));
+  fwc->add_option("--report", fw.report, "CSV: every compared tick, recorded vs replayed");
+  fwc->add_option("--plot", fw.plot, "PNG: recorded vs replayed motor torque and the difference");
+  fwc->add_flag("--strict", fw.strict, "stop at the first error in the log");
+  fwc->add_flag("--progress", fw.progress, "progress on stderr even when it is not a terminal");
+  fwc->add_flag("-q,--quiet", fw.quiet, "no progress and no summary");
+  fwc->add_option("--show-errors", fw.show_errors, "print at most N errors and notes (all are counted)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;  // --help is 0; every usage error is 2
+  }
+
+  if (fwc->parsed()) return run_firmware_command(fw);
 
   if (dec->parsed()) return run_decode_command(d);
   if (play->parsed()) {

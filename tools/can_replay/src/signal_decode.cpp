@@ -3,6 +3,11 @@
 #include "can_replay/signal_decode.hpp"
 
 #include <charconv>
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <system_error>
+#include <thread>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -48,6 +53,7 @@ struct Tables {
     uint8_t name_length = 0;
     std::array<char, 32> unit{};
     uint8_t unit_length = 0;
+    bool is_enum = false;
   };
   std::array<RowText, kSignals.size()> row{};
 
@@ -85,6 +91,7 @@ struct Tables {
       std::memcpy(t.unit.data() + 1, s.unit.data(), ul);
       t.unit[ul + 1] = ',';
       t.unit_length = static_cast<uint8_t>(ul + 2);
+      t.is_enum = s.type == SignalType::enumeration;
       if (s.type == SignalType::enumeration) {
         for (const protocol::EnumValueInfo& e : protocol::kEnumValues) {
           if (e.enum_name == s.enum_name && e.value < 32) labels[i][e.value] = e.name;
@@ -147,6 +154,66 @@ char* put_int(char* o, int64_t v) {
     return put_uint(o, 0u - static_cast<uint64_t>(v));
   }
   return put_uint(o, static_cast<uint64_t>(v));
+}
+
+// mag / 10^D with D decimals, trailing zeros (and a bare point) dropped: 6 -> "0.006" for D = 3,
+// 1500 -> "1.5". The divisions are by constants (one template per D).
+template <int D>
+char* put_decimal_d(char* o, uint64_t mag) {
+  constexpr uint64_t kDiv = static_cast<uint64_t>(kPow10[D]);
+  const uint64_t ip = mag / kDiv;
+  uint64_t fp = mag % kDiv;
+  if (ip < 10) {
+    *o++ = static_cast<char>('0' + ip);
+  } else if (ip < 100) {
+    std::memcpy(o, &kDigitPairs[2 * ip], 2);
+    o += 2;
+  } else {
+    o = put_uint(o, ip);
+  }
+  if (fp == 0) return o;
+  *o++ = '.';
+  int len = D;
+  while (fp % 10u == 0) {  // fp != 0: stops at a non-zero digit
+    fp /= 10u;
+    --len;
+  }
+  char* const end = o + len;  // len digits, zero-padded, two at a time from the end
+  char* w = end;
+  int k = len;
+  while (k >= 2) {
+    w -= 2;
+    std::memcpy(w, &kDigitPairs[2 * (fp % 100u)], 2);
+    fp /= 100u;
+    k -= 2;
+  }
+  if (k == 1) *--w = static_cast<char>('0' + fp);
+  return end;
+}
+
+char* put_decimal(char* o, uint64_t mag, int decimals) {
+  switch (decimals) {
+    case 1:
+      return put_decimal_d<1>(o, mag);
+    case 2:
+      return put_decimal_d<2>(o, mag);
+    case 3:
+      return put_decimal_d<3>(o, mag);
+    case 4:
+      return put_decimal_d<4>(o, mag);
+    case 5:
+      return put_decimal_d<5>(o, mag);
+    case 6:
+      return put_decimal_d<6>(o, mag);
+    case 7:
+      return put_decimal_d<7>(o, mag);
+    case 8:
+      return put_decimal_d<8>(o, mag);
+    case 9:
+      return put_decimal_d<9>(o, mag);
+    default:
+      return put_uint(o, mag);
+  }
 }
 
 char* put_str(char* o, std::string_view s) {
@@ -233,7 +300,9 @@ const protocol::MessageInfo* find_message_by_name(std::string_view name) {
   return nullptr;
 }
 
-std::size_t format_value(uint16_t signal_index, double value, char* out) {
+namespace {
+
+inline std::size_t format_value_inline(uint16_t signal_index, double value, char* out) {
   char* o = out;
   if (signal_index >= kSignals.size() || !std::isfinite(value)) {
     return static_cast<std::size_t>(put_str(o, "nan") - out);
@@ -249,26 +318,7 @@ std::size_t format_value(uint16_t signal_index, double value, char* out) {
       const int64_t n = raw * f.mul + f.add;
       const uint64_t mag = n < 0 ? 0u - static_cast<uint64_t>(n) : static_cast<uint64_t>(n);
       if (n < 0) *o++ = '-';
-      // All digits, then the decimal point put in place (no division by a variable power of 10).
-      char digits[24];
-      char* const dend = put_uint(digits + f.decimals, mag);  // leave room for leading zeros
-      auto len = static_cast<int>(dend - (digits + f.decimals));
-      char* dstart = digits + f.decimals;
-      const int d = f.decimals;
-      while (len <= d) {  // 5 with 3 decimals -> 0005 -> 0.005
-        *--dstart = '0';
-        ++len;
-      }
-      const int int_len = len - d;
-      std::memcpy(o, dstart, static_cast<std::size_t>(int_len));
-      o += int_len;
-      int frac_len = d;
-      while (frac_len > 0 && dstart[int_len + frac_len - 1] == '0') --frac_len;
-      if (frac_len > 0) {
-        *o++ = '.';
-        std::memcpy(o, dstart + int_len, static_cast<std::size_t>(frac_len));
-        o += frac_len;
-      }
+      o = put_decimal(o, mag, f.decimals);
       break;
     }
     case ValueFormat::floating: {
@@ -278,6 +328,12 @@ std::size_t format_value(uint16_t signal_index, double value, char* out) {
     }
   }
   return static_cast<std::size_t>(o - out);
+}
+
+}  // namespace
+
+std::size_t format_value(uint16_t signal_index, double value, char* out) {
+  return format_value_inline(signal_index, value, out);
 }
 
 std::string_view enum_label(uint16_t signal_index, double value) {
@@ -312,16 +368,20 @@ std::size_t TimeFormatter::format(uint64_t timestamp_ns, char* out) {
   std::memcpy(out, text_, length_);
   char* o = out + length_;
   auto ns = static_cast<uint32_t>(timestamp_ns % 1'000'000'000u);
-  int digits = 9;
-  if (ns % 1000u == 0) {
-    ns /= 1000u;
-    digits = 6;
+  if (ns % 1000u == 0) {  // microseconds: 6 digits, two at a time
+    uint32_t us = ns / 1000u;
+    std::memcpy(o + 4, &kDigitPairs[2 * (us % 100u)], 2);
+    us /= 100u;
+    std::memcpy(o + 2, &kDigitPairs[2 * (us % 100u)], 2);
+    us /= 100u;
+    std::memcpy(o, &kDigitPairs[2 * us], 2);
+    return length_ + 6;
   }
-  for (int d = digits - 1; d >= 0; --d) {
+  for (int d = 8; d >= 0; --d) {
     o[d] = static_cast<char>('0' + ns % 10u);
     ns /= 10u;
   }
-  return length_ + static_cast<std::size_t>(digits);
+  return length_ + 9;
 }
 
 // ---- CSV ----
@@ -347,21 +407,37 @@ void CsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
   *p++ = ',';
   const auto prefix_len = static_cast<std::size_t>(p - prefix);
   const Tables& t = tables();
+  // One reservation for the frame's rows; the fixed-size copies below (a few vector moves, no
+  // call) may write past a row's end into the reserved room, which the next row overwrites.
+  constexpr std::size_t kRowRoom = 64 + 32 + 32 + 32 + 1;
+  char* o = out_.reserve(d.count * (prefix_len + kRowRoom) + sizeof prefix + 64);
+  char* const start = o;
+  const bool short_prefix = prefix_len <= 64;
   for (const DecodedSignal& s : d.view()) {
     const Tables::RowText& rt = t.row[s.index];
-    char* o = out_.reserve(sizeof prefix + 64 + 40 + 32 + 40);
-    char* const start = o;
-    std::memcpy(o, prefix, sizeof prefix);  // fixed sizes: a few vector moves, no call
+    if (short_prefix) {
+      std::memcpy(o, prefix, 64);
+    } else {
+      std::memcpy(o, prefix, sizeof prefix);
+    }
     o += prefix_len;
-    std::memcpy(o, rt.name.data(), 64);
+    if (rt.name_length <= 32) {
+      std::memcpy(o, rt.name.data(), 32);
+    } else {
+      std::memcpy(o, rt.name.data(), 64);
+    }
     o += rt.name_length;
-    o += format_value(s.index, s.value, o);
-    std::memcpy(o, rt.unit.data(), 32);
+    o += format_value_inline(s.index, s.value, o);
+    if (rt.unit_length <= 16) {
+      std::memcpy(o, rt.unit.data(), 16);
+    } else {
+      std::memcpy(o, rt.unit.data(), 32);
+    }
     o += rt.unit_length;
-    if (kSignals[s.index].type == SignalType::enumeration) o = put_str(o, enum_label(s.index, s.value));
+    if (rt.is_enum) o = put_str(o, enum_label(s.index, s.value));
     *o++ = '\n';
-    out_.commit(static_cast<std::size_t>(o - start));
   }
+  out_.commit(static_cast<std::size_t>(o - start));
 }
 
 // ---- JSON ----
@@ -416,59 +492,75 @@ void JsonSink::end() {
 
 // ---- the decode loop ----
 
-DecodeSummary run_decode(LogReader& reader, const DecodeOptions& options, SignalSink& sink,
-                         const std::function<void(const LogError&)>& on_error,
-                         const std::function<void(const LogReader&)>& on_progress) {
-  DecodeSummary sum;
-  LogFrame frame;
-  DecodedFrame decoded;
-  bool have_t0 = false;
-  uint64_t t0 = 0;
-  const auto from_ns = options.from_s ? static_cast<int64_t>(std::llround(*options.from_s * 1e9)) : INT64_MIN;
-  const auto to_ns = options.to_s ? static_cast<int64_t>(std::llround(*options.to_s * 1e9)) : INT64_MAX;
-  char message[160];
-  uint64_t next_progress = 1u << 16;
+namespace {
 
-  sink.begin();
-  for (;;) {
-    const ReadStatus st = reader.next(frame);
-    if (st == ReadStatus::end) break;
-    if (on_progress && reader.line_number() >= next_progress) {
-      next_progress = reader.line_number() + (1u << 16);
-      on_progress(reader);
-    }
-    if (st == ReadStatus::error) {
-      if (on_error) on_error(reader.error());
-      if (options.strict) {
-        sum.stopped = true;
-        break;
+// The reading side of run_decode: lines in, selected and decoded frames out, errors counted.
+class FrameDecoder {
+ public:
+  FrameDecoder(LogReader& reader, const DecodeOptions& options, DecodeSummary& sum,
+               const std::function<void(const LogError&)>& on_error,
+               const std::function<void(const LogReader&)>& on_progress)
+      : reader_(reader), options_(options), sum_(sum), on_error_(on_error), on_progress_(on_progress),
+        from_ns_(options.from_s ? static_cast<int64_t>(std::llround(*options.from_s * 1e9)) : INT64_MIN),
+        to_ns_(options.to_s ? static_cast<int64_t>(std::llround(*options.to_s * 1e9)) : INT64_MAX) {}
+
+  // The next decoded frame; false at the end of the log or when strict mode stops.
+  bool next(LogFrame& frame, DecodedFrame& decoded) {
+    for (;;) {
+      const ReadStatus st = reader_.next(frame);
+      if (st == ReadStatus::end) return false;
+      if (on_progress_ && reader_.line_number() >= next_progress_) {
+        next_progress_ = reader_.line_number() + (1u << 16);
+        on_progress_(reader_);
       }
-      if (!reader.error().frame_valid) continue;
+      if (st == ReadStatus::error) {
+        if (on_error_) on_error_(reader_.error());
+        if (options_.strict) {
+          sum_.stopped = true;
+          return false;
+        }
+        if (!reader_.error().frame_valid) continue;
+      }
+      if (!have_t0_) {
+        have_t0_ = true;
+        t0_ = frame.timestamp_ns;
+      }
+      if (frame.error) {
+        ++sum_.error_frames;
+        continue;
+      }
+      const int64_t rel = static_cast<int64_t>(frame.timestamp_ns - t0_);
+      if (rel < from_ns_ || rel > to_ns_) continue;
+      if (options_.node && (frame.extended || protocol::node_of(frame.id) != *options_.node)) continue;
+      if (options_.message != nullptr &&
+          (frame.extended || protocol::function_of(frame.id) != options_.message->function)) {
+        continue;
+      }
+      ++sum_.selected;
+      const protocol::DecodeStatus ds = decode_signals(frame, decoded);
+      if (ds == protocol::DecodeStatus::ok) {
+        ++sum_.decoded;
+        ++sum_.per_function[decoded.message->function];
+        sum_.signals += decoded.count;
+        return true;
+      }
+      report(frame, ds);
+      if (options_.strict) {
+        sum_.stopped = true;
+        return false;
+      }
     }
-    if (!have_t0) {
-      have_t0 = true;
-      t0 = frame.timestamp_ns;
-    }
-    if (frame.error) {
-      ++sum.error_frames;
-      continue;
-    }
-    const int64_t rel = static_cast<int64_t>(frame.timestamp_ns - t0);
-    if (rel < from_ns || rel > to_ns) continue;
-    if (options.node && (frame.extended || protocol::node_of(frame.id) != *options.node)) continue;
-    if (options.message != nullptr &&
-        (frame.extended || protocol::function_of(frame.id) != options.message->function)) {
-      continue;
-    }
-    ++sum.selected;
-    const protocol::DecodeStatus ds = decode_signals(frame, decoded);
-    if (ds == protocol::DecodeStatus::ok) {
-      ++sum.decoded;
-      ++sum.per_function[decoded.message->function];
-      sum.signals += decoded.count;
-      sink.frame(frame, decoded);
-      continue;
-    }
+  }
+
+  void finish() {
+    if (on_progress_) on_progress_(reader_);
+    sum_.lines = reader_.line_number();
+    sum_.frames = reader_.frames();
+    for (std::size_t k = 0; k < kErrorKindCount; ++k) sum_.errors.by_kind[k] += reader_.error_counts().by_kind[k];
+  }
+
+ private:
+  void report(const LogFrame& frame, protocol::DecodeStatus ds) {
     ErrorKind kind = ErrorKind::unknown_id;
     const char* why = "no protocol message with this function code and node";
     switch (ds) {
@@ -492,21 +584,99 @@ DecodeSummary run_decode(LogReader& reader, const DecodeOptions& options, Signal
     const protocol::MessageInfo* m =
         frame.extended ? nullptr : tables().by_function[protocol::function_of(frame.id)];
     const std::string_view name = m != nullptr ? m->name : std::string_view{};
-    std::snprintf(message, sizeof message, "id 0x%X%s%.*s, %u bytes: %s",
+    std::snprintf(message_, sizeof message_, "id 0x%X%s%.*s, %u bytes: %s",
                   static_cast<unsigned>(frame.id), m != nullptr ? " " : "",
                   static_cast<int>(name.size()), name.data(), static_cast<unsigned>(frame.length), why);
-    sum.errors.add(kind);
-    if (on_error) on_error(LogError{reader.line_number(), kind, message, 0, true});
-    if (options.strict) {
-      sum.stopped = true;
-      break;
+    sum_.errors.add(kind);
+    if (on_error_) on_error_(LogError{reader_.line_number(), kind, message_, 0, true});
+  }
+
+  LogReader& reader_;
+  const DecodeOptions& options_;
+  DecodeSummary& sum_;
+  const std::function<void(const LogError&)>& on_error_;
+  const std::function<void(const LogReader&)>& on_progress_;
+  int64_t from_ns_;
+  int64_t to_ns_;
+  bool have_t0_ = false;
+  uint64_t t0_ = 0;
+  uint64_t next_progress_ = 1u << 16;
+  char message_[160] = {};
+};
+
+// Two threads: this one reads, parses and decodes into a ring of batches, the other formats
+// them into the sink in order. Errors and progress stay on this thread, in line order.
+void run_pipelined(FrameDecoder& decoder, SignalSink& sink) {
+  constexpr std::size_t kBatch = 256;
+  constexpr std::size_t kSlots = 4;
+  struct Batch {
+    std::array<LogFrame, kBatch> frames;
+    std::array<DecodedFrame, kBatch> decoded;
+    std::size_t count = 0;
+    bool last = false;
+  };
+  const std::unique_ptr<Batch[]> ring(new Batch[kSlots]);
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::size_t produced = 0;
+  std::size_t consumed = 0;
+  std::thread writer([&] {
+    sink.begin();
+    for (;;) {
+      std::unique_lock<std::mutex> lock(mutex);
+      changed.wait(lock, [&] { return produced > consumed; });
+      Batch& b = ring[consumed % kSlots];
+      lock.unlock();
+      for (std::size_t i = 0; i < b.count; ++i) sink.frame(b.frames[i], b.decoded[i]);
+      const bool last = b.last;
+      lock.lock();
+      ++consumed;
+      changed.notify_all();
+      if (last) break;
+    }
+    sink.end();
+  });
+  for (;;) {
+    std::unique_lock<std::mutex> lock(mutex);
+    changed.wait(lock, [&] { return produced - consumed < kSlots; });
+    Batch& b = ring[produced % kSlots];
+    lock.unlock();
+    b.count = 0;
+    while (b.count < kBatch && decoder.next(b.frames[b.count], b.decoded[b.count])) ++b.count;
+    b.last = b.count < kBatch;
+    const bool last = b.last;
+    lock.lock();
+    ++produced;
+    changed.notify_all();
+    if (last) break;
+  }
+  writer.join();
+}
+
+}  // namespace
+
+DecodeSummary run_decode(LogReader& reader, const DecodeOptions& options, SignalSink& sink,
+                         const std::function<void(const LogError&)>& on_error,
+                         const std::function<void(const LogReader&)>& on_progress) {
+  DecodeSummary sum;
+  FrameDecoder decoder(reader, options, sum, on_error, on_progress);
+  bool done = false;
+  if (options.threads > 1) {
+    try {
+      run_pipelined(decoder, sink);
+      done = true;
+    } catch (const std::system_error&) {
+      // no second thread to be had: decode on this one (nothing was read yet)
     }
   }
-  sink.end();
-  if (on_progress) on_progress(reader);
-  sum.lines = reader.line_number();
-  sum.frames = reader.frames();
-  for (std::size_t k = 0; k < kErrorKindCount; ++k) sum.errors.by_kind[k] += reader.error_counts().by_kind[k];
+  if (!done) {
+    LogFrame frame;
+    DecodedFrame decoded;
+    sink.begin();
+    while (decoder.next(frame, decoded)) sink.frame(frame, decoded);
+    sink.end();
+  }
+  decoder.finish();
   return sum;
 }
 

@@ -34,7 +34,26 @@ struct CanEndpointConfig {
   uint16_t heartbeat_divider = 100;      // heartbeat every N ticks (10 Hz); 0 = off
   bool raw_stream = false;               // raw_tick (+ raw_tick_torque/_output on classic CAN)
   bool storage_available = false;        // store_parameters is refused without storage
+  // Bus-off: the joint latches can_bus_off (its reaction stops the link: nobody can command it);
+  // a port the application restarts (hal::RecoverableCanPort) is restarted after this long, so
+  // the fault report reaches the host. 0: never (the controller recovers on its own).
+  uint16_t bus_off_recovery_ms = 100;
 };
+
+// What the param_load_status parameter reports (app/param_persistence.hpp sets it at boot).
+enum class ParamLoadStatus : uint8_t {
+  loaded = 0,          // the stored parameters are in effect
+  no_record = 1,       // nothing stored yet: defaults
+  no_valid_record = 2, // no usable record (corrupt, or written by a newer firmware): defaults
+  bad_config = 3,      // the store's bank configuration is wrong: defaults
+  rejected = 4,        // a record whose values this firmware refuses: defaults
+  no_storage = 5,      // the board has no parameter storage
+};
+
+// heartbeat_period_ms <-> the heartbeat divider at a tick period (rounded to whole ticks).
+constexpr uint32_t heartbeat_ticks_for_ms(uint32_t ms, uint32_t period_us) noexcept {
+  return (ms * 1000u + period_us / 2) / period_us;
+}
 
 namespace endpoint_detail {
 
@@ -95,6 +114,7 @@ class CanEndpoint {
   // Drains the receive queue. `now_us` is the joint's clock (for the timestamp echo).
   void service_rx(uint64_t now_us) noexcept {
     now_us_ = now_us;
+    watch_bus_state();
     bool answered = false;
     hal::CanFrame frame;
     while (port_.receive(frame) == hal::CanStatus::ok) {
@@ -143,6 +163,13 @@ class CanEndpoint {
   }
 
   const CanEndpointConfig& config() const noexcept { return config_; }
+  // The value of a parameter the endpoint owns (what param_read answers); false for the joint's.
+  bool read_parameter(uint16_t id, uint32_t& bits) const noexcept {
+    return read_own_parameter(id, bits);
+  }
+  // Set once at boot by the parameter persistence (the param_load_status parameter).
+  void set_param_load_status(ParamLoadStatus s) noexcept { load_status_ = s; }
+  uint32_t bus_off_count() const noexcept { return bus_off_count_; }
   // The node id a host wrote, in effect after the parameters are stored and the joint resets.
   uint8_t pending_node() const noexcept { return pending_node_; }
 
@@ -151,6 +178,30 @@ class CanEndpoint {
   uint32_t queue_full() const noexcept { return queue_full_; }
 
  private:
+  // Bus-off: counted on the transition and passed to the joint (retried while its queue is full);
+  // a port the application restarts is restarted after bus_off_recovery_ms.
+  void watch_bus_state() noexcept {
+    const hal::CanBusState state = port_.state();
+    if (state == hal::CanBusState::bus_off && bus_state_ != hal::CanBusState::bus_off) {
+      ++bus_off_count_;
+      bus_off_pending_ = true;
+      bus_off_since_us_ = now_us_;
+    }
+    bus_state_ = state;
+    if (bus_off_pending_) {
+      Command c{Command::Kind::raise_fault};
+      c.param_bits = kFaultCanBusOff;
+      if (joint_.submit(c)) bus_off_pending_ = false;
+    }
+    if constexpr (hal::RecoverableCanPort<Port>) {
+      if (state == hal::CanBusState::bus_off && config_.bus_off_recovery_ms > 0 &&
+          now_us_ - bus_off_since_us_ >= uint64_t{config_.bus_off_recovery_ms} * 1000u) {
+        port_.recover();
+        bus_off_since_us_ = now_us_;  // one attempt per recovery time
+      }
+    }
+  }
+
   void publish_raw(const Telemetry& t) noexcept {
     const auto& in = joint_.raw_inputs();
     const auto seq = static_cast<uint8_t>(t.tick & 0xFF);
@@ -203,13 +254,18 @@ class CanEndpoint {
       slow.last_sequence = t.last_sequence;
       send(slow);
     }
-    if (t.faults != last_faults_) {  // a fault report on every change of the latched bits
+    if (t.faults != seen_faults_) {  // a fault report on every change of the latched bits
+      seen_faults_ = t.faults;
+      fault_change_tick_ = t.tick;
+    }
+    if (seen_faults_ != last_faults_) {
       protocol::FaultReport report;
-      report.faults = t.faults;
-      report.new_faults = static_cast<uint16_t>(t.faults & ~last_faults_);
-      report.tick = t.tick;
-      send(report);
-      last_faults_ = t.faults;
+      report.faults = seen_faults_;
+      report.new_faults = static_cast<uint16_t>(seen_faults_ & ~last_faults_);
+      report.tick = fault_change_tick_;
+      // Not sent (bus-off, queue full): tried again next tick, with the tick of the change and
+      // the bits new since the last report that went out.
+      if (send(report)) last_faults_ = seen_faults_;
     }
     if (divides(config_.heartbeat_divider, t.tick)) {
       protocol::Heartbeat hb;
@@ -274,6 +330,21 @@ class CanEndpoint {
       case ParamId::rx_rejected_count:
         bits = counters_.rejected();
         return true;
+      case ParamId::can_tx_error_count:
+        bits = port_.error_counters().tx;
+        return true;
+      case ParamId::can_rx_error_count:
+        bits = port_.error_counters().rx;
+        return true;
+      case ParamId::can_bus_state:
+        bits = static_cast<uint32_t>(port_.state());
+        return true;
+      case ParamId::can_bus_off_count:
+        bits = bus_off_count_;
+        return true;
+      case ParamId::param_load_status:
+        bits = static_cast<uint32_t>(load_status_);
+        return true;
       default:
         break;
     }
@@ -299,7 +370,7 @@ class CanEndpoint {
         break;
       case ParamId::heartbeat_period_ms: {
         const uint32_t period_us = tick_period_us();
-        const uint32_t ticks = (bits * 1000u + period_us / 2) / period_us;
+        const uint32_t ticks = heartbeat_ticks_for_ms(bits, period_us);
         if (bits != 0 && ticks == 0) return protocol::ParamStatus::refused;
         config_.heartbeat_divider = static_cast<uint16_t>(ticks > 0xFFFF ? 0xFFFF : ticks);
         break;
@@ -418,12 +489,12 @@ class CanEndpoint {
   };
 
   template <class Msg>
-  void send(const Msg& m) noexcept {
+  bool send(const Msg& m) noexcept {
     protocol::Frame f;
     const bool fd = fd_active();
     if (protocol::encode_frame(m, config_.node, fd, f) != protocol::EncodeStatus::ok) {
       ++tx_failures_;
-      return;
+      return false;
     }
     hal::CanFrame out{};
     out.id = f.id;
@@ -431,7 +502,9 @@ class CanEndpoint {
     out.brs = f.fd;
     out.length = f.length;
     for (uint8_t i = 0; i < f.length; ++i) out.data[i] = f.data[i];
-    if (port_.send(out) != hal::CanStatus::ok) ++tx_failures_;
+    if (port_.send(out) == hal::CanStatus::ok) return true;
+    ++tx_failures_;
+    return false;
   }
 
   Port& port_;
@@ -441,7 +514,14 @@ class CanEndpoint {
   uint64_t now_us_ = 0;
   uint32_t tx_failures_ = 0;
   uint32_t queue_full_ = 0;
-  uint16_t last_faults_ = 0;
+  uint16_t last_faults_ = 0;  // as last reported
+  uint16_t seen_faults_ = 0;  // as the last telemetry had them
+  uint32_t fault_change_tick_ = 0;
+  uint32_t bus_off_count_ = 0;
+  uint64_t bus_off_since_us_ = 0;
+  hal::CanBusState bus_state_ = hal::CanBusState::error_active;
+  bool bus_off_pending_ = false;
+  ParamLoadStatus load_status_ = ParamLoadStatus::no_storage;
   uint8_t heartbeat_counter_ = 0;
   uint8_t pending_node_ = config_.node;
   bool store_requested_ = false;

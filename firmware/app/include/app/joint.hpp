@@ -7,8 +7,10 @@
 // throws or calls through a vtable.
 #pragma once
 
+#include <bit>
 #include <cstdint>
 
+#include "app/fault_table.hpp"
 #include "app/joint_config.hpp"
 #include "app/joint_parameters.hpp"
 #include "app/spsc_queue.hpp"
@@ -27,17 +29,10 @@ namespace tjc::app {
 enum class DriveState : uint8_t { disabled = 0, ready = 1, enabled = 2, quick_stop = 3, fault = 4 };
 enum class ControlMode : uint8_t { torque = 0, position = 1 };
 
-// Latched fault bits; the joint is in the fault state while any is set.
-enum FaultBit : uint16_t {
-  kFaultOverTorque = 1u << 0,
-  kFaultOverSpeed = 1u << 1,
-  kFaultPositionLimit = 1u << 2,
-  kFaultInvalidInput = 1u << 3,
-  kFaultTorqueSensorRange = 1u << 4,
-  kFaultCommandTimeout = 1u << 5,
-  kFaultHeartbeatLoss = 1u << 6,
-};
-inline constexpr uint16_t kSensorFaults = kFaultInvalidInput | kFaultTorqueSensorRange;
+// The latched fault bits (FaultBit) and what raises them: app/fault_table.hpp.
+
+// Why the MCU last reset, as the board's reset-status register says (Joint::report_reset_cause).
+enum class ResetCause : uint8_t { power_on, watchdog, other };
 
 // Status bits of one tick (not latched).
 enum StatusBit : uint8_t {
@@ -59,6 +54,7 @@ struct Command {
     heartbeat,          // host alive
     read_parameter,     // a joint parameter by id: answered through take_param_result()
     write_parameter,    // checked (id, access, type, range, consistency, drive off) then applied
+    raise_fault,        // internal (never from the wire): param_bits = kExternalFaults bits
   };
   Kind kind = Kind::disable;
   ControlMode mode = ControlMode::torque;  // select_mode
@@ -101,6 +97,27 @@ struct Telemetry {
   uint32_t command_age_ticks = 0;  // since the last fresh setpoint
 };
 
+// Control interrupt timing, from the HAL clock at each tick (read-only parameters).
+struct TickTiming {
+  uint32_t jitter_last_us = 0;  // |interval - period| of the last tick
+  uint32_t jitter_max_us = 0;   // largest since reset
+  uint32_t overruns = 0;        // intervals longer than 1.5 periods
+};
+
+// The fault checks' signals and their peaks since configure(), in float SI: how close a run came
+// to each threshold (the no-false-positive tests check the margins with these).
+struct FaultMonitor {
+  float residual_nm = 0;        // torque sensor - spring model, this tick
+  float spring_torque_nm = 0;   // ks (theta_m/n - q) from the encoders, this tick
+  float peak_residual_nm = 0;   // max |residual|
+  float peak_noise_nm = 0;      // max of the noise level
+  float peak_spring_nm = 0;     // max |spring torque|
+  float peak_following_error_rad = 0;
+  float peak_dob_nm = 0;        // max |tau_e| while the drive was on
+  int32_t peak_motor_step_counts = 0;  // max |change of the motor increment| in one tick
+  int32_t peak_link_step_counts = 0;
+};
+
 struct CommandCounters {
   uint32_t accepted = 0;
   uint32_t rejected = 0;  // out of range, non-finite, not allowed in this state
@@ -123,6 +140,8 @@ class Joint {
     if (const control::ConfigError e = apply_config(config)) return e;
     configured_ = true;
     first_tick_ = true;
+    have_tick_time_ = false;
+    monitor_ = FaultMonitor{};
     faults_ = 0;
     enter_state(DriveState::disabled);
     return {};
@@ -138,8 +157,36 @@ class Joint {
   // Consumer side of the parameter answers (the context that publishes telemetry).
   bool take_param_result(ParamResult& result) noexcept { return results_.pop(result); }
 
+  // The board reports why it reset, once at boot before the control interrupt starts (the same
+  // context as submit()). A watchdog reset latches the watchdog_reset fault at the first tick:
+  // the joint comes up in fault with the drive off until the host clears it.
+  void report_reset_cause(ResetCause cause) noexcept {
+    if (cause != ResetCause::watchdog) return;
+    Command c{Command::Kind::raise_fault};
+    c.param_bits = kFaultWatchdogReset;
+    submit(c);
+  }
+
   void tick() noexcept {
     if (!configured_) return;
+    // 0. Timing: the interval since the last tick, by the HAL clock (a late interrupt is a fault
+    // raised in step 5). Unsigned 64-bit arithmetic: a few instructions, no division.
+    const uint64_t now_us = hal_.clock.now_us();
+    overrun_ = false;
+    if (have_tick_time_) {
+      const uint64_t dt = now_us - last_tick_us_;
+      const uint64_t dev = dt > period_us_ ? dt - period_us_ : period_us_ - dt;
+      timing_.jitter_last_us = dev > 0xFFFF'FFFFu ? 0xFFFF'FFFFu : static_cast<uint32_t>(dev);
+      if (timing_.jitter_last_us > timing_.jitter_max_us) {
+        timing_.jitter_max_us = timing_.jitter_last_us;
+      }
+      if (dt > overrun_us_) {
+        ++timing_.overruns;
+        overrun_ = true;
+      }
+    }
+    last_tick_us_ = now_us;
+    have_tick_time_ = true;
     // 1. Read sensors.
     const int32_t motor_counts = hal_.motor_encoder.read_counts();
     const uint32_t link_code = hal_.link_encoder.read_code();
@@ -162,7 +209,12 @@ class Joint {
   DriveState state() const noexcept { return state_; }
   ControlMode mode() const noexcept { return mode_; }
   uint16_t faults() const noexcept { return faults_; }
+  Reaction fault_reaction() const noexcept { return fault_reaction_; }  // while in fault
+  const TickTiming& timing() const noexcept { return timing_; }
+  const FaultMonitor& monitor() const noexcept { return monitor_; }
   const CommandCounters& command_counters() const noexcept { return counters_; }
+  // Commands submitted and not yet taken by a tick (tools/can_replay aligns a log's commands).
+  std::size_t queued_commands() const noexcept { return queue_.size(); }
   const JointConfig& config() const noexcept { return config_; }
 
  private:
@@ -187,7 +239,62 @@ class Joint {
     const double period = config.control.period_s;
     command_timeout_ticks_ = ticks_for(config.safety.command_timeout_s, period);
     heartbeat_timeout_ticks_ = ticks_for(config.safety.heartbeat_timeout_s, period);
+    configure_fault_checks(config);
     return {};
+  }
+
+  // The fault checks' thresholds in the tick's units (counts, ticks, S), so that each check in the
+  // tick is a comparison or two.
+  void configure_fault_checks(const JointConfig& config) noexcept {
+    const double two_pi = 2.0 * control::kPi;
+    const double period = config.control.period_s;
+    const JointModel& m = config.model;
+    const FaultDetectionConfig& d = config.detection;
+    period_us_ = static_cast<uint64_t>(period * 1e6 + 0.5);
+    overrun_us_ = period_us_ + period_us_ / 2;
+    ks_per_motor_count_ =
+        Ops::coef(m.stiffness_nm_per_rad * two_pi / (config.control.motor_counts_per_rev * m.gear_ratio));
+    ks_per_link_count_ = Ops::coef(m.stiffness_nm_per_rad * two_pi / config.control.link_counts_per_rev);
+    kd_over_ks_period_ = Ops::coef(m.damping_nm_s_per_rad / (m.stiffness_nm_per_rad * period));
+    noise_alpha_ = Ops::coef(0.25);
+    mismatch_nm_ = Ops::from_double(d.deflection_mismatch_nm);
+    mismatch_ticks_ = at_least_one_tick(d.deflection_mismatch_time_s, period);
+    stuck_change_nm_ = Ops::from_double(d.torque_stuck_change_nm);
+    stuck_ticks_ = at_least_one_tick(d.torque_stuck_time_s, period);
+    noise_limit_nm_ = Ops::from_double(d.torque_noise_limit_nm);
+    noise_clip_nm_ = Ops::from_double(2.0 * d.torque_noise_limit_nm);
+    encoder_spring_limit_nm_ = Ops::from_double(d.encoder_deflection_limit_nm);
+    following_error_rad_ = Ops::from_double(d.following_error_rad);
+    following_ticks_ = at_least_one_tick(d.following_error_time_s, period);
+    dob_limit_nm_ = Ops::from_double(d.dob_fault_limit_nm);
+    dob_estimate_limit_ = Ops::from_double(config.control.dob.estimate_limit_nm);
+    inv_gear_ratio_ = Ops::coef(1.0 / m.gear_ratio);
+    dob_ticks_ = at_least_one_tick(d.dob_fault_time_s, period);
+    // Largest motor acceleration: (|drive limit| + max joint torque / n) / Jm^ (Jm^ errs low, so
+    // this errs high), twice that as the margin, over one period squared, in counts.
+    const double drive_max = config.control.pi.output_max_nm > -config.control.pi.output_min_nm
+                                 ? config.control.pi.output_max_nm
+                                 : -config.control.pi.output_min_nm;
+    const double motor_accel = (drive_max + config.limits.max_joint_torque_nm / m.gear_ratio) /
+                               config.control.dob.nominal_inertia_kg_m2;
+    const double motor_jump =
+        2.0 * motor_accel * period * period * config.control.motor_counts_per_rev / two_pi;
+    const double link_jump =
+        2.0 * config.limits.max_link_velocity_rad_s * period * config.control.link_counts_per_rev / two_pi;
+    const double overspeed =
+        1.1 * config.limits.max_link_velocity_rad_s * period * config.control.link_counts_per_rev / two_pi;
+    overspeed_counts_ = overspeed < 1.0 ? 1 : (overspeed > 1e9 ? 1'000'000'000 : static_cast<int32_t>(overspeed + 1.0));
+    motor_jump_counts_ = motor_jump < 1.0 ? 1 : (motor_jump > 1e9 ? 1'000'000'000 : static_cast<int32_t>(motor_jump + 1.0));
+    link_jump_counts_ = link_jump < 1.0 ? 1 : (link_jump > 1e9 ? 1'000'000'000 : static_cast<int32_t>(link_jump + 1.0));
+    for (std::size_t i = 0; i < kFaultCount; ++i) {
+      reaction_of_[i] = reaction_of(config.safety, kFaultTable[i].reaction);
+    }
+    model_zeroed_ = false;  // the spring model is zeroed against the sensor at the next tick
+  }
+
+  static uint16_t at_least_one_tick(double seconds, double period_s) noexcept {
+    const uint32_t t = ticks_for(seconds, period_s);
+    return t < 1 ? uint16_t{1} : (t > 0xFFFF ? uint16_t{0xFFFF} : static_cast<uint16_t>(t));
   }
 
   void tick_body(int32_t motor_counts, uint32_t link_code, int32_t torque_code) noexcept {
@@ -205,6 +312,8 @@ class Joint {
                                                   static_cast<uint32_t>(last_motor_counts_));
     last_motor_counts_ = motor_counts;
     motor_counts_total_ += motor_delta;
+    motor_counts_rel_ = static_cast<int32_t>(static_cast<uint32_t>(motor_counts_rel_) +
+                                             static_cast<uint32_t>(motor_delta));
     const int32_t link_delta = wrap_link_delta(link_code);
     last_link_code_ = link_code;
     link_counts_ += link_delta;
@@ -242,13 +351,22 @@ class Joint {
         torque_code <= -hal_.torque_sensor.full_scale_code()) {
       new_faults |= kFaultTorqueSensorRange;
     }
-    if (abs(out.link_velocity_rad_s) > max_velocity_) new_faults |= kFaultOverSpeed;
+    // Over-speed on the filtered velocity, or at once on one raw increment beyond 1.1 x the limit
+    // (the filter's lag alone would take ~5 ms).
+    if (abs(out.link_velocity_rad_s) > max_velocity_ || link_delta > overspeed_counts_ ||
+        link_delta < -overspeed_counts_) {
+      new_faults |= kFaultOverSpeed;
+    }
     if (in.link_angle_rad < min_angle_ - margin_ || max_angle_ + margin_ < in.link_angle_rad) {
       new_faults |= kFaultPositionLimit;
     }
-    if (new_faults != 0) raise_fault(new_faults, config_.safety.limit_fault_reaction);
-    if (state_ == DriveState::quick_stop && !quick_stop_holding_ &&
-        abs(out.link_velocity_rad_s) < hold_velocity_) {
+    new_faults |= check_sensors(in, torque_code, motor_delta, link_delta);
+    new_faults |= check_control(b.active, in);
+    if (overrun_) new_faults |= kFaultControlOverrun;
+    if (new_faults != 0) raise_fault(new_faults);
+    const bool ramping = state_ == DriveState::quick_stop ||
+                         (state_ == DriveState::fault && fault_reaction_ == Reaction::quick_stop);
+    if (ramping && !quick_stop_holding_ && abs(out.link_velocity_rad_s) < hold_velocity_) {
       quick_stop_holding_ = true;  // slow enough: hold where it is
       hold_angle_ = in.link_angle_rad;
     }
@@ -273,7 +391,13 @@ class Joint {
     t.tick = tick_count_++;
     t.link_angle_rad = Ops::to_float(in.link_angle_rad);
     t.link_velocity_rad_s = Ops::to_float(out.link_velocity_rad_s);
-    t.motor_angle_rad = static_cast<float>(motor_counts_total_) * motor_rad_per_count_f_;
+    // int64 -> float without the soft-float library call (~100 instructions on the M4F): both
+    // halves convert exactly (|count| < 2^48) and the one rounding of their sum is the rounding of
+    // the direct conversion, so the result is bit-identical.
+    t.motor_angle_rad = (static_cast<float>(static_cast<int32_t>(motor_counts_total_ >> 24)) *
+                             16777216.0f +
+                         static_cast<float>(static_cast<int32_t>(motor_counts_total_ & 0xFFFFFF))) *
+                        motor_rad_per_count_f_;
     t.joint_torque_nm = Ops::to_float(in.joint_torque_nm);
     t.torque_ref_nm = behaviour().active ? Ops::to_float(out.torque_ref_nm) : 0.0f;
     t.motor_torque_nm = Ops::to_float(command);
@@ -289,6 +413,120 @@ class Joint {
                                     (out.dob_saturated ? kStatusDobSaturated : 0));
     t.last_sequence = last_sequence_;
     t.command_age_ticks = command_age_ticks_;
+  }
+
+  // The sensor consistency checks (fault_table.hpp): torque sensor against the spring deflection
+  // the two encoders see, stuck and noise, encoder slip and disagreement. Per tick: two
+  // integer-times-coefficient products, one multiply-add and a few comparisons.
+  uint16_t check_sensors(const control::ControlInput<S>& in, int32_t torque_code,
+                         int32_t motor_delta, int32_t link_delta) noexcept {
+    uint16_t f = 0;
+    const S spring_raw = Ops::scale_int(motor_counts_rel_, ks_per_motor_count_) -
+                         Ops::scale_int(link_counts_, ks_per_link_count_);
+    if (!model_zeroed_) {  // boot or new model: the deflection now is what the sensor reads
+      spring_zero_ = spring_raw - in.joint_torque_nm;
+      last_spring_ = spring_raw - spring_zero_;
+      last_residual_ = S{};
+      noise_level_ = S{};
+      spring_at_code_change_ = last_spring_;
+      last_torque_code_ = torque_code;
+      same_code_ticks_ = 0;
+      mismatch_count_ = 0;
+      last_motor_delta_ = motor_delta;
+      model_zeroed_ = true;
+    }
+    const S spring = spring_raw - spring_zero_;
+    const S model = spring + (spring - last_spring_) * kd_over_ks_period_;
+    last_spring_ = spring;
+    const S residual = in.joint_torque_nm - model;
+    // Deflection mismatch: the sensor against the spring model, for mismatch_ticks_ in a row.
+    if (mismatch_nm_ > S{} && mismatch_nm_ < abs(residual)) {
+      if (++mismatch_count_ >= mismatch_ticks_) f |= kFaultDeflectionMismatch;
+    } else {
+      mismatch_count_ = 0;
+    }
+    // Noise: the mean tick-to-tick change of the residual (the model follows the real torque, so
+    // what is left is the sensor's own noise).
+    // Each step counts at most 2x the limit: one outlier (an impact, a glitch) moves the level by
+    // at most half the limit, sustained noise beyond the limit gets there in three ticks.
+    const S step = abs(residual - last_residual_);
+    last_residual_ = residual;
+    noise_level_ = noise_level_ + ((noise_clip_nm_ < step ? noise_clip_nm_ : step) - noise_level_) * noise_alpha_;
+    if (noise_limit_nm_ > S{} && noise_limit_nm_ < noise_level_) f |= kFaultTorqueSensorNoise;
+    // Stuck: the code frozen while the modelled joint torque moved.
+    if (torque_code == last_torque_code_) {
+      if (same_code_ticks_ < 0xFFFF) ++same_code_ticks_;
+      if (stuck_change_nm_ > S{} && same_code_ticks_ >= stuck_ticks_ &&
+          stuck_change_nm_ < abs(model - spring_at_code_change_)) {
+        f |= kFaultTorqueSensorStuck;
+      }
+    } else {
+      same_code_ticks_ = 0;
+      spring_at_code_change_ = model;
+      last_torque_code_ = torque_code;
+    }
+    // Encoders: an increment no motion can make in one tick (slip, a glitch), or a deflection
+    // beyond the spring's range (the two encoders disagree).
+    // Motor: the change of the increment (an acceleration) beyond what the drive's largest torque
+    // and the joint's largest reaction can give the motor's inertia; link: an increment beyond
+    // twice the over-speed limit.
+    const int32_t motor_change = motor_delta - last_motor_delta_;
+    last_motor_delta_ = motor_delta;
+    const int32_t motor_step = motor_change < 0 ? -motor_change : motor_change;
+    const int32_t link_step = link_delta < 0 ? -link_delta : link_delta;
+    if (motor_step > motor_jump_counts_ || link_step > link_jump_counts_ ||
+        (encoder_spring_limit_nm_ > S{} && encoder_spring_limit_nm_ < abs(spring))) {
+      f |= kFaultEncoderMismatch;
+    }
+    // Monitor: this tick's signals and the peaks (compares and float conversions only).
+    FaultMonitor& m = monitor_;
+    m.residual_nm = Ops::to_float(residual);
+    m.spring_torque_nm = Ops::to_float(spring);
+    m.peak_residual_nm = peak(m.peak_residual_nm, m.residual_nm);
+    m.peak_spring_nm = peak(m.peak_spring_nm, m.spring_torque_nm);
+    m.peak_noise_nm = peak(m.peak_noise_nm, Ops::to_float(noise_level_));
+    if (motor_step > m.peak_motor_step_counts) m.peak_motor_step_counts = motor_step;
+    if (link_step > m.peak_link_step_counts) m.peak_link_step_counts = link_step;
+    return f;
+  }
+
+  // Following error (position mode) and the DOB bound (drive on), each for N ticks in a row.
+  uint16_t check_control(bool drive_on, const control::ControlInput<S>& in) noexcept {
+    uint16_t f = 0;
+    if (state_ == DriveState::enabled && mode_ == ControlMode::position) {
+      const S error = abs(in.angle_ref_rad - in.link_angle_rad);
+      monitor_.peak_following_error_rad = peak(monitor_.peak_following_error_rad, Ops::to_float(error));
+      if (following_error_rad_ > S{} && following_error_rad_ < error) {
+        if (++following_count_ >= following_ticks_) f |= kFaultFollowingError;
+      } else {
+        following_count_ = 0;
+      }
+    } else {
+      following_count_ = 0;
+    }
+    if (drive_on) {
+      // tau_e estimates everything on the motor beyond its inertia, the joint torque's reaction
+      // tau / n included: what is left after that (measured) part, within the observer's own
+      // bound, is the load nobody commanded.
+      S reaction = in.joint_torque_nm * inv_gear_ratio_;
+      if (reaction < -dob_estimate_limit_) reaction = -dob_estimate_limit_;
+      if (dob_estimate_limit_ < reaction) reaction = dob_estimate_limit_;
+      const S estimate = abs(controller_.dob_estimate() - reaction);
+      monitor_.peak_dob_nm = peak(monitor_.peak_dob_nm, Ops::to_float(estimate));
+      if (dob_limit_nm_ > S{} && dob_limit_nm_ < estimate) {
+        if (++dob_count_ >= dob_ticks_) f |= kFaultDobBound;
+      } else {
+        dob_count_ = 0;
+      }
+    } else {
+      dob_count_ = 0;
+    }
+    return f;
+  }
+
+  static float peak(float so_far, float v) noexcept {
+    const float a = v < 0.0f ? -v : v;
+    return a > so_far ? a : so_far;
   }
 
   // What the tick does in the current state.
@@ -309,6 +547,10 @@ class Joint {
         return quick_stop_holding_ ? Behaviour{true, LoopMode::position, false, true}
                                    : Behaviour{true, LoopMode::torque, true, false};
       case DriveState::fault:
+        if (fault_reaction_ == Reaction::quick_stop) {
+          return quick_stop_holding_ ? Behaviour{true, LoopMode::position, false, true}
+                                     : Behaviour{true, LoopMode::torque, true, false};
+        }
         return reaction_behaviour(fault_reaction_);
       case DriveState::disabled:
       case DriveState::ready:
@@ -323,6 +565,7 @@ class Joint {
         return {true, control::LoopMode::torque, true, false};
       case Reaction::hold_position:
         return {true, control::LoopMode::position, false, true};
+      case Reaction::quick_stop:  // handled by behaviour() (it depends on the ramp's progress)
       case Reaction::zero_torque:
         break;
     }
@@ -371,6 +614,12 @@ class Joint {
       case K::heartbeat:
         heartbeat_age_ticks_ = 0;
         return Outcome::accepted;
+      case K::raise_fault: {
+        const auto bits = static_cast<uint16_t>(c.param_bits & kExternalFaults);
+        if (bits == 0) return Outcome::rejected;
+        raise_fault(bits);
+        return Outcome::accepted;
+      }
       case K::read_parameter:
       case K::write_parameter: {
         const ParamResult r = c.kind == K::read_parameter ? read_parameter(c.param_id)
@@ -453,6 +702,20 @@ class Joint {
       case protocol::ParamId::commands_dropped_count:
         r.bits = counters_.dropped;
         return r;
+      case protocol::ParamId::control_jitter_max_us:
+        r.bits = timing_.jitter_max_us;
+        return r;
+      case protocol::ParamId::control_jitter_last_us:
+        r.bits = timing_.jitter_last_us;
+        return r;
+      case protocol::ParamId::control_overrun_count:
+        r.bits = timing_.overruns;
+        return r;
+      case protocol::ParamId::command_age_ms: {
+        const uint64_t us = uint64_t{command_age_ticks_} * period_us_;
+        r.bits = us / 1000u > 0xFFFF'FFFFu ? 0xFFFF'FFFFu : static_cast<uint32_t>(us / 1000u);
+        return r;
+      }
       default:
         break;
     }
@@ -506,24 +769,27 @@ class Joint {
   void check_timeouts() noexcept {
     const bool commanded = state_ == DriveState::enabled;
     if (commanded && command_timeout_ticks_ > 0 && command_age_ticks_ > command_timeout_ticks_) {
-      raise_fault(kFaultCommandTimeout, config_.safety.command_timeout_reaction);
+      raise_fault(kFaultCommandTimeout);
     }
     const bool live = state_ == DriveState::enabled || state_ == DriveState::quick_stop;
     if (live && heartbeat_timeout_ticks_ > 0 && heartbeat_age_ticks_ > heartbeat_timeout_ticks_) {
-      raise_fault(kFaultHeartbeatLoss, config_.safety.heartbeat_reaction);
+      raise_fault(kFaultHeartbeatLoss);
     }
   }
 
-  // Latches the bits; the first fault chooses the reaction, sensor faults force zero torque (a
-  // torque or position loop on a sensor that cannot be trusted is no reaction at all).
-  void raise_fault(uint16_t bits, Reaction reaction) noexcept {
+  // Latches the bits. The fault that takes the joint into the fault state chooses the reaction
+  // (of several at once, the lowest code); faults with a fixed reaction (kZeroTorqueFaults: a
+  // torque or position loop on a sensor or a timing that cannot be trusted is no reaction at all)
+  // force zero torque whenever they latch.
+  void raise_fault(uint16_t bits) noexcept {
     faults_ |= bits;
     if (state_ != DriveState::fault) {
-      fault_reaction_ = reaction;
+      fault_reaction_ = reaction_of_[static_cast<std::size_t>(std::countr_zero(bits)) % kFaultCount];
       hold_angle_ = link_angle_;
+      quick_stop_holding_ = false;
       enter_state(DriveState::fault);
     }
-    if (faults_ & kSensorFaults) fault_reaction_ = Reaction::zero_torque;
+    if (faults_ & kZeroTorqueFaults) fault_reaction_ = Reaction::zero_torque;
   }
 
   void enter_state(DriveState next) noexcept {
@@ -560,6 +826,26 @@ class Joint {
   S max_torque_{}, max_velocity_{}, min_angle_{}, max_angle_{}, margin_{}, hold_velocity_{};
   uint32_t command_timeout_ticks_ = 0;
   uint32_t heartbeat_timeout_ticks_ = 0;
+  // Fault checks (configure_fault_checks) and their state.
+  std::array<Reaction, kFaultCount> reaction_of_{};
+  control::CoefOf<S> ks_per_motor_count_{}, ks_per_link_count_{}, kd_over_ks_period_{}, noise_alpha_{};
+  S mismatch_nm_{}, stuck_change_nm_{}, noise_limit_nm_{}, noise_clip_nm_{}, encoder_spring_limit_nm_{};
+  S following_error_rad_{}, dob_limit_nm_{}, dob_estimate_limit_{};
+  control::CoefOf<S> inv_gear_ratio_{};
+  uint16_t mismatch_ticks_ = 1, stuck_ticks_ = 1, following_ticks_ = 1, dob_ticks_ = 1;
+  int32_t motor_jump_counts_ = 1, link_jump_counts_ = 1, overspeed_counts_ = 1;
+  S spring_zero_{}, last_spring_{}, last_residual_{}, noise_level_{}, spring_at_code_change_{};
+  int32_t motor_counts_rel_ = 0;
+  int32_t last_motor_delta_ = 0;
+  int32_t last_torque_code_ = 0;
+  uint16_t same_code_ticks_ = 0, mismatch_count_ = 0, following_count_ = 0, dob_count_ = 0;
+  bool model_zeroed_ = false;
+  FaultMonitor monitor_{};
+  // Timing.
+  uint64_t period_us_ = 1000, overrun_us_ = 1500, last_tick_us_ = 0;
+  TickTiming timing_{};
+  bool have_tick_time_ = false;
+  bool overrun_ = false;
 
   S applied_{};
   S torque_ref_{}, angle_ref_{}, velocity_ref_{}, torque_ff_{}, hold_angle_{};

@@ -23,10 +23,12 @@ struct JointLimits {
 };
 
 // Graded reactions (CiA 402 vocabulary): what the joint does when it must stop being commanded.
+// The values are the protocol's enum reaction (a static_assert in fault_table.hpp checks).
 enum class Reaction : uint8_t {
   zero_torque = 0,    // drive off: the link is free (sensor faults always get this one)
   damp = 1,           // torque loop on tau_r = -damping * q': the link slows down, gravity wins
   hold_position = 2,  // position loop holding the angle where the reaction started
+  quick_stop = 3,     // the quick-stop ramp: damp until slower than the hold velocity, then hold
 };
 
 struct SafetyConfig {
@@ -37,6 +39,32 @@ struct SafetyConfig {
   Reaction limit_fault_reaction = Reaction::zero_torque;  // over-torque, over-speed, position
   double damping_nm_s_per_rad = 1.0;             // damp and quick stop; 5 rings with Table 2 gains
   double quick_stop_hold_velocity_rad_s = 0.05;  // quick stop: damp until slower, then hold
+  Reaction following_error_reaction = Reaction::damp;
+  Reaction dob_fault_reaction = Reaction::damp;
+  Reaction bus_off_reaction = Reaction::quick_stop;
+};
+
+// The elastic joint as the consistency checks model it: joint torque = ks (theta_m / n - q) +
+// kd (theta_m' / n - q'). Defaults: sim_hal's plant (PlantParams, the paper's Table 1 at n = 100).
+struct JointModel {
+  double stiffness_nm_per_rad = 52.846;  // ks
+  double damping_nm_s_per_rad = 1.312;   // kd
+  double gear_ratio = 100.0;             // n
+};
+
+// Thresholds of the detection rules (fault_table.hpp says what each rule is; docs/SAFETY.md why
+// these values). A threshold of 0 turns its rule off. Times are rounded to whole ticks (>= 1).
+struct FaultDetectionConfig {
+  double deflection_mismatch_nm = 2.0;        // |tau_sensor - tau_model|
+  double deflection_mismatch_time_s = 0.003;
+  double torque_stuck_change_nm = 0.3;        // spring torque change while the code is frozen
+  double torque_stuck_time_s = 0.003;         // code unchanged for this long
+  double torque_noise_limit_nm = 0.4;         // mean |tick-to-tick residual|
+  double encoder_deflection_limit_nm = 70.0;  // |ks deflection| the encoders may imply
+  double following_error_rad = 0.75;          // position mode |q_ref - q|
+  double following_error_time_s = 0.003;
+  double dob_fault_limit_nm = 0.15;           // |tau_e - tau / n| (motor side)
+  double dob_fault_time_s = 0.002;
 };
 
 struct JointConfig {
@@ -44,6 +72,8 @@ struct JointConfig {
   TorqueSensorCalibration torque_sensor{};
   JointLimits limits{};
   SafetyConfig safety{};
+  JointModel model{};
+  FaultDetectionConfig detection{};
 };
 
 control::ConfigError validate(const JointConfig& config) noexcept;

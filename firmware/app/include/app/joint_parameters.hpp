@@ -101,6 +101,54 @@ constexpr bool with_joint_field(Config& c, uint16_t id, F&& f) noexcept {
     case ParamId::quick_stop_hold_velocity_rad_s:
       f(c.safety.quick_stop_hold_velocity_rad_s);
       return true;
+    case ParamId::joint_stiffness_nm_per_rad:
+      f(c.model.stiffness_nm_per_rad);
+      return true;
+    case ParamId::joint_damping_nm_s_per_rad:
+      f(c.model.damping_nm_s_per_rad);
+      return true;
+    case ParamId::gear_ratio:
+      f(c.model.gear_ratio);
+      return true;
+    case ParamId::following_error_reaction:
+      f(c.safety.following_error_reaction);
+      return true;
+    case ParamId::dob_fault_reaction:
+      f(c.safety.dob_fault_reaction);
+      return true;
+    case ParamId::bus_off_reaction:
+      f(c.safety.bus_off_reaction);
+      return true;
+    case ParamId::deflection_mismatch_nm:
+      f(c.detection.deflection_mismatch_nm);
+      return true;
+    case ParamId::deflection_mismatch_time_s:
+      f(c.detection.deflection_mismatch_time_s);
+      return true;
+    case ParamId::torque_stuck_change_nm:
+      f(c.detection.torque_stuck_change_nm);
+      return true;
+    case ParamId::torque_stuck_time_s:
+      f(c.detection.torque_stuck_time_s);
+      return true;
+    case ParamId::torque_noise_limit_nm:
+      f(c.detection.torque_noise_limit_nm);
+      return true;
+    case ParamId::encoder_deflection_limit_nm:
+      f(c.detection.encoder_deflection_limit_nm);
+      return true;
+    case ParamId::following_error_rad:
+      f(c.detection.following_error_rad);
+      return true;
+    case ParamId::following_error_time_s:
+      f(c.detection.following_error_time_s);
+      return true;
+    case ParamId::dob_fault_limit_nm:
+      f(c.detection.dob_fault_limit_nm);
+      return true;
+    case ParamId::dob_fault_time_s:
+      f(c.detection.dob_fault_time_s);
+      return true;
     default:
       break;
   }

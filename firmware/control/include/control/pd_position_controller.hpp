@@ -25,11 +25,13 @@ class PdPositionController {
     kp_ = Ops::coef(config.kp_nm_per_rad);
     kd_ = Ops::coef(config.kd_nm_s_per_rad);
     gravity_ = Ops::coef(config.gravity_torque_nm);
+    has_gravity_ = config.gravity_torque_nm != 0.0;
   }
 
   // Returns tau_r (unlimited; the caller applies the joint-torque limit).
   S step(S angle_ref, S velocity_ref, S angle, S velocity) const noexcept {
-    const S feedforward = sin_approx(angle_ref) * gravity_;
+    // Without gravity feed-forward the sine is skipped (~50 instructions of a 1 kHz tick on the M4F).
+    const S feedforward = has_gravity_ ? sin_approx(angle_ref) * gravity_ : S{};
     return (angle_ref - angle) * kp_ + (velocity_ref - velocity) * kd_ + feedforward;
   }
 
@@ -37,6 +39,7 @@ class PdPositionController {
   CoefOf<S> kp_{};
   CoefOf<S> kd_{};
   CoefOf<S> gravity_{};
+  bool has_gravity_ = false;
 };
 
 }  // namespace tjc::control

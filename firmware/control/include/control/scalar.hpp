@@ -42,7 +42,11 @@ struct ScalarOps<T> {
   }
   static constexpr T mul_int(T v, int32_t k) noexcept { return v * static_cast<T>(k); }
   // Multiply by 2^k exactly (k >= 0).
-  static constexpr T scale_pow2(T v, int k) noexcept { return v * static_cast<T>(int64_t{1} << k); }
+  // k = 0 (always, for floating point filters) returns v unchanged without the int64 -> float
+  // conversion, a soft-float library call on 32-bit MCUs.
+  static constexpr T scale_pow2(T v, int k) noexcept {
+    return k == 0 ? v : v * static_cast<T>(int64_t{1} << k);
+  }
 
   template <std::size_t N>
   struct CoefVector {

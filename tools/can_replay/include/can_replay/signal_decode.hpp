@@ -101,6 +101,7 @@ struct DecodeOptions {
   std::optional<double> from_s;        // seconds after the first frame of the log
   std::optional<double> to_s;
   bool strict = false;                 // stop at the first error
+  unsigned threads = 1;                // 2: parse and decode on this thread, format on another
 };
 
 struct DecodeSummary {

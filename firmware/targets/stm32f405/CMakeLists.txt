@@ -1,0 +1,70 @@
+# STM32F405 images.
+set(ld ${CMAKE_CURRENT_SOURCE_DIR}/stm32f405.ld)
+set(tsil ${CMAKE_CURRENT_SOURCE_DIR}/../target_sil)
+
+# Target-SIL (QEMU netduinoplus2, semihosting): the paper scenario, float, DOB.
+tjc_add_target_sim_hal()
+tjc_add_image(tjc_target_sil_stm32f405
+  LINKER_SCRIPT ${ld} STACK_SIZE 49152 HEAP_TRAP
+  SOURCES main_target_sil.cpp vectors.cpp ${tsil}/heap_trap.cpp
+  LIBS tjc_app tjc_hal_stm32f4 tjc_sim_hal_target)
+target_include_directories(tjc_target_sil_stm32f405 PRIVATE ${tsil})
+# The control path (Joint::tick and the control core, instantiated in main) at -O3: -Os costs
+# about twice the instructions per tick (docs/PERFORMANCE.md).
+set_source_files_properties(main_target_sil.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+
+# The real joint image (what `--target flash` writes) and its QEMU self-test variant.
+set(TJC_HSE_HZ 8000000 CACHE STRING "HSE crystal of the joint board in Hz (PLLM = HSE / 1 MHz)")
+foreach(variant real qemu)
+  if(variant STREQUAL real)
+    set(name tjc_joint_stm32f405)
+    set(defs "")
+  else()
+    set(name tjc_joint_stm32f405_qemu)
+    set(defs TJC_QEMU_SELFTEST)
+  endif()
+  tjc_add_image(${name} REAL
+    LINKER_SCRIPT ${ld} STACK_SIZE 4096
+    FLASH_LIMIT ${TJC_IMAGE_FLASH_BUDGET} RAM_LIMIT ${TJC_IMAGE_RAM_BUDGET}
+    SOURCES main_joint.cpp image.cpp vectors.cpp
+    LIBS tjc_app tjc_hal_stm32f4
+    DEFINES ${defs} TJC_HSE_HZ=${TJC_HSE_HZ}u TJC_BOARD_NAME="stm32f405")
+  target_include_directories(${name} PRIVATE ${tsil} ${CMAKE_CURRENT_SOURCE_DIR})
+endforeach()
+set_source_files_properties(image.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+
+# `cmake --build <dir> --target flash`: writes the real image with openocd (default) or st-flash.
+# Probe and interface are cache variables; a missing tool is reported when the target runs, not at
+# configure time (the tools are only needed on a bench: Debian packages openocd, stlink-tools).
+set(TJC_FLASH_TOOL openocd CACHE STRING "Flash programmer: openocd or st-flash")
+set_property(CACHE TJC_FLASH_TOOL PROPERTY STRINGS openocd st-flash)
+set(TJC_OPENOCD_INTERFACE interface/stlink.cfg CACHE STRING "openocd interface (probe) config")
+set(TJC_OPENOCD_TARGET target/stm32f4x.cfg CACHE STRING "openocd target config")
+set(TJC_OPENOCD_EXTRA "" CACHE STRING "extra openocd arguments, e.g. -c \"adapter serial XYZ\"")
+set(TJC_STFLASH_EXTRA "" CACHE STRING "extra st-flash arguments, e.g. --serial XYZ")
+find_program(TJC_OPENOCD openocd)
+find_program(TJC_STFLASH st-flash)
+set(flash_elf $<TARGET_FILE:tjc_joint_stm32f405>)
+set(flash_bin $<TARGET_FILE_DIR:tjc_joint_stm32f405>/tjc_joint_stm32f405.bin)
+if(TJC_FLASH_TOOL STREQUAL "st-flash")
+  if(TJC_STFLASH)
+    separate_arguments(stflash_extra UNIX_COMMAND "${TJC_STFLASH_EXTRA}")
+    set(flash_cmd ${TJC_STFLASH} ${stflash_extra} --reset write ${flash_bin} 0x08000000)
+  else()
+    set(flash_cmd ${CMAKE_COMMAND} -E echo
+        "flash: st-flash not found (apt-get install stlink-tools), or set TJC_FLASH_TOOL=openocd"
+        COMMAND ${CMAKE_COMMAND} -E false)
+  endif()
+else()
+  if(TJC_OPENOCD)
+    separate_arguments(openocd_extra UNIX_COMMAND "${TJC_OPENOCD_EXTRA}")
+    set(flash_cmd ${TJC_OPENOCD} -f ${TJC_OPENOCD_INTERFACE} -f ${TJC_OPENOCD_TARGET}
+        ${openocd_extra} -c "program ${flash_elf} verify reset exit")
+  else()
+    set(flash_cmd ${CMAKE_COMMAND} -E echo
+        "flash: openocd not found (apt-get install openocd), or set TJC_FLASH_TOOL=st-flash"
+        COMMAND ${CMAKE_COMMAND} -E false)
+  endif()
+endif()
+add_custom_target(flash COMMAND ${flash_cmd} DEPENDS tjc_joint_stm32f405 USES_TERMINAL VERBATIM
+  COMMENT "Flashing tjc_joint_stm32f405 with ${TJC_FLASH_TOOL}")

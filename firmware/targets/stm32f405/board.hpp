@@ -1,0 +1,83 @@
+// The joint board around the STM32F405: pin map, peripheral choice and the HAL bundle the
+// application is instantiated with (hal::JointHal). One place to change for another board.
+//
+//   motor encoder  TIM8 encoder mode, CH1 PC6 / CH2 PC7 (AF3)          hal::MotorEncoder
+//   link encoder   SPI1 SCK PA5 / MISO PA6 / MOSI PA7 (AF5), CS PA4    hal::LinkEncoder (19 bit)
+//   torque sensor  ADC1 channel 10 on PC0 (bridge amplifier, mid-rail) hal::TorqueSensor
+//   motor drive    TIM1 CH1 PA8 (AF1) PWM set value 20 kHz, enable PB0  hal::MotorDrive
+//   CAN            CAN1 RX PB8 / TX PB9 (AF9), 1 Mbit/s                hal::CanPort
+//   control tick   TIM3 update interrupt, 1 kHz
+//   tick counter   TIM2, PSC 0, free running
+//   console        USART1 TX PA9 / RX PA10 (AF7), 115200 8N1
+#pragma once
+
+#include <cstdint>
+
+#include "hal/stm32f4/bxcan.hpp"
+#include "hal/stm32f4/clock.hpp"
+#include "hal/stm32f4/registers.hpp"
+#include "hal/stm32f4/sensors.hpp"
+#include "hal/stm32f4/system.hpp"
+#include "hal/stm32f4/timers.hpp"
+
+namespace tjc::board {
+
+namespace f4 = hal::stm32f4;
+using Tim = f4::TimBlock<f4::MmioReg>;
+using Gpio = f4::GpioBlock<f4::MmioReg>;
+using Spi = f4::SpiBlock<f4::MmioReg>;
+using Adc = f4::AdcBlock<f4::MmioReg>;
+using AdcCommon = f4::AdcCommonBlock<f4::MmioReg>;
+using Can = f4::CanBlock<f4::MmioReg>;
+
+inline constexpr uint32_t kIrqCan1Rx0 = 20, kIrqCan1Sce = 22, kIrqTim3 = 29;
+inline constexpr uint32_t kLinkEncoderBits = 19;
+inline constexpr uint32_t kMotorCountsPerRev = 16384;  // 4096-line encoder, x4
+inline constexpr double kTorqueRangeNm = 50.0;         // +-2047 codes over +-50 Nm
+inline constexpr float kMaxMotorTorqueNm = 0.3f;       // the amplifier's current limit x kt
+inline constexpr uint32_t kPwmHz = 20'000;
+
+// Monotonic microseconds from the control tick (1 ms resolution is what the application needs:
+// timestamps for the echo request).
+struct TickClock {
+  volatile uint32_t* ticks;
+  uint32_t period_us;
+  uint64_t now_us() { return static_cast<uint64_t>(*ticks) * period_us; }
+};
+
+struct JointHal {
+  f4::EncoderTimer<Tim> motor_encoder;
+  f4::SpiAbsoluteEncoder<Spi, Gpio> link_encoder;
+  f4::AdcTorqueSensor<Adc, AdcCommon> torque_sensor;
+  f4::PwmTorqueDrive<Tim, Gpio> drive;
+  TickClock clock;
+};
+static_assert(hal::JointHal<JointHal>);
+
+// Clocks and pins for everything above (RM0090 7.3.10-7.3.14, 8.3).
+inline void enable_peripherals() {
+  auto& rcc = f4::mmio::rcc();
+  f4::set_bits(rcc.AHB1ENR, f4::rcc::kAhb1GpioA | f4::rcc::kAhb1GpioB | f4::rcc::kAhb1GpioC);
+  f4::set_bits(rcc.APB1ENR, f4::rcc::kApb1Tim2 | f4::rcc::kApb1Tim3 | f4::rcc::kApb1Can1);
+  f4::set_bits(rcc.APB2ENR, f4::rcc::kApb2Tim1 | f4::rcc::kApb2Tim8 | f4::rcc::kApb2Usart1 |
+                                f4::rcc::kApb2Adc1 | f4::rcc::kApb2Spi1);
+  auto& a = f4::mmio::gpio<f4::addr::kGpioA>();
+  auto& b = f4::mmio::gpio<f4::addr::kGpioB>();
+  auto& c = f4::mmio::gpio<f4::addr::kGpioC>();
+  using M = f4::gpio::Mode;
+  f4::configure_pin(a, 9, M::alternate, 7);   // USART1 TX
+  f4::configure_pin(a, 10, M::alternate, 7);  // USART1 RX
+  f4::configure_pin(a, 5, M::alternate, 5);   // SPI1 SCK
+  f4::configure_pin(a, 6, M::alternate, 5);   // SPI1 MISO
+  f4::configure_pin(a, 7, M::alternate, 5);   // SPI1 MOSI
+  f4::configure_pin(a, 4, M::output);         // link encoder CS
+  f4::configure_pin(a, 8, M::alternate, 1);   // TIM1 CH1
+  f4::configure_pin(b, 0, M::output);         // drive enable
+  f4::configure_pin(b, 8, M::alternate, 9);   // CAN1 RX
+  f4::configure_pin(b, 9, M::alternate, 9);   // CAN1 TX
+  f4::configure_pin(c, 6, M::alternate, 3);   // TIM8 CH1
+  f4::configure_pin(c, 7, M::alternate, 3);   // TIM8 CH2
+  f4::configure_pin(c, 0, M::analog);         // ADC1 IN10
+}
+
+}  // namespace tjc::board

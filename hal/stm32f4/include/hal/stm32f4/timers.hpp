@@ -1,0 +1,121 @@
+// Timer drivers (RM0090 17, 18): the control-rate interrupt, the quadrature encoder interface for
+// the motor encoder, and the free-running instruction/cycle counter used for tick measurements.
+#pragma once
+
+#include <cstdint>
+
+#include "hal/control_timer.hpp"
+#include "hal/stm32f4/registers.hpp"
+
+namespace tjc::hal::stm32f4 {
+
+// The periodic control interrupt on a general-purpose timer (TIM2..TIM5): update interrupt every
+// period. The board code enables the timer's NVIC line and calls on_interrupt() from its ISR.
+// `clock_hz` is the timer kernel clock (ClockResult::tim_apb1_hz on silicon; QEMU clocks its
+// timers at 1 GHz whatever RCC says).
+template <class Tim>
+class ControlTimerDriver {
+ public:
+  ControlTimerDriver(Tim& tim, uint32_t clock_hz, bool counter_32bit) noexcept
+      : tim_(tim), clock_hz_(clock_hz), max_arr_(counter_32bit ? 0xFFFF'FFFFu : 0xFFFFu) {}
+
+  // period = (PSC + 1) (ARR + 1) / clock. Picks the smallest prescaler that fits ARR.
+  bool start(uint32_t period_us, TickHandler handler, void* context) noexcept {
+    if (period_us == 0 || handler == nullptr) return false;
+    const uint64_t ticks = static_cast<uint64_t>(clock_hz_) * period_us / 1'000'000u;
+    if (ticks < 2) return false;
+    uint64_t psc = (ticks - 1) / (static_cast<uint64_t>(max_arr_) + 1);
+    if (psc > 0xFFFF) return false;
+    const uint64_t arr = ticks / (psc + 1) - 1;
+    handler_ = handler;
+    context_ = context;
+    tim_.CR1.write(0);
+    tim_.PSC.write(static_cast<uint32_t>(psc));
+    tim_.ARR.write(static_cast<uint32_t>(arr));
+    tim_.CNT.write(0);
+    tim_.CR1.write(tim::kCr1Urs);  // UG below must not raise an interrupt
+    tim_.EGR.write(tim::kEgrUg);   // load PSC now (it is buffered)
+    tim_.SR.write(0);              // rc_w0: clear UIF
+    tim_.DIER.write(tim::kDierUie);
+    tim_.CR1.write(tim::kCr1Urs | tim::kCr1Arpe | tim::kCr1Cen);
+    return true;
+  }
+  void stop() noexcept {
+    tim_.CR1.write(0);
+    tim_.DIER.write(0);
+    tim_.SR.write(0);
+    handler_ = nullptr;
+  }
+  // From the timer's ISR. Clears UIF first (write 0 to it, 1 elsewhere: rc_w0 bits).
+  void on_interrupt() noexcept {
+    if ((tim_.SR.read() & tim::kSrUif) == 0) return;
+    tim_.SR.write(~tim::kSrUif);
+    if (handler_ != nullptr) handler_(context_);
+  }
+
+ private:
+  Tim& tim_;
+  uint32_t clock_hz_;
+  uint32_t max_arr_;
+  TickHandler handler_ = nullptr;
+  void* context_ = nullptr;
+};
+
+// Quadrature encoder interface (encoder mode 3, x4 counting, RM0090 18.3.12) on a 16-bit timer
+// (TIM3/TIM4/TIM8...), extended in software to the free-running 32-bit count hal::MotorEncoder
+// asks for. read_counts() must run at least once per 32768 counts (at 1 kHz: 32.7 M counts/s).
+template <class Tim>
+class EncoderTimer {
+ public:
+  explicit EncoderTimer(Tim& tim) noexcept : tim_(tim) {}
+
+  // `filter`: ICxF input filter (0..15), `invert`: count the other way (CC1P).
+  void init(uint32_t filter = 3, bool invert = false) noexcept {
+    tim_.CR1.write(0);
+    tim_.SMCR.write(tim::kSmcrSmsEncoder3);
+    tim_.CCMR1.write(tim::kCcmr1Cc1sTi1 | tim::kCcmr1Cc2sTi2 | tim::ccmr1_ic_filters(filter));
+    tim_.CCER.write(invert ? tim::kCcerCc1p : 0u);
+    tim_.PSC.write(0);
+    tim_.ARR.write(0xFFFF);
+    tim_.CNT.write(0);
+    tim_.CR1.write(tim::kCr1Cen);
+    last_ = 0;
+    total_ = 0;
+  }
+  int32_t read_counts() noexcept {
+    const auto now = static_cast<uint16_t>(tim_.CNT.read());
+    total_ += static_cast<uint32_t>(
+        static_cast<int32_t>(static_cast<int16_t>(static_cast<uint16_t>(now - last_))));
+    last_ = now;
+    return static_cast<int32_t>(total_);
+  }
+
+ private:
+  Tim& tim_;
+  uint16_t last_ = 0;
+  uint32_t total_ = 0;  // modulo 2^32, as the concept wants
+};
+
+// A free-running up-counter at the timer clock (PSC = 0, ARR = max). Under QEMU's
+// `-icount shift=0` TIM2 counts exactly one per executed instruction; on silicon it counts timer
+// clock cycles (84 MHz at 168 MHz SYSCLK).
+template <class Tim>
+class FreeRunningCounter {
+ public:
+  explicit FreeRunningCounter(Tim& tim) noexcept : tim_(tim) {}
+  void start() noexcept {
+    tim_.CR1.write(0);
+    tim_.PSC.write(0);
+    tim_.ARR.write(0xFFFF'FFFF);
+    tim_.CNT.write(0);
+    tim_.EGR.write(tim::kEgrUg);
+    tim_.SR.write(0);
+    tim_.CR1.write(tim::kCr1Cen);
+  }
+  uint32_t now() const noexcept { return tim_.CNT.read(); }
+
+ private:
+  Tim& tim_;
+};
+
+}  // namespace tjc::hal::stm32f4

@@ -1,0 +1,76 @@
+# The firmware images under QEMU (label `qemu`): each board preset is built once by a fixture
+# (its own build directory, build/<preset>), then
+# - qemu_stm32f405_boot: the real joint image's self-test variant on netduinoplus2 (STM32F405):
+#   boots, times out the clock setup and falls back to HSI, reaches the main loop, runs the tick
+#   in position mode with the DOB, raises a UsageFault, and after the reset reports the recorded
+#   fault; prints tick_instructions (TIM2, PSC 0, -icount shift=0) and the painted stack;
+# - qemu_target_sil_stm32f405: the float target-SIL (paper scenario, DOB) on netduinoplus2, its
+#   metrics compared with the host joint_sil's summary JSON (compare_metrics.py: tolerances);
+# - qemu_target_sil_mps2_q16: the Q16 target-SIL on the Cortex-M3 machine mps2-an385, compared
+#   with `joint_sil --scalar fixed`;
+# - qemu_tick_budget_*: the issue's cost targets (500 instructions float on the M4F, 1000 Q16 on
+#   the M3) checked on the logs of the runs above, separately from the functional tests.
+find_program(TJC_QEMU_ARM qemu-system-arm)
+find_program(TJC_ARM_GXX_QEMU arm-none-eabi-g++)
+if(NOT TJC_QEMU_ARM OR NOT TJC_ARM_GXX_QEMU OR NOT TARGET joint_sil)
+  message(STATUS "qemu tests skipped (qemu-system-arm, arm-none-eabi-g++ or joint_sil missing)")
+  return()
+endif()
+find_package(Python3 3.11 REQUIRED COMPONENTS Interpreter)
+
+set(run ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_qemu.py --qemu ${TJC_QEMU_ARM})
+set(compare ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/compare_metrics.py)
+set(logs ${CMAKE_CURRENT_BINARY_DIR})
+# As one shell word list for the `sh -c` commands below.
+string(REPLACE ";" " " run_sh "${run}")
+string(REPLACE ";" " " compare_sh "${compare}")
+set(f4 ${PROJECT_SOURCE_DIR}/build/stm32f405/firmware/targets/stm32f405)
+set(m3 ${PROJECT_SOURCE_DIR}/build/cross-m3/firmware/targets/mps2_an385)
+set(TJC_TICK_BUDGET_M4F 500 CACHE STRING "Joint::tick() instruction budget, float, Cortex-M4F")
+set(TJC_TICK_BUDGET_M3_Q16 1000 CACHE STRING "Joint::tick() instruction budget, Q16, Cortex-M3")
+
+foreach(preset stm32f405 cross-m3)
+  add_test(NAME qemu_build_${preset}
+    COMMAND ${CMAKE_COMMAND} --workflow --preset ${preset}
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(qemu_build_${preset} PROPERTIES LABELS "qemu;cross" TIMEOUT 900
+    FIXTURES_SETUP image_${preset} RESOURCE_LOCK build_${preset})
+endforeach()
+
+add_test(NAME qemu_stm32f405_boot
+  COMMAND ${run} --machine netduinoplus2 --serial --elf ${f4}/tjc_joint_stm32f405_qemu.elf
+          --timeout 60 --out ${logs}/qemu_stm32f405_boot.log
+          --expect "^tjc joint stm32f405 boot"
+          --expect "^clock: hsi .*failure=hse_timeout"
+          --expect "^main_loop: entered"
+          --expect "^ticks: 2000 state=[0-9]+ mode=1 faults=[0-9]+"
+          --expect "^fault_record: exception=6 .*cfsr=0x00010000"
+          --expect "^tick_instructions: [0-9]+"
+          --expect "^stack_used: [0-9]+ of 4096")
+set_tests_properties(qemu_stm32f405_boot PROPERTIES LABELS qemu TIMEOUT 90
+  FIXTURES_REQUIRED image_stm32f405 FIXTURES_SETUP log_boot)
+
+add_test(NAME qemu_target_sil_stm32f405
+  COMMAND sh -c "$<TARGET_FILE:joint_sil> --scenario paper --controller dob --summary-json ${logs}/host_paper_dob.json > /dev/null && ${run_sh} --machine netduinoplus2 --semihosting --elf ${f4}/tjc_target_sil_stm32f405.elf --timeout 120 --out ${logs}/qemu_target_sil_stm32f405.log --expect '^target_sil: .* scalar=float controller=dob' --expect '^tick_instructions: [0-9]+' && ${compare_sh} --target-log ${logs}/qemu_target_sil_stm32f405.log --host-json ${logs}/host_paper_dob.json"
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(qemu_target_sil_stm32f405 PROPERTIES LABELS qemu TIMEOUT 150
+  FIXTURES_REQUIRED image_stm32f405 FIXTURES_SETUP log_sil_f4)
+
+add_test(NAME qemu_target_sil_mps2_q16
+  COMMAND sh -c "$<TARGET_FILE:joint_sil> --scenario paper --controller dob --scalar fixed --summary-json ${logs}/host_paper_dob_q16.json > /dev/null && ${run_sh} --machine mps2-an385 --semihosting --elf ${m3}/tjc_target_sil_mps2_an385_q16.elf --timeout 120 --out ${logs}/qemu_target_sil_mps2_q16.log --expect '^target_sil: .* scalar=q16 controller=dob' --expect '^tick_instructions: [0-9]+' && ${compare_sh} --target-log ${logs}/qemu_target_sil_mps2_q16.log --host-json ${logs}/host_paper_dob_q16.json"
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(qemu_target_sil_mps2_q16 PROPERTIES LABELS qemu TIMEOUT 150
+  FIXTURES_REQUIRED image_cross-m3 FIXTURES_SETUP log_sil_m3)
+
+# The cost targets, on the logs above (a failure here says "over budget", not "broken").
+set(budget ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_budget.py)
+add_test(NAME qemu_tick_budget_m4f_float
+  COMMAND ${budget} --log ${logs}/qemu_stm32f405_boot.log --log ${logs}/qemu_target_sil_stm32f405.log
+          --name tick_instructions --max ${TJC_TICK_BUDGET_M4F})
+set_tests_properties(qemu_tick_budget_m4f_float PROPERTIES LABELS "qemu;budget" TIMEOUT 10
+  FIXTURES_REQUIRED "log_boot;log_sil_f4")
+add_test(NAME qemu_tick_budget_m3_q16
+  COMMAND ${budget} --log ${logs}/qemu_target_sil_mps2_q16.log
+          --name tick_instructions --max ${TJC_TICK_BUDGET_M3_Q16})
+set_tests_properties(qemu_tick_budget_m3_q16 PROPERTIES LABELS "qemu;budget" TIMEOUT 10
+  FIXTURES_REQUIRED log_sil_m3)

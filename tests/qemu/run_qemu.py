@@ -1,0 +1,100 @@
+#!/usr/bin/env python3
+"""Runs a firmware image in QEMU for a ctest: a hard timeout, the console echoed, the run stopped
+at a done marker (images without semihosting cannot exit QEMU themselves), required lines
+checked, and the numbers the image prints compared with their budgets.
+
+  run_qemu.py --machine netduinoplus2 --elf X.elf [--semihosting] [--serial]
+              --done 'TJC_DONE' --expect REGEX ... [--max tick_instructions=500 ...]
+              [--timeout 60] [--out log.txt]
+Exit 0 only if the done marker came, every --expect matched, every --max held and (with
+--semihosting) QEMU's exit status was 0."""
+import argparse
+import re
+import subprocess
+import sys
+import threading
+import time
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--qemu", default="qemu-system-arm")
+    ap.add_argument("--machine", required=True)
+    ap.add_argument("--elf", required=True)
+    ap.add_argument("--semihosting", action="store_true")
+    ap.add_argument("--serial", action="store_true", help="console on the first UART")
+    ap.add_argument("--done", default="TJC_DONE")
+    ap.add_argument("--expect", action="append", default=[])
+    ap.add_argument("--max", action="append", default=[], help="name=limit for 'name: N' lines")
+    ap.add_argument("--timeout", type=float, default=60)
+    ap.add_argument("--out")
+    a = ap.parse_args()
+
+    cmd = [a.qemu, "-M", a.machine, "-nographic", "-monitor", "none",
+           "-icount", "shift=0,sleep=off", "-kernel", a.elf]
+    cmd += ["-serial", "stdio" if a.serial else "none"]
+    if a.semihosting:
+        cmd += ["-semihosting-config", "enable=on,target=native"]
+    print("+ " + " ".join(cmd), flush=True)
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    lines = []
+    done = threading.Event()
+
+    def reader():
+        buf = b""
+        while True:
+            chunk = p.stdout.read1(4096) if hasattr(p.stdout, "read1") else p.stdout.read(1)
+            if not chunk:
+                break
+            buf += chunk
+            while b"\n" in buf:
+                raw, buf = buf.split(b"\n", 1)
+                line = raw.decode(errors="replace").rstrip("\r")
+                lines.append(line)
+                print(line, flush=True)
+                if a.done in line:
+                    done.set()
+        if buf:
+            lines.append(buf.decode(errors="replace"))
+        done.set()
+
+    t = threading.Thread(target=reader, daemon=True)
+    t.start()
+    start = time.monotonic()
+    finished = done.wait(a.timeout)
+    if a.semihosting and finished:
+        try:
+            p.wait(timeout=max(1.0, a.timeout - (time.monotonic() - start)))
+        except subprocess.TimeoutExpired:
+            pass
+    if p.poll() is None:  # the image does not exit QEMU itself (serial images), or it hangs
+        p.kill()
+        p.wait()
+    t.join(timeout=2)
+    elapsed = time.monotonic() - start
+    problems = []
+    if not any(a.done in l for l in lines):
+        problems.append(f"no '{a.done}' within {a.timeout:.0f} s (hung or crashed image)")
+    for rx in a.expect:
+        if not any(re.search(rx, l) for l in lines):
+            problems.append(f"missing a line matching {rx!r}")
+    for m in a.max:
+        name, limit = m.split("=")
+        vals = [int(x.group(1)) for l in lines for x in [re.search(rf"^{re.escape(name)}: (\d+)", l)] if x]
+        if not vals:
+            problems.append(f"no '{name}: N' line")
+        elif max(vals) > int(limit):
+            problems.append(f"{name} {max(vals)} over its budget of {limit}")
+    if a.semihosting and p.returncode not in (0, None):
+        problems.append(f"qemu exit status {p.returncode} (the image's exit code)")
+    if a.out:
+        with open(a.out, "w") as f:
+            f.write("\n".join(lines) + "\n")
+    for pr in problems:
+        print("FAIL: " + pr, flush=True)
+    print(f"qemu run: {elapsed:.1f} s, {'ok' if not problems else 'FAILED'}", flush=True)
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,9 @@
+# The STM32F4 register-level drivers (hal/stm32f4) on the host, against register fakes that record
+# every access and play the hardware's part: the RM0090 sequences for the peripherals QEMU does not
+# model (RCC, bxCAN, encoder mode, ADC, flash) and the rest.
+add_executable(test_stm32f4
+  clock_timer_test.cpp
+  sensors_test.cpp
+  bxcan_flash_test.cpp)
+target_link_libraries(test_stm32f4 PRIVATE tjc_hal_stm32f4 GTest::gtest_main tjc_warnings)
+gtest_discover_tests(test_stm32f4 TEST_PREFIX "stm32f4." PROPERTIES LABELS stm32f4)

@@ -1,0 +1,182 @@
+// Clock tree and timers against register fakes: the RM0090 sequences, the bounded waits and the
+// fallback to HSI when the oscillator or the PLL never reports ready (as in QEMU).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "fake_registers.hpp"
+#include "hal/stm32f4/clock.hpp"
+#include "hal/stm32f4/timers.hpp"
+
+namespace f4 = tjc::hal::stm32f4;
+using tjc::test::FakeBus;
+using tjc::test::FakeReg;
+
+namespace {
+
+struct ClockFixture {
+  FakeBus bus;
+  f4::RccBlock<FakeReg> rcc{};
+  f4::FlashBlock<FakeReg> flash{};
+  f4::PwrBlock<FakeReg> pwr{};
+  ClockFixture() {
+    bus.add_block(rcc, "RCC");
+    bus.add_block(flash, "FLASH");
+    bus.add_block(pwr, "PWR");
+  }
+  // A working RCC: ready flags follow their enable bits, SWS follows SW.
+  void behave_like_silicon(bool hse_works = true, bool pll_works = true) {
+    bus.on_write(rcc.CR, [this, hse_works, pll_works](uint32_t v) {
+      uint32_t r = v & ~(f4::rcc::kCrHseRdy | f4::rcc::kCrPllRdy | f4::rcc::kCrHsiRdy);
+      if (v & f4::rcc::kCrHsiOn) r |= f4::rcc::kCrHsiRdy;
+      if (hse_works && (v & f4::rcc::kCrHseOn)) r |= f4::rcc::kCrHseRdy;
+      if (pll_works && (v & f4::rcc::kCrPllOn)) r |= f4::rcc::kCrPllRdy;
+      rcc.CR.value = r;
+    });
+    bus.on_write(rcc.CFGR, [this](uint32_t v) {
+      rcc.CFGR.value = (v & ~f4::rcc::kCfgrSwsMask) | ((v & f4::rcc::kCfgrSwMask) << 2);
+    });
+  }
+};
+
+TEST(Stm32Clock, ReachesPll168MHzFromHseInTheManualsOrder) {
+  ClockFixture f;
+  f.behave_like_silicon();
+  f.rcc.CR.value = f4::rcc::kCrHsiOn | f4::rcc::kCrHsiRdy;  // reset state
+  const f4::ClockResult r = f4::configure_clock_168mhz(f.rcc, f.flash, f.pwr, f4::ClockConfig{});
+  EXPECT_EQ(r.source, f4::ClockSource::pll_hse);
+  EXPECT_EQ(r.failure, f4::ClockFailure::none);
+  EXPECT_EQ(r.sysclk_hz, 168'000'000u);
+  EXPECT_EQ(r.pclk1_hz, 42'000'000u);
+  EXPECT_EQ(r.pclk2_hz, 84'000'000u);
+  EXPECT_EQ(r.tim_apb1_hz, 84'000'000u);
+  // PLLM = 8, PLLN = 336, PLLP = 2 (code 0), PLLQ = 7, source HSE (RM0090 7.3.2).
+  EXPECT_EQ(f.rcc.PLLCFGR.value, 8u | (336u << 6) | (0u << 16) | (7u << 24) | (1u << 22));
+  EXPECT_EQ(f.flash.ACR.value & 0x7u, 5u);
+  EXPECT_TRUE(f.flash.ACR.value & (f4::flash::kAcrPrften | f4::flash::kAcrIcen));
+  EXPECT_EQ(f.rcc.CFGR.value & f4::rcc::kCfgrPpre1Mask, f4::rcc::kCfgrPpre1Div4);
+  EXPECT_EQ(f.rcc.CFGR.value & f4::rcc::kCfgrPpre2Mask, f4::rcc::kCfgrPpre2Div2);
+  EXPECT_EQ(f.rcc.CFGR.value & f4::rcc::kCfgrSwMask, f4::rcc::kCfgrSwPll);
+  EXPECT_TRUE(f.pwr.CR.value & f4::pwr::kCrVos);
+  // Order: PWR clock + VOS, HSE on, PLL configured while off, PLL on, wait states, then SW = PLL.
+  const long vos = f.bus.first_write("PWR", 0x00, f4::pwr::kCrVos, f4::pwr::kCrVos);
+  const long hse = f.bus.first_write("RCC", 0x00, f4::rcc::kCrHseOn, f4::rcc::kCrHseOn);
+  const long pllcfg = f.bus.first_write("RCC", 0x04);
+  const long pllon = f.bus.first_write("RCC", 0x00, f4::rcc::kCrPllOn, f4::rcc::kCrPllOn);
+  const long acr = f.bus.first_write("FLASH", 0x00, 0x7u, 5u);
+  const long sw = f.bus.first_write("RCC", 0x08, f4::rcc::kCfgrSwMask, f4::rcc::kCfgrSwPll);
+  ASSERT_GE(vos, 0);
+  EXPECT_LT(vos, hse);
+  EXPECT_LT(hse, pllcfg);
+  EXPECT_LT(pllcfg, pllon);
+  EXPECT_LT(pllon, acr);
+  EXPECT_LT(acr, sw);
+}
+
+TEST(Stm32Clock, StubRccTimesOutAndStaysOnHsi) {
+  ClockFixture f;  // no hooks: ready flags never set (QEMU's RCC)
+  f4::ClockConfig c;
+  c.ready_budget = 1000;
+  const f4::ClockResult r = f4::configure_clock_168mhz(f.rcc, f.flash, f.pwr, c);
+  EXPECT_EQ(r.source, f4::ClockSource::hsi);
+  EXPECT_EQ(r.failure, f4::ClockFailure::hse_timeout);
+  EXPECT_EQ(r.sysclk_hz, 16'000'000u);
+  EXPECT_EQ(r.tim_apb1_hz, 16'000'000u);
+  EXPECT_EQ(f.rcc.CR.value & (f4::rcc::kCrHseOn | f4::rcc::kCrPllOn), 0u);  // both off again
+  EXPECT_EQ(f.rcc.CFGR.value & f4::rcc::kCfgrSwMask, f4::rcc::kCfgrSwHsi);
+  EXPECT_EQ(f.bus.first_write("RCC", 0x04), -1);  // the PLL was never touched
+  EXPECT_EQ(f.flash.ACR.value & 0x7u, 0u);        // no wait states for 16 MHz
+  // The wait is bounded: about ready_budget polls of CR, not more.
+  std::size_t polls = 0;
+  for (const auto& a : f.bus.log) polls += (!a.write && a.block == "RCC" && a.offset == 0) ? 1 : 0;
+  EXPECT_LT(polls, 1100u + 50'100u);
+}
+
+TEST(Stm32Clock, PllThatNeverLocksFallsBack) {
+  ClockFixture f;
+  f.behave_like_silicon(true, false);
+  f4::ClockConfig c;
+  c.ready_budget = 100;
+  const f4::ClockResult r = f4::configure_clock_168mhz(f.rcc, f.flash, f.pwr, c);
+  EXPECT_EQ(r.failure, f4::ClockFailure::pll_timeout);
+  EXPECT_EQ(r.source, f4::ClockSource::hsi);
+  EXPECT_EQ(f.rcc.CR.value & (f4::rcc::kCrHseOn | f4::rcc::kCrPllOn), 0u);
+}
+
+struct TimFixture {
+  FakeBus bus;
+  f4::TimBlock<FakeReg> tim{};
+  TimFixture() { bus.add_block(tim, "TIM"); }
+};
+
+TEST(Stm32ControlTimer, ProgramsOneKilohertzAndClearsUifBeforeTheHandler) {
+  TimFixture f;
+  f4::ControlTimerDriver<f4::TimBlock<FakeReg>> timer(f.tim, 84'000'000, false);
+  static int calls = 0;
+  calls = 0;
+  ASSERT_TRUE(timer.start(
+      1000, [](void*) { ++calls; }, nullptr));
+  // 84 MHz / 1 kHz = 84000 = (PSC + 1)(ARR + 1) with ARR <= 0xFFFF: PSC 1, ARR 41999.
+  EXPECT_EQ(f.tim.PSC.value, 1u);
+  EXPECT_EQ(f.tim.ARR.value, 41'999u);
+  EXPECT_EQ(f.tim.DIER.value, f4::tim::kDierUie);
+  EXPECT_EQ(f.tim.CR1.value, f4::tim::kCr1Urs | f4::tim::kCr1Arpe | f4::tim::kCr1Cen);
+  const std::vector<uint32_t> cr1 = f.bus.writes_to("TIM", 0x00);
+  ASSERT_GE(cr1.size(), 2u);
+  EXPECT_EQ(cr1.front(), 0u);  // stopped while configured
+  EXPECT_LT(f.bus.first_write("TIM", 0x14, 1, 1),
+            f.bus.first_write("TIM", 0x00, 1, 1));  // UG first
+
+  f.tim.SR.value = 0;
+  timer.on_interrupt();
+  EXPECT_EQ(calls, 0);  // not an update: nothing
+  f.tim.SR.value = f4::tim::kSrUif;
+  f.bus.clear();
+  f.bus.on_write(f.tim.SR, [&](uint32_t v) { f.tim.SR.value = f.tim.SR.value & v; });  // rc_w0
+  timer.on_interrupt();
+  EXPECT_EQ(calls, 1);
+  EXPECT_EQ(f.tim.SR.value & f4::tim::kSrUif, 0u);
+  timer.stop();
+  EXPECT_EQ(f.tim.CR1.value, 0u);
+  EXPECT_EQ(f.tim.DIER.value, 0u);
+}
+
+TEST(Stm32ControlTimer, RejectsPeriodsItCannotMake) {
+  TimFixture f;
+  f4::ControlTimerDriver<f4::TimBlock<FakeReg>> timer(f.tim, 84'000'000, false);
+  EXPECT_FALSE(timer.start(
+      0, [](void*) {}, nullptr));
+  EXPECT_FALSE(timer.start(1000, nullptr, nullptr));
+  EXPECT_FALSE(timer.start(
+      60'000'000, [](void*) {}, nullptr));  // 60 s: PSC would exceed 16 bits
+  f4::ControlTimerDriver<f4::TimBlock<FakeReg>> qemu(f.tim, 1'000'000'000, false);
+  ASSERT_TRUE(qemu.start(
+      1000, [](void*) {}, nullptr));
+  EXPECT_EQ((f.tim.PSC.value + 1) * (f.tim.ARR.value + 1), 1'000'000u);
+}
+
+TEST(Stm32EncoderTimer, EncoderModeThreeAndWrapSafe32BitCount) {
+  TimFixture f;
+  f4::EncoderTimer<f4::TimBlock<FakeReg>> enc(f.tim);
+  enc.init(3);
+  EXPECT_EQ(f.tim.SMCR.value, 3u);  // SMS = 011: both edges of TI1 and TI2
+  EXPECT_EQ(f.tim.CCMR1.value, 0x0101u | (3u << 4) | (3u << 12));
+  EXPECT_EQ(f.tim.ARR.value, 0xFFFFu);
+  EXPECT_EQ(f.tim.CR1.value & f4::tim::kCr1Cen, f4::tim::kCr1Cen);
+  EXPECT_EQ(f.bus.writes_to("TIM", 0x00).front(), 0u);
+  f.tim.CNT.value = 100;
+  EXPECT_EQ(enc.read_counts(), 100);
+  f.tim.CNT.value = 65530;  // backwards through zero: -106
+  EXPECT_EQ(enc.read_counts(), -6);
+  f.tim.CNT.value = 5;  // forwards through the 16-bit wrap: +11
+  EXPECT_EQ(enc.read_counts(), 5);
+  int32_t total = 5;
+  for (int i = 0; i < 100; ++i) {  // many turns: keeps counting past 16 bits
+    f.tim.CNT.value = (f.tim.CNT.value + 30'000u) & 0xFFFFu;
+    total += 30'000;
+    ASSERT_EQ(enc.read_counts(), total);
+  }
+}
+
+}  // namespace
