@@ -52,9 +52,9 @@ TEST_P(NoFalsePositives, OverCanWithMarginsToEveryThreshold) {
   const app::FaultDetectionConfig& d = rig.joint().config().detection;
   std::printf("%s: residual %.3f / %.3f Nm, noise %.3f / %.3f Nm, spring %.2f Nm, following %.3f / "
               "%.3f rad, dob %.4f / %.4f Nm, steps motor %d link %d counts, jitter max %u us\n",
-              GetParam().c_str(), double{m.peak_residual_nm}, d.deflection_mismatch_nm, double{m.peak_noise_nm},
-              d.torque_noise_limit_nm, double{m.peak_spring_nm}, double{m.peak_following_error_rad},
-              d.following_error_rad, double{m.peak_dob_nm}, d.dob_fault_limit_nm,
+              GetParam().c_str(), static_cast<double>(m.peak_residual_nm), d.deflection_mismatch_nm, static_cast<double>(m.peak_noise_nm),
+              d.torque_noise_limit_nm, static_cast<double>(m.peak_spring_nm), static_cast<double>(m.peak_following_error_rad),
+              d.following_error_rad, static_cast<double>(m.peak_dob_nm), d.dob_fault_limit_nm,
               m.peak_motor_step_counts, m.peak_link_step_counts,
               rig.joint().timing().jitter_max_us);
   // Margins: at most half of each threshold (so model and noise changes show up here first).

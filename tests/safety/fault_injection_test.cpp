@@ -251,7 +251,7 @@ TEST_F(FaultInjection, FollowingErrorOnABlockedLink) {
   float ref = 0.0f;
   uint32_t onset = 0;
   const int latency = run_until_onset(app::kFaultFollowingError, 1000, [&] {
-    return double{ref} - rig.sim().plant().state().link_angle_rad > 0.75;  // the ref sent last
+    return static_cast<double>(ref) - rig.sim().plant().state().link_angle_rad > 0.75;  // the ref sent last
   }, onset, [&] {
     ref += 0.002f;  // 2 rad/s ramp into the obstacle
     rig.position(ref, 2.0f);
