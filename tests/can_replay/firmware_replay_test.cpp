@@ -2,6 +2,7 @@
 // frame written with the candump writer) replays bit-exactly through the firmware's application;
 // a changed gain moves the output and is reported; broken logs are counted, never a crash.
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <sys/wait.h>
 
 #include <algorithm>
@@ -53,8 +54,10 @@ class RecordingBus : public client::HostBus {
   LogWriter& writer_;
 };
 
+// Per process: ctest runs the tests of this file as parallel processes (and other builds may run
+// them at the same time), each recording its own logs.
 std::string temp_path(const std::string& name) {
-  return ::testing::TempDir() + "/firmware_replay_" + name;
+  return ::testing::TempDir() + "/firmware_replay_" + std::to_string(::getpid()) + "_" + name;
 }
 
 // A session: raw stream on, torque mode, enable, a torque step, a parameter read, heartbeats,

@@ -2,6 +2,7 @@
 // over-long lines, time going backwards, strict stop, reading across buffer refills, rewind; the
 // writer's output read back.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -91,7 +92,7 @@ TEST(LogReader, OverLongAndNewlineFreeBinaryIsOneErrorPerLine) {
   ReaderOptions o;
   o.buffer_bytes = 256;
   o.max_line_bytes = 100;
-  const std::string path = ::testing::TempDir() + "can_log_long.log";
+  const std::string path = ::testing::TempDir() + "can_log_long_" + std::to_string(::getpid()) + ".log";
   {
     std::ofstream f(path, std::ios::binary);
     f << "(1.0) can0 123#00\n";
@@ -122,7 +123,7 @@ TEST(LogReader, SmallBufferFileReadsLikeMemory) {
     text += line;
     if (i % 50 == 0) text += "junk line\r\n";
   }
-  const std::string path = ::testing::TempDir() + "can_log_small.log";
+  const std::string path = ::testing::TempDir() + "can_log_small_" + std::to_string(::getpid()) + ".log";
   {
     std::ofstream f(path, std::ios::binary);
     f << text;

@@ -1,6 +1,7 @@
 // jointctl against simulated joints on the in-process bus (--sil): exit codes and output.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -10,6 +11,12 @@
 #include <vector>
 
 namespace {
+
+// A file of this test process (ctest runs the tests in parallel, and other builds may too).
+std::filesystem::path scratch(const std::string& name) {
+  return std::filesystem::temp_directory_path() /
+         ("jointctl_test_" + std::to_string(::getpid()) + "_" + name);
+}
 
 struct Outcome {
   int status;
@@ -42,7 +49,7 @@ TEST(Jointctl, ListFindsEverySimulatedJoint) {
 }
 
 TEST(Jointctl, EnableTorqueAndStreamToCsv) {
-  const auto csv = std::filesystem::temp_directory_path() / "jointctl_test_stream.csv";
+  const auto csv = scratch("stream.csv");
   const Outcome r = jointctl("--sil 1 mode torque enable torque 2.0 --hold 0.3 stream -d 0.02 -o " +
                          csv.string());
   ASSERT_EQ(r.status, 0) << r.out;
@@ -139,9 +146,8 @@ Outcome decode(const std::filesystem::path& log) {
 }
 
 TEST(Jointctl, RecordWritesEveryFrameSentAndReceivedAsACandumpLog) {
-  const auto dir = std::filesystem::temp_directory_path();
-  const auto log = dir / "jointctl_test_record.log";
-  const auto csv = dir / "jointctl_test_record.csv";
+  const auto log = scratch("record.log");
+  const auto csv = scratch("record.csv");
   const Outcome r = jointctl("--sil 2 --record " + log.string() + " --telemetry " + csv.string() +
                              " mode torque enable torque 1.5 --hold 0.2 --rate 200 disable");
   ASSERT_EQ(r.status, 0) << r.out;
@@ -189,7 +195,7 @@ TEST(Jointctl, RecordWritesEveryFrameSentAndReceivedAsACandumpLog) {
 }
 
 TEST(Jointctl, RecordSubcommandRecordsOnlyWhileItRuns) {
-  const auto log = std::filesystem::temp_directory_path() / "jointctl_test_record_sub.log";
+  const auto log = scratch("record_sub.log");
   const Outcome r = jointctl("--sil 2 list record -d 0.05 -o " + log.string());
   ASSERT_EQ(r.status, 0) << r.out;
   const std::vector<LogLine> lines = read_log(log);
