@@ -7,6 +7,7 @@
 // (taken + queued) match the tick's recorded command_count (mod 256). The tick then reads the
 // recorded sensor values, and the drive answers with the recorded applied torque.
 #include "can_replay/firmware_replay.hpp"
+#include "can_replay/signal_decode.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -268,24 +269,9 @@ class TickSource {
     const protocol::DecodeStatus ds =
         protocol::decode_frame(frame_.id, std::span<const uint8_t>(frame_.data.data(), frame_.length), v);
     if (ds == protocol::DecodeStatus::ok || ds == protocol::DecodeStatus::ignored) return true;
-    ErrorKind kind = ErrorKind::unknown_id;
-    const char* why = "not a message of this node";
-    switch (ds) {
-      case protocol::DecodeStatus::wrong_length:
-        kind = ErrorKind::wrong_length;
-        why = "length is neither the message's classic nor its FD length";
-        break;
-      case protocol::DecodeStatus::out_of_range:
-        kind = ErrorKind::out_of_range;
-        why = "a signal's raw value is outside its limits";
-        break;
-      case protocol::DecodeStatus::bad_enum:
-        kind = ErrorKind::bad_enum;
-        why = "an enum signal holds an undefined value";
-        break;
-      default:
-        break;
-    }
+    const DecodeRejection r = decode_rejection(ds, "not a message of this node");
+    const ErrorKind kind = r.kind;
+    const char* why = r.why;
     std::snprintf(message_, sizeof message_, "id 0x%03X, %u bytes: %s", static_cast<unsigned>(frame_.id),
                   static_cast<unsigned>(frame_.length), why);
     sum_.errors.add(kind);

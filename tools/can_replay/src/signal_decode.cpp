@@ -561,26 +561,12 @@ class FrameDecoder {
 
  private:
   void report(const LogFrame& frame, protocol::DecodeStatus ds) {
-    ErrorKind kind = ErrorKind::unknown_id;
-    const char* why = "no protocol message with this function code and node";
-    switch (ds) {
-      case protocol::DecodeStatus::wrong_length:
-        kind = ErrorKind::wrong_length;
-        why = "length is neither the message's classic nor its FD length";
-        break;
-      case protocol::DecodeStatus::out_of_range:
-        kind = ErrorKind::out_of_range;
-        why = "a signal's raw value is outside its limits";
-        break;
-      case protocol::DecodeStatus::bad_enum:
-        kind = ErrorKind::bad_enum;
-        why = "an enum signal holds an undefined value";
-        break;
-      default:
-        if (frame.extended) why = "extended identifier (the protocol uses 11-bit identifiers)";
-        if (frame.remote) why = "remote request (the protocol defines none)";
-        break;
-    }
+    const DecodeRejection r =
+        decode_rejection(ds, frame.extended ? "extended identifier (the protocol uses 11-bit identifiers)"
+                             : frame.remote ? "remote request (the protocol defines none)"
+                                            : "no protocol message with this function code and node");
+    const ErrorKind kind = r.kind;
+    const char* why = r.why;
     const protocol::MessageInfo* m =
         frame.extended ? nullptr : tables().by_function[protocol::function_of(frame.id)];
     const std::string_view name = m != nullptr ? m->name : std::string_view{};
@@ -678,6 +664,21 @@ DecodeSummary run_decode(LogReader& reader, const DecodeOptions& options, Signal
   }
   decoder.finish();
   return sum;
+}
+
+
+DecodeRejection decode_rejection(protocol::DecodeStatus status, const char* unknown) {
+  switch (status) {
+    case protocol::DecodeStatus::wrong_length:
+      return {ErrorKind::wrong_length, "length is neither the message's classic nor its FD length"};
+    case protocol::DecodeStatus::out_of_range:
+      return {ErrorKind::out_of_range, "a signal's raw value is outside its limits"};
+    case protocol::DecodeStatus::bad_enum:
+      return {ErrorKind::bad_enum, "an enum signal holds an undefined value"};
+    default:
+      break;
+  }
+  return {ErrorKind::unknown_id, unknown};
 }
 
 }  // namespace tjc::can_log

@@ -122,4 +122,13 @@ DecodeSummary run_decode(LogReader& reader, const DecodeOptions& options, Signal
                          const std::function<void(const LogError&)>& on_error,
                          const std::function<void(const LogReader&)>& on_progress = {});
 
+
+// What a rejected frame counts as, and why, for a codec status (`unknown` is the reason used for
+// DecodeStatus::unknown_id and anything else): one wording for decode and firmware replay.
+struct DecodeRejection {
+  ErrorKind kind;
+  const char* why;
+};
+DecodeRejection decode_rejection(protocol::DecodeStatus status, const char* unknown);
+
 }  // namespace tjc::can_log
