@@ -1,5 +1,5 @@
 // No false positives: the SIL scenarios with the default sensor noise raise no fault, and every
-// consistency check keeps a margin to its threshold (the peaks the joint's FaultMonitor saw).
+// consistency check keeps a margin to its threshold (the peaks of the joint's FaultMonitor).
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -16,7 +16,7 @@ using safety_test::Rig;
 namespace p = tjc::protocol;
 
 // A scenario through the CAN rig: the host sends the scenario's setpoint every tick.
-app::FaultMonitor run_over_can(const std::string& name, Rig& rig) {
+app::FaultPeaks run_over_can(const std::string& name, Rig& rig) {
   const sil::ScenarioInfo s = *sil::find_scenario(name);
   const sil::PlantOverrides o = sil::plant_overrides(s);
   if (o.set_disturbance_step) {
@@ -28,6 +28,7 @@ app::FaultMonitor run_over_can(const std::string& name, Rig& rig) {
   const bool position = s.mode == app::ControlMode::position;
   rig.enable(position ? p::Mode::position : p::Mode::torque);
   const int ticks = static_cast<int>(s.default_duration_s * 1000);
+  app::FaultPeaks peaks;
   for (int i = 0; i < ticks; ++i) {
     const sil::Reference r = sil::reference_at(s, i * 1e-3, s.default_duration_s);
     if (position) {
@@ -36,31 +37,33 @@ app::FaultMonitor run_over_can(const std::string& name, Rig& rig) {
       rig.torque(static_cast<float>(r.torque_nm));
     }
     rig.step();
+    peaks.add(rig.joint().monitor());
     if (rig.joint().faults() != 0) break;
   }
-  return rig.joint().monitor();
+  return peaks;
 }
 
 class NoFalsePositives : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(NoFalsePositives, OverCanWithMarginsToEveryThreshold) {
   Rig rig;
-  const app::FaultMonitor m = run_over_can(GetParam(), rig);
+  const app::FaultPeaks m = run_over_can(GetParam(), rig);
   EXPECT_EQ(rig.joint().faults(), 0) << "faults 0x" << std::hex << rig.joint().faults();
   EXPECT_TRUE(rig.reports.empty());
   EXPECT_EQ(rig.joint().state(), app::DriveState::enabled);
   const app::FaultDetectionConfig& d = rig.joint().config().detection;
   std::printf("%s: residual %.3f / %.3f Nm, noise %.3f / %.3f Nm, spring %.2f Nm, following %.3f / "
               "%.3f rad, dob %.4f / %.4f Nm, steps motor %d link %d counts, jitter max %u us\n",
-              GetParam().c_str(), static_cast<double>(m.peak_residual_nm), d.deflection_mismatch_nm, static_cast<double>(m.peak_noise_nm),
-              d.torque_noise_limit_nm, static_cast<double>(m.peak_spring_nm), static_cast<double>(m.peak_following_error_rad),
-              d.following_error_rad, static_cast<double>(m.peak_dob_nm), d.dob_fault_limit_nm,
-              m.peak_motor_step_counts, m.peak_link_step_counts,
+              GetParam().c_str(), static_cast<double>(m.residual_nm), d.deflection_mismatch_nm,
+              static_cast<double>(m.noise_nm), d.torque_noise_limit_nm,
+              static_cast<double>(m.spring_torque_nm), static_cast<double>(m.following_error_rad),
+              d.following_error_rad, static_cast<double>(m.dob_excess_nm), d.dob_fault_limit_nm,
+              m.motor_step_counts, m.link_step_counts,
               rig.joint().timing().jitter_max_us);
   // Margins: at most half of each threshold (so model and noise changes show up here first).
-  EXPECT_LT(m.peak_residual_nm, 0.5 * d.deflection_mismatch_nm);
-  EXPECT_LT(m.peak_noise_nm, 0.5 * d.torque_noise_limit_nm);
-  EXPECT_LT(m.peak_spring_nm, 0.5 * d.encoder_deflection_limit_nm);
+  EXPECT_LT(m.residual_nm, 0.5 * d.deflection_mismatch_nm);
+  EXPECT_LT(m.noise_nm, 0.5 * d.torque_noise_limit_nm);
+  EXPECT_LT(m.spring_torque_nm, 0.5 * d.encoder_deflection_limit_nm);
   EXPECT_EQ(rig.joint().timing().overruns, 0u);
   EXPECT_EQ(rig.joint().timing().jitter_max_us, 0u) << "the SIL's clock is exact";
 }

@@ -86,7 +86,7 @@ bool run_paper_target_sil(Board& board, control::Compensation compensation, cons
         tick_min = n < tick_min ? n : tick_min;
         tick_sum += n;
       }
-      const app::Telemetry& tm = joint->telemetry();
+      const app::Telemetry tm = joint->telemetry();
       sim.advance();
       metrics.add(static_cast<double>(k) * kPeriod, static_cast<double>(tm.link_angle_rad),
                   static_cast<double>(tm.angle_ref_rad), static_cast<double>(tm.joint_torque_nm),

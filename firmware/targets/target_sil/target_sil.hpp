@@ -9,10 +9,10 @@
 //   timer interrupt k:        Joint::tick() reads the latched sensors, commands the drive
 //   main loop, after tick k:  drive model updated with the command, metrics sample k,
 //                             plant advanced to x_{k+1}
-// Sampling the sensors before the interrupt instead of inside it gives the same values (the
-// plant does not move in between, and only the torque sensor draws random numbers, once per
-// tick, in the same order); it keeps the plant's double-precision sensor models out of the
-// measured tick, as on the board where a read is a register access.
+// Sampling the sensors (and the clock) before the interrupt instead of inside it gives the same
+// values (the plant does not move in between, and only the torque sensor draws random numbers,
+// once per tick, in the same order); it keeps the plant's double-precision sensor models out of
+// the measured tick, as on the board where a read is a register access.
 #pragma once
 
 #include <cmath>
@@ -76,7 +76,7 @@ class SilBundle {
   };
   struct ClockPort {
     SilBundle* s;
-    uint64_t now_us() { return static_cast<uint64_t>(s->plant_.time_s() * 1e6 + 0.5); }
+    uint64_t now_us() { return s->now_us_; }
   };
   struct Hal {
     MotorEncoderPort motor_encoder;
@@ -92,6 +92,7 @@ class SilBundle {
     motor_counts_ = motor_model_.counts(x.motor_angle_rad);
     link_code_ = link_model_.code(x.link_angle_rad);
     torque_code_ = torque_model_.sample(plant_.joint_torque_nm());
+    now_us_ = static_cast<uint64_t>(plant_.time_s() * 1e6 + 0.5);  // soft-float double: not in the tick
   }
   // After a tick: the drive takes the command (SilJoint: update(command) or update(0) when off),
   // then the plant moves one period with what the drive holds.
@@ -111,6 +112,7 @@ class SilBundle {
   int32_t motor_counts_ = 0;
   uint32_t link_code_ = 0;
   int32_t torque_code_ = 0;
+  uint64_t now_us_ = 0;
   float command_nm_ = 0.0f;
   bool drive_on_ = false;
 

@@ -7,8 +7,11 @@
 // throws or calls through a vtable.
 #pragma once
 
+#include <atomic>
 #include <bit>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 
 #include "app/fault_table.hpp"
 #include "app/joint_config.hpp"
@@ -104,18 +107,43 @@ struct TickTiming {
   uint32_t overruns = 0;        // intervals longer than 1.5 periods
 };
 
-// The fault checks' signals and their peaks since configure(), in float SI: how close a run came
-// to each threshold (the no-false-positive tests check the margins with these).
+// The fault checks' signals of the last tick, in float SI: what each threshold is compared with.
 struct FaultMonitor {
-  float residual_nm = 0;        // torque sensor - spring model, this tick
-  float spring_torque_nm = 0;   // ks (theta_m/n - q) from the encoders, this tick
-  float peak_residual_nm = 0;   // max |residual|
-  float peak_noise_nm = 0;      // max of the noise level
-  float peak_spring_nm = 0;     // max |spring torque|
-  float peak_following_error_rad = 0;
-  float peak_dob_nm = 0;        // max |tau_e| while the drive was on
-  int32_t peak_motor_step_counts = 0;  // max |change of the motor increment| in one tick
-  int32_t peak_link_step_counts = 0;
+  float residual_nm = 0;         // torque sensor - spring model
+  float spring_torque_nm = 0;    // ks (theta_m/n - q) from the encoders
+  float noise_nm = 0;            // the sensor's noise level
+  float following_error_rad = 0; // |q_r - q| while enabled in position mode, else 0
+  float dob_excess_nm = 0;       // |tau_e - tau/n| while the drive is on, else 0
+  int32_t motor_step_counts = 0; // |change of the motor increment|
+  int32_t link_step_counts = 0;  // |link increment|
+};
+
+// How close a run came to each threshold: the peaks of FaultMonitor, fed after every tick by
+// whoever wants them (the no-false-positive tests check the margins with these); kept out of the
+// tick, which only stores its signals.
+struct FaultPeaks {
+  float residual_nm = 0;
+  float spring_torque_nm = 0;
+  float noise_nm = 0;
+  float following_error_rad = 0;
+  float dob_excess_nm = 0;
+  int32_t motor_step_counts = 0;
+  int32_t link_step_counts = 0;
+  void add(const FaultMonitor& m) noexcept {
+    residual_nm = peak(residual_nm, m.residual_nm);
+    spring_torque_nm = peak(spring_torque_nm, m.spring_torque_nm);
+    noise_nm = peak(noise_nm, m.noise_nm);
+    following_error_rad = peak(following_error_rad, m.following_error_rad);
+    dob_excess_nm = peak(dob_excess_nm, m.dob_excess_nm);
+    if (m.motor_step_counts > motor_step_counts) motor_step_counts = m.motor_step_counts;
+    if (m.link_step_counts > link_step_counts) link_step_counts = m.link_step_counts;
+  }
+
+ private:
+  static float peak(float so_far, float v) noexcept {
+    const float a = v < 0.0f ? -v : v;
+    return a > so_far ? a : so_far;
+  }
 };
 
 struct CommandCounters {
@@ -141,7 +169,7 @@ class Joint {
     configured_ = true;
     first_tick_ = true;
     have_tick_time_ = false;
-    monitor_ = FaultMonitor{};
+    signals_ = Signals{};
     faults_ = 0;
     enter_state(DriveState::disabled);
     return {};
@@ -169,20 +197,22 @@ class Joint {
 
   void tick() noexcept {
     if (!configured_) return;
+    // Readers in another context (telemetry()) retry while the count is odd or has moved.
+    const uint32_t sequence = sequence_.load(std::memory_order_relaxed);
+    sequence_.store(sequence + 1, std::memory_order_relaxed);
+    std::atomic_signal_fence(std::memory_order_seq_cst);
     // 0. Timing: the interval since the last tick, by the HAL clock (a late interrupt is a fault
-    // raised in step 5). Unsigned 64-bit arithmetic: a few instructions, no division.
-    const uint64_t now_us = hal_.clock.now_us();
-    overrun_ = false;
+    // raised in step 5). The low 32 bits of the microseconds: only differences are used.
+    const auto now_us = static_cast<uint32_t>(hal_.clock.now_us());
+    bool overrun = false;
     if (have_tick_time_) {
-      const uint64_t dt = now_us - last_tick_us_;
-      const uint64_t dev = dt > period_us_ ? dt - period_us_ : period_us_ - dt;
-      timing_.jitter_last_us = dev > 0xFFFF'FFFFu ? 0xFFFF'FFFFu : static_cast<uint32_t>(dev);
-      if (timing_.jitter_last_us > timing_.jitter_max_us) {
-        timing_.jitter_max_us = timing_.jitter_last_us;
-      }
+      const uint32_t dt = now_us - last_tick_us_;
+      const uint32_t dev = dt > period_us_ ? dt - period_us_ : period_us_ - dt;
+      timing_.jitter_last_us = dev;
+      if (dev > timing_.jitter_max_us) timing_.jitter_max_us = dev;
       if (dt > overrun_us_) {
         ++timing_.overruns;
-        overrun_ = true;
+        overrun = true;
       }
     }
     last_tick_us_ = now_us;
@@ -194,10 +224,22 @@ class Joint {
     inputs_.motor_counts = motor_counts;
     inputs_.link_code = link_code;
     inputs_.torque_code = torque_code;
-    tick_body(motor_counts, link_code, torque_code);
+    tick_body(motor_counts, link_code, torque_code, overrun);
+    std::atomic_signal_fence(std::memory_order_seq_cst);
+    sequence_.store(sequence + 2, std::memory_order_release);
   }
 
-  const Telemetry& telemetry() const noexcept { return telemetry_; }
+  // The last tick's snapshot, converted to float here rather than in the tick. Safe from a context
+  // that the tick interrupts (the board's main loop): a read that a tick overlapped is repeated.
+  Telemetry telemetry() const noexcept {
+    for (;;) {
+      const uint32_t before = sequence_.load(std::memory_order_acquire);
+      std::atomic_signal_fence(std::memory_order_seq_cst);
+      const Telemetry t = make_telemetry();
+      std::atomic_signal_fence(std::memory_order_seq_cst);
+      if ((before & 1u) == 0 && sequence_.load(std::memory_order_acquire) == before) return t;
+    }
+  }
   // The last tick's HAL inputs as read and what the drive answered (the raw-tick stream).
   struct RawInputs {
     int32_t motor_counts = 0;
@@ -211,7 +253,18 @@ class Joint {
   uint16_t faults() const noexcept { return faults_; }
   Reaction fault_reaction() const noexcept { return fault_reaction_; }  // while in fault
   const TickTiming& timing() const noexcept { return timing_; }
-  const FaultMonitor& monitor() const noexcept { return monitor_; }
+  // The fault checks' signals of the last tick (read in the ticking context, or see telemetry()).
+  FaultMonitor monitor() const noexcept {
+    FaultMonitor m;
+    m.residual_nm = Ops::to_float(signals_.residual);
+    m.spring_torque_nm = Ops::to_float(signals_.spring);
+    m.noise_nm = Ops::to_float(noise_level_);
+    m.following_error_rad = Ops::to_float(signals_.following_error);
+    m.dob_excess_nm = Ops::to_float(signals_.dob_excess);
+    m.motor_step_counts = signals_.motor_step;
+    m.link_step_counts = signals_.link_step;
+    return m;
+  }
   const CommandCounters& command_counters() const noexcept { return counters_; }
   // Commands submitted and not yet taken by a tick (tools/can_replay aligns a log's commands).
   std::size_t queued_commands() const noexcept { return queue_.size(); }
@@ -232,8 +285,9 @@ class Joint {
     max_velocity_ = Ops::from_double(config.limits.max_link_velocity_rad_s);
     min_angle_ = Ops::from_double(config.limits.min_angle_rad);
     max_angle_ = Ops::from_double(config.limits.max_angle_rad);
-    margin_ = Ops::from_double(config.limits.angle_margin_rad);
-    torque_ref_limit_ = static_cast<float>(config.control.torque_ref_limit_nm);
+    min_angle_fault_ = Ops::from_double(config.limits.min_angle_rad - config.limits.angle_margin_rad);
+    max_angle_fault_ = Ops::from_double(config.limits.max_angle_rad + config.limits.angle_margin_rad);
+    torque_ref_limit_ = Ops::from_double(config.control.torque_ref_limit_nm);
     damping_ = Ops::coef(config.safety.damping_nm_s_per_rad);
     hold_velocity_ = Ops::from_double(config.safety.quick_stop_hold_velocity_rad_s);
     const double period = config.control.period_s;
@@ -250,23 +304,25 @@ class Joint {
     const double period = config.control.period_s;
     const JointModel& m = config.model;
     const FaultDetectionConfig& d = config.detection;
-    period_us_ = static_cast<uint64_t>(period * 1e6 + 0.5);
+    period_us_ = static_cast<uint32_t>(period * 1e6 + 0.5);
     overrun_us_ = period_us_ + period_us_ / 2;
     ks_per_motor_count_ =
         Ops::coef(m.stiffness_nm_per_rad * two_pi / (config.control.motor_counts_per_rev * m.gear_ratio));
     ks_per_link_count_ = Ops::coef(m.stiffness_nm_per_rad * two_pi / config.control.link_counts_per_rev);
     kd_over_ks_period_ = Ops::coef(m.damping_nm_s_per_rad / (m.stiffness_nm_per_rad * period));
     noise_alpha_ = Ops::coef(0.25);
-    mismatch_nm_ = Ops::from_double(d.deflection_mismatch_nm);
+    // A threshold of 0 disables its check: it becomes one no value exceeds, so that the tick
+    // compares once.
+    mismatch_nm_ = threshold(d.deflection_mismatch_nm);
     mismatch_ticks_ = at_least_one_tick(d.deflection_mismatch_time_s, period);
-    stuck_change_nm_ = Ops::from_double(d.torque_stuck_change_nm);
+    stuck_change_nm_ = threshold(d.torque_stuck_change_nm);
     stuck_ticks_ = at_least_one_tick(d.torque_stuck_time_s, period);
-    noise_limit_nm_ = Ops::from_double(d.torque_noise_limit_nm);
+    noise_limit_nm_ = threshold(d.torque_noise_limit_nm);
     noise_clip_nm_ = Ops::from_double(2.0 * d.torque_noise_limit_nm);
-    encoder_spring_limit_nm_ = Ops::from_double(d.encoder_deflection_limit_nm);
-    following_error_rad_ = Ops::from_double(d.following_error_rad);
+    encoder_spring_limit_nm_ = threshold(d.encoder_deflection_limit_nm);
+    following_error_rad_ = threshold(d.following_error_rad);
     following_ticks_ = at_least_one_tick(d.following_error_time_s, period);
-    dob_limit_nm_ = Ops::from_double(d.dob_fault_limit_nm);
+    dob_limit_nm_ = threshold(d.dob_fault_limit_nm);
     dob_estimate_limit_ = Ops::from_double(config.control.dob.estimate_limit_nm);
     inv_gear_ratio_ = Ops::coef(1.0 / m.gear_ratio);
     dob_ticks_ = at_least_one_tick(d.dob_fault_time_s, period);
@@ -292,12 +348,22 @@ class Joint {
     model_zeroed_ = false;  // the spring model is zeroed against the sensor at the next tick
   }
 
+  static S threshold(double v) noexcept {
+    if (v > 0.0) return Ops::from_double(v);
+    if constexpr (Ops::kIsFloatingPoint) {
+      return std::numeric_limits<S>::infinity();
+    } else {
+      return S::max();
+    }
+  }
+
   static uint16_t at_least_one_tick(double seconds, double period_s) noexcept {
     const uint32_t t = ticks_for(seconds, period_s);
     return t < 1 ? uint16_t{1} : (t > 0xFFFF ? uint16_t{0xFFFF} : static_cast<uint16_t>(t));
   }
 
-  void tick_body(int32_t motor_counts, uint32_t link_code, int32_t torque_code) noexcept {
+  void tick_body(int32_t motor_counts, uint32_t link_code, int32_t torque_code,
+                 bool overrun) noexcept {
     // 2. Estimate: increments (wrap-safe), multi-turn angles, calibrated torque.
     if (first_tick_) {
       last_motor_counts_ = motor_counts;
@@ -357,12 +423,12 @@ class Joint {
         link_delta < -overspeed_counts_) {
       new_faults |= kFaultOverSpeed;
     }
-    if (in.link_angle_rad < min_angle_ - margin_ || max_angle_ + margin_ < in.link_angle_rad) {
+    if (in.link_angle_rad < min_angle_fault_ || max_angle_fault_ < in.link_angle_rad) {
       new_faults |= kFaultPositionLimit;
     }
     new_faults |= check_sensors(in, torque_code, motor_delta, link_delta);
     new_faults |= check_control(b.active, in);
-    if (overrun_) new_faults |= kFaultControlOverrun;
+    if (overrun) new_faults |= kFaultControlOverrun;
     if (new_faults != 0) raise_fault(new_faults);
     const bool ramping = state_ == DriveState::quick_stop ||
                          (state_ == DriveState::fault && fault_reaction_ == Reaction::quick_stop);
@@ -372,8 +438,9 @@ class Joint {
     }
 
     // 6. Actuate (a fault raised this tick already changed the behaviour).
+    const bool active = behaviour().active;
     S command{};
-    if (!behaviour().active) {
+    if (!active) {
       hal_.drive.disable();
       applied_ = S{};
       inputs_.applied_motor_torque_nm = 0.0f;
@@ -386,33 +453,39 @@ class Joint {
     ++command_age_ticks_;
     ++heartbeat_age_ticks_;
 
-    // 7. Telemetry snapshot.
-    Telemetry& t = telemetry_;
-    t.tick = tick_count_++;
-    t.link_angle_rad = Ops::to_float(in.link_angle_rad);
-    t.link_velocity_rad_s = Ops::to_float(out.link_velocity_rad_s);
-    // int64 -> float without the soft-float library call (~100 instructions on the M4F): both
-    // halves convert exactly (|count| < 2^48) and the one rounding of their sum is the rounding of
-    // the direct conversion, so the result is bit-identical.
-    t.motor_angle_rad = (static_cast<float>(static_cast<int32_t>(motor_counts_total_ >> 24)) *
-                             16777216.0f +
-                         static_cast<float>(static_cast<int32_t>(motor_counts_total_ & 0xFFFFFF))) *
-                        motor_rad_per_count_f_;
-    t.joint_torque_nm = Ops::to_float(in.joint_torque_nm);
-    t.torque_ref_nm = behaviour().active ? Ops::to_float(out.torque_ref_nm) : 0.0f;
-    t.motor_torque_nm = Ops::to_float(command);
+    // 7. Telemetry snapshot: what exists only in this tick; telemetry() reads the rest from the
+    // members and converts.
+    snapshot_.tick = tick_count_++;
+    snapshot_.joint_torque = in.joint_torque_nm;
+    snapshot_.torque_ref = active ? out.torque_ref_nm : S{};
+    snapshot_.motor_torque = command;
+    snapshot_.compensation = out.compensation_nm;
+    snapshot_.angle_ref = in.angle_ref_rad;
+    snapshot_.status = static_cast<uint8_t>((out.output_saturated ? kStatusOutputSaturated : 0) |
+                                            (out.torque_ref_limited ? kStatusTorqueRefLimited : 0) |
+                                            (out.dob_saturated ? kStatusDobSaturated : 0));
+  }
+
+  Telemetry make_telemetry() const noexcept {
+    Telemetry t;
+    t.tick = snapshot_.tick;
+    t.link_angle_rad = Ops::to_float(link_angle_);
+    t.link_velocity_rad_s = Ops::to_float(link_velocity_);
+    t.motor_angle_rad = static_cast<float>(motor_counts_total_) * motor_rad_per_count_f_;
+    t.joint_torque_nm = Ops::to_float(snapshot_.joint_torque);
+    t.torque_ref_nm = Ops::to_float(snapshot_.torque_ref);
+    t.motor_torque_nm = Ops::to_float(snapshot_.motor_torque);
     t.applied_motor_torque_nm = Ops::to_float(applied_);
-    t.compensation_nm = Ops::to_float(out.compensation_nm);
+    t.compensation_nm = Ops::to_float(snapshot_.compensation);
     t.dob_estimate_nm = Ops::to_float(controller_.dob_estimate());
-    t.angle_ref_rad = Ops::to_float(in.angle_ref_rad);
+    t.angle_ref_rad = Ops::to_float(snapshot_.angle_ref);
     t.state = state_;
     t.mode = mode_;
     t.faults = faults_;
-    t.status = static_cast<uint8_t>((out.output_saturated ? kStatusOutputSaturated : 0) |
-                                    (out.torque_ref_limited ? kStatusTorqueRefLimited : 0) |
-                                    (out.dob_saturated ? kStatusDobSaturated : 0));
+    t.status = snapshot_.status;
     t.last_sequence = last_sequence_;
     t.command_age_ticks = command_age_ticks_;
+    return t;
   }
 
   // The sensor consistency checks (fault_table.hpp): torque sensor against the spring deflection
@@ -440,7 +513,7 @@ class Joint {
     last_spring_ = spring;
     const S residual = in.joint_torque_nm - model;
     // Deflection mismatch: the sensor against the spring model, for mismatch_ticks_ in a row.
-    if (mismatch_nm_ > S{} && mismatch_nm_ < abs(residual)) {
+    if (mismatch_nm_ < abs(residual)) {
       if (++mismatch_count_ >= mismatch_ticks_) f |= kFaultDeflectionMismatch;
     } else {
       mismatch_count_ = 0;
@@ -452,12 +525,11 @@ class Joint {
     const S step = abs(residual - last_residual_);
     last_residual_ = residual;
     noise_level_ = noise_level_ + ((noise_clip_nm_ < step ? noise_clip_nm_ : step) - noise_level_) * noise_alpha_;
-    if (noise_limit_nm_ > S{} && noise_limit_nm_ < noise_level_) f |= kFaultTorqueSensorNoise;
+    if (noise_limit_nm_ < noise_level_) f |= kFaultTorqueSensorNoise;
     // Stuck: the code frozen while the modelled joint torque moved.
     if (torque_code == last_torque_code_) {
       if (same_code_ticks_ < 0xFFFF) ++same_code_ticks_;
-      if (stuck_change_nm_ > S{} && same_code_ticks_ >= stuck_ticks_ &&
-          stuck_change_nm_ < abs(model - spring_at_code_change_)) {
+      if (same_code_ticks_ >= stuck_ticks_ && stuck_change_nm_ < abs(model - spring_at_code_change_)) {
         f |= kFaultTorqueSensorStuck;
       }
     } else {
@@ -475,28 +547,25 @@ class Joint {
     const int32_t motor_step = motor_change < 0 ? -motor_change : motor_change;
     const int32_t link_step = link_delta < 0 ? -link_delta : link_delta;
     if (motor_step > motor_jump_counts_ || link_step > link_jump_counts_ ||
-        (encoder_spring_limit_nm_ > S{} && encoder_spring_limit_nm_ < abs(spring))) {
+        encoder_spring_limit_nm_ < abs(spring)) {
       f |= kFaultEncoderMismatch;
     }
-    // Monitor: this tick's signals and the peaks (compares and float conversions only).
-    FaultMonitor& m = monitor_;
-    m.residual_nm = Ops::to_float(residual);
-    m.spring_torque_nm = Ops::to_float(spring);
-    m.peak_residual_nm = peak(m.peak_residual_nm, m.residual_nm);
-    m.peak_spring_nm = peak(m.peak_spring_nm, m.spring_torque_nm);
-    m.peak_noise_nm = peak(m.peak_noise_nm, Ops::to_float(noise_level_));
-    if (motor_step > m.peak_motor_step_counts) m.peak_motor_step_counts = motor_step;
-    if (link_step > m.peak_link_step_counts) m.peak_link_step_counts = link_step;
+    signals_.residual = residual;
+    signals_.spring = spring;
+    signals_.motor_step = motor_step;
+    signals_.link_step = link_step;
     return f;
   }
 
   // Following error (position mode) and the DOB bound (drive on), each for N ticks in a row.
   uint16_t check_control(bool drive_on, const control::ControlInput<S>& in) noexcept {
     uint16_t f = 0;
+    signals_.following_error = S{};
+    signals_.dob_excess = S{};
     if (state_ == DriveState::enabled && mode_ == ControlMode::position) {
       const S error = abs(in.angle_ref_rad - in.link_angle_rad);
-      monitor_.peak_following_error_rad = peak(monitor_.peak_following_error_rad, Ops::to_float(error));
-      if (following_error_rad_ > S{} && following_error_rad_ < error) {
+      signals_.following_error = error;
+      if (following_error_rad_ < error) {
         if (++following_count_ >= following_ticks_) f |= kFaultFollowingError;
       } else {
         following_count_ = 0;
@@ -512,8 +581,8 @@ class Joint {
       if (reaction < -dob_estimate_limit_) reaction = -dob_estimate_limit_;
       if (dob_estimate_limit_ < reaction) reaction = dob_estimate_limit_;
       const S estimate = abs(controller_.dob_estimate() - reaction);
-      monitor_.peak_dob_nm = peak(monitor_.peak_dob_nm, Ops::to_float(estimate));
-      if (dob_limit_nm_ > S{} && dob_limit_nm_ < estimate) {
+      signals_.dob_excess = estimate;
+      if (dob_limit_nm_ < estimate) {
         if (++dob_count_ >= dob_ticks_) f |= kFaultDobBound;
       } else {
         dob_count_ = 0;
@@ -522,11 +591,6 @@ class Joint {
       dob_count_ = 0;
     }
     return f;
-  }
-
-  static float peak(float so_far, float v) noexcept {
-    const float a = v < 0.0f ? -v : v;
-    return a > so_far ? a : so_far;
   }
 
   // What the tick does in the current state.
@@ -576,7 +640,13 @@ class Joint {
     return seconds > 0.0 ? static_cast<uint32_t>(seconds / period_s + 0.5) : 0u;
   }
 
-  static S abs(S v) noexcept { return v < S{} ? -v : v; }
+  static S abs(S v) noexcept {
+    if constexpr (Ops::kIsFloatingPoint) {
+      return std::fabs(v);  // one instruction (vabs), a compare and a branch otherwise
+    } else {
+      return v < S{} ? -v : v;
+    }
+  }
 
   int32_t wrap_link_delta(uint32_t code) const noexcept {
     const auto cpr = static_cast<int32_t>(hal_.link_encoder.counts_per_rev());
@@ -586,12 +656,16 @@ class Joint {
     return d;
   }
 
-  static bool finite(float v) noexcept { return v == v && v - v == 0.0f; }
+  // Not NaN or infinite: the exponent is not all ones (integer operations: no soft float).
+  static bool finite(float v) noexcept {
+    return (std::bit_cast<uint32_t>(v) & 0x7F80'0000u) != 0x7F80'0000u;
+  }
 
   void drain_commands() noexcept {
-    Command c;
-    while (queue_.pop(c)) {
-      switch (apply_command(c)) {
+    while (const Command* c = queue_.front()) {
+      const Outcome outcome = apply_command(*c);
+      queue_.pop_front();
+      switch (outcome) {
         case Outcome::accepted:
           ++counters_.accepted;
           break;
@@ -658,20 +732,22 @@ class Joint {
           hold_here();  // position mode starts holding where the link is, torque mode at zero
         }
         return Outcome::accepted;
-      case K::torque_setpoint:
-        if (!finite(c.torque_nm) || c.torque_nm > torque_ref_limit_ ||
-            c.torque_nm < -torque_ref_limit_) {
-          return Outcome::rejected;
-        }
+      // Checked in S after the conversion (saturating: a huge value stays out of range).
+      case K::torque_setpoint: {
+        if (!finite(c.torque_nm)) return Outcome::rejected;
+        const S torque = Ops::from_float(c.torque_nm);
+        if (torque_ref_limit_ < abs(torque)) return Outcome::rejected;
         if (stale(c.sequence)) return Outcome::stale;
-        torque_ref_ = Ops::from_float(c.torque_nm);
+        torque_ref_ = torque;
         fresh_setpoint(c.sequence);
         return Outcome::accepted;
+      }
       case K::position_setpoint: {
-        if (!finite(c.angle_rad) || !finite(c.velocity_rad_s) || !finite(c.torque_ff_nm) ||
-            c.torque_ff_nm > torque_ref_limit_ || c.torque_ff_nm < -torque_ref_limit_) {
+        if (!finite(c.angle_rad) || !finite(c.velocity_rad_s) || !finite(c.torque_ff_nm)) {
           return Outcome::rejected;
         }
+        const S torque_ff = Ops::from_float(c.torque_ff_nm);
+        if (torque_ref_limit_ < abs(torque_ff)) return Outcome::rejected;
         const S angle = Ops::from_float(c.angle_rad);
         if (angle < min_angle_ || max_angle_ < angle) return Outcome::rejected;
         // A velocity feed-forward the joint may not reach is refused, not clipped.
@@ -680,7 +756,7 @@ class Joint {
         if (stale(c.sequence)) return Outcome::stale;
         angle_ref_ = angle;
         velocity_ref_ = velocity;
-        torque_ff_ = Ops::from_float(c.torque_ff_nm);
+        torque_ff_ = torque_ff;
         fresh_setpoint(c.sequence);
         return Outcome::accepted;
       }
@@ -809,21 +885,28 @@ class Joint {
     if (!was_active && behaviour().active) controller_.reset(applied_);  // bumpless start
   }
 
+  // The tick's state first: within the short load/store offsets of the M4's FPU instructions
+  // (1020 bytes), the configuration and the queues after it.
   Hal& hal_;
-  JointConfig config_{};
   control::JointController<S> controller_{};
-  SpscQueue<Command, kCommandQueueDepth> queue_{};
-  SpscQueue<ParamResult, kCommandQueueDepth> results_{};
   RawInputs inputs_{};
   CommandCounters counters_{};
-  Telemetry telemetry_{};
+  // What the tick computes that telemetry() cannot read from the members.
+  struct Snapshot {
+    uint32_t tick = 0;
+    S joint_torque{}, torque_ref{}, motor_torque{}, compensation{}, angle_ref{};
+    uint8_t status = 0;
+  };
+  Snapshot snapshot_{};
+  std::atomic<uint32_t> sequence_{0};  // odd while a tick runs
 
   control::CoefOf<S> link_rad_per_count_{};
   control::CoefOf<S> nm_per_code_{};
   control::CoefOf<S> damping_{};
   float motor_rad_per_count_f_ = 0;
-  float torque_ref_limit_ = 0;
-  S max_torque_{}, max_velocity_{}, min_angle_{}, max_angle_{}, margin_{}, hold_velocity_{};
+  S torque_ref_limit_{};
+  S max_torque_{}, max_velocity_{}, min_angle_{}, max_angle_{}, hold_velocity_{};
+  S min_angle_fault_{}, max_angle_fault_{};  // the limits with their margin
   uint32_t command_timeout_ticks_ = 0;
   uint32_t heartbeat_timeout_ticks_ = 0;
   // Fault checks (configure_fault_checks) and their state.
@@ -840,12 +923,15 @@ class Joint {
   int32_t last_torque_code_ = 0;
   uint16_t same_code_ticks_ = 0, mismatch_count_ = 0, following_count_ = 0, dob_count_ = 0;
   bool model_zeroed_ = false;
-  FaultMonitor monitor_{};
+  struct Signals {  // FaultMonitor's, in S
+    S residual{}, spring{}, following_error{}, dob_excess{};
+    int32_t motor_step = 0, link_step = 0;
+  };
+  Signals signals_{};
   // Timing.
-  uint64_t period_us_ = 1000, overrun_us_ = 1500, last_tick_us_ = 0;
+  uint32_t period_us_ = 1000, overrun_us_ = 1500, last_tick_us_ = 0;
   TickTiming timing_{};
   bool have_tick_time_ = false;
-  bool overrun_ = false;
 
   S applied_{};
   S torque_ref_{}, angle_ref_{}, velocity_ref_{}, torque_ff_{}, hold_angle_{};
@@ -866,6 +952,10 @@ class Joint {
   bool quick_stop_holding_ = false;
   bool configured_ = false;
   bool first_tick_ = true;
+
+  JointConfig config_{};
+  SpscQueue<Command, kCommandQueueDepth> queue_{};
+  SpscQueue<ParamResult, kCommandQueueDepth> results_{};
 };
 
 }  // namespace tjc::app

@@ -46,19 +46,34 @@ class CascadeFilter {
 
   // One period: `input` is the value held over the period that just ended.
   S step(S input) noexcept {
-    S upstream_previous = Ops::scale_pow2(input, input_shift_);
-    for (std::size_t i = 0; i < order_; ++i) {
-      const S old = state_[i];
-      state_[i] = old + (upstream_previous - old) * section_gain_;
-      upstream_previous = old;
+    // The order as a constant in each case: straight-line code, no loop counter or index.
+    switch (order_) {
+      case 1: return step_n<1>(input);
+      case 2: return step_n<2>(input);
+      case 3: return step_n<3>(input);
+      case 4: return step_n<4>(input);
+      case 5: return step_n<5>(input);
+      case 6: return step_n<6>(input);
+      default: return S{};  // not configured
     }
-    return output();
   }
 
   S output() const noexcept { return output_.dot(state_, order_); }
   std::size_t order() const noexcept { return order_; }
 
  private:
+  template <std::size_t N>
+  S step_n(S input) noexcept {
+    static_assert(N >= 1 && N <= kMaxCascadeOrder && kMaxCascadeOrder == 6, "one case per order");
+    S upstream_previous = Ops::scale_pow2(input, input_shift_);
+    for (std::size_t i = 0; i < N; ++i) {
+      const S old = state_[i];
+      state_[i] = old + (upstream_previous - old) * section_gain_;
+      upstream_previous = old;
+    }
+    return output_.dot(state_, N);
+  }
+
   std::array<S, kMaxCascadeOrder> state_{};
   typename Ops::template CoefVector<kMaxCascadeOrder> output_{};
   CoefOf<S> section_gain_{};

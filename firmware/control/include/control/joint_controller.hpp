@@ -143,10 +143,19 @@ class JointController {
 
  private:
   static bool inputs_finite(const ControlInput<S>& in) noexcept {
-    return Ops::is_finite(in.torque_ref_nm) && Ops::is_finite(in.angle_ref_rad) &&
-           Ops::is_finite(in.velocity_ref_rad_s) && Ops::is_finite(in.torque_ff_nm) &&
-           Ops::is_finite(in.joint_torque_nm) && Ops::is_finite(in.link_angle_rad) &&
-           Ops::is_finite(in.applied_motor_torque_nm);
+    if constexpr (Ops::kIsFloatingPoint) {
+      // x - x is 0 for every finite x and NaN for NaN and +-inf; NaN survives the sum. One
+      // comparison instead of seven.
+      const S zero = (in.torque_ref_nm - in.torque_ref_nm) + (in.angle_ref_rad - in.angle_ref_rad) +
+                     (in.velocity_ref_rad_s - in.velocity_ref_rad_s) +
+                     (in.torque_ff_nm - in.torque_ff_nm) +
+                     (in.joint_torque_nm - in.joint_torque_nm) +
+                     (in.link_angle_rad - in.link_angle_rad) +
+                     (in.applied_motor_torque_nm - in.applied_motor_torque_nm);
+      return zero == S{};
+    } else {
+      return true;  // every fixed-point value is finite
+    }
   }
 
   PiController<S> pi_;
