@@ -396,7 +396,7 @@ class Joint {
     link_angle_ = in.link_angle_rad;
     drain_commands();
     check_timeouts();
-    const Behaviour b = behaviour();
+    const Behaviour b = behaviour_;
     in.torque_ref_nm = torque_ref_;
     in.angle_ref_rad =
         b.loop == control::LoopMode::position && b.holding ? hold_angle_ : angle_ref_;
@@ -429,16 +429,17 @@ class Joint {
     new_faults |= check_sensors(in, torque_code, motor_delta, link_delta);
     new_faults |= check_control(b.active, in);
     if (overrun) new_faults |= kFaultControlOverrun;
-    if (new_faults != 0) raise_fault(new_faults);
+    if ((new_faults & ~faults_) != 0) raise_fault(new_faults);  // latched ones change nothing
     const bool ramping = state_ == DriveState::quick_stop ||
                          (state_ == DriveState::fault && fault_reaction_ == Reaction::quick_stop);
     if (ramping && !quick_stop_holding_ && abs(out.link_velocity_rad_s) < hold_velocity_) {
       quick_stop_holding_ = true;  // slow enough: hold where it is
+      behaviour_ = behaviour();
       hold_angle_ = in.link_angle_rad;
     }
 
     // 6. Actuate (a fault raised this tick already changed the behaviour).
-    const bool active = behaviour().active;
+    const bool active = behaviour_.active;
     S command{};
     if (!active) {
       hal_.drive.disable();
@@ -593,7 +594,8 @@ class Joint {
     return f;
   }
 
-  // What the tick does in the current state.
+  // What the tick does in the current state: behaviour() evaluates it, behaviour_ keeps it (set
+  // wherever state_, mode_, fault_reaction_ or quick_stop_holding_ change).
   struct Behaviour {
     bool active;  // drive on
     control::LoopMode loop;
@@ -601,7 +603,8 @@ class Joint {
     bool holding;  // position loop on hold_angle_
   };
 
-  Behaviour behaviour() const noexcept {
+  // Out of line, like the transitions below: rare, and inlined they only grow the tick.
+  [[gnu::noinline]] Behaviour behaviour() const noexcept {
     using control::LoopMode;
     switch (state_) {
       case DriveState::enabled:
@@ -729,6 +732,7 @@ class Joint {
         }
         if (c.mode != mode_) {
           mode_ = c.mode;
+          behaviour_ = behaviour();
           hold_here();  // position mode starts holding where the link is, torque mode at zero
         }
         return Outcome::accepted;
@@ -815,7 +819,7 @@ class Joint {
       r.status = protocol::ParamStatus::unknown_param;
       return r;
     }
-    if (behaviour().active || apply_config(next)) {
+    if (behaviour_.active || apply_config(next)) {
       r.status = protocol::ParamStatus::refused;
       return r;
     }
@@ -857,7 +861,7 @@ class Joint {
   // (of several at once, the lowest code); faults with a fixed reaction (kZeroTorqueFaults: a
   // torque or position loop on a sensor or a timing that cannot be trusted is no reaction at all)
   // force zero torque whenever they latch.
-  void raise_fault(uint16_t bits) noexcept {
+  [[gnu::noinline]] void raise_fault(uint16_t bits) noexcept {
     faults_ |= bits;
     if (state_ != DriveState::fault) {
       fault_reaction_ = reaction_of_[static_cast<std::size_t>(std::countr_zero(bits)) % kFaultCount];
@@ -866,10 +870,11 @@ class Joint {
       enter_state(DriveState::fault);
     }
     if (faults_ & kZeroTorqueFaults) fault_reaction_ = Reaction::zero_torque;
+    behaviour_ = behaviour();
   }
 
-  void enter_state(DriveState next) noexcept {
-    const bool was_active = behaviour().active;
+  [[gnu::noinline]] void enter_state(DriveState next) noexcept {
+    const bool was_active = behaviour_.active;
     if (next == DriveState::enabled && state_ != DriveState::quick_stop) {
       hold_here();
       have_sequence_ = false;  // a new session: the first setpoint is fresh whatever its number
@@ -882,7 +887,8 @@ class Joint {
     }
     if (next == DriveState::quick_stop) quick_stop_holding_ = false;
     state_ = next;
-    if (!was_active && behaviour().active) controller_.reset(applied_);  // bumpless start
+    behaviour_ = behaviour();
+    if (!was_active && behaviour_.active) controller_.reset(applied_);  // bumpless start
   }
 
   // The tick's state first: within the short load/store offsets of the M4's FPU instructions
@@ -950,6 +956,7 @@ class Joint {
   ControlMode mode_ = ControlMode::torque;
   Reaction fault_reaction_ = Reaction::zero_torque;
   bool quick_stop_holding_ = false;
+  Behaviour behaviour_{false, control::LoopMode::torque, false, false};
   bool configured_ = false;
   bool first_tick_ = true;
 
