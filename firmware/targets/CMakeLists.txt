@@ -5,6 +5,16 @@ if(NOT CMAKE_CROSSCOMPILING)
   return()
 endif()
 
+# A configure that ran before the cross compiler was installed leaves the build type's flags empty
+# in the cache: the images then build unoptimised (-O0, 90 KiB) without another sign.
+string(TOUPPER "${CMAKE_BUILD_TYPE}" _tjc_build_type)
+if(_tjc_build_type MATCHES "^(RELEASE|MINSIZEREL|RELWITHDEBINFO)$" AND
+   NOT CMAKE_CXX_FLAGS_${_tjc_build_type} MATCHES "-O")
+  message(FATAL_ERROR "CMAKE_CXX_FLAGS_${_tjc_build_type} is empty in ${CMAKE_BINARY_DIR}'s cache "
+                      "(configured before arm-none-eabi-g++ was installed?): delete the build "
+                      "directory and configure again")
+endif()
+
 find_package(Python3 3.11 REQUIRED COMPONENTS Interpreter)
 set(TJC_CORTEX_M_DIR ${CMAKE_CURRENT_SOURCE_DIR}/cortex_m)
 get_filename_component(_tjc_bin_dir ${CMAKE_CXX_COMPILER} DIRECTORY)
