@@ -15,6 +15,7 @@
 // the measured tick, as on the board where a read is a register access.
 #pragma once
 
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -69,8 +70,12 @@ class SilBundle {
     float apply(float torque_nm) {
       s->command_nm_ = torque_nm;
       s->drive_on_ = true;
-      const float max = s->max_drive_nm_;
-      return torque_nm > max ? max : (torque_nm < -max ? -max : torque_nm);
+      // |torque| against the limit on the bit patterns (sign-magnitude orders like the values):
+      // no soft-float compares on a core without an FPU.
+      const auto bits = std::bit_cast<uint32_t>(torque_nm);
+      const uint32_t max = std::bit_cast<uint32_t>(s->max_drive_nm_);
+      return (bits & 0x7FFF'FFFFu) > max ? std::bit_cast<float>((bits & 0x8000'0000u) | max)
+                                         : torque_nm;
     }
     void disable() { s->drive_on_ = false; }
   };
