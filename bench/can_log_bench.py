@@ -11,6 +11,8 @@ telemetry, heartbeats for a few joints, every payload encoded by the protocol co
   - python-can: every message of CanutilsLogReader(LOG) iterated (no decoding at all)
   - log2asc -I LOG -O /dev/null can0        (can-utils' format conversion)
 and prints the ratios of wall time and of CPU time (user + sys; steadier on a shared machine).
+The tools' runs are interleaved round by round (python-can's spread over the rounds), so a burst
+of load from another process on a shared machine falls on all of them alike.
 Targets: >= 20x python-can, faster than log2asc. Exit status 1 when a wall-time target is missed.
 
     python3 bench/can_log_bench.py --build build/host [--frames 1000000] [--joints 4] [--fd]
@@ -31,22 +33,32 @@ def find_python_can():
     return None
 
 
-def timed(cmd, repeat):
-    """Best (wall seconds, CPU seconds = user + sys) of `repeat` runs, and the last stderr."""
-    best_wall = best_cpu = None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        err = p.stderr.read()
-        _, status, ru = os.wait4(p.pid, 0)
-        wall = time.perf_counter() - t
-        p.returncode = os.waitstatus_to_exitcode(status)
-        if p.returncode != 0:
-            sys.exit(f"{' '.join(cmd)} failed ({p.returncode}): {err[-2000:]}")
-        cpu = ru.ru_utime + ru.ru_stime
-        best_wall = wall if best_wall is None else min(best_wall, wall)
-        best_cpu = cpu if best_cpu is None else min(best_cpu, cpu)
-    return (best_wall, best_cpu), err
+def run(cmd):
+    """Wall seconds, CPU seconds (user + sys) and stderr of one run of cmd."""
+    t = time.perf_counter()
+    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    err = p.stderr.read()
+    _, status, ru = os.wait4(p.pid, 0)
+    wall = time.perf_counter() - t
+    code = os.waitstatus_to_exitcode(status)
+    if code != 0:
+        sys.exit(f"{' '.join(cmd)} failed ({code}): {err[-2000:]}")
+    return wall, ru.ru_utime + ru.ru_stime, err
+
+
+def timed(cmds):
+    """For each (cmd, repeat): the best wall and the best CPU seconds of its runs, and its last
+    stderr. The runs go round by round, a command with fewer repeats spread over the rounds."""
+    rounds = max(repeat for _, repeat in cmds)
+    best = [[None, None, ""] for _ in cmds]
+    for r in range(rounds):
+        for (cmd, repeat), b in zip(cmds, best):
+            if (r * repeat) % rounds >= repeat:
+                continue
+            wall, cpu, b[2] = run(cmd)
+            b[0] = wall if b[0] is None else min(b[0], wall)
+            b[1] = cpu if b[1] is None else min(b[1], cpu)
+    return [((w, c), err) for w, c, err in best]
 
 
 PYCAN_READ = """
@@ -90,16 +102,18 @@ def main():
     print(f"log: {args.frames} frames, {args.joints} joints, {'FD' if args.fd else 'classic'}, "
           f"{size_mb:.1f} MB ({log})")
 
-    ours, summary = timed([can_replay, "decode", log, "-o", "/dev/null"], args.repeat)
+    csv_path = os.path.join(work, "bench.csv")
+    (ours, summary), (ours_2, _), (ours_csv, _), (l2a, _), (pyc, _) = timed([
+        ([can_replay, "decode", log, "-o", "/dev/null"], args.repeat),
+        ([can_replay, "decode", log, "--threads", "2", "-o", "/dev/null"], args.repeat),
+        ([can_replay, "decode", log, "-o", csv_path], args.repeat),
+        (["log2asc", "-I", log, "-O", "/dev/null", "can0"], args.repeat),
+        ([pycan, "-c", PYCAN_READ, log, str(args.frames)], args.pycan_repeat),
+    ])
     if f"{args.frames} decoded" not in summary:
         sys.exit(f"can_replay did not decode every frame:\n{summary}")
-    ours_2, _ = timed([can_replay, "decode", log, "--threads", "2", "-o", "/dev/null"], args.repeat)
-    csv_path = os.path.join(work, "bench.csv")
-    ours_csv, _ = timed([can_replay, "decode", log, "-o", csv_path], args.repeat)
     csv_mb = os.path.getsize(csv_path) / 1e6
     os.remove(csv_path)
-    l2a, _ = timed(["log2asc", "-I", log, "-O", "/dev/null", "can0"], args.repeat)
-    pyc, _ = timed([pycan, "-c", PYCAN_READ, log, str(args.frames)], args.pycan_repeat)
 
     rows = [
         ("can_replay decode -o /dev/null", ours),

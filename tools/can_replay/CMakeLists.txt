@@ -11,6 +11,8 @@ add_library(tjc::can_log ALIAS tjc_can_log)
 target_include_directories(tjc_can_log PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 find_package(Threads REQUIRED)
 target_link_libraries(tjc_can_log PUBLIC tjc_protocol tjc_hal_interface Threads::Threads PRIVATE tjc_warnings)
+# The decode hot path (parser, codec, formatter) gains from -O3's unrolling and vectorisation.
+target_compile_options(tjc_can_log PRIVATE $<$<CONFIG:Release,RelWithDebInfo>:-O3>)
 if(TJC_BUILD_FUZZERS)
   # The fuzzer (fuzz/candump_line_fuzz.cpp) needs the parser itself instrumented.
   # Whatever links it (can_replay, the fuzzer) then needs the sanitizer runtimes too.

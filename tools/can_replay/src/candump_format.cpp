@@ -2,7 +2,10 @@
 // of `can_replay decode` is this file.
 #include "can_replay/candump_format.hpp"
 
+#include <bit>
 #include <cstring>
+
+#include "word_ops.hpp"
 
 namespace tjc::can_log {
 
@@ -28,6 +31,85 @@ inline bool is_blank(char c) {
 }
 inline bool is_digit(char c) {
   return c >= '0' && c <= '9';
+}
+
+// ---- eight bytes of the line at a time ----
+
+using word::kHigh;
+using word::kOnes;
+using word::kPow10;
+using word::load8;
+using word::zero_bytes;
+
+// The r (1..7) bytes before `end` (at least 8 bytes into the line), zero bytes above them.
+inline uint64_t load_tail(const char* end, std::size_t r) {
+  return load8(end - 8) >> (8 * (8 - r));
+}
+// 0x80 in each byte of w that is a blank.
+inline uint64_t blank_bytes(uint64_t w) {
+  return zero_bytes(w ^ (kOnes * ' ')) | zero_bytes(w ^ (kOnes * '\t'));
+}
+// 0x80 in each byte of w that is not '0'..'9' (exact: no carry crosses a byte).
+inline uint64_t non_digit_bytes(uint64_t w) {
+  const uint64_t low7 = w & ~kHigh;
+  const uint64_t at_least_0 = low7 + kOnes * (0x80 - '0');   // high bit set for bytes >= '0'
+  const uint64_t above_9 = low7 + kOnes * (0x80 - '9' - 1);  // high bit set for bytes > '9'
+  return (~at_least_0 | above_9 | w) & kHigh;
+}
+// The number the first k (1..8) bytes of w spell, all of them digits.
+inline uint64_t digits_value(uint64_t w, unsigned k) {
+  w <<= 8 * (8 - k);  // the k digits in the top bytes, leading zeros below
+  w = (w & 0x0F0F'0F0F'0F0F'0F0Fu) * (10 * 256 + 1) >> 8;
+  w = (w & 0x00FF'00FF'00FF'00FFu) * (100 * 65536 + 1) >> 16;
+  return (w & 0x0000'FFFF'0000'FFFFu) * (10000 * (uint64_t{1} << 32) + 1) >> 32;
+}
+
+// The 4 bytes eight hex digits spell (first digit pair in the low byte), or false when one of
+// them is not a hex digit.
+inline bool hex_bytes4(uint64_t w, uint32_t& out) {
+  const uint64_t digit = ~non_digit_bytes(w) & kHigh;
+  const uint64_t lower = (w | (kOnes * 0x20)) & ~kHigh;  // 'A'..'F' -> 'a'..'f'
+  const uint64_t letter = (lower + kOnes * (0x80 - 'a')) & ~(lower + kOnes * (0x80 - 'f' - 1)) & ~w & kHigh;
+  if ((digit | letter) != kHigh) return false;
+  const uint64_t nibbles = (w & (kOnes * 0x0F)) + (letter >> 7) * 9;
+  uint64_t b = ((nibbles << 4) | (nibbles >> 8)) & 0x00FF'00FF'00FF'00FFu;  // a byte per pair
+  b = (b | (b >> 8)) & 0x0000'FFFF'0000'FFFFu;
+  out = static_cast<uint32_t>(b | (b >> 16));
+  return true;
+}
+
+// The end of the run of decimal digits at s[i..n); `value` gets their number (exact up to 19
+// digits, which is all the timestamp needs).
+inline std::size_t scan_digits(const char* s, std::size_t i, std::size_t n, uint64_t& value) {
+  uint64_t v = 0;
+  for (; n - i >= 8; i += 8) {
+    const uint64_t w = load8(s + i);
+    const uint64_t nd = non_digit_bytes(w);
+    if (nd != 0) {
+      const auto k = static_cast<unsigned>(std::countr_zero(nd)) / 8;
+      value = k == 0 ? v : v * kPow10[k] + digits_value(w, k);
+      return i + k;
+    }
+    v = v * kPow10[8] + digits_value(w, 8);
+  }
+  for (; i < n && is_digit(s[i]); ++i) v = v * 10u + static_cast<uint64_t>(s[i] - '0');
+  value = v;
+  return i;
+}
+
+// The end of the run of non-blank bytes at s[i..n).
+inline std::size_t skip_non_blank(const char* s, std::size_t i, std::size_t n) {
+  for (; n - i >= 8; i += 8) {
+    const uint64_t b = blank_bytes(load8(s + i));
+    if (b != 0) return i + static_cast<std::size_t>(std::countr_zero(b)) / 8;
+  }
+  if (i == n) return n;
+  if (n >= 8) {
+    const uint64_t b = blank_bytes(load_tail(s + n, n - i));
+    return b != 0 ? i + static_cast<std::size_t>(std::countr_zero(b)) / 8 : n;
+  }
+  while (i < n && !is_blank(s[i])) ++i;
+  return i;
 }
 
 ParseResult fail(ErrorKind kind, const char* message, std::size_t column) {
@@ -133,83 +215,22 @@ uint64_t ErrorCounts::total() const {
   return n;
 }
 
-bool is_blank_line(std::string_view line) {
-  for (const char c : line) {
-    if (!is_blank(c) && c != '\r') return false;
-  }
-  return true;
-}
-
-ParseResult parse_line(std::string_view line, LogFrame& out) {
-  const char* const s = line.data();
-  std::size_t n = line.size();
-  if (n > 0 && s[n - 1] == '\r') --n;
-  std::size_t i = 0;
-  while (i < n && is_blank(s[i])) ++i;
-
-  // ---- (secs.frac) ----
-  if (i >= n || s[i] != '(') return fail(ErrorKind::malformed, "expected '(' and a timestamp", i + 1);
-  ++i;
-  uint64_t secs = 0;
-  std::size_t digits = 0;
-  while (i < n && is_digit(s[i])) {
-    secs = secs * 10u + static_cast<uint64_t>(s[i] - '0');
-    ++i;
-    ++digits;
-  }
-  if (digits == 0 || digits > 10) {
-    return fail(ErrorKind::bad_timestamp, "timestamp seconds must be 1..10 digits", i + 1);
-  }
-  if (i >= n || s[i] != '.') return fail(ErrorKind::bad_timestamp, "expected '.' in the timestamp", i + 1);
-  ++i;
-  uint64_t frac = 0;
-  digits = 0;
-  while (i < n && is_digit(s[i])) {
-    if (digits < 9) frac = frac * 10u + static_cast<uint64_t>(s[i] - '0');
-    ++i;
-    ++digits;
-  }
-  if (digits == 0 || digits > 9) {
-    return fail(ErrorKind::bad_timestamp, "timestamp fraction must be 1..9 digits", i + 1);
-  }
-  for (std::size_t d = digits; d < 9; ++d) frac *= 10u;
-  if (i >= n || s[i] != ')') return fail(ErrorKind::bad_timestamp, "expected ')' after the timestamp", i + 1);
-  ++i;
-  const uint64_t timestamp_ns = secs * 1'000'000'000u + frac;
-
-  // ---- interface ----
-  if (i >= n || !is_blank(s[i])) return fail(ErrorKind::malformed, "expected a blank after ')'", i + 1);
-  while (i < n && is_blank(s[i])) ++i;
-  const std::size_t iface_start = i;
-  while (i < n && !is_blank(s[i])) ++i;
-  const std::size_t iface_len = i - iface_start;
-  if (iface_len == 0) return fail(ErrorKind::malformed, "missing interface and frame", i + 1);
-  if (iface_len > kMaxIfaceLength) {
-    return fail(ErrorKind::bad_interface, "interface name longer than 31 characters", iface_start + 1);
-  }
-  if (i >= n) return fail(ErrorKind::malformed, "missing frame after the interface", i + 1);
-  while (i < n && is_blank(s[i])) ++i;
-
-  // ---- the frame token ends at the next blank; an optional direction follows ----
-  const std::size_t tok = i;
-  while (i < n && !is_blank(s[i])) ++i;
-  const std::size_t tok_end = i;
-  if (tok_end == tok) return fail(ErrorKind::malformed, "missing frame after the interface", tok + 1);
-  while (i < n && is_blank(s[i])) ++i;
-  Direction direction = Direction::unknown;
-  if (i < n) {
-    if ((s[i] == 'R' || s[i] == 'T') && (i + 1 == n || is_blank(s[i + 1]))) {
-      direction = s[i] == 'R' ? Direction::rx : Direction::tx;
-      ++i;
-      while (i < n && is_blank(s[i])) ++i;
-    }
-    if (i < n) return fail(ErrorKind::malformed, "unexpected text after the frame", i + 1);
-  }
-
+// The frame token s[tok..tok_end): identifier, '#' and body, into f (see the grammar).
+ParseResult parse_frame_token(const char* s, std::size_t tok, std::size_t tok_end, LogFrame& f) {
   // ---- identifier ----
   std::size_t p = tok;
   std::size_t id_digits = 0;
   uint32_t raw_id = 0;
+  if (tok_end - tok >= 4 && s[tok + 3] == '#') {  // the usual three digits, without the loop
+    const uint8_t a = hexval(s[tok]);
+    const uint8_t b = hexval(s[tok + 1]);
+    const uint8_t c = hexval(s[tok + 2]);
+    if ((a | b | c) <= 15) {
+      raw_id = static_cast<uint32_t>(a << 8 | b << 4 | c);
+      id_digits = 3;
+      p = tok + 3;
+    }
+  }
   while (p < tok_end && s[p] != '#') {
     const uint8_t v = hexval(s[p]);
     if (v > 15) return fail(ErrorKind::bad_id, "identifier is not hexadecimal", p + 1);
@@ -218,9 +239,8 @@ ParseResult parse_line(std::string_view line, LogFrame& out) {
     ++p;
   }
   if (p >= tok_end) return fail(ErrorKind::malformed, "no '#' between identifier and data", tok + 1);
-  // Parse straight into `out` (no temporary, no clearing of the 64 data bytes): only the fields
-  // below are set, and `out` is complete only when the parse succeeds.
-  LogFrame& f = out;
+  // Parse straight into the frame (no temporary, no clearing of the 64 data bytes): only the
+  // fields below are set, and the frame is complete only when the whole line parses.
   f.extended = false;
   f.fd = false;
   f.remote = false;
@@ -284,6 +304,22 @@ ParseResult parse_line(std::string_view line, LogFrame& out) {
       max_len = hal::kCanFdMaxLength;
     }
     std::size_t len = 0;
+    // Plain hex digits first (all of candump's own output), eight at a time and then an even
+    // tail of fewer, padded with '0's; the loop below takes over at the first '.', '_', bad digit
+    // or odd end and reports exactly what is wrong.
+    for (uint32_t four = 0; tok_end - p >= 8 && max_len - len >= 4 && hex_bytes4(load8(s + p), four); p += 8) {
+      if constexpr (std::endian::native == std::endian::big) four = __builtin_bswap32(four);
+      std::memcpy(f.data.data() + len, &four, 4);
+      len += 4;
+    }
+    const std::size_t r = tok_end - p;
+    if (r != 0 && r < 8 && r % 2 == 0 && max_len - len >= r / 2 && tok_end >= 8) {
+      uint32_t four = 0;
+      if (hex_bytes4(load_tail(s + tok_end, r) | ((kOnes * '0') << (8 * r)), four)) {
+        for (std::size_t k = 0; k < r / 2; ++k) f.data[len++] = static_cast<uint8_t>(four >> (8 * k));
+        p = tok_end;
+      }
+    }
     while (p < tok_end && s[p] != '_') {
       if (s[p] == '.') {  // optional separator before a byte (candump -L never writes it)
         ++p;
@@ -323,8 +359,89 @@ ParseResult parse_line(std::string_view line, LogFrame& out) {
     }
   }
 
+  return ParseResult{};
+}
+
+bool is_blank_line(std::string_view line) {
+  for (const char c : line) {
+    if (!is_blank(c) && c != '\r') return false;
+  }
+  return true;
+}
+
+ParseResult parse_line(std::string_view line, LogFrame& out) {
+  const char* const s = line.data();
+  std::size_t n = line.size();
+  if (n > 0 && s[n - 1] == '\r') --n;
+  std::size_t i = 0;
+  while (i < n && is_blank(s[i])) ++i;
+
+  // ---- (secs.frac) ----
+  if (i >= n || s[i] != '(') return fail(ErrorKind::malformed, "expected '(' and a timestamp", i + 1);
+  ++i;
+  uint64_t secs = 0;
+  std::size_t start = i;
+  i = scan_digits(s, i, n, secs);
+  if (i == start || i - start > 10) {
+    return fail(ErrorKind::bad_timestamp, "timestamp seconds must be 1..10 digits", i + 1);
+  }
+  if (i >= n || s[i] != '.') return fail(ErrorKind::bad_timestamp, "expected '.' in the timestamp", i + 1);
+  ++i;
+  uint64_t frac = 0;
+  start = i;
+  i = scan_digits(s, i, n, frac);
+  if (i == start || i - start > 9) {
+    return fail(ErrorKind::bad_timestamp, "timestamp fraction must be 1..9 digits", i + 1);
+  }
+  frac *= kPow10[9 - (i - start)];
+  if (i >= n || s[i] != ')') return fail(ErrorKind::bad_timestamp, "expected ')' after the timestamp", i + 1);
+  ++i;
+  const uint64_t timestamp_ns = secs * 1'000'000'000u + frac;
+
+  // ---- interface ----
+  if (i >= n || !is_blank(s[i])) return fail(ErrorKind::malformed, "expected a blank after ')'", i + 1);
+  while (i < n && is_blank(s[i])) ++i;
+  const std::size_t iface_start = i;
+  i = skip_non_blank(s, i, n);
+  const std::size_t iface_len = i - iface_start;
+  if (iface_len == 0) return fail(ErrorKind::malformed, "missing interface and frame", i + 1);
+  if (iface_len > kMaxIfaceLength) {
+    return fail(ErrorKind::bad_interface, "interface name longer than 31 characters", iface_start + 1);
+  }
+  if (i >= n) return fail(ErrorKind::malformed, "missing frame after the interface", i + 1);
+  while (i < n && is_blank(s[i])) ++i;
+
+  // ---- the frame token ends at the next blank; an optional direction follows ----
+  // Most lines end with the token: parse it as running to the end of the line first. Success
+  // means it holds no blank (the body accepts none), so that is what the full procedure below
+  // gives; anything else goes through it, which finds where the token really ends.
+  const std::size_t tok = i;
+  Direction direction = Direction::unknown;
+  const bool token_last = n - tok >= 2 && !is_blank(s[n - 1]) && !is_blank(s[n - 2]);
+  if (!token_last || !parse_frame_token(s, tok, n, out).ok) {
+    i = skip_non_blank(s, i, n);
+    const std::size_t tok_end = i;
+    if (tok_end == tok) return fail(ErrorKind::malformed, "missing frame after the interface", tok + 1);
+    while (i < n && is_blank(s[i])) ++i;
+    if (i < n) {
+      if ((s[i] == 'R' || s[i] == 'T') && (i + 1 == n || is_blank(s[i + 1]))) {
+        direction = s[i] == 'R' ? Direction::rx : Direction::tx;
+        ++i;
+        while (i < n && is_blank(s[i])) ++i;
+      }
+      if (i < n) return fail(ErrorKind::malformed, "unexpected text after the frame", i + 1);
+    }
+    const ParseResult r = parse_frame_token(s, tok, tok_end, out);
+    if (!r.ok) return r;
+  }
+
+  LogFrame& f = out;
   f.timestamp_ns = timestamp_ns;
-  std::memcpy(f.iface.data(), s + iface_start, iface_len);
+  if (iface_len <= 16 && line.size() - iface_start >= 16) {
+    std::memcpy(f.iface.data(), s + iface_start, 16);  // fixed size: no library call
+  } else {
+    std::memcpy(f.iface.data(), s + iface_start, iface_len);
+  }
   f.iface[iface_len] = '\0';
   f.iface_length = static_cast<uint8_t>(iface_len);
   f.direction = direction;

@@ -5,8 +5,11 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <bit>
 #include <cerrno>
 #include <cstring>
+
+#include "word_ops.hpp"
 
 namespace tjc::can_log {
 
@@ -18,6 +21,17 @@ bool has_binary_bytes(std::string_view line) {
     if ((u < 0x20 && c != '\t' && c != '\r') || u >= 0x7F) return true;
   }
   return false;
+}
+
+// The first '\n' in p[0..n), or nullptr: eight bytes at a time over a log line's usual length
+// (no library call per line), memchr past it.
+const char* find_newline(const char* p, std::size_t n) {
+  std::size_t i = 0;
+  for (; n - i >= 8 && i < 128; i += 8) {
+    const uint64_t z = word::zero_bytes(word::load8(p + i) ^ (word::kOnes * '\n'));
+    if (z != 0) return p + i + static_cast<std::size_t>(std::countr_zero(z)) / 8;
+  }
+  return static_cast<const char*>(std::memchr(p + i, '\n', n - i));
 }
 
 }  // namespace
@@ -52,7 +66,7 @@ bool LogReader::open_file(const std::string& path) {
   struct stat st {};
   seekable_ = ::fstat(fd_, &st) == 0 && S_ISREG(st.st_mode);
   size_ = seekable_ ? static_cast<uint64_t>(st.st_size) : 0;
-  if (!buffer_) buffer_ = std::make_unique<char[]>(options_.buffer_bytes);
+  if (!buffer_) buffer_ = std::make_unique_for_overwrite<char[]>(options_.buffer_bytes);
   data_ = buffer_.get();
   avail_ = 0;
   eof_ = false;
@@ -118,9 +132,9 @@ bool LogReader::next_line(std::string_view& line, bool& complete, bool& too_long
   too_long = false;
   bool skipping = false;  // inside a line longer than the limit: drop bytes up to its newline
   for (;;) {
-    const void* nl = avail_ > 0 ? std::memchr(data_, '\n', avail_) : nullptr;
+    const char* const nl = avail_ > 0 ? find_newline(data_, avail_) : nullptr;
     if (nl != nullptr) {
-      const auto len = static_cast<std::size_t>(static_cast<const char*>(nl) - data_);
+      const auto len = static_cast<std::size_t>(nl - data_);
       line = std::string_view(data_, len);
       data_ += len + 1;
       avail_ -= len + 1;
@@ -207,7 +221,7 @@ ReadStatus LogReader::next(LogFrame& frame) {
 // ---- OutputBuffer ---------------------------------------------------------------------------------
 
 OutputBuffer::OutputBuffer(std::size_t capacity)
-    : buffer_(std::make_unique<char[]>(capacity < 4096 ? 4096 : capacity)),
+    : buffer_(std::make_unique_for_overwrite<char[]>(capacity < 4096 ? 4096 : capacity)),
       capacity_(capacity < 4096 ? 4096 : capacity) {}
 
 OutputBuffer::~OutputBuffer() {

@@ -2,8 +2,10 @@
 // big output buffer: no per-frame allocation).
 #include "can_replay/signal_decode.hpp"
 
+#include <bit>
 #include <charconv>
 #include <condition_variable>
+#include <initializer_list>
 #include <memory>
 #include <mutex>
 #include <system_error>
@@ -11,6 +13,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+
+#include "word_ops.hpp"
 
 namespace tjc::can_log {
 
@@ -32,8 +36,9 @@ struct ValueFormat {
   double inv_scale = 1.0;
 };
 
-constexpr int64_t kPow10[] = {1, 10, 100, 1000, 10000, 100000, 1000000, 10000000, 100000000,
-                              1000000000};
+using word::kOnes;
+using word::kPow10;
+using word::store8;
 
 bool as_scaled_integer(double x, int d, int64_t& out) {
   const double k = x * static_cast<double>(kPow10[d]);
@@ -43,22 +48,77 @@ bool as_scaled_integer(double x, int d, int64_t& out) {
   return true;
 }
 
+// Text padded to a fixed size, so that a row is built from fixed-size copies (a few vector
+// moves) instead of library calls for a few bytes each.
+template <std::size_t N>
+struct Padded {
+  std::array<char, N> text{};
+  uint8_t length = 0;
+
+  Padded() = default;
+  // The parts must fit (spec_texts_fit checks every use).
+  Padded(std::initializer_list<std::string_view> parts) {
+    for (const std::string_view part : parts) {
+      if (part.empty()) continue;  // may have no data pointer at all
+      std::memcpy(text.data() + length, part.data(), part.size());
+      length = static_cast<uint8_t>(length + part.size());
+    }
+  }
+  std::string_view view() const { return {text.data(), length}; }
+};
+
+// The padded texts below hold every name of the spec (checked here when the spec changes).
+constexpr bool spec_texts_fit() {
+  for (const protocol::MessageInfo& m : kMessages) {
+    if (m.name.size() + 1 > 32) return false;
+  }
+  for (const protocol::EnumValueInfo& e : protocol::kEnumValues) {
+    if (e.name.size() > 32) return false;
+  }
+  for (const SignalInfo& s : kSignals) {
+    if (s.name.size() + 1 > 64 || s.unit.size() + 3 > 64) return false;
+    for (const protocol::EnumValueInfo& e : protocol::kEnumValues) {
+      if (e.enum_name == s.enum_name && s.unit.size() + e.name.size() + 3 > 64) return false;
+    }
+  }
+  return true;
+}
+static_assert(spec_texts_fit(), "a name in the protocol spec is longer than the CSV tables' padding");
+
+constexpr std::size_t count_enum_signals() {
+  std::size_t n = 0;
+  for (const SignalInfo& s : kSignals) n += s.type == SignalType::enumeration ? 1 : 0;
+  return n;
+}
+
 struct Tables {
   std::array<ValueFormat, kSignals.size()> formats{};
-  std::array<std::array<std::string_view, 32>, kSignals.size()> labels{};
   std::array<const protocol::MessageInfo*, protocol::kFunctionCount> by_function{};
-  // "name," and ",unit," per signal, padded so rows are built from fixed-size copies.
+  std::array<Padded<32>, protocol::kFunctionCount> message_name{};  // "name,"
+  // Enum value names by signal and value (no_label where the signal has none).
+  std::array<Padded<32>, protocol::kEnumValues.size()> label_text{};
+  Padded<32> no_label;
+  std::array<std::array<const Padded<32>*, 32>, kSignals.size()> labels{};
+  // What follows the value in a CSV row, ",unit,label\n": one per signal, and for an enum signal
+  // one per value (the last for values without a name and past 31).
+  std::array<Padded<64>, kSignals.size()> plain_tail{};
+  std::array<std::array<Padded<64>, 33>, count_enum_signals()> enum_tails{};
   struct RowText {
-    std::array<char, 64> name{};
-    uint8_t name_length = 0;
-    std::array<char, 32> unit{};
-    uint8_t unit_length = 0;
+    Padded<64> name;  // "name,"
+    const Padded<64>* tails = nullptr;
     bool is_enum = false;
   };
   std::array<RowText, kSignals.size()> row{};
 
   Tables() {
-    for (const protocol::MessageInfo& m : kMessages) by_function[m.function] = &m;
+    for (const protocol::MessageInfo& m : kMessages) {
+      by_function[m.function] = &m;
+      message_name[m.function] = Padded<32>({m.name, ","});
+    }
+    for (std::size_t e = 0; e < protocol::kEnumValues.size(); ++e) {
+      label_text[e] = Padded<32>({protocol::kEnumValues[e].name});
+    }
+    std::size_t enum_signals = 0;
     for (std::size_t i = 0; i < kSignals.size(); ++i) {
       const SignalInfo& s = kSignals[i];
       ValueFormat f;
@@ -70,10 +130,13 @@ struct Tables {
           int64_t mul = 0;
           int64_t add = 0;
           if (as_scaled_integer(s.scale, d, mul) && as_scaled_integer(s.offset, d, add)) {
+            // Fewer than three decimals are printed as three (the zeros are dropped again):
+            // put_decimal's fraction table then serves them.
+            const auto widen = static_cast<int64_t>(d < 3 ? kPow10[3 - d] : 1);
             f.kind = ValueFormat::decimal;
-            f.decimals = static_cast<uint8_t>(d);
-            f.mul = mul;
-            f.add = add;
+            f.decimals = static_cast<uint8_t>(d < 3 ? 3 : d);
+            f.mul = mul * widen;
+            f.add = add * widen;
             f.offset = s.offset;
             f.inv_scale = 1.0 / s.scale;
             break;
@@ -81,23 +144,36 @@ struct Tables {
         }
       }
       formats[i] = f;
-      RowText& t = row[i];
-      const std::size_t nl = s.name.size() < 62 ? s.name.size() : 62;
-      std::memcpy(t.name.data(), s.name.data(), nl);
-      t.name[nl] = ',';
-      t.name_length = static_cast<uint8_t>(nl + 1);
-      const std::size_t ul = s.unit.size() < 29 ? s.unit.size() : 29;
-      t.unit[0] = ',';
-      std::memcpy(t.unit.data() + 1, s.unit.data(), ul);
-      t.unit[ul + 1] = ',';
-      t.unit_length = static_cast<uint8_t>(ul + 2);
-      t.is_enum = s.type == SignalType::enumeration;
+      row[i].name = Padded<64>({s.name, ","});
+      row[i].is_enum = s.type == SignalType::enumeration;
+      labels[i].fill(&no_label);
+      plain_tail[i] = Padded<64>({",", s.unit, ",\n"});
+      row[i].tails = &plain_tail[i];
       if (s.type == SignalType::enumeration) {
-        for (const protocol::EnumValueInfo& e : protocol::kEnumValues) {
-          if (e.enum_name == s.enum_name && e.value < 32) labels[i][e.value] = e.name;
+        for (std::size_t e = 0; e < protocol::kEnumValues.size(); ++e) {
+          const protocol::EnumValueInfo& v = protocol::kEnumValues[e];
+          if (v.enum_name == s.enum_name && v.value < 32) labels[i][v.value] = &label_text[e];
         }
+        std::array<Padded<64>, 33>& tails = enum_tails[enum_signals++];
+        for (std::size_t v = 0; v < tails.size(); ++v) {
+          const std::string_view label = v < 32 ? labels[i][v]->view() : std::string_view{};
+          tails[v] = Padded<64>({",", s.unit, ",", label, "\n"});
+        }
+        row[i].tails = tails.data();
       }
     }
+  }
+  Tables(const Tables&) = delete;  // labels and tails point into the object
+  Tables& operator=(const Tables&) = delete;
+
+  // An enum value's slot in labels and in an enum signal's tails (32: none).
+  static unsigned label_slot(double value) {
+    return value >= 0.0 && value < 32.0 ? static_cast<unsigned>(value) : 32;
+  }
+  // The label of an enum signal's value (no_label when none).
+  const Padded<32>& label(uint16_t signal_index, double value) const {
+    const unsigned slot = label_slot(value);
+    return signal_index >= kSignals.size() || slot == 32 ? no_label : *labels[signal_index][slot];
   }
 };
 
@@ -116,39 +192,53 @@ constexpr std::array<char, 200> make_digit_pairs() {
 }
 constexpr std::array<char, 200> kDigitPairs = make_digit_pairs();
 
-inline int count_digits(uint64_t v) {
-  int n = 1;
-  for (;;) {
-    if (v < 10) return n;
-    if (v < 100) return n + 1;
-    if (v < 1000) return n + 2;
-    if (v < 10000) return n + 3;
-    v /= 10000u;
-    n += 4;
-  }
+// The 8 decimal digits of v < 10^8, leading zeros included, as byte values 0..9 with the first
+// digit in the low byte: split into halves, pairs and digits in parallel lanes of one word
+// (multiplications by reciprocals, exact for these ranges), without a loop or a branch.
+inline uint64_t digits8(uint32_t v) {
+  const uint64_t halves = (v / 10000u) | (uint64_t{v % 10000u} << 32);
+  const uint64_t hundreds = ((halves * 10486u) >> 20) & 0x0000'007F'0000'007Fu;
+  const uint64_t pairs = hundreds | ((halves - hundreds * 100u) << 16);
+  const uint64_t tens = ((pairs * 103u) >> 10) & 0x000F'000F'000F'000Fu;
+  return tens | ((pairs - tens * 10u) << 8);
 }
 
-// Writes the digits in place, two at a time from the end (divisions by a constant only).
+constexpr uint64_t k1e8 = kPow10[8];
+
+// The helpers below write whole words: up to 8 bytes past the end they return, which the
+// caller's next writes replace or its buffer's room absorbs.
+
+// v < 10^8 in all 8 digits.
+inline char* put_digits8(char* o, uint64_t v) {
+  store8(o, digits8(static_cast<uint32_t>(v)) + kOnes * '0');
+  return o + 8;
+}
+
+// v < 10^8 without leading zeros: the eight digits of one word, the zeros shifted out (one digit
+// kept), so no loop and no branch on the number of digits.
+inline char* put_short_uint(char* o, uint64_t v) {
+  const uint64_t z = digits8(static_cast<uint32_t>(v));
+  const auto lead = static_cast<unsigned>(std::countr_zero(z | (uint64_t{1} << 56))) / 8;
+  store8(o, (z + kOnes * '0') >> (8 * lead));
+  return o + 8 - lead;
+}
+
+char* put_wide_uint(char* o, uint64_t v) {  // v >= 10^8, at most 20 digits
+  const uint64_t high = v / k1e8;
+  o = high >= k1e8 ? put_digits8(put_short_uint(o, high / k1e8), high % k1e8) : put_short_uint(o, high);
+  return put_digits8(o, v % k1e8);
+}
+
+// v in decimal; below 100 (most values) from the digit-pair table in one two-byte copy.
 inline char* put_uint(char* o, uint64_t v) {
-  const int n = count_digits(v);
-  char* e = o + n;
-  char* w = e;
-  while (v >= 100) {
-    const auto r = static_cast<std::size_t>(v % 100u);
-    v /= 100u;
-    w -= 2;
-    std::memcpy(w, &kDigitPairs[2 * r], 2);
+  if (v < 100) {
+    std::memcpy(o, &kDigitPairs[2 * v + (v < 10)], 2);
+    return o + 1 + (v >= 10);
   }
-  if (v >= 10) {
-    w -= 2;
-    std::memcpy(w, &kDigitPairs[2 * v], 2);
-  } else {
-    *--w = static_cast<char>('0' + v);
-  }
-  return e;
+  return v < k1e8 ? put_short_uint(o, v) : put_wide_uint(o, v);
 }
 
-char* put_int(char* o, int64_t v) {
+inline char* put_int(char* o, int64_t v) {
   if (v < 0) {
     *o++ = '-';
     return put_uint(o, 0u - static_cast<uint64_t>(v));
@@ -156,64 +246,65 @@ char* put_int(char* o, int64_t v) {
   return put_uint(o, static_cast<uint64_t>(v));
 }
 
-// mag / 10^D with D decimals, trailing zeros (and a bare point) dropped: 6 -> "0.006" for D = 3,
-// 1500 -> "1.5". The divisions are by constants (one template per D).
-template <int D>
-char* put_decimal_d(char* o, uint64_t mag) {
-  constexpr uint64_t kDiv = static_cast<uint64_t>(kPow10[D]);
-  const uint64_t ip = mag / kDiv;
-  uint64_t fp = mag % kDiv;
-  if (ip < 10) {
-    *o++ = static_cast<char>('0' + ip);
-  } else if (ip < 100) {
-    std::memcpy(o, &kDigitPairs[2 * ip], 2);
-    o += 2;
+// The text of each fraction of three decimals, trailing zeros and a bare point dropped: 685 ->
+// ".685", 820 -> ".82", 0 -> "".
+struct FractionText {
+  std::array<char, 4> text{};
+  uint8_t length = 0;
+};
+constexpr std::array<FractionText, 1000> make_fraction_texts() {
+  std::array<FractionText, 1000> t{};
+  for (int f = 0; f < 1000; ++f) {
+    FractionText& e = t[static_cast<std::size_t>(f)];
+    e.text = {'.', static_cast<char>('0' + f / 100), static_cast<char>('0' + f / 10 % 10),
+              static_cast<char>('0' + f % 10)};
+    e.length = f == 0 ? 0 : f % 10 != 0 ? 4 : f % 100 != 0 ? 3 : 2;
+  }
+  return t;
+}
+constexpr std::array<FractionText, 1000> kFractionTexts = make_fraction_texts();
+
+// put_decimal for decimals other than three: below 10^8 with up to 7 decimals all eight digits
+// come from one word, stored twice (the integer digits with the leading zeros shifted out, then
+// the point and the fraction over that copy's tail); wider values divide. The end is then placed
+// after the last non-zero digit: no loop and no branch on the digits.
+char* put_decimal_digits(char* o, uint64_t mag, unsigned decimals) {
+  if (decimals == 0) return put_uint(o, mag);
+  uint64_t fraction = 0;  // the last min(decimals, 8) digits, the first in the low byte
+  unsigned fraction_digits = 0;
+  if (mag < k1e8 && decimals <= 7) {
+    const uint64_t z = digits8(static_cast<uint32_t>(mag));
+    const auto lead = static_cast<unsigned>(std::countr_zero(z | (uint64_t{1} << (8 * (7 - decimals))))) / 8;
+    store8(o, (z + kOnes * '0') >> (8 * lead));
+    o += 8 - decimals - lead;
+    fraction = z >> (8 * (8 - decimals));
+    fraction_digits = decimals;
   } else {
-    o = put_uint(o, ip);
+    const uint64_t div = kPow10[decimals];
+    const uint64_t fp = mag % div;
+    o = put_uint(o, mag / div);
+    fraction_digits = decimals < 8 ? decimals : 8;
+    fraction = digits8(static_cast<uint32_t>(fp % k1e8)) >> (8 * (8 - fraction_digits));
+    if (decimals == 9) o[1] = static_cast<char>('0' + fp / k1e8);  // the ninth digit, in front
   }
-  if (fp == 0) return o;
-  *o++ = '.';
-  int len = D;
-  while (fp % 10u == 0) {  // fp != 0: stops at a non-zero digit
-    fp /= 10u;
-    --len;
-  }
-  char* const end = o + len;  // len digits, zero-padded, two at a time from the end
-  char* w = end;
-  int k = len;
-  while (k >= 2) {
-    w -= 2;
-    std::memcpy(w, &kDigitPairs[2 * (fp % 100u)], 2);
-    fp /= 100u;
-    k -= 2;
-  }
-  if (k == 1) *--w = static_cast<char>('0' + fp);
-  return end;
+  o[0] = '.';
+  store8(o + 1 + (decimals - fraction_digits), fraction + kOnes * '0');
+  // Trailing zeros: the fraction word's top zero bytes beyond its digits (all when it is 0).
+  unsigned zeros = static_cast<unsigned>(std::countl_zero(fraction)) / 8 - (8 - fraction_digits);
+  if (decimals == 9 && fraction == 0 && o[1] == '0') ++zeros;
+  const unsigned len = decimals - zeros;
+  return o + (len == 0 ? 0 : len + 1);
 }
 
-char* put_decimal(char* o, uint64_t mag, int decimals) {
-  switch (decimals) {
-    case 1:
-      return put_decimal_d<1>(o, mag);
-    case 2:
-      return put_decimal_d<2>(o, mag);
-    case 3:
-      return put_decimal_d<3>(o, mag);
-    case 4:
-      return put_decimal_d<4>(o, mag);
-    case 5:
-      return put_decimal_d<5>(o, mag);
-    case 6:
-      return put_decimal_d<6>(o, mag);
-    case 7:
-      return put_decimal_d<7>(o, mag);
-    case 8:
-      return put_decimal_d<8>(o, mag);
-    case 9:
-      return put_decimal_d<9>(o, mag);
-    default:
-      return put_uint(o, mag);
-  }
+// mag / 10^decimals (0..9), trailing zeros and a bare point dropped: 6 -> "0.006" for 3
+// decimals, 1500 -> "1.5". Three decimals (the tables print fewer as three) take the fraction's
+// text from a table, inline; others are put_decimal_digits' job.
+inline char* put_decimal(char* o, uint64_t mag, unsigned decimals) {
+  if (decimals != 3) return put_decimal_digits(o, mag, decimals);
+  o = put_uint(o, mag / 1000u);
+  const FractionText& f = kFractionTexts[mag % 1000u];
+  std::memcpy(o, f.text.data(), f.text.size());
+  return o + f.length;
 }
 
 char* put_str(char* o, std::string_view s) {
@@ -223,12 +314,17 @@ char* put_str(char* o, std::string_view s) {
 
 constexpr char kHexUpper[] = "0123456789ABCDEF";
 
+// The last N hex digits of v (N a constant: an unrolled loop).
+template <int N>
+char* put_hex(char* o, uint32_t v) {
+  for (int d = N - 1; d >= 0; --d) *o++ = kHexUpper[(v >> (4 * d)) & 0xFu];
+  return o;
+}
+
 char* put_hex_id(char* o, const LogFrame& f) {
   *o++ = '0';
   *o++ = 'x';
-  const int digits = f.extended ? 8 : 3;
-  for (int d = digits - 1; d >= 0; --d) *o++ = kHexUpper[(f.id >> (4 * d)) & 0xFu];
-  return o;
+  return f.extended ? put_hex<8>(o, f.id) : put_hex<3>(o, f.id);
 }
 
 // Interface names are blank-free printable ASCII (the parser checks), but may hold ',' '"' '\\'.
@@ -239,8 +335,13 @@ bool needs_escape(std::string_view s) {
   return false;
 }
 
-char* put_csv_field(char* o, std::string_view s) {
-  if (!needs_escape(s)) return put_str(o, s);
+// The interface as a CSV field: one fixed-size copy of the name unless it needs quoting.
+char* put_csv_interface(char* o, const LogFrame& f) {
+  const std::string_view s = f.interface_name();
+  if (!needs_escape(s)) {
+    std::memcpy(o, f.iface.data(), f.iface.size());
+    return o + s.size();
+  }
   *o++ = '"';
   for (const char c : s) {
     if (c == '"') *o++ = '"';
@@ -302,22 +403,23 @@ const protocol::MessageInfo* find_message_by_name(std::string_view name) {
 
 namespace {
 
-inline std::size_t format_value_inline(uint16_t signal_index, double value, char* out) {
+inline std::size_t format_value_inline(const Tables& t, uint16_t signal_index, double value, char* out) {
   char* o = out;
   if (signal_index >= kSignals.size() || !std::isfinite(value)) {
     return static_cast<std::size_t>(put_str(o, "nan") - out);
   }
-  const ValueFormat& f = tables().formats[signal_index];
+  const ValueFormat& f = t.formats[signal_index];
   switch (f.kind) {
     case ValueFormat::integer:
       o = put_int(o, static_cast<int64_t>(value));
       break;
     case ValueFormat::decimal: {
       const double x = (value - f.offset) * f.inv_scale;  // exact to well under 0.5 (spec rule)
-      const auto raw = static_cast<int64_t>(x < 0.0 ? x - 0.5 : x + 0.5);
+      const auto raw = static_cast<int64_t>(x + std::copysign(0.5, x));
       const int64_t n = raw * f.mul + f.add;
       const uint64_t mag = n < 0 ? 0u - static_cast<uint64_t>(n) : static_cast<uint64_t>(n);
-      if (n < 0) *o++ = '-';
+      *o = '-';  // kept only for a negative value: no branch on the sign
+      o += n < 0 ? 1 : 0;
       o = put_decimal(o, mag, f.decimals);
       break;
     }
@@ -333,55 +435,47 @@ inline std::size_t format_value_inline(uint16_t signal_index, double value, char
 }  // namespace
 
 std::size_t format_value(uint16_t signal_index, double value, char* out) {
-  return format_value_inline(signal_index, value, out);
+  return format_value_inline(tables(), signal_index, value, out);
 }
 
 std::string_view enum_label(uint16_t signal_index, double value) {
-  if (signal_index >= kSignals.size() || !(value >= 0.0) || value >= 32.0) return {};
-  return tables().labels[signal_index][static_cast<std::size_t>(value)];
+  return tables().label(signal_index, value).view();
 }
+
+namespace {
+
+// The fraction of a second: 6 digits when the time is whole microseconds, else 9 (as candump).
+inline char* put_fraction(char* o, uint32_t ns) {
+  if (ns % 1000u == 0) {
+    store8(o, (digits8(ns / 1000u) >> 16) + kOnes * '0');
+    return o + 6;
+  }
+  o[0] = static_cast<char>('0' + ns / 100'000'000u);
+  store8(o + 1, digits8(ns % 100'000'000u) + kOnes * '0');
+  return o + 9;
+}
+
+}  // namespace
 
 std::size_t format_time(uint64_t timestamp_ns, char* out) {
   char* o = put_uint(out, timestamp_ns / 1'000'000'000u);
   *o++ = '.';
-  auto ns = static_cast<uint32_t>(timestamp_ns % 1'000'000'000u);
-  int digits = 9;
-  if (ns % 1000u == 0) {
-    ns /= 1000u;
-    digits = 6;
-  }
-  for (int d = digits - 1; d >= 0; --d) {
-    o[d] = static_cast<char>('0' + ns % 10u);
-    ns /= 10u;
-  }
-  return static_cast<std::size_t>(o + digits - out);
+  const auto ns = static_cast<uint32_t>(timestamp_ns % 1'000'000'000u);
+  return static_cast<std::size_t>(put_fraction(o, ns) - out);
 }
 
 std::size_t TimeFormatter::format(uint64_t timestamp_ns, char* out) {
-  const uint64_t secs = timestamp_ns / 1'000'000'000u;
-  if (secs != secs_) {
-    secs_ = secs;
+  uint64_t ns = timestamp_ns - second_ns_;  // within the last call's second: no division
+  if (timestamp_ns < second_ns_ || ns >= 1'000'000'000u || length_ == 0) {
+    const uint64_t secs = timestamp_ns / 1'000'000'000u;
+    second_ns_ = secs * 1'000'000'000u;
+    ns = timestamp_ns - second_ns_;
     char* e = put_uint(text_, secs);
     *e++ = '.';
     length_ = static_cast<std::size_t>(e - text_);
   }
-  std::memcpy(out, text_, length_);
-  char* o = out + length_;
-  auto ns = static_cast<uint32_t>(timestamp_ns % 1'000'000'000u);
-  if (ns % 1000u == 0) {  // microseconds: 6 digits, two at a time
-    uint32_t us = ns / 1000u;
-    std::memcpy(o + 4, &kDigitPairs[2 * (us % 100u)], 2);
-    us /= 100u;
-    std::memcpy(o + 2, &kDigitPairs[2 * (us % 100u)], 2);
-    us /= 100u;
-    std::memcpy(o, &kDigitPairs[2 * us], 2);
-    return length_ + 6;
-  }
-  for (int d = 8; d >= 0; --d) {
-    o[d] = static_cast<char>('0' + ns % 10u);
-    ns /= 10u;
-  }
-  return length_ + 9;
+  std::memcpy(out, text_, sizeof text_);  // fixed size: no library call
+  return static_cast<std::size_t>(put_fraction(out + length_, static_cast<uint32_t>(ns)) - out);
 }
 
 // ---- CSV ----
@@ -391,25 +485,26 @@ void CsvSink::begin() {
 }
 
 void CsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
-  // The columns every row of this frame shares, once (at most ~90 bytes: a 31-character
-  // interface quoted, an extended id, the longest message name).
+  const Tables& t = tables();
+  // The columns every row of this frame shares, once (at most ~135 bytes: a 31-character
+  // interface quoted, an extended id, the message name's padded copy).
   char prefix[192];
   char* p = prefix;
   p += time_.format(f.timestamp_ns, p);
   *p++ = ',';
-  p = put_csv_field(p, f.interface_name());
+  p = put_csv_interface(p, f);
   *p++ = ',';
   p = put_hex_id(p, f);
   *p++ = ',';
   p = put_uint(p, d.node);
   *p++ = ',';
-  p = put_str(p, d.message->name);
-  *p++ = ',';
+  const Padded<32>& message = t.message_name[d.message->function];
+  std::memcpy(p, message.text.data(), message.text.size());
+  p += message.length;
   const auto prefix_len = static_cast<std::size_t>(p - prefix);
-  const Tables& t = tables();
   // One reservation for the frame's rows; the fixed-size copies below (a few vector moves, no
   // call) may write past a row's end into the reserved room, which the next row overwrites.
-  constexpr std::size_t kRowRoom = 64 + 32 + 32 + 32 + 1;
+  constexpr std::size_t kRowRoom = 64 + 40 + 64;  // name copy, the value's words, tail copy
   char* o = out_.reserve(d.count * (prefix_len + kRowRoom) + sizeof prefix + 64);
   char* const start = o;
   const bool short_prefix = prefix_len <= 64;
@@ -421,21 +516,20 @@ void CsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
       std::memcpy(o, prefix, sizeof prefix);
     }
     o += prefix_len;
-    if (rt.name_length <= 32) {
-      std::memcpy(o, rt.name.data(), 32);
+    if (rt.name.length <= 32) {
+      std::memcpy(o, rt.name.text.data(), 32);
     } else {
-      std::memcpy(o, rt.name.data(), 64);
+      std::memcpy(o, rt.name.text.data(), 64);
     }
-    o += rt.name_length;
-    o += format_value_inline(s.index, s.value, o);
-    if (rt.unit_length <= 16) {
-      std::memcpy(o, rt.unit.data(), 16);
+    o += rt.name.length;
+    o += format_value_inline(t, s.index, s.value, o);
+    const Padded<64>& tail = rt.tails[rt.is_enum ? Tables::label_slot(s.value) : 0];
+    if (tail.length <= 32) {
+      std::memcpy(o, tail.text.data(), 32);
     } else {
-      std::memcpy(o, rt.unit.data(), 32);
+      std::memcpy(o, tail.text.data(), 64);
     }
-    o += rt.unit_length;
-    if (rt.is_enum) o = put_str(o, enum_label(s.index, s.value));
-    *o++ = '\n';
+    o += tail.length;
   }
   out_.commit(static_cast<std::size_t>(o - start));
 }

@@ -27,7 +27,8 @@ struct LogError {
 };
 
 struct ReaderOptions {
-  std::size_t buffer_bytes = std::size_t{1} << 20;  // read buffer (lines must fit in it)
+  // Read buffer (lines must fit in it); 256 KiB keeps it and the output's in L2 (faster than 1 MiB).
+  std::size_t buffer_bytes = std::size_t{1} << 18;
   std::size_t max_line_bytes = 4096;                // longer lines are one line_too_long error
   bool check_monotonic = true;                      // report time going backwards
 };
@@ -90,10 +91,11 @@ class LogReader {
   std::string error_text_;  // composed error messages (error().message points here)
 };
 
-// Buffered output to a file descriptor: one write(2) per buffer, no iostreams.
+// Buffered output to a file descriptor: one write(2) per buffer (256 KiB by default, see
+// ReaderOptions), no iostreams.
 class OutputBuffer {
  public:
-  explicit OutputBuffer(std::size_t capacity = std::size_t{1} << 20);
+  explicit OutputBuffer(std::size_t capacity = std::size_t{1} << 18);
   ~OutputBuffer();
   OutputBuffer(const OutputBuffer&) = delete;
   OutputBuffer& operator=(const OutputBuffer&) = delete;

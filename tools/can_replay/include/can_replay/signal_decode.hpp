@@ -40,20 +40,23 @@ const protocol::MessageInfo* find_message_by_name(std::string_view name);
 
 // Formats a signal's value: integers as integers, scaled signals as the exact decimal of
 // raw * scale + offset (e.g. 0.006, not 0.0060000001), float32 signals as the shortest decimal
-// that reads back to the same float. Returns bytes written (at most 32).
+// that reads back to the same float. Returns the length (at most 32); `out` needs 40 bytes of
+// room (the formatters write whole words past the end).
 std::size_t format_value(uint16_t signal_index, double value, char* out);
 // The enum value's name for an enum signal ("" otherwise or when undefined).
 std::string_view enum_label(uint16_t signal_index, double value);
-// "1700000000.123456" (9 fraction digits when the time has sub-microsecond digits).
+// "1700000000.123456" (9 fraction digits when the time has sub-microsecond digits). `out`
+// needs 40 bytes of room.
 std::size_t format_time(uint64_t timestamp_ns, char* out);
 
-// format_time with the seconds' digits kept from the previous call (they rarely change).
+// format_time with the seconds' digits kept from the previous call (they rarely change); the
+// same room.
 class TimeFormatter {
  public:
   std::size_t format(uint64_t timestamp_ns, char* out);
 
  private:
-  uint64_t secs_ = ~uint64_t{0};
+  uint64_t second_ns_ = 0;  // the start of the second text_ holds ("secs."; none while length_ is 0)
   char text_[24] = {};
   std::size_t length_ = 0;
 };
