@@ -5,6 +5,7 @@ add_executable(test_control
   config_test.cpp
   controller_test.cpp
   dob_test.cpp
+  fixed_point_reference_test.cpp
   fixed_point_test.cpp
   math_test.cpp
   pi_test.cpp

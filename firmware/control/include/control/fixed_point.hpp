@@ -2,32 +2,64 @@
 // saturating on every operation. No operation has undefined behaviour, whatever the operands.
 #pragma once
 
+#include <bit>
 #include <cstdint>
 #include <limits>
 
 namespace tjc::control {
 
 namespace fixed_detail {
-inline constexpr int64_t kMax32 = std::numeric_limits<int32_t>::max();
-inline constexpr int64_t kMin32 = std::numeric_limits<int32_t>::min();
+inline constexpr int32_t kMax32 = std::numeric_limits<int32_t>::max();
+inline constexpr int32_t kMin32 = std::numeric_limits<int32_t>::min();
+inline constexpr int64_t kMax64 = std::numeric_limits<int64_t>::max();
 
+// v fits int32 exactly when its low word sign-extends back to v: on a 32-bit core one compare of
+// the high word with the low word's sign instead of two 64-bit compares.
 constexpr int32_t saturate32(int64_t v) noexcept {
-  return v > kMax32 ? static_cast<int32_t>(kMax32)
-                    : (v < kMin32 ? static_cast<int32_t>(kMin32) : static_cast<int32_t>(v));
+  const auto lo = static_cast<int32_t>(v);
+  return lo == v ? lo : (v < 0 ? kMin32 : kMax32);
 }
 
-// Arithmetic shift right by `shift` (0..62) with round half away from zero. Symmetric rounding
-// keeps filters free of the negative bias that plain truncation or round-half-up would give.
+// An overflowing 32-bit sum or difference has the sign of `a`: saturate towards it.
+constexpr int32_t add_saturate(int32_t a, int32_t b) noexcept {
+  int32_t r = 0;
+  return __builtin_add_overflow(a, b, &r) ? (a < 0 ? kMin32 : kMax32) : r;
+}
+constexpr int32_t sub_saturate(int32_t a, int32_t b) noexcept {
+  int32_t r = 0;
+  return __builtin_sub_overflow(a, b, &r) ? (a < 0 ? kMin32 : kMax32) : r;
+}
+
+// 1 for v < 0, else 0 (the sign bit, shifted as unsigned).
+constexpr int64_t sign_bit(int64_t v) noexcept {
+  return static_cast<int64_t>(static_cast<uint64_t>(v) >> 63);
+}
+
+// Arithmetic shift right by `shift` (0..62) with round half away from zero, for any v. Symmetric
+// rounding keeps filters free of the negative bias that plain truncation or round-half-up would
+// give. For v < 0 the bias is half - 1: floor((v + half - 1) / 2^s) == -floor((-v + half) / 2^s).
+// Where v + half would overflow (v within half of the int64 limits) the result is truncated.
 constexpr int64_t shift_round(int64_t v, int shift) noexcept {
   if (shift <= 0) return v;
   const int64_t half = int64_t{1} << (shift - 1);
-  // |v| + half cannot overflow for the operands used here (|v| < 2^62), but stay safe anyway.
-  if (v >= 0)
-    return (v > std::numeric_limits<int64_t>::max() - half) ? (v >> shift) : ((v + half) >> shift);
-  const int64_t mag =
-      (v == std::numeric_limits<int64_t>::min()) ? std::numeric_limits<int64_t>::max() : -v;
-  return -((mag > std::numeric_limits<int64_t>::max() - half) ? (mag >> shift)
-                                                              : ((mag + half) >> shift));
+  if (v > kMax64 - half) return v >> shift;
+  if (v < half - kMax64) return -(~v >> shift);  // ~v == -v - 1: -INT64_MIN would overflow
+  return (v + half - sign_bit(v)) >> shift;
+}
+
+// shift_round for |v| <= 2^62, e.g. any int32 x int32 product: v + half cannot overflow, so no
+// checks. The constant-shift form compiles to constant shifts.
+template <int kShift>
+constexpr int64_t shift_round_product(int64_t v) noexcept {
+  static_assert(kShift >= 1 && kShift <= 62);
+  return (v + (int64_t{1} << (kShift - 1)) - sign_bit(v)) >> kShift;
+}
+// Variable shift (0..62; <= 0 returns v): floor(x + 1/2) == floor((floor(2x) + 1) / 2) needs one
+// 64-bit variable shift, adding the half a second one to build it. v < 0 steps down by one first,
+// so that ties go away from zero.
+constexpr int64_t shift_round_product(int64_t v, int shift) noexcept {
+  if (shift <= 0) return v;
+  return (((v - sign_bit(v)) >> (shift - 1)) + 1) >> 1;
 }
 
 }  // namespace fixed_detail
@@ -59,23 +91,52 @@ struct Fixed {
     const double rounded = scaled >= 0 ? scaled + 0.5 : scaled - 0.5;
     return from_raw(static_cast<int32_t>(static_cast<int64_t>(rounded)));
   }
+  // Same result as from_double(v) for every float, from the bits: no soft-float calls on an MCU
+  // without FPU. |v| 2^F = m 2^k with m the 24-bit significand.
+  static constexpr Fixed from_float(float v) noexcept {
+    const auto bits = std::bit_cast<uint32_t>(v);
+    if ((bits & 0x7FFFFFFFu) > 0x7F800000u) return from_raw(0);  // NaN
+    const bool negative = (bits >> 31) != 0;
+    const int k = static_cast<int>((bits >> 23) & 0xFFu) - 150 + F;
+    if (k >= 8) return negative ? lowest() : max();  // |v| 2^F >= 2^31, or infinity
+    if (k < -24) return from_raw(0);                 // |v| 2^F < 1/2 (every subnormal: F <= 30)
+    const uint32_t m = (bits & 0x7FFFFFu) | 0x800000u;
+    // Half away from zero on the magnitude: floor(x + 1/2) == floor((floor(2x) + 1) / 2), and
+    // 2x = (m << 8) / 2^(7 - k) with m << 8 < 2^32.
+    const uint32_t mag = (((m << 8) >> (7 - k)) + 1) >> 1;  // < 2^31
+    return from_raw(negative ? -static_cast<int32_t>(mag) : static_cast<int32_t>(mag));
+  }
   static constexpr Fixed from_int(int32_t v) noexcept {
     return from_raw(fixed_detail::saturate32(static_cast<int64_t>(v) * (int64_t{1} << F)));
   }
   constexpr double to_double() const noexcept { return static_cast<double>(raw) * kLsb; }
-  constexpr float to_float() const noexcept { return static_cast<float>(to_double()); }
+  // float(raw) * 2^-F, from the bits: raw rounded to 24 significant bits (to nearest, ties to
+  // even), then an exact scale (|raw| >= 1, so the result is >= 2^-30: never subnormal).
+  constexpr float to_float() const noexcept {
+    if (raw == 0) return 0.0f;
+    const uint32_t sign = static_cast<uint32_t>(raw) & 0x80000000u;
+    const uint32_t mag = sign != 0 ? 0u - static_cast<uint32_t>(raw) : static_cast<uint32_t>(raw);
+    const int lz = std::countl_zero(mag);
+    const uint32_t norm = mag << lz;  // leading one at bit 31
+    uint32_t significand = norm >> 8;
+    significand += ((norm & 0xFFu) + (significand & 1u) + 0x7Fu) >> 8;  // ties to even
+    // The leading one adds 1 to the exponent field, and so does a carry out of the rounding.
+    const auto exponent = static_cast<uint32_t>(127 + 30 - lz - F);
+    return std::bit_cast<float>(sign | ((exponent << 23) + significand));
+  }
 
   friend constexpr Fixed operator+(Fixed a, Fixed b) noexcept {
-    return from_raw(fixed_detail::saturate32(int64_t{a.raw} + b.raw));
+    return from_raw(fixed_detail::add_saturate(a.raw, b.raw));
   }
   friend constexpr Fixed operator-(Fixed a, Fixed b) noexcept {
-    return from_raw(fixed_detail::saturate32(int64_t{a.raw} - b.raw));
+    return from_raw(fixed_detail::sub_saturate(a.raw, b.raw));
   }
   friend constexpr Fixed operator-(Fixed a) noexcept {
-    return from_raw(fixed_detail::saturate32(-int64_t{a.raw}));
+    return from_raw(a.raw == fixed_detail::kMin32 ? fixed_detail::kMax32 : -a.raw);
   }
   friend constexpr Fixed operator*(Fixed a, Fixed b) noexcept {
-    return from_raw(fixed_detail::saturate32(fixed_detail::shift_round(int64_t{a.raw} * b.raw, F)));
+    return from_raw(
+        fixed_detail::saturate32(fixed_detail::shift_round_product<F>(int64_t{a.raw} * b.raw)));
   }
   // Division saturates; x / 0 gives the saturated value with the sign of x (0 / 0 gives 0).
   friend constexpr Fixed operator/(Fixed a, Fixed b) noexcept {
@@ -137,8 +198,8 @@ struct ScaledCoef {
 
 template <int F>
 constexpr Fixed<F> operator*(Fixed<F> x, ScaledCoef c) noexcept {
-  return Fixed<F>::from_raw(
-      fixed_detail::saturate32(fixed_detail::shift_round(int64_t{x.raw} * c.mantissa, c.shift)));
+  return Fixed<F>::from_raw(fixed_detail::saturate32(
+      fixed_detail::shift_round_product(int64_t{x.raw} * c.mantissa, c.shift)));
 }
 template <int F>
 constexpr Fixed<F> operator*(ScaledCoef c, Fixed<F> x) noexcept {

@@ -73,19 +73,20 @@ struct ScalarOps<Fixed<F>> {
       static_cast<double>(int64_t{1} << (30 - F));  // half the range
 
   static constexpr S from_double(double v) noexcept { return S::from_double(v); }
-  static constexpr S from_float(float v) noexcept { return S::from_double(static_cast<double>(v)); }
+  // Both conversions in integer operations, bit for bit the float arithmetic's result:
+  // S::from_double(double(v)) and float(raw) * float(2^-F).
+  static constexpr S from_float(float v) noexcept { return S::from_float(v); }
   static constexpr S from_int(int32_t v) noexcept { return S::from_int(v); }
   static constexpr double to_double(S v) noexcept { return v.to_double(); }
-  static constexpr float to_float(S v) noexcept {
-    return static_cast<float>(v.raw) * static_cast<float>(S::kLsb);
-  }
+  static constexpr float to_float(S v) noexcept { return v.to_float(); }
   static constexpr Coef coef(double v) noexcept { return ScaledCoef::from_double(v); }
   // An integer count times a coefficient, rounded once (the count may exceed the Q range).
   static constexpr S scale_int(int32_t v, Coef c) noexcept {
     const int64_t product = int64_t{v} * c.mantissa;
     const int shift = c.shift - F;
     if (shift >= 0)
-      return S::from_raw(fixed_detail::saturate32(fixed_detail::shift_round(product, shift)));
+      return S::from_raw(
+          fixed_detail::saturate32(fixed_detail::shift_round_product(product, shift)));
     const int up = -shift > 32 ? 32 : -shift;
     const int64_t limit = std::numeric_limits<int64_t>::max() >> up;
     if (product > limit) return S::max();
@@ -94,7 +95,7 @@ struct ScalarOps<Fixed<F>> {
   }
   static constexpr bool is_finite(S) noexcept { return true; }
   static constexpr int32_t round_to_int(S v) noexcept {
-    return static_cast<int32_t>(fixed_detail::shift_round(v.raw, F));
+    return static_cast<int32_t>(fixed_detail::shift_round_product<F>(v.raw));
   }
   static constexpr S mul_int(S v, int32_t k) noexcept {
     return S::from_raw(fixed_detail::saturate32(int64_t{v.raw} * k));
@@ -122,6 +123,8 @@ struct ScalarOps<Fixed<F>> {
       }
       return r;
     }
+    // The general shift_round: |acc| may come within 2^61 of the int64 limits, where adding the
+    // half overflows.
     S dot(const std::array<S, N>& x, std::size_t n) const noexcept {
       int64_t acc = 0;
       for (std::size_t i = 0; i < n; ++i) acc += int64_t{x[i].raw} * m[i];
