@@ -16,7 +16,7 @@ using safety_test::Rig;
 namespace p = tjc::protocol;
 
 // A scenario through the CAN rig: the host sends the scenario's setpoint every tick.
-app::FaultPeaks run_over_can(const std::string& name, Rig& rig) {
+app::FaultMonitor run_over_can(const std::string& name, Rig& rig) {
   const sil::ScenarioInfo s = *sil::find_scenario(name);
   const sil::PlantOverrides o = sil::plant_overrides(s);
   if (o.set_disturbance_step) {
@@ -28,7 +28,7 @@ app::FaultPeaks run_over_can(const std::string& name, Rig& rig) {
   const bool position = s.mode == app::ControlMode::position;
   rig.enable(position ? p::Mode::position : p::Mode::torque);
   const int ticks = static_cast<int>(s.default_duration_s * 1000);
-  app::FaultPeaks peaks;
+  app::FaultMonitor peaks;  // the largest |value| of each signal
   for (int i = 0; i < ticks; ++i) {
     const sil::Reference r = sil::reference_at(s, i * 1e-3, s.default_duration_s);
     if (position) {
@@ -37,7 +37,7 @@ app::FaultPeaks run_over_can(const std::string& name, Rig& rig) {
       rig.torque(static_cast<float>(r.torque_nm));
     }
     rig.step();
-    peaks.add(rig.joint().monitor());
+    app::keep_peaks(peaks, rig.joint().monitor());
     if (rig.joint().faults() != 0) break;
   }
   return peaks;
@@ -47,7 +47,7 @@ class NoFalsePositives : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(NoFalsePositives, OverCanWithMarginsToEveryThreshold) {
   Rig rig;
-  const app::FaultPeaks m = run_over_can(GetParam(), rig);
+  const app::FaultMonitor m = run_over_can(GetParam(), rig);
   EXPECT_EQ(rig.joint().faults(), 0) << "faults 0x" << std::hex << rig.joint().faults();
   EXPECT_TRUE(rig.reports.empty());
   EXPECT_EQ(rig.joint().state(), app::DriveState::enabled);

@@ -118,33 +118,22 @@ struct FaultMonitor {
   int32_t link_step_counts = 0;  // |link increment|
 };
 
-// How close a run came to each threshold: the peaks of FaultMonitor, fed after every tick by
-// whoever wants them (the no-false-positive tests check the margins with these); kept out of the
-// tick, which only stores its signals.
-struct FaultPeaks {
-  float residual_nm = 0;
-  float spring_torque_nm = 0;
-  float noise_nm = 0;
-  float following_error_rad = 0;
-  float dob_excess_nm = 0;
-  int32_t motor_step_counts = 0;
-  int32_t link_step_counts = 0;
-  void add(const FaultMonitor& m) noexcept {
-    residual_nm = peak(residual_nm, m.residual_nm);
-    spring_torque_nm = peak(spring_torque_nm, m.spring_torque_nm);
-    noise_nm = peak(noise_nm, m.noise_nm);
-    following_error_rad = peak(following_error_rad, m.following_error_rad);
-    dob_excess_nm = peak(dob_excess_nm, m.dob_excess_nm);
-    if (m.motor_step_counts > motor_step_counts) motor_step_counts = m.motor_step_counts;
-    if (m.link_step_counts > link_step_counts) link_step_counts = m.link_step_counts;
-  }
-
- private:
-  static float peak(float so_far, float v) noexcept {
+// How close a run came to each threshold: `peaks` keeps the largest |value| of each of m's
+// signals. Fed after every tick by whoever wants it (the no-false-positive tests check the margins
+// with it); kept out of the tick, which only stores its signals.
+inline void keep_peaks(FaultMonitor& peaks, const FaultMonitor& m) noexcept {
+  const auto peak = [](float& so_far, float v) {
     const float a = v < 0.0f ? -v : v;
-    return a > so_far ? a : so_far;
-  }
-};
+    if (a > so_far) so_far = a;
+  };
+  peak(peaks.residual_nm, m.residual_nm);
+  peak(peaks.spring_torque_nm, m.spring_torque_nm);
+  peak(peaks.noise_nm, m.noise_nm);
+  peak(peaks.following_error_rad, m.following_error_rad);
+  peak(peaks.dob_excess_nm, m.dob_excess_nm);
+  if (m.motor_step_counts > peaks.motor_step_counts) peaks.motor_step_counts = m.motor_step_counts;
+  if (m.link_step_counts > peaks.link_step_counts) peaks.link_step_counts = m.link_step_counts;
+}
 
 struct CommandCounters {
   uint32_t accepted = 0;
