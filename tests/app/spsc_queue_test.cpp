@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <thread>
+#include <vector>
 
 namespace {
 
@@ -27,6 +28,31 @@ TEST(SpscQueue, IndicesWrapPastManyCycles) {
     ASSERT_TRUE(q.push(i));
     ASSERT_TRUE(q.pop(v));
     ASSERT_EQ(v, i);
+  }
+}
+
+// consume_all takes what was queued when it started, in order, and frees the slots after it.
+TEST(SpscQueue, ConsumeAllTakesTheQueuedItemsInOrderThenFreesTheirSlots) {
+  SpscQueue<int, 4> q;
+  int calls = 0;
+  q.consume_all([&](const int&) { ++calls; });
+  EXPECT_EQ(calls, 0) << "an empty queue calls nothing";
+  for (int round = 0; round < 5; ++round) {  // the indices wrap across rounds
+    for (int i = 0; i < 3; ++i) ASSERT_TRUE(q.push(10 * round + i));
+    std::vector<int> got;
+    q.consume_all([&](const int& v) {
+      got.push_back(v);
+      if (got.size() == 1) {
+        EXPECT_TRUE(q.push(99)) << "the fourth slot is free";
+        EXPECT_FALSE(q.push(98)) << "slots being consumed must not be reused";
+      }
+    });
+    EXPECT_EQ(got, (std::vector<int>{10 * round, 10 * round + 1, 10 * round + 2}))
+        << "items pushed meanwhile wait for the next call";
+    ASSERT_EQ(q.size(), 1u);
+    int v = 0;
+    ASSERT_TRUE(q.pop(v));
+    EXPECT_EQ(v, 99);
   }
 }
 

@@ -76,7 +76,8 @@ TEST(JointController, TorqueModeTracksTheTorqueReferenceWithPi) {
 }
 
 TEST(JointController, PositionModeComputesThePdReferenceWithGravityFeedForward) {
-  const ControllerConfig cfg = base_config(Compensation::none);
+  // Friction compensation: the one that estimates the motor velocity too.
+  const ControllerConfig cfg = base_config(Compensation::friction);
   JointController<double> c;
   ASSERT_FALSE(c.configure(cfg));
   c.reset(0.0);

@@ -157,7 +157,6 @@ class Joint {
     if (const control::ConfigError e = apply_config(config)) return e;
     configured_ = true;
     first_tick_ = true;
-    have_tick_time_ = false;
     signals_ = Signals{};
     faults_ = 0;
     enter_state(DriveState::disabled);
@@ -165,8 +164,10 @@ class Joint {
   }
 
   // Producer side (another context). Returns false if the queue is full.
+  // The setpoint values are converted to S here, and their finiteness noted, so that the tick
+  // only compares.
   bool submit(const Command& command) noexcept {
-    if (queue_.push(command)) return true;
+    if (queue_.push(queued(command))) return true;
     ++counters_.dropped;
     return false;
   }
@@ -193,19 +194,6 @@ class Joint {
     // 0. Timing: the interval since the last tick, by the HAL clock (a late interrupt is a fault
     // raised in step 5). The low 32 bits of the microseconds: only differences are used.
     const auto now_us = static_cast<uint32_t>(hal_.clock.now_us());
-    bool overrun = false;
-    if (have_tick_time_) {
-      const uint32_t dt = now_us - last_tick_us_;
-      const uint32_t dev = dt > period_us_ ? dt - period_us_ : period_us_ - dt;
-      timing_.jitter_last_us = dev;
-      if (dev > timing_.jitter_max_us) timing_.jitter_max_us = dev;
-      if (dt > overrun_us_) {
-        ++timing_.overruns;
-        overrun = true;
-      }
-    }
-    last_tick_us_ = now_us;
-    have_tick_time_ = true;
     // 1. Read sensors.
     const int32_t motor_counts = hal_.motor_encoder.read_counts();
     const uint32_t link_code = hal_.link_encoder.read_code();
@@ -213,6 +201,17 @@ class Joint {
     inputs_.motor_counts = motor_counts;
     inputs_.link_code = link_code;
     inputs_.torque_code = torque_code;
+    if (first_tick_) [[unlikely]] start(now_us, motor_counts, link_code);
+    const uint32_t dt = now_us - last_tick_us_;
+    const uint32_t dev = dt > period_us_ ? dt - period_us_ : period_us_ - dt;
+    timing_.jitter_last_us = dev;
+    if (dev > timing_.jitter_max_us) timing_.jitter_max_us = dev;
+    bool overrun = false;
+    if (dt > overrun_us_) {
+      ++timing_.overruns;
+      overrun = true;
+    }
+    last_tick_us_ = now_us;
     tick_body(motor_counts, link_code, torque_code, overrun);
     std::atomic_signal_fence(std::memory_order_seq_cst);
     sequence_.store(sequence + 2, std::memory_order_release);
@@ -274,14 +273,13 @@ class Joint {
     max_velocity_ = Ops::from_double(config.limits.max_link_velocity_rad_s);
     min_angle_ = Ops::from_double(config.limits.min_angle_rad);
     max_angle_ = Ops::from_double(config.limits.max_angle_rad);
-    min_angle_fault_ = Ops::from_double(config.limits.min_angle_rad - config.limits.angle_margin_rad);
-    max_angle_fault_ = Ops::from_double(config.limits.max_angle_rad + config.limits.angle_margin_rad);
+    configure_integer_ranges(config);
     torque_ref_limit_ = Ops::from_double(config.control.torque_ref_limit_nm);
     damping_ = Ops::coef(config.safety.damping_nm_s_per_rad);
     hold_velocity_ = Ops::from_double(config.safety.quick_stop_hold_velocity_rad_s);
     const double period = config.control.period_s;
-    command_timeout_ticks_ = ticks_for(config.safety.command_timeout_s, period);
-    heartbeat_timeout_ticks_ = ticks_for(config.safety.heartbeat_timeout_s, period);
+    command_timeout_ticks_ = timeout_ticks(config.safety.command_timeout_s, period);
+    heartbeat_timeout_ticks_ = timeout_ticks(config.safety.heartbeat_timeout_s, period);
     configure_fault_checks(config);
     return {};
   }
@@ -328,13 +326,37 @@ class Joint {
         2.0 * config.limits.max_link_velocity_rad_s * period * config.control.link_counts_per_rev / two_pi;
     const double overspeed =
         1.1 * config.limits.max_link_velocity_rad_s * period * config.control.link_counts_per_rev / two_pi;
-    overspeed_counts_ = overspeed < 1.0 ? 1 : (overspeed > 1e9 ? 1'000'000'000 : static_cast<int32_t>(overspeed + 1.0));
+    overspeed_counts_ = overspeed < 1.0 ? 1u : (overspeed > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(overspeed + 1.0));
     motor_jump_counts_ = motor_jump < 1.0 ? 1 : (motor_jump > 1e9 ? 1'000'000'000 : static_cast<int32_t>(motor_jump + 1.0));
     link_jump_counts_ = link_jump < 1.0 ? 1 : (link_jump > 1e9 ? 1'000'000'000 : static_cast<int32_t>(link_jump + 1.0));
     for (std::size_t i = 0; i < kFaultCount; ++i) {
       reaction_of_[i] = reaction_of(config.safety, kFaultTable[i].reaction);
     }
     model_zeroed_ = false;  // the spring model is zeroed against the sensor at the next tick
+  }
+
+  // The HAL's encoder and converter ranges and the angle limits in link counts, for the tick's
+  // integer range checks (one unsigned compare each) and the link wrap.
+  void configure_integer_ranges(const JointConfig& config) noexcept {
+    link_cpr_ = static_cast<int32_t>(hal_.link_encoder.counts_per_rev());
+    link_half_cpr_ = link_cpr_ / 2;
+    // Valid codes are -(fs - 1) .. fs - 1; a full scale below 1 leaves only 0.
+    const int32_t fs = hal_.torque_sensor.full_scale_code();
+    const uint32_t valid_max = fs > 1 ? static_cast<uint32_t>(fs) - 1u : 0u;
+    torque_code_bias_ = valid_max;
+    torque_code_span_ = 2u * valid_max;
+    // The angle limits with their margin, rounded inwards to whole counts (at least one count).
+    const double rad_per_count = 2.0 * control::kPi / config.control.link_counts_per_rev;
+    const auto to_counts = [](double c) {
+      return c < -2147483648.0 ? INT32_MIN : (c > 2147483647.0 ? INT32_MAX : static_cast<int32_t>(c));
+    };
+    const int32_t lo = to_counts(
+        std::ceil((config.limits.min_angle_rad - config.limits.angle_margin_rad) / rad_per_count));
+    int32_t hi = to_counts(
+        std::floor((config.limits.max_angle_rad + config.limits.angle_margin_rad) / rad_per_count));
+    if (hi < lo) hi = lo;
+    min_link_counts_ = static_cast<uint32_t>(lo);
+    link_counts_span_ = static_cast<uint32_t>(hi) - static_cast<uint32_t>(lo);
   }
 
   static S threshold(double v) noexcept {
@@ -351,18 +373,21 @@ class Joint {
     return t < 1 ? uint16_t{1} : (t > 0xFFFF ? uint16_t{0xFFFF} : static_cast<uint16_t>(t));
   }
 
-  void tick_body(int32_t motor_counts, uint32_t link_code, int32_t torque_code,
+  // The first tick after configure(): the encoders' references (zero increments) and an on-time
+  // previous tick (no jitter).
+  [[gnu::noinline]] void start(uint32_t now_us, int32_t motor_counts, uint32_t link_code) noexcept {
+    last_tick_us_ = now_us - period_us_;
+    last_motor_counts_ = motor_counts;
+    last_link_code_ = link_code;
+    link_counts_ = static_cast<int32_t>(link_code);
+    if (link_counts_ > link_half_cpr_) link_counts_ -= link_cpr_;
+    first_tick_ = false;
+  }
+
+  // Inlined into tick(): one function, one prologue.
+  [[gnu::always_inline]] void tick_body(int32_t motor_counts, uint32_t link_code, int32_t torque_code,
                  bool overrun) noexcept {
     // 2. Estimate: increments (wrap-safe), multi-turn angles, calibrated torque.
-    if (first_tick_) {
-      last_motor_counts_ = motor_counts;
-      last_link_code_ = link_code;
-      link_counts_ = static_cast<int32_t>(link_code);
-      if (link_counts_ > static_cast<int32_t>(hal_.link_encoder.counts_per_rev() / 2)) {
-        link_counts_ -= static_cast<int32_t>(hal_.link_encoder.counts_per_rev());
-      }
-      first_tick_ = false;
-    }
     const auto motor_delta = static_cast<int32_t>(static_cast<uint32_t>(motor_counts) -
                                                   static_cast<uint32_t>(last_motor_counts_));
     last_motor_counts_ = motor_counts;
@@ -392,38 +417,37 @@ class Joint {
     in.velocity_ref_rad_s = b.holding ? S{} : velocity_ref_;
     in.torque_ff_nm = b.holding ? S{} : torque_ff_;
     if (b.damping) in.torque_ref_nm = -(link_velocity_ * damping_);
-    if (!b.active) in.torque_ref_nm = in.joint_torque_nm;  // keep the estimators running
 
-    // 4. Torque loop.
-    control::ControlOutput<S> out = controller_.step(b.loop, in);
+    // 4. Torque loop (drive off: the estimators alone).
+    const control::ControlOutput<S> out =
+        b.active ? controller_.step(b.loop, in) : controller_.estimate(in);
     link_velocity_ = out.link_velocity_rad_s;
 
     // 5. Limits and faults.
-    uint16_t new_faults = 0;
+    uint32_t new_faults = 0;  // 32 bits while collecting: no narrowing after each bit
     if (out.invalid_input) new_faults |= kFaultInvalidInput;
     if (abs(in.joint_torque_nm) > max_torque_) new_faults |= kFaultOverTorque;
-    if (torque_code >= hal_.torque_sensor.full_scale_code() ||
-        torque_code <= -hal_.torque_sensor.full_scale_code()) {
-      new_faults |= kFaultTorqueSensorRange;
+    // Range checks on integers as one unsigned compare: x outside [lo, hi] <=> x - lo > hi - lo.
+    if (static_cast<uint32_t>(torque_code) + torque_code_bias_ > torque_code_span_) {
+      new_faults |= kFaultTorqueSensorRange;  // at or beyond full scale, either sign
     }
     // Over-speed on the filtered velocity, or at once on one raw increment beyond 1.1 x the limit
     // (the filter's lag alone would take ~5 ms).
-    if (abs(out.link_velocity_rad_s) > max_velocity_ || link_delta > overspeed_counts_ ||
-        link_delta < -overspeed_counts_) {
+    if (abs(out.link_velocity_rad_s) > max_velocity_ ||
+        static_cast<uint32_t>(link_delta) + overspeed_counts_ > 2u * overspeed_counts_) {
       new_faults |= kFaultOverSpeed;
     }
-    if (in.link_angle_rad < min_angle_fault_ || max_angle_fault_ < in.link_angle_rad) {
+    // The angle limits plus margin, in link counts (the angle is counts times a constant).
+    if (static_cast<uint32_t>(link_counts_) - min_link_counts_ > link_counts_span_) {
       new_faults |= kFaultPositionLimit;
     }
     new_faults |= check_sensors(in, torque_code, motor_delta, link_delta);
     new_faults |= check_control(b.active, in);
     if (overrun) new_faults |= kFaultControlOverrun;
-    if ((new_faults & ~faults_) != 0) raise_fault(new_faults);  // latched ones change nothing
-    const bool ramping = state_ == DriveState::quick_stop ||
-                         (state_ == DriveState::fault && fault_reaction_ == Reaction::quick_stop);
-    if (ramping && !quick_stop_holding_ && abs(out.link_velocity_rad_s) < hold_velocity_) {
+    if ((new_faults & ~uint32_t{faults_}) != 0) raise_fault(static_cast<uint16_t>(new_faults));  // latched ones change nothing
+    if (behaviour_.ramping && abs(out.link_velocity_rad_s) < hold_velocity_) {
       quick_stop_holding_ = true;  // slow enough: hold where it is
-      behaviour_ = behaviour();
+      update_behaviour();
       hold_angle_ = in.link_angle_rad;
     }
 
@@ -434,7 +458,6 @@ class Joint {
       hal_.drive.disable();
       applied_ = S{};
       inputs_.applied_motor_torque_nm = 0.0f;
-      controller_.reset(S{});
     } else {
       command = out.motor_torque_nm;
       inputs_.applied_motor_torque_nm = hal_.drive.apply(Ops::to_float(command));
@@ -481,9 +504,9 @@ class Joint {
   // The sensor consistency checks (fault_table.hpp): torque sensor against the spring deflection
   // the two encoders see, stuck and noise, encoder slip and disagreement. Per tick: two
   // integer-times-coefficient products, one multiply-add and a few comparisons.
-  uint16_t check_sensors(const control::ControlInput<S>& in, int32_t torque_code,
+  uint32_t check_sensors(const control::ControlInput<S>& in, int32_t torque_code,
                          int32_t motor_delta, int32_t link_delta) noexcept {
-    uint16_t f = 0;
+    uint32_t f = 0;
     const S spring_raw = Ops::scale_int(motor_counts_rel_, ks_per_motor_count_) -
                          Ops::scale_int(link_counts_, ks_per_link_count_);
     if (!model_zeroed_) {  // boot or new model: the deflection now is what the sensor reads
@@ -548,8 +571,8 @@ class Joint {
   }
 
   // Following error (position mode) and the DOB bound (drive on), each for N ticks in a row.
-  uint16_t check_control(bool drive_on, const control::ControlInput<S>& in) noexcept {
-    uint16_t f = 0;
+  uint32_t check_control(bool drive_on, const control::ControlInput<S>& in) noexcept {
+    uint32_t f = 0;
     signals_.following_error = S{};
     signals_.dob_excess = S{};
     if (state_ == DriveState::enabled && mode_ == ControlMode::position) {
@@ -590,7 +613,17 @@ class Joint {
     control::LoopMode loop;
     bool damping;  // tau_r = -d q'
     bool holding;  // position loop on hold_angle_
+    bool ramping;  // the quick-stop ramp: damping until slow enough to hold
   };
+
+  // After every change of state_, mode_, fault_reaction_ or quick_stop_holding_. The drive coming
+  // on restarts the loops bumplessly; going off leaves them reset (nothing is estimated while off).
+  [[gnu::noinline]] void update_behaviour() noexcept {
+    const bool was_active = behaviour_.active;
+    behaviour_ = behaviour();
+    if (!was_active && behaviour_.active) controller_.reset(applied_);
+    if (was_active && !behaviour_.active) controller_.reset(S{});
+  }
 
   // Out of line, like the transitions below: rare, and inlined they only grow the tick.
   [[gnu::noinline]] Behaviour behaviour() const noexcept {
@@ -598,34 +631,40 @@ class Joint {
     switch (state_) {
       case DriveState::enabled:
         return {true, mode_ == ControlMode::position ? LoopMode::position : LoopMode::torque, false,
-                false};
+                false, false};
       case DriveState::quick_stop:
-        return quick_stop_holding_ ? Behaviour{true, LoopMode::position, false, true}
-                                   : Behaviour{true, LoopMode::torque, true, false};
+        return quick_stop_holding_ ? Behaviour{true, LoopMode::position, false, true, false}
+                                   : Behaviour{true, LoopMode::torque, true, false, true};
       case DriveState::fault:
         if (fault_reaction_ == Reaction::quick_stop) {
-          return quick_stop_holding_ ? Behaviour{true, LoopMode::position, false, true}
-                                     : Behaviour{true, LoopMode::torque, true, false};
+          return quick_stop_holding_ ? Behaviour{true, LoopMode::position, false, true, false}
+                                     : Behaviour{true, LoopMode::torque, true, false, true};
         }
         return reaction_behaviour(fault_reaction_);
       case DriveState::disabled:
       case DriveState::ready:
         break;
     }
-    return {false, LoopMode::torque, false, false};
+    return {false, LoopMode::torque, false, false, false};
   }
 
   static Behaviour reaction_behaviour(Reaction r) noexcept {
     switch (r) {
       case Reaction::damp:
-        return {true, control::LoopMode::torque, true, false};
+        return {true, control::LoopMode::torque, true, false, false};
       case Reaction::hold_position:
-        return {true, control::LoopMode::position, false, true};
+        return {true, control::LoopMode::position, false, true, false};
       case Reaction::quick_stop:  // handled by behaviour() (it depends on the ramp's progress)
       case Reaction::zero_torque:
         break;
     }
-    return {false, control::LoopMode::torque, false, false};
+    return {false, control::LoopMode::torque, false, false, false};
+  }
+
+  // 0 s disables the timeout: an age no tick count exceeds.
+  static uint32_t timeout_ticks(double seconds, double period_s) noexcept {
+    const uint32_t t = ticks_for(seconds, period_s);
+    return t > 0 ? t : UINT32_MAX;
   }
 
   static uint32_t ticks_for(double seconds, double period_s) noexcept {
@@ -641,10 +680,9 @@ class Joint {
   }
 
   int32_t wrap_link_delta(uint32_t code) const noexcept {
-    const auto cpr = static_cast<int32_t>(hal_.link_encoder.counts_per_rev());
-    int32_t d = static_cast<int32_t>(code) - static_cast<int32_t>(last_link_code_);
-    if (d > cpr / 2) d -= cpr;
-    if (d < -cpr / 2) d += cpr;
+    auto d = static_cast<int32_t>(code - last_link_code_);  // codes < 2^31: no overflow
+    if (d > link_half_cpr_) d -= link_cpr_;
+    if (d < -link_half_cpr_) d += link_cpr_;
     return d;
   }
 
@@ -653,11 +691,42 @@ class Joint {
     return (std::bit_cast<uint32_t>(v) & 0x7F80'0000u) != 0x7F80'0000u;
   }
 
+  // A command as the queue holds it: the setpoint values in S, their finiteness checked.
+  struct QueuedCommand {
+    Command::Kind kind = Command::Kind::disable;
+    ControlMode mode = ControlMode::torque;
+    uint8_t sequence = 0;
+    bool finite = true;          // every float value of the command is finite
+    S torque_or_angle{};         // torque_setpoint: torque; position_setpoint: angle
+    S velocity{}, torque_ff{};   // position_setpoint
+    uint16_t param_id = 0;
+    protocol::ParamType param_type = protocol::ParamType::boolean;
+    uint32_t param_bits = 0;
+  };
+
+  static QueuedCommand queued(const Command& c) noexcept {
+    QueuedCommand q;
+    q.kind = c.kind;
+    q.mode = c.mode;
+    q.sequence = c.sequence;
+    q.param_id = c.param_id;
+    q.param_type = c.param_type;
+    q.param_bits = c.param_bits;
+    if (c.kind == Command::Kind::torque_setpoint) {
+      q.finite = finite(c.torque_nm);
+      q.torque_or_angle = Ops::from_float(c.torque_nm);
+    } else if (c.kind == Command::Kind::position_setpoint) {
+      q.finite = finite(c.angle_rad) && finite(c.velocity_rad_s) && finite(c.torque_ff_nm);
+      q.torque_or_angle = Ops::from_float(c.angle_rad);
+      q.velocity = Ops::from_float(c.velocity_rad_s);
+      q.torque_ff = Ops::from_float(c.torque_ff_nm);
+    }
+    return q;
+  }
+
   void drain_commands() noexcept {
-    while (const Command* c = queue_.front()) {
-      const Outcome outcome = apply_command(*c);
-      queue_.pop_front();
-      switch (outcome) {
+    queue_.consume_all([this](const QueuedCommand& c) {
+      switch (apply_command(c)) {
         case Outcome::accepted:
           ++counters_.accepted;
           break;
@@ -668,12 +737,12 @@ class Joint {
           ++counters_.stale;
           break;
       }
-    }
+    });
   }
 
   enum class Outcome : uint8_t { accepted, rejected, stale };
 
-  Outcome apply_command(const Command& c) noexcept {
+  Outcome apply_command(const QueuedCommand& c) noexcept {
     using K = Command::Kind;
     const bool faulted = state_ == DriveState::fault;
     switch (c.kind) {
@@ -721,14 +790,14 @@ class Joint {
         }
         if (c.mode != mode_) {
           mode_ = c.mode;
-          behaviour_ = behaviour();
+          update_behaviour();
           hold_here();  // position mode starts holding where the link is, torque mode at zero
         }
         return Outcome::accepted;
       // Checked in S after the conversion (saturating: a huge value stays out of range).
       case K::torque_setpoint: {
-        if (!finite(c.torque_nm)) return Outcome::rejected;
-        const S torque = Ops::from_float(c.torque_nm);
+        if (!c.finite) return Outcome::rejected;
+        const S torque = c.torque_or_angle;
         if (torque_ref_limit_ < abs(torque)) return Outcome::rejected;
         if (stale(c.sequence)) return Outcome::stale;
         torque_ref_ = torque;
@@ -736,15 +805,13 @@ class Joint {
         return Outcome::accepted;
       }
       case K::position_setpoint: {
-        if (!finite(c.angle_rad) || !finite(c.velocity_rad_s) || !finite(c.torque_ff_nm)) {
-          return Outcome::rejected;
-        }
-        const S torque_ff = Ops::from_float(c.torque_ff_nm);
+        if (!c.finite) return Outcome::rejected;
+        const S torque_ff = c.torque_ff;
         if (torque_ref_limit_ < abs(torque_ff)) return Outcome::rejected;
-        const S angle = Ops::from_float(c.angle_rad);
+        const S angle = c.torque_or_angle;
         if (angle < min_angle_ || max_angle_ < angle) return Outcome::rejected;
         // A velocity feed-forward the joint may not reach is refused, not clipped.
-        const S velocity = Ops::from_float(c.velocity_rad_s);
+        const S velocity = c.velocity;
         if (max_velocity_ < abs(velocity)) return Outcome::rejected;
         if (stale(c.sequence)) return Outcome::stale;
         angle_ref_ = angle;
@@ -795,7 +862,7 @@ class Joint {
   // Checked in the spec's order (id, access, type, range), then consistency with the rest of
   // the configuration, then the drive state: gains change only with the drive off, so a write
   // never bumps a running loop. Nothing changes unless the answer is ok.
-  ParamResult write_parameter(const Command& c) noexcept {
+  ParamResult write_parameter(const QueuedCommand& c) noexcept {
     ParamResult r = read_parameter(c.param_id);
     protocol::ParamWrite w;
     w.param_id = c.param_id;
@@ -835,15 +902,15 @@ class Joint {
     torque_ff_ = S{};
   }
 
+  // Setpoints while enabled, heartbeats while enabled or stopping (a disabled timeout is one no
+  // age exceeds).
   void check_timeouts() noexcept {
-    const bool commanded = state_ == DriveState::enabled;
-    if (commanded && command_timeout_ticks_ > 0 && command_age_ticks_ > command_timeout_ticks_) {
-      raise_fault(kFaultCommandTimeout);
+    if (state_ == DriveState::enabled) {
+      if (command_age_ticks_ > command_timeout_ticks_) raise_fault(kFaultCommandTimeout);
+    } else if (state_ != DriveState::quick_stop) {
+      return;
     }
-    const bool live = state_ == DriveState::enabled || state_ == DriveState::quick_stop;
-    if (live && heartbeat_timeout_ticks_ > 0 && heartbeat_age_ticks_ > heartbeat_timeout_ticks_) {
-      raise_fault(kFaultHeartbeatLoss);
-    }
+    if (heartbeat_age_ticks_ > heartbeat_timeout_ticks_) raise_fault(kFaultHeartbeatLoss);
   }
 
   // Latches the bits. The fault that takes the joint into the fault state chooses the reaction
@@ -859,11 +926,10 @@ class Joint {
       enter_state(DriveState::fault);
     }
     if (faults_ & kZeroTorqueFaults) fault_reaction_ = Reaction::zero_torque;
-    behaviour_ = behaviour();
+    update_behaviour();
   }
 
   [[gnu::noinline]] void enter_state(DriveState next) noexcept {
-    const bool was_active = behaviour_.active;
     if (next == DriveState::enabled && state_ != DriveState::quick_stop) {
       hold_here();
       have_sequence_ = false;  // a new session: the first setpoint is fresh whatever its number
@@ -876,8 +942,7 @@ class Joint {
     }
     if (next == DriveState::quick_stop) quick_stop_holding_ = false;
     state_ = next;
-    behaviour_ = behaviour();
-    if (!was_active && behaviour_.active) controller_.reset(applied_);  // bumpless start
+    update_behaviour();
   }
 
   // The tick's state first: within the short load/store offsets of the M4's FPU instructions
@@ -901,9 +966,12 @@ class Joint {
   float motor_rad_per_count_f_ = 0;
   S torque_ref_limit_{};
   S max_torque_{}, max_velocity_{}, min_angle_{}, max_angle_{}, hold_velocity_{};
-  S min_angle_fault_{}, max_angle_fault_{};  // the limits with their margin
-  uint32_t command_timeout_ticks_ = 0;
-  uint32_t heartbeat_timeout_ticks_ = 0;
+  // Integer ranges (configure_integer_ranges).
+  int32_t link_cpr_ = 1, link_half_cpr_ = 0;
+  uint32_t torque_code_bias_ = 0, torque_code_span_ = 0;
+  uint32_t min_link_counts_ = 0, link_counts_span_ = 0;
+  uint32_t command_timeout_ticks_ = UINT32_MAX;
+  uint32_t heartbeat_timeout_ticks_ = UINT32_MAX;
   // Fault checks (configure_fault_checks) and their state.
   std::array<Reaction, kFaultCount> reaction_of_{};
   control::CoefOf<S> ks_per_motor_count_{}, ks_per_link_count_{}, kd_over_ks_period_{}, noise_alpha_{};
@@ -911,7 +979,8 @@ class Joint {
   S following_error_rad_{}, dob_limit_nm_{}, dob_estimate_limit_{};
   control::CoefOf<S> inv_gear_ratio_{};
   uint16_t mismatch_ticks_ = 1, stuck_ticks_ = 1, following_ticks_ = 1, dob_ticks_ = 1;
-  int32_t motor_jump_counts_ = 1, link_jump_counts_ = 1, overspeed_counts_ = 1;
+  int32_t motor_jump_counts_ = 1, link_jump_counts_ = 1;
+  uint32_t overspeed_counts_ = 1;
   S spring_zero_{}, last_spring_{}, last_residual_{}, noise_level_{}, spring_at_code_change_{};
   int32_t motor_counts_rel_ = 0;
   int32_t last_motor_delta_ = 0;
@@ -926,7 +995,6 @@ class Joint {
   // Timing.
   uint32_t period_us_ = 1000, overrun_us_ = 1500, last_tick_us_ = 0;
   TickTiming timing_{};
-  bool have_tick_time_ = false;
 
   S applied_{};
   S torque_ref_{}, angle_ref_{}, velocity_ref_{}, torque_ff_{}, hold_angle_{};
@@ -945,12 +1013,12 @@ class Joint {
   ControlMode mode_ = ControlMode::torque;
   Reaction fault_reaction_ = Reaction::zero_torque;
   bool quick_stop_holding_ = false;
-  Behaviour behaviour_{false, control::LoopMode::torque, false, false};
+  Behaviour behaviour_{false, control::LoopMode::torque, false, false, false};
   bool configured_ = false;
   bool first_tick_ = true;
 
   JointConfig config_{};
-  SpscQueue<Command, kCommandQueueDepth> queue_{};
+  SpscQueue<QueuedCommand, kCommandQueueDepth> queue_{};
   SpscQueue<ParamResult, kCommandQueueDepth> results_{};
 };
 

@@ -32,14 +32,15 @@ class SpscQueue {
     tail_.store(tail + 1, std::memory_order_release);
     return true;
   }
-  // Consumer side without a copy: the oldest item (nullptr when empty), valid until pop_front().
-  const T* front() const noexcept {
+  // Consumer side without copies: f(item) in place for every item queued when the call starts,
+  // oldest first; their slots are freed together at the end (one acquire, one release).
+  template <typename F>
+  void consume_all(F&& f) noexcept {
     const uint32_t tail = tail_.load(std::memory_order_relaxed);
-    if (head_.load(std::memory_order_acquire) == tail) return nullptr;
-    return &slots_[tail & (Capacity - 1)];
-  }
-  void pop_front() noexcept {
-    tail_.store(tail_.load(std::memory_order_relaxed) + 1, std::memory_order_release);
+    const uint32_t head = head_.load(std::memory_order_acquire);
+    if (head == tail) return;
+    for (uint32_t i = tail; i != head; ++i) f(static_cast<const T&>(slots_[i & (Capacity - 1)]));
+    tail_.store(head, std::memory_order_release);
   }
   std::size_t size() const noexcept {
     return head_.load(std::memory_order_acquire) - tail_.load(std::memory_order_acquire);

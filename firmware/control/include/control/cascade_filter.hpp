@@ -61,11 +61,13 @@ class CascadeFilter {
   S output() const noexcept { return output_.dot(state_, order_); }
   std::size_t order() const noexcept { return order_; }
 
- private:
+  // step() for a filter of order N (== order(), the caller's dispatch: filters of one order, e.g.
+  // the DOB's two branches, share one switch).
   template <std::size_t N>
   S step_n(S input) noexcept {
     static_assert(N >= 1 && N <= kMaxCascadeOrder && kMaxCascadeOrder == 6, "one case per order");
-    S upstream_previous = Ops::scale_pow2(input, input_shift_);
+    // Floating point never scales its input (configure leaves the shift at 0).
+    S upstream_previous = Ops::kIsFloatingPoint ? input : Ops::scale_pow2(input, input_shift_);
     for (std::size_t i = 0; i < N; ++i) {
       const S old = state_[i];
       state_[i] = old + (upstream_previous - old) * section_gain_;
@@ -74,6 +76,7 @@ class CascadeFilter {
     return output_.dot(state_, N);
   }
 
+ private:
   std::array<S, kMaxCascadeOrder> state_{};
   typename Ops::template CoefVector<kMaxCascadeOrder> output_{};
   CoefOf<S> section_gain_{};

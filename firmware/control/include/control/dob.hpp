@@ -65,17 +65,34 @@ class DisturbanceObserver {
   // One period. `applied_torque`: motor torque held over the period that just ended;
   // `counts_delta`: motor encoder increment over that period. Returns tau_e, bounded.
   S update(S applied_torque, int32_t counts_delta) noexcept {
-    const S raw =
-        torque_branch_.step(applied_torque) - velocity_branch_.step(Ops::from_int(counts_delta));
-    saturated_ = raw < -limit_ || limit_ < raw;
-    estimate_ = clamp(raw, -limit_, limit_);
-    return estimate_;
+    // Both branches have Q's order: one dispatch for the two.
+    switch (torque_branch_.order()) {
+      case 1: return finish(step_both<1>(applied_torque, counts_delta));
+      case 2: return finish(step_both<2>(applied_torque, counts_delta));
+      case 3: return finish(step_both<3>(applied_torque, counts_delta));
+      case 4: return finish(step_both<4>(applied_torque, counts_delta));
+      case 5: return finish(step_both<5>(applied_torque, counts_delta));
+      case 6: return finish(step_both<6>(applied_torque, counts_delta));
+      default: return estimate_;  // not configured
+    }
   }
 
   S estimate() const noexcept { return estimate_; }
   bool saturated() const noexcept { return saturated_; }
 
  private:
+  template <std::size_t N>
+  S step_both(S applied_torque, int32_t counts_delta) noexcept {
+    static_assert(kMaxCascadeOrder == 6, "one case per order in update()");
+    return torque_branch_.template step_n<N>(applied_torque) -
+           velocity_branch_.template step_n<N>(Ops::from_int(counts_delta));
+  }
+  S finish(S raw) noexcept {
+    saturated_ = raw < -limit_ || limit_ < raw;
+    estimate_ = clamp(raw, -limit_, limit_);
+    return estimate_;
+  }
+
   CascadeFilter<S> torque_branch_;
   CascadeFilter<S> velocity_branch_;
   S limit_{};

@@ -56,7 +56,7 @@ struct ControlOutput {
   S torque_ref_nm{};    // tau_r the torque loop tracked
   S compensation_nm{};  // tau_e (DOB) or tau_F^ (friction), 0 for none
   S link_velocity_rad_s{};
-  S motor_velocity_rad_s{};
+  S motor_velocity_rad_s{};  // the friction compensator's input: 0 with the other compensations
   bool output_saturated = false;
   bool torque_ref_limited = false;
   bool dob_saturated = false;
@@ -94,10 +94,9 @@ class JointController {
   bool configured() const noexcept { return configured_; }
   Compensation compensation() const noexcept { return compensation_; }
 
-  // Bumpless start: the joint at rest with `applied_torque` held by the motor.
+  // Bumpless start with `applied_torque` held by the motor: the observer as at rest, the loops
+  // from there. The velocity estimators keep their state (they run whether the drive is on or not).
   void reset(S applied_torque) noexcept {
-    motor_velocity_.reset(S{});
-    link_velocity_.reset(S{});
     dob_.reset(applied_torque);
     pi_.reset(compensation_ == Compensation::dob ? S{} : applied_torque);
   }
@@ -108,8 +107,7 @@ class JointController {
       out.invalid_input = true;
       return out;
     }
-    // Estimate.
-    out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
+    // Estimate (the motor velocity only for the friction compensator that uses it).
     out.link_velocity_rad_s = link_velocity_.update(in.link_counts_delta);
     // Reference.
     const S requested = mode == LoopMode::position
@@ -127,6 +125,7 @@ class JointController {
         out.compensation_nm = dob_estimate;
         break;
       case Compensation::friction:
+        out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
         out.compensation_nm = friction_.compensation(out.motor_velocity_rad_s);
         break;
       case Compensation::none:
@@ -136,6 +135,17 @@ class JointController {
     const PiOutput<S> pi = pi_.step(out.torque_ref_nm - in.joint_torque_nm, out.compensation_nm);
     out.motor_torque_nm = pi.total;
     out.output_saturated = pi.saturated;
+    return out;
+  }
+
+  // The drive is off: only the velocity estimators run (integer inputs: always valid). The loops
+  // and the observer wait in their reset state; reset() restarts them when the drive comes on.
+  ControlOutput<S> estimate(const ControlInput<S>& in) noexcept {
+    ControlOutput<S> out;
+    out.link_velocity_rad_s = link_velocity_.update(in.link_counts_delta);
+    if (compensation_ == Compensation::friction) {
+      out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
+    }
     return out;
   }
 
