@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 
 #include "app/joint_config.hpp"
 #include "hal/joint_hal.hpp"
@@ -34,9 +35,11 @@ struct FakeHal {
     float last = 0;
     int applies = 0, disables = 0;
     float max = 0.3f;
+    bool broken_reply = false;  // answers NaN (a driver bug the joint must not feed back)
     float apply(float nm) {
       ++applies;
       last = nm;
+      if (broken_reply) return std::numeric_limits<float>::quiet_NaN();
       return nm > max ? max : (nm < -max ? -max : nm);
     }
     void disable() {

@@ -259,6 +259,48 @@ TEST_F(JointTest, SensorFaultsAlwaysCutTheTorque) {
   EXPECT_EQ(hal.drive.disables, disables + 1);
 }
 
+// The drive's reply is the one float from outside that reaches the control core (as the next
+// tick's applied torque): a non-finite one latches invalid_input with zero torque and is not used.
+TEST_F(JointTest, ANonFiniteDriveReplyFaultsAndIsNotFedBack) {
+  enable_torque_mode();
+  torque(0.1f);
+  joint.tick();
+  ASSERT_EQ(joint.state(), DriveState::enabled);
+  hal.drive.broken_reply = true;
+  torque(0.2f);
+  joint.tick();
+  EXPECT_EQ(joint.state(), DriveState::fault);
+  EXPECT_TRUE(joint.faults() & app::kFaultInvalidInput);
+  hal.drive.broken_reply = false;
+  const int disables = hal.drive.disables;
+  joint.tick();
+  EXPECT_EQ(hal.drive.disables, disables + 1) << "zero torque: the drive is off";
+  const app::Telemetry t = joint.telemetry();
+  EXPECT_EQ(t.applied_motor_torque_nm, 0.0f);
+  EXPECT_TRUE(std::isfinite(t.dob_estimate_nm));
+  EXPECT_TRUE(std::isfinite(t.link_velocity_rad_s));
+}
+
+// With the drive off only the estimators run: the link velocity follows the encoder, and the
+// observer stays at its reset value until the drive comes on.
+TEST_F(JointTest, WithTheDriveOffTheVelocityIsEstimatedAndTheObserverWaits) {
+  ASSERT_EQ(joint.state(), DriveState::disabled);
+  for (int i = 0; i < 100; ++i) {
+    link_position += 2.0 * 1e-3;  // 2 rad/s, pushed by hand
+    hal.link_encoder.code =
+        static_cast<uint32_t>(std::llround(link_position / (2 * M_PI) * (1 << 19))) &
+        ((1u << 19) - 1);
+    hal.motor_encoder.counts += 300;
+    joint.tick();
+  }
+  const app::Telemetry t = joint.telemetry();
+  EXPECT_NEAR(t.link_velocity_rad_s, 2.0f, 0.05f);
+  EXPECT_EQ(t.dob_estimate_nm, 0.0f);
+  EXPECT_EQ(t.motor_torque_nm, 0.0f);
+  EXPECT_EQ(hal.drive.applies, 0);
+  EXPECT_EQ(joint.faults(), 0);
+}
+
 TEST_F(JointTest, QuickStopDampsThenHoldsAndEnableResumes) {
   enable_torque_mode();
   move_link(2.0, 30);

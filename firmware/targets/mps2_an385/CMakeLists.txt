@@ -7,4 +7,5 @@ tjc_add_image(tjc_target_sil_mps2_an385_q16
   SOURCES main_target_sil.cpp vectors.cpp ${tsil}/heap_trap.cpp
   LIBS tjc_app tjc_sim_hal_target)
 target_include_directories(tjc_target_sil_mps2_an385_q16 PRIVATE ${tsil})
+# -O3 for the tick, with if-conversion (the saturations' IT blocks: stm32f405/CMakeLists.txt).
 set_source_files_properties(main_target_sil.cpp PROPERTIES COMPILE_OPTIONS "-O3")

@@ -2,6 +2,14 @@
 set(ld ${CMAKE_CURRENT_SOURCE_DIR}/stm32f405.ld)
 set(tsil ${CMAKE_CURRENT_SOURCE_DIR}/../target_sil)
 
+# The sources that instantiate Joint::tick and the control core. -O3: -Os costs about twice the
+# instructions per tick. The tick's cost is counted in instructions (docs/PERFORMANCE.md), and in
+# the float code an IT block costs two where a branch over one instruction costs one or two: no
+# if-conversion (558 -> 538 per tick). The M3's fixed-point saturations gain from it: -O3 alone
+# there. -fno-reorder-blocks would save 10 more, but then gcc 12 emits conditional branches out
+# of range in the M3 image, a layout accident waiting to happen here too.
+set(tick_options -O3 -fno-if-conversion -fno-if-conversion2)
+
 # Target-SIL (QEMU netduinoplus2, semihosting): the paper scenario, float, DOB.
 tjc_add_target_sim_hal()
 tjc_add_image(tjc_target_sil_stm32f405
@@ -9,9 +17,7 @@ tjc_add_image(tjc_target_sil_stm32f405
   SOURCES main_target_sil.cpp vectors.cpp ${tsil}/heap_trap.cpp
   LIBS tjc_app tjc_hal_stm32f4 tjc_sim_hal_target)
 target_include_directories(tjc_target_sil_stm32f405 PRIVATE ${tsil})
-# The control path (Joint::tick and the control core, instantiated in main) at -O3: -Os costs
-# about twice the instructions per tick (docs/PERFORMANCE.md).
-set_source_files_properties(main_target_sil.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+set_source_files_properties(main_target_sil.cpp PROPERTIES COMPILE_OPTIONS "${tick_options}")
 
 # The real joint image (what `--target flash` writes) and its QEMU self-test variant.
 set(TJC_HSE_HZ 8000000 CACHE STRING "HSE crystal of the joint board in Hz (PLLM = HSE / 1 MHz)")
@@ -31,7 +37,7 @@ foreach(variant real qemu)
     DEFINES ${defs} TJC_HSE_HZ=${TJC_HSE_HZ}u TJC_BOARD_NAME="stm32f405")
   target_include_directories(${name} PRIVATE ${tsil} ${CMAKE_CURRENT_SOURCE_DIR})
 endforeach()
-set_source_files_properties(image.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+set_source_files_properties(image.cpp PROPERTIES COMPILE_OPTIONS "${tick_options}")
 
 # `cmake --build <dir> --target flash`: writes the real image with openocd (default) or st-flash.
 # Probe and interface are cache variables; a missing tool is reported when the target runs, not at

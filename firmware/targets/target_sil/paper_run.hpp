@@ -71,13 +71,14 @@ bool run_paper_target_sil(Board& board, control::Compensation compensation, cons
     void period() {
       const uint32_t k = done;
       if (k >= static_cast<uint32_t>(kTicks)) return;
+      // Only the tick between the two counter reads; the interval bookkeeping after them.
       const uint32_t t0 = board->counter();
+      joint->tick();
+      const uint32_t t1 = board->counter();
       if (k > 0 && t0 - last_start > 1'500'000u) ++late;  // instructions since the last period
       interval_max = (k > 0 && t0 - last_start > interval_max) ? t0 - last_start : interval_max;
       interval_min = (k > 0 && t0 - last_start < interval_min) ? t0 - last_start : interval_min;
       last_start = t0;
-      joint->tick();
-      const uint32_t t1 = board->counter();
       const uint32_t n = t1 - t0;
       if (k == 0) {
         tick_first = n;  // applies select_mode + enable: not the steady tick

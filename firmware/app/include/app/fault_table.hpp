@@ -91,7 +91,8 @@ inline constexpr std::array<FaultInfo, kFaultCount> kFaultTable{{
      "q outside [min_angle_rad - margin, max_angle_rad + margin], one tick",
      "min_angle_rad, max_angle_rad, angle_margin_rad", ReactionSource::limit_fault_reaction},
     {protocol::Fault::invalid_input, "invalid_input", "tick",
-     "a non-finite input to the control loop, one tick", "-", ReactionSource::fixed_zero_torque},
+     "a non-finite drive reply (the one float input of the control loop not checked on entry), one "
+     "tick", "-", ReactionSource::fixed_zero_torque},
     {protocol::Fault::torque_sensor_range, "torque_sensor_range", "tick",
      "torque code at or beyond the converter's full scale, one tick", "-",
      ReactionSource::fixed_zero_torque},

@@ -420,12 +420,11 @@ class Joint {
 
     // 4. Torque loop (drive off: the estimators alone).
     const control::ControlOutput<S> out =
-        b.active ? controller_.step(b.loop, in) : controller_.estimate(in);
+        b.active ? controller_.step_finite(b.loop, in) : controller_.estimate(in);
     link_velocity_ = out.link_velocity_rad_s;
 
     // 5. Limits and faults.
     uint32_t new_faults = 0;  // 32 bits while collecting: no narrowing after each bit
-    if (out.invalid_input) new_faults |= kFaultInvalidInput;
     if (abs(in.joint_torque_nm) > max_torque_) new_faults |= kFaultOverTorque;
     // Range checks on integers as one unsigned compare: x outside [lo, hi] <=> x - lo > hi - lo.
     if (static_cast<uint32_t>(torque_code) + torque_code_bias_ > torque_code_span_) {
@@ -460,8 +459,11 @@ class Joint {
       inputs_.applied_motor_torque_nm = 0.0f;
     } else {
       command = out.motor_torque_nm;
-      inputs_.applied_motor_torque_nm = hal_.drive.apply(Ops::to_float(command));
-      applied_ = Ops::from_float(inputs_.applied_motor_torque_nm);
+      const float reply = hal_.drive.apply(Ops::to_float(command));
+      inputs_.applied_motor_torque_nm = reply;
+      applied_ = Ops::from_float(reply);
+      // The one float from outside that reaches the control core (the next tick's input).
+      if (!finite(reply)) [[unlikely]] drive_reply_invalid();
     }
     ++command_age_ticks_;
     ++heartbeat_age_ticks_;
@@ -496,7 +498,7 @@ class Joint {
     t.mode = mode_;
     t.faults = faults_;
     t.status = snapshot_.status;
-    t.last_sequence = last_sequence_;
+    t.last_sequence = static_cast<uint8_t>(last_sequence_);
     t.command_age_ticks = command_age_ticks_;
     return t;
   }
@@ -886,11 +888,10 @@ class Joint {
   // A setpoint repeating the last accepted sequence number is a stale repeat (a host stuck
   // resending): it neither changes the reference nor feeds the command timeout.
   bool stale(uint8_t sequence) const noexcept {
-    return have_sequence_ && sequence == last_sequence_;
+    return sequence == last_sequence_;
   }
   void fresh_setpoint(uint8_t sequence) noexcept {
     last_sequence_ = sequence;
-    have_sequence_ = true;
     command_age_ticks_ = 0;
   }
 
@@ -917,22 +918,34 @@ class Joint {
   // (of several at once, the lowest code); faults with a fixed reaction (kZeroTorqueFaults: a
   // torque or position loop on a sensor or a timing that cannot be trusted is no reaction at all)
   // force zero torque whenever they latch.
-  [[gnu::noinline]] void raise_fault(uint16_t bits) noexcept {
+  // A non-finite drive reply: no input to the observer, and invalid_input latched (zero torque).
+  [[gnu::noinline, gnu::cold]] void drive_reply_invalid() noexcept {
+    applied_ = S{};
+    raise_fault(kFaultInvalidInput);
+  }
+
+  // The reaction is settled before the state changes: one behaviour update per fault.
+  [[gnu::noinline, gnu::cold]] void raise_fault(uint16_t bits) noexcept {
     faults_ |= bits;
-    if (state_ != DriveState::fault) {
+    const bool entering = state_ != DriveState::fault;
+    if (entering) {
       fault_reaction_ = reaction_of_[static_cast<std::size_t>(std::countr_zero(bits)) % kFaultCount];
       hold_angle_ = link_angle_;
       quick_stop_holding_ = false;
-      enter_state(DriveState::fault);
     }
     if (faults_ & kZeroTorqueFaults) fault_reaction_ = Reaction::zero_torque;
-    update_behaviour();
+    if (entering) {
+      enter_state(DriveState::fault);
+    } else {
+      update_behaviour();
+    }
   }
 
   [[gnu::noinline]] void enter_state(DriveState next) noexcept {
     if (next == DriveState::enabled && state_ != DriveState::quick_stop) {
       hold_here();
-      have_sequence_ = false;  // a new session: the first setpoint is fresh whatever its number
+      // A new session: the first setpoint is fresh whatever its number (telemetry keeps the last).
+      last_sequence_ = static_cast<uint16_t>(kNoSequence | (last_sequence_ & 0xFFu));
       command_age_ticks_ = 0;
       heartbeat_age_ticks_ = 0;
     }
@@ -1007,8 +1020,10 @@ class Joint {
   uint32_t command_age_ticks_ = 0;
   uint32_t heartbeat_age_ticks_ = 0;
   uint16_t faults_ = 0;
-  uint8_t last_sequence_ = 0;
-  bool have_sequence_ = false;
+  // The last accepted setpoint's sequence number in the low byte, kNoSequence set when none of this
+  // session (no uint8_t then equals it: the stale test is one compare).
+  static constexpr uint16_t kNoSequence = 0x100;
+  uint16_t last_sequence_ = kNoSequence;
   DriveState state_ = DriveState::disabled;
   ControlMode mode_ = ControlMode::torque;
   Reaction fault_reaction_ = Reaction::zero_torque;

@@ -102,11 +102,18 @@ class JointController {
   }
 
   ControlOutput<S> step(LoopMode mode, const ControlInput<S>& in) noexcept {
-    ControlOutput<S> out;
     if (!inputs_finite(in)) {
+      ControlOutput<S> out;
       out.invalid_input = true;
       return out;
     }
+    return step_finite(mode, in);
+  }
+
+  // step() for a caller that guarantees finite inputs (app::Joint: integer sensors, setpoints
+  // checked when submitted, the drive's reply checked), without the test.
+  ControlOutput<S> step_finite(LoopMode mode, const ControlInput<S>& in) noexcept {
+    ControlOutput<S> out;
     // Estimate (the motor velocity only for the friction compensator that uses it).
     out.link_velocity_rad_s = link_velocity_.update(in.link_counts_delta);
     // Reference.
