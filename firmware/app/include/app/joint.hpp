@@ -391,7 +391,6 @@ class Joint {
     const auto motor_delta = static_cast<int32_t>(static_cast<uint32_t>(motor_counts) -
                                                   static_cast<uint32_t>(last_motor_counts_));
     last_motor_counts_ = motor_counts;
-    motor_counts_total_ += motor_delta;
     motor_counts_rel_ = static_cast<int32_t>(static_cast<uint32_t>(motor_counts_rel_) +
                                              static_cast<uint32_t>(motor_delta));
     const int32_t link_delta = wrap_link_delta(link_code);
@@ -412,8 +411,7 @@ class Joint {
     check_timeouts();
     const Behaviour b = behaviour_;
     in.torque_ref_nm = torque_ref_;
-    in.angle_ref_rad =
-        b.loop == control::LoopMode::position && b.holding ? hold_angle_ : angle_ref_;
+    in.angle_ref_rad = b.holding ? hold_angle_ : angle_ref_;  // holding is a position loop
     in.velocity_ref_rad_s = b.holding ? S{} : velocity_ref_;
     in.torque_ff_nm = b.holding ? S{} : torque_ff_;
     if (b.damping) in.torque_ref_nm = -(link_velocity_ * damping_);
@@ -486,7 +484,7 @@ class Joint {
     t.tick = snapshot_.tick;
     t.link_angle_rad = Ops::to_float(link_angle_);
     t.link_velocity_rad_s = Ops::to_float(link_velocity_);
-    t.motor_angle_rad = static_cast<float>(motor_counts_total_) * motor_rad_per_count_f_;
+    t.motor_angle_rad = static_cast<float>(motor_counts_rel_) * motor_rad_per_count_f_;
     t.joint_torque_nm = Ops::to_float(snapshot_.joint_torque);
     t.torque_ref_nm = Ops::to_float(snapshot_.torque_ref);
     t.motor_torque_nm = Ops::to_float(snapshot_.motor_torque);
@@ -614,7 +612,7 @@ class Joint {
     bool active;  // drive on
     control::LoopMode loop;
     bool damping;  // tau_r = -d q'
-    bool holding;  // position loop on hold_angle_
+    bool holding;  // position loop on hold_angle_ (loop == position)
     bool ramping;  // the quick-stop ramp: damping until slow enough to hold
   };
 
@@ -995,6 +993,9 @@ class Joint {
   int32_t motor_jump_counts_ = 1, link_jump_counts_ = 1;
   uint32_t overspeed_counts_ = 1;
   S spring_zero_{}, last_spring_{}, last_residual_{}, noise_level_{}, spring_at_code_change_{};
+  // The motor's multi-turn count: the spring model's input and the telemetry's motor angle. int32
+  // wraps after 131072 turns at 16384 counts per turn; the float telemetry lost whole counts at 2^24
+  // (a joint within its angle limits stays far from both).
   int32_t motor_counts_rel_ = 0;
   int32_t last_motor_delta_ = 0;
   int32_t last_torque_code_ = 0;
@@ -1015,7 +1016,6 @@ class Joint {
   int32_t last_motor_counts_ = 0;
   uint32_t last_link_code_ = 0;
   int32_t link_counts_ = 0;
-  int64_t motor_counts_total_ = 0;
   uint32_t tick_count_ = 0;
   uint32_t command_age_ticks_ = 0;
   uint32_t heartbeat_age_ticks_ = 0;
@@ -1032,8 +1032,9 @@ class Joint {
   bool configured_ = false;
   bool first_tick_ = true;
 
-  JointConfig config_{};
+  // The commands next (their fields within reach of the FPU's load offsets), then the cold rest.
   SpscQueue<QueuedCommand, kCommandQueueDepth> queue_{};
+  JointConfig config_{};
   SpscQueue<ParamResult, kCommandQueueDepth> results_{};
 };
 

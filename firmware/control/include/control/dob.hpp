@@ -9,6 +9,7 @@
 
 #include "control/cascade_filter.hpp"
 #include "control/config_error.hpp"
+#include "control/math.hpp"
 #include "control/scalar.hpp"
 
 namespace tjc::control {
@@ -88,8 +89,7 @@ class DisturbanceObserver {
            velocity_branch_.template step_n<N>(Ops::from_int(counts_delta));
   }
   S finish(S raw) noexcept {
-    saturated_ = raw < -limit_ || limit_ < raw;
-    estimate_ = clamp(raw, -limit_, limit_);
+    estimate_ = clamp_symmetric(raw, limit_, saturated_);
     return estimate_;
   }
 

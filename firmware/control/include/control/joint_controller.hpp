@@ -9,6 +9,7 @@
 #include "control/config_error.hpp"
 #include "control/dob.hpp"
 #include "control/friction_compensator.hpp"
+#include "control/math.hpp"
 #include "control/pd_position_controller.hpp"
 #include "control/pi_controller.hpp"
 #include "control/scalar.hpp"
@@ -122,8 +123,7 @@ class JointController {
                                        out.link_velocity_rad_s) +
                                   in.torque_ff_nm
                             : in.torque_ref_nm;
-    out.torque_ref_limited = requested < -torque_ref_limit_ || torque_ref_limit_ < requested;
-    out.torque_ref_nm = clamp(requested, -torque_ref_limit_, torque_ref_limit_);
+    out.torque_ref_nm = clamp_symmetric(requested, torque_ref_limit_, out.torque_ref_limited);
     // Compensation; the DOB runs in every mode so it is converged when it is switched in.
     const S dob_estimate = dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
     out.dob_saturated = dob_.saturated();

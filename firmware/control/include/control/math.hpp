@@ -2,11 +2,28 @@
 // approximations whose error bounds are tested against libm (tests/control/math_test.cpp).
 #pragma once
 
+#include <cmath>
+
 #include "control/scalar.hpp"
 
 namespace tjc::control {
 
 inline constexpr double kPi = 3.14159265358979323846;
+
+// v limited to [-limit, limit] (limit >= 0); `saturated` tells whether it was outside. The same
+// result as clamp(v, -limit, limit) (NaN stays NaN, unflagged) with one compare of |v| instead of
+// two in the common, unsaturated case.
+template <typename S>
+S clamp_symmetric(S v, S limit, bool& saturated) noexcept {
+  if constexpr (ScalarOps<S>::kIsFloatingPoint) {
+    saturated = std::fabs(v) > limit;
+    return saturated ? std::copysign(limit, v) : v;
+  } else {
+    const bool negative = v < S{};
+    saturated = limit < (negative ? -v : v);  // -lowest() saturates to max(): still outside
+    return saturated ? (negative ? -limit : limit) : v;
+  }
+}
 
 // sin(x) for any x: reduce to [-pi, pi], fold to [-pi/2, pi/2], odd Taylor polynomial to x^9
 // (truncation error below 3.6e-6 there).
