@@ -179,4 +179,31 @@ TEST(Stm32EncoderTimer, EncoderModeThreeAndWrapSafe32BitCount) {
   }
 }
 
+// The count is extended from total_'s own low half: steps up to half the 16-bit range either way
+// are exact, across the wrap, and a re-init starts from zero again.
+TEST(Stm32EncoderTimer, HalfRangeStepsEitherWayAndReinit) {
+  TimFixture f;
+  f4::EncoderTimer<f4::TimBlock<FakeReg>> enc(f.tim);
+  enc.init(0, true);
+  EXPECT_EQ(f.tim.CCER.value, f4::tim::kCcerCc1p);  // inverted direction
+  EXPECT_EQ(f.tim.CCMR1.value, 0x0101u);            // no filter
+  EXPECT_EQ(f.tim.CNT.value, 0u);
+  EXPECT_EQ(enc.read_counts(), 0);
+  int32_t total = 0;
+  for (int32_t step : {32767, 32767, -32768, -32768, -32768, 1, -1, 32767, -5}) {
+    f.tim.CNT.value = (f.tim.CNT.value + static_cast<uint32_t>(step)) & 0xFFFFu;
+    total += step;
+    ASSERT_EQ(enc.read_counts(), total) << step;
+  }
+  f.bus.clear();
+  EXPECT_EQ(enc.read_counts(), total);  // no motion, one CNT read and nothing else
+  ASSERT_EQ(f.bus.log.size(), 1u);
+  EXPECT_EQ(f.bus.log[0].offset, 0x24u);
+  EXPECT_FALSE(f.bus.log[0].write);
+  enc.init();
+  EXPECT_EQ(enc.read_counts(), 0);
+  f.tim.CNT.value = 0xFFFF;
+  EXPECT_EQ(enc.read_counts(), -1);
+}
+
 }  // namespace

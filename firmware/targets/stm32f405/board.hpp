@@ -42,7 +42,7 @@ inline constexpr uint32_t kPwmHz = 20'000;
 struct TickClock {
   volatile uint32_t* ticks;
   uint32_t period_us;
-  uint64_t now_us() { return static_cast<uint64_t>(*ticks) * period_us; }
+  uint64_t now_us() const noexcept { return static_cast<uint64_t>(*ticks) * period_us; }
 };
 
 struct JointHal {

@@ -4,6 +4,7 @@
 // and counts the miss (the application's plausibility checks see a stale value, never a hang).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 
 #include "hal/joint_hal.hpp"
@@ -12,18 +13,22 @@
 namespace tjc::hal::stm32f4 {
 
 // Absolute link encoder with an SSI-style serial output read as two 16-bit SPI frames (mode 1:
-// CPOL 0, CPHA 1, MSB first): one leading start bit, `bits` data bits, then status bits, the last
-// one an error flag (1 = the encoder reports a fault: bad magnet, signal loss). Chip select is a
-// GPIO driven through BSRR. hal::LinkEncoder.
+// CPOL 0, CPHA 1, MSB first): one leading start bit, `bits` data bits (1..30), then status bits,
+// the last one an error flag (1 = the encoder reports a fault: bad magnet, signal loss). Chip
+// select is a GPIO driven through BSRR. hal::LinkEncoder.
 template <class Spi, class Gpio>
 class SpiAbsoluteEncoder {
  public:
   SpiAbsoluteEncoder(Spi& spi, Gpio& cs_port, uint32_t cs_pin, uint32_t bits) noexcept
-      : spi_(spi), cs_(cs_port), cs_pin_(cs_pin), bits_(bits) {}
+      : spi_(spi),
+        cs_(cs_port),
+        select_(1u << (cs_pin + 16u)),  // BSRR BR: CS low
+        deselect_(1u << cs_pin),        // BSRR BS: CS high
+        shift_(32u - bits) {}
 
   // `baud_div_code`: BR field, f_PCLK / 2^(code+1) (code 2: 84 MHz / 8 = 10.5 MHz on SPI1).
   void init(uint32_t baud_div_code = 2) noexcept {
-    cs_.BSRR.write(1u << cs_pin_);  // deselect (high)
+    cs_.BSRR.write(deselect_);
     spi_.CR1.write(0);
     spi_.CR2.write(0);
     spi_.CR1.write(spi::kCr1Mstr | spi::kCr1Ssm | spi::kCr1Ssi | spi::kCr1Dff16 | spi::kCr1Cpha |
@@ -31,42 +36,70 @@ class SpiAbsoluteEncoder {
     spi_.CR1.write(spi_.CR1.read() | spi::kCr1Spe);
   }
 
+  // No TXE waits (RM0090 28.3.5: TXE is set when the Tx buffer moves to the shift register, at the
+  // start of a frame): the SPI is idle when a read starts (the last one ended on RXNE, or
+  // timed_out() drained it), and RXNE of frame 1 comes after frame 1 left the Tx buffer, so both
+  // DR writes find it empty. Members are copied to locals first: the volatile accesses could alias
+  // them, which would force reloads.
   uint32_t read_code() noexcept {
-    cs_.BSRR.write(1u << (cs_pin_ + 16u));  // select (low)
-    uint32_t hi = 0, lo = 0;
-    const bool ok = transfer(hi) && transfer(lo);
-    cs_.BSRR.write(1u << cs_pin_);
-    if (!ok) {
-      ++timeouts_;
-      return code_;
+    Spi& spi = spi_;
+    Gpio& cs = cs_;
+    const uint32_t select = select_;
+    const uint32_t deselect = deselect_;
+    const uint32_t shift = shift_;
+    cs.BSRR.write(select);
+    spi.DR.write(0);
+    if (rx_ready(spi)) [[likely]] {
+      const uint32_t hi = spi.DR.read();
+      spi.DR.write(0);
+      if (rx_ready(spi)) [[likely]] {
+        // DR[31:16] are reserved and read 0 (RM0090 28.5.4): no mask on the low frame.
+        const uint32_t lo = spi.DR.read();
+        cs.BSRR.write(deselect);
+        if ((lo & 1u) == 0) [[likely]] {  // bit 0: the encoder's own error flag
+          // << 1 drops the start bit, >> (32 - bits) the status bits below the code.
+          code_ = (((hi << 16) | lo) << 1) >> shift;
+        } else {
+          ++errors_;
+        }
+        return code_;
+      }
     }
-    const uint32_t word = (hi << 16) | lo;
-    if ((word & 1u) != 0) {  // the encoder's own error flag
-      ++errors_;
-      return code_;
-    }
-    code_ = (word >> (31u - bits_)) & (counts_per_rev() - 1u);
-    return code_;
+    return timed_out();
   }
-  uint32_t counts_per_rev() const noexcept { return 1u << bits_; }
+  uint32_t counts_per_rev() const noexcept { return 1u << (32u - shift_); }
   uint32_t timeouts() const noexcept { return timeouts_; }
   uint32_t errors() const noexcept { return errors_; }
 
  private:
   static constexpr uint32_t kBudget = 200;  // polls; one 16-bit frame at 10.5 MHz is ~1.5 us
 
-  bool transfer(uint32_t& rx) noexcept {
-    if (!wait_bits(spi_.SR, spi::kSrTxe, spi::kSrTxe, kBudget)) return false;
-    spi_.DR.write(0);
-    if (!wait_bits(spi_.SR, spi::kSrRxne, spi::kSrRxne, kBudget)) return false;
-    rx = spi_.DR.read() & 0xFFFFu;
-    return true;
+  // RXNE already set (QEMU: always) costs a load, a shift and a branch; the bounded loop is out
+  // of line (on silicon the first poll of a frame usually misses: ~1.5 us per frame).
+  static bool rx_ready(const Spi& spi) noexcept {
+    if ((spi.SR.read() & spi::kSrRxne) != 0) [[likely]]
+      return true;
+    return wait_bits(spi.SR, spi::kSrRxne, spi::kSrRxne, kBudget);
   }
 
-  Spi& spi_;
+  // A frame that did not end in time: deselect, then leave the SPI idle and empty so the next read
+  // starts aligned (a late RXNE would otherwise be taken as the next read's first frame): wait
+  // for BSY to clear (bounded), then read DR and SR, which clears RXNE and OVR (RM0090 28.3,
+  // error flags).
+  [[gnu::noinline, gnu::cold]] uint32_t timed_out() noexcept {
+    cs_.BSRR.write(deselect_);
+    (void)wait_bits(spi_.SR, spi::kSrBsy, 0u, kBudget);
+    (void)spi_.DR.read();
+    (void)spi_.SR.read();
+    ++timeouts_;
+    return code_;
+  }
+
+  Spi& spi_;  // spi_..shift_ adjacent, all loaded first by read_code(): LDRD pairs
   Gpio& cs_;
-  uint32_t cs_pin_;
-  uint32_t bits_;
+  uint32_t select_;
+  uint32_t deselect_;
+  uint32_t shift_;  // 32 - bits
   uint32_t code_ = 0;
   uint32_t timeouts_ = 0;
   uint32_t errors_ = 0;
@@ -87,7 +120,7 @@ class AdcTorqueSensor {
   // 12-bit, right aligned, one regular conversion of `channel`, sample time 84 cycles (code 4).
   void init() noexcept {
     common_.CCR.write(adc::kCcrAdcpreDiv4);
-    adc_.CR1.write(0);
+    adc_.CR1.write(0);  // RES = 00: 12 bits
     adc_.CR2.write(0);
     if (channel_ < 10) {
       adc_.SMPR2.write(4u << (3u * channel_));
@@ -96,25 +129,36 @@ class AdcTorqueSensor {
     }
     adc_.SQR1.write(0);  // L = 0: one conversion
     adc_.SQR3.write(channel_ & 0x1Fu);
-    adc_.CR2.write(adc::kCr2Adon | adc::kCr2Eocs);
+    adc_.CR2.write(adc::kCr2Adon | adc::kCr2Eocs);  // ALIGN = 0: right aligned
     start();
   }
 
   int32_t read_code() noexcept {
-    const uint32_t sr = adc_.SR.read();
-    if ((sr & adc::kSrEoc) != 0) {
-      code_ = static_cast<int32_t>(adc_.DR.read() & 0xFFFu) - kMidCode;  // reading DR clears EOC
+    Adc& adc = adc_;
+    const uint32_t sr = adc.SR.read();
+    int32_t code;
+    if ((sr & adc::kSrEoc) != 0) [[likely]] {
+      // 12 bits right aligned: DR[15:12] read 0 (RM0090 13.4 data alignment), no mask. Reading
+      // DR clears EOC.
+      code = static_cast<int32_t>(adc.DR.read()) - kMidCode;
+      code_ = code;
     } else {
+      code = code_;
       ++stale_;
     }
-    if ((sr & adc::kSrOvr) != 0) adc_.SR.write(~adc::kSrOvr);  // rc_w0
+    // OVR cleared unconditionally instead of tested: the flags are rc_w0, so 1s leave the others
+    // as they are (RM0090 13.13.1 ADC_SR), and clearing OVR then SWSTART is the overrun recovery
+    // (13.8 data management). A conversion that ends between the SR read and this write keeps
+    // its EOC.
+    adc.SR.write(kSrFlags & ~adc::kSrOvr);
     start();
-    return code_;
+    return code;
   }
   int32_t full_scale_code() const noexcept { return kMidCode - 1; }
   uint32_t stale() const noexcept { return stale_; }
 
  private:
+  static constexpr uint32_t kSrFlags = 0x3Fu;  // AWD EOC JEOC JSTRT STRT OVR; 31:6 reserved
   void start() noexcept { adc_.CR2.write(adc::kCr2Adon | adc::kCr2Eocs | adc::kCr2Swstart); }
 
   Adc& adc_;
@@ -131,13 +175,17 @@ template <class Tim, class Gpio>
 class PwmTorqueDrive {
  public:
   PwmTorqueDrive(Tim& tim, Gpio& enable_port, uint32_t enable_pin, float max_torque_nm) noexcept
-      : tim_(tim), en_(enable_port), en_pin_(enable_pin), max_nm_(max_torque_nm) {}
+      : tim_(tim),
+        en_(enable_port),
+        enable_(1u << enable_pin),           // BSRR BS: line high
+        disable_(1u << (enable_pin + 16u)),  // BSRR BR: line low
+        max_nm_(max_torque_nm) {}
 
   // Edge-aligned PWM at clock / pwm_hz on CH1, preloaded, main output enabled (BDTR.MOE: TIM1 is
   // an advanced timer), started at 50 % (zero torque) with the amplifier disabled.
   void init(uint32_t clock_hz, uint32_t pwm_hz) noexcept {
     period_ = clock_hz / pwm_hz;
-    en_.BSRR.write(1u << (en_pin_ + 16u));
+    en_.BSRR.write(disable_);
     tim_.CR1.write(0);
     tim_.PSC.write(0);
     tim_.ARR.write(period_ - 1u);
@@ -148,36 +196,48 @@ class PwmTorqueDrive {
     tim_.EGR.write(tim::kEgrUg);
     tim_.CR1.write(tim::kCr1Arpe | tim::kCr1Cen);
     scale_ = 0.4f * static_cast<float>(period_) / max_nm_;
-    mid_ = 0.5f * static_cast<float>(period_);
+    mid_round_ = 0.5f * static_cast<float>(period_) + 0.5f;  // + 0.5: VCVT truncates
   }
 
+  // In range (the common case) costs one compare: |t| <= max is false for NaN too. The limited
+  // case has its own tail, so the in-range one returns torque_nm as it came.
   float apply(float torque_nm) noexcept {
-    float t = torque_nm;
-    if (!(t <= max_nm_)) t = t > max_nm_ ? max_nm_ : 0.0f;  // NaN -> 0
-    if (t < -max_nm_) t = -max_nm_;
-    tim_.CCR1.write(static_cast<uint32_t>(mid_ + t * scale_ + 0.5f));
-    if (!enabled_) {
-      en_.BSRR.write(1u << en_pin_);
-      enabled_ = true;
-    }
-    return t;
+    if (!(std::fabs(torque_nm) <= max_nm_)) [[unlikely]]
+      return apply_limited(torque_nm);
+    command(torque_nm);
+    return torque_nm;
   }
   void disable() noexcept {
     tim_.CCR1.write(period_ / 2u);
     if (enabled_) {
-      en_.BSRR.write(1u << (en_pin_ + 16u));
+      en_.BSRR.write(disable_);
       enabled_ = false;
     }
   }
   uint32_t period() const noexcept { return period_; }
 
  private:
+  void command(float t) noexcept {
+    tim_.CCR1.write(static_cast<uint32_t>(mid_round_ + t * scale_));
+    if (!enabled_) {  // not [[unlikely]]: inline, the test is one CBNZ over it
+      en_.BSRR.write(enable_);
+      enabled_ = true;
+    }
+  }
+  // |t| > max or NaN: the limit on t's side, 0 for NaN (both compares false).
+  float apply_limited(float t) noexcept {
+    t = t > 0.0f ? max_nm_ : t < 0.0f ? -max_nm_ : 0.0f;
+    command(t);
+    return t;
+  }
+
   Tim& tim_;
   Gpio& en_;
-  uint32_t en_pin_;
+  uint32_t enable_;
+  uint32_t disable_;
   float max_nm_;
   float scale_ = 0;
-  float mid_ = 0;
+  float mid_round_ = 0;
   uint32_t period_ = 0;
   bool enabled_ = false;
 };

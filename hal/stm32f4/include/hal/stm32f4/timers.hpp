@@ -79,20 +79,18 @@ class EncoderTimer {
     tim_.ARR.write(0xFFFF);
     tim_.CNT.write(0);
     tim_.CR1.write(tim::kCr1Cen);
-    last_ = 0;
     total_ = 0;
   }
+  // total_ and CNT start at 0 and total_ moves by the 16-bit differences, so total_'s low half is
+  // the CNT of the last read: the step is int16(CNT - total_), no separate last count to keep.
   int32_t read_counts() noexcept {
-    const auto now = static_cast<uint16_t>(tim_.CNT.read());
-    total_ += static_cast<uint32_t>(
-        static_cast<int32_t>(static_cast<int16_t>(static_cast<uint16_t>(now - last_))));
-    last_ = now;
+    const uint32_t now = tim_.CNT.read();
+    total_ += static_cast<uint32_t>(static_cast<int16_t>(static_cast<uint16_t>(now - total_)));
     return static_cast<int32_t>(total_);
   }
 
  private:
   Tim& tim_;
-  uint16_t last_ = 0;
   uint32_t total_ = 0;  // modulo 2^32, as the concept wants
 };
 
