@@ -400,13 +400,11 @@ class Joint {
     control::ControlInput<S> in;
     in.motor_counts_delta = motor_delta;
     in.link_counts_delta = link_delta;
-    in.link_angle_rad = Ops::scale_int(link_counts_, link_rad_per_count_);
-    in.joint_torque_nm =
-        Ops::scale_int(torque_code - config_.torque_sensor.offset_code, nm_per_code_);
+    in.link_angle_rad = link_angle();
+    in.joint_torque_nm = joint_torque(torque_code);
     in.applied_motor_torque_nm = applied_;
 
     // 3. Reference: queued commands and timeouts first, then what the state asks for.
-    link_angle_ = in.link_angle_rad;
     drain_commands();
     check_timeouts();
     const Behaviour b = behaviour_;
@@ -468,9 +466,8 @@ class Joint {
 
     // 7. Telemetry snapshot: what exists only in this tick; telemetry() reads the rest from the
     // members and converts.
-    snapshot_.tick = tick_count_++;
-    snapshot_.joint_torque = in.joint_torque_nm;
-    snapshot_.torque_ref = active ? out.torque_ref_nm : S{};
+    ++tick_count_;
+    snapshot_.torque_ref = out.torque_ref_nm;  // telemetry() shows 0 while the drive is off
     snapshot_.motor_torque = command;
     snapshot_.compensation = out.compensation_nm;
     snapshot_.angle_ref = in.angle_ref_rad;
@@ -481,12 +478,12 @@ class Joint {
 
   Telemetry make_telemetry() const noexcept {
     Telemetry t;
-    t.tick = snapshot_.tick;
-    t.link_angle_rad = Ops::to_float(link_angle_);
+    t.tick = tick_count_ > 0 ? tick_count_ - 1 : 0;  // the last tick's number, from 0
+    t.link_angle_rad = Ops::to_float(link_angle());
     t.link_velocity_rad_s = Ops::to_float(link_velocity_);
     t.motor_angle_rad = static_cast<float>(motor_counts_rel_) * motor_rad_per_count_f_;
-    t.joint_torque_nm = Ops::to_float(snapshot_.joint_torque);
-    t.torque_ref_nm = Ops::to_float(snapshot_.torque_ref);
+    t.joint_torque_nm = Ops::to_float(joint_torque(inputs_.torque_code));
+    t.torque_ref_nm = behaviour_.active ? Ops::to_float(snapshot_.torque_ref) : 0.0f;
     t.motor_torque_nm = Ops::to_float(snapshot_.motor_torque);
     t.applied_motor_torque_nm = Ops::to_float(applied_);
     t.compensation_nm = Ops::to_float(snapshot_.compensation);
@@ -573,11 +570,9 @@ class Joint {
   // Following error (position mode) and the DOB bound (drive on), each for N ticks in a row.
   uint32_t check_control(bool drive_on, const control::ControlInput<S>& in) noexcept {
     uint32_t f = 0;
-    signals_.following_error = S{};
-    signals_.dob_excess = S{};
+    S error{};
     if (state_ == DriveState::enabled && mode_ == ControlMode::position) {
-      const S error = abs(in.angle_ref_rad - in.link_angle_rad);
-      signals_.following_error = error;
+      error = abs(in.angle_ref_rad - in.link_angle_rad);
       if (following_error_rad_ < error) {
         if (++following_count_ >= following_ticks_) f |= kFaultFollowingError;
       } else {
@@ -586,13 +581,14 @@ class Joint {
     } else {
       following_count_ = 0;
     }
+    signals_.following_error = error;
     if (drive_on) {
       // tau_e estimates everything on the motor beyond its inertia, the joint torque's reaction
       // tau / n included: what is left after that (measured) part, within the observer's own
       // bound, is the load nobody commanded.
-      S reaction = in.joint_torque_nm * inv_gear_ratio_;
-      if (reaction < -dob_estimate_limit_) reaction = -dob_estimate_limit_;
-      if (dob_estimate_limit_ < reaction) reaction = dob_estimate_limit_;
+      bool beyond = false;  // the observer's bound caps the part it can explain
+      const S reaction =
+          control::clamp_symmetric(in.joint_torque_nm * inv_gear_ratio_, dob_estimate_limit_, beyond);
       const S estimate = abs(controller_.dob_estimate() - reaction);
       signals_.dob_excess = estimate;
       if (dob_limit_nm_ < estimate) {
@@ -602,6 +598,7 @@ class Joint {
       }
     } else {
       dob_count_ = 0;
+      signals_.dob_excess = S{};
     }
     return f;
   }
@@ -685,6 +682,13 @@ class Joint {
     if (d < -link_half_cpr_) d += link_cpr_;
     return d;
   }
+
+  // The calibrated torque and the link angle from the integers the tick keeps (the same values the
+  // tick computed: telemetry and transitions recompute them instead of the tick storing them).
+  S joint_torque(int32_t torque_code) const noexcept {
+    return Ops::scale_int(torque_code - config_.torque_sensor.offset_code, nm_per_code_);
+  }
+  S link_angle() const noexcept { return Ops::scale_int(link_counts_, link_rad_per_count_); }
 
   // Not NaN or infinite: the exponent is not all ones (integer operations: no soft float).
   static bool finite(float v) noexcept {
@@ -894,8 +898,8 @@ class Joint {
   }
 
   void hold_here() noexcept {
-    angle_ref_ = link_angle_;
-    hold_angle_ = link_angle_;
+    angle_ref_ = link_angle();
+    hold_angle_ = angle_ref_;
     velocity_ref_ = S{};
     torque_ref_ = S{};
     torque_ff_ = S{};
@@ -928,7 +932,7 @@ class Joint {
     const bool entering = state_ != DriveState::fault;
     if (entering) {
       fault_reaction_ = reaction_of_[static_cast<std::size_t>(std::countr_zero(bits)) % kFaultCount];
-      hold_angle_ = link_angle_;
+      hold_angle_ = link_angle();
       quick_stop_holding_ = false;
     }
     if (faults_ & kZeroTorqueFaults) fault_reaction_ = Reaction::zero_torque;
@@ -964,8 +968,7 @@ class Joint {
   CommandCounters counters_{};
   // What the tick computes that telemetry() cannot read from the members.
   struct Snapshot {
-    uint32_t tick = 0;
-    S joint_torque{}, torque_ref{}, motor_torque{}, compensation{}, angle_ref{};
+    S torque_ref{}, motor_torque{}, compensation{}, angle_ref{};
     uint8_t status = 0;
   };
   Snapshot snapshot_{};
@@ -1012,11 +1015,11 @@ class Joint {
 
   S applied_{};
   S torque_ref_{}, angle_ref_{}, velocity_ref_{}, torque_ff_{}, hold_angle_{};
-  S link_angle_{}, link_velocity_{};
+  S link_velocity_{};
   int32_t last_motor_counts_ = 0;
   uint32_t last_link_code_ = 0;
   int32_t link_counts_ = 0;
-  uint32_t tick_count_ = 0;
+  uint32_t tick_count_ = 0;  // ticks run
   uint32_t command_age_ticks_ = 0;
   uint32_t heartbeat_age_ticks_ = 0;
   uint16_t faults_ = 0;
