@@ -696,7 +696,7 @@ class Joint {
   }
 
   // A command as the queue holds it: the setpoint values in S, their finiteness checked.
-  struct QueuedCommand {
+  struct alignas(32) QueuedCommand {  // a power of two: the slot index is one shift
     Command::Kind kind = Command::Kind::disable;
     ControlMode mode = ControlMode::torque;
     uint8_t sequence = 0;
