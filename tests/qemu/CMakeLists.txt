@@ -64,11 +64,18 @@ set_tests_properties(qemu_target_sil_mps2_q16 PROPERTIES LABELS qemu TIMEOUT 150
 
 # The cost targets, on the logs above (a failure here says "over budget", not "broken").
 set(budget ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_budget.py)
+# Float: the paper run's ticks (target-SIL), and the real image's with the real drivers (its
+# maximum is the tick that raises the self-test's fault), each on its own.
 add_test(NAME qemu_tick_budget_m4f_float
-  COMMAND ${budget} --log ${logs}/qemu_stm32f405_boot.log --log ${logs}/qemu_target_sil_stm32f405.log
+  COMMAND ${budget} --log ${logs}/qemu_target_sil_stm32f405.log
           --name tick_instructions --max ${TJC_TICK_BUDGET_M4F})
 set_tests_properties(qemu_tick_budget_m4f_float PROPERTIES LABELS "qemu;budget" TIMEOUT 10
-  FIXTURES_REQUIRED "log_boot;log_sil_f4")
+  FIXTURES_REQUIRED log_sil_f4)
+add_test(NAME qemu_tick_budget_m4f_float_real_drivers
+  COMMAND ${budget} --log ${logs}/qemu_stm32f405_boot.log
+          --name tick_instructions --max ${TJC_TICK_BUDGET_M4F})
+set_tests_properties(qemu_tick_budget_m4f_float_real_drivers PROPERTIES LABELS "qemu;budget"
+  TIMEOUT 10 FIXTURES_REQUIRED log_boot)
 add_test(NAME qemu_tick_budget_m3_q16
   COMMAND ${budget} --log ${logs}/qemu_target_sil_mps2_q16.log
           --name tick_instructions --max ${TJC_TICK_BUDGET_M3_Q16})

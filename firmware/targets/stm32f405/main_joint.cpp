@@ -134,6 +134,13 @@ extern "C" int tjc_board_main() {
     say(t);
   }
 
+  // A watchdog reset comes up in fault (watchdog_reset latched at the first tick) until the host
+  // clears it: the last run stalled, and it may have left the arm anywhere.
+  namespace r = f4::rcc;
+  g_joint.report_reset_cause((csr & (r::kCsrIwdgRstf | r::kCsrWwdgRstf)) != 0 ? tjc::app::ResetCause::watchdog
+                             : (csr & r::kCsrPorRstf) != 0                   ? tjc::app::ResetCause::power_on
+                                                                             : tjc::app::ResetCause::other);
+
   static CanT can{f4::mmio::can<f4::addr::kCan1>()};
   const tjc::hal::CanStatus can_status = can.open(f4::BxCanConfig{});
   const bool can_ok = can_status == tjc::hal::CanStatus::ok;

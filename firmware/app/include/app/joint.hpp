@@ -936,11 +936,8 @@ class Joint {
       quick_stop_holding_ = false;
     }
     if (faults_ & kZeroTorqueFaults) fault_reaction_ = Reaction::zero_torque;
-    if (entering) {
-      enter_state(DriveState::fault);
-    } else {
-      update_behaviour();
-    }
+    state_ = DriveState::fault;  // enter_state() has nothing to do for the fault state
+    update_behaviour();
   }
 
   [[gnu::noinline]] void enter_state(DriveState next) noexcept {
