@@ -5,6 +5,7 @@
 // for Q16; Debug (sanitizer) builds a dense sweep of them.
 #include <array>
 #include <bit>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -64,6 +65,11 @@ int32_t scale_int(int32_t v, ScaledCoef c) {
   if (product < -limit) return static_cast<int32_t>(kMin32);
   return saturate32(product * (int64_t{1} << up));
 }
+// r 2^k for k = 0..62 (beyond 32 the int64 product could overflow: any r != 0 saturates there).
+int32_t scale_pow2(int32_t r, int k) {
+  if (k > 32) return r == 0 ? 0 : (r > 0 ? static_cast<int32_t>(kMax32) : static_cast<int32_t>(kMin32));
+  return saturate32(int64_t{r} * (int64_t{1} << k));
+}
 template <int F>
 int32_t round_to_int(int32_t raw) {
   return static_cast<int32_t>(shift_round(raw, F));
@@ -97,10 +103,18 @@ constexpr int64_t kMin64 = std::numeric_limits<int64_t>::min();
 constexpr int64_t kProductBound = int64_t{1} << 62;  // |int32 x int32| <= 2^62
 
 constexpr uint64_t kDenseStep = 4099;  // ~10^6 patterns, every value of the low 12 bits
+// The every-raw sweeps of two-operand functions rotate the second operand per block of 2^16
+// consecutive raws (predictable branches), so that each value meets raws across the whole range.
+constexpr int kBlockBits = 16;
 #ifdef NDEBUG
 constexpr uint64_t kSweepStep = 1;  // every 32-bit pattern
+// The sweeps of one operand against many values of the other: ~10^6 / ~65000 raws.
+constexpr uint64_t kCrossStep = kDenseStep;
+constexpr uint64_t kCrossCoarseStep = 65521;
 #else
 constexpr uint64_t kSweepStep = kDenseStep;
+constexpr uint64_t kCrossStep = 65521;
+constexpr uint64_t kCrossCoarseStep = 1048573;
 #endif
 
 // Reports the first few mismatches only: the sweeps run billions of comparisons, so the check
@@ -224,8 +238,9 @@ TEST(FixedPointReference, ShiftRoundEveryShift) {
       bad.check(fixed_detail::shift_round(v, s), spec::shift_round(v, s), "shift_round",
                 static_cast<uint64_t>(v));
       if (v >= -kProductBound && v <= kProductBound) {
-        bad.check(fixed_detail::shift_round_product(v, s), spec::shift_round(v, s),
-                  "shift_round_product", static_cast<uint64_t>(v));
+        bad.check(fixed_detail::shift_round_saturate(v, s),
+                  spec::saturate32(spec::shift_round(v, s)), "shift_round_saturate",
+                  static_cast<uint64_t>(v));
       }
     }
   }
@@ -284,6 +299,20 @@ TEST(FixedPointReference, MultiplyForSeveralFormats) {
   check_multiply<30>(rng, bad);
 }
 
+// x * c and scale_int(x, c) against the specification, for c as from_parts makes it (the
+// high-word path where it applies) and with only mantissa and shift set (the general path).
+void check_coef(int32_t x, int32_t m, int s, Mismatches& bad) {
+  const uint64_t operands = (uint64_t{static_cast<uint32_t>(x)} << 32) | static_cast<uint32_t>(m);
+  const ScaledCoef plain{m, s};
+  const int32_t want = spec::mul(x, plain);
+  const int32_t want_int = spec::scale_int<16>(x, plain);
+  for (const ScaledCoef& c : {plain, ScaledCoef::from_parts(m, s)}) {
+    bad.check((Q16::from_raw(x) * c).raw, want, "x * coef", operands);
+    bad.check((c * Q16::from_raw(x)).raw, want, "coef * x", operands);
+    bad.check(ScalarOps<Q16>::scale_int(x, c).raw, want_int, "scale_int", operands);
+  }
+}
+
 // Mantissas of every size (the operator does not rely on the 29-bit bound), every shift.
 TEST(FixedPointReference, ScaledCoefProductAndScaleInt) {
   Mismatches bad;
@@ -295,17 +324,153 @@ TEST(FixedPointReference, ScaledCoefProductAndScaleInt) {
     for (int32_t m : mantissas) {
       std::vector<int32_t> xs = corners;
       for (int i = 0; i < 64; ++i) xs.push_back(any_raw(rng));
-      for (int32_t x : xs) {
-        const ScaledCoef c{m, s};
-        const uint64_t operands =
-            (uint64_t{static_cast<uint32_t>(x)} << 32) | static_cast<uint32_t>(m);
-        bad.check((Q16::from_raw(x) * c).raw, spec::mul(x, c), "x * coef", operands);
-        bad.check((c * Q16::from_raw(x)).raw, spec::mul(x, c), "coef * x", operands);
-        bad.check(ScalarOps<Q16>::scale_int(x, c).raw, spec::scale_int<16>(x, c), "scale_int",
-                  operands);
-        if (bad.full()) return;
-      }
+      for (int32_t x : xs) check_coef(x, m, s, bad);
+      if (bad.full()) return;
     }
+  }
+}
+
+// from_parts derives the same value: high_mantissa / 2^(32 + high_shift) == mantissa / 2^shift,
+// compared as integers, with the bias that rounds it; and from_double goes through from_parts.
+TEST(FixedPointReference, ScaledCoefHighWordFormIsTheSameValue) {
+  std::mt19937_64 rng(11);
+  int high_word = 0;
+  for (int s = -2; s <= 62; ++s) {
+    std::vector<int32_t> mantissas = corner_raws();
+    for (int i = 0; i < 64; ++i) mantissas.push_back(any_raw(rng));
+    for (int32_t m : mantissas) {
+      const ScaledCoef c = ScaledCoef::from_parts(m, s);
+      ASSERT_EQ(c.mantissa, m);
+      ASSERT_EQ(c.shift, s);
+      if (c.high_mantissa == 0) {
+        // Only where the mantissa, shifted to a shift of at least 32, does not fit int32.
+        const int64_t high = s >= 30 ? int64_t{m} * (int64_t{1} << (s < 32 ? 32 - s : 0)) : 0;
+        const bool fits = high != 0 && high >= kMinRaw && high <= kMaxRaw;
+        EXPECT_FALSE(fits) << m << " / 2^" << s;
+        continue;
+      }
+      ++high_word;
+      ASSERT_GE(c.high_shift, 0);
+      ASSERT_LE(c.high_shift, 30);
+      ASSERT_GE(s, 30);
+      // m 2^(32 + high_shift - s) == high_mantissa, with 32 + high_shift - s in 0..2.
+      const int up = 32 + c.high_shift - s;
+      ASSERT_GE(up, 0);
+      ASSERT_LE(up, 2);
+      EXPECT_EQ(int64_t{m} * (int64_t{1} << up), int64_t{c.high_mantissa}) << m << " / 2^" << s;
+      EXPECT_EQ(c.high_half, int64_t{1} << (31 + c.high_shift)) << m << " / 2^" << s;
+    }
+  }
+  EXPECT_GT(high_word, 1000);
+  for (double v : {0.3, -0.3, 0.2, 0.1, 1e-3, 1e-9, 0.7, -100.0, 1e9, 0.0}) {
+    const ScaledCoef c = ScaledCoef::from_double(v);
+    const ScaledCoef p = ScaledCoef::from_parts(c.mantissa, c.shift);
+    EXPECT_EQ(c.high_mantissa, p.high_mantissa) << v;
+    EXPECT_EQ(c.high_shift, p.high_shift) << v;
+    EXPECT_EQ(c.high_half, p.high_half) << v;
+    EXPECT_EQ(c.high_mantissa != 0, std::fabs(v) < 0.5 && v != 0.0) << v;
+  }
+}
+
+// A cheap generator for the long random runs (mt19937_64 would dominate their time).
+struct SplitMix64 {
+  uint64_t state;
+  uint64_t operator()() {
+    uint64_t z = (state += 0x9E3779B97F4A7C15u);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9u;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBu;
+    return z ^ (z >> 31);
+  }
+};
+
+// Mantissas for one shift: the 29-bit range from_double produces (both ends, both signs), the
+// int32 corners, random ones of every size.
+std::vector<int32_t> coef_mantissas(std::mt19937_64& rng) {
+  std::vector<int32_t> m = {1 << 28, (1 << 28) + 1, (1 << 29) - 1, 1 << 29, -(1 << 28),
+                            -(1 << 28) - 1, -(1 << 29) + 1, -(1 << 29), kMaxRaw, kMinRaw,
+                            kMinRaw + 1, 1, -1, 3, 1 << 30, -(1 << 30), (1 << 30) - 1};
+  for (int i = 0; i < 8; ++i) {
+    const auto r = static_cast<int32_t>(rng());
+    m.push_back(r >> 3);  // 29 bits
+    m.push_back(r);
+    m.push_back(any_raw(rng));
+  }
+  return m;
+}
+
+// Every shift 0..62 and the mantissas above, times a dense set of raws (an odd step: every low bit
+// pattern up to the step) plus the corners.
+TEST(FixedPointReference, ScaledCoefEveryShiftDenseRaws) {
+  Mismatches bad;
+  std::mt19937_64 rng(12);
+  std::vector<int32_t> xs = corner_raws();
+  for (uint64_t i = 0; i < (uint64_t{1} << 32); i += kCrossCoarseStep) {
+    xs.push_back(static_cast<int32_t>(static_cast<uint32_t>(i)));
+  }
+  for (int s = 0; s <= 62; ++s) {
+    for (int32_t m : coef_mantissas(rng)) {
+      for (int32_t x : xs) check_coef(x, m, s, bad);
+      if (bad.full()) return;
+    }
+  }
+}
+
+// Every raw (Optimised builds, two tests of ~8 s, the non-negative and the negative raws; Debug a
+// dense sweep), each against one of a set of coefficients rotating per block, which covers every
+// path: the high-word path at shifts 30..62 (a 31-bit mantissa from shifts 30 and 31), the general
+// path with and without saturation, shift 0.
+void check_coefs_every_raw(uint64_t begin, uint64_t end) {
+  Mismatches bad;
+  std::vector<ScaledCoef> coefs;
+  for (double v : {0.3, -0.3, 0.2, -0.45, 0.1, -0.07, 0.05, 0.02, -3e-3, 1e-3, 1e-5, -1e-9, 3e-12,
+                   0.7, -0.9, 1.5, 3.3, -100.0, 1e4, 3e8}) {
+    coefs.push_back(ScaledCoef::from_double(v));
+  }
+  for (int s : {30, 31, 32, 33, 40, 62}) {
+    // The widest high mantissas: kMinRaw and kMaxRaw - 3 or kMaxRaw after the shift up.
+    const int up = s < 32 ? 32 - s : 0;
+    coefs.push_back(ScaledCoef::from_parts(kMinRaw >> up, s));
+    coefs.push_back(ScaledCoef::from_parts(kMaxRaw >> up, s));
+  }
+  coefs.push_back(ScaledCoef::from_parts(kMinRaw, 62));
+  coefs.push_back(ScaledCoef::from_parts(12345, 0));
+  std::vector<ScaledCoef> block_coef(std::size_t{1} << (32 - kBlockBits));
+  for (std::size_t b = 0; b < block_coef.size(); ++b) block_coef[b] = coefs[b % coefs.size()];
+  for (uint64_t i = begin; i < end; i += kSweepStep) {
+    const auto x = static_cast<int32_t>(static_cast<uint32_t>(i));
+    const ScaledCoef& c = block_coef[i >> kBlockBits];
+    bad.check((Q16::from_raw(x) * c).raw, spec::mul(x, c), "x * coef", i);
+  }
+}
+TEST(FixedPointReference, ScaledCoefEveryNonNegativeRaw) {
+  check_coefs_every_raw(0, uint64_t{1} << 31);
+}
+TEST(FixedPointReference, ScaledCoefEveryNegativeRaw) {
+  check_coefs_every_raw(uint64_t{1} << 31, uint64_t{1} << 32);
+}
+
+// Random pairs: raws of every magnitude times coefficients of every shift and mantissa size.
+TEST(FixedPointReference, ScaledCoefRandomPairs) {
+  Mismatches bad;
+  std::mt19937_64 rng(13);
+  std::vector<ScaledCoef> coefs;
+  for (int i = 0; i < 4096; ++i) {
+    const int s = static_cast<int>(rng() % 63);
+    const auto r = static_cast<int32_t>(rng());
+    coefs.push_back(ScaledCoef::from_parts((i & 1) ? r >> 3 : any_raw(rng), s));
+  }
+#ifdef NDEBUG
+  constexpr int kPairs = 200'000'000;
+#else
+  constexpr int kPairs = 2'000'000;
+#endif
+  SplitMix64 gen{14};
+  for (int i = 0; i < kPairs; ++i) {
+    const uint64_t r = gen();
+    const ScaledCoef& c = coefs[r & 4095];
+    // Raws of every magnitude: a 32-bit draw shifted down by 0..31.
+    const auto x = static_cast<int32_t>(static_cast<uint32_t>(r >> 32)) >> ((r >> 12) & 31);
+    bad.check((Q16::from_raw(x) * c).raw, spec::mul(x, c), "x * coef", r);
   }
 }
 
@@ -338,7 +503,7 @@ void check_dot(std::mt19937_64& rng, Mismatches& bad) {
       v.shift = s;
       std::array<Q16, N> x{};
       std::array<int32_t, N> xr{};
-      const int kind = trial % 4;
+      const int kind = trial % 5;
       for (std::size_t i = 0; i < N; ++i) {
         switch (kind) {
           case 0:  // random
@@ -353,9 +518,13 @@ void check_dot(std::mt19937_64& rng, Mismatches& bad) {
             v.m[i] = (rng() & 1) ? kM : -kM;
             xr[i] = extreme_raw();
             break;
-          default:  // the largest sums of either sign, up to within 2^61 of the int64 limits
-            v.m[i] = (trial & 4) ? kM : -kM;
+          case 3:  // the largest sums of either sign, up to within 2^61 of the int64 limits
+            v.m[i] = (trial & 8) ? kM : -kM;
             xr[i] = kMinRaw;
+            break;
+          default:  // sums around +-2^62: four terms of +-2^31 2^29, the rest small
+            v.m[i] = i < 4 ? ((trial & 8) ? kM : -kM) : mantissa(rng) >> (rng() % 30);
+            xr[i] = i < 4 ? ((trial & 16) ? kMinRaw : kMaxRaw) : any_raw(rng) >> (rng() % 32);
         }
         x[i] = Q16::from_raw(xr[i]);
       }
@@ -374,6 +543,76 @@ TEST(FixedPointReference, CoefVectorDot) {
   check_dot<1>(rng, bad);
   check_dot<6>(rng, bad);
   check_dot<8>(rng, bad);
+}
+
+// Every raw (Optimised builds, ~5 s; Debug a dense sweep): from_int and negation; from_int in
+// other formats on the corners.
+TEST(FixedPointReference, FromIntAndNegateEveryRaw) {
+  Mismatches bad;
+  for (uint64_t i = 0; i < (uint64_t{1} << 32); i += kSweepStep) {
+    const auto r = static_cast<int32_t>(static_cast<uint32_t>(i));
+    bad.check(Q16::from_int(r).raw, spec::saturate32(int64_t{r} * 65536), "from_int", i);
+    bad.check((-Q16::from_raw(r)).raw, spec::neg(r), "-a", i);
+  }
+  for (int32_t r : corner_raws()) {
+    const auto u = static_cast<uint32_t>(r);
+    bad.check(Fixed<1>::from_int(r).raw, spec::saturate32(int64_t{r} * 2), "from_int Q1", u);
+    bad.check(Fixed<30>::from_int(r).raw, spec::saturate32(int64_t{r} * (int64_t{1} << 30)),
+              "from_int Q30", u);
+  }
+}
+
+// scale_pow2 for k = 0..62: every raw (Optimised builds, ~8 s; Debug a dense sweep) with k rotating
+// per block, then the corners and a dense sweep with every k.
+TEST(FixedPointReference, ScalePow2EveryRaw) {
+  Mismatches bad;
+  std::vector<int> block_k(std::size_t{1} << (32 - kBlockBits));
+  for (std::size_t b = 0; b < block_k.size(); ++b) block_k[b] = static_cast<int>(b % 63);
+  for (uint64_t i = 0; i < (uint64_t{1} << 32); i += kSweepStep) {
+    const auto r = static_cast<int32_t>(static_cast<uint32_t>(i));
+    const int k = block_k[i >> kBlockBits];
+    bad.check(ScalarOps<Q16>::scale_pow2(Q16::from_raw(r), k).raw, spec::scale_pow2(r, k),
+              "scale_pow2", i);
+  }
+  std::vector<int32_t> rs = corner_raws();
+  for (uint64_t i = 0; i < (uint64_t{1} << 32); i += kCrossStep) {
+    rs.push_back(static_cast<int32_t>(static_cast<uint32_t>(i)));
+  }
+  for (int k = 0; k <= 62; ++k) {
+    for (int32_t r : rs) {
+      bad.check(ScalarOps<Q16>::scale_pow2(Q16::from_raw(r), k).raw, spec::scale_pow2(r, k),
+                "scale_pow2", (uint64_t{static_cast<uint32_t>(k)} << 32) | static_cast<uint32_t>(r));
+    }
+  }
+}
+
+// A dense sweep of a against the corners of b, and random pairs.
+TEST(FixedPointReference, AddSubtractDense) {
+  Mismatches bad;
+  const std::vector<int32_t> corners = corner_raws();
+  for (uint64_t i = 0; i < (uint64_t{1} << 32); i += kCrossStep) {
+    const auto a = static_cast<int32_t>(static_cast<uint32_t>(i));
+    for (int32_t b : corners) {
+      const uint64_t operands = (i << 32) | static_cast<uint32_t>(b);
+      bad.check((Q16::from_raw(a) + Q16::from_raw(b)).raw, spec::add(a, b), "a + b", operands);
+      bad.check((Q16::from_raw(b) + Q16::from_raw(a)).raw, spec::add(b, a), "b + a", operands);
+      bad.check((Q16::from_raw(a) - Q16::from_raw(b)).raw, spec::sub(a, b), "a - b", operands);
+      bad.check((Q16::from_raw(b) - Q16::from_raw(a)).raw, spec::sub(b, a), "b - a", operands);
+    }
+  }
+#ifdef NDEBUG
+  constexpr int kPairs = 200'000'000;
+#else
+  constexpr int kPairs = 2'000'000;
+#endif
+  SplitMix64 gen{15};
+  for (int i = 0; i < kPairs; ++i) {
+    const uint64_t r = gen();
+    const auto a = static_cast<int32_t>(static_cast<uint32_t>(r));
+    const auto b = static_cast<int32_t>(static_cast<uint32_t>(r >> 32)) >> ((r >> 7) & 15);
+    bad.check((Q16::from_raw(a) + Q16::from_raw(b)).raw, spec::add(a, b), "a + b", r);
+    bad.check((Q16::from_raw(a) - Q16::from_raw(b)).raw, spec::sub(a, b), "a - b", r);
+  }
 }
 
 template <int F>

@@ -285,5 +285,32 @@ TEST(ScaledCoef, ProductSaturatesWithTheRightSign) {
   EXPECT_EQ((Q16::lowest() * ScaledCoef::from_double(-1.0)).raw, kMaxRaw);
 }
 
+// Below 1/2 the product rounds from the high word of one multiply-accumulate (fields from_double
+// derives); a coefficient with only mantissa and shift set takes the general path: same results.
+TEST(ScaledCoef, HighWordPathBelowOneHalfGivesTheGeneralPathsResults) {
+  EXPECT_NE(ScaledCoef::from_double(0.49).high_mantissa, 0);
+  EXPECT_NE(ScaledCoef::from_double(-1e-12).high_mantissa, 0);
+  EXPECT_EQ(ScaledCoef::from_double(0.5).high_mantissa, 0);
+  EXPECT_EQ(ScaledCoef::from_double(-3.0).high_mantissa, 0);
+  EXPECT_EQ(ScaledCoef::from_double(0.0).high_mantissa, 0);
+  for (double v : {0.3, -0.3, 0.25, 0.125, 0.1, -0.0625, 0.05, 1e-3, -1e-7, 0.75, 3.0, -1e4}) {
+    const ScaledCoef fast = ScaledCoef::from_double(v);
+    const ScaledCoef general{fast.mantissa, fast.shift};
+    for (int32_t r : corner_raws()) {
+      // Exact: r * mantissa fits a long double's 64-bit mantissa, the scale is a power of two.
+      const long double exact =
+          static_cast<long double>(r) * fast.mantissa / std::ldexp(1.0L, fast.shift);
+      const long double away = exact < 0 ? -std::floor(0.5L - exact) : std::floor(exact + 0.5L);
+      EXPECT_EQ((raw(r) * fast).raw, saturated(away)) << r << " * " << v;
+      EXPECT_EQ((raw(r) * general).raw, saturated(away)) << r << " * " << v;
+    }
+  }
+  // Ties round away from zero on both paths: 3 LSB * 0.25 = 0.75, 2 LSB * 0.25 = 0.5.
+  EXPECT_EQ((raw(2) * ScaledCoef::from_double(0.25)).raw, 1);
+  EXPECT_EQ((raw(-2) * ScaledCoef::from_double(0.25)).raw, -1);
+  EXPECT_EQ((raw(-6) * ScaledCoef::from_double(0.0625)).raw, 0);
+  EXPECT_EQ((raw(-8) * ScaledCoef::from_double(0.0625)).raw, -1);
+}
+
 }  // namespace
 }  // namespace tjc::control

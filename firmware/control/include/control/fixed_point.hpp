@@ -5,6 +5,7 @@
 #include <bit>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 
 namespace tjc::control {
 
@@ -13,21 +14,28 @@ inline constexpr int32_t kMax32 = std::numeric_limits<int32_t>::max();
 inline constexpr int32_t kMin32 = std::numeric_limits<int32_t>::min();
 inline constexpr int64_t kMax64 = std::numeric_limits<int64_t>::max();
 
+// The limit with the sign of `sign_word`. A select on the sign, not kMax32 ^ (x >> 31): a rare path
+// with a condition of its own cannot become an IT block, so GCC branches around it and the common
+// path costs one branch (predicated instructions count even when their condition fails).
+constexpr int32_t saturated(int32_t sign_word) noexcept {
+  return sign_word < 0 ? kMin32 : kMax32;
+}
+
 // v fits int32 exactly when its low word sign-extends back to v: on a 32-bit core one compare of
 // the high word with the low word's sign instead of two 64-bit compares.
 constexpr int32_t saturate32(int64_t v) noexcept {
   const auto lo = static_cast<int32_t>(v);
-  return lo == v ? lo : (v < 0 ? kMin32 : kMax32);
+  return lo == v ? lo : saturated(static_cast<int32_t>(v >> 32));
 }
 
 // An overflowing 32-bit sum or difference has the sign of `a`: saturate towards it.
 constexpr int32_t add_saturate(int32_t a, int32_t b) noexcept {
   int32_t r = 0;
-  return __builtin_add_overflow(a, b, &r) ? (a < 0 ? kMin32 : kMax32) : r;
+  return __builtin_add_overflow(a, b, &r) ? saturated(a) : r;
 }
 constexpr int32_t sub_saturate(int32_t a, int32_t b) noexcept {
   int32_t r = 0;
-  return __builtin_sub_overflow(a, b, &r) ? (a < 0 ? kMin32 : kMax32) : r;
+  return __builtin_sub_overflow(a, b, &r) ? saturated(a) : r;
 }
 
 // 1 for v < 0, else 0 (the sign bit, shifted as unsigned).
@@ -54,12 +62,44 @@ constexpr int64_t shift_round_product(int64_t v) noexcept {
   static_assert(kShift >= 1 && kShift <= 62);
   return (v + (int64_t{1} << (kShift - 1)) - sign_bit(v)) >> kShift;
 }
-// Variable shift (0..62; <= 0 returns v): floor(x + 1/2) == floor((floor(2x) + 1) / 2) needs one
-// 64-bit variable shift, adding the half a second one to build it. v < 0 steps down by one first,
-// so that ties go away from zero.
-constexpr int64_t shift_round_product(int64_t v, int shift) noexcept {
-  if (shift <= 0) return v;
-  return (((v - sign_bit(v)) >> (shift - 1)) + 1) >> 1;
+
+// saturate32(shift_round(v, shift)) for |v| <= 2^62 and a run-time shift <= 62 (<= 0: v), on the
+// 32-bit words of v: no 64-bit shift, and a saturation check only where the result can overflow.
+// v < 0 steps down by one first, so that ties go away from zero.
+constexpr int32_t shift_round_saturate(int64_t v, int shift) noexcept {
+  const auto lo = static_cast<uint32_t>(v);
+  const auto hi = static_cast<int32_t>(v >> 32);  // |hi| <= 2^30: hi +- 1 cannot overflow
+  const uint32_t negative = static_cast<uint32_t>(hi) >> 31;
+  const auto below = static_cast<uint32_t>(shift - 1);  // shift 1..32 in one unsigned compare
+  if (below < 32) {
+    // w = v + half - sign (the bias < 2^32 carries into the high word), then w >> shift from its
+    // words (split as >> below >> 1: shift 32 takes no bit of w_lo). It fits int32 when the high
+    // word is what the result's sign extension gives back.
+    const uint32_t bias = (uint32_t{1} << below) - negative;
+    const uint32_t w_lo = lo + bias;
+    const int32_t w_hi = hi + static_cast<int32_t>(w_lo < bias);
+    const auto up = static_cast<int>(31 - below);  // 32 - shift, 0..31
+    const auto r =
+        static_cast<int32_t>((w_lo >> below >> 1) | (static_cast<uint32_t>(w_hi) << up));
+    return w_hi == (r >> up) ? r : saturated(w_hi);
+  }
+  if (shift > 32) {
+    // |result| <= 2^29. floor(x + 1/2) == floor((floor(2x) + 1) / 2), and floor(2x) comes from the
+    // high word of v - sign (minus the borrow when lo < sign).
+    const int32_t h = hi - static_cast<int32_t>(lo < negative);
+    return ((h >> (shift - 33)) + 1) >> 1;
+  }
+  return saturate32(v);
+}
+
+// a b as int64, with both factors hidden from the optimiser (no instruction). A factor merged from
+// branches (a saturation's constants, a select of 0, one of two filters' coefficients) is otherwise
+// widened before the merge by GCC (partial redundancy elimination), and a product of merged 64-bit
+// values no longer reads as 32 x 32 -> 64 bits: three multiplies and an add on the M3 instead of
+// one smull or smlal.
+constexpr int64_t wide_product(int32_t a, int32_t b) noexcept {
+  if (!std::is_constant_evaluated()) asm("" : "+r"(a), "+r"(b));
+  return int64_t{a} * b;
 }
 
 }  // namespace fixed_detail
@@ -106,8 +146,10 @@ struct Fixed {
     const uint32_t mag = (((m << 8) >> (7 - k)) + 1) >> 1;  // < 2^31
     return from_raw(negative ? -static_cast<int32_t>(mag) : static_cast<int32_t>(mag));
   }
+  // v 2^F fits when shifting it back gives v (the shift as unsigned: no overflow).
   static constexpr Fixed from_int(int32_t v) noexcept {
-    return from_raw(fixed_detail::saturate32(static_cast<int64_t>(v) * (int64_t{1} << F)));
+    const auto r = static_cast<int32_t>(static_cast<uint32_t>(v) << F);
+    return from_raw((r >> F) == v ? r : fixed_detail::saturated(v));
   }
   constexpr double to_double() const noexcept { return static_cast<double>(raw) * kLsb; }
   // float(raw) * 2^-F, from the bits: raw rounded to 24 significant bits (to nearest, ties to
@@ -131,8 +173,10 @@ struct Fixed {
   friend constexpr Fixed operator-(Fixed a, Fixed b) noexcept {
     return from_raw(fixed_detail::sub_saturate(a.raw, b.raw));
   }
+  // Only -kMin32 overflows (the flag of one negate).
   friend constexpr Fixed operator-(Fixed a) noexcept {
-    return from_raw(a.raw == fixed_detail::kMin32 ? fixed_detail::kMax32 : -a.raw);
+    int32_t r = 0;
+    return from_raw(__builtin_sub_overflow(0, a.raw, &r) ? fixed_detail::kMax32 : r);
   }
   friend constexpr Fixed operator*(Fixed a, Fixed b) noexcept {
     return from_raw(
@@ -165,11 +209,35 @@ struct ScaledCoef {
   static constexpr int kMantissaBits = 29;
   int32_t mantissa = 0;
   int shift = 0;  // value = mantissa / 2^shift
+  // Derived by from_parts (from_double) where the mantissa, shifted up to a shift of 32 or more,
+  // fits int32 (from from_double: shift >= 30, |value| < 1/2): the same value as
+  // high_mantissa / 2^(32 + high_shift), high_shift >= 0, so that a product rounds from the high
+  // word of one multiply-add. high_mantissa == 0 (|value| >= 1/2, or only mantissa and shift set)
+  // selects the general path.
+  int32_t high_mantissa = 0;
+  int high_shift = 0;
+  int64_t high_half = 0;  // 2^(31 + high_shift), the rounding bias
+
+  // mantissa / 2^shift with the derived fields, for any mantissa and shift <= 62.
+  static constexpr ScaledCoef from_parts(int32_t mantissa, int shift) noexcept {
+    ScaledCoef c;
+    c.mantissa = mantissa;
+    c.shift = shift;
+    const int up = shift < 32 ? 32 - shift : 0;
+    if (mantissa != 0 && up <= 2) {
+      const int64_t high = int64_t{mantissa} * (int64_t{1} << up);
+      if (high >= fixed_detail::kMin32 && high <= fixed_detail::kMax32) {
+        c.high_mantissa = static_cast<int32_t>(high);
+        c.high_shift = shift + up - 32;
+        c.high_half = int64_t{1} << (shift + up - 1);
+      }
+    }
+    return c;
+  }
 
   // Precondition: finite. |value| up to 2^29 (bigger values saturate).
   static constexpr ScaledCoef from_double(double value) noexcept {
-    ScaledCoef c;
-    if (!(value == value) || value == 0.0) return c;
+    if (!(value == value) || value == 0.0) return ScaledCoef{};
     const double mag = value < 0 ? -value : value;
     const double limit = static_cast<double>(int64_t{1} << kMantissaBits);
     int s = 0;
@@ -185,9 +253,7 @@ struct ScaledCoef {
     if (m >= limit) m = limit - 1;  // saturate values beyond the mantissa range
     // m >= 2^28 unless |value| < 2^-34, so adding 0.5 rounds exactly (and stays constexpr).
     const auto rounded = static_cast<int64_t>(m + 0.5);  // NOLINT(bugprone-incorrect-roundings)
-    c.mantissa = static_cast<int32_t>(value < 0 ? -rounded : rounded);
-    c.shift = s;
-    return c;
+    return from_parts(static_cast<int32_t>(value < 0 ? -rounded : rounded), s);
   }
   constexpr double to_double() const noexcept {
     double v = mantissa;
@@ -196,13 +262,27 @@ struct ScaledCoef {
   }
 };
 
+// Round half away from zero of x mantissa / 2^shift, saturated.
+// The high-word path: x high_mantissa + half - [product < 0], shifted right by 32 + high_shift, is
+// that rounding (the same value). |x high_mantissa| <= 2^62 and half <= 2^61: no overflow, and the
+// result fits int32 (|value| <= 1/2). The product's sign is that of x ^ high_mantissa except for
+// x == 0, where a bias of half - 1 rounds to 0 as well; known before the multiply, the bias is the
+// accumulator of one smlal.
 template <int F>
-constexpr Fixed<F> operator*(Fixed<F> x, ScaledCoef c) noexcept {
-  return Fixed<F>::from_raw(fixed_detail::saturate32(
-      fixed_detail::shift_round_product(int64_t{x.raw} * c.mantissa, c.shift)));
+[[gnu::always_inline]] constexpr Fixed<F> operator*(Fixed<F> x, const ScaledCoef& c) noexcept {
+  if (c.high_mantissa != 0) {
+    // -1 where the signs differ (C++20 defines >> of a negative value: arithmetic).
+    // cppcheck-suppress shiftTooManyBitsSigned
+    const int32_t minus_negative = (x.raw ^ c.high_mantissa) >> 31;
+    const int64_t v = fixed_detail::wide_product(x.raw, c.high_mantissa) +
+                      (c.high_half + minus_negative);
+    return Fixed<F>::from_raw(static_cast<int32_t>(v >> 32) >> c.high_shift);
+  }
+  return Fixed<F>::from_raw(
+      fixed_detail::shift_round_saturate(fixed_detail::wide_product(x.raw, c.mantissa), c.shift));
 }
 template <int F>
-constexpr Fixed<F> operator*(ScaledCoef c, Fixed<F> x) noexcept {
+[[gnu::always_inline]] constexpr Fixed<F> operator*(const ScaledCoef& c, Fixed<F> x) noexcept {
   return x * c;
 }
 

@@ -82,11 +82,9 @@ struct ScalarOps<Fixed<F>> {
   static constexpr Coef coef(double v) noexcept { return ScaledCoef::from_double(v); }
   // An integer count times a coefficient, rounded once (the count may exceed the Q range).
   static constexpr S scale_int(int32_t v, Coef c) noexcept {
-    const int64_t product = int64_t{v} * c.mantissa;
+    const int64_t product = fixed_detail::wide_product(v, c.mantissa);
     const int shift = c.shift - F;
-    if (shift >= 0)
-      return S::from_raw(
-          fixed_detail::saturate32(fixed_detail::shift_round_product(product, shift)));
+    if (shift >= 0) return S::from_raw(fixed_detail::shift_round_saturate(product, shift));
     const int up = -shift > 32 ? 32 : -shift;
     const int64_t limit = std::numeric_limits<int64_t>::max() >> up;
     if (product > limit) return S::max();
@@ -100,8 +98,14 @@ struct ScalarOps<Fixed<F>> {
   static constexpr S mul_int(S v, int32_t k) noexcept {
     return S::from_raw(fixed_detail::saturate32(int64_t{v.raw} * k));
   }
+  // Multiply by 2^k exactly, saturated (k = 0..62). Below 32, v 2^k fits when shifting it back
+  // gives v (the shift as unsigned: no overflow); from 32 on only 0 does.
   static constexpr S scale_pow2(S v, int k) noexcept {
-    return S::from_raw(fixed_detail::saturate32(int64_t{v.raw} * (int64_t{1} << k)));
+    if (k >= 32) return S::from_raw(v.raw == 0 ? 0 : fixed_detail::saturated(v.raw));
+    const auto r = static_cast<int32_t>(static_cast<uint32_t>(v.raw) << k);
+    // C++20 defines >> of a negative value (arithmetic), whatever the amount below 32.
+    // cppcheck-suppress shiftTooManyBitsSigned
+    return S::from_raw((r >> k) == v.raw ? r : fixed_detail::saturated(v.raw));
   }
 
   // All coefficients of one vector share a binary exponent, so the dot product accumulates exactly
@@ -123,11 +127,14 @@ struct ScalarOps<Fixed<F>> {
       }
       return r;
     }
-    // The general shift_round: |acc| may come within 2^61 of the int64 limits, where adding the
-    // half overflows.
+    // |acc| may come within 2^61 of the int64 limits, where adding the half overflows: the
+    // general shift_round there, the cheaper one for |acc| < 2^62 (bits 63 and 62 equal).
     S dot(const std::array<S, N>& x, std::size_t n) const noexcept {
       int64_t acc = 0;
       for (std::size_t i = 0; i < n; ++i) acc += int64_t{x[i].raw} * m[i];
+      const auto hi = static_cast<uint32_t>(static_cast<uint64_t>(acc) >> 32);
+      if (((hi ^ (hi << 1)) >> 31) == 0)
+        return S::from_raw(fixed_detail::shift_round_saturate(acc, shift));
       return S::from_raw(fixed_detail::saturate32(fixed_detail::shift_round(acc, shift)));
     }
   };
