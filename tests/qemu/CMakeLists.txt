@@ -1,7 +1,9 @@
 # The firmware images under QEMU (label `qemu`): each board preset is built once by a fixture
 # (its own build directory, build/<preset>), then
 # - qemu_stm32f405_boot: the real joint image's self-test variant on netduinoplus2 (STM32F405):
-#   boots, times out the clock setup and falls back to HSI, reaches the main loop, runs the tick
+#   boots, times out the clock setup and falls back to HSI, finds no parameter record (QEMU's flash
+#   reads 0), fails a store cleanly (the flash is ROM: blank check), reaches the main loop, refuses
+#   a store with the drive on, runs the tick
 #   in position mode with the DOB, raises a UsageFault, and after the reset reports the recorded
 #   fault; prints tick_instructions (TIM2, PSC 0, -icount shift=0) and the painted stack;
 # - qemu_target_sil_stm32f405: the float target-SIL (paper scenario, DOB) on netduinoplus2, its
@@ -42,7 +44,10 @@ add_test(NAME qemu_stm32f405_boot
           --timeout 60 --out ${logs}/qemu_stm32f405_boot.log
           --expect "^tjc joint stm32f405 boot"
           --expect "^clock: hsi .*failure=hse_timeout"
+          --expect "^params: no valid record .defaults.: bank A bad_magic"
+          --expect "^params_store: failed blank_check_failed"
           --expect "^main_loop: entered"
+          --expect "^params_store: refused .drive on"
           --expect "^ticks: 2000 state=[0-9]+ mode=1 faults=[0-9]+"
           --expect "^fault_record: exception=6 .*cfsr=0x00010000"
           --expect "^tick_instructions: [0-9]+"

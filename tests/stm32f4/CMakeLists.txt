@@ -4,6 +4,8 @@
 add_executable(test_stm32f4
   clock_timer_test.cpp
   sensors_test.cpp
-  bxcan_flash_test.cpp)
-target_link_libraries(test_stm32f4 PRIVATE tjc_hal_stm32f4 GTest::gtest_main tjc_warnings)
+  bxcan_flash_test.cpp
+  flash_sector_test.cpp)
+target_link_libraries(test_stm32f4 PRIVATE tjc_hal_stm32f4 tjc_storage GTest::gtest_main
+                      tjc_warnings)
 gtest_discover_tests(test_stm32f4 TEST_PREFIX "stm32f4." PROPERTIES LABELS stm32f4)

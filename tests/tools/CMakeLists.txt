@@ -1,4 +1,4 @@
-add_executable(test_joint_sil sil_config_test.cpp sil_scenario_test.cpp)
+add_executable(test_joint_sil sil_config_test.cpp sil_scenario_test.cpp sil_param_store_test.cpp)
 target_link_libraries(test_joint_sil PRIVATE tjc_sil GTest::gtest_main tjc_warnings)
 target_compile_definitions(test_joint_sil PRIVATE
   TJC_CONFIG_DIR="${PROJECT_SOURCE_DIR}/tools/joint_sil/configs")

@@ -323,9 +323,10 @@ Result<ParamValue> JointClient::param_request(uint8_t node, uint16_t id,
                          name + ": " + std::string(p::to_string(s))};
     }
   }
-  // Storing takes a flash erase and program: give it a second.
+  // Storing takes a flash erase and program: on the joint board (F405, 128 KiB bank sectors) the
+  // erase alone is typically 1 s and up to 2 s (docs/FIRMWARE.md).
   const bool store = static_cast<p::ParamId>(id) == p::ParamId::store_parameters && write;
-  const uint64_t timeout = store ? std::max<uint64_t>(options_.timeout_us, 1'000'000)
+  const uint64_t timeout = store ? std::max<uint64_t>(options_.timeout_us, 3'000'000)
                                  : options_.timeout_us;
   for (int attempt = 0; attempt <= options_.retries; ++attempt) {
     param_answer_.reset();

@@ -31,8 +31,20 @@ int run_boards_on_can(const SilConfig& config, control::Compensation compensatio
   using Board = SilBoard<hal::SocketCanPort>;
   // One socket per board, as separate boards have separate controllers.
   std::vector<std::unique_ptr<hal::SocketCanPort>> ports;
+  std::vector<std::unique_ptr<sim::FileFlash>> stores;  // outlive the boards
   std::vector<std::unique_ptr<Board>> boards;
-  for (const uint8_t node : o.nodes) {
+  for (std::size_t i = 0; i < o.nodes.size(); ++i) {
+    const uint8_t node = o.nodes[i];
+    sim::FileFlash* store = nullptr;
+    if (!o.param_stores.empty()) {
+      sim::FileFlash::OpenResult f = sim::FileFlash::open(o.param_stores.at(i));
+      if (!f) {
+        std::fprintf(stderr, "joint_sil: %s\n", f.error.c_str());
+        return 2;
+      }
+      stores.push_back(std::move(f.flash));
+      store = stores.back().get();
+    }
     hal::SocketCanOptions so;
     so.fd = o.fd;
     hal::SocketCanOpenResult r = hal::SocketCanPort::open(o.interface, so);
@@ -48,10 +60,16 @@ int run_boards_on_can(const SilConfig& config, control::Compensation compensatio
     app::CanEndpointConfig ep;
     ep.node = node;
     ep.fd = o.fd;
-    boards.push_back(std::make_unique<Board>(config, compensation, *ports.back(), ep, o.link_locked));
+    boards.push_back(
+        std::make_unique<Board>(config, compensation, *ports.back(), ep, o.link_locked, store));
     if (const control::ConfigError e = boards.back()->configure_error()) {
       std::fprintf(stderr, "joint_sil: configuration: %s\n", e.field);
       return 2;
+    }
+    if (store != nullptr) {
+      // Printed even with --quiet: which parameters the joint runs with is not progress.
+      std::fprintf(stderr, "joint_sil: node %u: %s (%s)\n", node,
+                   describe(boards.back()->param_load()).c_str(), store->path().c_str());
     }
   }
   std::signal(SIGINT, on_signal);

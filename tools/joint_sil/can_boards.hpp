@@ -17,9 +17,11 @@ struct CanBoardsOptions {
   double duration_s = 0;  // 0: until SIGINT or SIGTERM
   bool quiet = false;
   bool link_locked = false;
+  std::vector<std::string> param_stores;  // empty, or one parameter flash file per node
 };
 
-// Returns the process exit status (0, or 6 when the interface cannot be used).
+// Returns the process exit status (0; 2 for a bad configuration or parameter file; 6 when the
+// interface cannot be used).
 int run_boards_on_can(const SilConfig& config, control::Compensation compensation,
                       const CanBoardsOptions& options);
 

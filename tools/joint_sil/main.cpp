@@ -107,6 +107,13 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 63))
       ->needs(can_opt);
   cli.add_flag("--fd", can_fd, "with --can: send the CAN FD layouts")->needs(can_opt);
+  std::vector<std::string> param_stores;
+  cli.add_option("--param-store", param_stores,
+                 "with --can: a file per --node holding that joint's parameter flash; the stored "
+                 "parameters are loaded at start and store_parameters writes them (missing file: "
+                 "no record, defaults)")
+      ->delimiter(',')
+      ->needs(can_opt);
   CLI11_PARSE(cli, argc, argv);
 
   SilConfig config = default_config();
@@ -143,6 +150,12 @@ int main(int argc, char** argv) {
       }
       bo.nodes.push_back(static_cast<uint8_t>(n));
     }
+    if (!param_stores.empty() && param_stores.size() != can_nodes.size()) {
+      std::cerr << "error: --param-store needs one file per --node (" << can_nodes.size()
+                << " node(s), " << param_stores.size() << " file(s))\n";
+      return 2;
+    }
+    bo.param_stores = param_stores;
     bo.fd = can_fd;
     bo.duration_s = duration;
     bo.quiet = quiet;

@@ -33,7 +33,7 @@ foreach(variant real qemu)
     LINKER_SCRIPT ${ld} STACK_SIZE 4096
     FLASH_LIMIT ${TJC_IMAGE_FLASH_BUDGET} RAM_LIMIT ${TJC_IMAGE_RAM_BUDGET}
     SOURCES main_joint.cpp image.cpp vectors.cpp
-    LIBS tjc_app tjc_hal_stm32f4
+    LIBS tjc_app tjc_hal_stm32f4 tjc_storage
     DEFINES ${defs} TJC_HSE_HZ=${TJC_HSE_HZ}u TJC_BOARD_NAME="stm32f405")
   target_include_directories(${name} PRIVATE ${tsil} ${CMAKE_CURRENT_SOURCE_DIR})
 endforeach()

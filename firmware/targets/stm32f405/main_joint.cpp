@@ -10,12 +10,21 @@
 // SysTick (QEMU's TIM model cannot make a periodic interrupt, systick_timer.hpp); the main loop
 // plays the host (mode, enable, a position setpoint per tick, as they would arrive over CAN),
 // prints `tick_instructions` after 2000 ticks, then raises one UsageFault to check that the fault
-// record survives the reset and is reported by the next boot, and ends with TJC_DONE.
+// record survives the reset and is reported by the next boot, and ends with TJC_DONE. Before the
+// tick starts it runs one parameter store (QEMU: the flash is ROM and its controller reads 0, so
+// the store ends in blank_check_failed), and with the drive on it checks a store is refused.
+//
+// Parameters (docs/FIRMWARE.md, "Parameter storage"): loaded at boot from flash sectors 10/11
+// before the joint is configured; store_parameters runs in the main loop with the drive off only
+// (every erase stalls the CPU, the tick included, for up to 2 s on this single-bank flash) and
+// with the watchdog widened to 16 s for the store.
 #include <cstdint>
 
 #include "app/can_endpoint.hpp"
 #include "app/joint.hpp"
+#include "app/param_persistence.hpp"
 #include "board.hpp"
+#include "hal/stm32f4/flash.hpp"
 #include "cortex_m.hpp"
 #include "image.hpp"
 #include "paper_config.hpp"
@@ -48,6 +57,86 @@ void say(Text& t) {
   g_console.write(t.view());
   g_console.write("\r\n");
   t.clear();
+}
+
+// Banks A and B: the last two 128 KiB sectors, far above the image (stm32f405.ld asserts the
+// image ends below bank A). Not sectors 1-3: the image and its vector table start at sector 0.
+constexpr uint32_t kParamBankA = 10, kParamBankB = 11;
+// The watchdog during a store: /128, reload 4095: 16.4 s nominal, 11.2 s with the LSI at its
+// fastest (47 kHz, DS8626), above the worst 128 KiB erase (2 s at x32) plus ~100 words at
+// <= 100 us. Back to 100 ms (/4, 799) after.
+constexpr uint32_t kStoreWdgPrescaler = 5, kStoreWdgReload = 4095;
+constexpr uint32_t kRunWdgPrescaler = 0, kRunWdgReload = 799;
+
+using FlashT = f4::F4SectorFlash<f4::FlashBlock<f4::MmioReg>>;
+using PersistenceT = tjc::app::ParamPersistence<FlashT>;
+using WatchdogT = f4::Watchdog<f4::IwdgBlock<f4::MmioReg>>;
+
+void say_load(Text& t, const tjc::app::PersistenceLoad& l) {
+  using tjc::app::ParamLoadStatus;
+  t << "params: ";
+  switch (l.status) {
+    case ParamLoadStatus::loaded:
+      t << "loaded bank " << tjc::storage::to_string(l.store.bank) << " seq " << l.store.sequence
+        << " (" << static_cast<uint32_t>(l.store.applied) << " applied, "
+        << static_cast<uint32_t>(l.store.missing) << " defaults)";
+      break;
+    case ParamLoadStatus::no_record:
+      t << "no record (defaults)";
+      break;
+    case ParamLoadStatus::no_valid_record:
+      t << "no valid record (defaults): bank A " << tjc::storage::to_string(l.store.bank_a)
+        << ", bank B " << tjc::storage::to_string(l.store.bank_b);
+      break;
+    case ParamLoadStatus::rejected:
+      t << "rejected (defaults): ";
+      if (l.rejected_id != 0) {
+        t << "parameter " << static_cast<uint32_t>(l.rejected_id);
+      } else {
+        t << (l.config_error.field != nullptr ? l.config_error.field : "configuration");
+      }
+      break;
+    case ParamLoadStatus::bad_config:
+      t << "bad bank configuration (defaults)";
+      break;
+    case ParamLoadStatus::no_storage:
+      t << "no storage";
+      break;
+  }
+  say(t);
+}
+
+// One store with the board's rules: refused unless the drive is off; the watchdog widened for the
+// erase (the main loop, which feeds it, is inside the store) and restored after. The tick stalls
+// with the CPU during the erase but its clock (TickClock) counts ticks, not time, so the joint sees
+// no overrun, no late tick and no timeout; only what the sensors moved meanwhile shows up, as one
+// tick's increment (the drive is off: a joint at rest has not moved).
+tjc::protocol::ParamStatus store_parameters(PersistenceT& persistence, WatchdogT& watchdog,
+                                            const tjc::app::CanEndpoint<CanT, JointT>& endpoint,
+                                            Text& t) {
+  if (!tjc::app::store_allowed(g_joint.state())) {
+    t << "params_store: refused (drive on: disable first)";
+    say(t);
+    return tjc::protocol::ParamStatus::refused;
+  }
+  if (!watchdog.set_timeout(kStoreWdgPrescaler, kStoreWdgReload)) {
+    (void)watchdog.set_timeout(kRunWdgPrescaler, kRunWdgReload);
+    t << "params_store: failed (watchdog timeout not changed: not erasing)";
+    say(t);
+    return tjc::protocol::ParamStatus::storage_error;
+  }
+  const tjc::storage::StoreResult r = persistence.save(g_joint.config(), endpoint);
+  const bool wdg_back = watchdog.set_timeout(kRunWdgPrescaler, kRunWdgReload);
+  if (r.ok()) {
+    t << "params_store: ok bank " << tjc::storage::to_string(r.bank) << " seq " << r.sequence;
+  } else {
+    t << "params_store: failed " << tjc::storage::to_string(r.status)
+      << " (flash: " << tjc::hal::to_string(r.flash) << ", bank "
+      << tjc::storage::to_string(r.bank) << ")";
+  }
+  if (!wdg_back) t << " watchdog_restore_failed";
+  say(t);
+  return r.ok() ? tjc::protocol::ParamStatus::ok : tjc::protocol::ParamStatus::storage_error;
 }
 
 const char* reset_cause(uint32_t csr) {
@@ -115,10 +204,16 @@ extern "C" int tjc_board_main() {
     say(t);
   }
 
-  f4::Watchdog<f4::IwdgBlock<f4::MmioReg>> watchdog{f4::mmio::iwdg()};
+  WatchdogT watchdog{f4::mmio::iwdg()};
   (void)fault_count;  // used by the self-test
-  t << "watchdog: " << (watchdog.start(0, 799) ? "100 ms" : "start timeout");
+  t << "watchdog: " << (watchdog.start(kRunWdgPrescaler, kRunWdgReload) ? "100 ms" : "start timeout");
   say(t);
+
+  // Every BSY wait at most ~3 s (a poll takes >= 4 cycles): past the worst erase, below the
+  // store's watchdog.
+  static FlashT flash{f4::mmio::flash(), {}, clock.sysclk_hz / 4u * 3u};
+  static PersistenceT persistence{flash, {.bank_a_sector = kParamBankA,
+                                          .bank_b_sector = kParamBankB}};
 
   tjc::board::g_counter.start();
   g_hal.motor_encoder.init();
@@ -128,8 +223,14 @@ extern "C" int tjc_board_main() {
   const tjc::target::SensorResolution res{board::kMotorCountsPerRev,
                                           static_cast<int>(board::kLinkEncoderBits),
                                           board::kTorqueRangeNm, 12};
-  if (const tjc::control::ConfigError e = g_joint.configure(tjc::target::paper_joint_config(
-          tjc::control::Compensation::dob, res, board::kMaxMotorTorqueNm))) {
+  // The paper configuration is the default; the stored parameters go over it.
+  tjc::app::JointConfig joint_config = tjc::target::paper_joint_config(
+      tjc::control::Compensation::dob, res, board::kMaxMotorTorqueNm);
+  tjc::app::CanEndpointConfig endpoint_config{};
+  endpoint_config.storage_available = true;
+  const tjc::app::PersistenceLoad load = persistence.load(joint_config, endpoint_config);
+  say_load(t, load);
+  if (const tjc::control::ConfigError e = g_joint.configure(joint_config)) {
     t << "configure: " << e.field << " rejected";
     say(t);
   }
@@ -147,7 +248,8 @@ extern "C" int tjc_board_main() {
   t << "can: "
     << (can_ok ? "1 Mbit/s" : "init timeout (no bus or no controller), running without CAN");
   say(t);
-  static tjc::app::CanEndpoint<CanT, JointT> endpoint(can, g_joint, tjc::app::CanEndpointConfig{});
+  static tjc::app::CanEndpoint<CanT, JointT> endpoint(can, g_joint, endpoint_config);
+  endpoint.set_param_load_status(load.status);
   if (can_ok) {
     g_can = &can;
     tjc::target::nvic::set_priority(board::kIrqCan1Rx0, 2);
@@ -157,6 +259,8 @@ extern "C" int tjc_board_main() {
   }
 
 #if defined(TJC_QEMU_SELFTEST)
+  // A store with the drive off, before the tick runs (QEMU: ends in a failed status, see above).
+  (void)store_parameters(persistence, watchdog, endpoint, t);
   // QEMU's TIM model cannot make a periodic interrupt (systick_timer.hpp): SysTick ticks here.
   static tjc::target::SysTickControlTimer timer{tjc::target::measure_systick_hz_under_icount()};
   g_systick = &timer;
@@ -191,6 +295,11 @@ extern "C" int tjc_board_main() {
       while (can.poll_event(ev)) {
       }
       if (can.state() == tjc::hal::CanBusState::bus_off) (void)can.recover();
+      // Frames arriving during an erase beyond the 3-deep FIFO are lost: the host waits for the
+      // store's answer before it sends more.
+      if (endpoint.take_store_request()) {
+        endpoint.complete_store(store_parameters(persistence, watchdog, endpoint, t));
+      }
     }
 #if defined(TJC_QEMU_SELFTEST)
     {
@@ -201,6 +310,11 @@ extern "C" int tjc_board_main() {
       c.angle_rad = 0.0002f * static_cast<float>(now % 1000);
       c.velocity_rad_s = 0.2f;
       g_joint.submit(c);
+    }
+    if (now == 1000) {
+      t << "selftest: store with the drive " << (tjc::app::store_allowed(g_joint.state()) ? "off" : "on");
+      say(t);
+      (void)store_parameters(persistence, watchdog, endpoint, t);
     }
     if (now == 2000) {
       const tjc::app::Telemetry tm = g_joint.telemetry();

@@ -157,9 +157,13 @@ class CanEndpoint {
   }
   // Answers the host's store_parameters write with the outcome.
   void complete_store(bool ok) noexcept {
+    complete_store(ok ? protocol::ParamStatus::ok : protocol::ParamStatus::storage_error);
+  }
+  // The same with any status: `refused` when the board cannot store now (drive on, see
+  // docs/FIRMWARE.md), ok or storage_error after trying.
+  void complete_store(protocol::ParamStatus status) noexcept {
     send_param_response(static_cast<uint16_t>(protocol::ParamId::store_parameters),
-                        protocol::ParamType::boolean, 0,
-                        ok ? protocol::ParamStatus::ok : protocol::ParamStatus::storage_error);
+                        protocol::ParamType::boolean, 0, status);
   }
 
   const CanEndpointConfig& config() const noexcept { return config_; }

@@ -117,6 +117,13 @@ inline void write_endpoint_parameter(CanEndpointConfig& c, uint32_t period_us, u
 
 inline constexpr std::size_t kPersistentParameterCount = persistence_detail::count_persistent();
 
+// A store runs only with the drive off (disabled or ready): on the single-bank F405 every flash
+// erase stalls the control tick for up to 2 s (docs/FIRMWARE.md). Every target keeps the rule, so
+// a host sees the same answer (refused) from the SIL as from a board.
+constexpr bool store_allowed(DriveState s) {
+  return s == DriveState::disabled || s == DriveState::ready;
+}
+
 struct PersistenceLoad {
   ParamLoadStatus status = ParamLoadStatus::no_record;
   storage::LoadReport store{};   // what the store found (banks, sequence, schema, counts)
@@ -195,14 +202,21 @@ class ParamPersistence {
     return store_.save(entries);
   }
 
-  // The main loop's part of store_parameters: true if a store ran (last_store() says how).
+  // The main loop's part of store_parameters: true if a request was answered (last_store() says
+  // how; last_refused() if it was refused because the drive was on, see store_allowed()).
   template <class Endpoint, class JointT>
   bool service(Endpoint& endpoint, const JointT& joint) {
     if (!endpoint.take_store_request()) return false;
+    refused_ = !store_allowed(joint.state());
+    if (refused_) {
+      endpoint.complete_store(protocol::ParamStatus::refused);
+      return true;
+    }
     last_ = save(joint.config(), endpoint);
     endpoint.complete_store(last_.ok());
     return true;
   }
+  bool last_refused() const { return refused_; }
   const storage::StoreResult& last_store() const { return last_; }
   Store& store() { return store_; }
 
@@ -254,6 +268,7 @@ class ParamPersistence {
 
   Store store_;
   storage::StoreResult last_{};
+  bool refused_ = false;
 };
 
 }  // namespace tjc::app

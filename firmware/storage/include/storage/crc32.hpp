@@ -1,7 +1,7 @@
 // CRC-32 as in IEEE 802.3 / zlib (reflected polynomial 0xEDB88320, initial value and final xor
-// 0xFFFFFFFF; check value crc32("123456789") = 0xCBF43926). Table driven, 1 KiB of constant
-// table. Not the STM32F4's CRC unit, which computes CRC-32/MPEG-2 (no reflection, no final xor):
-// the software version gives the same result on every target and in every host tool.
+// 0xFFFFFFFF; check value crc32("123456789") = 0xCBF43926). Table driven four bits at a time
+// (a 64-byte table). Not the STM32F4's CRC unit, which computes CRC-32/MPEG-2 (no reflection, no
+// final xor): the software version gives the same result on every target and in every host tool.
 #pragma once
 
 #include <cstddef>

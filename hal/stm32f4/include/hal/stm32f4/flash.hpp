@@ -7,11 +7,16 @@
 // plain volatile store into the flash array. The F405 has one bank: code executing from flash
 // stalls while an erase runs (up to 2 s for a 128 KiB sector), so erase only with the drive
 // disabled (the parameter store's caller decides when).
+// After an erase or a program the ART caches are reset (RM0090 3.5.2, only while disabled): the
+// D-cache may still hold the old content of the lines just changed, and a read back would see it.
+// F4SectorFlash (below) is the driver as a hal::SectorFlash, what the parameter store uses.
 #pragma once
 
 #include <cstdint>
+#include <cstring>
 #include <span>
 
+#include "hal/flash.hpp"
 #include "hal/stm32f4/registers.hpp"
 
 namespace tjc::hal::stm32f4 {
@@ -35,6 +40,10 @@ struct MmioMemory {
   }
   static uint32_t read32(uint32_t address) noexcept {
     return *reinterpret_cast<volatile const uint32_t*>(address);
+  }
+  static void copy(uint32_t address, std::span<uint8_t> out) noexcept {
+    std::memcpy(out.data(), reinterpret_cast<const void*>(static_cast<uintptr_t>(address)),
+                out.size());
   }
 };
 
@@ -61,6 +70,7 @@ class FlashSectors {
     fl_.CR.write(fl_.CR.read() | flash::kCrStrt);
     const bool idle = wait_idle();
     fl_.CR.write(fl_.CR.read() & ~(flash::kCrSer | flash::kCrSnbMask));
+    flush_caches(flash::kAcrIcen | flash::kAcrDcen);
     if (!idle) return FlashStatus::busy_timeout;
     return (fl_.SR.read() & flash::kSrErrors) != 0 ? FlashStatus::error : FlashStatus::ok;
   }
@@ -88,6 +98,7 @@ class FlashSectors {
       }
     }
     fl_.CR.write(fl_.CR.read() & ~flash::kCrPg);
+    flush_caches(flash::kAcrDcen);
     if (s == FlashStatus::ok) {  // read back
       for (std::size_t i = 0; i < words.size(); ++i) {
         if (mem_.read32(address + 4u * static_cast<uint32_t>(i)) != words[i]) {
@@ -101,9 +112,99 @@ class FlashSectors {
  private:
   bool wait_idle() noexcept { return wait_bits(fl_.SR, flash::kSrBsy, 0, budget_); }
 
+  // `enables`: kAcrIcen and/or kAcrDcen. Disable, reset, release the reset, restore ACR.
+  void flush_caches(uint32_t enables) noexcept {
+    const uint32_t acr = fl_.ACR.read();
+    const uint32_t off = acr & ~enables;
+    const uint32_t reset = ((enables & flash::kAcrIcen) != 0 ? flash::kAcrIcrst : 0u) |
+                           ((enables & flash::kAcrDcen) != 0 ? flash::kAcrDcrst : 0u);
+    fl_.ACR.write(off);
+    fl_.ACR.write(off | reset);
+    fl_.ACR.write(off);
+    fl_.ACR.write(acr);
+  }
+
   Flash& fl_;
   Memory mem_;
   uint32_t budget_;
 };
+
+// The F405's flash as a hal::SectorFlash: 12 sectors (4 x 16 KiB, 1 x 64 KiB, 7 x 128 KiB from
+// 0x0800'0000), offsets inside a sector, hal::FlashStatus codes. Each erase or program unlocks
+// the controller and locks it again, so between stores a stray write cannot program the flash.
+// program_word() reads the word first and refuses a 0 -> 1 change (not_erased) instead of letting
+// the silicon store old & new. `busy_budget` bounds every BSY wait in polls of SR: size it for the
+// worst sector erase (2 s for 128 KiB) at the CPU clock, and below the watchdog's timeout.
+template <class Flash, class Memory = MmioMemory>
+class F4SectorFlash {
+ public:
+  explicit F4SectorFlash(Flash& fl, Memory mem = {}, uint32_t busy_budget = 20'000'000) noexcept
+      : fl_(fl), mem_(mem), sectors_(fl, mem, busy_budget) {}
+
+  uint32_t sector_count() const noexcept { return kFlashSectors; }
+  uint32_t sector_size(uint32_t sector) const noexcept {
+    return sector < kFlashSectors ? flash_sector_size(sector) : 0u;
+  }
+
+  hal::FlashStatus erase_sector(uint32_t sector) noexcept {
+    if (sector >= kFlashSectors) return hal::FlashStatus::out_of_range;
+    if (sectors_.unlock() != FlashStatus::ok) return hal::FlashStatus::write_protected;
+    const FlashStatus s = sectors_.erase_sector(sector);
+    sectors_.lock();
+    return map(s);
+  }
+
+  hal::FlashStatus program_word(uint32_t sector, uint32_t offset, uint32_t word) noexcept {
+    if (sector >= kFlashSectors || offset >= flash_sector_size(sector) ||
+        flash_sector_size(sector) - offset < hal::kFlashWordBytes) {
+      return hal::FlashStatus::out_of_range;
+    }
+    if (offset % hal::kFlashWordBytes != 0) return hal::FlashStatus::misaligned;
+    const uint32_t address = flash_sector_address(sector) + offset;
+    if ((~mem_.read32(address) & word) != 0) return hal::FlashStatus::not_erased;
+    if (sectors_.unlock() != FlashStatus::ok) return hal::FlashStatus::write_protected;
+    const uint32_t words[1] = {word};
+    const FlashStatus s = sectors_.program(address, words);
+    sectors_.lock();
+    return map(s);
+  }
+
+  hal::FlashStatus read(uint32_t sector, uint32_t offset, std::span<uint8_t> out) const noexcept {
+    if (sector >= kFlashSectors || offset > flash_sector_size(sector) ||
+        out.size() > flash_sector_size(sector) - offset) {
+      return hal::FlashStatus::out_of_range;
+    }
+    if (!out.empty()) mem_.copy(flash_sector_address(sector) + offset, out);
+    return hal::FlashStatus::ok;
+  }
+
+  // The driver's status as the concept's; `error` by the SR flags the operation left.
+  hal::FlashStatus map(FlashStatus s) const noexcept {
+    switch (s) {
+      case FlashStatus::ok:
+        return hal::FlashStatus::ok;
+      case FlashStatus::busy_timeout:
+        return hal::FlashStatus::hardware_error;
+      case FlashStatus::locked:
+        return hal::FlashStatus::write_protected;
+      case FlashStatus::bad_sector:
+      case FlashStatus::bad_address:
+        return hal::FlashStatus::out_of_range;
+      case FlashStatus::error:
+        break;
+    }
+    const uint32_t sr = fl_.SR.read();
+    if ((sr & flash::kSrWrperr) != 0) return hal::FlashStatus::write_protected;
+    if ((sr & (flash::kSrPgaerr | flash::kSrPgperr)) != 0) return hal::FlashStatus::misaligned;
+    return hal::FlashStatus::hardware_error;  // PGSERR, OPERR, or the read back differed
+  }
+
+ private:
+  Flash& fl_;
+  Memory mem_;
+  FlashSectors<Flash, Memory> sectors_;
+};
+
+static_assert(hal::SectorFlash<F4SectorFlash<FlashBlock<MmioReg>>>);
 
 }  // namespace tjc::hal::stm32f4

@@ -116,7 +116,7 @@ struct FlashBlock {
 };
 namespace flash {
 inline constexpr uint32_t kAcrLatencyMask = 0x7u, kAcrPrften = 1u << 8, kAcrIcen = 1u << 9,
-                          kAcrDcen = 1u << 10;
+                          kAcrDcen = 1u << 10, kAcrIcrst = 1u << 11, kAcrDcrst = 1u << 12;
 inline constexpr uint32_t kKey1 = 0x4567'0123, kKey2 = 0xCDEF'89AB;
 inline constexpr uint32_t kSrEop = 1u << 0, kSrOperr = 1u << 1, kSrWrperr = 1u << 4,
                           kSrPgaerr = 1u << 5, kSrPgperr = 1u << 6, kSrPgserr = 1u << 7,
