@@ -133,6 +133,7 @@ def main():
     qemu = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             stdin=subprocess.DEVNULL)
     counts = collections.Counter()
+    per_call = []  # instructions of each profiled call: the exact worst case
     calls = 0
     in_call = False
     last_pc = None
@@ -150,10 +151,13 @@ def main():
                     calls += 1
                     if calls > a.skip + a.calls:
                         break
+                    if calls > a.skip:
+                        per_call.append(0)
                 elif in_call and not is_inside(pc):
                     in_call = False  # back in a caller (a tail call or an interrupt also ends it)
                 if in_call and calls > a.skip:
                     counts[pc] += 1
+                    per_call[-1] += 1
                 if in_call and pc in root_returns:
                     in_call = False
     finally:
@@ -212,7 +216,9 @@ def main():
                 out.write(f"{counts[pc] / profiled:6.2f}  {pc:08x}  {text.get(pc, '?'):<44} "
                           f"{short(frames[0][1])}\n")
     total = sum(counts.values())
-    print(f"{root[2][:120]}\n{total / profiled:.1f} instructions per call over {profiled} calls\n")
+    worst = max(range(len(per_call)), key=per_call.__getitem__)
+    print(f"{root[2][:120]}\n{total / profiled:.1f} instructions per call over {profiled} calls"
+          f" (min {min(per_call)}, max {per_call[worst]} at call {a.skip + worst + 1})\n")
     print("by source line (innermost inlined frame):")
     for k, n in by_line.most_common(a.top):
         print(f"  {n / profiled:7.1f}  {k}")

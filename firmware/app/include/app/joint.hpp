@@ -214,18 +214,18 @@ class Joint {
     last_tick_us_ = now_us;
     tick_body(motor_counts, link_code, torque_code, overrun);
     std::atomic_signal_fence(std::memory_order_seq_cst);
-    sequence_.store(sequence + 2, std::memory_order_release);
+    store_release(sequence_, sequence + 2);
   }
 
   // The last tick's snapshot, converted to float here rather than in the tick. Safe from a context
   // that the tick interrupts (the board's main loop): a read that a tick overlapped is repeated.
   Telemetry telemetry() const noexcept {
     for (;;) {
-      const uint32_t before = sequence_.load(std::memory_order_acquire);
+      const uint32_t before = load_acquire(sequence_);
       std::atomic_signal_fence(std::memory_order_seq_cst);
       const Telemetry t = make_telemetry();
       std::atomic_signal_fence(std::memory_order_seq_cst);
-      if ((before & 1u) == 0 && sequence_.load(std::memory_order_acquire) == before) return t;
+      if ((before & 1u) == 0 && load_acquire(sequence_) == before) return t;
     }
   }
   // The last tick's HAL inputs as read and what the drive answered (the raw-tick stream).
@@ -409,14 +409,14 @@ class Joint {
     check_timeouts();
     const Behaviour b = behaviour_;
     in.torque_ref_nm = torque_ref_;
-    in.angle_ref_rad = b.holding ? hold_angle_ : angle_ref_;  // holding is a position loop
-    in.velocity_ref_rad_s = b.holding ? S{} : velocity_ref_;
-    in.torque_ff_nm = b.holding ? S{} : torque_ff_;
-    if (b.damping) in.torque_ref_nm = -(link_velocity_ * damping_);
+    in.angle_ref_rad = b.holding() ? hold_angle_ : angle_ref_;  // holding is a position loop
+    in.velocity_ref_rad_s = b.holding() ? S{} : velocity_ref_;
+    in.torque_ff_nm = b.holding() ? S{} : torque_ff_;
+    if (b.damping()) in.torque_ref_nm = -(link_velocity_ * damping_);
 
     // 4. Torque loop (drive off: the estimators alone).
     const control::ControlOutput<S> out =
-        b.active ? controller_.step_finite(b.loop, in) : controller_.estimate(in);
+        b.active() ? controller_.step_finite(b.loop(), in) : controller_.estimate(in);
     link_velocity_ = out.link_velocity_rad_s;
 
     // 5. Limits and faults.
@@ -437,17 +437,17 @@ class Joint {
       new_faults |= kFaultPositionLimit;
     }
     new_faults |= check_sensors(in, torque_code, motor_delta, link_delta);
-    new_faults |= check_control(b.active, in);
+    new_faults |= check_control(b.active(), in);
     if (overrun) new_faults |= kFaultControlOverrun;
     if ((new_faults & ~uint32_t{faults_}) != 0) raise_fault(static_cast<uint16_t>(new_faults));  // latched ones change nothing
-    if (behaviour_.ramping && abs(out.link_velocity_rad_s) < hold_velocity_) {
+    if (behaviour_.ramping() && abs(out.link_velocity_rad_s) < hold_velocity_) {
       quick_stop_holding_ = true;  // slow enough: hold where it is
       update_behaviour();
       hold_angle_ = in.link_angle_rad;
     }
 
     // 6. Actuate (a fault raised this tick already changed the behaviour).
-    const bool active = behaviour_.active;
+    const bool active = behaviour_.active();
     S command{};
     if (!active) {
       hal_.drive.disable();
@@ -483,11 +483,11 @@ class Joint {
     t.link_velocity_rad_s = Ops::to_float(link_velocity_);
     t.motor_angle_rad = static_cast<float>(motor_counts_rel_) * motor_rad_per_count_f_;
     t.joint_torque_nm = Ops::to_float(joint_torque(inputs_.torque_code));
-    t.torque_ref_nm = behaviour_.active ? Ops::to_float(snapshot_.torque_ref) : 0.0f;
+    t.torque_ref_nm = behaviour_.active() ? Ops::to_float(snapshot_.torque_ref) : 0.0f;
     t.motor_torque_nm = Ops::to_float(snapshot_.motor_torque);
     t.applied_motor_torque_nm = Ops::to_float(applied_);
     t.compensation_nm = Ops::to_float(snapshot_.compensation);
-    t.dob_estimate_nm = Ops::to_float(controller_.dob_estimate());
+    t.dob_estimate_nm = behaviour_.active() ? Ops::to_float(controller_.dob_estimate()) : 0.0f;
     t.angle_ref_rad = Ops::to_float(snapshot_.angle_ref);
     t.state = state_;
     t.mode = mode_;
@@ -604,58 +604,77 @@ class Joint {
   }
 
   // What the tick does in the current state: behaviour() evaluates it, behaviour_ keeps it (set
-  // wherever state_, mode_, fault_reaction_ or quick_stop_holding_ change).
-  struct Behaviour {
-    bool active;  // drive on
-    control::LoopMode loop;
-    bool damping;  // tau_r = -d q'
-    bool holding;  // position loop on hold_angle_ (loop == position)
-    bool ramping;  // the quick-stop ramp: damping until slow enough to hold
+  // wherever state_, mode_, fault_reaction_ or quick_stop_holding_ change). One byte of flags: a
+  // change is one store, a table lookup one load.
+  class Behaviour {
+   public:
+    enum : uint8_t { kActive = 1, kPosition = 2, kDamping = 4, kHolding = 8, kRamping = 16 };
+    constexpr explicit Behaviour(unsigned bits) noexcept : bits_(static_cast<uint8_t>(bits)) {}
+    constexpr bool active() const noexcept { return (bits_ & kActive) != 0; }  // drive on
+    constexpr control::LoopMode loop() const noexcept {
+      return (bits_ & kPosition) != 0 ? control::LoopMode::position : control::LoopMode::torque;
+    }
+    constexpr bool damping() const noexcept { return (bits_ & kDamping) != 0; }  // tau_r = -d q'
+    // Position loop on hold_angle_ (loop() is position).
+    constexpr bool holding() const noexcept { return (bits_ & kHolding) != 0; }
+    // The quick-stop ramp: damping until slow enough to hold.
+    constexpr bool ramping() const noexcept { return (bits_ & kRamping) != 0; }
+
+   private:
+    uint8_t bits_;
   };
 
-  // After every change of state_, mode_, fault_reaction_ or quick_stop_holding_. The drive coming
-  // on restarts the loops bumplessly; going off leaves them reset (nothing is estimated while off).
-  [[gnu::noinline]] void update_behaviour() noexcept {
-    const bool was_active = behaviour_.active;
-    behaviour_ = behaviour();
-    if (!was_active && behaviour_.active) controller_.reset(applied_);
-    if (was_active && !behaviour_.active) controller_.reset(S{});
+  // The behaviours there are (quick stop: the ramp until slow enough, then holding).
+  static constexpr Behaviour kOff{0};
+  static constexpr Behaviour kRunTorque{Behaviour::kActive};
+  static constexpr Behaviour kRunPosition{Behaviour::kActive | Behaviour::kPosition};
+  static constexpr Behaviour kDamp{Behaviour::kActive | Behaviour::kDamping};
+  static constexpr Behaviour kHold{Behaviour::kActive | Behaviour::kPosition | Behaviour::kHolding};
+  static constexpr Behaviour kRamp{Behaviour::kActive | Behaviour::kDamping | Behaviour::kRamping};
+  // A reaction as it starts (Reaction's values index it; quick stop starts with the ramp).
+  static constexpr std::array<Behaviour, 4> kReactionStart{kOff, kDamp, kHold, kRamp};
+  static_assert(static_cast<int>(Reaction::zero_torque) == 0 && static_cast<int>(Reaction::damp) == 1 &&
+                static_cast<int>(Reaction::hold_position) == 2 &&
+                static_cast<int>(Reaction::quick_stop) == 3);
+
+  // After every change of state_, mode_, fault_reaction_ or quick_stop_holding_.
+  [[gnu::noinline]] void update_behaviour() noexcept { set_behaviour(behaviour()); }
+
+  // The drive coming on restarts the loops bumplessly from what was applied. Going off needs
+  // nothing: the loops run only with the drive on (the velocity estimators always), and
+  // telemetry shows no observer estimate while it is off.
+  void set_behaviour(Behaviour next) noexcept {
+    if (!behaviour_.active() && next.active()) controller_.reset(applied_);
+    behaviour_ = next;
   }
 
-  // Out of line, like the transitions below: rare, and inlined they only grow the tick.
-  [[gnu::noinline]] Behaviour behaviour() const noexcept {
-    using control::LoopMode;
+  Behaviour behaviour() const noexcept {
     switch (state_) {
       case DriveState::enabled:
-        return {true, mode_ == ControlMode::position ? LoopMode::position : LoopMode::torque, false,
-                false, false};
+        return mode_ == ControlMode::position ? kRunPosition : kRunTorque;
       case DriveState::quick_stop:
-        return quick_stop_holding_ ? Behaviour{true, LoopMode::position, false, true, false}
-                                   : Behaviour{true, LoopMode::torque, true, false, true};
+        return quick_stop_holding_ ? kHold : kRamp;
       case DriveState::fault:
-        if (fault_reaction_ == Reaction::quick_stop) {
-          return quick_stop_holding_ ? Behaviour{true, LoopMode::position, false, true, false}
-                                     : Behaviour{true, LoopMode::torque, true, false, true};
-        }
-        return reaction_behaviour(fault_reaction_);
+        return fault_behaviour();
       case DriveState::disabled:
       case DriveState::ready:
         break;
     }
-    return {false, LoopMode::torque, false, false, false};
+    return kOff;
   }
 
-  static Behaviour reaction_behaviour(Reaction r) noexcept {
-    switch (r) {
+  Behaviour fault_behaviour() const noexcept {
+    switch (fault_reaction_) {
       case Reaction::damp:
-        return {true, control::LoopMode::torque, true, false, false};
+        return kDamp;
       case Reaction::hold_position:
-        return {true, control::LoopMode::position, false, true, false};
-      case Reaction::quick_stop:  // handled by behaviour() (it depends on the ramp's progress)
+        return kHold;
+      case Reaction::quick_stop:
+        return quick_stop_holding_ ? kHold : kRamp;
       case Reaction::zero_torque:
         break;
     }
-    return {false, control::LoopMode::torque, false, false, false};
+    return kOff;
   }
 
   // 0 s disables the timeout: an age no tick count exceeds.
@@ -879,7 +898,7 @@ class Joint {
       r.status = protocol::ParamStatus::unknown_param;
       return r;
     }
-    if (behaviour_.active || apply_config(next)) {
+    if (behaviour_.active() || apply_config(next)) {
       r.status = protocol::ParamStatus::refused;
       return r;
     }
@@ -929,15 +948,19 @@ class Joint {
   // The reaction is settled before the state changes: one behaviour update per fault.
   [[gnu::noinline, gnu::cold]] void raise_fault(uint16_t bits) noexcept {
     faults_ |= bits;
-    const bool entering = state_ != DriveState::fault;
-    if (entering) {
+    Behaviour next = behaviour_;  // a fault while in fault changes nothing but the zero torque below
+    if (state_ != DriveState::fault) {
       fault_reaction_ = reaction_of_[static_cast<std::size_t>(std::countr_zero(bits)) % kFaultCount];
+      next = kReactionStart[static_cast<std::size_t>(fault_reaction_) & 3u];
       hold_angle_ = link_angle();
       quick_stop_holding_ = false;
+      state_ = DriveState::fault;  // enter_state() has nothing to do for the fault state
     }
-    if (faults_ & kZeroTorqueFaults) fault_reaction_ = Reaction::zero_torque;
-    state_ = DriveState::fault;  // enter_state() has nothing to do for the fault state
-    update_behaviour();
+    if (faults_ & kZeroTorqueFaults) {
+      fault_reaction_ = Reaction::zero_torque;
+      next = kOff;
+    }
+    set_behaviour(next);
   }
 
   [[gnu::noinline]] void enter_state(DriveState next) noexcept {
@@ -1028,7 +1051,7 @@ class Joint {
   ControlMode mode_ = ControlMode::torque;
   Reaction fault_reaction_ = Reaction::zero_torque;
   bool quick_stop_holding_ = false;
-  Behaviour behaviour_{false, control::LoopMode::torque, false, false, false};
+  Behaviour behaviour_ = kOff;
   bool configured_ = false;
   bool first_tick_ = true;
 

@@ -7,6 +7,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "app/context_order.hpp"
+
 namespace tjc::app {
 
 template <typename T, std::size_t Capacity>
@@ -17,19 +19,19 @@ class SpscQueue {
   // Producer side. Returns false when full (the caller counts the rejection).
   bool push(const T& item) noexcept {
     const uint32_t head = head_.load(std::memory_order_relaxed);
-    const uint32_t tail = tail_.load(std::memory_order_acquire);
+    const uint32_t tail = load_acquire(tail_);
     if (head - tail == Capacity) return false;
     slots_[head & (Capacity - 1)] = item;
-    head_.store(head + 1, std::memory_order_release);
+    store_release(head_, head + 1);
     return true;
   }
   // Consumer side.
   bool pop(T& out) noexcept {
     const uint32_t tail = tail_.load(std::memory_order_relaxed);
-    const uint32_t head = head_.load(std::memory_order_acquire);
+    const uint32_t head = load_acquire(head_);
     if (head == tail) return false;
     out = slots_[tail & (Capacity - 1)];
-    tail_.store(tail + 1, std::memory_order_release);
+    store_release(tail_, tail + 1);
     return true;
   }
   // Consumer side without copies: f(item) in place for every item queued when the call starts,
@@ -37,13 +39,13 @@ class SpscQueue {
   template <typename F>
   void consume_all(F&& f) noexcept {
     const uint32_t tail = tail_.load(std::memory_order_relaxed);
-    const uint32_t head = head_.load(std::memory_order_acquire);
+    const uint32_t head = load_acquire(head_);
     if (head == tail) return;
     for (uint32_t i = tail; i != head; ++i) f(static_cast<const T&>(slots_[i & (Capacity - 1)]));
-    tail_.store(head, std::memory_order_release);
+    store_release(tail_, head);
   }
   std::size_t size() const noexcept {
-    return head_.load(std::memory_order_acquire) - tail_.load(std::memory_order_acquire);
+    return load_acquire(head_) - load_acquire(tail_);
   }
 
  private:
