@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -128,6 +129,27 @@ TEST_F(JointTest, OutOfRangeAndNonFiniteSetpointsAreRejectedAndCounted) {
   joint.tick();
   EXPECT_EQ(joint.command_counters().rejected, 4u);
   EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 1.0f) << "a rejected setpoint changes nothing";
+}
+
+// submit() checks a setpoint against the limits of that moment; a parameter write queued before it
+// changes them by the time the tick takes the setpoint, which is then checked again.
+TEST_F(JointTest, ASetpointCheckedBeforeALimitChangeIsCheckedAgain) {
+  Command w{Command::Kind::write_parameter};
+  w.param_id = static_cast<uint16_t>(protocol::ParamId::torque_ref_limit_nm);
+  w.param_type = protocol::ParamType::float32;
+  w.param_bits = std::bit_cast<uint32_t>(5.0f);
+  ASSERT_TRUE(joint.submit(w));
+  torque(10.0f);  // within the 40 Nm in effect now, beyond the 5 Nm of the write before it
+  torque(4.0f);   // within both
+  joint.tick();
+  app::ParamResult r;
+  ASSERT_TRUE(joint.take_param_result(r));
+  ASSERT_EQ(r.status, protocol::ParamStatus::ok);
+  EXPECT_EQ(joint.command_counters().rejected, 1u);
+  EXPECT_EQ(joint.command_counters().accepted, 2u);  // the write and the 4 Nm setpoint
+  torque(10.0f);  // checked at submit against the 5 Nm now in effect
+  joint.tick();
+  EXPECT_EQ(joint.command_counters().rejected, 2u);
 }
 
 TEST_F(JointTest, ARepeatedSequenceNumberIsStale) {

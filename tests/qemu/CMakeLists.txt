@@ -5,11 +5,13 @@
 #   reads 0), fails a store cleanly (the flash is ROM: blank check), reaches the main loop, refuses
 #   a store with the drive on, runs the tick
 #   in position mode with the DOB, raises a UsageFault, and after the reset reports the recorded
-#   fault; prints tick_instructions (TIM2, PSC 0, -icount shift=0) and the painted stack;
+#   fault; prints tick_instructions (TIM2, PSC 0, -icount shift=0; the ticks that stay in their
+#   state, and transition_tick_instructions for those that change it) and the painted stack;
 # - qemu_target_sil_stm32f405: the float target-SIL (paper scenario, DOB) on netduinoplus2, its
 #   metrics compared with the host joint_sil's summary JSON (compare_metrics.py: tolerances);
 # - qemu_target_sil_mps2_q16: the Q16 target-SIL on the Cortex-M3 machine mps2-an385, compared
-#   with `joint_sil --scalar fixed`;
+#   with `joint_sil --scalar fixed`; at -icount shift=6, where the AN385's 25 MHz timer counts
+#   every instruction (at shift=0 only every 40th);
 # - qemu_tick_budget_*: the issue's cost targets (500 instructions float on the M4F, 1000 Q16 on
 #   the M3) checked on the logs of the runs above, separately from the functional tests.
 find_program(TJC_QEMU_ARM qemu-system-arm)
@@ -62,15 +64,16 @@ set_tests_properties(qemu_target_sil_stm32f405 PROPERTIES LABELS qemu TIMEOUT 15
   FIXTURES_REQUIRED image_stm32f405 FIXTURES_SETUP log_sil_f4)
 
 add_test(NAME qemu_target_sil_mps2_q16
-  COMMAND sh -c "$<TARGET_FILE:joint_sil> --scenario paper --controller dob --scalar fixed --summary-json ${logs}/host_paper_dob_q16.json > /dev/null && ${run_sh} --machine mps2-an385 --semihosting --elf ${m3}/tjc_target_sil_mps2_an385_q16.elf --timeout 120 --out ${logs}/qemu_target_sil_mps2_q16.log --expect '^target_sil: .* scalar=q16 controller=dob' --expect '^tick_instructions: [0-9]+' && ${compare_sh} --target-log ${logs}/qemu_target_sil_mps2_q16.log --host-json ${logs}/host_paper_dob_q16.json"
+  COMMAND sh -c "$<TARGET_FILE:joint_sil> --scenario paper --controller dob --scalar fixed --summary-json ${logs}/host_paper_dob_q16.json > /dev/null && ${run_sh} --machine mps2-an385 --icount-shift 6 --semihosting --elf ${m3}/tjc_target_sil_mps2_an385_q16.elf --timeout 120 --out ${logs}/qemu_target_sil_mps2_q16.log --expect '^target_sil: .* scalar=q16 controller=dob' --expect '^tick_instructions: [0-9]+' && ${compare_sh} --target-log ${logs}/qemu_target_sil_mps2_q16.log --host-json ${logs}/host_paper_dob_q16.json"
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(qemu_target_sil_mps2_q16 PROPERTIES LABELS qemu TIMEOUT 150
   FIXTURES_REQUIRED image_cross-m3 FIXTURES_SETUP log_sil_m3)
 
 # The cost targets, on the logs above (a failure here says "over budget", not "broken").
 set(budget ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_budget.py)
-# Float: the paper run's ticks (target-SIL), and the real image's with the real drivers (its
-# maximum is the tick that raises the self-test's fault), each on its own.
+# Float: the paper run's ticks (target-SIL), and the real image's with the real drivers, each on
+# its own; for the real image the ticks that stay in their state and the ones that change it
+# (the self-test's: the tick that raises its fault) separately.
 add_test(NAME qemu_tick_budget_m4f_float
   COMMAND ${budget} --log ${logs}/qemu_target_sil_stm32f405.log
           --name tick_instructions --max ${TJC_TICK_BUDGET_M4F})
@@ -81,6 +84,11 @@ add_test(NAME qemu_tick_budget_m4f_float_real_drivers
           --name tick_instructions --max ${TJC_TICK_BUDGET_M4F})
 set_tests_properties(qemu_tick_budget_m4f_float_real_drivers PROPERTIES LABELS "qemu;budget"
   TIMEOUT 10 FIXTURES_REQUIRED log_boot)
+add_test(NAME qemu_tick_budget_m4f_float_real_drivers_transition
+  COMMAND ${budget} --log ${logs}/qemu_stm32f405_boot.log
+          --name transition_tick_instructions --max ${TJC_TICK_BUDGET_M4F})
+set_tests_properties(qemu_tick_budget_m4f_float_real_drivers_transition PROPERTIES
+  LABELS "qemu;budget" TIMEOUT 10 FIXTURES_REQUIRED log_boot)
 add_test(NAME qemu_tick_budget_m3_q16
   COMMAND ${budget} --log ${logs}/qemu_target_sil_mps2_q16.log
           --name tick_instructions --max ${TJC_TICK_BUDGET_M3_Q16})

@@ -28,10 +28,13 @@ def main():
     ap.add_argument("--max", action="append", default=[], help="name=limit for 'name: N' lines")
     ap.add_argument("--timeout", type=float, default=60)
     ap.add_argument("--out")
+    ap.add_argument("--icount-shift", type=int, default=0,
+                    help="2^N ns of virtual time per instruction (mps2: 6 makes the 25 MHz "
+                         "timer count 1.6 per instruction, an exact instruction counter)")
     a = ap.parse_args()
 
     cmd = [a.qemu, "-M", a.machine, "-nographic", "-monitor", "none",
-           "-icount", "shift=0,sleep=off", "-kernel", a.elf]
+           "-icount", f"shift={a.icount_shift},sleep=off", "-kernel", a.elf]
     cmd += ["-serial", "stdio" if a.serial else "none"]
     if a.semihosting:
         cmd += ["-semihosting-config", "enable=on,target=native"]

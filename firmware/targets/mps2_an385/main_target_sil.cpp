@@ -2,8 +2,9 @@
 // Q16.16 fixed-point controller (Joint<Hal, Fixed<16>>), ticked by the CMSDK TIMER0 interrupt at
 // 1 kHz, results via semihosting. The AN385 has no STM32 timers: the instruction count comes from
 // the CMSDK TIMER1 free-running at the 25 MHz system clock, calibrated against a loop of known
-// length (under `-icount shift=0` it advances once per 40 instructions, so a single tick's count
-// has a resolution of 40 instructions; the mean over the run is exact to well below one).
+// length. Under `-icount shift=0` it advances once per 40 instructions (a single tick's count has
+// a resolution of 40); the qemu tests run this image with `shift=6` (64 ns per instruction), where
+// it advances 1.6 times per instruction: every tick counted to the instruction.
 #include <cstdint>
 
 #include "control/fixed_point.hpp"
@@ -31,7 +32,7 @@ constexpr uint32_t kIrqTimer0 = 8;
 
 tjc::hal::TickHandler g_handler = nullptr;
 void* g_context = nullptr;
-uint32_t g_instr_per_count = 40;  // calibrated in main
+uint32_t g_instr_per_count_q16 = 40u << 16;  // instructions per TIMER1 count, calibrated in main
 
 uint32_t timer1_now() {
   return 0xFFFF'FFFFu - cmsdk::timer1().VALUE;
@@ -55,8 +56,11 @@ struct Board {
     cmsdk::timer0().CTRL = 0;
     tjc::target::nvic::disable(cmsdk::kIrqTimer0);
   }
-  // Instructions: TIMER1 counts times an integer ratio, so differences stay exact modulo 2^32.
-  uint32_t counter() const { return timer1_now() * g_instr_per_count; }
+  uint32_t counter() const { return timer1_now(); }
+  // TIMER1 counts times the calibrated ratio, rounded.
+  uint32_t instructions(uint32_t counts) const {
+    return static_cast<uint32_t>((uint64_t{counts} * g_instr_per_count_q16 + 0x8000u) >> 16);
+  }
   void print(const char* s) {
     tjc::target::semihosting::write0(s);
     tjc::target::semihosting::write0("\n");
@@ -91,10 +95,11 @@ extern "C" int tjc_board_main() {
   const uint32_t c0 = timer1_now();
   spin(kSpin);
   const uint32_t counts = timer1_now() - c0;
-  g_instr_per_count = counts > 0 ? (2 * kSpin + counts / 2) / counts : 1u;
+  g_instr_per_count_q16 =
+      counts > 0 ? static_cast<uint32_t>(((uint64_t{2 * kSpin} << 16) + counts / 2) / counts) : 1u;
   tjc::target::Text t;
   t << "timer1: " << counts << " counts per " << 2 * kSpin << " instructions (x"
-    << g_instr_per_count << ")";
+    << g_instr_per_count_q16 << " / 65536)";
   board.print(t.c_str());
   const bool ok = tjc::target::run_paper_target_sil<tjc::control::Fixed<16>>(
       board, tjc::control::Compensation::dob, "q16");

@@ -8,6 +8,8 @@ namespace tjc::board {
 volatile uint32_t g_ticks = 0;
 uint32_t g_tick_max = 0;
 uint32_t g_tick_last = 0;
+uint32_t g_transition_tick_max = 0;
+uint32_t g_transition_ticks = 0;
 f4::FreeRunningCounter<Tim> g_counter{f4::mmio::tim<f4::addr::kTim2>()};
 
 JointHal g_hal{
@@ -21,11 +23,19 @@ JointHal g_hal{
 JointT g_joint{g_hal};
 
 void on_tick(void*) {
+  const app::DriveState before = g_joint.state();
   const uint32_t t0 = g_counter.now();
   g_joint.tick();
   const uint32_t n = g_counter.now() - t0;
   g_tick_last = n;
-  if (g_ticks > 0 && n > g_tick_max) g_tick_max = n;
+  if (g_ticks > 0) {
+    if (g_joint.state() == before) {
+      if (n > g_tick_max) g_tick_max = n;
+    } else {
+      ++g_transition_ticks;
+      if (n > g_transition_tick_max) g_transition_tick_max = n;
+    }
+  }
   g_ticks = g_ticks + 1;
 }
 

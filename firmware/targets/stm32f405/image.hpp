@@ -12,8 +12,12 @@ namespace tjc::board {
 using JointT = app::Joint<JointHal, float>;
 
 extern volatile uint32_t g_ticks;
-extern uint32_t g_tick_max;  // TIM2 counts of the longest Joint::tick() after the first
+// TIM2 counts of Joint::tick() after the first: the longest of the ticks that stay in their
+// state, the last one, and the longest of those that change the state (a fault raised, enable).
+extern uint32_t g_tick_max;
 extern uint32_t g_tick_last;
+extern uint32_t g_transition_tick_max;
+extern uint32_t g_transition_ticks;
 extern f4::FreeRunningCounter<Tim> g_counter;
 extern JointHal g_hal;
 extern JointT g_joint;

@@ -322,7 +322,11 @@ extern "C" int tjc_board_main() {
         << " mode=" << static_cast<uint32_t>(tm.mode)
         << " faults=" << static_cast<uint32_t>(tm.faults);
       say(t);
-      t << "tick_instructions: " << g_tick_max << "  (last " << g_tick_last << ")";
+      t << "tick_instructions: " << g_tick_max << "  (ticks that stay in their state; last "
+        << g_tick_last << ")";
+      say(t);
+      t << "transition_tick_instructions: " << tjc::board::g_transition_tick_max << "  ("
+        << tjc::board::g_transition_ticks << " ticks that changed the state)";
       say(t);
       t << "stack_used: " << static_cast<uint32_t>(tjc::target::stack_used()) << " of "
         << static_cast<uint32_t>(tjc::target::stack_size());

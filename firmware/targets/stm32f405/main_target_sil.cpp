@@ -31,6 +31,7 @@ struct Board {
   }
   void stop_tick() { timer.stop(); }
   uint32_t counter() const { return counter_tim.now(); }
+  uint32_t instructions(uint32_t counts) const { return counts; }  // TIM2: one per instruction
   void print(const char* s) {
     tjc::target::semihosting::write0(s);
     tjc::target::semihosting::write0("\n");

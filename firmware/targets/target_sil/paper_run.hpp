@@ -2,7 +2,8 @@
 // timer interrupt, the instruction counter and the console). Prints, line by line:
 //   target_sil: <board> scalar=<float|q16> controller=<dob|friction>
 //   metric <name> <decimal> <IEEE bits>          (the host SIL's summary JSON fields)
-//   tick_instructions: <max>  (mean, min over ticks 1..9999; first tick)  Joint::tick() alone
+//   tick_instructions: <max>  (mean, min over ticks 1..9999; where the max was; first tick)
+//     Joint::tick() alone
 //   simulation_instructions: <max> (mean)   plant + sensor models + metrics per period
 //   late_periods: <n>  stack_used: <bytes> of <bytes>
 #pragma once
@@ -19,8 +20,9 @@
 
 namespace tjc::target {
 
-// Board: start_tick(handler, ctx), stop_tick(), counter() (instructions), print(const char*),
-// const char* name().
+// Board: start_tick(handler, ctx), stop_tick(), counter() (raw counts, as cheap to read as it
+// gets: the reads are inside the measured interval), instructions(counts) (a difference of counts
+// in instructions), print(const char*), const char* name().
 template <typename S, class Board>
 bool run_paper_target_sil(Board& board, control::Compensation compensation, const char* scalar) {
   constexpr double kPeriod = 1e-3;
@@ -51,7 +53,7 @@ bool run_paper_target_sil(Board& board, control::Compensation compensation, cons
     StreamingMetrics metrics{kPeriod, 1.0};  // metrics_start_s(paper, 10 s) = min(1, 5)
     double true_torque = 0;
     volatile uint32_t done = 0;
-    uint32_t tick_first = 0, tick_max = 0, tick_min = 0xFFFF'FFFFu;
+    uint32_t tick_first = 0, tick_max = 0, tick_max_at = 0, tick_min = 0xFFFF'FFFFu;
     uint64_t tick_sum = 0;
     uint32_t sim_max = 0;
     uint64_t sim_sum = 0;
@@ -75,15 +77,19 @@ bool run_paper_target_sil(Board& board, control::Compensation compensation, cons
       const uint32_t t0 = board->counter();
       joint->tick();
       const uint32_t t1 = board->counter();
-      if (k > 0 && t0 - last_start > 1'500'000u) ++late;  // instructions since the last period
-      interval_max = (k > 0 && t0 - last_start > interval_max) ? t0 - last_start : interval_max;
-      interval_min = (k > 0 && t0 - last_start < interval_min) ? t0 - last_start : interval_min;
+      const uint32_t since = board->instructions(t0 - last_start);  // since the last period
+      if (k > 0 && since > 1'500'000u) ++late;
+      interval_max = (k > 0 && since > interval_max) ? since : interval_max;
+      interval_min = (k > 0 && since < interval_min) ? since : interval_min;
       last_start = t0;
-      const uint32_t n = t1 - t0;
+      const uint32_t n = board->instructions(t1 - t0);
       if (k == 0) {
         tick_first = n;  // applies select_mode + enable: not the steady tick
       } else {
-        tick_max = n > tick_max ? n : tick_max;
+        if (n > tick_max) {
+          tick_max = n;
+          tick_max_at = k;
+        }
         tick_min = n < tick_min ? n : tick_min;
         tick_sum += n;
       }
@@ -95,7 +101,7 @@ bool run_paper_target_sil(Board& board, control::Compensation compensation, cons
       sim.sample_sensors();
       true_torque = sim.plant().joint_torque_nm();
       if (k + 1 < static_cast<uint32_t>(kTicks)) submit_setpoint(k + 1);
-      const uint32_t w = board->counter() - t1;
+      const uint32_t w = board->instructions(board->counter() - t1);
       sim_max = w > sim_max ? w : sim_max;
       sim_sum += w;
       done = k + 1;
@@ -132,8 +138,8 @@ bool run_paper_target_sil(Board& board, control::Compensation compensation, cons
   line.clear();
   line << "tick_instructions: " << run.tick_max << "  (mean "
        << static_cast<uint32_t>((run.tick_sum + steady / 2) / steady) << ", min " << run.tick_min
-       << ", ticks 1.." << static_cast<uint32_t>(kTicks - 1) << "; first tick " << run.tick_first
-       << ")";
+       << ", ticks 1.." << static_cast<uint32_t>(kTicks - 1) << "; the max at tick " << run.tick_max_at
+       << "; first tick " << run.tick_first << ")";
   board.print(line.c_str());
   line.clear();
   line << "simulation_instructions: " << run.sim_max << "  (mean "

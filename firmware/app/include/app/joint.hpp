@@ -271,10 +271,8 @@ class Joint {
     nm_per_code_ = Ops::coef(config.torque_sensor.nm_per_code);
     max_torque_ = Ops::from_double(config.limits.max_joint_torque_nm);
     max_velocity_ = Ops::from_double(config.limits.max_link_velocity_rad_s);
-    min_angle_ = Ops::from_double(config.limits.min_angle_rad);
-    max_angle_ = Ops::from_double(config.limits.max_angle_rad);
     configure_integer_ranges(config);
-    torque_ref_limit_ = Ops::from_double(config.control.torque_ref_limit_nm);
+    publish_setpoint_limits(config);
     damping_ = Ops::coef(config.safety.damping_nm_s_per_rad);
     hold_velocity_ = Ops::from_double(config.safety.quick_stop_hold_velocity_rad_s);
     const double period = config.control.period_s;
@@ -720,15 +718,20 @@ class Joint {
     ControlMode mode = ControlMode::torque;
     uint8_t sequence = 0;
     bool finite = true;          // every float value of the command is finite
+    bool valid = false;          // a setpoint: finite and within the limits of limits_version
     S torque_or_angle{};         // torque_setpoint: torque; position_setpoint: angle
     S velocity{}, torque_ff{};   // position_setpoint
     uint16_t param_id = 0;
     protocol::ParamType param_type = protocol::ParamType::boolean;
     uint32_t param_bits = 0;
+    uint32_t limits_version = 0;
   };
+  static_assert(sizeof(QueuedCommand) == 32);
 
-  static QueuedCommand queued(const Command& c) noexcept {
+  // In submit()'s context: converted, and checked against the limits of limits_version_.
+  QueuedCommand queued(const Command& c) const noexcept {
     QueuedCommand q;
+    q.limits_version = load_acquire(limits_version_);  // then the limits it stands for
     q.kind = c.kind;
     q.mode = c.mode;
     q.sequence = c.sequence;
@@ -738,11 +741,13 @@ class Joint {
     if (c.kind == Command::Kind::torque_setpoint) {
       q.finite = finite(c.torque_nm);
       q.torque_or_angle = Ops::from_float(c.torque_nm);
+      q.valid = within_setpoint_limits(q);
     } else if (c.kind == Command::Kind::position_setpoint) {
       q.finite = finite(c.angle_rad) && finite(c.velocity_rad_s) && finite(c.torque_ff_nm);
       q.torque_or_angle = Ops::from_float(c.angle_rad);
       q.velocity = Ops::from_float(c.velocity_rad_s);
       q.torque_ff = Ops::from_float(c.torque_ff_nm);
+      q.valid = within_setpoint_limits(q);
     }
     return q;
   }
@@ -819,32 +824,58 @@ class Joint {
         return Outcome::accepted;
       // Checked in S after the conversion (saturating: a huge value stays out of range).
       case K::torque_setpoint: {
-        if (!c.finite) return Outcome::rejected;
-        const S torque = c.torque_or_angle;
-        if (torque_ref_limit_ < abs(torque)) return Outcome::rejected;
+        if (!setpoint_valid(c)) return Outcome::rejected;
         if (stale(c.sequence)) return Outcome::stale;
-        torque_ref_ = torque;
+        torque_ref_ = c.torque_or_angle;
         fresh_setpoint(c.sequence);
         return Outcome::accepted;
       }
       case K::position_setpoint: {
-        if (!c.finite) return Outcome::rejected;
-        const S torque_ff = c.torque_ff;
-        if (torque_ref_limit_ < abs(torque_ff)) return Outcome::rejected;
-        const S angle = c.torque_or_angle;
-        if (angle < min_angle_ || max_angle_ < angle) return Outcome::rejected;
-        // A velocity feed-forward the joint may not reach is refused, not clipped.
-        const S velocity = c.velocity;
-        if (max_velocity_ < abs(velocity)) return Outcome::rejected;
+        if (!setpoint_valid(c)) return Outcome::rejected;
         if (stale(c.sequence)) return Outcome::stale;
-        angle_ref_ = angle;
-        velocity_ref_ = velocity;
-        torque_ff_ = torque_ff;
+        angle_ref_ = c.torque_or_angle;
+        velocity_ref_ = c.velocity;
+        torque_ff_ = c.torque_ff;
         fresh_setpoint(c.sequence);
         return Outcome::accepted;
       }
     }
     return Outcome::rejected;
+  }
+
+  // Setpoints are checked where they are submitted (the producer's context, off the tick). The
+  // limits can change in between, by a parameter write the tick applies: limits_version_ counts
+  // those changes, and a setpoint checked under an older version is checked again here.
+  bool setpoint_valid(const QueuedCommand& c) const noexcept {
+    if (c.limits_version == limits_version_.load(std::memory_order_relaxed)) [[likely]] return c.valid;
+    return within_setpoint_limits(c);
+  }
+
+  // A torque setpoint within the torque reference limit; a position setpoint with its torque
+  // feed-forward within it, the angle within the limits, the velocity feed-forward within the
+  // over-speed limit (refused, not clipped: a velocity the joint may not reach). Checked in S
+  // after the conversion (saturating: a huge value stays out of range).
+  [[gnu::noinline]] bool within_setpoint_limits(const QueuedCommand& c) const noexcept {
+    const auto get = [](const std::atomic<S>& v) { return v.load(std::memory_order_relaxed); };
+    const S torque_limit = get(setpoint_limits_.torque);
+    if (!c.finite) return false;
+    if (c.kind == Command::Kind::torque_setpoint) return !(torque_limit < abs(c.torque_or_angle));
+    return !(torque_limit < abs(c.torque_ff)) && !(c.torque_or_angle < get(setpoint_limits_.min_angle)) &&
+           !(get(setpoint_limits_.max_angle) < c.torque_or_angle) &&
+           !(get(setpoint_limits_.velocity) < abs(c.velocity));
+  }
+
+  // Written in the tick's context (or before the first tick), read by submit() in another: the
+  // values first, then the version that stands for them.
+  void publish_setpoint_limits(const JointConfig& config) noexcept {
+    const auto set = [](std::atomic<S>& v, double x) {
+      v.store(Ops::from_double(x), std::memory_order_relaxed);
+    };
+    set(setpoint_limits_.torque, config.control.torque_ref_limit_nm);
+    set(setpoint_limits_.min_angle, config.limits.min_angle_rad);
+    set(setpoint_limits_.max_angle, config.limits.max_angle_rad);
+    set(setpoint_limits_.velocity, config.limits.max_link_velocity_rad_s);
+    store_release(limits_version_, limits_version_.load(std::memory_order_relaxed) + 1u);
   }
 
   ParamResult read_parameter(uint16_t id) const noexcept {
@@ -998,8 +1029,7 @@ class Joint {
   control::CoefOf<S> nm_per_code_{};
   control::CoefOf<S> damping_{};
   float motor_rad_per_count_f_ = 0;
-  S torque_ref_limit_{};
-  S max_torque_{}, max_velocity_{}, min_angle_{}, max_angle_{}, hold_velocity_{};
+  S max_torque_{}, max_velocity_{}, hold_velocity_{};
   // Integer ranges (configure_integer_ranges).
   int32_t link_cpr_ = 1, link_half_cpr_ = 0;
   uint32_t torque_code_bias_ = 0, torque_code_span_ = 0;
@@ -1057,6 +1087,11 @@ class Joint {
 
   // The commands next (their fields within reach of the FPU's load offsets), then the cold rest.
   SpscQueue<QueuedCommand, kCommandQueueDepth> queue_{};
+  struct SetpointLimits {
+    std::atomic<S> torque{}, min_angle{}, max_angle{}, velocity{};
+  };
+  SetpointLimits setpoint_limits_{};
+  std::atomic<uint32_t> limits_version_{0};
   JointConfig config_{};
   SpscQueue<ParamResult, kCommandQueueDepth> results_{};
 };
