@@ -511,7 +511,7 @@ class Joint {
       noise_level_ = S{};
       spring_at_code_change_ = last_spring_;
       last_torque_code_ = torque_code;
-      same_code_ticks_ = 0;
+      code_change_tick_ = tick_count_;
       mismatch_count_ = 0;
       last_motor_delta_ = motor_delta;
       model_zeroed_ = true;
@@ -535,13 +535,15 @@ class Joint {
     noise_level_ = noise_level_ + ((noise_clip_nm_ < step ? noise_clip_nm_ : step) - noise_level_) * noise_alpha_;
     if (noise_limit_nm_ < noise_level_) f |= kFaultTorqueSensorNoise;
     // Stuck: the code frozen while the modelled joint torque moved.
+    // The code's age is the tick count since it changed (wraps after 49 days at 1 kHz: a code
+    // frozen that long while the model moved latched the fault long before).
     if (torque_code == last_torque_code_) {
-      if (same_code_ticks_ < 0xFFFF) ++same_code_ticks_;
-      if (same_code_ticks_ >= stuck_ticks_ && stuck_change_nm_ < abs(model - spring_at_code_change_)) {
+      if (tick_count_ - code_change_tick_ >= stuck_ticks_ &&
+          stuck_change_nm_ < abs(model - spring_at_code_change_)) {
         f |= kFaultTorqueSensorStuck;
       }
     } else {
-      same_code_ticks_ = 0;
+      code_change_tick_ = tick_count_;
       spring_at_code_change_ = model;
       last_torque_code_ = torque_code;
     }
@@ -1052,7 +1054,8 @@ class Joint {
   int32_t motor_counts_rel_ = 0;
   int32_t last_motor_delta_ = 0;
   int32_t last_torque_code_ = 0;
-  uint16_t same_code_ticks_ = 0, mismatch_count_ = 0, following_count_ = 0, dob_count_ = 0;
+  uint32_t code_change_tick_ = 0;  // tick_count_ when the torque code last changed
+  uint16_t mismatch_count_ = 0, following_count_ = 0, dob_count_ = 0;
   bool model_zeroed_ = false;
   struct Signals {  // FaultMonitor's, in S
     S residual{}, spring{}, following_error{}, dob_excess{};
