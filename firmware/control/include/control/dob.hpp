@@ -53,6 +53,7 @@ class DisturbanceObserver {
         design_cascade(multiply(q, inverse_plant), config.q_shape.order, tau, signals.period_s),
         signals.max_counts_per_period);
     limit_ = Ops::from_double(config.estimate_limit_nm);
+    step_ = nullptr;  // chosen by the first update(), see there
     reset(S{});
   }
 
@@ -65,26 +66,41 @@ class DisturbanceObserver {
 
   // One period. `applied_torque`: motor torque held over the period that just ended;
   // `counts_delta`: motor encoder increment over that period. Returns tau_e, bounded.
+  // The step for Q's order is chosen here, at the first update after configure, not in
+  // configure(): the function that takes a step's address instantiates it, and this is the
+  // control tick's translation unit (compiled for speed) where configure's may be one compiled
+  // for size. One indirect call per tick instead of a dispatch.
   S update(S applied_torque, int32_t counts_delta) noexcept {
-    // Both branches have Q's order: one dispatch for the two.
-    switch (torque_branch_.order()) {
-      case 1: return finish(step_both<1>(applied_torque, counts_delta));
-      case 2: return finish(step_both<2>(applied_torque, counts_delta));
-      case 3: return finish(step_both<3>(applied_torque, counts_delta));
-      case 4: return finish(step_both<4>(applied_torque, counts_delta));
-      case 5: return finish(step_both<5>(applied_torque, counts_delta));
-      case 6: return finish(step_both<6>(applied_torque, counts_delta));
-      default: return estimate_;  // not configured
-    }
+    if (step_ == nullptr) [[unlikely]] step_ = step_for(torque_branch_.order());
+    return step_(*this, applied_torque, counts_delta);
   }
 
   S estimate() const noexcept { return estimate_; }
   bool saturated() const noexcept { return saturated_; }
 
  private:
+  // Both branches have Q's order: one period of both.
+  using StepFn = S (*)(DisturbanceObserver&, S, int32_t) noexcept;
+  template <std::size_t N>
+  static S step(DisturbanceObserver& d, S applied_torque, int32_t counts_delta) noexcept {
+    return d.finish(d.template step_both<N>(applied_torque, counts_delta));
+  }
+  static S not_configured(DisturbanceObserver& d, S, int32_t) noexcept { return d.estimate_; }
+  static StepFn step_for(std::size_t order) noexcept {
+    switch (order) {
+      case 1: return &step<1>;
+      case 2: return &step<2>;
+      case 3: return &step<3>;
+      case 4: return &step<4>;
+      case 5: return &step<5>;
+      case 6: return &step<6>;
+      default: return &not_configured;
+    }
+  }
+
   template <std::size_t N>
   S step_both(S applied_torque, int32_t counts_delta) noexcept {
-    static_assert(kMaxCascadeOrder == 6, "one case per order in update()");
+    static_assert(kMaxCascadeOrder == 6, "one case per order in step_for()");
     return torque_branch_.template step_n<N>(applied_torque) -
            velocity_branch_.template step_n<N>(Ops::from_int(counts_delta));
   }
@@ -98,6 +114,7 @@ class DisturbanceObserver {
   S limit_{};
   S estimate_{};
   bool saturated_ = false;
+  StepFn step_ = nullptr;
 };
 
 }  // namespace tjc::control
