@@ -437,7 +437,7 @@ class Joint {
     new_faults |= check_sensors(in, torque_code, motor_delta, link_delta);
     new_faults |= check_control(b.active(), in);
     if (overrun) new_faults |= kFaultControlOverrun;
-    if ((new_faults & ~uint32_t{faults_}) != 0) raise_fault(static_cast<uint16_t>(new_faults));  // latched ones change nothing
+    if ((new_faults & ~uint32_t{faults_}) != 0) raise_fault(static_cast<uint16_t>(new_faults), in.link_angle_rad);  // latched ones change nothing
     if (behaviour_.ramping() && abs(out.link_velocity_rad_s) < hold_velocity_) {
       quick_stop_holding_ = true;  // slow enough: hold where it is
       update_behaviour();
@@ -979,13 +979,15 @@ class Joint {
   }
 
   // The reaction is settled before the state changes: one behaviour update per fault.
-  [[gnu::noinline, gnu::cold]] void raise_fault(uint16_t bits) noexcept {
+  [[gnu::noinline, gnu::cold]] void raise_fault(uint16_t bits) noexcept { raise_fault(bits, link_angle()); }
+  // `link_angle`: where a hold reaction holds (the tick passes the angle it has computed).
+  [[gnu::noinline, gnu::cold]] void raise_fault(uint16_t bits, S link_angle) noexcept {
     faults_ |= bits;
     Behaviour next = behaviour_;  // a fault while in fault changes nothing but the zero torque below
     if (state_ != DriveState::fault) {
       fault_reaction_ = reaction_of_[static_cast<std::size_t>(std::countr_zero(bits)) % kFaultCount];
       next = kReactionStart[static_cast<std::size_t>(fault_reaction_) & 3u];
-      hold_angle_ = link_angle();
+      hold_angle_ = link_angle;
       quick_stop_holding_ = false;
       state_ = DriveState::fault;  // enter_state() has nothing to do for the fault state
     }
