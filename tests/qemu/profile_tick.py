@@ -46,13 +46,16 @@ def functions(elf, prefix):
 
 def call_graph(elf, prefix, funcs):
     """Function start -> set of function starts it branches to (bl, blx, b.w to another function),
-    and function start -> addresses of its return instructions."""
+    function start -> addresses of its return instructions, and the functions that call through
+    a register (their targets are not in the graph)."""
     dis = subprocess.run([tool(prefix, "objdump"), "-d", "--no-show-raw-insn", elf],
                          check=True, capture_output=True, text=True).stdout
     starts = {f[0] for f in funcs}
     owner = None
     graph = collections.defaultdict(set)
     returns = collections.defaultdict(set)
+    indirect = set()
+    through_register = re.compile(r"^\s*[0-9a-f]+:\s+(blx|bx)\s+(r\d+|ip|fp|sl)\b")
     ret = re.compile(r"^\s*([0-9a-f]+):\s+(pop(\.w)?\s+\{.*pc\}|bx\s+lr|ldmia(\.w)?\s+sp!, \{.*pc\}"
                      r"|ldr(\.w)?\s+pc, \[sp\], #4)")
     for line in dis.splitlines():
@@ -63,12 +66,14 @@ def call_graph(elf, prefix, funcs):
         r = ret.match(line)
         if r and owner is not None:
             returns[owner].add(int(r.group(1), 16))
+        if owner is not None and through_register.match(line):
+            indirect.add(owner)
         m = re.match(r"^\s*[0-9a-f]+:\s+(bl|blx|b\.w|b)\s+([0-9a-f]+) <", line)
         if m and owner is not None:
             target = int(m.group(2), 16)
             if target in starts and target != owner:
                 graph[owner].add(target)
-    return graph, returns
+    return graph, returns, indirect
 
 
 def reachable(graph, root):
@@ -97,6 +102,12 @@ def main():
                     help="also by the source lines of this (inlined) function: the stage costs")
     ap.add_argument("--listing", help="write the executed instructions, with counts per call and "
                                       "the innermost source line, in address order to this file")
+    ap.add_argument("--include", action="append", default=[],
+                    help="also trace the functions whose demangled name contains this, and their "
+                         "callees: calls through a pointer (the DOB's step) are not in the static "
+                         "call graph, and what it leaves out is silently not counted")
+    ap.add_argument("--per-call", help="write each profiled call's instruction count, one per line "
+                                       "(call number, count), to this file")
     ap.add_argument("--timeout", type=float, default=300)
     a = ap.parse_args()
 
@@ -106,9 +117,19 @@ def main():
         sys.exit(f"profile_tick: --function {a.function!r} matches {len(matches)} functions: "
                  + "; ".join(f[2][:100] for f in matches[:5]))
     root = matches[0]
-    graph, returns = call_graph(a.elf, a.prefix, funcs)
+    graph, returns, indirect = call_graph(a.elf, a.prefix, funcs)
     root_returns = returns[root[0]]
     inside = reachable(graph, root[0])
+    for pattern in a.include:
+        extra = [f for f in funcs if pattern in f[2]]
+        if not extra:
+            sys.exit(f"profile_tick: --include {pattern!r} matches no function")
+        for f in extra:
+            inside |= reachable(graph, f[0])
+    by_start0 = {f[0]: f for f in funcs}
+    for f in sorted(inside & indirect) if not a.include else []:
+        print(f"profile_tick: warning: {by_start0[f][2][:100]} calls through a register; its "
+              f"targets are counted only if --include names them", file=sys.stderr)
     callers = {f for f, callees in graph.items() if root[0] in callees}
     by_start = {f[0]: f for f in funcs}
     ranges = [by_start[s] for s in sorted(inside | callers)]
@@ -215,6 +236,10 @@ def main():
                 frames = where.get(pc) or [("?", "?")]
                 out.write(f"{counts[pc] / profiled:6.2f}  {pc:08x}  {text.get(pc, '?'):<44} "
                           f"{short(frames[0][1])}\n")
+    if a.per_call:
+        with open(a.per_call, "w") as out:
+            for i, n in enumerate(per_call):
+                out.write(f"{a.skip + i + 1} {n}\n")
     total = sum(counts.values())
     worst = max(range(len(per_call)), key=per_call.__getitem__)
     print(f"{root[2][:120]}\n{total / profiled:.1f} instructions per call over {profiled} calls"

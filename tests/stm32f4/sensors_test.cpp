@@ -422,6 +422,33 @@ TEST(Stm32PwmDrive, NanIsZeroAndTheLimitClampsBothWays) {
   }
 }
 
+// The drive declares its reply always finite (the application then skips its test of the
+// reply): that holds for every input, and for a limit that is not a finite positive number (the
+// drive then commands zero).
+TEST(Stm32PwmDrive, TheReplyIsFiniteForEveryInputAndEveryLimit) {
+  static_assert(tjc::hal::FiniteReplyDrive<decltype(PwmFixture{}.d)>);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  for (const float limit : {0.3f, inf, -inf, nan, 0.0f, -0.3f}) {
+    FakeBus bus;
+    f4::TimBlock<FakeReg> tim{};
+    f4::GpioBlock<FakeReg> gpio{};
+    bus.add_block(tim, "TIM1");
+    bus.add_block(gpio, "GPIO");
+    f4::PwmTorqueDrive<f4::TimBlock<FakeReg>, f4::GpioBlock<FakeReg>> d{tim, gpio, 0, limit};
+    d.init(168'000'000, 20'000);
+    for (const float in : {nan, inf, -inf, 1e30f, -1e30f, 0.1f, -0.0f}) {
+      const float r = d.apply(in);
+      EXPECT_TRUE(std::isfinite(r)) << "limit " << limit << " in " << in;
+      EXPECT_LE(tim.CCR1.value, 8400u) << "limit " << limit << " in " << in;
+      if (!(limit > 0.0f && std::isfinite(limit))) {
+        EXPECT_EQ(r, 0.0f) << "limit " << limit << " in " << in;
+        EXPECT_EQ(tim.CCR1.value, 4200u) << "limit " << limit << " in " << in;
+      }
+    }
+  }
+}
+
 TEST(Stm32PwmDrive, SetValueRoundsToTheNearestCount) {
   PwmFixture f;
   const float count = 0.3f / 3360.0f;  // torque per timer count

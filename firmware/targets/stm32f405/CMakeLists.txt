@@ -6,9 +6,11 @@ set(tsil ${CMAKE_CURRENT_SOURCE_DIR}/../target_sil)
 # instructions per tick. The tick's cost is counted in instructions (docs/PERFORMANCE.md), and in
 # the float code an IT block costs two where a branch over one instruction costs one or two: no
 # if-conversion (558 -> 538 per tick). The M3's fixed-point saturations gain from it: -O3 alone
-# there. -fno-reorder-blocks would save 10 more, but then gcc 12 emits conditional branches out
-# of range in the M3 image, a layout accident waiting to happen here too.
-set(tick_options -O3 -fno-if-conversion -fno-if-conversion2)
+# there. -fno-reorder-blocks keeps the blocks in source order, where the likely paths fall through
+# (-8 on the real image's tick). In the M3 image it made gcc 12 emit a conditional branch out of
+# range: should that happen here, the assembler stops the build (it cannot go unnoticed), and
+# the flag is the one to drop.
+set(tick_options -O3 -fno-if-conversion -fno-if-conversion2 -fno-reorder-blocks)
 
 # Target-SIL (QEMU netduinoplus2, semihosting): the paper scenario, float, DOB.
 tjc_add_target_sim_hal()

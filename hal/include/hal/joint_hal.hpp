@@ -39,6 +39,15 @@ concept MotorDrive = requires(T& d, float torque_nm) {
   { d.disable() } -> std::same_as<void>;
 };
 
+// A drive whose reply is finite for every input (it answers with its own limits, 0 for NaN),
+// declared by `static constexpr bool kReplyAlwaysFinite = true`: the application then need not
+// test the reply. Drives that pass on a value from elsewhere (a simulation, another controller)
+// leave it out and are tested.
+template <class T>
+concept FiniteReplyDrive = MotorDrive<T> && requires {
+  requires T::kReplyAlwaysFinite;
+};
+
 // Monotonic microsecond clock.
 template <class T>
 concept Clock = requires(T& c) {

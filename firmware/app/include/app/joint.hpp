@@ -198,9 +198,6 @@ class Joint {
     const int32_t motor_counts = hal_.motor_encoder.read_counts();
     const uint32_t link_code = hal_.link_encoder.read_code();
     const int32_t torque_code = hal_.torque_sensor.read_code();
-    inputs_.motor_counts = motor_counts;
-    inputs_.link_code = link_code;
-    inputs_.torque_code = torque_code;
     if (first_tick_) [[unlikely]] start(now_us, motor_counts, link_code);
     const uint32_t dt = now_us - last_tick_us_;
     const uint32_t dev = dt > period_us_ ? dt - period_us_ : period_us_ - dt;
@@ -235,7 +232,16 @@ class Joint {
     int32_t torque_code = 0;
     float applied_motor_torque_nm = 0;  // the drive's reply to the tick's command
   };
-  const RawInputs& raw_inputs() const noexcept { return inputs_; }
+  // Under the sequence count, as telemetry(): the tick keeps these as its references.
+  RawInputs raw_inputs() const noexcept {
+    for (;;) {
+      const uint32_t before = load_acquire(sequence_);
+      std::atomic_signal_fence(std::memory_order_seq_cst);
+      const RawInputs r{last_motor_counts_, last_link_code_, last_torque_code_, applied_reply_};
+      std::atomic_signal_fence(std::memory_order_seq_cst);
+      if ((before & 1u) == 0 && load_acquire(sequence_) == before) return r;
+    }
+  }
   DriveState state() const noexcept { return state_; }
   ControlMode mode() const noexcept { return mode_; }
   uint16_t faults() const noexcept { return faults_; }
@@ -249,8 +255,8 @@ class Joint {
     m.noise_nm = Ops::to_float(noise_level_);
     m.following_error_rad = Ops::to_float(signals_.following_error);
     m.dob_excess_nm = Ops::to_float(signals_.dob_excess);
-    m.motor_step_counts = signals_.motor_step;
-    m.link_step_counts = signals_.link_step;
+    m.motor_step_counts = magnitude(signals_.motor_change);
+    m.link_step_counts = magnitude(signals_.link_delta);
     return m;
   }
   const CommandCounters& command_counters() const noexcept { return counters_; }
@@ -325,10 +331,13 @@ class Joint {
     const double overspeed =
         1.1 * config.limits.max_link_velocity_rad_s * period * config.control.link_counts_per_rev / two_pi;
     overspeed_counts_ = overspeed < 1.0 ? 1u : (overspeed > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(overspeed + 1.0));
-    motor_jump_counts_ = motor_jump < 1.0 ? 1 : (motor_jump > 1e9 ? 1'000'000'000 : static_cast<int32_t>(motor_jump + 1.0));
-    link_jump_counts_ = link_jump < 1.0 ? 1 : (link_jump > 1e9 ? 1'000'000'000 : static_cast<int32_t>(link_jump + 1.0));
+    motor_jump_counts_ = motor_jump < 1.0 ? 1u : (motor_jump > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(motor_jump + 1.0));
+    link_jump_counts_ = link_jump < 1.0 ? 1u : (link_jump > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(link_jump + 1.0));
+    // tick_body tests the link jump only beyond the over-speed increment (2x vs 1.1x the limit).
+    if (link_jump_counts_ < overspeed_counts_) link_jump_counts_ = overspeed_counts_;
     for (std::size_t i = 0; i < kFaultCount; ++i) {
       reaction_of_[i] = reaction_of(config.safety, kFaultTable[i].reaction);
+      reaction_start_[i] = kReactionStart[static_cast<std::size_t>(reaction_of_[i]) & 3u];
     }
     model_zeroed_ = false;  // the spring model is zeroed against the sensor at the next tick
   }
@@ -425,10 +434,13 @@ class Joint {
       new_faults |= kFaultTorqueSensorRange;  // at or beyond full scale, either sign
     }
     // Over-speed on the filtered velocity, or at once on one raw increment beyond 1.1 x the limit
-    // (the filter's lag alone would take ~5 ms).
-    if (abs(out.link_velocity_rad_s) > max_velocity_ ||
-        static_cast<uint32_t>(link_delta) + overspeed_counts_ > 2u * overspeed_counts_) {
+    // (the filter's lag alone would take ~5 ms). An increment beyond twice the limit is one no
+    // motion makes in a tick: the link encoder slipped or glitched (check_sensors' encoder
+    // mismatch; tested only here, as link_jump_counts_ >= overspeed_counts_).
+    if (abs(out.link_velocity_rad_s) > max_velocity_) new_faults |= kFaultOverSpeed;
+    if (beyond(link_delta, overspeed_counts_)) [[unlikely]] {
       new_faults |= kFaultOverSpeed;
+      if (beyond(link_delta, link_jump_counts_)) new_faults |= kFaultEncoderMismatch;
     }
     // The angle limits plus margin, in link counts (the angle is counts times a constant).
     if (static_cast<uint32_t>(link_counts_) - min_link_counts_ > link_counts_span_) {
@@ -450,14 +462,16 @@ class Joint {
     if (!active) {
       hal_.drive.disable();
       applied_ = S{};
-      inputs_.applied_motor_torque_nm = 0.0f;
+      applied_reply_ = 0.0f;
     } else {
       command = out.motor_torque_nm;
       const float reply = hal_.drive.apply(Ops::to_float(command));
-      inputs_.applied_motor_torque_nm = reply;
+      applied_reply_ = reply;
       applied_ = Ops::from_float(reply);
       // The one float from outside that reaches the control core (the next tick's input).
-      if (!finite(reply)) [[unlikely]] drive_reply_invalid();
+      if constexpr (!hal::FiniteReplyDrive<decltype(hal_.drive)>) {
+        if (!finite(reply)) [[unlikely]] drive_reply_invalid();
+      }
     }
     ++command_age_ticks_;
     ++heartbeat_age_ticks_;
@@ -468,10 +482,7 @@ class Joint {
     snapshot_.torque_ref = out.torque_ref_nm;  // telemetry() shows 0 while the drive is off
     snapshot_.motor_torque = command;
     snapshot_.compensation = out.compensation_nm;
-    snapshot_.angle_ref = in.angle_ref_rad;
-    snapshot_.status = static_cast<uint8_t>((out.output_saturated ? kStatusOutputSaturated : 0) |
-                                            (out.torque_ref_limited ? kStatusTorqueRefLimited : 0) |
-                                            (out.dob_saturated ? kStatusDobSaturated : 0));
+    snapshot_.angle_ref = in.angle_ref_rad;  // the status bits: status(), from these values
   }
 
   Telemetry make_telemetry() const noexcept {
@@ -480,7 +491,7 @@ class Joint {
     t.link_angle_rad = Ops::to_float(link_angle());
     t.link_velocity_rad_s = Ops::to_float(link_velocity_);
     t.motor_angle_rad = static_cast<float>(motor_counts_rel_) * motor_rad_per_count_f_;
-    t.joint_torque_nm = Ops::to_float(joint_torque(inputs_.torque_code));
+    t.joint_torque_nm = Ops::to_float(joint_torque(last_torque_code_));
     t.torque_ref_nm = behaviour_.active() ? Ops::to_float(snapshot_.torque_ref) : 0.0f;
     t.motor_torque_nm = Ops::to_float(snapshot_.motor_torque);
     t.applied_motor_torque_nm = Ops::to_float(applied_);
@@ -490,10 +501,20 @@ class Joint {
     t.state = state_;
     t.mode = mode_;
     t.faults = faults_;
-    t.status = snapshot_.status;
+    t.status = status();
     t.last_sequence = static_cast<uint8_t>(last_sequence_);
     t.command_age_ticks = command_age_ticks_;
     return t;
+  }
+
+  // The last tick's status bits (StatusBit), from the values it kept: the limited values are the
+  // limits themselves (JointController::at_output_limit). Nothing while the drive is off.
+  uint8_t status() const noexcept {
+    if (!behaviour_.active()) return 0;
+    return static_cast<uint8_t>(
+        (controller_.at_output_limit(snapshot_.motor_torque) ? kStatusOutputSaturated : 0) |
+        (controller_.at_torque_ref_limit(snapshot_.torque_ref) ? kStatusTorqueRefLimited : 0) |
+        (controller_.dob_saturated() ? kStatusDobSaturated : 0));
   }
 
   // The sensor consistency checks (fault_table.hpp): torque sensor against the spring deflection
@@ -550,20 +571,17 @@ class Joint {
     // Encoders: an increment no motion can make in one tick (slip, a glitch), or a deflection
     // beyond the spring's range (the two encoders disagree).
     // Motor: the change of the increment (an acceleration) beyond what the drive's largest torque
-    // and the joint's largest reaction can give the motor's inertia; link: an increment beyond
-    // twice the over-speed limit.
+    // and the joint's largest reaction can give the motor's inertia. Link: an increment beyond
+    // twice the over-speed limit (tested with the raw over-speed in tick_body).
     const int32_t motor_change = motor_delta - last_motor_delta_;
     last_motor_delta_ = motor_delta;
-    const int32_t motor_step = motor_change < 0 ? -motor_change : motor_change;
-    const int32_t link_step = link_delta < 0 ? -link_delta : link_delta;
-    if (motor_step > motor_jump_counts_ || link_step > link_jump_counts_ ||
-        encoder_spring_limit_nm_ < abs(spring)) {
+    if (beyond(motor_change, motor_jump_counts_) || encoder_spring_limit_nm_ < abs(spring)) {
       f |= kFaultEncoderMismatch;
     }
     signals_.residual = residual;
     signals_.spring = spring;
-    signals_.motor_step = motor_step;
-    signals_.link_step = link_step;
+    signals_.motor_change = motor_change;  // monitor() shows the magnitudes
+    signals_.link_delta = link_delta;
     return f;
   }
 
@@ -609,6 +627,7 @@ class Joint {
   class Behaviour {
    public:
     enum : uint8_t { kActive = 1, kPosition = 2, kDamping = 4, kHolding = 8, kRamping = 16 };
+    constexpr Behaviour() noexcept = default;  // off
     constexpr explicit Behaviour(unsigned bits) noexcept : bits_(static_cast<uint8_t>(bits)) {}
     constexpr bool active() const noexcept { return (bits_ & kActive) != 0; }  // drive on
     constexpr control::LoopMode loop() const noexcept {
@@ -621,7 +640,7 @@ class Joint {
     constexpr bool ramping() const noexcept { return (bits_ & kRamping) != 0; }
 
    private:
-    uint8_t bits_;
+    uint8_t bits_ = 0;
   };
 
   // The behaviours there are (quick stop: the ramp until slow enough, then holding).
@@ -693,6 +712,14 @@ class Joint {
     } else {
       return v < S{} ? -v : v;
     }
+  }
+
+  // |x| > limit as one unsigned compare (limit < 2^31): x + limit wraps above 2 limit when x < -limit.
+  static bool beyond(int32_t x, uint32_t limit) noexcept {
+    return static_cast<uint32_t>(x) + limit > 2u * limit;
+  }
+  static int32_t magnitude(int32_t x) noexcept {
+    return x < 0 ? static_cast<int32_t>(0u - static_cast<uint32_t>(x)) : x;
   }
 
   int32_t wrap_link_delta(uint32_t code) const noexcept {
@@ -981,17 +1008,20 @@ class Joint {
   // The reaction is settled before the state changes: one behaviour update per fault.
   [[gnu::noinline, gnu::cold]] void raise_fault(uint16_t bits) noexcept { raise_fault(bits, link_angle()); }
   // `link_angle`: where a hold reaction holds (the tick passes the angle it has computed).
+  // `bits` is not 0 (every caller raises something): the lowest bit indexes the reaction tables.
   [[gnu::noinline, gnu::cold]] void raise_fault(uint16_t bits, S link_angle) noexcept {
     faults_ |= bits;
     Behaviour next = behaviour_;  // a fault while in fault changes nothing but the zero torque below
     if (state_ != DriveState::fault) {
-      fault_reaction_ = reaction_of_[static_cast<std::size_t>(std::countr_zero(bits)) % kFaultCount];
-      next = kReactionStart[static_cast<std::size_t>(fault_reaction_) & 3u];
+      const auto first = static_cast<std::size_t>(__builtin_ctz(bits));  // < 16: uint16_t bits
+      fault_reaction_ = reaction_of_[first];
+      next = reaction_start_[first];
       hold_angle_ = link_angle;
       quick_stop_holding_ = false;
       state_ = DriveState::fault;  // enter_state() has nothing to do for the fault state
     }
-    if (faults_ & kZeroTorqueFaults) {
+    // A zero-torque fault now (one latched earlier already made the reaction zero torque).
+    if (bits & kZeroTorqueFaults) {
       fault_reaction_ = Reaction::zero_torque;
       next = kOff;
     }
@@ -1019,12 +1049,11 @@ class Joint {
   // (1020 bytes), the configuration and the queues after it.
   Hal& hal_;
   control::JointController<S> controller_{};
-  RawInputs inputs_{};
+  float applied_reply_ = 0.0f;  // the drive's reply as it came (RawInputs)
   CommandCounters counters_{};
   // What the tick computes that telemetry() cannot read from the members.
   struct Snapshot {
     S torque_ref{}, motor_torque{}, compensation{}, angle_ref{};
-    uint8_t status = 0;
   };
   Snapshot snapshot_{};
   std::atomic<uint32_t> sequence_{0};  // odd while a tick runs
@@ -1042,12 +1071,13 @@ class Joint {
   uint32_t heartbeat_timeout_ticks_ = UINT32_MAX;
   // Fault checks (configure_fault_checks) and their state.
   std::array<Reaction, kFaultCount> reaction_of_{};
+  std::array<Behaviour, kFaultCount> reaction_start_{};  // kReactionStart[reaction_of_[i]]
   control::CoefOf<S> ks_per_motor_count_{}, ks_per_link_count_{}, kd_over_ks_period_{}, noise_alpha_{};
   S mismatch_nm_{}, stuck_change_nm_{}, noise_limit_nm_{}, noise_clip_nm_{}, encoder_spring_limit_nm_{};
   S following_error_rad_{}, dob_limit_nm_{}, dob_estimate_limit_{};
   control::CoefOf<S> inv_gear_ratio_{};
   uint16_t mismatch_ticks_ = 1, stuck_ticks_ = 1, following_ticks_ = 1, dob_ticks_ = 1;
-  int32_t motor_jump_counts_ = 1, link_jump_counts_ = 1;
+  uint32_t motor_jump_counts_ = 1, link_jump_counts_ = 1;
   uint32_t overspeed_counts_ = 1;
   S spring_zero_{}, last_spring_{}, last_residual_{}, noise_level_{}, spring_at_code_change_{};
   // The motor's multi-turn count: the spring model's input and the telemetry's motor angle. int32
@@ -1061,7 +1091,7 @@ class Joint {
   bool model_zeroed_ = false;
   struct Signals {  // FaultMonitor's, in S
     S residual{}, spring{}, following_error{}, dob_excess{};
-    int32_t motor_step = 0, link_step = 0;
+    int32_t motor_change = 0, link_delta = 0;
   };
   Signals signals_{};
   // Timing.

@@ -157,6 +157,14 @@ class JointController {
   }
 
   S dob_estimate() const noexcept { return dob_.estimate(); }
+  // The status of a step from what it returned, for a caller that keeps only the values (app::Joint
+  // reads them when telemetry is read, not in the tick): a limited value is the limit itself, so
+  // "at the limit" is the saturation flag (a value that lands exactly on it unlimited counts too).
+  bool at_torque_ref_limit(S torque_ref) const noexcept {
+    return !(torque_ref < torque_ref_limit_ && -torque_ref_limit_ < torque_ref);
+  }
+  bool at_output_limit(S motor_torque) const noexcept { return pi_.at_limit(motor_torque); }
+  bool dob_saturated() const noexcept { return dob_.saturated(); }
 
  private:
   static bool inputs_finite(const ControlInput<S>& in) noexcept {

@@ -59,6 +59,8 @@ class PiController {
   }
 
   S integral_output() const noexcept { return error_sum_ * ki_t_; }
+  // An output step() returned is at a limit (step() flagged it saturated, or it is the limit).
+  bool at_limit(S output) const noexcept { return !(min_ < output && output < max_); }
 
  private:
   CoefOf<S> kp_{};

@@ -179,7 +179,7 @@ class PwmTorqueDrive {
         en_(enable_port),
         enable_(1u << enable_pin),           // BSRR BS: line high
         disable_(1u << (enable_pin + 16u)),  // BSRR BR: line low
-        max_nm_(max_torque_nm) {}
+        max_nm_(std::isfinite(max_torque_nm) && max_torque_nm > 0.0f ? max_torque_nm : 0.0f) {}  // finite: kReplyAlwaysFinite
 
   // Edge-aligned PWM at clock / pwm_hz on CH1, preloaded, main output enabled (BDTR.MOE: TIM1 is
   // an advanced timer), started at 50 % (zero torque) with the amplifier disabled.
@@ -195,10 +195,12 @@ class PwmTorqueDrive {
     tim_.BDTR.write(tim::kBdtrMoe);
     tim_.EGR.write(tim::kEgrUg);
     tim_.CR1.write(tim::kCr1Arpe | tim::kCr1Cen);
-    scale_ = 0.4f * static_cast<float>(period_) / max_nm_;
+    scale_ = max_nm_ > 0.0f ? 0.4f * static_cast<float>(period_) / max_nm_ : 0.0f;  // 0: no torque
     mid_round_ = 0.5f * static_cast<float>(period_) + 0.5f;  // + 0.5: VCVT truncates
   }
 
+  // The reply is torque_nm in range, else the limit on its side, 0 for NaN: always finite.
+  static constexpr bool kReplyAlwaysFinite = true;
   // In range (the common case) costs one compare: |t| <= max is false for NaN too. The limited
   // case has its own tail, so the in-range one returns torque_nm as it came.
   float apply(float torque_nm) noexcept {
