@@ -155,9 +155,10 @@ class Joint {
   // cleared. On error nothing changes and the joint stays as it was.
   control::ConfigError configure(const JointConfig& config) noexcept {
     if (const control::ConfigError e = apply_config(config)) return e;
-    configured_ = true;
-    first_tick_ = true;
+    run_ = Run::first_tick;
     signals_ = Signals{};
+    // No streak before the next tick (the "in a row" checks count it as their first).
+    mismatch_clear_tick_ = following_clear_tick_ = dob_clear_tick_ = tick_count_ - 1u;
     faults_ = 0;
     enter_state(DriveState::disabled);
     return {};
@@ -186,7 +187,10 @@ class Joint {
   }
 
   void tick() noexcept {
-    if (!configured_) return;
+    const Run run = run_;  // one load for both tests
+    if (run != Run::running) [[unlikely]] {
+      if (run == Run::unconfigured) return;
+    }
     // Readers in another context (telemetry()) retry while the count is odd or has moved.
     const uint32_t sequence = sequence_.load(std::memory_order_relaxed);
     sequence_.store(sequence + 1, std::memory_order_relaxed);
@@ -198,9 +202,11 @@ class Joint {
     const int32_t motor_counts = hal_.motor_encoder.read_counts();
     const uint32_t link_code = hal_.link_encoder.read_code();
     const int32_t torque_code = hal_.torque_sensor.read_code();
-    if (first_tick_) [[unlikely]] start(now_us, motor_counts, link_code);
+    if (run != Run::running) [[unlikely]] start(now_us, motor_counts, link_code);
     const uint32_t dt = now_us - last_tick_us_;
-    const uint32_t dev = dt > period_us_ ? dt - period_us_ : period_us_ - dt;
+    // |dt - period| without a branch (an EOR and a SUB with the sign as shifted operand).
+    const auto late = static_cast<int32_t>(dt - period_us_);
+    const uint32_t dev = static_cast<uint32_t>((late ^ (late >> 31)) - (late >> 31));
     timing_.jitter_last_us = dev;
     if (dev > timing_.jitter_max_us) timing_.jitter_max_us = dev;
     bool overrun = false;
@@ -388,7 +394,7 @@ class Joint {
     last_link_code_ = link_code;
     link_counts_ = static_cast<int32_t>(link_code);
     if (link_counts_ > link_half_cpr_) link_counts_ -= link_cpr_;
-    first_tick_ = false;
+    run_ = Run::running;
   }
 
   // Inlined into tick(): one function, one prologue.
@@ -481,7 +487,6 @@ class Joint {
     ++tick_count_;
     snapshot_.torque_ref = out.torque_ref_nm;  // telemetry() shows 0 while the drive is off
     snapshot_.motor_torque = command;
-    snapshot_.compensation = out.compensation_nm;
     snapshot_.angle_ref = in.angle_ref_rad;  // the status bits: status(), from these values
   }
 
@@ -495,7 +500,7 @@ class Joint {
     t.torque_ref_nm = behaviour_.active() ? Ops::to_float(snapshot_.torque_ref) : 0.0f;
     t.motor_torque_nm = Ops::to_float(snapshot_.motor_torque);
     t.applied_motor_torque_nm = Ops::to_float(applied_);
-    t.compensation_nm = Ops::to_float(snapshot_.compensation);
+    t.compensation_nm = behaviour_.active() ? Ops::to_float(controller_.compensation_nm()) : 0.0f;
     t.dob_estimate_nm = behaviour_.active() ? Ops::to_float(controller_.dob_estimate()) : 0.0f;
     t.angle_ref_rad = Ops::to_float(snapshot_.angle_ref);
     t.state = state_;
@@ -533,7 +538,7 @@ class Joint {
       spring_at_code_change_ = last_spring_;
       last_torque_code_ = torque_code;
       code_change_tick_ = tick_count_;
-      mismatch_count_ = 0;
+      mismatch_clear_tick_ = tick_count_ - 1u;  // this tick is the first that counts
       last_motor_delta_ = motor_delta;
       model_zeroed_ = true;
     }
@@ -543,9 +548,9 @@ class Joint {
     const S residual = in.joint_torque_nm - model;
     // Deflection mismatch: the sensor against the spring model, for mismatch_ticks_ in a row.
     if (mismatch_nm_ < abs(residual)) {
-      if (++mismatch_count_ >= mismatch_ticks_) f |= kFaultDeflectionMismatch;
+      if (tick_count_ - mismatch_clear_tick_ >= mismatch_ticks_) f |= kFaultDeflectionMismatch;
     } else {
-      mismatch_count_ = 0;
+      mismatch_clear_tick_ = tick_count_;
     }
     // Noise: the mean tick-to-tick change of the residual (the model follows the real torque, so
     // what is left is the sensor's own noise).
@@ -592,12 +597,12 @@ class Joint {
     if (state_ == DriveState::enabled && mode_ == ControlMode::position) {
       error = abs(in.angle_ref_rad - in.link_angle_rad);
       if (following_error_rad_ < error) {
-        if (++following_count_ >= following_ticks_) f |= kFaultFollowingError;
+        if (tick_count_ - following_clear_tick_ >= following_ticks_) f |= kFaultFollowingError;
       } else {
-        following_count_ = 0;
+        following_clear_tick_ = tick_count_;
       }
     } else {
-      following_count_ = 0;
+      following_clear_tick_ = tick_count_;
     }
     signals_.following_error = error;
     if (drive_on) {
@@ -610,12 +615,12 @@ class Joint {
       const S estimate = abs(controller_.dob_estimate() - reaction);
       signals_.dob_excess = estimate;
       if (dob_limit_nm_ < estimate) {
-        if (++dob_count_ >= dob_ticks_) f |= kFaultDobBound;
+        if (tick_count_ - dob_clear_tick_ >= dob_ticks_) f |= kFaultDobBound;
       } else {
-        dob_count_ = 0;
+        dob_clear_tick_ = tick_count_;
       }
     } else {
-      dob_count_ = 0;
+      dob_clear_tick_ = tick_count_;
       signals_.dob_excess = S{};
     }
     return f;
@@ -723,9 +728,11 @@ class Joint {
   }
 
   int32_t wrap_link_delta(uint32_t code) const noexcept {
-    auto d = static_cast<int32_t>(code - last_link_code_);  // codes < 2^31: no overflow
-    if (d > link_half_cpr_) d -= link_cpr_;
-    if (d < -link_half_cpr_) d += link_cpr_;
+    const auto d = static_cast<int32_t>(code - last_link_code_);  // codes < 2^31: no overflow
+    // Beyond half a turn either way: the code wrapped (one compare for both sides).
+    if (beyond(d, static_cast<uint32_t>(link_half_cpr_))) [[unlikely]] {
+      return d > 0 ? d - link_cpr_ : d + link_cpr_;
+    }
     return d;
   }
 
@@ -747,20 +754,22 @@ class Joint {
     ControlMode mode = ControlMode::torque;
     uint8_t sequence = 0;
     bool finite = true;          // every float value of the command is finite
-    bool valid = false;          // a setpoint: finite and within the limits of limits_version
     S torque_or_angle{};         // torque_setpoint: torque; position_setpoint: angle
     S velocity{}, torque_ff{};   // position_setpoint
     uint16_t param_id = 0;
     protocol::ParamType param_type = protocol::ParamType::boolean;
     uint32_t param_bits = 0;
-    uint32_t limits_version = 0;
+    // A setpoint found finite and within the limits: the limits_version_ of those limits; else
+    // kNotChecked (versions are even). One compare in the tick says "valid and still current".
+    uint32_t valid_under = kNotChecked;
   };
+  static constexpr uint32_t kNotChecked = 1;
   static_assert(sizeof(QueuedCommand) == 32);
 
   // In submit()'s context: converted, and checked against the limits of limits_version_.
   QueuedCommand queued(const Command& c) const noexcept {
     QueuedCommand q;
-    q.limits_version = load_acquire(limits_version_);  // then the limits it stands for
+    const uint32_t version = load_acquire(limits_version_);  // then the limits it stands for
     q.kind = c.kind;
     q.mode = c.mode;
     q.sequence = c.sequence;
@@ -770,13 +779,13 @@ class Joint {
     if (c.kind == Command::Kind::torque_setpoint) {
       q.finite = finite(c.torque_nm);
       q.torque_or_angle = Ops::from_float(c.torque_nm);
-      q.valid = within_setpoint_limits(q);
+      if (within_setpoint_limits(q)) q.valid_under = version;
     } else if (c.kind == Command::Kind::position_setpoint) {
       q.finite = finite(c.angle_rad) && finite(c.velocity_rad_s) && finite(c.torque_ff_nm);
       q.torque_or_angle = Ops::from_float(c.angle_rad);
       q.velocity = Ops::from_float(c.velocity_rad_s);
       q.torque_ff = Ops::from_float(c.torque_ff_nm);
-      q.valid = within_setpoint_limits(q);
+      if (within_setpoint_limits(q)) q.valid_under = version;
     }
     return q;
   }
@@ -874,9 +883,10 @@ class Joint {
 
   // Setpoints are checked where they are submitted (the producer's context, off the tick). The
   // limits can change in between, by a parameter write the tick applies: limits_version_ counts
-  // those changes, and a setpoint checked under an older version is checked again here.
+  // those changes. A setpoint found valid under the current version is valid; any other (checked
+  // under an older version, or found invalid) is checked again here (the rare case).
   bool setpoint_valid(const QueuedCommand& c) const noexcept {
-    if (c.limits_version == limits_version_.load(std::memory_order_relaxed)) [[likely]] return c.valid;
+    if (c.valid_under == limits_version_.load(std::memory_order_relaxed)) [[likely]] return true;
     return within_setpoint_limits(c);
   }
 
@@ -904,7 +914,7 @@ class Joint {
     set(setpoint_limits_.min_angle, config.limits.min_angle_rad);
     set(setpoint_limits_.max_angle, config.limits.max_angle_rad);
     set(setpoint_limits_.velocity, config.limits.max_link_velocity_rad_s);
-    store_release(limits_version_, limits_version_.load(std::memory_order_relaxed) + 1u);
+    store_release(limits_version_, limits_version_.load(std::memory_order_relaxed) + 2u);  // even
   }
 
   ParamResult read_parameter(uint16_t id) const noexcept {
@@ -1053,7 +1063,7 @@ class Joint {
   CommandCounters counters_{};
   // What the tick computes that telemetry() cannot read from the members.
   struct Snapshot {
-    S torque_ref{}, motor_torque{}, compensation{}, angle_ref{};
+    S torque_ref{}, motor_torque{}, angle_ref{};
   };
   Snapshot snapshot_{};
   std::atomic<uint32_t> sequence_{0};  // odd while a tick runs
@@ -1087,7 +1097,10 @@ class Joint {
   int32_t last_motor_delta_ = 0;
   int32_t last_torque_code_ = 0;
   uint32_t code_change_tick_ = 0;  // tick_count_ when the torque code last changed
-  uint16_t mismatch_count_ = 0, following_count_ = 0, dob_count_ = 0;
+  // "For N ticks in a row": the last tick the condition did not hold (tick_count_, which counts
+  // the ticks before this one); the streak is tick_count_ minus it. One store per tick while the
+  // condition does not hold, no counter to saturate.
+  uint32_t mismatch_clear_tick_ = 0, following_clear_tick_ = 0, dob_clear_tick_ = 0;
   bool model_zeroed_ = false;
   struct Signals {  // FaultMonitor's, in S
     S residual{}, spring{}, following_error{}, dob_excess{};
@@ -1117,8 +1130,9 @@ class Joint {
   Reaction fault_reaction_ = Reaction::zero_torque;
   bool quick_stop_holding_ = false;
   Behaviour behaviour_ = kOff;
-  bool configured_ = false;
-  bool first_tick_ = true;
+  // configure() has not run / the next tick is the first after it (start()) / ticking.
+  enum class Run : uint8_t { unconfigured, first_tick, running };
+  Run run_ = Run::unconfigured;
 
   // The commands next (their fields within reach of the FPU's load offsets), then the cold rest.
   SpscQueue<QueuedCommand, kCommandQueueDepth> queue_{};

@@ -22,6 +22,7 @@ class CascadeFilter {
   void configure(const CascadeDesign& design, double max_abs_input) noexcept {
     order_ = static_cast<std::size_t>(design.order);
     section_gain_ = Ops::coef(design.section_gain);
+    section_keep_ = Ops::coef(1.0 - design.section_gain);
     input_shift_ = 0;
     if constexpr (!Ops::kIsFloatingPoint) {
       while (input_shift_ < 20 &&
@@ -70,7 +71,13 @@ class CascadeFilter {
     S upstream_previous = Ops::kIsFloatingPoint ? input : Ops::scale_pow2(input, input_shift_);
     for (std::size_t i = 0; i < N; ++i) {
       const S old = state_[i];
-      state_[i] = old + (upstream_previous - old) * section_gain_;
+      if constexpr (Ops::kIsFloatingPoint) {
+        // old (1 - g) + u g: a multiply and a multiply-add, and old stays in its register for the
+        // next section (old + (u - old) g accumulates into a copy of it).
+        state_[i] = old * section_keep_ + upstream_previous * section_gain_;
+      } else {
+        state_[i] = old + (upstream_previous - old) * section_gain_;
+      }
       upstream_previous = old;
     }
     return output_.dot(state_, N);
@@ -80,6 +87,7 @@ class CascadeFilter {
   std::array<S, kMaxCascadeOrder> state_{};
   typename Ops::template CoefVector<kMaxCascadeOrder> output_{};
   CoefOf<S> section_gain_{};
+  CoefOf<S> section_keep_{};  // 1 - section_gain_ (floating point)
   std::size_t order_ = 0;
   int input_shift_ = 0;
 };

@@ -165,6 +165,18 @@ class JointController {
   }
   bool at_output_limit(S motor_torque) const noexcept { return pi_.at_limit(motor_torque); }
   bool dob_saturated() const noexcept { return dob_.saturated(); }
+  // The last step's compensation_nm, from the state it left (the same value, computed again).
+  S compensation_nm() const noexcept {
+    switch (compensation_) {
+      case Compensation::dob:
+        return dob_.estimate();
+      case Compensation::friction:
+        return friction_.compensation(motor_velocity_.velocity());
+      case Compensation::none:
+        break;
+    }
+    return S{};
+  }
 
  private:
   static bool inputs_finite(const ControlInput<S>& in) noexcept {

@@ -42,14 +42,19 @@ class PiController {
   // `offset` is added to the PI output before the limits (the DOB or friction compensation), so
   // anti-windup sees the command the motor actually gets.
   PiOutput<S> step(S error, S offset) noexcept {
-    const S proportional = error * kp_;
+    // The integral term is always the exact sum of errors times Ki T (one rounding, no drift);
+    // the other terms are added once for both outputs below.
+    const S rest = error * kp_ + offset;
     // Integrate only while that does not drive the output further into a limit: the test is on
     // the output before this step's integration, so the output can still reach the limit (a
     // test on the integrated candidate would stop it up to Ki T |e| short, forever).
-    const S before = proportional + error_sum_ * ki_t_ + offset;
+    const S before = rest + error_sum_ * ki_t_;
     const bool winds_up = (max_ < before && S{} < error) || (before < min_ && error < S{});
-    if (!winds_up) error_sum_ = error_sum_ + error;
-    const S unclamped = proportional + error_sum_ * ki_t_ + offset;
+    S unclamped = before;
+    if (!winds_up) {
+      error_sum_ = error_sum_ + error;
+      unclamped = rest + error_sum_ * ki_t_;
+    }
     return {clamp(unclamped, min_, max_), unclamped < min_ || max_ < unclamped};
   }
 

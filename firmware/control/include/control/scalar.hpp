@@ -56,9 +56,11 @@ struct ScalarOps<T> {
       for (std::size_t i = 0; i < N; ++i) r.c[i] = static_cast<T>(v[i]);
       return r;
     }
+    // Starts from the first product, not from 0: a float add of 0 is not optimised away (-0).
     T dot(const std::array<T, N>& x, std::size_t n) const noexcept {
-      T acc = 0;
-      for (std::size_t i = 0; i < n; ++i) acc += c[i] * x[i];
+      if (n == 0) return T{};
+      T acc = c[0] * x[0];
+      for (std::size_t i = 1; i < n; ++i) acc += c[i] * x[i];
       return acc;
     }
   };

@@ -17,14 +17,23 @@ class VelocityEstimator {
 
   // filter_time_constant_s == 0 means no filtering. Precondition: finite, >= 0, period_s > 0.
   void configure(double rad_per_count, double period_s, double filter_time_constant_s) noexcept {
+    const double gain = filter_time_constant_s > 0.0 ? -std::expm1(-period_s / filter_time_constant_s)
+                                                     : 1.0;
     rad_s_per_count_ = Ops::coef(rad_per_count / period_s);
-    gain_ = Ops::coef(filter_time_constant_s > 0.0 ? -std::expm1(-period_s / filter_time_constant_s)
-                                                   : 1.0);
+    gain_ = Ops::coef(gain);
+    keep_ = Ops::coef(1.0 - gain);
+    counts_gain_ = Ops::coef(gain * rad_per_count / period_s);
     velocity_ = S{};
   }
   S update(int32_t counts_delta) noexcept {
-    const S raw = Ops::from_int(counts_delta) * rad_s_per_count_;
-    velocity_ = velocity_ + (raw - velocity_) * gain_;
+    if constexpr (Ops::kIsFloatingPoint) {
+      // v (1 - g) + n (g k): a multiply and a multiply-add, no copy of v for the FPU's
+      // accumulate-in-place (v + (n k - v) g needs one).
+      velocity_ = velocity_ * keep_ + Ops::from_int(counts_delta) * counts_gain_;
+    } else {
+      const S raw = Ops::from_int(counts_delta) * rad_s_per_count_;
+      velocity_ = velocity_ + (raw - velocity_) * gain_;
+    }
     return velocity_;
   }
   void reset(S velocity) noexcept { velocity_ = velocity; }
@@ -33,6 +42,8 @@ class VelocityEstimator {
  private:
   CoefOf<S> rad_s_per_count_{};
   CoefOf<S> gain_{};
+  CoefOf<S> keep_{};         // 1 - gain (floating point)
+  CoefOf<S> counts_gain_{};  // gain x rad_s_per_count (floating point)
   S velocity_{};
 };
 
