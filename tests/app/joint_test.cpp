@@ -303,9 +303,9 @@ TEST_F(JointTest, ANonFiniteDriveReplyFaultsAndIsNotFedBack) {
   EXPECT_TRUE(std::isfinite(t.link_velocity_rad_s));
 }
 
-// With the drive off only the estimators run: the link velocity follows the encoder, and the
-// observer stays at its reset value until the drive comes on.
-TEST_F(JointTest, WithTheDriveOffTheVelocityIsEstimatedAndTheObserverWaits) {
+// With the drive off only the estimators run: the link velocity follows the encoder; the
+// observer runs too, and telemetry shows no estimate while the drive is off.
+TEST_F(JointTest, WithTheDriveOffTheVelocityIsEstimatedAndNoObserverEstimateIsShown) {
   ASSERT_EQ(joint.state(), DriveState::disabled);
   for (int i = 0; i < 100; ++i) {
     link_position += 2.0 * 1e-3;  // 2 rad/s, pushed by hand
@@ -321,6 +321,37 @@ TEST_F(JointTest, WithTheDriveOffTheVelocityIsEstimatedAndTheObserverWaits) {
   EXPECT_EQ(t.motor_torque_nm, 0.0f);
   EXPECT_EQ(hal.drive.applies, 0);
   EXPECT_EQ(joint.faults(), 0);
+}
+
+// The observer keeps running with the drive off (zero torque held), so it is converged when the
+// drive comes on: a motor accelerated by hand at a (1 count per tick per tick) with no torque
+// applied shows tau_e = -(Jm^ a + bm^ v) in the first tick with the drive on (a reset at that
+// moment would start it from 0 and take the Q filter's settling time to get there).
+TEST_F(JointTest, TheObserverIsConvergedWhenTheDriveComesOn) {
+  const app::JointConfig config = test_config();
+  const double rad_per_count = 2.0 * M_PI / config.control.motor_counts_per_rev;
+  const double a = rad_per_count / (1e-3 * 1e-3);  // rad/s^2
+  const double v = 301 * rad_per_count / 1e-3;     // the enable tick's increment: 301 counts
+  const control::DobConfig& dob = config.control.dob;
+  // Within 5 %: Q's lag (3 fc = 9 ms, 9 counts per tick less in v) is 1.5 % of it.
+  const double expected = -(dob.nominal_inertia_kg_m2 * a + dob.nominal_damping_nm_s_per_rad * v);
+  int32_t delta = 0;
+  const auto accelerate = [&] {
+    ++delta;
+    hal.motor_encoder.counts += delta;
+  };
+  for (int i = 0; i < 300; ++i) {
+    accelerate();
+    joint.tick();
+  }
+  ASSERT_EQ(hal.drive.applies, 0);
+  select(ControlMode::torque);
+  send(Command::Kind::enable);
+  torque(0.0f);
+  accelerate();
+  joint.tick();
+  ASSERT_EQ(joint.state(), DriveState::enabled);
+  EXPECT_NEAR(joint.telemetry().dob_estimate_nm, expected, 0.05 * std::abs(expected));
 }
 
 TEST_F(JointTest, QuickStopDampsThenHoldsAndEnableResumes) {

@@ -5,8 +5,10 @@
 #   reads 0), fails a store cleanly (the flash is ROM: blank check), reaches the main loop, refuses
 #   a store with the drive on, runs the tick
 #   in position mode with the DOB, raises a UsageFault, and after the reset reports the recorded
-#   fault; prints tick_instructions (TIM2, PSC 0, -icount shift=0; the ticks that stay in their
-#   state, and transition_tick_instructions for those that change it) and the painted stack;
+#   fault; on the way it plays every state change a host can ask for (mode changes, quick stop,
+#   disable, enable). Prints tick_instructions (TIM2, PSC 0, -icount shift=0) for the control
+#   ticks, fault_tick_instructions for the tick that latches its fault, command_tick_instructions
+#   for the ticks in which a command changed the state or the mode, and the painted stack;
 # - qemu_target_sil_stm32f405: the float target-SIL (paper scenario, DOB) on netduinoplus2, its
 #   metrics compared with the host joint_sil's summary JSON (compare_metrics.py: tolerances);
 # - qemu_target_sil_mps2_q16: the Q16 target-SIL on the Cortex-M3 machine mps2-an385, compared
@@ -49,6 +51,7 @@ add_test(NAME qemu_stm32f405_boot
           --expect "^params: no valid record .defaults.: bank A bad_magic"
           --expect "^params_store: failed blank_check_failed"
           --expect "^main_loop: entered"
+          --expect "^selftest: after the mode changes, quick stop, disable and enable: state=2 mode=1 faults=0"
           --expect "^params_store: refused .drive on"
           --expect "^ticks: 2000 state=[0-9]+ mode=1 faults=[0-9]+"
           --expect "^fault_record: exception=6 .*cfsr=0x00010000"
@@ -72,8 +75,8 @@ set_tests_properties(qemu_target_sil_mps2_q16 PROPERTIES LABELS qemu TIMEOUT 150
 # The cost targets, on the logs above (a failure here says "over budget", not "broken").
 set(budget ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_budget.py)
 # Float: the paper run's ticks (target-SIL), and the real image's with the real drivers, each on
-# its own; for the real image the ticks that stay in their state and the ones that change it
-# (the self-test's: the tick that raises its fault) separately.
+# its own; for the real image the control ticks, the tick that latches a fault, and the ticks in
+# which a host command changes the state or the mode, separately.
 add_test(NAME qemu_tick_budget_m4f_float
   COMMAND ${budget} --log ${logs}/qemu_target_sil_stm32f405.log
           --name tick_instructions --max ${TJC_TICK_BUDGET_M4F})
@@ -84,11 +87,13 @@ add_test(NAME qemu_tick_budget_m4f_float_real_drivers
           --name tick_instructions --max ${TJC_TICK_BUDGET_M4F})
 set_tests_properties(qemu_tick_budget_m4f_float_real_drivers PROPERTIES LABELS "qemu;budget"
   TIMEOUT 10 FIXTURES_REQUIRED log_boot)
-add_test(NAME qemu_tick_budget_m4f_float_real_drivers_transition
-  COMMAND ${budget} --log ${logs}/qemu_stm32f405_boot.log
-          --name transition_tick_instructions --max ${TJC_TICK_BUDGET_M4F})
-set_tests_properties(qemu_tick_budget_m4f_float_real_drivers_transition PROPERTIES
-  LABELS "qemu;budget" TIMEOUT 10 FIXTURES_REQUIRED log_boot)
+foreach(kind fault command)
+  add_test(NAME qemu_tick_budget_m4f_float_real_drivers_${kind}_tick
+    COMMAND ${budget} --log ${logs}/qemu_stm32f405_boot.log
+            --name ${kind}_tick_instructions --max ${TJC_TICK_BUDGET_M4F})
+  set_tests_properties(qemu_tick_budget_m4f_float_real_drivers_${kind}_tick PROPERTIES
+    LABELS "qemu;budget" TIMEOUT 10 FIXTURES_REQUIRED log_boot)
+endforeach()
 add_test(NAME qemu_tick_budget_m3_q16
   COMMAND ${budget} --log ${logs}/qemu_target_sil_mps2_q16.log
           --name tick_instructions --max ${TJC_TICK_BUDGET_M3_Q16})

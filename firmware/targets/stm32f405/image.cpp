@@ -6,10 +6,7 @@
 namespace tjc::board {
 
 volatile uint32_t g_ticks = 0;
-uint32_t g_tick_max = 0;
-uint32_t g_tick_last = 0;
-uint32_t g_transition_tick_max = 0;
-uint32_t g_transition_ticks = 0;
+TickCosts g_tick_costs{};
 f4::FreeRunningCounter<Tim> g_counter{f4::mmio::tim<f4::addr::kTim2>()};
 
 JointHal g_hal{
@@ -23,20 +20,24 @@ JointHal g_hal{
 JointT g_joint{g_hal};
 
 void on_tick(void*) {
-  const app::DriveState before = g_joint.state();
+  const app::DriveState state = g_joint.state();
+  const app::ControlMode mode = g_joint.mode();
+  const uint16_t faults = g_joint.faults();
   const uint32_t t0 = g_counter.now();
   g_joint.tick();
   const uint32_t n = g_counter.now() - t0;
-  g_tick_last = n;
-  if (g_ticks > 0) {
-    if (g_joint.state() == before) {
-      if (n > g_tick_max) g_tick_max = n;
-    } else {
-      ++g_transition_ticks;
-      if (n > g_transition_tick_max) g_transition_tick_max = n;
-    }
+  TickCosts& c = g_tick_costs;
+  c.last = n;
+  if (g_ticks > 0) {  // the first tick also sets the encoders' references (Joint::start)
+    TickCosts::Kind& k = g_joint.faults() != faults                                   ? c.fault
+                         : g_joint.state() != state || g_joint.mode() != mode ? c.command
+                                                                                      : c.control;
+    ++k.ticks;
+    if (n > k.max) k.max = n;
   }
   g_ticks = g_ticks + 1;
 }
 
 }  // namespace tjc::board
+
+TJC_TICK_PATH_INSTANCES()

@@ -12,12 +12,19 @@ namespace tjc::board {
 using JointT = app::Joint<JointHal, float>;
 
 extern volatile uint32_t g_ticks;
-// TIM2 counts of Joint::tick() after the first: the longest of the ticks that stay in their
-// state, the last one, and the longest of those that change the state (a fault raised, enable).
-extern uint32_t g_tick_max;
-extern uint32_t g_tick_last;
-extern uint32_t g_transition_tick_max;
-extern uint32_t g_transition_ticks;
+// TIM2 counts of Joint::tick() after the first, the longest of each kind of tick: control ticks
+// (state, mode and faults as they were: the streamed setpoints, the quick stop's ramp ending in
+// the hold), the ticks that latch a fault (its reaction included), and those in which a command
+// changed the state or the mode (enable, disable, quick stop, mode select, clear faults).
+struct TickCosts {
+  struct Kind {
+    uint32_t max = 0;
+    uint32_t ticks = 0;
+  };
+  Kind control, fault, command;
+  uint32_t last = 0;
+};
+extern TickCosts g_tick_costs;
 extern f4::FreeRunningCounter<Tim> g_counter;
 extern JointHal g_hal;
 extern JointT g_joint;
@@ -26,3 +33,14 @@ extern JointT g_joint;
 void on_tick(void*);
 
 }  // namespace tjc::board
+
+// What the tick calls out of line when the state changes (a command, a fault, the drive coming
+// on) is instantiated in image.cpp, compiled for speed. Without these declarations the first unit
+// that uses one (the board main, compiled for size, through configure()) would instantiate it,
+// and the linker keeps the first copy of a template instance it sees.
+#define TJC_TICK_PATH_INSTANCES(kind)                                                       \
+  kind template void tjc::board::JointT::enter_state(tjc::app::DriveState) noexcept;        \
+  kind template void tjc::board::JointT::update_behaviour() noexcept;                       \
+  kind template void tjc::board::JointT::raise_fault(uint16_t) noexcept;                    \
+  kind template void tjc::board::JointT::raise_fault(uint16_t, float) noexcept;
+TJC_TICK_PATH_INSTANCES(extern)

@@ -40,8 +40,6 @@ namespace {
 using CanT = f4::BxCan<board::Can, 16, 8>;
 using tjc::board::g_hal;
 using tjc::board::g_joint;
-using tjc::board::g_tick_last;
-using tjc::board::g_tick_max;
 using tjc::board::g_ticks;
 using tjc::board::JointT;
 using tjc::board::on_tick;
@@ -311,6 +309,27 @@ extern "C" int tjc_board_main() {
       c.velocity_rad_s = 0.2f;
       g_joint.submit(c);
     }
+    // Every kind of change the host can ask for, so that command_tick_instructions covers them:
+    // a mode change each way, a quick stop (its ramp ends at once on QEMU's still joint: the
+    // hold) and the enable out of it, a disable and the enable that restarts the torque loop.
+    using Kind = tjc::app::Command::Kind;
+    switch (now) {
+      case 10: g_joint.submit({Kind::select_mode, tjc::app::ControlMode::torque}); break;
+      case 12: g_joint.submit({Kind::select_mode, tjc::app::ControlMode::position}); break;
+      case 15: g_joint.submit({Kind::quick_stop}); break;
+      case 20: g_joint.submit({Kind::enable}); break;
+      case 25: g_joint.submit({Kind::disable}); break;
+      case 30: g_joint.submit({Kind::enable}); break;
+      case 32: {
+        const tjc::app::Telemetry tm = g_joint.telemetry();
+        t << "selftest: after the mode changes, quick stop, disable and enable: state="
+          << static_cast<uint32_t>(tm.state) << " mode=" << static_cast<uint32_t>(tm.mode)
+          << " faults=" << static_cast<uint32_t>(tm.faults);
+        say(t);
+        break;
+      }
+      default: break;
+    }
     if (now == 1000) {
       t << "selftest: store with the drive " << (tjc::app::store_allowed(g_joint.state()) ? "off" : "on");
       say(t);
@@ -322,11 +341,15 @@ extern "C" int tjc_board_main() {
         << " mode=" << static_cast<uint32_t>(tm.mode)
         << " faults=" << static_cast<uint32_t>(tm.faults);
       say(t);
-      t << "tick_instructions: " << g_tick_max << "  (ticks that stay in their state; last "
-        << g_tick_last << ")";
+      const tjc::board::TickCosts& c = tjc::board::g_tick_costs;
+      t << "tick_instructions: " << c.control.max << "  (" << c.control.ticks
+        << " control ticks: state, mode and faults unchanged; last " << c.last << ")";
       say(t);
-      t << "transition_tick_instructions: " << tjc::board::g_transition_tick_max << "  ("
-        << tjc::board::g_transition_ticks << " ticks that changed the state)";
+      t << "fault_tick_instructions: " << c.fault.max << "  (" << c.fault.ticks
+        << " ticks that latched a fault)";
+      say(t);
+      t << "command_tick_instructions: " << c.command.max << "  (" << c.command.ticks
+        << " ticks in which a command changed the state or the mode)";
       say(t);
       t << "stack_used: " << static_cast<uint32_t>(tjc::target::stack_used()) << " of "
         << static_cast<uint32_t>(tjc::target::stack_size());

@@ -664,41 +664,56 @@ class Joint {
   // After every change of state_, mode_, fault_reaction_ or quick_stop_holding_.
   [[gnu::noinline]] void update_behaviour() noexcept { set_behaviour(behaviour()); }
 
-  // The drive coming on restarts the loops bumplessly from what was applied. Going off needs
-  // nothing: the loops run only with the drive on (the velocity estimators always), and
-  // telemetry shows no observer estimate while it is off.
+  // The drive coming on restarts the torque loop bumplessly from what was applied: 0, as the
+  // drive was off (the tick holds applied_ at 0 then); the estimators, the observer included,
+  // kept running. Going off needs nothing: the loops run only with the drive on, and telemetry
+  // shows no observer estimate while it is off.
   void set_behaviour(Behaviour next) noexcept {
-    if (!behaviour_.active() && next.active()) controller_.reset(applied_);
+    if (!behaviour_.active() && next.active()) controller_.resume();
     behaviour_ = next;
   }
 
-  Behaviour behaviour() const noexcept {
-    switch (state_) {
+  // The rules (a table of them below: one lookup when the state changes).
+  static constexpr Behaviour behaviour_of(DriveState state, ControlMode mode, bool holding,
+                                          Reaction reaction) noexcept {
+    switch (state) {
       case DriveState::enabled:
-        return mode_ == ControlMode::position ? kRunPosition : kRunTorque;
+        return mode == ControlMode::position ? kRunPosition : kRunTorque;
       case DriveState::quick_stop:
-        return quick_stop_holding_ ? kHold : kRamp;
+        return holding ? kHold : kRamp;
       case DriveState::fault:
-        return fault_behaviour();
+        switch (reaction) {
+          case Reaction::damp:
+            return kDamp;
+          case Reaction::hold_position:
+            return kHold;
+          case Reaction::quick_stop:
+            return holding ? kHold : kRamp;
+          case Reaction::zero_torque:
+            break;
+        }
+        return kOff;
       case DriveState::disabled:
       case DriveState::ready:
         break;
     }
     return kOff;
   }
-
-  Behaviour fault_behaviour() const noexcept {
-    switch (fault_reaction_) {
-      case Reaction::damp:
-        return kDamp;
-      case Reaction::hold_position:
-        return kHold;
-      case Reaction::quick_stop:
-        return quick_stop_holding_ ? kHold : kRamp;
-      case Reaction::zero_torque:
-        break;
+  // Indexed by state (5), mode (2), quick_stop_holding_ (2), fault_reaction_ (4).
+  static constexpr std::array<Behaviour, 80> kBehaviourTable = [] {
+    std::array<Behaviour, 80> t{};
+    for (unsigned i = 0; i < t.size(); ++i) {
+      t[i] = behaviour_of(static_cast<DriveState>(i / 16), static_cast<ControlMode>((i / 8) % 2),
+                          ((i / 4) % 2) != 0, static_cast<Reaction>(i % 4));
     }
-    return kOff;
+    return t;
+  }();
+  static_assert(static_cast<int>(DriveState::fault) == 4 && static_cast<int>(ControlMode::position) == 1);
+
+  Behaviour behaviour() const noexcept {
+    const unsigned index = static_cast<unsigned>(state_) * 16u + static_cast<unsigned>(mode_) * 8u +
+                           (quick_stop_holding_ ? 4u : 0u) + (static_cast<unsigned>(fault_reaction_) & 3u);
+    return kBehaviourTable[index < kBehaviourTable.size() ? index : 0u];
   }
 
   // 0 s disables the timeout: an age no tick count exceeds.

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <type_traits>
+#include <utility>
 
 #include "control/cascade_design.hpp"
 #include "control/scalar.hpp"
@@ -31,19 +32,29 @@ class CascadeFilter {
       }
     }
     std::array<double, kMaxCascadeOrder> scaled{};
+    double dc_gain = 0.0;
     for (std::size_t i = 0; i < order_; ++i) {
       scaled[i] = design.output[i] / std::ldexp(1.0, input_shift_);
+      dc_gain += design.output[i];
     }
     output_ = Ops::template CoefVector<kMaxCascadeOrder>::from_doubles(scaled);
+    dc_gain_ = Ops::coef(dc_gain);
     reset(S{});
   }
 
-  // Puts every section at the steady state of a constant input (bumpless start).
+  // Puts every section at the steady state of a constant input (bumpless start). The control
+  // tick calls it when the drive comes on: one store per state, straight-line code whatever the
+  // unit is optimised for (the states beyond the order are set too, and never read), and no
+  // output sum.
   void reset(S steady_input) noexcept {
     const S scaled = Ops::scale_pow2(steady_input, input_shift_);
-    for (auto& w : state_) w = scaled;
-    for (std::size_t i = order_; i < state_.size(); ++i) state_[i] = S{};
+    [&]<std::size_t... I>(std::index_sequence<I...>) {
+      ((state_[I] = scaled), ...);
+    }(std::make_index_sequence<kMaxCascadeOrder>{});
   }
+  // output() after reset(steady_input), without the sum: the input times the DC gain (the sum of
+  // the output weights, 1 up to the design's rounding for a unit-gain filter).
+  S steady_output(S steady_input) const noexcept { return steady_input * dc_gain_; }
 
   // One period: `input` is the value held over the period that just ended.
   S step(S input) noexcept {
@@ -86,6 +97,7 @@ class CascadeFilter {
  private:
   std::array<S, kMaxCascadeOrder> state_{};
   typename Ops::template CoefVector<kMaxCascadeOrder> output_{};
+  CoefOf<S> dc_gain_{};
   CoefOf<S> section_gain_{};
   CoefOf<S> section_keep_{};  // 1 - section_gain_ (floating point)
   std::size_t order_ = 0;

@@ -61,7 +61,8 @@ class DisturbanceObserver {
   void reset(S applied_torque) noexcept {
     torque_branch_.reset(applied_torque);
     velocity_branch_.reset(S{});
-    estimate_ = clamp(torque_branch_.output() - velocity_branch_.output(), -limit_, limit_);
+    // The velocity branch's steady output at 0 is 0.
+    estimate_ = clamp(torque_branch_.steady_output(applied_torque), -limit_, limit_);
   }
 
   // One period. `applied_torque`: motor torque held over the period that just ended;

@@ -101,6 +101,10 @@ class JointController {
     dob_.reset(applied_torque);
     pi_.reset(compensation_ == Compensation::dob ? S{} : applied_torque);
   }
+  // The drive comes back on after estimate() ran while it was off: the observer is live (it kept
+  // running), and the torque loop restarts from the zero torque the drive held (bumpless). One
+  // store: app::Joint calls it in the tick that turns the drive on.
+  void resume() noexcept { pi_.reset_to_zero(); }
 
   ControlOutput<S> step(LoopMode mode, const ControlInput<S>& in) noexcept {
     if (!inputs_finite(in)) {
@@ -145,11 +149,15 @@ class JointController {
     return out;
   }
 
-  // The drive is off: only the velocity estimators run (integer inputs: always valid). The loops
-  // and the observer wait in their reset state; reset() restarts them when the drive comes on.
+  // The drive is off: the estimators alone, the velocity estimators and the observer (their inputs
+  // are integers and the torque the caller held, 0). The loops wait; resume() restarts them when
+  // the drive comes on.
   ControlOutput<S> estimate(const ControlInput<S>& in) noexcept {
     ControlOutput<S> out;
     out.link_velocity_rad_s = link_velocity_.update(in.link_counts_delta);
+    // The observer too (the motor torque held is 0 with the drive off): it is converged when the
+    // drive comes on, estimating what loads the motor then, so resume() need not reset it.
+    (void)dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
     if (compensation_ == Compensation::friction) {
       out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
     }

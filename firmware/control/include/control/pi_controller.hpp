@@ -36,7 +36,8 @@ class PiController {
     inv_ki_t_ = Ops::coef(ki_t > 0.0 ? 1.0 / ki_t : 0.0);
     min_ = Ops::from_double(config.output_min_nm);
     max_ = Ops::from_double(config.output_max_nm);
-    error_sum_ = S{};
+    reset(S{});
+    sum_at_zero_ = error_sum_;
   }
 
   // `offset` is added to the PI output before the limits (the DOB or friction compensation), so
@@ -63,6 +64,9 @@ class PiController {
     error_sum_ = clamp(integral_output, min_, max_) * inv_ki_t_;
   }
 
+  // reset(0), from a value configure() computed: one load and one store (the drive coming on).
+  void reset_to_zero() noexcept { error_sum_ = sum_at_zero_; }
+
   S integral_output() const noexcept { return error_sum_ * ki_t_; }
   // An output step() returned is at a limit (step() flagged it saturated, or it is the limit).
   bool at_limit(S output) const noexcept { return !(min_ < output && output < max_); }
@@ -74,6 +78,7 @@ class PiController {
   S min_{};
   S max_{};
   S error_sum_{};
+  S sum_at_zero_{};  // error_sum_ after reset(0)
 };
 
 }  // namespace tjc::control
