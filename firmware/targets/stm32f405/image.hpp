@@ -40,7 +40,8 @@ void on_tick(void*);
 // and the linker keeps the first copy of a template instance it sees.
 #define TJC_TICK_PATH_INSTANCES(kind)                                                       \
   kind template void tjc::board::JointT::enter_state(tjc::app::DriveState) noexcept;        \
-  kind template void tjc::board::JointT::update_behaviour() noexcept;                       \
+  kind template void tjc::board::JointT::change_mode(tjc::app::ControlMode) noexcept;       \
+  kind template void tjc::board::JointT::end_ramp(float) noexcept;                          \
   kind template void tjc::board::JointT::raise_fault(uint16_t) noexcept;                    \
   kind template void tjc::board::JointT::raise_fault(uint16_t, float) noexcept;
 TJC_TICK_PATH_INSTANCES(extern)

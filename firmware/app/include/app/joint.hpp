@@ -456,10 +456,8 @@ class Joint {
     new_faults |= check_control(b.active(), in);
     if (overrun) new_faults |= kFaultControlOverrun;
     if ((new_faults & ~uint32_t{faults_}) != 0) raise_fault(static_cast<uint16_t>(new_faults), in.link_angle_rad);  // latched ones change nothing
-    if (behaviour_.ramping() && abs(out.link_velocity_rad_s) < hold_velocity_) {
-      quick_stop_holding_ = true;  // slow enough: hold where it is
-      update_behaviour();
-      hold_angle_ = in.link_angle_rad;
+    if (behaviour_.ramping() && abs(out.link_velocity_rad_s) < hold_velocity_) [[unlikely]] {
+      end_ramp(in.link_angle_rad);  // slow enough: hold where it is
     }
 
     // 6. Actuate (a fault raised this tick already changed the behaviour).
@@ -626,9 +624,9 @@ class Joint {
     return f;
   }
 
-  // What the tick does in the current state: behaviour() evaluates it, behaviour_ keeps it (set
-  // wherever state_, mode_, fault_reaction_ or quick_stop_holding_ change). One byte of flags: a
-  // change is one store, a table lookup one load.
+  // What the tick does in the current state: behaviour_of() gives the rules, behaviour_ keeps it
+  // (set wherever state_, mode_, fault_reaction_ or quick_stop_holding_ change). One byte of
+  // flags: a change is one store, a table lookup one load.
   class Behaviour {
    public:
     enum : uint8_t { kActive = 1, kPosition = 2, kDamping = 4, kHolding = 8, kRamping = 16 };
@@ -643,6 +641,7 @@ class Joint {
     constexpr bool holding() const noexcept { return (bits_ & kHolding) != 0; }
     // The quick-stop ramp: damping until slow enough to hold.
     constexpr bool ramping() const noexcept { return (bits_ & kRamping) != 0; }
+    friend constexpr bool operator==(Behaviour, Behaviour) noexcept = default;
 
    private:
     uint8_t bits_ = 0;
@@ -661,9 +660,6 @@ class Joint {
                 static_cast<int>(Reaction::hold_position) == 2 &&
                 static_cast<int>(Reaction::quick_stop) == 3);
 
-  // After every change of state_, mode_, fault_reaction_ or quick_stop_holding_.
-  [[gnu::noinline]] void update_behaviour() noexcept { set_behaviour(behaviour()); }
-
   // The drive coming on restarts the torque loop bumplessly from what was applied: 0, as the
   // drive was off (the tick holds applied_ at 0 then); the estimators, the observer included,
   // kept running. Going off needs nothing: the loops run only with the drive on, and telemetry
@@ -673,7 +669,8 @@ class Joint {
     behaviour_ = next;
   }
 
-  // The rules (a table of them below: one lookup when the state changes).
+  // The rules. Each change takes the behaviour they give it directly (enter_state(), select_mode,
+  // the ramp ending, raise_fault's kReactionStart), checked against them below.
   static constexpr Behaviour behaviour_of(DriveState state, ControlMode mode, bool holding,
                                           Reaction reaction) noexcept {
     switch (state) {
@@ -699,22 +696,40 @@ class Joint {
     }
     return kOff;
   }
-  // Indexed by state (5), mode (2), quick_stop_holding_ (2), fault_reaction_ (4).
-  static constexpr std::array<Behaviour, 80> kBehaviourTable = [] {
-    std::array<Behaviour, 80> t{};
-    for (unsigned i = 0; i < t.size(); ++i) {
-      t[i] = behaviour_of(static_cast<DriveState>(i / 16), static_cast<ControlMode>((i / 8) % 2),
-                          ((i / 4) % 2) != 0, static_cast<Reaction>(i % 4));
-    }
-    return t;
-  }();
   static_assert(static_cast<int>(DriveState::fault) == 4 && static_cast<int>(ControlMode::position) == 1);
-
-  Behaviour behaviour() const noexcept {
-    const unsigned index = static_cast<unsigned>(state_) * 16u + static_cast<unsigned>(mode_) * 8u +
-                           (quick_stop_holding_ ? 4u : 0u) + (static_cast<unsigned>(fault_reaction_) & 3u);
-    return kBehaviourTable[index < kBehaviourTable.size() ? index : 0u];
+  static constexpr Behaviour run_behaviour(ControlMode mode) noexcept {
+    return behaviour_of(DriveState::enabled, mode, false, Reaction::zero_torque);
   }
+  // The behaviours the changes set directly are the rules': checked here over every combination.
+  static constexpr bool shortcuts_follow_the_rules() noexcept {
+    for (unsigned i = 0; i < 5 * 2 * 2 * 4; ++i) {
+      const auto state = static_cast<DriveState>(i / 16);
+      const auto mode = static_cast<ControlMode>((i / 8) % 2);
+      const bool holding = ((i / 4) % 2) != 0;
+      const auto reaction = static_cast<Reaction>(i % 4);
+      const Behaviour b = behaviour_of(state, mode, holding, reaction);
+      // enter_state(): the state alone (and the mode when enabled; quick stop starts ramping).
+      if (state == DriveState::enabled && b != run_behaviour(mode)) return false;
+      if (state == DriveState::quick_stop && !holding && b != kRamp) return false;
+      if ((state == DriveState::disabled || state == DriveState::ready) && b != kOff) return false;
+      // select_mode: outside enabled the mode changes nothing.
+      const auto other = mode == ControlMode::torque ? ControlMode::position : ControlMode::torque;
+      if (state != DriveState::enabled && b != behaviour_of(state, other, holding, reaction)) {
+        return false;
+      }
+      // The ramp ending: holding in quick stop, or in the quick-stop reaction, is the hold.
+      const bool ramp_ended = holding && (state == DriveState::quick_stop ||
+                                          (state == DriveState::fault && reaction == Reaction::quick_stop));
+      if (ramp_ended && b != kHold) return false;
+      // raise_fault(): a reaction starts (not holding) as kReactionStart says.
+      if (state == DriveState::fault && !holding &&
+          b != kReactionStart[static_cast<std::size_t>(reaction)]) {
+        return false;
+      }
+    }
+    return true;
+  }
+  static_assert(shortcuts_follow_the_rules());
 
   // 0 s disables the timeout: an age no tick count exceeds.
   static uint32_t timeout_ticks(double seconds, double period_s) noexcept {
@@ -869,11 +884,7 @@ class Joint {
         if (c.mode != ControlMode::torque && c.mode != ControlMode::position) {
           return Outcome::rejected;
         }
-        if (c.mode != mode_) {
-          mode_ = c.mode;
-          update_behaviour();
-          hold_here();  // position mode starts holding where the link is, torque mode at zero
-        }
+        if (c.mode != mode_) change_mode(c.mode);
         return Outcome::accepted;
       // Checked in S after the conversion (saturating: a huge value stays out of range).
       case K::torque_setpoint: {
@@ -1053,6 +1064,20 @@ class Joint {
     set_behaviour(next);
   }
 
+  // The quick stop's ramp (in the state or as a fault's reaction) ends in the hold at `angle`.
+  [[gnu::noinline, gnu::cold]] void end_ramp(S angle) noexcept {
+    quick_stop_holding_ = true;
+    behaviour_ = kHold;  // behaviour_of()'s hold; from the ramp: the drive stays on
+    hold_angle_ = angle;
+  }
+
+  [[gnu::noinline]] void change_mode(ControlMode mode) noexcept {
+    mode_ = mode;
+    // Only the enabled state's behaviour depends on the mode (behaviour_of(), see there).
+    if (state_ == DriveState::enabled) set_behaviour(run_behaviour(mode));
+    hold_here();  // position mode starts holding where the link is, torque mode at zero
+  }
+
   [[gnu::noinline]] void enter_state(DriveState next) noexcept {
     if (next == DriveState::enabled && state_ != DriveState::quick_stop) {
       hold_here();
@@ -1067,7 +1092,10 @@ class Joint {
     }
     if (next == DriveState::quick_stop) quick_stop_holding_ = false;
     state_ = next;
-    update_behaviour();
+    // behaviour_of() for the states a command enters (never fault: raise_fault enters it).
+    set_behaviour(next == DriveState::enabled      ? run_behaviour(mode_)
+                  : next == DriveState::quick_stop ? kRamp
+                                                   : kOff);
   }
 
   // The tick's state first: within the short load/store offsets of the M4's FPU instructions
