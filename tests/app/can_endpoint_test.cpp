@@ -135,7 +135,7 @@ TEST_F(CanEndpointTest, GroupedTorqueFrameReachesTheRightSlot) {
   g.sequence = 1;
   g.torque_nm = {0.5f, 1.0f, 1.5f, 2.0f};
   host_send(g, p::kBroadcastNode);
-  run_ms();
+  run_ms(2);  // the enable takes effect from the tick after the one that takes it
   EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 1.5f);
 }
 
@@ -434,7 +434,7 @@ TEST_F(CanEndpointParamTest, RawTickCarriesTheTicksInputsAndOutputBitExactly) {
   sp.torque_nm = 1.5f;
   sp.sequence = ++seq;
   host_send(sp);
-  run_ms();
+  run_ms(2);  // the enable takes effect from the tick after the one that takes it
   RawTickCollector v;
   hal::CanFrame f;
   while (host.receive(f) == hal::CanStatus::ok) p::decode_frame(f.id, f.payload(), v);

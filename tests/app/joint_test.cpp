@@ -6,6 +6,7 @@
 
 #include <bit>
 #include <cmath>
+#include <functional>
 #include <limits>
 
 namespace {
@@ -81,11 +82,17 @@ TEST_F(JointTest, ReadyThenEnableThenDisable) {
   send(Command::Kind::enable);
   joint.tick();
   EXPECT_EQ(joint.state(), DriveState::enabled);
+  EXPECT_EQ(hal.drive.applies, 0) << "a state change takes effect from the next tick";
+  joint.tick();
   EXPECT_EQ(hal.drive.applies, 1);
+  const int disables = hal.drive.disables;
   send(Command::Kind::disable);
   joint.tick();
   EXPECT_EQ(joint.state(), DriveState::disabled);
-  EXPECT_EQ(hal.drive.applies, 1);
+  EXPECT_EQ(hal.drive.applies, 2) << "the tick actuated before it took the disable";
+  EXPECT_EQ(hal.drive.disables, disables + 1) << "and turned the drive off at its end";
+  joint.tick();
+  EXPECT_EQ(hal.drive.applies, 2);
 }
 
 TEST_F(JointTest, TransitionsNotAllowedFromHereAreRejectedAndCounted) {
@@ -361,15 +368,17 @@ TEST_F(JointTest, QuickStopDampsThenHoldsAndEnableResumes) {
   torque(0.0f);
   joint.tick();
   EXPECT_EQ(joint.state(), DriveState::quick_stop);
+  joint.tick();  // the first tick in quick stop
   EXPECT_LT(joint.telemetry().torque_ref_nm, 0.0f) << "damping against the motion";
   // The link comes to rest: quick stop holds where it stopped.
   for (int i = 0; i < 100; ++i) joint.tick();
   EXPECT_NEAR(joint.telemetry().angle_ref_rad, joint.telemetry().link_angle_rad, 1e-3);
   EXPECT_EQ(joint.state(), DriveState::quick_stop) << "no command timeout in quick stop";
   send(Command::Kind::enable);
-  torque(0.5f);
+  torque(0.5f);  // behind the enable: applied after it, not replaced by the enable's hold
   joint.tick();
   EXPECT_EQ(joint.state(), DriveState::enabled);
+  joint.tick();
   EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 0.5f);
 }
 
@@ -391,6 +400,7 @@ TEST_F(JointTest, PositionModeStartsHoldingWhereTheLinkIs) {
   select(ControlMode::position);
   send(Command::Kind::enable);
   joint.tick();
+  joint.tick();  // the first tick enabled
   EXPECT_NEAR(joint.telemetry().angle_ref_rad, 0.3, 1e-4);
   EXPECT_NEAR(joint.telemetry().torque_ref_nm, 0.0, 1e-3);  // no gravity feed-forward configured
 }
@@ -424,10 +434,129 @@ TEST_F(JointTest, FixedPointJointRunsTheSameLogic) {
   c.sequence = 1;
   fixed.submit(c);
   fixed.tick();
+  fixed.tick();  // the first tick enabled
   send(Command::Kind::enable);
   joint.submit(c);
   joint.tick();
+  joint.tick();
+  ASSERT_GT(hal.drive.last, 0.0f);
   EXPECT_NEAR(h.drive.last, hal.drive.last, 1e-4);
+}
+
+// The order within a tick: the streamed commands before the control step, the others after the
+// actuation (app::Joint::tick). A HAL bundle with a tick probe sees the moment in between.
+struct ProbedHal : FakeHal {
+  struct Probe {
+    std::function<void()> at;
+    int calls = 0;
+    void actuated() {
+      ++calls;
+      if (at) at();
+    }
+  } tick_probe;
+};
+static_assert(hal::HasTickProbe<ProbedHal>);
+
+class JointTickOrderTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_FALSE(joint.configure(test_config()));
+    hal.tick_probe.at = [this] {
+      state_at_actuation = joint.state();
+      mode_at_actuation = joint.mode();
+      applies_at_actuation = hal.drive.applies;
+    };
+  }
+  void torque(float nm) {
+    Command c{Command::Kind::torque_setpoint};
+    c.torque_nm = nm;
+    c.sequence = ++sequence;
+    ASSERT_TRUE(joint.submit(c));
+  }
+  ProbedHal hal;
+  app::Joint<ProbedHal, float> joint{hal};
+  DriveState state_at_actuation = DriveState::fault;
+  ControlMode mode_at_actuation = ControlMode::position;
+  int applies_at_actuation = -1;
+  uint8_t sequence = 0;
+};
+
+TEST_F(JointTickOrderTest, AnEnableIsTakenAfterTheActuationAndActsFromTheNextTick) {
+  joint.submit({Command::Kind::select_mode, ControlMode::torque});
+  joint.submit({Command::Kind::enable});
+  torque(0.2f);
+  joint.tick();
+  EXPECT_EQ(hal.tick_probe.calls, 1);
+  EXPECT_EQ(state_at_actuation, DriveState::disabled) << "the enable waited for the actuation";
+  EXPECT_EQ(hal.drive.applies, 0);
+  EXPECT_EQ(joint.state(), DriveState::enabled) << "and was taken in the same tick";
+  EXPECT_EQ(joint.command_counters().accepted, 3u);
+  joint.tick();
+  EXPECT_EQ(state_at_actuation, DriveState::enabled);
+  EXPECT_EQ(applies_at_actuation, 1);
+  EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 0.2f) << "the setpoint behind the enable";
+}
+
+TEST_F(JointTickOrderTest, SetpointsAheadOfAModeChangeActNowAndThoseBehindItAfterIt) {
+  joint.submit({Command::Kind::select_mode, ControlMode::torque});
+  joint.submit({Command::Kind::enable});
+  joint.tick();
+  torque(0.3f);
+  joint.submit({Command::Kind::select_mode, ControlMode::position});
+  Command p{Command::Kind::position_setpoint};
+  p.angle_rad = 0.1f;
+  p.sequence = ++sequence;
+  joint.submit(p);
+  joint.tick();
+  EXPECT_EQ(mode_at_actuation, ControlMode::torque);
+  EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 0.3f) << "the torque setpoint ahead of it";
+  EXPECT_EQ(joint.mode(), ControlMode::position);
+  joint.tick();
+  EXPECT_FLOAT_EQ(joint.telemetry().angle_ref_rad, 0.1f)
+      << "the setpoint behind the mode change, not the hold it starts";
+}
+
+TEST_F(JointTickOrderTest, ADisableTurnsTheDriveOffInTheTickThatTakesIt) {
+  joint.submit({Command::Kind::select_mode, ControlMode::torque});
+  joint.submit({Command::Kind::enable});
+  joint.tick();
+  torque(0.2f);
+  joint.tick();
+  ASSERT_NE(joint.telemetry().applied_motor_torque_nm, 0.0f);
+  const int disables = hal.drive.disables;
+  torque(0.25f);
+  joint.submit({Command::Kind::disable});
+  joint.tick();
+  EXPECT_EQ(applies_at_actuation, 2) << "the tick actuated the setpoint ahead of the disable";
+  EXPECT_EQ(hal.drive.disables, disables + 1) << "then turned the drive off";
+  EXPECT_EQ(hal.drive.last, 0.0f);
+  const app::Telemetry t = joint.telemetry();
+  EXPECT_EQ(t.state, DriveState::disabled);
+  EXPECT_NE(t.motor_torque_nm, 0.0f) << "what the tick sent before";
+  EXPECT_EQ(t.applied_motor_torque_nm, 0.0f) << "the observer's next input: nothing applied";
+  joint.tick();
+  EXPECT_EQ(hal.drive.applies, 2);
+}
+
+TEST_F(JointTickOrderTest, AnExternalZeroTorqueFaultTurnsTheDriveOffAtOnce) {
+  joint.submit({Command::Kind::select_mode, ControlMode::torque});
+  joint.submit({Command::Kind::enable});
+  joint.tick();
+  torque(0.2f);
+  joint.tick();
+  const int disables = hal.drive.disables;
+  Command f{Command::Kind::raise_fault};
+  f.param_bits = app::kFaultWatchdogReset;
+  ASSERT_TRUE(joint.submit(f));
+  joint.tick();
+  EXPECT_EQ(state_at_actuation, DriveState::enabled);
+  EXPECT_EQ(joint.state(), DriveState::fault);
+  EXPECT_EQ(hal.drive.disables, disables + 1);
+}
+
+TEST_F(JointTickOrderTest, TheProbeRunsOnceInEveryTick) {
+  for (int i = 0; i < 5; ++i) joint.tick();
+  EXPECT_EQ(hal.tick_probe.calls, 5);
 }
 
 TEST(JointConfigTest, InvalidConfigIsRejectedAndNamed) {

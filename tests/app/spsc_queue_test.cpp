@@ -56,6 +56,33 @@ TEST(SpscQueue, ConsumeAllTakesTheQueuedItemsInOrderThenFreesTheirSlots) {
   }
 }
 
+// consume_while takes items in order until the predicate refuses one; that one and the rest stay
+// queued, in order, and only the slots taken are freed.
+TEST(SpscQueue, ConsumeWhileStopsAtTheFirstRefusedItemAndKeepsIt) {
+  SpscQueue<int, 4> q;
+  EXPECT_FALSE(q.consume_while([](const int&) { return true; })) << "empty: nothing stopped it";
+  for (int round = 0; round < 5; ++round) {  // the indices wrap across rounds
+    for (int v : {1, 2, -3, 4}) ASSERT_TRUE(q.push(v));
+    std::vector<int> got;
+    EXPECT_TRUE(q.consume_while([&](const int& v) {
+      if (v < 0) return false;
+      got.push_back(v);
+      return true;
+    }));
+    EXPECT_EQ(got, (std::vector<int>{1, 2}));
+    ASSERT_EQ(q.size(), 2u) << "the refused item and the one behind it";
+    EXPECT_TRUE(q.push(5));
+    EXPECT_TRUE(q.push(6));
+    EXPECT_FALSE(q.push(7)) << "the two slots taken are free, the others not";
+    std::vector<int> rest;
+    q.consume_all([&](const int& v) { rest.push_back(v); });
+    EXPECT_EQ(rest, (std::vector<int>{-3, 4, 5, 6}));
+  }
+  ASSERT_TRUE(q.push(8));
+  EXPECT_FALSE(q.consume_while([](const int&) { return true; })) << "all taken";
+  EXPECT_EQ(q.size(), 0u);
+}
+
 // A producer thread and a consumer thread: every item arrives once, in order.
 TEST(SpscQueue, ConcurrentProducerConsumerLoseNothing) {
   SpscQueue<uint32_t, 64> q;

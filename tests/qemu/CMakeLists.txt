@@ -6,9 +6,12 @@
 #   a store with the drive on, runs the tick
 #   in position mode with the DOB, raises a UsageFault, and after the reset reports the recorded
 #   fault; on the way it plays every state change a host can ask for (mode changes, quick stop,
-#   disable, enable). Prints tick_instructions (TIM2, PSC 0, -icount shift=0) for the control
-#   ticks, fault_tick_instructions for the tick that latches its fault, command_tick_instructions
-#   for the ticks in which a command changed the state or the mode, and the painted stack;
+#   disable, enable) and a parameter write with the drive off. Prints tick_instructions (TIM2,
+#   PSC 0, -icount shift=0, from the tick's start to its actuation and snapshot: the board's
+#   tick probe) for the control ticks, fault_tick_instructions for the tick that latches its
+#   fault, command_tick_instructions for the ticks in which a command changed the state or the
+#   mode, after_actuation_instructions for the commands each kind of tick applies at its end, and
+#   the painted stack;
 # - qemu_target_sil_stm32f405: the float target-SIL (paper scenario, DOB) on netduinoplus2, its
 #   metrics compared with the host joint_sil's summary JSON (compare_metrics.py: tolerances);
 # - qemu_target_sil_mps2_q16: the Q16 target-SIL on the Cortex-M3 machine mps2-an385, compared
@@ -55,7 +58,9 @@ add_test(NAME qemu_stm32f405_boot
           --expect "^params_store: refused .drive on"
           --expect "^ticks: 2000 state=[0-9]+ mode=1 faults=[0-9]+"
           --expect "^fault_record: exception=6 .*cfsr=0x00010000"
+          --expect "^selftest: parameter write with the drive off: ok"
           --expect "^tick_instructions: [0-9]+"
+          --expect "^after_actuation_instructions: [0-9]+ in command ticks"
           --expect "^stack_used: [0-9]+ of 4096")
 set_tests_properties(qemu_stm32f405_boot PROPERTIES LABELS qemu TIMEOUT 90
   FIXTURES_REQUIRED image_stm32f405 FIXTURES_SETUP log_boot)

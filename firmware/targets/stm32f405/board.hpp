@@ -45,12 +45,19 @@ struct TickClock {
   uint64_t now_us() const noexcept { return static_cast<uint64_t>(*ticks) * period_us; }
 };
 
+// The tick's timing probe (hal::HasTickProbe): the TIM2 count when the tick has actuated.
+struct TickProbe {
+  volatile uint32_t actuated_count = 0;
+  void actuated() noexcept { actuated_count = f4::mmio::tim<f4::addr::kTim2>().CNT.read(); }
+};
+
 struct JointHal {
   f4::EncoderTimer<Tim> motor_encoder;
   f4::SpiAbsoluteEncoder<Spi, Gpio> link_encoder;
   f4::AdcTorqueSensor<Adc, AdcCommon> torque_sensor;
   f4::PwmTorqueDrive<Tim, Gpio> drive;
   TickClock clock;
+  TickProbe tick_probe;
 };
 static_assert(hal::JointHal<JointHal>);
 

@@ -16,7 +16,7 @@ JointHal g_hal{
     f4::AdcTorqueSensor<Adc, AdcCommon>{f4::mmio::adc1(), f4::mmio::adc_common(), 10},
     f4::PwmTorqueDrive<Tim, Gpio>{f4::mmio::tim<f4::addr::kTim1>(),
                                   f4::mmio::gpio<f4::addr::kGpioB>(), 0, kMaxMotorTorqueNm},
-    TickClock{&g_ticks, 1000}};
+    TickClock{&g_ticks, 1000}, TickProbe{}};
 JointT g_joint{g_hal};
 
 void on_tick(void*) {
@@ -25,15 +25,18 @@ void on_tick(void*) {
   const uint16_t faults = g_joint.faults();
   const uint32_t t0 = g_counter.now();
   g_joint.tick();
-  const uint32_t n = g_counter.now() - t0;
+  const uint32_t end = g_counter.now();
+  const uint32_t actuated = g_hal.tick_probe.actuated_count;
   TickCosts& c = g_tick_costs;
-  c.last = n;
+  c.last = actuated - t0;
+  c.last_after = end - actuated;
   if (g_ticks > 0) {  // the first tick also sets the encoders' references (Joint::start)
     TickCosts::Kind& k = g_joint.faults() != faults                                   ? c.fault
                          : g_joint.state() != state || g_joint.mode() != mode ? c.command
                                                                                       : c.control;
     ++k.ticks;
-    if (n > k.max) k.max = n;
+    if (c.last > k.max) k.max = c.last;
+    if (end - actuated > k.after_max) k.after_max = end - actuated;
   }
   g_ticks = g_ticks + 1;
 }

@@ -16,13 +16,16 @@ extern volatile uint32_t g_ticks;
 // (state, mode and faults as they were: the streamed setpoints, the quick stop's ramp ending in
 // the hold), the ticks that latch a fault (its reaction included), and those in which a command
 // changed the state or the mode (enable, disable, quick stop, mode select, clear faults).
+// `max`: from the start to the actuation and the snapshot (Joint::tick's on_actuated); `after_max`:
+// the rest, the commands applied at the end of the tick and the sequence count's release.
 struct TickCosts {
   struct Kind {
     uint32_t max = 0;
+    uint32_t after_max = 0;
     uint32_t ticks = 0;
   };
   Kind control, fault, command;
-  uint32_t last = 0;
+  uint32_t last = 0, last_after = 0;  // the last tick's
 };
 extern TickCosts g_tick_costs;
 extern f4::FreeRunningCounter<Tim> g_counter;
@@ -42,6 +45,7 @@ void on_tick(void*);
   kind template void tjc::board::JointT::enter_state(tjc::app::DriveState) noexcept;        \
   kind template void tjc::board::JointT::change_mode(tjc::app::ControlMode) noexcept;       \
   kind template void tjc::board::JointT::end_ramp(float) noexcept;                          \
+  kind template void tjc::board::JointT::apply_waiting_commands() noexcept;                 \
   kind template void tjc::board::JointT::raise_fault(uint16_t) noexcept;                    \
   kind template void tjc::board::JointT::raise_fault(uint16_t, float) noexcept;
 TJC_TICK_PATH_INSTANCES(extern)

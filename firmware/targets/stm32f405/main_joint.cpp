@@ -18,6 +18,7 @@
 // before the joint is configured; store_parameters runs in the main loop with the drive off only
 // (every erase stalls the CPU, the tick included, for up to 2 s on this single-bank flash) and
 // with the watchdog widened to 16 s for the store.
+#include <bit>
 #include <cstdint>
 
 #include "app/can_endpoint.hpp"
@@ -319,6 +320,25 @@ extern "C" int tjc_board_main() {
       case 15: g_joint.submit({Kind::quick_stop}); break;
       case 20: g_joint.submit({Kind::enable}); break;
       case 25: g_joint.submit({Kind::disable}); break;
+      case 26: {  // with the drive off: the tick applies it after its actuation
+        tjc::app::Command w{Kind::write_parameter};
+        w.param_id = static_cast<uint16_t>(tjc::protocol::ParamId::command_timeout_s);
+        w.param_type = tjc::protocol::ParamType::float32;
+        w.param_bits = std::bit_cast<uint32_t>(0.05f);
+        g_joint.submit(w);
+        break;
+      }
+      case 27: {
+        const tjc::board::TickCosts& c = tjc::board::g_tick_costs;
+        tjc::app::ParamResult r;
+        const bool answered = !can_ok && g_joint.take_param_result(r);  // with CAN the endpoint takes it
+        t << "selftest: parameter write with the drive off: "
+          << (answered ? (r.status == tjc::protocol::ParamStatus::ok ? "ok" : "failed") : "sent")
+          << ", its tick " << c.last << " instructions to the actuation and " << c.last_after
+          << " after it";
+        say(t);
+        break;
+      }
       case 30: g_joint.submit({Kind::enable}); break;
       case 32: {
         const tjc::app::Telemetry tm = g_joint.telemetry();
@@ -350,6 +370,12 @@ extern "C" int tjc_board_main() {
       say(t);
       t << "command_tick_instructions: " << c.command.max << "  (" << c.command.ticks
         << " ticks in which a command changed the state or the mode)";
+      say(t);
+      // What the ticks do after the actuation: the state, mode and parameter commands (the
+      // parameter write is a control tick: it changes neither the state nor the mode).
+      t << "after_actuation_instructions: " << c.command.after_max << " in command ticks, "
+        << c.control.after_max << " in control ticks (the parameter write's), " << c.fault.after_max
+        << " in fault ticks";
       say(t);
       t << "stack_used: " << static_cast<uint32_t>(tjc::target::stack_used()) << " of "
         << static_cast<uint32_t>(tjc::target::stack_size());

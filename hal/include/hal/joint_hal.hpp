@@ -54,6 +54,12 @@ concept Clock = requires(T& c) {
   { c.now_us() } -> std::same_as<uint64_t>;
 };
 
+// Optional in a bundle: `tick_probe`, whose actuated() the control tick calls once it has
+// actuated and taken its snapshot, before the commands it applies at its end. A board's timing
+// probe: a timer's count, a pin for a scope.
+template <class H>
+concept HasTickProbe = requires(H& h) { h.tick_probe.actuated(); };
+
 // The bundle the application is instantiated with.
 template <class H>
 concept JointHal = requires(H& h) {

@@ -186,6 +186,12 @@ class Joint {
     submit(c);
   }
 
+  // One control period. The path from the sensor reads to the actuation and the snapshot takes
+  // the streamed setpoints and heartbeats at the head of the command queue; the first other
+  // command (a state, mode or parameter change) and everything queued behind it are applied after
+  // that, at the end of the tick, and take effect from the next one (a drive that goes off goes
+  // off at once). So the time to the actuation does not depend on what the host sends.
+  // A bundle's tick_probe (hal::HasTickProbe) sees the moment in between.
   void tick() noexcept {
     const Run run = run_;  // one load for both tests
     if (run != Run::running) [[unlikely]] {
@@ -216,6 +222,8 @@ class Joint {
     }
     last_tick_us_ = now_us;
     tick_body(motor_counts, link_code, torque_code, overrun);
+    if constexpr (hal::HasTickProbe<Hal>) hal_.tick_probe.actuated();
+    if (commands_waiting_) [[unlikely]] apply_waiting_commands();
     std::atomic_signal_fence(std::memory_order_seq_cst);
     store_release(sequence_, sequence + 2);
   }
@@ -417,8 +425,9 @@ class Joint {
     in.joint_torque_nm = joint_torque(torque_code);
     in.applied_motor_torque_nm = applied_;
 
-    // 3. Reference: queued commands and timeouts first, then what the state asks for.
-    drain_commands();
+    // 3. Reference: the setpoints and heartbeats queued, and the timeouts; then what the state
+    // asks for.
+    take_streamed_commands();
     check_timeouts();
     const Behaviour b = behaviour_;
     in.torque_ref_nm = torque_ref_;
@@ -820,31 +829,85 @@ class Joint {
     return q;
   }
 
-  void drain_commands() noexcept {
-    queue_.consume_all([this](const QueuedCommand& c) {
-      switch (apply_command(c)) {
-        case Outcome::accepted:
-          ++counters_.accepted;
-          break;
-        case Outcome::rejected:
-          ++counters_.rejected;
-          break;
-        case Outcome::stale:
-          ++counters_.stale;
-          break;
-      }
-    });
+  enum class Outcome : uint8_t { accepted, rejected, stale };
+  void count(Outcome o) noexcept {
+    switch (o) {
+      case Outcome::accepted:
+        ++counters_.accepted;
+        break;
+      case Outcome::rejected:
+        ++counters_.rejected;
+        break;
+      case Outcome::stale:
+        ++counters_.stale;
+        break;
+    }
   }
 
-  enum class Outcome : uint8_t { accepted, rejected, stale };
+  // Before the control step: the setpoints and heartbeats at the head of the queue. Another
+  // command stops it: that one waits, with what follows, for the end of the tick.
+  void take_streamed_commands() noexcept {
+    const bool stopped = queue_.consume_while([this](const QueuedCommand& c) {
+      if (!streamed(c.kind)) return false;
+      count(apply_streamed(c));
+      return true;
+    });
+    if (stopped) [[unlikely]] commands_waiting_ = true;
+  }
 
-  Outcome apply_command(const QueuedCommand& c) noexcept {
+  // After the actuation: everything queued, in order. A drive that this turns off (a disable, a
+  // fault's zero-torque reaction) goes off now rather than at the next tick's actuation.
+  [[gnu::noinline]] void apply_waiting_commands() noexcept {
+    commands_waiting_ = false;
+    const bool was_active = behaviour_.active();
+    queue_.consume_all([this](const QueuedCommand& c) { count(apply_command(c)); });
+    if (was_active && !behaviour_.active()) {
+      hal_.drive.disable();
+      applied_ = S{};  // the next tick's observer input: nothing is applied from now on
+    }
+  }
+
+  static constexpr bool streamed(Command::Kind k) noexcept {
     using K = Command::Kind;
-    const bool faulted = state_ == DriveState::fault;
+    return k == K::torque_setpoint || k == K::position_setpoint || k == K::heartbeat;
+  }
+
+  // The commands a host streams: they change references and ages, never the state.
+  Outcome apply_streamed(const QueuedCommand& c) noexcept {
+    using K = Command::Kind;
     switch (c.kind) {
       case K::heartbeat:
         heartbeat_age_ticks_ = 0;
         return Outcome::accepted;
+      // Checked in S after the conversion (saturating: a huge value stays out of range).
+      case K::torque_setpoint: {
+        if (!setpoint_valid(c)) return Outcome::rejected;
+        if (stale(c.sequence)) return Outcome::stale;
+        torque_ref_ = c.torque_or_angle;
+        fresh_setpoint(c.sequence);
+        return Outcome::accepted;
+      }
+      default: {  // position_setpoint (the only other streamed kind: no range check here)
+        if (!setpoint_valid(c)) return Outcome::rejected;
+        if (stale(c.sequence)) return Outcome::stale;
+        angle_ref_ = c.torque_or_angle;
+        velocity_ref_ = c.velocity;
+        torque_ff_ = c.torque_ff;
+        fresh_setpoint(c.sequence);
+        return Outcome::accepted;
+      }
+    }
+  }
+
+  Outcome apply_command(const QueuedCommand& c) noexcept {
+    using K = Command::Kind;
+    const bool faulted = state_ == DriveState::fault;
+    if (streamed(c.kind)) return apply_streamed(c);
+    switch (c.kind) {
+      case K::heartbeat:
+      case K::torque_setpoint:
+      case K::position_setpoint:
+        break;  // apply_streamed()
       case K::raise_fault: {
         const auto bits = static_cast<uint16_t>(c.param_bits & kExternalFaults);
         if (bits == 0) return Outcome::rejected;
@@ -886,23 +949,6 @@ class Joint {
         }
         if (c.mode != mode_) change_mode(c.mode);
         return Outcome::accepted;
-      // Checked in S after the conversion (saturating: a huge value stays out of range).
-      case K::torque_setpoint: {
-        if (!setpoint_valid(c)) return Outcome::rejected;
-        if (stale(c.sequence)) return Outcome::stale;
-        torque_ref_ = c.torque_or_angle;
-        fresh_setpoint(c.sequence);
-        return Outcome::accepted;
-      }
-      case K::position_setpoint: {
-        if (!setpoint_valid(c)) return Outcome::rejected;
-        if (stale(c.sequence)) return Outcome::stale;
-        angle_ref_ = c.torque_or_angle;
-        velocity_ref_ = c.velocity;
-        torque_ff_ = c.torque_ff;
-        fresh_setpoint(c.sequence);
-        return Outcome::accepted;
-      }
     }
     return Outcome::rejected;
   }
@@ -1110,6 +1156,7 @@ class Joint {
   };
   Snapshot snapshot_{};
   std::atomic<uint32_t> sequence_{0};  // odd while a tick runs
+  bool commands_waiting_ = false;  // for the end of the tick (take_streamed_commands)
 
   control::CoefOf<S> link_rad_per_count_{};
   control::CoefOf<S> nm_per_code_{};

@@ -44,6 +44,23 @@ class SpscQueue {
     for (uint32_t i = tail; i != head; ++i) f(static_cast<const T&>(slots_[i & (Capacity - 1)]));
     store_release(tail_, head);
   }
+  // Consumer side: like consume_all(), but stops at the first item for which f returns false
+  // (that item and the ones after it stay queued). Returns whether it stopped there.
+  template <typename F>
+  bool consume_while(F&& f) noexcept {
+    const uint32_t tail = tail_.load(std::memory_order_relaxed);
+    const uint32_t head = load_acquire(head_);
+    uint32_t i = tail;
+    while (i != head) {
+      if (!f(static_cast<const T&>(slots_[i & (Capacity - 1)]))) [[unlikely]] {
+        store_release(tail_, i);
+        return true;
+      }
+      ++i;
+    }
+    store_release(tail_, i);  // unchanged if nothing was queued: the producer sees the same
+    return false;
+  }
   std::size_t size() const noexcept {
     return load_acquire(head_) - load_acquire(tail_);
   }
