@@ -361,6 +361,53 @@ TEST_F(JointTest, TheObserverIsConvergedWhenTheDriveComesOn) {
   EXPECT_NEAR(joint.telemetry().dob_estimate_nm, expected, 0.05 * std::abs(expected));
 }
 
+// A parameter write reconfigures with the drive off. The observer keeps its design and its
+// state unless the write changes something it depends on; then it starts over.
+class JointObserverAcrossWritesTest : public JointTest {
+ protected:
+  // The estimate at the enable after 300 accelerating ticks with `id` written at tick 290,
+  // relative to the converged value (1 = converged).
+  double estimate_after_writing(protocol::ParamId id, float value) {
+    const app::JointConfig config = test_config();
+    const double rad_per_count = 2.0 * M_PI / config.control.motor_counts_per_rev;
+    const double a = rad_per_count / (1e-3 * 1e-3);
+    const double v = 301 * rad_per_count / 1e-3;
+    const control::DobConfig& dob = config.control.dob;
+    const double expected = -(dob.nominal_inertia_kg_m2 * a + dob.nominal_damping_nm_s_per_rad * v);
+    int32_t delta = 0;
+    for (int i = 0; i < 300; ++i) {
+      hal.motor_encoder.counts += ++delta;
+      if (i == 290) {
+        Command w{Command::Kind::write_parameter};
+        w.param_id = static_cast<uint16_t>(id);
+        w.param_type = protocol::ParamType::float32;
+        w.param_bits = std::bit_cast<uint32_t>(value);
+        EXPECT_TRUE(joint.submit(w));
+      }
+      joint.tick();
+    }
+    app::ParamResult r;
+    EXPECT_TRUE(joint.take_param_result(r));
+    EXPECT_EQ(r.status, protocol::ParamStatus::ok);
+    select(ControlMode::torque);
+    send(Command::Kind::enable);
+    torque(0.0f);
+    hal.motor_encoder.counts += ++delta;
+    joint.tick();
+    EXPECT_EQ(joint.state(), DriveState::enabled);
+    return static_cast<double>(joint.telemetry().dob_estimate_nm) / expected;
+  }
+};
+
+TEST_F(JointObserverAcrossWritesTest, AWriteElsewhereKeepsTheObserverConverged) {
+  EXPECT_NEAR(estimate_after_writing(protocol::ParamId::command_timeout_s, 0.1f), 1.0, 0.05);
+}
+
+TEST_F(JointObserverAcrossWritesTest, AWriteOfItsFilterRedesignsItAndItStartsOver) {
+  const double r = estimate_after_writing(protocol::ParamId::dob_filter_time_constant_s, 0.004f);
+  EXPECT_GT(std::abs(r - 1.0), 0.2) << "10 ticks after the restart it is not where it was";
+}
+
 TEST_F(JointTest, QuickStopDampsThenHoldsAndEnableResumes) {
   enable_torque_mode();
   move_link(2.0, 30);

@@ -58,7 +58,8 @@ add_test(NAME qemu_stm32f405_boot
           --expect "^params_store: refused .drive on"
           --expect "^ticks: 2000 state=[0-9]+ mode=1 faults=[0-9]+"
           --expect "^fault_record: exception=6 .*cfsr=0x00010000"
-          --expect "^selftest: parameter write with the drive off: ok"
+          --expect "^selftest: parameter write with the drive off .the observer's filter.: ok"
+          --expect "^selftest: parameter write with the drive off .a timeout.: ok"
           --expect "^tick_instructions: [0-9]+"
           --expect "^after_actuation_instructions: [0-9]+ in command ticks"
           --expect "^stack_used: [0-9]+ of 4096")

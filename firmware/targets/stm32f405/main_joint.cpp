@@ -167,6 +167,29 @@ extern "C" void CAN1_SCE_IRQHandler() {
   if (g_can != nullptr) g_can->on_error_interrupt(g_hal.clock.now_us());
 }
 
+#if defined(TJC_QEMU_SELFTEST)
+namespace {
+void selftest_write(tjc::protocol::ParamId id, float value) {
+  tjc::app::Command w{tjc::app::Command::Kind::write_parameter};
+  w.param_id = static_cast<uint16_t>(id);
+  w.param_type = tjc::protocol::ParamType::float32;
+  w.param_bits = std::bit_cast<uint32_t>(value);
+  g_joint.submit(w);
+}
+// The last tick's costs, in the main loop right after it (the tick that applied the write).
+void selftest_report(Text& t, bool can_ok, const char* what) {
+  const tjc::board::TickCosts& c = tjc::board::g_tick_costs;
+  tjc::app::ParamResult r;
+  const bool answered = !can_ok && g_joint.take_param_result(r);  // else the endpoint's
+  t << "selftest: parameter write with the drive off (" << what << "): "
+    << (answered ? (r.status == tjc::protocol::ParamStatus::ok ? "ok" : "failed") : "sent")
+    << ", its tick " << c.last << " instructions to the actuation and " << c.last_after
+    << " after it";
+  say(t);
+}
+}  // namespace
+#endif
+
 extern "C" int tjc_board_main() {
   auto& rcc = f4::mmio::rcc();
   const uint32_t csr = rcc.CSR.read();
@@ -314,31 +337,26 @@ extern "C" int tjc_board_main() {
     // a mode change each way, a quick stop (its ramp ends at once on QEMU's still joint: the
     // hold) and the enable out of it, a disable and the enable that restarts the torque loop.
     using Kind = tjc::app::Command::Kind;
+    static const float tau = static_cast<float>(g_joint.config().control.dob.filter_time_constant_s);
     switch (now) {
       case 10: g_joint.submit({Kind::select_mode, tjc::app::ControlMode::torque}); break;
       case 12: g_joint.submit({Kind::select_mode, tjc::app::ControlMode::position}); break;
       case 15: g_joint.submit({Kind::quick_stop}); break;
       case 20: g_joint.submit({Kind::enable}); break;
       case 25: g_joint.submit({Kind::disable}); break;
-      case 26: {  // with the drive off: the tick applies it after its actuation
-        tjc::app::Command w{Kind::write_parameter};
-        w.param_id = static_cast<uint16_t>(tjc::protocol::ParamId::command_timeout_s);
-        w.param_type = tjc::protocol::ParamType::float32;
-        w.param_bits = std::bit_cast<uint32_t>(0.05f);
-        g_joint.submit(w);
+      // Parameter writes with the drive off, each applied after its tick's actuation: the
+      // observer's filter (a redesign: the longest write and the deepest stack), back, and one the
+      // observer does not depend on (it keeps its design).
+      case 26: selftest_write(tjc::protocol::ParamId::dob_filter_time_constant_s, tau + 0.001f); break;
+      case 27:
+        selftest_report(t, can_ok, "the observer's filter");
+        selftest_write(tjc::protocol::ParamId::dob_filter_time_constant_s, tau);
         break;
-      }
-      case 27: {
-        const tjc::board::TickCosts& c = tjc::board::g_tick_costs;
-        tjc::app::ParamResult r;
-        const bool answered = !can_ok && g_joint.take_param_result(r);  // with CAN the endpoint takes it
-        t << "selftest: parameter write with the drive off: "
-          << (answered ? (r.status == tjc::protocol::ParamStatus::ok ? "ok" : "failed") : "sent")
-          << ", its tick " << c.last << " instructions to the actuation and " << c.last_after
-          << " after it";
-        say(t);
+      case 28:
+        selftest_report(t, can_ok, "the observer's filter back");
+        selftest_write(tjc::protocol::ParamId::command_timeout_s, 0.05f);
         break;
-      }
+      case 29: selftest_report(t, can_ok, "a timeout"); break;
       case 30: g_joint.submit({Kind::enable}); break;
       case 32: {
         const tjc::app::Telemetry tm = g_joint.telemetry();

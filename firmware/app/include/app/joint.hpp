@@ -281,9 +281,15 @@ class Joint {
  private:
   // Coefficients and controller from a validated configuration; state, faults and estimator
   // history stay (used by configure() and by parameter writes with the drive off).
-  control::ConfigError apply_config(const JointConfig& config) noexcept {
+  // `current`: the configuration in force (a parameter write), or nullptr (configure()).
+  control::ConfigError apply_config(const JointConfig& config,
+                                    const JointConfig* current = nullptr) noexcept {
     if (const control::ConfigError e = validate(config)) return e;
-    if (const control::ConfigError e = controller_.configure(config.control)) return e;
+    if (const control::ConfigError e =
+            current != nullptr ? controller_.reconfigure(config.control, current->control)
+                               : controller_.configure(config.control)) {
+      return e;
+    }
     config_ = config;
     const double two_pi = 2.0 * control::kPi;
     link_rad_per_count_ = Ops::coef(two_pi / config.control.link_counts_per_rev);
@@ -1040,7 +1046,7 @@ class Joint {
       r.status = protocol::ParamStatus::unknown_param;
       return r;
     }
-    if (behaviour_.active() || apply_config(next)) {
+    if (behaviour_.active() || apply_config(next, &config_)) {
       r.status = protocol::ParamStatus::refused;
       return r;
     }

@@ -35,6 +35,7 @@ struct BinomialQShape {
   int order = 3;
   int numerator_order = 1;
   constexpr int relative_degree() const noexcept { return order - numerator_order; }
+  friend constexpr bool operator==(const BinomialQShape&, const BinomialQShape&) noexcept = default;
 };
 
 ConfigError validate_q_shape(const BinomialQShape& shape) noexcept;

@@ -20,6 +20,7 @@ struct DobConfig {
   double filter_time_constant_s = 0.003;          // fc of Q; 2-4 ms is robust at 1 kHz
   BinomialQShape q_shape{};                       // the paper's Q31 by default
   double estimate_limit_nm = 0.3;                 // |tau_e| bound (motor side)
+  friend constexpr bool operator==(const DobConfig&, const DobConfig&) noexcept = default;
 };
 
 // What the observer needs to know about the signals it sees.
@@ -28,6 +29,7 @@ struct DobSignals {
   double motor_rad_per_count = 0.0;
   double max_motor_torque_nm = 0.3;    // largest applied torque (sets fixed-point scaling)
   double max_counts_per_period = 0.0;  // largest encoder increment per period
+  friend constexpr bool operator==(const DobSignals&, const DobSignals&) noexcept = default;
 };
 
 ConfigError validate(const DobConfig& config, double period_s) noexcept;

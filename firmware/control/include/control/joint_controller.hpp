@@ -69,27 +69,13 @@ class JointController {
  public:
   using Ops = ScalarOps<S>;
 
-  ConfigError configure(const ControllerConfig& config) noexcept {
-    if (const ConfigError e = validate(config)) return e;
-    compensation_ = config.compensation;
-    torque_ref_limit_ = Ops::from_double(config.torque_ref_limit_nm);
-    const double motor_rad_per_count = 2.0 * kPi / config.motor_counts_per_rev;
-    const double link_rad_per_count = 2.0 * kPi / config.link_counts_per_rev;
-    pi_.configure(config.pi, config.period_s);
-    pd_.configure(config.pd);
-    friction_.configure(config.friction);
-    DobSignals signals;
-    signals.period_s = config.period_s;
-    signals.motor_rad_per_count = motor_rad_per_count;
-    signals.max_motor_torque_nm =
-        std::fmax(std::fabs(config.pi.output_min_nm), std::fabs(config.pi.output_max_nm));
-    signals.max_counts_per_period =
-        config.max_motor_velocity_rad_s * config.period_s / motor_rad_per_count;
-    dob_.configure(config.dob, signals);
-    motor_velocity_.configure(motor_rad_per_count, config.period_s, config.motor_velocity_filter_s);
-    link_velocity_.configure(link_rad_per_count, config.period_s, config.link_velocity_filter_s);
-    configured_ = true;
-    return {};
+  ConfigError configure(const ControllerConfig& config) noexcept { return configure(config, nullptr); }
+  // As configure(), for a controller configured with `current` now (a parameter write): the
+  // observer keeps its design and its state when nothing it depends on changed. Its design is
+  // most of a configuration's cost (soft double on the M4F: ~85 k of ~94 k instructions), and a
+  // converged estimate need not restart because, say, a timeout changed.
+  ConfigError reconfigure(const ControllerConfig& next, const ControllerConfig& current) noexcept {
+    return configure(next, &current);
   }
 
   bool configured() const noexcept { return configured_; }
@@ -187,6 +173,37 @@ class JointController {
   }
 
  private:
+  // `current`: the configuration the controller has now, or nullptr (first configuration).
+  ConfigError configure(const ControllerConfig& config, const ControllerConfig* current) noexcept {
+    if (const ConfigError e = validate(config)) return e;
+    compensation_ = config.compensation;
+    torque_ref_limit_ = Ops::from_double(config.torque_ref_limit_nm);
+    const double motor_rad_per_count = 2.0 * kPi / config.motor_counts_per_rev;
+    const double link_rad_per_count = 2.0 * kPi / config.link_counts_per_rev;
+    pi_.configure(config.pi, config.period_s);
+    pd_.configure(config.pd);
+    friction_.configure(config.friction);
+    const DobSignals signals = dob_signals(config);
+    if (current == nullptr || config.dob != current->dob || signals != dob_signals(*current)) {
+      dob_.configure(config.dob, signals);
+    }
+    motor_velocity_.configure(motor_rad_per_count, config.period_s, config.motor_velocity_filter_s);
+    link_velocity_.configure(link_rad_per_count, config.period_s, config.link_velocity_filter_s);
+    configured_ = true;
+    return {};
+  }
+
+  static DobSignals dob_signals(const ControllerConfig& config) noexcept {
+    DobSignals signals;
+    signals.period_s = config.period_s;
+    signals.motor_rad_per_count = 2.0 * kPi / config.motor_counts_per_rev;
+    signals.max_motor_torque_nm =
+        std::fmax(std::fabs(config.pi.output_min_nm), std::fabs(config.pi.output_max_nm));
+    signals.max_counts_per_period =
+        config.max_motor_velocity_rad_s * config.period_s / signals.motor_rad_per_count;
+    return signals;
+  }
+
   static bool inputs_finite(const ControlInput<S>& in) noexcept {
     if constexpr (Ops::kIsFloatingPoint) {
       // x - x is 0 for every finite x and NaN for NaN and +-inf; NaN survives the sum. One
