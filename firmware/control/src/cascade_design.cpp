@@ -17,6 +17,14 @@ double factorial(int n) {
   return r;
 }
 
+// x^k for the small whole k here (k <= 2 kMaxCascadeOrder): products, not std::pow, whose
+// double version is 3 KiB of the MCU image's flash and ~300 soft-float instructions a call.
+double int_pow(double x, int k) {
+  double r = 1.0;
+  for (int i = 0; i < k; ++i) r *= x;
+  return r;
+}
+
 }  // namespace
 
 ConfigError validate_q_shape(const BinomialQShape& shape) noexcept {
@@ -68,9 +76,9 @@ CascadeDesign design_cascade(const PolynomialInP& numerator, int order, double t
   double phi[kMaxCascadeOrder][kMaxCascadeOrder] = {};
   double gam[kMaxCascadeOrder] = {};
   for (int i = 0; i < n; ++i) {
-    for (int j = 0; j <= i; ++j) phi[i][j] = a * std::pow(h, i - j) / factorial(i - j);
+    for (int j = 0; j <= i; ++j) phi[i][j] = a * int_pow(h, i - j) / factorial(i - j);
     double partial = 0.0;
-    for (int k = 0; k <= i; ++k) partial += std::pow(h, k) / factorial(k);
+    for (int k = 0; k <= i; ++k) partial += int_pow(h, k) / factorial(k);
     gam[i] = -std::expm1(-h) - a * (partial - 1.0);  // 1 - e^-h * partial, accurate for small h
   }
 
@@ -98,9 +106,9 @@ CascadeDesign design_cascade(const PolynomialInP& numerator, int order, double t
   for (int k = 1; k <= n; ++k) {
     double rest = markov[k - 1];
     for (int i = 1; i < k; ++i) {
-      rest -= d.output[i - 1] * std::pow(b, i) * binomial(k - 1, i - 1) * std::pow(a, k - i);
+      rest -= d.output[i - 1] * int_pow(b, i) * binomial(k - 1, i - 1) * int_pow(a, k - i);
     }
-    d.output[k - 1] = rest / std::pow(b, k);
+    d.output[k - 1] = rest / int_pow(b, k);
   }
   return d;
 }
