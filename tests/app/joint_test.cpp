@@ -606,6 +606,69 @@ TEST_F(JointTickOrderTest, TheProbeRunsOnceInEveryTick) {
   EXPECT_EQ(hal.tick_probe.calls, 5);
 }
 
+// The tick's interval by the clock: a late tick is an overrun (a zero-torque fault) unless the
+// timing checks are suspended (the board's flash erase stalls the CPU on purpose).
+TEST_F(JointTest, ALateTickIsAnOverrunUnlessTheTimingChecksAreSuspended) {
+  const auto tick_after = [&](uint64_t us) {
+    hal.clock.us += us;
+    joint.tick();
+  };
+  for (int i = 0; i < 3; ++i) tick_after(1000);
+  ASSERT_EQ(joint.timing().overruns, 0u);
+  joint.suspend_timing_checks();
+  tick_after(2'000'000);  // the erase
+  tick_after(1000);
+  joint.resume_timing_checks();
+  tick_after(1000);
+  EXPECT_EQ(joint.timing().overruns, 0u);
+  EXPECT_EQ(joint.timing().jitter_max_us, 0u);
+  EXPECT_EQ(joint.faults(), 0);
+  tick_after(2'000'000);
+  EXPECT_EQ(joint.timing().overruns, 1u);
+  EXPECT_EQ(joint.timing().jitter_max_us, 1'999'000u);
+  EXPECT_TRUE(joint.faults() & app::kFaultControlOverrun);
+}
+
+TEST(JointTimingTest, SuspendingBeforeTheFirstTickChangesNothing) {
+  FakeHal hal;
+  app::Joint<FakeHal, float> joint{hal};
+  ASSERT_FALSE(joint.configure(test_config()));
+  joint.suspend_timing_checks();  // not running yet: the first tick still takes its references
+  hal.motor_encoder.counts = 5000;  // a reference, not an increment
+  hal.clock.us = 7'000'000;
+  joint.tick();
+  hal.clock.us += 2'000'000;
+  joint.tick();
+  EXPECT_EQ(joint.timing().overruns, 1u) << "running, with its checks on";
+  EXPECT_FALSE(joint.faults() & app::kFaultEncoderMismatch);
+}
+
+// A clock with a cheap low word (hal::LowWordClock): the tick reads that one.
+struct LowWordClockHal : FakeHal {
+  struct Clock {
+    uint32_t low = 0;
+    uint64_t now_us() { return 0; }  // never used by the tick
+    uint32_t now_us32() { return low; }
+  } clock;
+};
+static_assert(hal::LowWordClock<LowWordClockHal::Clock>);
+
+TEST(JointTimingTest, TheTickReadsTheClocksLowWordWhenItHasOne) {
+  LowWordClockHal hal;
+  app::Joint<LowWordClockHal, float> joint{hal};
+  ASSERT_FALSE(joint.configure(test_config()));
+  hal.clock.low = 0xFFFF'FC00u;  // across the 32-bit wrap
+  for (int i = 0; i < 5; ++i) {
+    joint.tick();
+    hal.clock.low += 1000;
+  }
+  EXPECT_EQ(joint.timing().jitter_max_us, 0u);
+  hal.clock.low += 1000;  // one period late
+  joint.tick();
+  EXPECT_EQ(joint.timing().jitter_last_us, 1000u);
+  EXPECT_EQ(joint.timing().overruns, 1u);
+}
+
 TEST(JointConfigTest, InvalidConfigIsRejectedAndNamed) {
   FakeHal hal;
   app::Joint<FakeHal, float> joint(hal);

@@ -206,4 +206,46 @@ TEST(Stm32EncoderTimer, HalfRangeStepsEitherWayAndReinit) {
   EXPECT_EQ(enc.read_counts(), -1);
 }
 
+// TIM5 as the board's microsecond clock: 1 MHz from any whole-MHz timer clock (84 MHz on the
+// board, 16 MHz on HSI, QEMU's 1 GHz), the prescaler loaded by UG before the counter runs.
+TEST(Stm32MicrosecondCounter, CountsAtOneMegahertzFromAWholeMegahertzClock) {
+  for (const uint32_t hz : {84'000'000u, 16'000'000u, 1'000'000'000u, 1'000'000u}) {
+    TimFixture f;
+    f4::MicrosecondCounter<f4::TimBlock<FakeReg>> us(f.tim);
+    ASSERT_TRUE(us.start(hz));
+    EXPECT_EQ(f.tim.PSC.value + 1, hz / 1'000'000u);
+    EXPECT_EQ(f.tim.ARR.value, 0xFFFF'FFFFu);
+    EXPECT_EQ(f.tim.CR1.value, f4::tim::kCr1Cen);
+    EXPECT_LT(f.bus.first_write("TIM", 0x14, 1, 1), f.bus.first_write("TIM", 0x00, 1, 1))
+        << "UG (the prescaler) before CEN";
+    f.tim.CNT.value = 123456789;
+    EXPECT_EQ(us.now_us32(), 123456789u);
+  }
+}
+
+TEST(Stm32MicrosecondCounter, RefusesClocksItCannotDivideToOneMegahertz) {
+  for (const uint32_t hz : {0u, 999'999u, 84'500'000u}) {
+    TimFixture f;
+    f4::MicrosecondCounter<f4::TimBlock<FakeReg>> us(f.tim);
+    EXPECT_FALSE(us.start(hz)) << hz;
+    EXPECT_TRUE(f.bus.writes_to("TIM", 0x00).empty()) << "the timer is left alone";
+  }
+}
+
+// extend_us: the 64-bit time with the counter's low 32 bits nearest the coarse time, across the
+// counter's wraps and with the coarse time behind or ahead by up to 35 minutes.
+TEST(Stm32MicrosecondCounter, ExtendsTheWrappingCountByACoarseTime) {
+  constexpr uint64_t kWrap = uint64_t{1} << 32;
+  for (const uint64_t t : {uint64_t{0}, uint64_t{5'000}, kWrap - 1, kWrap, kWrap + 7, 5 * kWrap - 3,
+                           uint64_t{1} << 50}) {
+    for (const int64_t coarse_lag : {int64_t{0}, int64_t{999}, int64_t{-999}, int64_t{3'000'000},
+                                     int64_t{-2'000'000'000}, int64_t{2'000'000'000}}) {
+      if (coarse_lag > 0 && static_cast<uint64_t>(coarse_lag) > t) continue;  // before time 0
+      const uint64_t coarse = t - static_cast<uint64_t>(coarse_lag);
+      EXPECT_EQ(f4::extend_us(coarse, static_cast<uint32_t>(t)), t)
+          << "t " << t << " coarse lag " << coarse_lag;
+    }
+  }
+}
+
 }  // namespace

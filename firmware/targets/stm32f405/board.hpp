@@ -7,7 +7,8 @@
 //   motor drive    TIM1 CH1 PA8 (AF1) PWM set value 20 kHz, enable PB0  hal::MotorDrive
 //   CAN            CAN1 RX PB8 / TX PB9 (AF9), 1 Mbit/s                hal::CanPort
 //   control tick   TIM3 update interrupt, 1 kHz
-//   tick counter   TIM2, PSC 0, free running
+//   tick counter   TIM2, PSC 0, free running (the self-test's instruction counter)
+//   clock          TIM5, 1 MHz, free running (hal::Clock)
 //   console        USART1 TX PA9 / RX PA10 (AF7), 115200 8N1
 #pragma once
 
@@ -37,12 +38,19 @@ inline constexpr double kTorqueRangeNm = 50.0;         // +-2047 codes over +-50
 inline constexpr float kMaxMotorTorqueNm = 0.3f;       // the amplifier's current limit x kt
 inline constexpr uint32_t kPwmHz = 20'000;
 
-// Monotonic microseconds from the control tick (1 ms resolution is what the application needs:
-// timestamps for the echo request).
-struct TickClock {
+// Monotonic microseconds (hal::LowWordClock): TIM5 counting at 1 MHz, extended to 64 bits by the
+// control tick's count (its 32 bits wrap every 71.6 minutes; the ticks are within a few ms of it).
+// The tick reads the 32 bits alone: the interval it checks for jitter and overrun is time.
+// TIM5 starts before the control timer, so the count is never behind the ticks.
+struct BoardClock {
   volatile uint32_t* ticks;
   uint32_t period_us;
-  uint64_t now_us() const noexcept { return static_cast<uint64_t>(*ticks) * period_us; }
+  f4::MicrosecondCounter<Tim> counter;
+  uint32_t now_us32() const noexcept { return counter.now_us32(); }
+  uint64_t now_us() const noexcept {
+    const uint64_t coarse = static_cast<uint64_t>(*ticks) * period_us;
+    return f4::extend_us(coarse, counter.now_us32());
+  }
 };
 
 // The tick's timing probe (hal::HasTickProbe): the TIM2 count when the tick has actuated.
@@ -56,7 +64,7 @@ struct JointHal {
   f4::SpiAbsoluteEncoder<Spi, Gpio> link_encoder;
   f4::AdcTorqueSensor<Adc, AdcCommon> torque_sensor;
   f4::PwmTorqueDrive<Tim, Gpio> drive;
-  TickClock clock;
+  BoardClock clock;
   TickProbe tick_probe;
 };
 static_assert(hal::JointHal<JointHal>);
@@ -65,7 +73,8 @@ static_assert(hal::JointHal<JointHal>);
 inline void enable_peripherals() {
   auto& rcc = f4::mmio::rcc();
   f4::set_bits(rcc.AHB1ENR, f4::rcc::kAhb1GpioA | f4::rcc::kAhb1GpioB | f4::rcc::kAhb1GpioC);
-  f4::set_bits(rcc.APB1ENR, f4::rcc::kApb1Tim2 | f4::rcc::kApb1Tim3 | f4::rcc::kApb1Can1);
+  f4::set_bits(rcc.APB1ENR, f4::rcc::kApb1Tim2 | f4::rcc::kApb1Tim3 | f4::rcc::kApb1Tim5 |
+                                f4::rcc::kApb1Can1);
   f4::set_bits(rcc.APB2ENR, f4::rcc::kApb2Tim1 | f4::rcc::kApb2Tim8 | f4::rcc::kApb2Usart1 |
                                 f4::rcc::kApb2Adc1 | f4::rcc::kApb2Spi1);
   auto& a = f4::mmio::gpio<f4::addr::kGpioA>();

@@ -16,7 +16,8 @@ JointHal g_hal{
     f4::AdcTorqueSensor<Adc, AdcCommon>{f4::mmio::adc1(), f4::mmio::adc_common(), 10},
     f4::PwmTorqueDrive<Tim, Gpio>{f4::mmio::tim<f4::addr::kTim1>(),
                                   f4::mmio::gpio<f4::addr::kGpioB>(), 0, kMaxMotorTorqueNm},
-    TickClock{&g_ticks, 1000}, TickProbe{}};
+    BoardClock{&g_ticks, 1000, f4::MicrosecondCounter<Tim>{f4::mmio::tim<f4::addr::kTim5>()}},
+    TickProbe{}};
 JointT g_joint{g_hal};
 
 void on_tick(void*) {

@@ -107,9 +107,9 @@ void say_load(Text& t, const tjc::app::PersistenceLoad& l) {
 
 // One store with the board's rules: refused unless the drive is off; the watchdog widened for the
 // erase (the main loop, which feeds it, is inside the store) and restored after. The tick stalls
-// with the CPU during the erase but its clock (TickClock) counts ticks, not time, so the joint sees
-// no overrun, no late tick and no timeout; only what the sensors moved meanwhile shows up, as one
-// tick's increment (the drive is off: a joint at rest has not moved).
+// with the CPU during the erase: its timing checks are suspended meanwhile, so the joint sees no
+// overrun and no late tick (nor a timeout: they count ticks); only what the sensors moved
+// meanwhile shows up, as one tick's increment (the drive is off: a joint at rest has not moved).
 tjc::protocol::ParamStatus store_parameters(PersistenceT& persistence, WatchdogT& watchdog,
                                             const tjc::app::CanEndpoint<CanT, JointT>& endpoint,
                                             Text& t) {
@@ -124,7 +124,9 @@ tjc::protocol::ParamStatus store_parameters(PersistenceT& persistence, WatchdogT
     say(t);
     return tjc::protocol::ParamStatus::storage_error;
   }
+  g_joint.suspend_timing_checks();
   const tjc::storage::StoreResult r = persistence.save(g_joint.config(), endpoint);
+  g_joint.resume_timing_checks();
   const bool wdg_back = watchdog.set_timeout(kRunWdgPrescaler, kRunWdgReload);
   if (r.ok()) {
     t << "params_store: ok bank " << tjc::storage::to_string(r.bank) << " seq " << r.sequence;
@@ -187,6 +189,15 @@ void selftest_report(Text& t, bool can_ok, const char* what) {
     << " after it";
   say(t);
 }
+// About `ms` of QEMU's virtual time (under -icount shift=0 an instruction is 1 ns) with the
+// interrupts masked: the tick due meanwhile comes late.
+void selftest_stall_masked(uint32_t ms) {
+  tjc::target::disable_irq();
+  for (uint32_t i = 0; i < ms * (1'000'000u / 258u); ++i) {
+    asm volatile(".rept 256\n nop\n .endr" ::: "memory");
+  }
+  tjc::target::enable_irq();
+}
 }  // namespace
 #endif
 
@@ -238,6 +249,15 @@ extern "C" int tjc_board_main() {
                                           .bank_b_sector = kParamBankB}};
 
   tjc::board::g_counter.start();
+#if defined(TJC_QEMU_SELFTEST)
+  constexpr uint32_t kTimerClockHz = 1'000'000'000;  // QEMU clocks TIM2-5 at 1 GHz, whatever RCC says
+#else
+  const uint32_t kTimerClockHz = clock.tim_apb1_hz;
+#endif
+  if (!g_hal.clock.counter.start(kTimerClockHz)) {
+    t << "clock: TIM5 cannot count microseconds at " << kTimerClockHz << " Hz";
+    say(t);
+  }
   g_hal.motor_encoder.init();
   g_hal.link_encoder.init();
   g_hal.torque_sensor.init();
@@ -304,7 +324,14 @@ extern "C" int tjc_board_main() {
 
   uint32_t seen = 0;
   for (;;) {
+#if defined(TJC_QEMU_SELFTEST)
+    // Busy, not WFI: under -icount QEMU 7.2 loses every other timer interrupt that should wake
+    // the CPU (2 ms between ticks: the TIM5 clock saw each as an overrun). 256 straight-line
+    // instructions a pass, so that QEMU runs them as long translation blocks.
+    asm volatile(".rept 256\n nop\n .endr" ::: "memory");
+#else
     tjc::target::wait_for_interrupt();
+#endif
     const uint32_t now = g_ticks;
     if (now == seen) continue;
     seen = now;
@@ -364,9 +391,32 @@ extern "C" int tjc_board_main() {
           << static_cast<uint32_t>(tm.state) << " mode=" << static_cast<uint32_t>(tm.mode)
           << " faults=" << static_cast<uint32_t>(tm.faults);
         say(t);
+        const tjc::app::TickTiming& timing = g_joint.timing();
+        t << "selftest: tick timing (TIM5): jitter max " << timing.jitter_max_us << " us, last "
+          << timing.jitter_last_us << " us, overruns " << timing.overruns;
+        say(t);
         break;
       }
       default: break;
+    }
+    // The tick's clock is time (TIM5), not a tick count: a 3 ms stall with the interrupts masked
+    // makes the next tick an overrun (a fault); the same stall with the timing checks suspended,
+    // as the board does around a flash erase, does not.
+    static uint32_t overruns_before = 0, stalled_at = 0;
+    if (stalled_at != 0 && now > stalled_at) {  // the tick after the stall has run
+      const bool suspended = stalled_at == 1500;
+      if (suspended) g_joint.resume_timing_checks();
+      t << "selftest: a 3 ms stall" << (suspended ? " with the timing checks suspended" : "")
+        << ": overruns +" << g_joint.timing().overruns - overruns_before << ", control_overrun "
+        << ((g_joint.faults() & tjc::app::kFaultControlOverrun) != 0 ? "latched" : "not latched");
+      say(t);
+      stalled_at = 0;
+    }
+    if (now == 1500 || now == 1600) {  // suspended first: the second stall latches the fault
+      if (now == 1500) g_joint.suspend_timing_checks();
+      overruns_before = g_joint.timing().overruns;
+      selftest_stall_masked(3);
+      stalled_at = now;
     }
     if (now == 1000) {
       t << "selftest: store with the drive " << (tjc::app::store_allowed(g_joint.state()) ? "off" : "on");

@@ -54,6 +54,13 @@ concept Clock = requires(T& c) {
   { c.now_us() } -> std::same_as<uint64_t>;
 };
 
+// A clock that also reads its low 32 bits alone, `now_us32()`, without what extending them to
+// 64 costs (the control tick needs only differences).
+template <class T>
+concept LowWordClock = Clock<T> && requires(T& c) {
+  { c.now_us32() } -> std::same_as<uint32_t>;
+};
+
 // Optional in a bundle: `tick_probe`, whose actuated() the control tick calls once it has
 // actuated and taken its snapshot, before the commands it applies at its end. A board's timing
 // probe: a timer's count, a pin for a scope.

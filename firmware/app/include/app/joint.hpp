@@ -155,7 +155,7 @@ class Joint {
   // cleared. On error nothing changes and the joint stays as it was.
   control::ConfigError configure(const JointConfig& config) noexcept {
     if (const control::ConfigError e = apply_config(config)) return e;
-    run_ = Run::first_tick;
+    run_.store(Run::first_tick, std::memory_order_relaxed);
     signals_ = Signals{};
     // No streak before the next tick (the "in a row" checks count it as their first).
     mismatch_clear_tick_ = following_clear_tick_ = dob_clear_tick_ = tick_count_ - 1u;
@@ -193,7 +193,7 @@ class Joint {
   // off at once). So the time to the actuation does not depend on what the host sends.
   // A bundle's tick_probe (hal::HasTickProbe) sees the moment in between.
   void tick() noexcept {
-    const Run run = run_;  // one load for both tests
+    const Run run = run_.load(std::memory_order_relaxed);  // one load for both tests
     if (run != Run::running) [[unlikely]] {
       if (run == Run::unconfigured) return;
     }
@@ -203,12 +203,17 @@ class Joint {
     std::atomic_signal_fence(std::memory_order_seq_cst);
     // 0. Timing: the interval since the last tick, by the HAL clock (a late interrupt is a fault
     // raised in step 5). The low 32 bits of the microseconds: only differences are used.
-    const auto now_us = static_cast<uint32_t>(hal_.clock.now_us());
+    uint32_t now_us;
+    if constexpr (hal::LowWordClock<decltype(hal_.clock)>) {
+      now_us = hal_.clock.now_us32();
+    } else {
+      now_us = static_cast<uint32_t>(hal_.clock.now_us());
+    }
     // 1. Read sensors.
     const int32_t motor_counts = hal_.motor_encoder.read_counts();
     const uint32_t link_code = hal_.link_encoder.read_code();
     const int32_t torque_code = hal_.torque_sensor.read_code();
-    if (run != Run::running) [[unlikely]] start(now_us, motor_counts, link_code);
+    if (run != Run::running) [[unlikely]] start(run, now_us, motor_counts, link_code);
     const uint32_t dt = now_us - last_tick_us_;
     // |dt - period| without a branch (an EOR and a SUB with the sign as shifted operand).
     const auto late = static_cast<int32_t>(dt - period_us_);
@@ -261,6 +266,20 @@ class Joint {
   uint16_t faults() const noexcept { return faults_; }
   Reaction fault_reaction() const noexcept { return fault_reaction_; }  // while in fault
   const TickTiming& timing() const noexcept { return timing_; }
+
+  // For a context that is about to stop the CPU for longer than a period on purpose (the board's
+  // flash erase, which stalls the tick with everything else): until resume_timing_checks(), every
+  // tick counts its interval as on time, so the stall is no overrun, no late tick and no jitter.
+  // What the sensors moved meanwhile still shows up, as one tick's increment. Only a running
+  // joint is switched (before its first tick there is nothing to suspend).
+  void suspend_timing_checks() noexcept {
+    Run expected = Run::running;
+    run_.compare_exchange_strong(expected, Run::timing_suspended, std::memory_order_relaxed);
+  }
+  void resume_timing_checks() noexcept {
+    Run expected = Run::timing_suspended;
+    run_.compare_exchange_strong(expected, Run::running, std::memory_order_relaxed);
+  }
   // The fault checks' signals of the last tick (read in the ticking context, or see telemetry()).
   FaultMonitor monitor() const noexcept {
     FaultMonitor m;
@@ -400,15 +419,20 @@ class Joint {
     return t < 1 ? uint16_t{1} : (t > 0xFFFF ? uint16_t{0xFFFF} : static_cast<uint16_t>(t));
   }
 
+  enum class Run : uint8_t { unconfigured, first_tick, running, timing_suspended };
+
   // The first tick after configure(): the encoders' references (zero increments) and an on-time
-  // previous tick (no jitter).
-  [[gnu::noinline]] void start(uint32_t now_us, int32_t motor_counts, uint32_t link_code) noexcept {
+  // previous tick (no jitter). A tick while the timing checks are suspended: on time.
+  [[gnu::noinline]] void start(Run run, uint32_t now_us, int32_t motor_counts,
+                               uint32_t link_code) noexcept {
     last_tick_us_ = now_us - period_us_;
+    if (run != Run::first_tick) return;
     last_motor_counts_ = motor_counts;
     last_link_code_ = link_code;
     link_counts_ = static_cast<int32_t>(link_code);
     if (link_counts_ > link_half_cpr_) link_counts_ -= link_cpr_;
-    run_ = Run::running;
+    // Unless suspend_timing_checks() came meanwhile (then it stays suspended).
+    run_.compare_exchange_strong(run, Run::running, std::memory_order_relaxed);
   }
 
   // Inlined into tick(): one function, one prologue.
@@ -1227,8 +1251,7 @@ class Joint {
   bool quick_stop_holding_ = false;
   Behaviour behaviour_ = kOff;
   // configure() has not run / the next tick is the first after it (start()) / ticking.
-  enum class Run : uint8_t { unconfigured, first_tick, running };
-  Run run_ = Run::unconfigured;
+  std::atomic<Run> run_{Run::unconfigured};  // written by configure() and the timing checks' switch
 
   // The commands next (their fields within reach of the FPU's load offsets), then the cold rest.
   SpscQueue<QueuedCommand, kCommandQueueDepth> queue_{};

@@ -116,4 +116,38 @@ class FreeRunningCounter {
   Tim& tim_;
 };
 
+// A 32-bit timer (TIM2 or TIM5) counting microseconds: PSC = timer clock / 1 MHz - 1, ARR = max.
+// The count wraps every 71.6 minutes; differences of it are wrap-safe. extend_us() makes a 64-bit
+// time of it.
+template <class Tim>
+class MicrosecondCounter {
+ public:
+  explicit MicrosecondCounter(Tim& tim) noexcept : tim_(tim) {}
+  // `timer_clock_hz`: a whole number of MHz (the prescaler divides by whole numbers), 1 MHz to
+  // 65.536 GHz (16-bit prescaler). False, with the timer untouched, for anything else.
+  bool start(uint32_t timer_clock_hz) noexcept {
+    if (timer_clock_hz < 1'000'000u || timer_clock_hz % 1'000'000u != 0) return false;
+    tim_.CR1.write(0);
+    tim_.PSC.write(timer_clock_hz / 1'000'000u - 1u);
+    tim_.ARR.write(0xFFFF'FFFF);
+    tim_.CNT.write(0);
+    tim_.EGR.write(tim::kEgrUg);  // loads the prescaler now, not at the first overflow
+    tim_.SR.write(0);
+    tim_.CR1.write(tim::kCr1Cen);
+    return true;
+  }
+  uint32_t now_us32() const noexcept { return tim_.CNT.read(); }
+
+ private:
+  Tim& tim_;
+};
+
+// The 64-bit time whose low 32 bits are `fine_us` and which is nearest to `coarse_us`: a wrapping
+// 32-bit microsecond count extended by a coarse 64-bit time within 35 minutes of it (the board:
+// the control tick's count times its period). No state and no lock: any context may call it.
+constexpr uint64_t extend_us(uint64_t coarse_us, uint32_t fine_us) noexcept {
+  const auto ahead = static_cast<int32_t>(fine_us - static_cast<uint32_t>(coarse_us));
+  return coarse_us + static_cast<uint64_t>(static_cast<int64_t>(ahead));  // modulo 2^64
+}
+
 }  // namespace tjc::hal::stm32f4
