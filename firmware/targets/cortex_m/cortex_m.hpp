@@ -82,6 +82,12 @@ inline void enable_irq() {
 inline void wait_for_interrupt() {
   asm volatile("wfi" ::: "memory");
 }
+// 256 straight-line instructions: a busy wait's body under QEMU, where WFI loses every other timer
+// wake-up under -icount (PLATFORM_NOTES) and a short poll loop runs as tiny translation blocks
+// (slow); an interrupt is taken at the end of a block.
+inline void busy_256_instructions() {
+  asm volatile(".rept 256\n nop\n .endr" ::: "memory");
+}
 [[noreturn]] void system_reset();
 
 // What a fault handler leaves for the next boot, in RAM that startup does not initialise.

@@ -194,7 +194,7 @@ void selftest_report(Text& t, bool can_ok, const char* what) {
 void selftest_stall_masked(uint32_t ms) {
   tjc::target::disable_irq();
   for (uint32_t i = 0; i < ms * (1'000'000u / 258u); ++i) {
-    asm volatile(".rept 256\n nop\n .endr" ::: "memory");
+    tjc::target::busy_256_instructions();
   }
   tjc::target::enable_irq();
 }
@@ -326,9 +326,8 @@ extern "C" int tjc_board_main() {
   for (;;) {
 #if defined(TJC_QEMU_SELFTEST)
     // Busy, not WFI: under -icount QEMU 7.2 loses every other timer interrupt that should wake
-    // the CPU (2 ms between ticks: the TIM5 clock saw each as an overrun). 256 straight-line
-    // instructions a pass, so that QEMU runs them as long translation blocks.
-    asm volatile(".rept 256\n nop\n .endr" ::: "memory");
+    // the CPU (2 ms between ticks: the TIM5 clock saw each as an overrun).
+    tjc::target::busy_256_instructions();
 #else
     tjc::target::wait_for_interrupt();
 #endif

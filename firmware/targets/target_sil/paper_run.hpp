@@ -123,7 +123,7 @@ bool run_paper_target_sil(Board& board, control::Compensation compensation, cons
   // loop body is 256 straight-line instructions so QEMU runs it as long translation blocks (a
   // 3-instruction poll loop made a run take minutes); an interrupt is taken at the end of a block.
   while (run.done < static_cast<uint32_t>(kTicks)) {
-    asm volatile(".rept 256\n nop\n .endr" ::: "memory");
+    tjc::target::busy_256_instructions();
   }
   board.stop_tick();
   StreamingMetrics& metrics = run.metrics;

@@ -271,7 +271,9 @@ class Joint {
   // flash erase, which stalls the tick with everything else): until resume_timing_checks(), every
   // tick counts its interval as on time, so the stall is no overrun, no late tick and no jitter.
   // What the sensors moved meanwhile still shows up, as one tick's increment. Only a running
-  // joint is switched (before its first tick there is nothing to suspend).
+  // joint is switched: before its first tick there is nothing to suspend (that tick takes its
+  // interval as on time anyway), so a stall right after configure() is covered only if the tick
+  // has not started yet (the board stores before it starts the control timer, or long after).
   void suspend_timing_checks() noexcept {
     Run expected = Run::running;
     run_.compare_exchange_strong(expected, Run::timing_suspended, std::memory_order_relaxed);
@@ -431,8 +433,7 @@ class Joint {
     last_link_code_ = link_code;
     link_counts_ = static_cast<int32_t>(link_code);
     if (link_counts_ > link_half_cpr_) link_counts_ -= link_cpr_;
-    // Unless suspend_timing_checks() came meanwhile (then it stays suspended).
-    run_.compare_exchange_strong(run, Run::running, std::memory_order_relaxed);
+    run_.store(Run::running, std::memory_order_relaxed);
   }
 
   // Inlined into tick(): one function, one prologue.
@@ -932,12 +933,11 @@ class Joint {
   Outcome apply_command(const QueuedCommand& c) noexcept {
     using K = Command::Kind;
     const bool faulted = state_ == DriveState::fault;
-    if (streamed(c.kind)) return apply_streamed(c);
     switch (c.kind) {
       case K::heartbeat:
       case K::torque_setpoint:
       case K::position_setpoint:
-        break;  // apply_streamed()
+        return apply_streamed(c);  // queued behind a command that waited for the tick's end
       case K::raise_fault: {
         const auto bits = static_cast<uint16_t>(c.param_bits & kExternalFaults);
         if (bits == 0) return Outcome::rejected;
