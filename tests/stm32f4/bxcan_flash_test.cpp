@@ -72,6 +72,66 @@ TEST(Stm32BxCan, OpenFailsCleanlyWithoutAcknowledge) {
   EXPECT_EQ(port.send(CanFrame{}), CanStatus::not_open);
 }
 
+// A bus stuck dominant at boot (INAK never follows): the port stays closed, and a later open()
+// (the board retries) joins the bus once it is free.
+TEST(Stm32BxCan, OpenCanBeRetriedAfterAnInitTimeout) {
+  CanFixture f;
+  f.acknowledges = false;
+  f4::BxCan<CanRegs> port(f.can);
+  f4::BxCanConfig c;
+  c.init_budget = 100;
+  ASSERT_EQ(port.open(c), CanStatus::io_error);
+  f.acknowledges = true;
+  ASSERT_EQ(port.open(c), CanStatus::ok);
+  EXPECT_EQ(f.can.MCR.value & f4::can::kMcrInrq, 0u);
+  EXPECT_EQ(port.send(CanFrame{}), CanStatus::ok);
+}
+
+// The bit timing follows the clock that runs: 42 MHz APB1 (crystal) gives the 1 + 11 + 2 at
+// prescaler 3; the HSI's 16 MHz would give 1 + 13 + 2 at prescaler 1, but its +-1 % is outside
+// the ~0.36 % the timing tolerates at 1 Mbit/s: off the bus. The fallback's timing used to be
+// the 42 MHz one (~381 kbit/s at 16 MHz).
+TEST(Stm32BxCan, BitTimingFromTheRunningClockAndOffTheBusWithoutACrystal) {
+  const f4::BxCanTimingPlan t42 = f4::plan_can_timing(42'000'000, 1'000'000);
+  ASSERT_TRUE(t42.valid);
+  EXPECT_EQ(t42.timing.prescaler, 3u);
+  EXPECT_EQ(t42.timing.ts1, 11u);
+  EXPECT_EQ(t42.timing.ts2, 2u);
+  EXPECT_EQ(t42.timing.sjw, 1u);
+  EXPECT_EQ(t42.tolerance_ppm, 3571u);  // SJW / (20 x 14 tq)
+  const f4::BxCanTimingPlan t16 = f4::plan_can_timing(16'000'000, 1'000'000);
+  ASSERT_TRUE(t16.valid);
+  EXPECT_EQ(t16.timing.prescaler, 1u);
+  EXPECT_EQ(t16.timing.ts1, 13u);
+  EXPECT_EQ(t16.timing.ts2, 2u);
+  const f4::BxCanTimingPlan t500 = f4::plan_can_timing(42'000'000, 500'000);
+  ASSERT_TRUE(t500.valid);
+  EXPECT_EQ(42'000'000u / (t500.timing.prescaler * (1 + t500.timing.ts1 + t500.timing.ts2)),
+            500'000u);
+  EXPECT_FALSE(f4::plan_can_timing(7'000'000, 1'000'000).valid);  // 7 tq per bit at most
+  EXPECT_FALSE(f4::plan_can_timing(42'000'000, 0).valid);
+
+  f4::ClockResult crystal;
+  crystal.source = f4::ClockSource::pll_hse;
+  crystal.pclk1_hz = 42'000'000;
+  crystal.tolerance_ppm = 100;
+  const f4::BxCanClockPlan on = f4::plan_can_for_clock(crystal, 1'000'000);
+  ASSERT_TRUE(on.on_bus);
+  CanFixture f;
+  f4::BxCan<CanRegs> port(f.can);
+  ASSERT_EQ(port.open(on.config), CanStatus::ok);
+  EXPECT_EQ(f.can.BTR.value, 0x001A'0002u);
+
+  const f4::ClockResult hsi{};  // the fallback: 16 MHz, +-1 %
+  const f4::BxCanClockPlan off = f4::plan_can_for_clock(hsi, 1'000'000);
+  EXPECT_FALSE(off.on_bus);
+  EXPECT_EQ(off.config.timing.prescaler, 1u);  // the timing it would have: 16 MHz, 16 tq
+  EXPECT_EQ(off.clock_ppm, f4::kHsiTolerancePpm);
+  EXPECT_LT(off.needed_ppm, off.clock_ppm);
+  // At 125 kbit/s the HSI's timing is wider but still not +-1 %: still off.
+  EXPECT_FALSE(f4::plan_can_for_clock(hsi, 125'000).on_bus);
+}
+
 TEST(Stm32BxCan, SendLoadsTheFreeMailboxWithTxrqLast) {
   CanFixture f;
   f4::BxCan<CanRegs> port(f.can);

@@ -51,8 +51,10 @@ TEST(Stm32Clock, ReachesPll168MHzFromHseInTheManualsOrder) {
   EXPECT_EQ(r.pclk1_hz, 42'000'000u);
   EXPECT_EQ(r.pclk2_hz, 84'000'000u);
   EXPECT_EQ(r.tim_apb1_hz, 84'000'000u);
-  // PLLM = 8, PLLN = 336, PLLP = 2 (code 0), PLLQ = 7, source HSE (RM0090 7.3.2).
-  EXPECT_EQ(f.rcc.PLLCFGR.value, 8u | (336u << 6) | (0u << 16) | (7u << 24) | (1u << 22));
+  // PLLM = 4 (2 MHz VCO input, RM0090's recommendation), PLLN = 168 (336 MHz VCO), PLLP = 2
+  // (code 0), PLLQ = 7, source HSE (RM0090 7.3.2).
+  EXPECT_EQ(f.rcc.PLLCFGR.value, 4u | (168u << 6) | (0u << 16) | (7u << 24) | (1u << 22));
+  EXPECT_EQ(r.tolerance_ppm, f4::ClockConfig{}.hse_tolerance_ppm);
   EXPECT_EQ(f.flash.ACR.value & 0x7u, 5u);
   EXPECT_TRUE(f.flash.ACR.value & (f4::flash::kAcrPrften | f4::flash::kAcrIcen));
   EXPECT_EQ(f.rcc.CFGR.value & f4::rcc::kCfgrPpre1Mask, f4::rcc::kCfgrPpre1Div4);
@@ -72,6 +74,86 @@ TEST(Stm32Clock, ReachesPll168MHzFromHseInTheManualsOrder) {
   EXPECT_LT(pllcfg, pllon);
   EXPECT_LT(pllon, acr);
   EXPECT_LT(acr, sw);
+}
+
+// The clock security system goes on once the crystal runs, never before (CSSON with a stopped
+// HSE would switch to HSI at once), and is off again on every fallback.
+TEST(Stm32Clock, ClockSecuritySystemOnAfterHserdyOnly) {
+  ClockFixture f;
+  f.behave_like_silicon();
+  long hserdy_seen = -1;
+  f.bus.on_read(f.rcc.CR, [&] {
+    if (hserdy_seen < 0 && (f.rcc.CR.value & f4::rcc::kCrHseRdy) != 0) {
+      hserdy_seen = static_cast<long>(f.bus.log.size());
+    }
+  });
+  ASSERT_EQ(f4::configure_clock_168mhz(f.rcc, f.flash, f.pwr, f4::ClockConfig{}).failure,
+            f4::ClockFailure::none);
+  const long css = f.bus.first_write("RCC", 0x00, f4::rcc::kCrCssOn, f4::rcc::kCrCssOn);
+  ASSERT_GE(css, 0);
+  ASSERT_GE(hserdy_seen, 0);
+  EXPECT_GT(css, hserdy_seen);
+  EXPECT_TRUE(f.rcc.CR.value & f4::rcc::kCrCssOn);
+
+  ClockFixture g;
+  g.behave_like_silicon(true, false);  // the PLL never locks: back on HSI, CSS off with the HSE
+  f4::ClockConfig c;
+  c.ready_budget = 100;
+  EXPECT_EQ(f4::configure_clock_168mhz(g.rcc, g.flash, g.pwr, c).failure,
+            f4::ClockFailure::pll_timeout);
+  EXPECT_EQ(g.rcc.CR.value & f4::rcc::kCrCssOn, 0u);
+  ClockFixture h;
+  h.behave_like_silicon(false, true);
+  EXPECT_EQ(f4::configure_clock_168mhz(h.rcc, h.flash, h.pwr, c).failure,
+            f4::ClockFailure::hse_timeout);
+  EXPECT_EQ(h.bus.first_write("RCC", 0x00, f4::rcc::kCrCssOn, f4::rcc::kCrCssOn), -1);
+}
+
+TEST(Stm32Clock, CssInterruptIsClearedByCssc) {
+  ClockFixture f;
+  f.rcc.CIR.value = f4::rcc::kCirCssf;
+  f.bus.on_write(f.rcc.CIR, [&](uint32_t v) {
+    f.rcc.CIR.value = (v & f4::rcc::kCirCssc) != 0 ? 0u : f.bus.old_value;
+  });
+  EXPECT_TRUE(f4::clear_css_interrupt(f.rcc));
+  EXPECT_EQ(f.rcc.CIR.value & f4::rcc::kCirCssf, 0u);
+  EXPECT_FALSE(f4::clear_css_interrupt(f.rcc));
+}
+
+// Every crystal the plan accepts gives a PLL input of 1..2 MHz (2 MHz where it divides), a VCO of
+// 100..432 MHz, 168 MHz and 48 MHz; the rest is refused, and the clock setup then leaves the HSE
+// and the PLL alone.
+TEST(Stm32Clock, PllPlanChecksTheCrystal) {
+  for (const uint32_t hse : {4'000'000u, 8'000'000u, 12'000'000u, 16'000'000u, 24'000'000u,
+                             25'000'000u, 26'000'000u, 5'000'000u}) {
+    const f4::PllPlan p = f4::plan_pll(hse);
+    ASSERT_TRUE(p.valid) << hse;
+    EXPECT_EQ(p.vco_in_hz, hse % 2'000'000u == 0 ? 2'000'000u : 1'000'000u) << hse;
+    EXPECT_EQ(hse / p.m, p.vco_in_hz) << hse;
+    EXPECT_EQ(hse % p.m, 0u) << hse;
+    EXPECT_EQ(uint64_t{hse} / p.m * p.n / p.p, 168'000'000u) << hse;
+    EXPECT_EQ(uint64_t{hse} / p.m * p.n / p.q, 48'000'000u) << hse;
+    EXPECT_GE(p.m, 2u);
+    EXPECT_LE(p.m, 63u);
+  }
+  for (const uint32_t hse : {0u, 3'000'000u, 27'000'000u, 8'500'000u, 8'000'001u, 1'000'000u}) {
+    EXPECT_FALSE(f4::plan_pll(hse).valid) << hse;
+  }
+  EXPECT_FALSE(f4::plan_pll(1'000'000u, true).valid);  // an external clock: M would be 1
+  EXPECT_EQ(f4::plan_pll(2'000'000u, true).m, 2u);     // 1 MHz input
+  EXPECT_TRUE(f4::plan_pll(50'000'000u, true).valid);
+  EXPECT_FALSE(f4::plan_pll(50'000'000u).valid);  // a crystal: 26 MHz at most
+  static_assert(f4::plan_pll(8'000'000u).m == 4 && f4::plan_pll(8'000'000u).n == 168);
+
+  ClockFixture f;
+  f.behave_like_silicon();
+  f4::ClockConfig c;
+  c.hse_hz = 8'500'000;
+  const f4::ClockResult r = f4::configure_clock_168mhz(f.rcc, f.flash, f.pwr, c);
+  EXPECT_EQ(r.failure, f4::ClockFailure::bad_crystal);
+  EXPECT_EQ(r.source, f4::ClockSource::hsi);
+  EXPECT_EQ(r.tolerance_ppm, f4::kHsiTolerancePpm);
+  EXPECT_TRUE(f.bus.writes().empty()) << "nothing touched";
 }
 
 TEST(Stm32Clock, StubRccTimesOutAndStaysOnHsi) {
@@ -102,6 +184,42 @@ TEST(Stm32Clock, PllThatNeverLocksFallsBack) {
   EXPECT_EQ(r.failure, f4::ClockFailure::pll_timeout);
   EXPECT_EQ(r.source, f4::ClockSource::hsi);
   EXPECT_EQ(f.rcc.CR.value & (f4::rcc::kCrHseOn | f4::rcc::kCrPllOn), 0u);
+}
+
+// A pin's mode is written last; an output's level first (BSRR), so a chip select is high before
+// the pin drives (the reset ODR is 0: it used to be low, selecting the encoder, until init()).
+// The pull goes into PUPDR (MISO's pull-up).
+TEST(Stm32Gpio, OutputLevelAndPullBeforeTheMode) {
+  FakeBus bus;
+  f4::GpioBlock<FakeReg> g{};
+  bus.add_block(g, "GPIO");
+  using M = f4::gpio::Mode;
+  f4::configure_pin(g, 4, M::output, 0, f4::gpio::Pull::none, true);
+  const long bsrr = bus.first_write("GPIO", 0x18, ~0u, 1u << 4);
+  const long moder = bus.first_write("GPIO", 0x00, 0x3u << 8, 0x1u << 8);
+  ASSERT_GE(bsrr, 0);
+  ASSERT_GE(moder, 0);
+  EXPECT_LT(bsrr, moder);
+  bus.clear();
+  f4::configure_pin(g, 6, M::alternate, 5, f4::gpio::Pull::up);
+  EXPECT_EQ((g.PUPDR.value >> 12) & 0x3u, 0x1u);
+  EXPECT_EQ((g.AFR[0].value >> 24) & 0xFu, 5u);
+  EXPECT_EQ((g.MODER.value >> 12) & 0x3u, 0x2u);
+  EXPECT_LT(bus.first_write("GPIO", 0x0C), bus.first_write("GPIO", 0x00));
+  EXPECT_TRUE(bus.writes_to("GPIO", 0x18).empty()) << "no BSRR write for a non-output";
+  EXPECT_EQ((g.MODER.value >> 8) & 0x3u, 0x1u) << "pin 4 left as it was";
+}
+
+// A debugger halt stops TIM1 (its outputs then disabled: RM0090 17.3.20), the other timers, CAN1
+// and both watchdogs.
+TEST(Stm32Debug, FreezesTheDriveTimersAndWatchdogsOnHalt) {
+  FakeBus bus;
+  f4::DbgmcuBlock<FakeReg> d{};
+  bus.add_block(d, "DBGMCU");
+  f4::freeze_on_debug_halt(d);
+  EXPECT_EQ(d.APB2_FZ.value & 0x1u, 0x1u);                      // DBG_TIM1_STOP
+  EXPECT_EQ(d.APB1_FZ.value & (1u << 12), 1u << 12);            // DBG_IWDG_STOP
+  EXPECT_EQ(d.APB1_FZ.value & ((1u << 1) | (1u << 25)), (1u << 1) | (1u << 25));  // TIM3, CAN1
 }
 
 struct TimFixture {

@@ -363,4 +363,87 @@ TEST(Stm32Watchdog, NominalTimeouts) {
   EXPECT_EQ(Wd::nominal_timeout_ms(6, 4095), 32768u);  // the longest there is
 }
 
+// The option bytes as shipped (OPTCR 0x0FFFAAED: BOR off, read protection level 0, no write
+// protection, OPTLOCK): BOR level 3 in the RM0090 3.6.6 order, the rest written back as read, once.
+struct OptionHw {
+  FakeBus bus;
+  f4::FlashBlock<FakeReg> fl{};
+  bool unlockable = true;
+  uint32_t last_key = 0;
+  int busy_polls = 0;
+  uint32_t programmed = 0x0FFF'AAEDu;  // the option bytes in flash
+  OptionHw() {
+    bus.add_block(fl, "FLASH");
+    fl.OPTCR.value = programmed;
+    bus.on_write(fl.OPTKEYR, [this](uint32_t v) {
+      if (unlockable && last_key == f4::flash::kOptKey1 && v == f4::flash::kOptKey2) {
+        fl.OPTCR.value &= ~f4::flash::kOptcrOptlock;
+      }
+      last_key = v;
+    });
+    bus.on_write(fl.OPTCR, [this](uint32_t v) {
+      if ((bus.old_value & f4::flash::kOptcrOptlock) != 0) {
+        fl.OPTCR.value = bus.old_value;  // locked: writes are ignored
+        return;
+      }
+      if ((v & f4::flash::kOptcrOptstrt) != 0) {
+        programmed = v & ~(f4::flash::kOptcrOptstrt | f4::flash::kOptcrOptlock);
+        fl.SR.value |= f4::flash::kSrBsy;
+        busy_polls = 4;
+        fl.OPTCR.value = v & ~f4::flash::kOptcrOptstrt;
+      }
+    });
+    bus.on_write(fl.SR, [this](uint32_t v) { fl.SR.value = bus.old_value & ~v; });
+    bus.on_read(fl.SR, [this] {
+      if (busy_polls > 0 && --busy_polls == 0) fl.SR.value &= ~f4::flash::kSrBsy;
+    });
+  }
+};
+
+TEST(Stm32OptionBytes, BrownOutLevelThreeProgrammedOnceInTheManualsOrder) {
+  OptionHw h;
+  ASSERT_EQ(f4::program_bor_level3(h.fl, 1000), f4::OptionStatus::programmed);
+  EXPECT_EQ(h.programmed, 0x0FFF'AAE0u & ~f4::flash::kOptcrOptlock);  // BOR_LEV 00, rest kept
+  EXPECT_EQ(h.fl.OPTCR.value & f4::flash::kOptcrBorLevMask, f4::flash::kOptcrBorLevel3);
+  EXPECT_TRUE(h.fl.OPTCR.value & f4::flash::kOptcrOptlock) << "locked again";
+  EXPECT_EQ(h.fl.OPTCR.value & 0xFFFF'FF00u, 0x0FFF'AA00u) << "RDP and nWRP as they were";
+  const long key1 = h.bus.first_write("FLASH", 0x08, ~0u, f4::flash::kOptKey1);
+  const long key2 = h.bus.first_write("FLASH", 0x08, ~0u, f4::flash::kOptKey2);
+  const long bor = h.bus.first_write("FLASH", 0x14, f4::flash::kOptcrBorLevMask, 0);
+  const long strt =
+      h.bus.first_write("FLASH", 0x14, f4::flash::kOptcrOptstrt, f4::flash::kOptcrOptstrt);
+  const long lock = h.bus.first_write("FLASH", 0x14,
+                                      f4::flash::kOptcrOptlock | f4::flash::kOptcrBorLevMask,
+                                      f4::flash::kOptcrOptlock);
+  ASSERT_GE(key1, 0);
+  EXPECT_LT(key1, key2);
+  EXPECT_LT(key2, bor);
+  EXPECT_LE(bor, strt);
+  EXPECT_LT(strt, lock);
+  EXPECT_EQ(h.busy_polls, 0) << "waited for BSY";
+  // Every later boot: already set, nothing written.
+  h.bus.clear();
+  EXPECT_EQ(f4::program_bor_level3(h.fl, 1000), f4::OptionStatus::already_set);
+  EXPECT_TRUE(h.bus.writes().empty());
+}
+
+TEST(Stm32OptionBytes, LockedOrStuckOptionBytesAreReported) {
+  OptionHw locked;
+  locked.unlockable = false;
+  EXPECT_EQ(f4::program_bor_level3(locked.fl, 1000), f4::OptionStatus::locked);
+  EXPECT_EQ(locked.bus.first_write("FLASH", 0x14, f4::flash::kOptcrOptstrt,
+                                   f4::flash::kOptcrOptstrt),
+            -1);
+  OptionHw stuck;
+  stuck.fl.SR.value = f4::flash::kSrBsy;
+  stuck.bus.on_read(stuck.fl.SR, [] {});  // BSY never clears
+  EXPECT_EQ(f4::program_bor_level3(stuck.fl, 100), f4::OptionStatus::busy_timeout);
+  EXPECT_EQ(stuck.bus.first_write("FLASH", 0x08), -1) << "not unlocked while busy";
+  // QEMU's controller reads 0: BOR_LEV 00 reads as level 3, nothing is written.
+  FakeBus bus;
+  f4::FlashBlock<FakeReg> zero{};
+  EXPECT_EQ(f4::program_bor_level3(zero, 100), f4::OptionStatus::already_set);
+  EXPECT_TRUE(bus.writes().empty());
+}
+
 }  // namespace

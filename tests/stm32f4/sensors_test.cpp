@@ -181,6 +181,32 @@ TEST(Stm32SpiEncoder, ErrorFlagKeepsTheLastCodeAndCountsIt) {
   f.expect_clean();
 }
 
+// An unplugged encoder: with MISO pulled up the frames read all ones (the error flag), with the
+// line held low all zeros (no start bit). Both keep the last code and count; a code 0 frame with
+// its start bit is still a good one. Before the start bit was checked, the all-zeros frame was
+// taken as code 0.
+TEST(Stm32SpiEncoder, OpenOrGroundedLineIsAnErrorNotCodeZero) {
+  SpiFixture f;
+  SpiEncoder enc(f.spi, f.gpio, 4, 19);
+  enc.init();
+  f.frame(77'777);
+  ASSERT_EQ(enc.read_code(), 77'777u);
+  f.frames.push_back(0xFFFF'FFFFu);  // open line, pull-up
+  EXPECT_EQ(enc.read_code(), 77'777u);
+  EXPECT_EQ(enc.errors(), 1u);
+  f.frames.push_back(0u);  // held low
+  EXPECT_EQ(enc.read_code(), 77'777u);
+  EXPECT_EQ(enc.errors(), 2u);
+  f.frames.push_back(0x7FFF'FFFEu);  // everything but the start bit
+  EXPECT_EQ(enc.read_code(), 77'777u);
+  EXPECT_EQ(enc.errors(), 3u);
+  f.frame(0);
+  EXPECT_EQ(enc.read_code(), 0u);
+  EXPECT_EQ(enc.errors(), 3u);
+  EXPECT_EQ(enc.timeouts(), 0u);
+  f.expect_clean();
+}
+
 TEST(Stm32SpiEncoder, NoAnswerTimesOutBoundedKeepsTheLastCodeAndDeselects) {
   SpiFixture f;
   SpiEncoder enc(f.spi, f.gpio, 4, 19);
@@ -288,6 +314,24 @@ constexpr uint32_t kAdcSrStrt = 1u << 4;
 using TorqueAdc = f4::AdcTorqueSensor<f4::AdcBlock<FakeReg>, f4::AdcCommonBlock<FakeReg>>;
 constexpr uint32_t kAdcStart = f4::adc::kCr2Adon | f4::adc::kCr2Eocs | f4::adc::kCr2Swstart;
 
+// After the first ADON the converter needs t_STAB (<= 3 us) before a conversion starts: at least
+// 3 us x f_CPU one-cycle reads between ADON and SWSTART (they used to follow each other).
+TEST(Stm32AdcTorque, FirstConversionWaitsForTheStabilisationTime) {
+  for (const uint32_t cpu_hz : {168'000'000u, 16'000'000u}) {
+    AdcFixture f;
+    TorqueAdc s(f.adc, f.common, 10);
+    s.init(cpu_hz);
+    const long adon = f.bus.first_write("ADC", 0x08, f4::adc::kCr2Adon, f4::adc::kCr2Adon);
+    const long swstart =
+        f.bus.first_write("ADC", 0x08, f4::adc::kCr2Swstart, f4::adc::kCr2Swstart);
+    ASSERT_GE(adon, 0);
+    ASSERT_GT(swstart, adon);
+    long reads = 0;
+    for (long i = adon + 1; i < swstart; ++i) reads += f.bus.log[i].write ? 0 : 1;
+    EXPECT_GE(reads, static_cast<long>(TorqueAdc::kStabUs * (cpu_hz / 1'000'000u))) << cpu_hz;
+  }
+}
+
 TEST(Stm32AdcTorque, TakesTheFinishedConversionAndStartsTheNext) {
   AdcFixture f;
   TorqueAdc s(f.adc, f.common, 10);
@@ -373,33 +417,71 @@ struct PwmFixture {
   PwmFixture() {
     bus.add_block(tim, "TIM1");
     bus.add_block(gpio, "GPIO");
-    d.init(168'000'000, 20'000);
+    EXPECT_TRUE(d.init(168'000'000, f4::PwmSetValue{}));
   }
 };
 
-TEST(Stm32PwmDrive, TenToNinetyPercentSetValueAndEnableLine) {
+// 2 kHz from TIM1's 168 MHz: 84,000 counts, more than 16 bits: prescaler 2, 42,000 per period
+// (it used to be 20 kHz, four times the amplifier input's 5 kHz). +-max is 15 %/85 %, 5 % inside
+// the input's 10..90 %.
+TEST(Stm32PwmDrive, SetValueInsideTheAmplifiersFrequencyAndDutyRange) {
   PwmFixture f;
-  EXPECT_EQ(f.tim.ARR.value, 8399u);
-  EXPECT_EQ(f.tim.PSC.value, 0u);
-  EXPECT_EQ(f.tim.CCR1.value, 4200u);
+  EXPECT_EQ(f.tim.PSC.value, 1u);
+  EXPECT_EQ(f.tim.ARR.value, 41'999u);
+  EXPECT_EQ(f.tim.CCR1.value, 21'000u);
+  EXPECT_EQ(168'000'000u / ((f.tim.PSC.value + 1) * (f.tim.ARR.value + 1)), 2'000u);
   EXPECT_EQ(f.tim.CCMR1.value, f4::tim::kCcmrOc1Pwm1 | f4::tim::kCcmrOc1Pe);
   EXPECT_EQ(f.tim.CCER.value, f4::tim::kCcerCc1e);
   EXPECT_EQ(f.tim.BDTR.value & f4::tim::kBdtrMoe, f4::tim::kBdtrMoe);
   EXPECT_EQ(f.tim.CR1.value, f4::tim::kCr1Arpe | f4::tim::kCr1Cen);
   EXPECT_EQ(f.gpio.BSRR.value, 1u << 16);  // amplifier disabled at start
-  EXPECT_EQ(f.d.period(), 8400u);
+  EXPECT_EQ(f.d.period(), 42'000u);
   f.bus.clear();
   EXPECT_FLOAT_EQ(f.d.apply(0.3f), 0.3f);
-  EXPECT_EQ(f.tim.CCR1.value, 7560u);  // 90 %
-  EXPECT_EQ(f.gpio.BSRR.value, 1u);    // enabled with the first command, after its set value
+  EXPECT_EQ(f.tim.CCR1.value, 35'700u);  // 85 %
+  EXPECT_EQ(f.gpio.BSRR.value, 1u);      // enabled with the first command, after its set value
   EXPECT_LT(f.bus.first_write("TIM1", 0x34), f.bus.first_write("GPIO", 0x18));
   EXPECT_FLOAT_EQ(f.d.apply(-0.3f), -0.3f);
-  EXPECT_EQ(f.tim.CCR1.value, 840u);  // 10 %
+  EXPECT_EQ(f.tim.CCR1.value, 6'300u);  // 15 %
   EXPECT_FLOAT_EQ(f.d.apply(0.15f), 0.15f);
-  EXPECT_EQ(f.tim.CCR1.value, 5880u);  // 70 %
+  EXPECT_EQ(f.tim.CCR1.value, 28'350u);  // 67.5 %
   EXPECT_FLOAT_EQ(f.d.apply(0.0f), 0.0f);
-  EXPECT_EQ(f.tim.CCR1.value, 4200u);
+  EXPECT_EQ(f.tim.CCR1.value, 21'000u);
   EXPECT_EQ(f.bus.writes_to("GPIO", 0x18).size(), 1u);  // enable written once
+}
+
+// Both board parameters are checked; a drive whose init failed never raises its enable line.
+TEST(Stm32PwmDrive, FrequencyAndSpanOutsideTheInputsRangeAreRefused) {
+  struct Case {
+    uint32_t clock, hz;
+    float span;
+  };
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (const Case c : {Case{168'000'000, 20'000, 0.35f}, Case{168'000'000, 5'001, 0.35f},
+                       Case{168'000'000, 9, 0.35f}, Case{168'000'000, 0, 0.35f},
+                       Case{168'000'000, 2'000, 0.41f}, Case{168'000'000, 2'000, 0.0f},
+                       Case{168'000'000, 2'000, nan}, Case{100'000, 5'000, 0.35f}}) {
+    FakeBus bus;
+    f4::TimBlock<FakeReg> tim{};
+    f4::GpioBlock<FakeReg> gpio{};
+    bus.add_block(tim, "TIM1");
+    bus.add_block(gpio, "GPIO");
+    f4::PwmTorqueDrive<f4::TimBlock<FakeReg>, f4::GpioBlock<FakeReg>> d{tim, gpio, 0, 0.3f};
+    EXPECT_FALSE(d.init(c.clock, {c.hz, c.span})) << c.hz << " " << c.span;
+    EXPECT_EQ(tim.CR1.value & f4::tim::kCr1Cen, 0u) << "timer left stopped";
+    d.apply(0.2f);
+    EXPECT_EQ(gpio.BSRR.value, 1u << 16) << "the enable line stays low";
+  }
+  for (const Case c : {Case{168'000'000, 10, 0.35f}, Case{168'000'000, 5'000, 0.4f},
+                       Case{16'000'000, 2'000, 0.35f}}) {  // the HSI fallback too
+    FakeBus bus;
+    f4::TimBlock<FakeReg> tim{};
+    f4::GpioBlock<FakeReg> gpio{};
+    f4::PwmTorqueDrive<f4::TimBlock<FakeReg>, f4::GpioBlock<FakeReg>> d{tim, gpio, 0, 0.3f};
+    ASSERT_TRUE(d.init(c.clock, {c.hz, c.span})) << c.hz;
+    EXPECT_EQ(c.clock / ((tim.PSC.value + 1) * (tim.ARR.value + 1)), c.hz);
+    EXPECT_LE(tim.ARR.value, 0xFFFFu);
+  }
 }
 
 TEST(Stm32PwmDrive, NanIsZeroAndTheLimitClampsBothWays) {
@@ -410,10 +492,11 @@ TEST(Stm32PwmDrive, NanIsZeroAndTheLimitClampsBothWays) {
     float in, out;
     uint32_t ccr;
   };
-  for (const Case c : {Case{nan, 0.0f, 4200}, Case{-nan, 0.0f, 4200}, Case{1.0f, 0.3f, 7560},
-                       Case{-1.0f, -0.3f, 840}, Case{inf, 0.3f, 7560}, Case{-inf, -0.3f, 840},
-                       Case{0.3000001f, 0.3f, 7560}, Case{-0.3000001f, -0.3f, 840},
-                       Case{-0.0f, 0.0f, 4200}, Case{0.2999999f, 0.2999999f, 7560}}) {
+  for (const Case c :
+       {Case{nan, 0.0f, 21000}, Case{-nan, 0.0f, 21000}, Case{1.0f, 0.3f, 35700},
+        Case{-1.0f, -0.3f, 6300}, Case{inf, 0.3f, 35700}, Case{-inf, -0.3f, 6300},
+        Case{0.3000001f, 0.3f, 35700}, Case{-0.3000001f, -0.3f, 6300}, Case{-0.0f, 0.0f, 21000},
+        Case{0.2999999f, 0.2999999f, 35700}}) {
     f.tim.CCR1.value = 0;
     const float r = f.d.apply(c.in);
     EXPECT_FALSE(std::isnan(r)) << c.in;
@@ -436,14 +519,14 @@ TEST(Stm32PwmDrive, TheReplyIsFiniteForEveryInputAndEveryLimit) {
     bus.add_block(tim, "TIM1");
     bus.add_block(gpio, "GPIO");
     f4::PwmTorqueDrive<f4::TimBlock<FakeReg>, f4::GpioBlock<FakeReg>> d{tim, gpio, 0, limit};
-    d.init(168'000'000, 20'000);
+    d.init(168'000'000, f4::PwmSetValue{});
     for (const float in : {nan, inf, -inf, 1e30f, -1e30f, 0.1f, -0.0f}) {
       const float r = d.apply(in);
       EXPECT_TRUE(std::isfinite(r)) << "limit " << limit << " in " << in;
-      EXPECT_LE(tim.CCR1.value, 8400u) << "limit " << limit << " in " << in;
+      EXPECT_LE(tim.CCR1.value, 42'000u) << "limit " << limit << " in " << in;
       if (!(limit > 0.0f && std::isfinite(limit))) {
         EXPECT_EQ(r, 0.0f) << "limit " << limit << " in " << in;
-        EXPECT_EQ(tim.CCR1.value, 4200u) << "limit " << limit << " in " << in;
+        EXPECT_EQ(tim.CCR1.value, 21'000u) << "limit " << limit << " in " << in;
       }
     }
   }
@@ -451,27 +534,27 @@ TEST(Stm32PwmDrive, TheReplyIsFiniteForEveryInputAndEveryLimit) {
 
 TEST(Stm32PwmDrive, SetValueRoundsToTheNearestCount) {
   PwmFixture f;
-  const float count = 0.3f / 3360.0f;  // torque per timer count
+  const float count = 0.3f / 14'700.0f;  // torque per timer count
   EXPECT_FLOAT_EQ(f.d.apply(0.6f * count), 0.6f * count);
-  EXPECT_EQ(f.tim.CCR1.value, 4201u);
+  EXPECT_EQ(f.tim.CCR1.value, 21'001u);
   f.d.apply(0.4f * count);
-  EXPECT_EQ(f.tim.CCR1.value, 4200u);
+  EXPECT_EQ(f.tim.CCR1.value, 21'000u);
   f.d.apply(-0.4f * count);
-  EXPECT_EQ(f.tim.CCR1.value, 4200u);
+  EXPECT_EQ(f.tim.CCR1.value, 21'000u);
   f.d.apply(-0.6f * count);
-  EXPECT_EQ(f.tim.CCR1.value, 4199u);
+  EXPECT_EQ(f.tim.CCR1.value, 20'999u);
 }
 
 TEST(Stm32PwmDrive, DisableRemovesTorqueAndTheNextApplyEnablesAgain) {
   PwmFixture f;
   f.bus.clear();
   f.d.disable();  // never enabled: zero torque, the line stays low, not rewritten
-  EXPECT_EQ(f.tim.CCR1.value, 4200u);
+  EXPECT_EQ(f.tim.CCR1.value, 21'000u);
   EXPECT_TRUE(f.bus.writes_to("GPIO", 0x18).empty());
   f.d.apply(0.1f);
   f.d.apply(0.2f);
   f.d.disable();
-  EXPECT_EQ(f.tim.CCR1.value, 4200u);
+  EXPECT_EQ(f.tim.CCR1.value, 21'000u);
   EXPECT_EQ(f.gpio.BSRR.value, 1u << 16);
   f.d.disable();
   f.d.apply(-0.1f);

@@ -16,6 +16,7 @@
 #include <span>
 
 #include "hal/can_port.hpp"
+#include "hal/stm32f4/clock.hpp"
 #include "hal/stm32f4/registers.hpp"
 #include "hal/stm32f4/spsc_ring.hpp"
 
@@ -36,6 +37,73 @@ struct BxCanConfig {
   bool silent = false;             // SILM: listen only
   uint32_t init_budget = 100'000;  // polls of MSR.INAK (~11 recessive bits are needed on the bus)
 };
+
+// The oscillator tolerance a bit timing allows (Bosch, "The configuration of the CAN bit timing",
+// 1999): df <= SJW / (20 x N) for resynchronisation within a bit, and df <= min(PS1, PS2) /
+// (2 (13 N - PS2)) across the 13 bits between two edges of an error frame; the smaller wins.
+// bxCAN's BS1 holds PROP_SEG + PHASE_SEG1. 1 + 11 + 2, SJW 1: 3571 ppm (0.36 %).
+constexpr uint32_t can_tolerance_ppm(const BxCanTiming& t) {
+  const uint64_t n = 1u + t.ts1 + t.ts2;
+  const uint64_t a = uint64_t{1'000'000} * t.sjw / (20u * n);
+  const uint64_t ps = t.ts1 < t.ts2 ? t.ts1 : t.ts2;
+  const uint64_t b = uint64_t{1'000'000} * ps / (2u * (13u * n - t.ts2));
+  return static_cast<uint32_t>(a < b ? a : b);
+}
+
+// A bit timing for `bitrate` from the CAN kernel clock (PCLK1, RM0090 32.7.7): a whole prescaler
+// (1..1024) and 8..25 quanta per bit, BS1 1..16, BS2 1..8 >= SJW, the sample point nearest 87.5 %
+// (CiA 301), then the most quanta. None when the clock does not divide to the bit rate.
+struct BxCanTimingPlan {
+  bool valid = false;
+  BxCanTiming timing{};
+  uint32_t tolerance_ppm = 0;  // can_tolerance_ppm(timing)
+};
+constexpr BxCanTimingPlan plan_can_timing(uint32_t pclk1_hz, uint32_t bitrate, uint32_t sjw = 1) {
+  BxCanTimingPlan best;
+  uint32_t best_err = ~0u;
+  if (bitrate == 0 || sjw < 1 || sjw > 4) return best;
+  for (uint32_t n = 25; n >= 8; --n) {
+    const uint64_t per_brp = uint64_t{bitrate} * n;
+    if (pclk1_hz % per_brp != 0) continue;
+    const uint64_t brp = pclk1_hz / per_brp;
+    if (brp < 1 || brp > 1024) continue;
+    for (uint32_t ts2 = sjw > 1 ? sjw : 1; ts2 <= 8; ++ts2) {
+      const uint32_t ts1 = n - 1 - ts2;
+      if (ts1 < 1 || ts1 > 16) continue;
+      // |sample point - 87.5 %| in 1/(8 n) units
+      const uint32_t sp8 = 8u * (1u + ts1), target = 7u * n;
+      const uint32_t err = (sp8 > target ? sp8 - target : target - sp8) * 1000u / n;
+      if (err < best_err) {  // n falls: a tie keeps the larger n
+        best_err = err;
+        best.valid = true;
+        best.timing = {static_cast<uint32_t>(brp), ts1, ts2, sjw};
+      }
+    }
+  }
+  if (best.valid) best.tolerance_ppm = can_tolerance_ppm(best.timing);
+  return best;
+}
+
+// The bxCAN setting for the clock that runs (configure_clock_168mhz's result). `on_bus` false:
+// the bit timing cannot be made, or the clock's tolerance (the HSI's +-1 % without a crystal) is
+// outside what the timing allows; the node must then keep off the bus: it would send at the
+// wrong rate, or drift out of sync and destroy the other nodes' frames with error frames.
+struct BxCanClockPlan {
+  bool on_bus = false;
+  BxCanConfig config{};
+  uint32_t needed_ppm = 0;  // the timing's tolerance, which the clock's must not exceed
+  uint32_t clock_ppm = 0;
+};
+constexpr BxCanClockPlan plan_can_for_clock(const ClockResult& clock, uint32_t bitrate) {
+  BxCanClockPlan p;
+  const BxCanTimingPlan t = plan_can_timing(clock.pclk1_hz, bitrate);
+  p.clock_ppm = clock.tolerance_ppm;
+  if (!t.valid) return p;
+  p.config.timing = t.timing;
+  p.needed_ppm = t.tolerance_ppm;
+  p.on_bus = clock.tolerance_ppm <= t.tolerance_ppm;
+  return p;
+}
 
 template <class Can, std::size_t RxDepth = 32, std::size_t EventDepth = 8>
 class BxCan {

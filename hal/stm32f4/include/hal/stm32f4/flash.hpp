@@ -207,4 +207,45 @@ class F4SectorFlash {
 
 static_assert(hal::SectorFlash<F4SectorFlash<FlashBlock<MmioReg>>>);
 
+// The brown-out reset at level 3 (VDD 2.70 V, DS8626 BOR thresholds): below it the MCU is held in
+// reset, where 5 wait states at 168 MHz and x32 flash programming need VDD >= 2.7 V, and the
+// parameter store's power-loss model (a store ends or the MCU resets) holds. As shipped the BOR is
+// off (POR/PDR at ~1.8 V only). The option byte sequence of RM0090 3.6.6: wait !BSY, OPTKEYR keys
+// (OPTLOCK clears), the new BOR_LEV in OPTCR, OPTSTRT, wait !BSY, OPTLOCK. Only when BOR_LEV is
+// not already level 3: every boot calls it, the option bytes are written once in a board's life.
+// The other option bits (read protection, write protection, watchdog) are written back as read.
+enum class OptionStatus : uint8_t { already_set, programmed, locked, busy_timeout, error };
+template <class Flash>
+OptionStatus program_bor_level3(Flash& fl, uint32_t busy_budget) noexcept {
+  if ((fl.OPTCR.read() & flash::kOptcrBorLevMask) == flash::kOptcrBorLevel3) {
+    return OptionStatus::already_set;
+  }
+  if (!wait_bits(fl.SR, flash::kSrBsy, 0, busy_budget)) return OptionStatus::busy_timeout;
+  if ((fl.OPTCR.read() & flash::kOptcrOptlock) != 0) {
+    fl.OPTKEYR.write(flash::kOptKey1);
+    fl.OPTKEYR.write(flash::kOptKey2);
+    if ((fl.OPTCR.read() & flash::kOptcrOptlock) != 0) return OptionStatus::locked;
+  }
+  fl.SR.write(flash::kSrErrors | flash::kSrEop);  // rc_w1
+  modify(fl.OPTCR, flash::kOptcrBorLevMask, flash::kOptcrBorLevel3);
+  set_bits(fl.OPTCR, flash::kOptcrOptstrt);
+  const bool idle = wait_bits(fl.SR, flash::kSrBsy, 0, busy_budget);
+  set_bits(fl.OPTCR, flash::kOptcrOptlock);
+  if (!idle) return OptionStatus::busy_timeout;
+  if ((fl.SR.read() & flash::kSrErrors) != 0) return OptionStatus::error;
+  return (fl.OPTCR.read() & flash::kOptcrBorLevMask) == flash::kOptcrBorLevel3
+             ? OptionStatus::programmed
+             : OptionStatus::error;
+}
+constexpr const char* to_string(OptionStatus s) noexcept {
+  switch (s) {
+    case OptionStatus::already_set: return "already_set";
+    case OptionStatus::programmed: return "programmed";
+    case OptionStatus::locked: return "locked";
+    case OptionStatus::busy_timeout: return "busy_timeout";
+    case OptionStatus::error: return "error";
+  }
+  return "unknown";
+}
+
 }  // namespace tjc::hal::stm32f4

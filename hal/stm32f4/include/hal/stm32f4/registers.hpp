@@ -24,6 +24,7 @@ inline constexpr uintptr_t kGpioA = 0x4002'0000, kGpioB = 0x4002'0400, kGpioC = 
                            kGpioD = 0x4002'0C00;
 inline constexpr uintptr_t kRcc = 0x4002'3800, kFlash = 0x4002'3C00;
 inline constexpr uintptr_t kFlashBase = 0x0800'0000;
+inline constexpr uintptr_t kDbgmcu = 0xE004'2000;
 }  // namespace addr
 
 // ---- RCC (RM0090 7.3) ---------------------------------------------------------------------------
@@ -65,6 +66,8 @@ inline constexpr uint32_t kCrHsiOn = 1u << 0, kCrHsiRdy = 1u << 1, kCrHseOn = 1u
                           kCrHseRdy = 1u << 17, kCrHseByp = 1u << 18, kCrCssOn = 1u << 19,
                           kCrPllOn = 1u << 24, kCrPllRdy = 1u << 25;
 inline constexpr uint32_t kPllcfgrSrcHse = 1u << 22;
+// CIR: the clock security system's flag (HSE failure, NMI) and its clear bit
+inline constexpr uint32_t kCirCssf = 1u << 7, kCirCssc = 1u << 23;
 constexpr uint32_t pllcfgr(uint32_t m, uint32_t n, uint32_t p, uint32_t q) {
   return (m & 0x3Fu) | ((n & 0x1FFu) << 6) | ((((p / 2u) - 1u) & 0x3u) << 16) | ((q & 0xFu) << 24);
 }
@@ -125,6 +128,12 @@ inline constexpr uint32_t kSrErrors = kSrOperr | kSrWrperr | kSrPgaerr | kSrPgpe
 inline constexpr uint32_t kCrPg = 1u << 0, kCrSer = 1u << 1, kCrMer = 1u << 2, kCrSnbShift = 3,
                           kCrSnbMask = 0xFu << 3, kCrPsizeMask = 0x3u << 8, kCrPsizeX32 = 0x2u << 8,
                           kCrStrt = 1u << 16, kCrLock = 1u << 31;
+// OPTCR (RM0090 3.9.8; reset value 0x0FFFAAED as shipped): BOR_LEV 00 = level 3 (2.70 V), 11 =
+// off (POR/PDR at 1.8 V only).
+inline constexpr uint32_t kOptKey1 = 0x0819'2A3B, kOptKey2 = 0x4C5D'6E7F;
+inline constexpr uint32_t kOptcrOptlock = 1u << 0, kOptcrOptstrt = 1u << 1,
+                          kOptcrBorLevMask = 0x3u << 2, kOptcrBorLevel3 = 0x0u << 2,
+                          kOptcrBorOff = 0x3u << 2;
 }  // namespace flash
 
 // ---- GPIO (RM0090 8.4) --------------------------------------------------------------------------
@@ -142,6 +151,7 @@ struct GpioBlock {
 };
 namespace gpio {
 enum class Mode : uint32_t { input = 0, output = 1, alternate = 2, analog = 3 };
+enum class Pull : uint32_t { none = 0, up = 1, down = 2 };  // PUPDR
 }
 
 // ---- Timers TIM1..TIM5, TIM8 (RM0090 17.4, 18.4) ------------------------------------------------
@@ -360,6 +370,20 @@ inline constexpr uint32_t kSrTxe = 1u << 7, kSrTc = 1u << 6, kSrRxne = 1u << 5;
 inline constexpr uint32_t kCr1Re = 1u << 2, kCr1Te = 1u << 3, kCr1Ue = 1u << 13;
 }  // namespace usart
 
+// ---- DBGMCU (RM0090 38.16): peripherals frozen while the core is halted by a debugger ----------
+template <class R>
+struct DbgmcuBlock {
+  R IDCODE;   // 0x00
+  R CR;       // 0x04
+  R APB1_FZ;  // 0x08
+  R APB2_FZ;  // 0x0C
+};
+namespace dbgmcu {
+inline constexpr uint32_t kApb1Tim2 = 1u << 0, kApb1Tim3 = 1u << 1, kApb1Tim5 = 1u << 3,
+                          kApb1Wwdg = 1u << 11, kApb1Iwdg = 1u << 12, kApb1Can1 = 1u << 25;
+inline constexpr uint32_t kApb2Tim1 = 1u << 0, kApb2Tim8 = 1u << 1;
+}  // namespace dbgmcu
+
 // ---- Layout checks against the register maps
 // -----------------------------------------------------
 static_assert(offsetof(RccBlock<MmioReg>, AHB1ENR) == 0x30);
@@ -386,6 +410,8 @@ static_assert(offsetof(CanBlock<MmioReg>, FB) == 0x240);
 static_assert(sizeof(CanBlock<MmioReg>) == 0x240 + 28 * 8);
 static_assert(offsetof(IwdgBlock<MmioReg>, SR) == 0x0C);
 static_assert(offsetof(UsartBlock<MmioReg>, CR1) == 0x0C);
+static_assert(offsetof(DbgmcuBlock<MmioReg>, APB2_FZ) == 0x0C);
+static_assert(offsetof(RccBlock<MmioReg>, CIR) == 0x0C);
 
 // The MCU's blocks at their addresses.
 namespace mmio {
@@ -419,6 +445,9 @@ inline AdcCommonBlock<MmioReg>& adc_common() {
 template <uintptr_t A>
 inline CanBlock<MmioReg>& can() {
   return Placed<CanBlock<MmioReg>, A>::get();
+}
+inline DbgmcuBlock<MmioReg>& dbgmcu() {
+  return Placed<DbgmcuBlock<MmioReg>, addr::kDbgmcu>::get();
 }
 inline IwdgBlock<MmioReg>& iwdg() {
   return Placed<IwdgBlock<MmioReg>, addr::kIwdg>::get();

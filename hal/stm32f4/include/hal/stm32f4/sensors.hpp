@@ -13,9 +13,12 @@
 namespace tjc::hal::stm32f4 {
 
 // Absolute link encoder with an SSI-style serial output read as two 16-bit SPI frames (mode 1:
-// CPOL 0, CPHA 1, MSB first): one leading start bit, `bits` data bits (1..30), then status bits,
-// the last one an error flag (1 = the encoder reports a fault: bad magnet, signal loss). Chip
-// select is a GPIO driven through BSRR. hal::LinkEncoder.
+// CPOL 0, CPHA 1, MSB first): one leading start bit (1), `bits` data bits (1..30), then status
+// bits, the last one an error flag (1 = the encoder reports a fault: bad magnet, signal loss). A
+// frame with the flag set or the start bit clear keeps the last code and counts an error; MISO
+// has a pull-up (board.hpp), so an unplugged encoder reads all ones: an error, never code 0. The
+// encoder gives no CRC in this frame format. Chip select is a GPIO driven through BSRR, set high
+// before the pin becomes an output (board.hpp). hal::LinkEncoder.
 template <class Spi, class Gpio>
 class SpiAbsoluteEncoder {
  public:
@@ -56,9 +59,12 @@ class SpiAbsoluteEncoder {
         // DR[31:16] are reserved and read 0 (RM0090 28.5.4): no mask on the low frame.
         const uint32_t lo = spi.DR.read();
         cs.BSRR.write(deselect);
-        if ((lo & 1u) == 0) [[likely]] {  // bit 0: the encoder's own error flag
+        const uint32_t frame = (hi << 16) | lo;
+        // Bit 0 clear (the encoder's error flag) and the start bit (bit 31) set: an open MISO,
+        // pulled up, reads all ones and fails the first; a line held low fails the second.
+        if ((lo & 1u) == 0 && static_cast<int32_t>(frame) < 0) [[likely]] {
           // << 1 drops the start bit, >> (32 - bits) the status bits below the code.
-          code_ = (((hi << 16) | lo) << 1) >> shift;
+          code_ = (frame << 1) >> shift;
         } else {
           ++errors_;
         }
@@ -117,8 +123,14 @@ class AdcTorqueSensor {
   AdcTorqueSensor(Adc& adc, AdcCommon& common, uint32_t channel) noexcept
       : adc_(adc), common_(common), channel_(channel) {}
 
+  // The ADC's power-up time after the first ADON, before a conversion is started (DS8626, ADC
+  // characteristics: t_STAB <= 3 us).
+  static constexpr uint32_t kStabUs = 3;
+
   // 12-bit, right aligned, one regular conversion of `channel`, sample time 84 cycles (code 4).
-  void init() noexcept {
+  // `cpu_hz`: the core clock (ClockResult::hclk_hz), for the t_STAB wait: kStabUs x cpu_hz reads
+  // of SR, each at least one cycle.
+  void init(uint32_t cpu_hz = 168'000'000) noexcept {
     common_.CCR.write(adc::kCcrAdcpreDiv4);
     adc_.CR1.write(0);  // RES = 00: 12 bits
     adc_.CR2.write(0);
@@ -130,6 +142,7 @@ class AdcTorqueSensor {
     adc_.SQR1.write(0);  // L = 0: one conversion
     adc_.SQR3.write(channel_ & 0x1Fu);
     adc_.CR2.write(adc::kCr2Adon | adc::kCr2Eocs);  // ALIGN = 0: right aligned
+    for (uint32_t i = 0, n = kStabUs * (cpu_hz / 1'000'000u); i < n; ++i) (void)adc_.SR.read();
     start();
   }
 
@@ -168,9 +181,22 @@ class AdcTorqueSensor {
   uint32_t stale_ = 0;
 };
 
-// Motor drive: a servo amplifier with its own current loop (e.g. a Maxon ESCON) commanded by a
-// PWM set value on TIM1 CH1: 10 % duty = -max torque, 50 % = 0, 90 % = +max (the amplifier's
-// convention), plus an enable line on a GPIO. hal::MotorDrive.
+// The amplifier's PWM set value input (e.g. a Maxon ESCON: 10 Hz..5 kHz, 10..90 % duty). The
+// amplifier measures the duty over each period, to a resolution that is better at a low frequency,
+// and a new set value is in force a period after the update that loads it: 2 kHz keeps that
+// within half the 1 ms tick. +-max torque is 50 % +- duty_span: 15 %..85 % at 0.35, a margin of
+// 5 % to the input's limits (its own duty measurement, the timer's rounding); the amplifier's
+// 10 % / 90 % points are then set to -+max x 0.4 / duty_span (docs/FIRMWARE.md).
+struct PwmSetValue {
+  uint32_t pwm_hz = 2'000;
+  float duty_span = 0.35f;
+  static constexpr uint32_t kMinHz = 10, kMaxHz = 5'000;
+  static constexpr float kMaxSpan = 0.4f;  // 10 %..90 %
+};
+
+// Motor drive: a servo amplifier with its own current loop commanded by a PWM set value on TIM1
+// CH1 (PwmSetValue: 50 % = 0, above it positive torque, the amplifier's convention), plus an
+// enable line on a GPIO. hal::MotorDrive.
 template <class Tim, class Gpio>
 class PwmTorqueDrive {
  public:
@@ -181,13 +207,28 @@ class PwmTorqueDrive {
         disable_(1u << (enable_pin + 16u)),  // BSRR BR: line low
         max_nm_(std::isfinite(max_torque_nm) && max_torque_nm > 0.0f ? max_torque_nm : 0.0f) {}  // finite: kReplyAlwaysFinite
 
-  // Edge-aligned PWM at clock / pwm_hz on CH1, preloaded, main output enabled (BDTR.MOE: TIM1 is
-  // an advanced timer), started at 50 % (zero torque) with the amplifier disabled.
-  void init(uint32_t clock_hz, uint32_t pwm_hz) noexcept {
-    period_ = clock_hz / pwm_hz;
+  // Edge-aligned PWM on CH1 at pwm.pwm_hz from the timer clock (TIM1: ClockResult::tim_apb2_hz),
+  // the prescaler the smallest that fits the period in 16 bits, preloaded, main output enabled
+  // (BDTR.MOE: TIM1 is an advanced timer), started at 50 % (zero torque) with the amplifier
+  // disabled. False for a frequency or span outside PwmSetValue's limits or a clock that cannot
+  // make it: the timer is left stopped and the enable line can never go high (a torque command
+  // then writes the line's reset bit).
+  bool init(uint32_t clock_hz, const PwmSetValue& pwm) noexcept {
     en_.BSRR.write(disable_);
+    const uint32_t ticks = pwm.pwm_hz > 0 ? clock_hz / pwm.pwm_hz : 0u;
+    const uint32_t psc = ticks > 0 ? (ticks - 1u) / 0x1'0000u : 0u;
+    period_ = ticks / (psc + 1u);
+    if (pwm.pwm_hz < PwmSetValue::kMinHz || pwm.pwm_hz > PwmSetValue::kMaxHz ||
+        !(pwm.duty_span > 0.0f && pwm.duty_span <= PwmSetValue::kMaxSpan) || period_ < 100u ||
+        psc > 0xFFFFu) {
+      enable_ = disable_;
+      period_ = 0;
+      scale_ = 0.0f;
+      mid_round_ = 0.5f;
+      return false;
+    }
     tim_.CR1.write(0);
-    tim_.PSC.write(0);
+    tim_.PSC.write(psc);
     tim_.ARR.write(period_ - 1u);
     tim_.CCR1.write(period_ / 2u);
     tim_.CCMR1.write(tim::kCcmrOc1Pwm1 | tim::kCcmrOc1Pe);
@@ -195,8 +236,10 @@ class PwmTorqueDrive {
     tim_.BDTR.write(tim::kBdtrMoe);
     tim_.EGR.write(tim::kEgrUg);
     tim_.CR1.write(tim::kCr1Arpe | tim::kCr1Cen);
-    scale_ = max_nm_ > 0.0f ? 0.4f * static_cast<float>(period_) / max_nm_ : 0.0f;  // 0: no torque
+    // 0: no torque
+    scale_ = max_nm_ > 0.0f ? pwm.duty_span * static_cast<float>(period_) / max_nm_ : 0.0f;
     mid_round_ = 0.5f * static_cast<float>(period_) + 0.5f;  // + 0.5: VCVT truncates
+    return true;
   }
 
   // The reply is torque_nm in range, else the limit on its side, 0 for NaN: always finite.
