@@ -7,8 +7,9 @@ ENTRY(Reset_Handler)
 
 SECTIONS
 {
-  .isr_vector : ALIGN(4)
+  .isr_vector : ALIGN(512)  /* VTOR.TBLOFF: the table size rounded up to a power of two */
   {
+    __vector_table = .;
     KEEP(*(.isr_vector))
   } > FLASH
 

@@ -8,6 +8,7 @@
 extern "C" {
 // From the linker script.
 extern uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _sstack, _estack;
+extern const uint32_t __vector_table[];
 extern void (*__preinit_array_start[])();
 extern void (*__preinit_array_end[])();
 extern void (*__init_array_start[])();
@@ -57,6 +58,10 @@ extern "C" {
 
 // Entry from reset. The FPU (when there is one) is enabled before any code that may use it.
 __attribute__((noreturn, used)) void Reset_Handler() {
+  // The image's own vector table, whatever started it (a bootloader leaves its own in VTOR; the
+  // reset value 0 only works for an image at the start of flash, aliased there by BOOT0 = 0).
+  tjc::target::scb::VTOR() = static_cast<uint32_t>(reinterpret_cast<uintptr_t>(__vector_table));
+  asm volatile("dsb\n isb" ::: "memory");
 #if defined(__ARM_FP)
   tjc::target::scb::CPACR() = tjc::target::scb::CPACR() | (0xFu << 20);  // CP10, CP11 full access
   asm volatile("dsb\n isb" ::: "memory");

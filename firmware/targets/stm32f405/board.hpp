@@ -2,9 +2,10 @@
 // application is instantiated with (hal::JointHal). One place to change for another board.
 //
 //   motor encoder  TIM8 encoder mode, CH1 PC6 / CH2 PC7 (AF3)          hal::MotorEncoder
-//   link encoder   SPI1 SCK PA5 / MISO PA6 / MOSI PA7 (AF5), CS PA4    hal::LinkEncoder (19 bit)
+//   link encoder   SPI1 SCK PA5 / MISO PA6 (pull-up) / MOSI PA7 (AF5),  hal::LinkEncoder (19 bit)
+//                  CS PA4 (high before it is an output)
 //   torque sensor  ADC1 channel 10 on PC0 (bridge amplifier, mid-rail) hal::TorqueSensor
-//   motor drive    TIM1 CH1 PA8 (AF1) PWM set value 20 kHz, enable PB0  hal::MotorDrive
+//   motor drive    TIM1 CH1 PA8 (AF1) PWM set value 2 kHz, enable PB0   hal::MotorDrive
 //   CAN            CAN1 RX PB8 / TX PB9 (AF9), 1 Mbit/s                hal::CanPort
 //   control tick   TIM3 update interrupt, 1 kHz
 //   tick counter   TIM2, PSC 0, free running (the self-test's instruction counter)
@@ -36,7 +37,10 @@ inline constexpr uint32_t kLinkEncoderBits = 19;
 inline constexpr uint32_t kMotorCountsPerRev = 16384;  // 4096-line encoder, x4
 inline constexpr double kTorqueRangeNm = 50.0;         // +-2047 codes over +-50 Nm
 inline constexpr float kMaxMotorTorqueNm = 0.3f;       // the amplifier's current limit x kt
-inline constexpr uint32_t kPwmHz = 20'000;
+// The amplifier's set value input (sensors.hpp PwmSetValue): 2 kHz inside its 10 Hz..5 kHz,
+// +-max torque on 15 %/85 % inside its 10..90 %.
+inline constexpr f4::PwmSetValue kPwmSetValue{2'000, 0.35f};
+inline constexpr uint32_t kCanBitrate = 1'000'000;
 
 // Monotonic microseconds (hal::LowWordClock): TIM5 counting at 1 MHz, extended to 64 bits by the
 // control tick's count (its 32 bits wrap every 71.6 minutes; the ticks are within a few ms of it).
@@ -84,9 +88,9 @@ inline void enable_peripherals() {
   f4::configure_pin(a, 9, M::alternate, 7);   // USART1 TX
   f4::configure_pin(a, 10, M::alternate, 7);  // USART1 RX
   f4::configure_pin(a, 5, M::alternate, 5);   // SPI1 SCK
-  f4::configure_pin(a, 6, M::alternate, 5);   // SPI1 MISO
-  f4::configure_pin(a, 7, M::alternate, 5);   // SPI1 MOSI
-  f4::configure_pin(a, 4, M::output);         // link encoder CS
+  f4::configure_pin(a, 6, M::alternate, 5, f4::gpio::Pull::up);  // SPI1 MISO: open reads 1s
+  f4::configure_pin(a, 7, M::alternate, 5);                       // SPI1 MOSI
+  f4::configure_pin(a, 4, M::output, 0, f4::gpio::Pull::none, true);  // link encoder CS, high
   f4::configure_pin(a, 8, M::alternate, 1);   // TIM1 CH1
   f4::configure_pin(b, 0, M::output);         // drive enable
   f4::configure_pin(b, 8, M::alternate, 9);   // CAN1 RX

@@ -36,6 +36,9 @@ namespace f4 = tjc::hal::stm32f4;
 namespace board = tjc::board;
 using tjc::target::Text;
 
+static_assert(f4::plan_pll(TJC_HSE_HZ).valid,
+              "TJC_HSE_HZ: no 1..2 MHz PLL input and 336 MHz VCO from this crystal (clock.hpp)");
+
 namespace {
 
 using CanT = f4::BxCan<board::Can, 16, 8>;
@@ -57,6 +60,21 @@ void say(Text& t) {
   g_console.write("\r\n");
   t.clear();
 }
+
+// What a boot leaves for the next one to report (.noinit, like the fault record): a run without
+// the crystal (on the HSI, off the CAN bus) is told at its own boot and at the next.
+struct BootNote {
+  static constexpr uint32_t kMagic = 0xB007'0C1Cu;
+  uint32_t magic;
+  uint32_t no_crystal;       // 1: the last boot ran on the HSI, CAN off the bus
+  uint32_t clock_failure;    // its f4::ClockFailure
+};
+__attribute__((section(".noinit"))) BootNote g_boot_note;
+
+// CAN open attempts after a failed one (INAK timeout: a bus stuck dominant, no transceiver
+// power): one per second from the main loop. A failing attempt polls MSR for at most
+// 2 x 100,000 x ~12 cycles = ~14 ms at 168 MHz, well inside the 100 ms watchdog.
+constexpr uint32_t kCanRetryTicks = 1000;
 
 // Banks A and B: the last two 128 KiB sectors, far above the image (stm32f405.ld asserts the
 // image ends below bank A). Not sectors 1-3: the image and its vector table start at sector 0.
@@ -154,6 +172,22 @@ const char* reset_cause(uint32_t csr) {
 
 }  // namespace
 
+// Clock security system (RM0090 7.2.7): the crystal stopped while running; the MCU is on the HSI
+// already, the CAN bit timing and every timer 10x off. Clear CSSF (the NMI would re-enter), the
+// drive off, then the fault path: the fault record (exception 2, reported by the next boot) and a
+// reset. The NMI cannot be masked: it comes even in the tick.
+extern "C" __attribute__((used)) void tjc_css_drive_off() {
+  (void)f4::clear_css_interrupt(f4::mmio::rcc());
+  g_hal.drive.disable();
+}
+extern "C" __attribute__((naked)) void NMI_Handler() {
+  asm volatile(
+      "push {r0, lr}\n"
+      "bl tjc_css_drive_off\n"
+      "pop {r0, lr}\n"
+      "b tjc_fault_handler\n");
+}
+
 extern "C" void TIM3_IRQHandler() {
   if (g_timer != nullptr) g_timer->on_interrupt();
 }
@@ -207,6 +241,11 @@ extern "C" int tjc_board_main() {
   f4::set_bits(rcc.CSR, f4::rcc::kCsrRmvf);
   const f4::ClockResult clock = f4::configure_clock_168mhz(rcc, f4::mmio::flash(), f4::mmio::pwr(),
                                                            f4::ClockConfig{TJC_HSE_HZ});
+  // A debugger halt stops TIM1's set value, the timers, CAN and the watchdogs.
+  f4::freeze_on_debug_halt(f4::mmio::dbgmcu());
+  // Once per board: before the watchdog runs (its bound: ~1 s of BSY polls at the fastest poll).
+  const f4::OptionStatus bor = f4::program_bor_level3(
+      f4::mmio::flash(), clock.sysclk_hz / f4::kPollCyclesMin);
   board::enable_peripherals();
   g_console.init(clock.pclk2_hz, 115200);
   Text t;
@@ -216,11 +255,21 @@ extern "C" int tjc_board_main() {
   say(t);
   t << "clock: " << (clock.source == f4::ClockSource::pll_hse ? "pll_hse" : "hsi")
     << " sysclk_hz=" << clock.sysclk_hz << " failure="
-    << (clock.failure == f4::ClockFailure::none          ? "none"
-        : clock.failure == f4::ClockFailure::hse_timeout ? "hse_timeout (fallback to HSI)"
-        : clock.failure == f4::ClockFailure::pll_timeout ? "pll_timeout (fallback to HSI)"
-                                                         : "switch_timeout (fallback to HSI)");
+    << f4::clock_failure_name(clock.failure)
+    << (clock.failure != f4::ClockFailure::none ? " (fallback to HSI)" : "");
   say(t);
+  t << "vtor: ";
+  t.hex(tjc::target::scb::VTOR(), 8) << " brown_out_level3: " << f4::to_string(bor);
+  say(t);
+  const BootNote previous = g_boot_note;
+  if (previous.magic == BootNote::kMagic && previous.no_crystal != 0) {
+    t << "previous boot: no crystal ("
+      << f4::clock_failure_name(static_cast<f4::ClockFailure>(previous.clock_failure))
+      << "), ran on the HSI off the CAN bus";
+    say(t);
+  }
+  g_boot_note = {BootNote::kMagic, clock.source == f4::ClockSource::hsi ? 1u : 0u,
+                 static_cast<uint32_t>(clock.failure)};
   uint32_t fault_count = 0;
   if (const tjc::target::FaultRecord* f = tjc::target::last_fault()) {
     fault_count = f->count;
@@ -230,6 +279,7 @@ extern "C" int tjc_board_main() {
     t.hex(f->cfsr, 8) << " hfsr=";
     t.hex(f->hfsr, 8) << " bfar=";
     t.hex(f->bfar, 8) << " count=" << f->count;
+    if (f->exception == 2) t << " (NMI: the clock security system, the crystal stopped)";
     say(t);
     tjc::target::clear_fault_record();
   } else {
@@ -242,9 +292,16 @@ extern "C" int tjc_board_main() {
   t << "watchdog: " << (watchdog.start(kRunWdgPrescaler, kRunWdgReload) ? "100 ms" : "start timeout");
   say(t);
 
-  // Every BSY wait at most ~3 s (a poll takes >= 4 cycles): past the worst erase, below the
-  // store's watchdog.
-  static FlashT flash{f4::mmio::flash(), {}, clock.sysclk_hz / 4u * 3u};
+  // Every BSY wait bounded at 2.5 s of polls at the fastest poll (kPollCyclesMin): past the worst
+  // 128 KiB erase (2 s, DS8626), and at the slowest poll (2x as long: 5 s) below the store's
+  // watchdog with the LSI at its fastest (11.2 s).
+  constexpr uint32_t kFlashBusyBoundMs = 2500;
+  constexpr uint64_t kStoreWdgMinMs = (uint64_t{4} << kStoreWdgPrescaler) * (kStoreWdgReload + 1u) *
+                                      1000u / 47'000u;  // LSI at 47 kHz
+  static_assert(uint64_t{kFlashBusyBoundMs} * f4::kPollCyclesMax / f4::kPollCyclesMin <
+                kStoreWdgMinMs);
+  static FlashT flash{f4::mmio::flash(), {},
+                      clock.sysclk_hz / f4::kPollCyclesMin / 1000u * kFlashBusyBoundMs};
   static PersistenceT persistence{flash, {.bank_a_sector = kParamBankA,
                                           .bank_b_sector = kParamBankB}};
 
@@ -260,8 +317,12 @@ extern "C" int tjc_board_main() {
   }
   g_hal.motor_encoder.init();
   g_hal.link_encoder.init();
-  g_hal.torque_sensor.init();
-  g_hal.drive.init(clock.tim_apb2_hz, board::kPwmHz);
+  g_hal.torque_sensor.init(clock.hclk_hz);
+  if (!g_hal.drive.init(clock.tim_apb2_hz, board::kPwmSetValue)) {
+    t << "drive: PWM set value " << board::kPwmSetValue.pwm_hz
+      << " Hz not achievable: the enable line stays low";
+    say(t);
+  }
   const tjc::target::SensorResolution res{board::kMotorCountsPerRev,
                                           static_cast<int>(board::kLinkEncoderBits),
                                           board::kTorqueRangeNm, 12};
@@ -284,21 +345,32 @@ extern "C" int tjc_board_main() {
                              : (csr & r::kCsrPorRstf) != 0                   ? tjc::app::ResetCause::power_on
                                                                              : tjc::app::ResetCause::other);
 
+  // The bit timing from the clock that runs; without the crystal the node keeps off the bus (the
+  // controller is never opened: its TX pin stays recessive).
   static CanT can{f4::mmio::can<f4::addr::kCan1>()};
-  const tjc::hal::CanStatus can_status = can.open(f4::BxCanConfig{});
-  const bool can_ok = can_status == tjc::hal::CanStatus::ok;
-  t << "can: "
-    << (can_ok ? "1 Mbit/s" : "init timeout (no bus or no controller), running without CAN");
-  say(t);
-  static tjc::app::CanEndpoint<CanT, JointT> endpoint(can, g_joint, endpoint_config);
-  endpoint.set_param_load_status(load.status);
-  if (can_ok) {
+  const f4::BxCanClockPlan can_plan = f4::plan_can_for_clock(clock, board::kCanBitrate);
+  bool can_ok = false;
+  const auto open_can = [&] {
+    can_ok = can.open(can_plan.config) == tjc::hal::CanStatus::ok;
+    if (!can_ok) return;
     g_can = &can;
     tjc::target::nvic::set_priority(board::kIrqCan1Rx0, 2);
     tjc::target::nvic::set_priority(board::kIrqCan1Sce, 2);
     tjc::target::nvic::enable(board::kIrqCan1Rx0);
     tjc::target::nvic::enable(board::kIrqCan1Sce);
+  };
+  if (can_plan.on_bus) {
+    open_can();
+    t << "can: " << (can_ok ? "on the bus at " : "init timeout (no bus, or stuck dominant), ")
+      << board::kCanBitrate << " bit/s" << (can_ok ? "" : ": retried every second");
+  } else {
+    t << "can: off the bus: fault no_crystal: the clock's +-" << can_plan.clock_ppm
+      << " ppm exceeds the +-" << can_plan.needed_ppm << " ppm the bit timing tolerates at "
+      << board::kCanBitrate << " bit/s";
   }
+  say(t);
+  static tjc::app::CanEndpoint<CanT, JointT> endpoint(can, g_joint, endpoint_config);
+  endpoint.set_param_load_status(load.status);
 
 #if defined(TJC_QEMU_SELFTEST)
   // A store with the drive off, before the tick runs (QEMU: ends in a failed status, see above).
@@ -335,6 +407,13 @@ extern "C" int tjc_board_main() {
     if (now == seen) continue;
     seen = now;
     watchdog.feed();
+    if (!can_ok && can_plan.on_bus && now % kCanRetryTicks == 0) {
+      open_can();
+      if (can_ok) {
+        t << "can: on the bus at " << board::kCanBitrate << " bit/s (retry)";
+        say(t);
+      }
+    }
     if (can_ok) {
       endpoint.service_rx(g_hal.clock.now_us());
       const tjc::app::Telemetry telemetry = g_joint.telemetry();
@@ -342,7 +421,6 @@ extern "C" int tjc_board_main() {
       tjc::hal::CanEvent ev;
       while (can.poll_event(ev)) {
       }
-      if (can.state() == tjc::hal::CanBusState::bus_off) (void)can.recover();
       // Frames arriving during an erase beyond the 3-deep FIFO are lost: the host waits for the
       // store's answer before it sends more.
       if (endpoint.take_store_request()) {

@@ -16,6 +16,9 @@ __attribute__((weak, naked)) void CAN1_RX0_IRQHandler() {
 __attribute__((weak, naked)) void CAN1_SCE_IRQHandler() {
   asm volatile("b tjc_fault_handler");
 }
+__attribute__((weak, naked)) void NMI_Handler() {
+  asm volatile("b tjc_fault_handler");
+}
 __attribute__((weak, naked)) void SysTick_Handler() {
   asm volatile("b tjc_fault_handler");
 }
@@ -35,7 +38,8 @@ struct VectorTable {
 constexpr VectorTable make_table() {
   VectorTable t{&_estack, {}, {}};
   t.core[0] = Reset_Handler;
-  for (int i = 1; i < 15; ++i) t.core[i] = tjc_fault_handler;  // NMI, faults, SVC, PendSV...
+  for (int i = 1; i < 15; ++i) t.core[i] = tjc_fault_handler;  // faults, SVC, PendSV...
+  t.core[1] = NMI_Handler;  // the clock security system's (main_joint.cpp)
   t.core[14] = SysTick_Handler;
   for (Handler& h : t.irq) h = tjc_fault_handler;
   t.irq[kIrqTim3] = TIM3_IRQHandler;
