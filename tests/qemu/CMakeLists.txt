@@ -51,6 +51,9 @@ add_test(NAME qemu_stm32f405_boot
           --timeout 60 --out ${logs}/qemu_stm32f405_boot.log
           --expect "^tjc joint stm32f405 boot"
           --expect "^clock: hsi .*failure=hse_timeout"
+          --expect "^vtor: 0x08000000 brown_out_level3: already_set"
+          --expect "^can: off the bus: fault no_crystal"
+          --expect "^previous boot: no crystal .hse_timeout."
           --expect "^params: no valid record .defaults.: bank A bad_magic"
           --expect "^params_store: failed blank_check_failed"
           --expect "^main_loop: entered"

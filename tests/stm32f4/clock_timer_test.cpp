@@ -210,8 +210,8 @@ TEST(Stm32Gpio, OutputLevelAndPullBeforeTheMode) {
   EXPECT_EQ((g.MODER.value >> 8) & 0x3u, 0x1u) << "pin 4 left as it was";
 }
 
-// A debugger halt stops TIM1 (its outputs then disabled: RM0090 17.3.20), the other timers, CAN1
-// and both watchdogs.
+// A debugger halt stops TIM1 (its outputs then disabled: RM0090 17.3.20), the tick and clock
+// timers, CAN1 and both watchdogs; never the motor encoder's TIM2 (it would miss motion).
 TEST(Stm32Debug, FreezesTheDriveTimersAndWatchdogsOnHalt) {
   FakeBus bus;
   f4::DbgmcuBlock<FakeReg> d{};
@@ -220,6 +220,7 @@ TEST(Stm32Debug, FreezesTheDriveTimersAndWatchdogsOnHalt) {
   EXPECT_EQ(d.APB2_FZ.value & 0x1u, 0x1u);                      // DBG_TIM1_STOP
   EXPECT_EQ(d.APB1_FZ.value & (1u << 12), 1u << 12);            // DBG_IWDG_STOP
   EXPECT_EQ(d.APB1_FZ.value & ((1u << 1) | (1u << 25)), (1u << 1) | (1u << 25));  // TIM3, CAN1
+  EXPECT_EQ(d.APB1_FZ.value & 1u, 0u);  // DBG_TIM2_STOP clear
 }
 
 struct TimFixture {
@@ -274,54 +275,45 @@ TEST(Stm32ControlTimer, RejectsPeriodsItCannotMake) {
   EXPECT_EQ((f.tim.PSC.value + 1) * (f.tim.ARR.value + 1), 1'000'000u);
 }
 
-TEST(Stm32EncoderTimer, EncoderModeThreeAndWrapSafe32BitCount) {
+TEST(Stm32EncoderTimer, EncoderModeThreeOnTheWhole32BitCounter) {
   TimFixture f;
   f4::EncoderTimer<f4::TimBlock<FakeReg>> enc(f.tim);
   enc.init(3);
   EXPECT_EQ(f.tim.SMCR.value, 3u);  // SMS = 011: both edges of TI1 and TI2
   EXPECT_EQ(f.tim.CCMR1.value, 0x0101u | (3u << 4) | (3u << 12));
-  EXPECT_EQ(f.tim.ARR.value, 0xFFFFu);
+  EXPECT_EQ(f.tim.ARR.value, 0xFFFF'FFFFu);  // it used to be a 16-bit timer's 0xFFFF
   EXPECT_EQ(f.tim.CR1.value & f4::tim::kCr1Cen, f4::tim::kCr1Cen);
   EXPECT_EQ(f.bus.writes_to("TIM", 0x00).front(), 0u);
   f.tim.CNT.value = 100;
   EXPECT_EQ(enc.read_counts(), 100);
-  f.tim.CNT.value = 65530;  // backwards through zero: -106
+  f.tim.CNT.value = 0xFFFF'FFFAu;  // backwards through zero
   EXPECT_EQ(enc.read_counts(), -6);
-  f.tim.CNT.value = 5;  // forwards through the 16-bit wrap: +11
-  EXPECT_EQ(enc.read_counts(), 5);
-  int32_t total = 5;
-  for (int i = 0; i < 100; ++i) {  // many turns: keeps counting past 16 bits
-    f.tim.CNT.value = (f.tim.CNT.value + 30'000u) & 0xFFFFu;
-    total += 30'000;
-    ASSERT_EQ(enc.read_counts(), total);
-  }
+  f.bus.clear();
+  EXPECT_EQ(enc.read_counts(), -6);  // one CNT read and nothing else
+  ASSERT_EQ(f.bus.log.size(), 1u);
+  EXPECT_EQ(f.bus.log[0].offset, 0x24u);
+  EXPECT_FALSE(f.bus.log[0].write);
 }
 
-// The count is extended from total_'s own low half: steps up to half the 16-bit range either way
-// are exact, across the wrap, and a re-init starts from zero again.
-TEST(Stm32EncoderTimer, HalfRangeStepsEitherWayAndReinit) {
+// The motion during a flash erase (the CPU stalls up to 2 s, no read meanwhile) is counted
+// whole: a 16-bit counter extended in software lost every 65,536 counts of a step and turned a
+// step of more than 32,767 into one the other way.
+TEST(Stm32EncoderTimer, StepsBeyondSixteenBitsBetweenReadsAreExact) {
   TimFixture f;
   f4::EncoderTimer<f4::TimBlock<FakeReg>> enc(f.tim);
   enc.init(0, true);
   EXPECT_EQ(f.tim.CCER.value, f4::tim::kCcerCc1p);  // inverted direction
   EXPECT_EQ(f.tim.CCMR1.value, 0x0101u);            // no filter
   EXPECT_EQ(f.tim.CNT.value, 0u);
-  EXPECT_EQ(enc.read_counts(), 0);
   int32_t total = 0;
-  for (int32_t step : {32767, 32767, -32768, -32768, -32768, 1, -1, 32767, -5}) {
-    f.tim.CNT.value = (f.tim.CNT.value + static_cast<uint32_t>(step)) & 0xFFFFu;
+  for (int32_t step : {40'000, 32'768, -100'000, 5 * 65'536 + 3, -1, 2'000'000, -2'100'000}) {
+    f.tim.CNT.value += static_cast<uint32_t>(step);
     total += step;
     ASSERT_EQ(enc.read_counts(), total) << step;
+    ASSERT_EQ(enc.read_counts() - (total - step), step) << step;
   }
-  f.bus.clear();
-  EXPECT_EQ(enc.read_counts(), total);  // no motion, one CNT read and nothing else
-  ASSERT_EQ(f.bus.log.size(), 1u);
-  EXPECT_EQ(f.bus.log[0].offset, 0x24u);
-  EXPECT_FALSE(f.bus.log[0].write);
   enc.init();
   EXPECT_EQ(enc.read_counts(), 0);
-  f.tim.CNT.value = 0xFFFF;
-  EXPECT_EQ(enc.read_counts(), -1);
 }
 
 // TIM5 as the board's microsecond clock: 1 MHz from any whole-MHz timer clock (84 MHz on the

@@ -1,14 +1,15 @@
 // The joint board around the STM32F405: pin map, peripheral choice and the HAL bundle the
 // application is instantiated with (hal::JointHal). One place to change for another board.
 //
-//   motor encoder  TIM8 encoder mode, CH1 PC6 / CH2 PC7 (AF3)          hal::MotorEncoder
+//   motor encoder  TIM2 encoder mode (32 bit), CH1 PA0 / CH2 PA1 (AF1) hal::MotorEncoder
 //   link encoder   SPI1 SCK PA5 / MISO PA6 (pull-up) / MOSI PA7 (AF5),  hal::LinkEncoder (19 bit)
 //                  CS PA4 (high before it is an output)
 //   torque sensor  ADC1 channel 10 on PC0 (bridge amplifier, mid-rail) hal::TorqueSensor
 //   motor drive    TIM1 CH1 PA8 (AF1) PWM set value 2 kHz, enable PB0   hal::MotorDrive
 //   CAN            CAN1 RX PB8 / TX PB9 (AF9), 1 Mbit/s                hal::CanPort
 //   control tick   TIM3 update interrupt, 1 kHz
-//   tick counter   TIM2, PSC 0, free running (the self-test's instruction counter)
+//   tick counter   DWT CYCCNT (CPU cycles); the QEMU self-test: TIM2, PSC 0, free running,
+//                  its instruction counter, and the encoder on TIM8 (unmodelled there, reads 0)
 //   clock          TIM5, 1 MHz, free running (hal::Clock)
 //   console        USART1 TX PA9 / RX PA10 (AF7), 115200 8N1
 #pragma once
@@ -57,10 +58,37 @@ struct BoardClock {
   }
 };
 
-// The tick's timing probe (hal::HasTickProbe): the TIM2 count when the tick has actuated.
+// The tick's cost counter. On silicon the core's cycle counter (ARMv7-M DWT CYCCNT, enabled by
+// DEMCR.TRCENA), which leaves TIM2 to the motor encoder: the two 32-bit timers are the encoder
+// and the microsecond clock. QEMU has no cycle counter, and under -icount TIM2 counts one per
+// instruction: the self-test keeps TIM2 as its counter, and its encoder on TIM8 (not modelled
+// by QEMU: it reads 0, as a joint at rest; QEMU's TIM2-5 would count at 1 GHz in any mode).
+// Both read one word at a fixed address, so the tick's instruction count is the same.
+struct DwtCycleCounter {
+  static volatile uint32_t& reg(uintptr_t a) { return *reinterpret_cast<volatile uint32_t*>(a); }
+  static constexpr uintptr_t kDemcr = 0xE000'EDFC, kDwtCtrl = 0xE000'1000,
+                             kDwtCyccnt = 0xE000'1004;
+  void start() noexcept {
+    reg(kDemcr) = reg(kDemcr) | (1u << 24);  // TRCENA
+    reg(kDwtCyccnt) = 0;
+    reg(kDwtCtrl) = reg(kDwtCtrl) | 1u;  // CYCCNTENA
+  }
+  uint32_t now() const noexcept { return reg(kDwtCyccnt); }
+};
+#if defined(TJC_QEMU_SELFTEST)
+using TickCounter = f4::FreeRunningCounter<Tim>;
+inline constexpr uintptr_t kMotorEncoderTim = f4::addr::kTim8;
+inline uint32_t tick_count() noexcept { return f4::mmio::tim<f4::addr::kTim2>().CNT.read(); }
+#else
+using TickCounter = DwtCycleCounter;
+inline constexpr uintptr_t kMotorEncoderTim = f4::addr::kTim2;
+inline uint32_t tick_count() noexcept { return DwtCycleCounter{}.now(); }
+#endif
+
+// The tick's timing probe (hal::HasTickProbe): the tick counter when the tick has actuated.
 struct TickProbe {
   volatile uint32_t actuated_count = 0;
-  void actuated() noexcept { actuated_count = f4::mmio::tim<f4::addr::kTim2>().CNT.read(); }
+  void actuated() noexcept { actuated_count = tick_count(); }
 };
 
 struct JointHal {
@@ -79,7 +107,7 @@ inline void enable_peripherals() {
   f4::set_bits(rcc.AHB1ENR, f4::rcc::kAhb1GpioA | f4::rcc::kAhb1GpioB | f4::rcc::kAhb1GpioC);
   f4::set_bits(rcc.APB1ENR, f4::rcc::kApb1Tim2 | f4::rcc::kApb1Tim3 | f4::rcc::kApb1Tim5 |
                                 f4::rcc::kApb1Can1);
-  f4::set_bits(rcc.APB2ENR, f4::rcc::kApb2Tim1 | f4::rcc::kApb2Tim8 | f4::rcc::kApb2Usart1 |
+  f4::set_bits(rcc.APB2ENR, f4::rcc::kApb2Tim1 | f4::rcc::kApb2Usart1 |
                                 f4::rcc::kApb2Adc1 | f4::rcc::kApb2Spi1);
   auto& a = f4::mmio::gpio<f4::addr::kGpioA>();
   auto& b = f4::mmio::gpio<f4::addr::kGpioB>();
@@ -95,8 +123,8 @@ inline void enable_peripherals() {
   f4::configure_pin(b, 0, M::output);         // drive enable
   f4::configure_pin(b, 8, M::alternate, 9);   // CAN1 RX
   f4::configure_pin(b, 9, M::alternate, 9);   // CAN1 TX
-  f4::configure_pin(c, 6, M::alternate, 3);   // TIM8 CH1
-  f4::configure_pin(c, 7, M::alternate, 3);   // TIM8 CH2
+  f4::configure_pin(a, 0, M::alternate, 1);   // TIM2 CH1 (motor encoder A)
+  f4::configure_pin(a, 1, M::alternate, 1);   // TIM2 CH2 (motor encoder B)
   f4::configure_pin(c, 0, M::analog);         // ADC1 IN10
 }
 

@@ -7,10 +7,14 @@ namespace tjc::board {
 
 volatile uint32_t g_ticks = 0;
 TickCosts g_tick_costs{};
-f4::FreeRunningCounter<Tim> g_counter{f4::mmio::tim<f4::addr::kTim2>()};
+#if defined(TJC_QEMU_SELFTEST)
+TickCounter g_counter{f4::mmio::tim<f4::addr::kTim2>()};
+#else
+TickCounter g_counter{};
+#endif
 
 JointHal g_hal{
-    f4::EncoderTimer<Tim>{f4::mmio::tim<f4::addr::kTim8>()},
+    f4::EncoderTimer<Tim>{f4::mmio::tim<kMotorEncoderTim>()},
     f4::SpiAbsoluteEncoder<Spi, Gpio>{f4::mmio::spi<f4::addr::kSpi1>(),
                                       f4::mmio::gpio<f4::addr::kGpioA>(), 4, kLinkEncoderBits},
     f4::AdcTorqueSensor<Adc, AdcCommon>{f4::mmio::adc1(), f4::mmio::adc_common(), 10},

@@ -12,7 +12,7 @@ namespace tjc::board {
 using JointT = app::Joint<JointHal, float>;
 
 extern volatile uint32_t g_ticks;
-// TIM2 counts of Joint::tick() after the first, the longest of each kind of tick: control ticks
+// Tick counter counts (board.hpp TickCounter: instructions in QEMU) of Joint::tick() after the first, the longest of each kind of tick: control ticks
 // (state, mode and faults as they were: the streamed setpoints, the quick stop's ramp ending in
 // the hold), the ticks that latch a fault (its reaction included), and those in which a command
 // changed the state or the mode (enable, disable, quick stop, mode select, clear faults).
@@ -28,7 +28,7 @@ struct TickCosts {
   uint32_t last = 0, last_after = 0;  // the last tick's
 };
 extern TickCosts g_tick_costs;
-extern f4::FreeRunningCounter<Tim> g_counter;
+extern TickCounter g_counter;
 extern JointHal g_hal;
 extern JointT g_joint;
 

@@ -192,13 +192,14 @@ void configure_pin(Gpio& g, uint32_t pin, gpio::Mode mode, uint32_t af = 0,
 // TIM1, the amplifier's set value: with DBG_TIM1_STOP its outputs are disabled as if MOE were
 // cleared (RM0090 17.3.20, debug mode), so a halt no longer keeps the amplifier at its last duty
 // (the set value line is released; the enable line, a GPIO, stays: docs/FIRMWARE.md). Also the
-// motor encoder, control and clock timers, CAN1, and both watchdogs (a halt would otherwise
-// reset the MCU under the debugger).
+// control tick (TIM3) and the microsecond clock (TIM5), so the joint's timing checks see no gap,
+// CAN1, and both watchdogs (a halt would otherwise reset the MCU under the debugger). Not the
+// motor encoder's timer: frozen, it would miss the edges of a motion during the halt.
 template <class Dbgmcu>
 void freeze_on_debug_halt(Dbgmcu& d) noexcept {
-  set_bits(d.APB1_FZ, dbgmcu::kApb1Tim2 | dbgmcu::kApb1Tim3 | dbgmcu::kApb1Tim5 |
-                          dbgmcu::kApb1Wwdg | dbgmcu::kApb1Iwdg | dbgmcu::kApb1Can1);
-  set_bits(d.APB2_FZ, dbgmcu::kApb2Tim1 | dbgmcu::kApb2Tim8);
+  set_bits(d.APB1_FZ, dbgmcu::kApb1Tim3 | dbgmcu::kApb1Tim5 | dbgmcu::kApb1Wwdg |
+                          dbgmcu::kApb1Iwdg | dbgmcu::kApb1Can1);
+  set_bits(d.APB2_FZ, dbgmcu::kApb2Tim1);
 }
 
 }  // namespace tjc::hal::stm32f4

@@ -381,7 +381,7 @@ struct DbgmcuBlock {
 namespace dbgmcu {
 inline constexpr uint32_t kApb1Tim2 = 1u << 0, kApb1Tim3 = 1u << 1, kApb1Tim5 = 1u << 3,
                           kApb1Wwdg = 1u << 11, kApb1Iwdg = 1u << 12, kApb1Can1 = 1u << 25;
-inline constexpr uint32_t kApb2Tim1 = 1u << 0, kApb2Tim8 = 1u << 1;
+inline constexpr uint32_t kApb2Tim1 = 1u << 0;
 }  // namespace dbgmcu
 
 // ---- Layout checks against the register maps

@@ -61,9 +61,11 @@ class ControlTimerDriver {
   void* context_ = nullptr;
 };
 
-// Quadrature encoder interface (encoder mode 3, x4 counting, RM0090 18.3.12) on a 16-bit timer
-// (TIM3/TIM4/TIM8...), extended in software to the free-running 32-bit count hal::MotorEncoder
-// asks for. read_counts() must run at least once per 32768 counts (at 1 kHz: 32.7 M counts/s).
+// Quadrature encoder interface (encoder mode 3, x4 counting, RM0090 18.3.12) on a 32-bit timer
+// (TIM2 or TIM5): the counter is the free-running 32-bit count hal::MotorEncoder asks for
+// (modulo 2^32, differences wrap-safe), so no motion between two reads can wrap it unseen. A
+// 16-bit timer extended in software could: it needs a read every 32,768 counts, and the flash
+// erase stalls the CPU for up to 2 s (16,384 counts per turn: 2 turns in 2 s were enough).
 template <class Tim>
 class EncoderTimer {
  public:
@@ -76,22 +78,14 @@ class EncoderTimer {
     tim_.CCMR1.write(tim::kCcmr1Cc1sTi1 | tim::kCcmr1Cc2sTi2 | tim::ccmr1_ic_filters(filter));
     tim_.CCER.write(invert ? tim::kCcerCc1p : 0u);
     tim_.PSC.write(0);
-    tim_.ARR.write(0xFFFF);
+    tim_.ARR.write(0xFFFF'FFFF);
     tim_.CNT.write(0);
     tim_.CR1.write(tim::kCr1Cen);
-    total_ = 0;
   }
-  // total_ and CNT start at 0 and total_ moves by the 16-bit differences, so total_'s low half is
-  // the CNT of the last read: the step is int16(CNT - total_), no separate last count to keep.
-  int32_t read_counts() noexcept {
-    const uint32_t now = tim_.CNT.read();
-    total_ += static_cast<uint32_t>(static_cast<int16_t>(static_cast<uint16_t>(now - total_)));
-    return static_cast<int32_t>(total_);
-  }
+  int32_t read_counts() noexcept { return static_cast<int32_t>(tim_.CNT.read()); }
 
  private:
   Tim& tim_;
-  uint32_t total_ = 0;  // modulo 2^32, as the concept wants
 };
 
 // A free-running up-counter at the timer clock (PSC = 0, ARR = max). Under QEMU's
