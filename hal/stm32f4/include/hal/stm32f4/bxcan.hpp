@@ -35,7 +35,9 @@ struct BxCanConfig {
   BxCanTiming timing{};
   bool loopback = false;           // LBKM: self-test without a bus
   bool silent = false;             // SILM: listen only
-  uint32_t init_budget = 100'000;  // polls of MSR.INAK (~11 recessive bits are needed on the bus)
+  // Polls of MSR.INAK per handshake: 100,000 x ~12 cycles (clock.hpp kPollCycles*) = ~7 ms at
+  // 168 MHz; leaving init mode needs 11 recessive bits on the bus (11 us at 1 Mbit/s).
+  uint32_t init_budget = 100'000;
 };
 
 // The oscillator tolerance a bit timing allows (Bosch, "The configuration of the CAN bit timing",

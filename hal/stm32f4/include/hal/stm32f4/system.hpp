@@ -37,7 +37,10 @@ class Watchdog {
 
  private:
   // PR and RLR are writable after the unlock key, and only while no update of them is in
-  // flight (RM0090 19.4.3/19.4.4: PVU/RVU); the reload key then loads the new RLR and locks.
+  // flight (RM0090 19.4.3/19.4.4: PVU/RVU, up to 5 LSI periods /prescaler: < 1 ms); the reload
+  // key then loads the new RLR and locks. Each wait's bound, for a flag that never clears:
+  // 100,000 polls x 7..14 cycles = 4..8 ms at 168 MHz, 44..88 ms on the 16 MHz HSI (where a
+  // stuck flag can outlast the running 100 ms timeout at the fastest LSI, 68 ms: a reset).
   bool load(uint32_t prescaler_code, uint32_t reload) noexcept {
     w_.KR.write(iwdg::kKeyUnlock);
     if (!wait_bits(w_.SR, iwdg::kSrPvu | iwdg::kSrRvu, 0, 100'000)) return false;
