@@ -45,16 +45,17 @@ struct BxCanConfig {
 // (2 (13 N - PS2)) across the 13 bits between two edges of an error frame; the smaller wins.
 // bxCAN's BS1 holds PROP_SEG + PHASE_SEG1. 1 + 11 + 2, SJW 1: 3571 ppm (0.36 %).
 constexpr uint32_t can_tolerance_ppm(const BxCanTiming& t) {
-  const uint64_t n = 1u + t.ts1 + t.ts2;
-  const uint64_t a = uint64_t{1'000'000} * t.sjw / (20u * n);
-  const uint64_t ps = t.ts1 < t.ts2 ? t.ts1 : t.ts2;
-  const uint64_t b = uint64_t{1'000'000} * ps / (2u * (13u * n - t.ts2));
-  return static_cast<uint32_t>(a < b ? a : b);
+  const uint32_t n = 1u + t.ts1 + t.ts2;
+  const uint32_t a = 1'000'000u * t.sjw / (20u * n);
+  const uint32_t ps = t.ts1 < t.ts2 ? t.ts1 : t.ts2;
+  const uint32_t b = 1'000'000u * ps / (2u * (13u * n - t.ts2));
+  return a < b ? a : b;
 }
 
 // A bit timing for `bitrate` from the CAN kernel clock (PCLK1, RM0090 32.7.7): a whole prescaler
 // (1..1024) and 8..25 quanta per bit, BS1 1..16, BS2 1..8 >= SJW, the sample point nearest 87.5 %
-// (CiA 301), then the most quanta. None when the clock does not divide to the bit rate.
+// (CiA 301), then the most quanta. None when the clock does not divide to the bit rate, or for a
+// bit rate above classic CAN's 1 Mbit/s. 32-bit arithmetic only: no 64-bit division in the image.
 struct BxCanTimingPlan {
   bool valid = false;
   BxCanTiming timing{};
@@ -63,11 +64,11 @@ struct BxCanTimingPlan {
 constexpr BxCanTimingPlan plan_can_timing(uint32_t pclk1_hz, uint32_t bitrate, uint32_t sjw = 1) {
   BxCanTimingPlan best;
   uint32_t best_err = ~0u;
-  if (bitrate == 0 || sjw < 1 || sjw > 4) return best;
+  if (bitrate == 0 || bitrate > 1'000'000u || sjw < 1 || sjw > 4) return best;
   for (uint32_t n = 25; n >= 8; --n) {
-    const uint64_t per_brp = uint64_t{bitrate} * n;
+    const uint32_t per_brp = bitrate * n;
     if (pclk1_hz % per_brp != 0) continue;
-    const uint64_t brp = pclk1_hz / per_brp;
+    const uint32_t brp = pclk1_hz / per_brp;
     if (brp < 1 || brp > 1024) continue;
     for (uint32_t ts2 = sjw > 1 ? sjw : 1; ts2 <= 8; ++ts2) {
       const uint32_t ts1 = n - 1 - ts2;
@@ -78,7 +79,7 @@ constexpr BxCanTimingPlan plan_can_timing(uint32_t pclk1_hz, uint32_t bitrate, u
       if (err < best_err) {  // n falls: a tie keeps the larger n
         best_err = err;
         best.valid = true;
-        best.timing = {static_cast<uint32_t>(brp), ts1, ts2, sjw};
+        best.timing = {brp, ts1, ts2, sjw};
       }
     }
   }
