@@ -403,7 +403,7 @@ TEST_F(CanEndpointParamTest, StoreIsAnsweredWhenTheMainLoopHasStored) {
   EXPECT_FALSE(host_last<p::ParamResponse>().has_value()) << "not stored yet";
   ASSERT_TRUE(storing.take_store_request());
   EXPECT_FALSE(storing.take_store_request()) << "once per request";
-  storing.complete_store(false);
+  storing.complete_store(p::ParamStatus::storage_error);
   bus.advance_by(500);
   const auto r = host_last<p::ParamResponse>();
   ASSERT_TRUE(r.has_value());

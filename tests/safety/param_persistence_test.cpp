@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "app/param_persistence.hpp"
+#include "app/param_store_flow.hpp"
 #include "safety_harness.hpp"
 #include "sim_hal/sim_flash.hpp"
 
@@ -18,7 +19,7 @@ constexpr storage::ParamStoreConfig kBanks{.bank_a_sector = 1, .bank_b_sector = 
 
 // One boot: the defaults, the stored record over them, a rig running with the result.
 struct Boot {
-  explicit Boot(sim::SimFlash& flash) : persistence(flash, kBanks) {
+  explicit Boot(sim::SimFlash& flash) : persistence(flash, kBanks), flow(persistence, watchdog, {}) {
     app::JointConfig joint = sil::joint_config_for(sil::default_config(), control::Compensation::dob);
     app::CanEndpointConfig endpoint = Rig::endpoint_config();
     endpoint.storage_available = true;
@@ -27,14 +28,20 @@ struct Boot {
     EXPECT_FALSE(rig->joint().configure(joint));
     rig->board.endpoint().set_param_load_status(load.status);
   }
-  // store_parameters over CAN, the main loop's service, the answer.
+  // store_parameters over CAN, the board's store flow after every period, the answer.
   std::optional<p::ParamResponse> store() {
     rig->param_responses.clear();
-    rig->write_param(p::ParamId::store_parameters, p::ParamType::boolean, 1);
-    EXPECT_TRUE(persistence.service(rig->board.endpoint(), rig->joint()));
-    rig->step();
-    for (const auto& r : rig->param_responses) {
-      if (r.param_id == static_cast<uint16_t>(p::ParamId::store_parameters)) return r;
+    p::ParamWrite w;
+    w.param_id = static_cast<uint16_t>(p::ParamId::store_parameters);
+    w.type = p::ParamType::boolean;
+    w.value = 1;
+    rig->send(w);
+    for (int i = 0; i < 5; ++i) {
+      rig->step();
+      (void)flow.service(rig->board.endpoint(), rig->joint());
+      for (const auto& r : rig->param_responses) {
+        if (r.param_id == static_cast<uint16_t>(p::ParamId::store_parameters)) return r;
+      }
     }
     return std::nullopt;
   }
@@ -51,6 +58,8 @@ struct Boot {
     return 0;
   }
   app::ParamPersistence<sim::SimFlash> persistence;
+  app::NoWatchdog watchdog;
+  app::ParamStoreFlow<app::ParamPersistence<sim::SimFlash>, app::NoWatchdog> flow;
   app::PersistenceLoad load;
   std::unique_ptr<Rig> rig;
 };
@@ -72,7 +81,7 @@ TEST(ParamPersistence, ParametersSetOverCanAndStoredComeBackAfterAReboot) {
     const auto answer = first.store();
     ASSERT_TRUE(answer.has_value());
     EXPECT_EQ(answer->status, p::ParamStatus::ok);
-    EXPECT_TRUE(first.persistence.last_store().ok());
+    EXPECT_EQ(first.flow.last().outcome, app::StoreOutcome::stored);
   }
   Boot second(flash);  // a new joint and endpoint on the same flash
   ASSERT_EQ(second.load.status, app::ParamLoadStatus::loaded);

@@ -136,7 +136,8 @@ TEST(SilParamStore, StoredParametersComeBackAtTheNextStart) {
     ASSERT_TRUE(stored);
     EXPECT_EQ(stored->status, p::ParamStatus::ok);
     ASSERT_NE(s.board.last_store(), nullptr);
-    EXPECT_EQ(s.board.last_store()->bank, storage::Bank::a);
+    EXPECT_EQ(s.board.last_store()->outcome, app::StoreOutcome::stored);
+    EXPECT_EQ(s.board.last_store()->store.bank, storage::Bank::a);
   }
   ASSERT_TRUE(fs::exists(file));
   EXPECT_EQ(fs::file_size(file), 2u * 16384u);

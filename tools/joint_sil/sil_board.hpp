@@ -3,7 +3,8 @@
 // `joint_sil --can` runs per node, and what jointctl --sil and the host-library tests talk to.
 // With a parameter store (a FileFlash: `--param-store FILE`) the board boots as the MCU does: the
 // stored parameters over the defaults, storage_available, and store_parameters carried out in
-// step() (the main loop's service, with the board's rule: refused while the drive is on).
+// step() by the board's own flow (app::ParamStoreFlow: enables refused while a store is pending,
+// the queue drained by a tick, refused while the drive is on; no watchdog here).
 #pragma once
 
 #include <cstdint>
@@ -13,6 +14,7 @@
 #include "app/can_endpoint.hpp"
 #include "app/joint.hpp"
 #include "app/param_persistence.hpp"
+#include "app/param_store_flow.hpp"
 #include "hal/can_port.hpp"
 #include "sil_config.hpp"
 #include "sil_runner.hpp"
@@ -38,6 +40,9 @@ class SilBoard {
                                                                          kBanks)
                                             : std::nullopt),
         boot_(boot(config, compensation, endpoint, persistence_)),
+        store_flow_(persistence_ ? std::optional<StoreFlow>(std::in_place, *persistence_,
+                                                            no_watchdog_, StoreTiming{})
+                                 : std::nullopt),
         joint_(sim_.hal),
         endpoint_(port, joint_, boot_.endpoint) {
     configure_error_ = joint_.configure(boot_.joint);
@@ -51,7 +56,7 @@ class SilBoard {
     endpoint_.service_rx(now_us);
     joint_.tick();
     endpoint_.publish(joint_.telemetry());
-    if (persistence_) persistence_->service(endpoint_, joint_);
+    if (store_flow_) store_flow_->service(endpoint_, joint_);
     sim_.advance();
   }
 
@@ -59,8 +64,9 @@ class SilBoard {
   bool has_param_store() const { return persistence_.has_value(); }
   // What the boot found in the parameter store (no_storage without one).
   const app::PersistenceLoad& param_load() const { return boot_.load; }
-  const storage::StoreResult* last_store() const {
-    return persistence_ ? &persistence_->last_store() : nullptr;
+  // The last store_parameters request's outcome (null without a store).
+  const app::StoreReport* last_store() const {
+    return store_flow_ ? &store_flow_->last() : nullptr;
   }
   JointApp& joint() { return joint_; }
   Endpoint& endpoint() { return endpoint_; }
@@ -68,6 +74,8 @@ class SilBoard {
 
  private:
   using Persistence = app::ParamPersistence<sim::FileFlash>;
+  using StoreFlow = app::ParamStoreFlow<Persistence, app::NoWatchdog>;
+  using StoreTiming = app::StoreTiming;
   static constexpr storage::ParamStoreConfig kBanks{.bank_a_sector = 0, .bank_b_sector = 1};
   struct Boot {
     app::JointConfig joint;
@@ -93,7 +101,9 @@ class SilBoard {
 
   sim::SilJoint sim_;
   std::optional<Persistence> persistence_;
+  app::NoWatchdog no_watchdog_;
   Boot boot_;
+  std::optional<StoreFlow> store_flow_;
   JointApp joint_;
   Endpoint endpoint_;
   control::ConfigError configure_error_{};

@@ -15,20 +15,22 @@
 // the store ends in blank_check_failed), and with the drive on it checks a store is refused.
 //
 // Parameters (docs/FIRMWARE.md, "Parameter storage"): loaded at boot from flash sectors 10/11
-// before the joint is configured; store_parameters runs in the main loop with the drive off only
-// (every erase stalls the CPU, the tick included, for up to 2 s on this single-bank flash) and
-// with the watchdog widened to 16 s for the store.
+// before the joint is configured; store_parameters runs in the main loop through
+// app::ParamStoreFlow with the drive off only (every erase stalls the CPU, the tick included, for
+// up to 2 s on this single-bank flash) and the watchdog widened for it (store_watchdog.hpp).
 #include <bit>
 #include <cstdint>
 
 #include "app/can_endpoint.hpp"
 #include "app/joint.hpp"
 #include "app/param_persistence.hpp"
+#include "app/param_store_flow.hpp"
 #include "board.hpp"
 #include "hal/stm32f4/flash.hpp"
 #include "cortex_m.hpp"
 #include "image.hpp"
 #include "paper_config.hpp"
+#include "store_watchdog.hpp"
 #include "systick_timer.hpp"
 #include "text.hpp"
 
@@ -61,15 +63,14 @@ void say(Text& t) {
 // Banks A and B: the last two 128 KiB sectors, far above the image (stm32f405.ld asserts the
 // image ends below bank A). Not sectors 1-3: the image and its vector table start at sector 0.
 constexpr uint32_t kParamBankA = 10, kParamBankB = 11;
-// The watchdog during a store: /128, reload 4095: 16.4 s nominal, 11.2 s with the LSI at its
-// fastest (47 kHz, DS8626), above the worst 128 KiB erase (2 s at x32) plus ~100 words at
-// <= 100 us. Back to 100 ms (/4, 799) after.
-constexpr uint32_t kStoreWdgPrescaler = 5, kStoreWdgReload = 4095;
+// The running watchdog: /4, 799: 100 ms nominal. A store widens it (store_watchdog.hpp).
 constexpr uint32_t kRunWdgPrescaler = 0, kRunWdgReload = 799;
 
 using FlashT = f4::F4SectorFlash<f4::FlashBlock<f4::MmioReg>>;
 using PersistenceT = tjc::app::ParamPersistence<FlashT>;
 using WatchdogT = f4::Watchdog<f4::IwdgBlock<f4::MmioReg>>;
+using StoreWatchdogT = tjc::board::F4StoreWatchdog<WatchdogT>;
+using StoreFlowT = tjc::app::ParamStoreFlow<PersistenceT, StoreWatchdogT>;
 
 void say_load(Text& t, const tjc::app::PersistenceLoad& l) {
   using tjc::app::ParamLoadStatus;
@@ -105,39 +106,40 @@ void say_load(Text& t, const tjc::app::PersistenceLoad& l) {
   say(t);
 }
 
-// One store with the board's rules: refused unless the drive is off; the watchdog widened for the
-// erase (the main loop, which feeds it, is inside the store) and restored after. The tick stalls
-// with the CPU during the erase: its timing checks are suspended meanwhile, so the joint sees no
-// overrun and no late tick (nor a timeout: they count ticks); only what the sensors moved
-// meanwhile shows up, as one tick's increment (the drive is off: a joint at rest has not moved).
-tjc::protocol::ParamStatus store_parameters(PersistenceT& persistence, WatchdogT& watchdog,
+void say_store(Text& t, const tjc::app::StoreReport& r) {
+  using tjc::app::StoreOutcome;
+  t << "params_store: ";
+  switch (r.outcome) {
+    case StoreOutcome::stored:
+      t << "ok bank " << tjc::storage::to_string(r.store.bank) << " seq " << r.store.sequence;
+      break;
+    case StoreOutcome::flash_failed:
+      t << "failed " << tjc::storage::to_string(r.store.status)
+        << " (flash: " << tjc::hal::to_string(r.store.flash) << ", bank "
+        << tjc::storage::to_string(r.store.bank) << ")";
+      break;
+    case StoreOutcome::watchdog_not_widened:
+      t << "failed (watchdog timeout not changed: not erasing)";
+      break;
+    case StoreOutcome::drive_on:
+      t << "refused (drive on: disable first)";
+      break;
+    case StoreOutcome::no_tick:
+      t << "refused (no tick drained the command queue)";
+      break;
+  }
+  if (!r.watchdog_restored) t << " watchdog_restore_failed";
+  say(t);
+}
+
+// One store now, with the board's rules (app::ParamStoreFlow::store_now): the self-test's
+// direct stores. The host's requests go through StoreFlowT::service in the main loop.
+tjc::protocol::ParamStatus store_parameters(StoreFlowT& flow,
                                             const tjc::app::CanEndpoint<CanT, JointT>& endpoint,
                                             Text& t) {
-  if (!tjc::app::store_allowed(g_joint.state())) {
-    t << "params_store: refused (drive on: disable first)";
-    say(t);
-    return tjc::protocol::ParamStatus::refused;
-  }
-  if (!watchdog.set_timeout(kStoreWdgPrescaler, kStoreWdgReload)) {
-    (void)watchdog.set_timeout(kRunWdgPrescaler, kRunWdgReload);
-    t << "params_store: failed (watchdog timeout not changed: not erasing)";
-    say(t);
-    return tjc::protocol::ParamStatus::storage_error;
-  }
-  g_joint.suspend_timing_checks();
-  const tjc::storage::StoreResult r = persistence.save(g_joint.config(), endpoint);
-  g_joint.resume_timing_checks();
-  const bool wdg_back = watchdog.set_timeout(kRunWdgPrescaler, kRunWdgReload);
-  if (r.ok()) {
-    t << "params_store: ok bank " << tjc::storage::to_string(r.bank) << " seq " << r.sequence;
-  } else {
-    t << "params_store: failed " << tjc::storage::to_string(r.status)
-      << " (flash: " << tjc::hal::to_string(r.flash) << ", bank "
-      << tjc::storage::to_string(r.bank) << ")";
-  }
-  if (!wdg_back) t << " watchdog_restore_failed";
-  say(t);
-  return r.ok() ? tjc::protocol::ParamStatus::ok : tjc::protocol::ParamStatus::storage_error;
+  const tjc::app::StoreReport r = flow.store_now(g_joint, endpoint.parameters());
+  say_store(t, r);
+  return r.answer();
 }
 
 const char* reset_cause(uint32_t csr) {
@@ -247,6 +249,8 @@ extern "C" int tjc_board_main() {
   static FlashT flash{f4::mmio::flash(), {}, clock.sysclk_hz / 4u * 3u};
   static PersistenceT persistence{flash, {.bank_a_sector = kParamBankA,
                                           .bank_b_sector = kParamBankB}};
+  static StoreWatchdogT store_watchdog{watchdog, {kRunWdgPrescaler, kRunWdgReload}};
+  static StoreFlowT store_flow{persistence, store_watchdog, tjc::board::kF405StoreTiming};
 
   tjc::board::g_counter.start();
 #if defined(TJC_QEMU_SELFTEST)
@@ -302,7 +306,7 @@ extern "C" int tjc_board_main() {
 
 #if defined(TJC_QEMU_SELFTEST)
   // A store with the drive off, before the tick runs (QEMU: ends in a failed status, see above).
-  (void)store_parameters(persistence, watchdog, endpoint, t);
+  (void)store_parameters(store_flow, endpoint, t);
   // QEMU's TIM model cannot make a periodic interrupt (systick_timer.hpp): SysTick ticks here.
   static tjc::target::SysTickControlTimer timer{tjc::target::measure_systick_hz_under_icount()};
   g_systick = &timer;
@@ -345,9 +349,7 @@ extern "C" int tjc_board_main() {
       if (can.state() == tjc::hal::CanBusState::bus_off) (void)can.recover();
       // Frames arriving during an erase beyond the 3-deep FIFO are lost: the host waits for the
       // store's answer before it sends more.
-      if (endpoint.take_store_request()) {
-        endpoint.complete_store(store_parameters(persistence, watchdog, endpoint, t));
-      }
+      if (store_flow.service(endpoint, g_joint)) say_store(t, store_flow.last());
     }
 #if defined(TJC_QEMU_SELFTEST)
     {
@@ -420,7 +422,7 @@ extern "C" int tjc_board_main() {
     if (now == 1000) {
       t << "selftest: store with the drive " << (tjc::app::store_allowed(g_joint.state()) ? "off" : "on");
       say(t);
-      (void)store_parameters(persistence, watchdog, endpoint, t);
+      (void)store_parameters(store_flow, endpoint, t);
     }
     if (now == 2000) {
       const tjc::app::Telemetry tm = g_joint.telemetry();

@@ -6,14 +6,17 @@
 // Parameters: the endpoint answers the ones it owns (node id, CAN FD, telemetry rates, raw stream,
 // storage, counters) at once; the joint's configuration parameters go through the joint's command
 // queue, so they change between ticks (and a replayed log applies them at the same tick), and
-// publish() sends their answers. store_parameters is slow work: the main loop takes the request
-// (take_store_request) and reports the outcome (complete_store), which answers the host.
+// publish() sends their answers; the configuration ones are bound once in endpoint_parameters.hpp.
+// store_parameters is slow work: the main loop's app::ParamStoreFlow takes the request
+// (take_store_request) and reports the outcome (complete_store), which answers the host; in
+// between, enables are refused (store_pending). Bus-off recovery: watch_bus_state().
 #pragma once
 
 #include <cstdint>
 #include <span>
 #include <string_view>
 
+#include "app/endpoint_parameters.hpp"
 #include "app/joint.hpp"
 #include "hal/can_port.hpp"
 #include "protocol/protocol.hpp"
@@ -25,35 +28,6 @@ namespace tjc::app {
 #define TJC_FIRMWARE_VERSION 0u
 #endif
 inline constexpr uint32_t kFirmwareVersion = TJC_FIRMWARE_VERSION;
-
-struct CanEndpointConfig {
-  uint8_t node = 1;                      // 1..63
-  bool fd = false;                       // send the FD layouts
-  uint16_t telemetry_fast_divider = 1;   // telemetry_fast every N ticks; 0 = off
-  uint16_t telemetry_slow_divider = 10;  // telemetry_slow every N ticks (100 Hz at 1 kHz)
-  uint16_t heartbeat_divider = 100;      // heartbeat every N ticks (10 Hz); 0 = off
-  bool raw_stream = false;               // raw_tick (+ raw_tick_torque/_output on classic CAN)
-  bool storage_available = false;        // store_parameters is refused without storage
-  // Bus-off: the joint latches can_bus_off (its reaction stops the link: nobody can command it);
-  // a port the application restarts (hal::RecoverableCanPort) is restarted after this long, so
-  // the fault report reaches the host. 0: never (the controller recovers on its own).
-  uint16_t bus_off_recovery_ms = 100;
-};
-
-// What the param_load_status parameter reports (app/param_persistence.hpp sets it at boot).
-enum class ParamLoadStatus : uint8_t {
-  loaded = 0,          // the stored parameters are in effect
-  no_record = 1,       // nothing stored yet: defaults
-  no_valid_record = 2, // no usable record (corrupt, or written by a newer firmware): defaults
-  bad_config = 3,      // the store's bank configuration is wrong: defaults
-  rejected = 4,        // a record whose values this firmware refuses: defaults
-  no_storage = 5,      // the board has no parameter storage
-};
-
-// heartbeat_period_ms <-> the heartbeat divider at a tick period (rounded to whole ticks).
-constexpr uint32_t heartbeat_ticks_for_ms(uint32_t ms, uint32_t period_us) noexcept {
-  return (ms * 1000u + period_us / 2) / period_us;
-}
 
 namespace endpoint_detail {
 
@@ -129,12 +103,19 @@ class CanEndpoint {
       }
       Visitor v{this};
       const protocol::DecodeStatus s = protocol::decode_frame(frame.id, frame.payload(), v);
-      counters_.count(s);
-      const bool rejected = s != protocol::DecodeStatus::ok && s != protocol::DecodeStatus::ignored;
+      if (v.refused) {
+        ++refused_;  // decoded, not accepted
+      } else {
+        counters_.count(s);
+      }
+      const bool rejected =
+          v.refused || (s != protocol::DecodeStatus::ok && s != protocol::DecodeStatus::ignored);
       if (rejected && !answered && protocol::should_answer_error(frame.id, config_.node)) {
         answered = true;
-        send(protocol::make_error_report(frame.id, protocol::to_error_reason(s), frame.length,
-                                         static_cast<uint16_t>(counters_.rejected())));
+        const protocol::ErrorReason reason =
+            v.refused ? protocol::ErrorReason::refused : protocol::to_error_reason(s);
+        send(protocol::make_error_report(frame.id, reason, frame.length,
+                                         static_cast<uint16_t>(rejected_count())));
       }
       if (v.queue_full) ++queue_full_;
     }
@@ -155,13 +136,13 @@ class CanEndpoint {
     store_requested_ = false;
     return true;
   }
-  // Answers the host's store_parameters write with the outcome.
-  void complete_store(bool ok) noexcept {
-    complete_store(ok ? protocol::ParamStatus::ok : protocol::ParamStatus::storage_error);
-  }
-  // The same with any status: `refused` when the board cannot store now (drive on, see
-  // docs/FIRMWARE.md), ok or storage_error after trying.
+  // From an accepted store_parameters write until complete_store(), every enable is refused
+  // (error_report refused): the store runs with the drive off (app/param_store_flow.hpp).
+  bool store_pending() const noexcept { return store_pending_; }
+  // Answers the host's store_parameters write with the outcome (`refused` when the board cannot
+  // store now, ok or storage_error after trying) and lets enables through again.
   void complete_store(protocol::ParamStatus status) noexcept {
+    store_pending_ = false;
     send_param_response(static_cast<uint16_t>(protocol::ParamId::store_parameters),
                         protocol::ParamType::boolean, 0, status);
   }
@@ -171,6 +152,8 @@ class CanEndpoint {
   bool read_parameter(uint16_t id, uint32_t& bits) const noexcept {
     return read_own_parameter(id, bits);
   }
+  // The configuration as its parameters read (what a store saves): the node id as written.
+  CanEndpointConfig parameters() const noexcept { return parameter_view(); }
   // Set once at boot by the parameter persistence (the param_load_status parameter).
   void set_param_load_status(ParamLoadStatus s) noexcept { load_status_ = s; }
   uint32_t bus_off_count() const noexcept { return bus_off_count_; }
@@ -178,18 +161,28 @@ class CanEndpoint {
   uint8_t pending_node() const noexcept { return pending_node_; }
 
   const protocol::RxCounters& rx_counters() const noexcept { return counters_; }
+  // Valid frames refused in this state (counted in rx_rejected_count too).
+  uint32_t refused() const noexcept { return refused_; }
+  // Bus-off recovery: requests made (one per episode, plus retries) and retries after a request
+  // that did not get the controller off bus-off within bus_off_recovery_timeout_ms.
+  uint32_t recovery_requests() const noexcept { return recovery_requests_; }
+  uint32_t recovery_retries() const noexcept { return recovery_retries_; }
   uint32_t tx_failures() const noexcept { return tx_failures_; }
   uint32_t queue_full() const noexcept { return queue_full_; }
 
  private:
-  // Bus-off: counted on the transition and passed to the joint (retried while its queue is full);
-  // a port the application restarts is restarted after bus_off_recovery_ms.
+  // Bus-off: counted on the transition and passed to the joint (retried while its queue is full).
+  // A port the application restarts is asked to recover once per episode, bus_off_recovery_ms
+  // after it went bus-off; then the controller is left to run its recovery sequence, which a
+  // second request would start over (bxCAN: INRQ, RM0090 32.7.6). Only if it is still bus-off
+  // bus_off_recovery_timeout_ms after the request is the request repeated (counted).
   void watch_bus_state() noexcept {
     const hal::CanBusState state = port_.state();
     if (state == hal::CanBusState::bus_off && bus_state_ != hal::CanBusState::bus_off) {
       ++bus_off_count_;
       bus_off_pending_ = true;
       bus_off_since_us_ = now_us_;
+      recovery_requested_ = false;
     }
     bus_state_ = state;
     if (bus_off_pending_) {
@@ -198,11 +191,19 @@ class CanEndpoint {
       if (joint_.submit(c)) bus_off_pending_ = false;
     }
     if constexpr (hal::RecoverableCanPort<Port>) {
-      if (state == hal::CanBusState::bus_off && config_.bus_off_recovery_ms > 0 &&
-          now_us_ - bus_off_since_us_ >= uint64_t{config_.bus_off_recovery_ms} * 1000u) {
-        port_.recover();
-        bus_off_since_us_ = now_us_;  // one attempt per recovery time
+      if (state != hal::CanBusState::bus_off || config_.bus_off_recovery_ms == 0) return;
+      const uint64_t since_us = now_us_ - bus_off_since_us_;
+      if (!recovery_requested_) {
+        if (since_us < uint64_t{config_.bus_off_recovery_ms} * 1000u) return;
+      } else if (since_us < uint64_t{config_.bus_off_recovery_timeout_ms} * 1000u) {
+        return;  // the controller is running the sequence: leave it alone
+      } else {
+        ++recovery_retries_;
       }
+      (void)port_.recover();  // false (the controller did not take it): retried after the timeout
+      ++recovery_requests_;
+      recovery_requested_ = true;
+      bus_off_since_us_ = now_us_;  // from here: the wait for the controller
     }
   }
 
@@ -276,7 +277,7 @@ class CanEndpoint {
       hb.state = fast.state;
       hb.mode = fast.mode;
       hb.counter = heartbeat_counter_++;
-      hb.rx_rejected_count = static_cast<uint16_t>(counters_.rejected());
+      hb.rx_rejected_count = static_cast<uint16_t>(rejected_count());
       send(hb);
     }
   }
@@ -296,29 +297,19 @@ class CanEndpoint {
     send(r);
   }
 
+  // The endpoint's configuration as its parameters say: the node id as written (in effect after
+  // a store and a reset), the rest as in effect now.
+  CanEndpointConfig parameter_view() const noexcept {
+    CanEndpointConfig c = config_;
+    c.node = pending_node_;
+    return c;
+  }
+
   // Parameters the endpoint owns; false for the joint's.
   bool read_own_parameter(uint16_t id, uint32_t& bits) const noexcept {
+    if (read_endpoint_parameter(parameter_view(), tick_period_us(), id, bits)) return true;
     using protocol::ParamId;
-    const uint32_t period_us = tick_period_us();
     switch (static_cast<ParamId>(id)) {
-      case ParamId::node_id:
-        bits = pending_node_;
-        return true;
-      case ParamId::can_fd:
-        bits = config_.fd ? 1u : 0u;
-        return true;
-      case ParamId::telemetry_fast_divider:
-        bits = config_.telemetry_fast_divider;
-        return true;
-      case ParamId::telemetry_slow_divider:
-        bits = config_.telemetry_slow_divider;
-        return true;
-      case ParamId::heartbeat_period_ms:
-        bits = config_.heartbeat_divider * period_us / 1000u;
-        return true;
-      case ParamId::raw_stream:
-        bits = config_.raw_stream ? 1u : 0u;
-        return true;
       case ParamId::store_parameters:
         bits = 0;
         return true;
@@ -332,7 +323,7 @@ class CanEndpoint {
         bits = counters_.accepted;
         return true;
       case ParamId::rx_rejected_count:
-        bits = counters_.rejected();
+        bits = rejected_count();
         return true;
       case ParamId::can_tx_error_count:
         bits = port_.error_counters().tx;
@@ -357,56 +348,48 @@ class CanEndpoint {
 
   // Applies a checked write to a parameter the endpoint owns.
   protocol::ParamStatus write_own_parameter(uint16_t id, uint32_t bits) noexcept {
-    using protocol::ParamId;
-    switch (static_cast<ParamId>(id)) {
-      case ParamId::node_id:
-        pending_node_ = static_cast<uint8_t>(bits);
-        break;
-      case ParamId::can_fd:
-        if (bits != 0 && !port_.fd_enabled()) return protocol::ParamStatus::refused;
-        config_.fd = bits != 0;
-        break;
-      case ParamId::telemetry_fast_divider:
-        config_.telemetry_fast_divider = static_cast<uint16_t>(bits);
-        break;
-      case ParamId::telemetry_slow_divider:
-        config_.telemetry_slow_divider = static_cast<uint16_t>(bits);
-        break;
-      case ParamId::heartbeat_period_ms: {
-        const uint32_t period_us = tick_period_us();
-        const uint32_t ticks = heartbeat_ticks_for_ms(bits, period_us);
-        if (bits != 0 && ticks == 0) return protocol::ParamStatus::refused;
-        config_.heartbeat_divider = static_cast<uint16_t>(ticks > 0xFFFF ? 0xFFFF : ticks);
-        break;
-      }
-      case ParamId::raw_stream:
-        config_.raw_stream = bits != 0;
-        break;
-      case ParamId::store_parameters:
-        if (bits == 0) break;  // nothing to do
-        if (!config_.storage_available) return protocol::ParamStatus::refused;
-        store_requested_ = true;
-        return protocol::ParamStatus::ok;  // answered by complete_store()
-      default:
-        return protocol::ParamStatus::unknown_param;
+    if (static_cast<protocol::ParamId>(id) == protocol::ParamId::store_parameters) {
+      if (bits == 0) return protocol::ParamStatus::ok;  // nothing to do
+      if (!config_.storage_available) return protocol::ParamStatus::refused;
+      store_requested_ = true;
+      store_pending_ = true;  // enables refused from here until complete_store()
+      return protocol::ParamStatus::ok;  // answered by complete_store()
     }
+    CanEndpointConfig next = parameter_view();
+    switch (write_endpoint_parameter(next, tick_period_us(), id, bits)) {
+      case EndpointWrite::not_endpoint:
+        return protocol::ParamStatus::unknown_param;
+      case EndpointWrite::refused:
+        return protocol::ParamStatus::refused;
+      case EndpointWrite::ok:
+        break;
+    }
+    if (next.fd && !port_.fd_enabled()) return protocol::ParamStatus::refused;
+    pending_node_ = next.node;
+    next.node = config_.node;  // the node id changes at the next boot
+    config_ = next;
     return protocol::ParamStatus::ok;
   }
 
   uint32_t tick_period_us() const noexcept {
-    const double us = joint_.config().control.period_s * 1e6;
-    return us >= 1.0 ? static_cast<uint32_t>(us + 0.5) : 1u;
+    return period_us_of(joint_.config().control.period_s);
   }
+  uint32_t rejected_count() const noexcept { return counters_.rejected() + refused_; }
 
   struct Visitor {
     CanEndpoint* self;
     bool queue_full = false;
+    bool refused = false;  // valid, but not allowed now (answered with error_report refused)
 
     void submit(const Command& c) {
       if (!self->joint_.submit(c)) queue_full = true;
     }
     void on(const protocol::StateCommand& m, uint8_t) {
       Command c{endpoint_detail::to_kind(m.command)};
+      if (c.kind == Command::Kind::enable && self->store_pending_) {
+        refused = true;  // the drive stays off until the store is over (ParamStoreFlow)
+        return;
+      }
       c.mode = m.mode == protocol::Mode::position ? ControlMode::position : ControlMode::torque;
       submit(c);
     }
@@ -522,13 +505,18 @@ class CanEndpoint {
   uint16_t seen_faults_ = 0;  // as the last telemetry had them
   uint32_t fault_change_tick_ = 0;
   uint32_t bus_off_count_ = 0;
-  uint64_t bus_off_since_us_ = 0;
+  uint64_t bus_off_since_us_ = 0;  // the episode's start, then the last recovery request
   hal::CanBusState bus_state_ = hal::CanBusState::error_active;
   bool bus_off_pending_ = false;
+  bool recovery_requested_ = false;  // in this bus-off episode
+  uint32_t recovery_requests_ = 0;
+  uint32_t recovery_retries_ = 0;
   ParamLoadStatus load_status_ = ParamLoadStatus::no_storage;
   uint8_t heartbeat_counter_ = 0;
   uint8_t pending_node_ = config_.node;
   bool store_requested_ = false;
+  bool store_pending_ = false;
+  uint32_t refused_ = 0;  // valid frames refused (an enable during a store)
 };
 
 }  // namespace tjc::app

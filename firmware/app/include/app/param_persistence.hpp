@@ -1,6 +1,9 @@
 // The parameter store hooked into the application: which parameters persist (every writable
-// parameter of the protocol spec but store_parameters), how they load into the JointConfig and
-// the CanEndpointConfig at boot, and the main loop's side of store_parameters.
+// parameter of the protocol spec but store_parameters), and how they load into the JointConfig and
+// the CanEndpointConfig at boot and are saved from them. Both sides go through the one binding
+// per field (with_joint_field in joint_parameters.hpp, with_endpoint_field in
+// endpoint_parameters.hpp), so a stored value is exactly what param_read answers. The main loop's
+// side of store_parameters (when a store may run, the watchdog) is app/param_store_flow.hpp.
 //
 // Boot (before the joint and the endpoint are constructed/configured):
 //   ParamPersistence<Flash> persistence(flash, {bank sectors});
@@ -8,13 +11,12 @@
 //   const PersistenceLoad load = persistence.load(joint, endpoint);  // defaults kept unless ok
 //   joint_app.configure(joint); CanEndpoint ep(port, joint_app, endpoint);
 //   ep.set_param_load_status(load.status);
-// Main loop:  persistence.service(ep, joint_app);  // take_store_request -> save -> complete_store
+// Main loop: ParamStoreFlow::service() -> persistence.save(joint.config(), ep.parameters()).
 //
 // All or nothing: a record is applied only if every stored value passes the spec's checks (type
-// and range) and the resulting configuration validates; otherwise the defaults stay and the status
-// says rejected. Parameters the record lacks keep their defaults (adding parameters needs no new
-// schema). Threading: service() reads the joint's configuration from the main loop; the tick only
-// changes it on a parameter write with the drive off (the host is not writing while it stores).
+// and range) and the binding, and the resulting configuration validates; otherwise the defaults
+// stay and the status says rejected. Parameters the record lacks keep their defaults (adding
+// parameters needs no new schema).
 //
 // Schema (kParamSchemaVersion, in every record): bump it when a stored id changes its meaning,
 // unit or type, or is removed, and teach migrate_parameter() to map the older schema's entries
@@ -27,7 +29,7 @@
 #include <cstdint>
 #include <span>
 
-#include "app/can_endpoint.hpp"
+#include "app/endpoint_parameters.hpp"
 #include "app/joint_config.hpp"
 #include "app/joint_parameters.hpp"
 #include "protocol/protocol.hpp"
@@ -58,22 +60,6 @@ constexpr std::size_t count_persistent() {
   return n;
 }
 
-// The endpoint's persistent parameters (the ones in CanEndpointConfig).
-constexpr bool is_endpoint_parameter(uint16_t id) {
-  using protocol::ParamId;
-  switch (static_cast<ParamId>(id)) {
-    case ParamId::node_id:
-    case ParamId::can_fd:
-    case ParamId::telemetry_fast_divider:
-    case ParamId::telemetry_slow_divider:
-    case ParamId::heartbeat_period_ms:
-    case ParamId::raw_stream:
-      return true;
-    default:
-      return false;
-  }
-}
-
 constexpr bool every_persistent_parameter_is_bound() {
   for (const protocol::ParamInfo& p : protocol::kParameters) {
     if (persistent(p) && !is_joint_parameter(p.id) && !is_endpoint_parameter(p.id)) return false;
@@ -82,47 +68,12 @@ constexpr bool every_persistent_parameter_is_bound() {
 }
 static_assert(every_persistent_parameter_is_bound(),
               "a writable parameter of the spec is neither a JointConfig field "
-              "(joint_parameters.hpp) nor a CanEndpointConfig field (here): it would not persist");
-
-inline void write_endpoint_parameter(CanEndpointConfig& c, uint32_t period_us, uint16_t id,
-                                     uint32_t bits) {
-  using protocol::ParamId;
-  switch (static_cast<ParamId>(id)) {
-    case ParamId::node_id:
-      c.node = static_cast<uint8_t>(bits);
-      break;
-    case ParamId::can_fd:
-      c.fd = bits != 0;
-      break;
-    case ParamId::telemetry_fast_divider:
-      c.telemetry_fast_divider = static_cast<uint16_t>(bits);
-      break;
-    case ParamId::telemetry_slow_divider:
-      c.telemetry_slow_divider = static_cast<uint16_t>(bits);
-      break;
-    case ParamId::heartbeat_period_ms: {
-      const uint32_t ticks = heartbeat_ticks_for_ms(bits, period_us);
-      c.heartbeat_divider = static_cast<uint16_t>(ticks > 0xFFFF ? 0xFFFF : ticks);
-      break;
-    }
-    case ParamId::raw_stream:
-      c.raw_stream = bits != 0;
-      break;
-    default:
-      break;
-  }
-}
+              "(joint_parameters.hpp) nor a CanEndpointConfig field (endpoint_parameters.hpp): it "
+              "would not persist");
 
 }  // namespace persistence_detail
 
 inline constexpr std::size_t kPersistentParameterCount = persistence_detail::count_persistent();
-
-// A store runs only with the drive off (disabled or ready): on the single-bank F405 every flash
-// erase stalls the control tick for up to 2 s (docs/FIRMWARE.md). Every target keeps the rule, so
-// a host sees the same answer (refused) from the SIL as from a board.
-constexpr bool store_allowed(DriveState s) {
-  return s == DriveState::disabled || s == DriveState::ready;
-}
 
 struct PersistenceLoad {
   ParamLoadStatus status = ParamLoadStatus::no_record;
@@ -144,7 +95,7 @@ class ParamPersistence {
   PersistenceLoad load(JointConfig& joint, CanEndpointConfig& endpoint) {
     PersistenceLoad out;
     std::array<storage::ParamEntry, kPersistentParameterCount> entries{};
-    fill(entries, joint, endpoint, endpoint.node);
+    fill(entries, joint, endpoint);
     out.store = store_.load(entries);
     switch (out.store.status) {
       case storage::LoadStatus::ok:
@@ -161,20 +112,21 @@ class ParamPersistence {
     }
     JointConfig j = joint;
     CanEndpointConfig e = endpoint;
-    const uint32_t period_us = period_us_of(joint);
+    const uint32_t period_us = period_us_of(joint.control.period_s);
     for (const storage::ParamEntry& entry : entries) {
       const protocol::ParamInfo* info = protocol::find_parameter(entry.id);
       protocol::ParamWrite w;
       w.param_id = entry.id;
       w.type = info != nullptr ? info->type : protocol::ParamType::boolean;
       w.value = entry.value;
-      if (info == nullptr || protocol::check_param_write(w) != protocol::ParamStatus::ok) {
+      const bool taken =
+          info != nullptr && protocol::check_param_write(w) == protocol::ParamStatus::ok &&
+          (write_joint_parameter(j, entry.id, entry.value) ||
+           write_endpoint_parameter(e, period_us, entry.id, entry.value) == EndpointWrite::ok);
+      if (!taken) {
         out.status = ParamLoadStatus::rejected;
         out.rejected_id = entry.id;
         return out;
-      }
-      if (!write_joint_parameter(j, entry.id, entry.value)) {
-        persistence_detail::write_endpoint_parameter(e, period_us, entry.id, entry.value);
       }
     }
     if (const control::ConfigError err = validate(j)) {
@@ -188,36 +140,15 @@ class ParamPersistence {
     return out;
   }
 
-  // Saves every persistent parameter as the joint and the endpoint have them now (the node id
-  // as written: it takes effect at the next boot).
-  template <class Endpoint>
-  storage::StoreResult save(const JointConfig& joint, const Endpoint& endpoint) {
+  // Saves every persistent parameter as the joint and the endpoint have them now (`endpoint`:
+  // CanEndpoint::parameters(), with the node id as written: it takes effect at the next boot).
+  // Blocks for the erase: the caller sees to the drive and the watchdog (ParamStoreFlow).
+  storage::StoreResult save(const JointConfig& joint, const CanEndpointConfig& endpoint) {
     std::array<storage::ParamEntry, kPersistentParameterCount> entries{};
-    fill(entries, joint, endpoint.config(), endpoint.pending_node());
-    for (storage::ParamEntry& entry : entries) {
-      if (persistence_detail::is_endpoint_parameter(entry.id)) {
-        endpoint.read_parameter(entry.id, entry.value);  // exactly what param_read answers
-      }
-    }
+    fill(entries, joint, endpoint);
     return store_.save(entries);
   }
 
-  // The main loop's part of store_parameters: true if a request was answered (last_store() says
-  // how; last_refused() if it was refused because the drive was on, see store_allowed()).
-  template <class Endpoint, class JointT>
-  bool service(Endpoint& endpoint, const JointT& joint) {
-    if (!endpoint.take_store_request()) return false;
-    refused_ = !store_allowed(joint.state());
-    if (refused_) {
-      endpoint.complete_store(protocol::ParamStatus::refused);
-      return true;
-    }
-    last_ = save(joint.config(), endpoint);
-    endpoint.complete_store(last_.ok());
-    return true;
-  }
-  bool last_refused() const { return refused_; }
-  const storage::StoreResult& last_store() const { return last_; }
   Store& store() { return store_; }
 
  private:
@@ -226,49 +157,22 @@ class ParamPersistence {
     c.migrate = &migrate_parameter;
     return c;
   }
-  static uint32_t period_us_of(const JointConfig& j) {
-    const double us = j.control.period_s * 1e6;
-    return us >= 1.0 ? static_cast<uint32_t>(us + 0.5) : 1u;
-  }
-  // Ids in spec order with the current values (endpoint ones from its config).
+  // Ids in spec order with the current values.
   static void fill(std::array<storage::ParamEntry, kPersistentParameterCount>& entries,
-                   const JointConfig& joint, const CanEndpointConfig& endpoint, uint8_t node) {
+                   const JointConfig& joint, const CanEndpointConfig& endpoint) {
     std::size_t i = 0;
-    const uint32_t period_us = period_us_of(joint);
+    const uint32_t period_us = period_us_of(joint.control.period_s);
     for (const protocol::ParamInfo& p : protocol::kParameters) {
       if (!persistence_detail::persistent(p)) continue;
       storage::ParamEntry& e = entries[i++];
       e.id = p.id;
-      if (read_joint_parameter(joint, p.id, e.value)) continue;
-      using protocol::ParamId;
-      switch (static_cast<ParamId>(p.id)) {
-        case ParamId::node_id:
-          e.value = node;
-          break;
-        case ParamId::can_fd:
-          e.value = endpoint.fd ? 1u : 0u;
-          break;
-        case ParamId::telemetry_fast_divider:
-          e.value = endpoint.telemetry_fast_divider;
-          break;
-        case ParamId::telemetry_slow_divider:
-          e.value = endpoint.telemetry_slow_divider;
-          break;
-        case ParamId::heartbeat_period_ms:
-          e.value = endpoint.heartbeat_divider * period_us / 1000u;
-          break;
-        case ParamId::raw_stream:
-          e.value = endpoint.raw_stream ? 1u : 0u;
-          break;
-        default:
-          break;
+      if (!read_joint_parameter(joint, p.id, e.value)) {
+        (void)read_endpoint_parameter(endpoint, period_us, p.id, e.value);  // bound: see above
       }
     }
   }
 
   Store store_;
-  storage::StoreResult last_{};
-  bool refused_ = false;
 };
 
 }  // namespace tjc::app
