@@ -134,7 +134,7 @@ void say_store(Text& t, const tjc::app::StoreReport& r) {
 
 // One store now, with the board's rules (app::ParamStoreFlow::store_now): the self-test's
 // direct stores. The host's requests go through StoreFlowT::service in the main loop.
-tjc::protocol::ParamStatus store_parameters(StoreFlowT& flow,
+[[maybe_unused]] tjc::protocol::ParamStatus store_parameters(StoreFlowT& flow,
                                             const tjc::app::CanEndpoint<CanT, JointT>& endpoint,
                                             Text& t) {
   const tjc::app::StoreReport r = flow.store_now(g_joint, endpoint.parameters());
