@@ -25,7 +25,8 @@ using JointT = app::Joint<FakeHal, float>;
 // request starts it over. Frames go through a virtual bus port.
 class BxCanLikePort {
  public:
-  BxCanLikePort(hal::VirtualCanPort& port, const hal::VirtualCanBus& bus) : port_(port), bus_(bus) {}
+  BxCanLikePort(hal::VirtualCanPort& port, const hal::VirtualCanBus& bus)
+      : port_(port), bus_(bus) {}
 
   void go_bus_off() {
     bus_off_ = true;

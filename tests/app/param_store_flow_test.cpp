@@ -118,7 +118,8 @@ using Persistence = app::ParamPersistence<TimedFlash>;
 
 class ParamStoreFlowTest : public ::testing::Test {
  protected:
-  explicit ParamStoreFlowTest(app::StoreTiming timing = kF405) : flow(persistence, watchdog, timing) {
+  explicit ParamStoreFlowTest(app::StoreTiming timing = kF405)
+      : flow(persistence, watchdog, timing) {
     EXPECT_FALSE(joint.configure(test::without_model_checks(app::JointConfig{})));
     pass();  // the joint ticks before any host frame
   }
@@ -145,7 +146,7 @@ class ParamStoreFlowTest : public ::testing::Test {
   // answered a store in it.
   bool pass() {
     clock.us = (clock.us / 1000u + 1u) * 1000u;  // the timer's next period
-    watchdog.feed();  // the main loop feeds once per tick
+    watchdog.feed();                             // the main loop feeds once per tick
     hal.clock.us = clock.us;
     joint.tick();
     bus.advance_by(500);
@@ -203,7 +204,8 @@ TEST_F(ParamStoreFlowTest, AStoreWithTheDriveOffIsSupervisedAtTheFlashsWorstCase
   EXPECT_EQ(flow.last().outcome, app::StoreOutcome::stored);
   ASSERT_EQ(flash.erases.size(), 1u);
   EXPECT_EQ(flash.erases[0].state, app::DriveState::disabled);
-  EXPECT_EQ(flash.erases[0].watchdog_timeout_ms, flow.supervision_ms()) << "widened before the erase";
+  EXPECT_EQ(flash.erases[0].watchdog_timeout_ms, flow.supervision_ms())
+      << "widened before the erase";
   EXPECT_FALSE(watchdog.bitten) << "a 2 s erase and every word at 100 us fit the widened timeout";
   EXPECT_EQ(watchdog.timeout_ms, kRunTimeoutMs) << "restored after";
   EXPECT_EQ(watchdog.restores, 1);
@@ -253,8 +255,8 @@ TEST_F(ParamStoreFlowTest, AnEnableWhileAStoreIsPendingIsRefusedWithAnErrorRepor
   EXPECT_EQ(flash.erases[0].state, app::DriveState::disabled);
   EXPECT_EQ(endpoint.refused(), 2u);
   uint32_t rejected = 0;
-  ASSERT_TRUE(endpoint.read_parameter(static_cast<uint16_t>(p::ParamId::rx_rejected_count),
-                                      rejected));
+  ASSERT_TRUE(
+      endpoint.read_parameter(static_cast<uint16_t>(p::ParamId::rx_rejected_count), rejected));
   EXPECT_EQ(rejected, 2u) << "rx_rejected_count counts the refusals";
   // Released after the store: an enable goes through again.
   EXPECT_FALSE(endpoint.store_pending());
@@ -318,7 +320,8 @@ TEST_F(ParamStoreFlowTest, AStoreWithTheDriveOnIsRefusedWithoutTouchingTheWatchd
 // The harness can fail: supervision sized for a 0.5 s erase on a flash that takes 2 s bites.
 class ParamStoreFlowShortTimingTest : public ParamStoreFlowTest {
  protected:
-  ParamStoreFlowShortTimingTest() : ParamStoreFlowTest({.erase_max_ms = 500, .program_max_us = 100}) {}
+  ParamStoreFlowShortTimingTest()
+      : ParamStoreFlowTest({.erase_max_ms = 500, .program_max_us = 100}) {}
 };
 TEST_F(ParamStoreFlowShortTimingTest, AWatchdogSizedBelowTheWorstEraseBites) {
   host_store();

@@ -352,7 +352,7 @@ class CanEndpoint {
       if (bits == 0) return protocol::ParamStatus::ok;  // nothing to do
       if (!config_.storage_available) return protocol::ParamStatus::refused;
       store_requested_ = true;
-      store_pending_ = true;  // enables refused from here until complete_store()
+      store_pending_ = true;             // enables refused from here until complete_store()
       return protocol::ParamStatus::ok;  // answered by complete_store()
     }
     CanEndpointConfig next = parameter_view();

@@ -121,8 +121,8 @@ constexpr bool is_endpoint_parameter(uint16_t id) noexcept {
 }
 
 // The wire value of an endpoint parameter at a tick period; false if `id` is not one.
-constexpr bool read_endpoint_parameter(const CanEndpointConfig& c, uint32_t period_us,
-                                       uint16_t id, uint32_t& bits) noexcept {
+constexpr bool read_endpoint_parameter(const CanEndpointConfig& c, uint32_t period_us, uint16_t id,
+                                       uint32_t& bits) noexcept {
   return endpoint_param_detail::with_endpoint_field(
       c, id, [&](const auto& field, auto codec) { bits = codec.read(field, period_us); });
 }

@@ -77,8 +77,8 @@ inline constexpr std::size_t kPersistentParameterCount = persistence_detail::cou
 
 struct PersistenceLoad {
   ParamLoadStatus status = ParamLoadStatus::no_record;
-  storage::LoadReport store{};   // what the store found (banks, sequence, schema, counts)
-  uint16_t rejected_id = 0;      // rejected: the first value refused (0: the whole config)
+  storage::LoadReport store{};          // what the store found (banks, sequence, schema, counts)
+  uint16_t rejected_id = 0;             // rejected: the first value refused (0: the whole config)
   control::ConfigError config_error{};  // rejected by validate()
 };
 

@@ -49,7 +49,8 @@ inline constexpr uint32_t kStoreRecordWords =
 // Watchdog time a store needs: the worst erase and every word at its maximum, +50 %, +50 ms for
 // what is not in the datasheet's figures (the blank check and verify reads over the record, the
 // CRCs, the watchdog's own register update of a few LSI periods).
-constexpr uint32_t store_supervision_ms(StoreTiming t, uint32_t words = kStoreRecordWords) noexcept {
+constexpr uint32_t store_supervision_ms(StoreTiming t,
+                                        uint32_t words = kStoreRecordWords) noexcept {
   const uint64_t busy_us = uint64_t{t.erase_max_ms} * 1000u + uint64_t{words} * t.program_max_us;
   return static_cast<uint32_t>((busy_us * 3u / 2u + 999u) / 1000u) + 50u;
 }
@@ -122,7 +123,9 @@ class ParamStoreFlow {
   static constexpr uint32_t kDrainPassLimit = 16;
 
   ParamStoreFlow(Persistence& persistence, Watchdog& watchdog, StoreTiming timing) noexcept
-      : persistence_(persistence), watchdog_(watchdog), supervision_ms_(store_supervision_ms(timing)) {}
+      : persistence_(persistence),
+        watchdog_(watchdog),
+        supervision_ms_(store_supervision_ms(timing)) {}
 
   // Once per main-loop pass, after the endpoint's service_rx: steps 2-5 above. True when a
   // request was answered in this pass (last() says how).
