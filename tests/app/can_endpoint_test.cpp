@@ -9,8 +9,10 @@
 #include <limits>
 #include <optional>
 
+#include "app/param_persistence.hpp"
 #include "fake_hal.hpp"
 #include "hal/virtual_can_bus.hpp"
+#include "sim_hal/sim_flash.hpp"
 
 namespace {
 
@@ -408,6 +410,43 @@ TEST_F(CanEndpointParamTest, StoreIsAnsweredWhenTheMainLoopHasStored) {
   const auto r = host_last<p::ParamResponse>();
   ASSERT_TRUE(r.has_value());
   EXPECT_EQ(r->status, p::ParamStatus::storage_error);
+}
+
+// One binding (endpoint_parameters.hpp) serves param_read, param_write, the store and the load:
+// what comes back after a store and a reboot is what param_read answered before it.
+TEST_F(CanEndpointParamTest, EndpointParametersComeBackFromTheStoreAsParamReadAnsweredThem) {
+  ASSERT_EQ(write(p::ParamId::node_id, p::ParamType::uint8, 17)->status, p::ParamStatus::ok);
+  ASSERT_EQ(write(p::ParamId::telemetry_fast_divider, p::ParamType::uint16, 3)->status,
+            p::ParamStatus::ok);
+  ASSERT_EQ(write(p::ParamId::telemetry_slow_divider, p::ParamType::uint16, 40)->status,
+            p::ParamStatus::ok);
+  ASSERT_EQ(write(p::ParamId::heartbeat_period_ms, p::ParamType::uint16, 37)->status,
+            p::ParamStatus::ok);
+  ASSERT_EQ(write(p::ParamId::raw_stream, p::ParamType::boolean, 1)->status, p::ParamStatus::ok);
+  ASSERT_EQ(write(p::ParamId::raw_stream, p::ParamType::boolean, 0)->status, p::ParamStatus::ok);
+  ASSERT_EQ(write(p::ParamId::can_fd, p::ParamType::boolean, 1)->status, p::ParamStatus::refused)
+      << "the port has no FD";
+  sim::SimFlash flash = sim::SimFlash::stm32f405();
+  app::ParamPersistence<sim::SimFlash> persistence(flash, {.bank_a_sector = 10, .bank_b_sector = 11});
+  ASSERT_TRUE(persistence.save(joint.config(), endpoint.parameters()).ok());
+  app::JointConfig j = joint.config();
+  app::CanEndpointConfig booted{};  // the defaults of the next boot
+  ASSERT_EQ(persistence.load(j, booted).status, app::ParamLoadStatus::loaded);
+  EXPECT_EQ(booted.node, 17) << "the node id as written";
+  EXPECT_EQ(endpoint.config().node, kNode) << "in effect only after the reboot";
+  EXPECT_EQ(booted.heartbeat_divider, 37);
+  const uint32_t period_us = app::period_us_of(joint.config().control.period_s);
+  int bound = 0;
+  for (const p::ParamInfo& info : p::kParameters) {
+    if (!app::is_endpoint_parameter(info.id)) continue;
+    ++bound;
+    uint32_t after = 0;
+    ASSERT_TRUE(app::read_endpoint_parameter(booted, period_us, info.id, after)) << info.name;
+    const auto before = read(static_cast<p::ParamId>(info.id));
+    ASSERT_TRUE(before.has_value()) << info.name;
+    EXPECT_EQ(after, before->value) << info.name;
+  }
+  EXPECT_EQ(bound, 6);
 }
 
 // ---- The raw-tick stream -------------------------------------------------------------------
