@@ -178,6 +178,19 @@ TEST_F(BusOffRecoveryTest, ZeroRecoveryTimeLeavesTheControllerToRecoverOnItsOwn)
   EXPECT_EQ(passive.bus_off_count(), 1u);
 }
 
+TEST_F(BusOffRecoveryTest, ZeroRetryTimeoutMeansOneRequestPerEpisodeForGood) {
+  app::CanEndpoint<BxCanLikePort, JointT> once{
+      port, joint, app::CanEndpointConfig{.node = kNode, .bus_off_recovery_timeout_ms = 0}};
+  port.stuck_dominant = true;
+  port.go_bus_off();
+  for (int i = 0; i < 5000; ++i) {
+    bus.advance_by(1000);
+    once.service_rx(bus.now_us());
+  }
+  EXPECT_EQ(port.requests, 1);
+  EXPECT_EQ(once.recovery_retries(), 0u);
+}
+
 TEST(BusOffRecoveryVirtualBus, TheFaultReportReachesTheHostAfterTheRecovery) {
   hal::VirtualCanBus bus{};
   hal::VirtualCanPort& host = bus.create_port();

@@ -195,8 +195,9 @@ class CanEndpoint {
       const uint64_t since_us = now_us_ - bus_off_since_us_;
       if (!recovery_requested_) {
         if (since_us < uint64_t{config_.bus_off_recovery_ms} * 1000u) return;
-      } else if (since_us < uint64_t{config_.bus_off_recovery_timeout_ms} * 1000u) {
-        return;  // the controller is running the sequence: leave it alone
+      } else if (config_.bus_off_recovery_timeout_ms == 0 ||
+                 since_us < uint64_t{config_.bus_off_recovery_timeout_ms} * 1000u) {
+        return;  // the controller is running the sequence: leave it alone (0: for good)
       } else {
         ++recovery_retries_;
       }

@@ -30,7 +30,7 @@ struct CanEndpointConfig {
   // up to ~20 ms on a saturated one (one 11-bit idle per frame, <= 160 bits a frame): 1 s never
   // cuts short a sequence that a working bus completes, down to 125 kbit/s. Only a bus that gives
   // no recessive idle at all (stuck dominant) or a request the controller did not take needs
-  // the retry.
+  // the retry. 0: one request per episode, never repeated.
   uint16_t bus_off_recovery_timeout_ms = 1000;
 };
 
