@@ -5,7 +5,10 @@ add_executable(test_stm32f4
   clock_timer_test.cpp
   sensors_test.cpp
   bxcan_flash_test.cpp
-  flash_sector_test.cpp)
-target_link_libraries(test_stm32f4 PRIVATE tjc_hal_stm32f4 tjc_storage GTest::gtest_main
+  flash_sector_test.cpp
+  store_watchdog_test.cpp)
+target_link_libraries(test_stm32f4 PRIVATE tjc_hal_stm32f4 tjc_storage tjc_app GTest::gtest_main
                       tjc_warnings)
+# store_watchdog.hpp: the board's store supervision, constexpr over the driver.
+target_include_directories(test_stm32f4 PRIVATE ${PROJECT_SOURCE_DIR}/firmware/targets/stm32f405)
 gtest_discover_tests(test_stm32f4 TEST_PREFIX "stm32f4." PROPERTIES LABELS stm32f4)

@@ -359,7 +359,7 @@ TEST(Stm32Watchdog, SetTimeoutWhileRunning) {
 TEST(Stm32Watchdog, NominalTimeouts) {
   using Wd = f4::Watchdog<f4::IwdgBlock<FakeReg>>;
   EXPECT_EQ(Wd::nominal_timeout_ms(0, 799), 100u);
-  EXPECT_EQ(Wd::nominal_timeout_ms(5, 4095), 16384u);  // the store's: 128 x 4096 / 32 kHz
+  EXPECT_EQ(Wd::nominal_timeout_ms(5, 4095), 16384u);  // 128 x 4096 / 32 kHz
   EXPECT_EQ(Wd::nominal_timeout_ms(6, 4095), 32768u);  // the longest there is
 }
 
