@@ -449,6 +449,26 @@ TEST_F(CanEndpointParamTest, EndpointParametersComeBackFromTheStoreAsParamReadAn
   EXPECT_EQ(bound, 6);
 }
 
+TEST_F(CanEndpointParamTest, AStoredFdSettingOnAPortWithoutFdRefusesOnlyTheFdWrite) {
+  // can_fd = 1 loaded from a store made on an FD board: the other writes still go through.
+  app::CanEndpoint<hal::VirtualCanPort, app::Joint<FakeHal, float>> loaded{
+      joint_port, joint, app::CanEndpointConfig{.node = kNode, .fd = true}};
+  p::ParamWrite w;
+  w.param_id = static_cast<uint16_t>(p::ParamId::telemetry_slow_divider);
+  w.type = p::ParamType::uint16;
+  w.value = 7;
+  host_send(w);
+  w.param_id = static_cast<uint16_t>(p::ParamId::can_fd);
+  w.type = p::ParamType::boolean;
+  w.value = 1;
+  host_send(w);
+  bus.advance_by(500);
+  loaded.service_rx(bus.now_us());
+  bus.advance_by(500);
+  EXPECT_EQ(loaded.config().telemetry_slow_divider, 7);
+  EXPECT_EQ(host_last<p::ParamResponse>()->status, p::ParamStatus::refused) << "the FD write";
+}
+
 // ---- The raw-tick stream -------------------------------------------------------------------
 
 struct RawTickCollector {

@@ -365,7 +365,10 @@ class CanEndpoint {
       case EndpointWrite::ok:
         break;
     }
-    if (next.fd && !port_.fd_enabled()) return protocol::ParamStatus::refused;
+    if (static_cast<protocol::ParamId>(id) == protocol::ParamId::can_fd && next.fd &&
+        !port_.fd_enabled()) {
+      return protocol::ParamStatus::refused;  // the FD layouts need an FD port
+    }
     pending_node_ = next.node;
     next.node = config_.node;  // the node id changes at the next boot
     config_ = next;
