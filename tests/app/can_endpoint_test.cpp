@@ -427,7 +427,8 @@ TEST_F(CanEndpointParamTest, EndpointParametersComeBackFromTheStoreAsParamReadAn
   ASSERT_EQ(write(p::ParamId::can_fd, p::ParamType::boolean, 1)->status, p::ParamStatus::refused)
       << "the port has no FD";
   sim::SimFlash flash = sim::SimFlash::stm32f405();
-  app::ParamPersistence<sim::SimFlash> persistence(flash, {.bank_a_sector = 10, .bank_b_sector = 11});
+  app::ParamPersistence<sim::SimFlash> persistence(flash,
+                                                   {.bank_a_sector = 10, .bank_b_sector = 11});
   ASSERT_TRUE(persistence.save(joint.config(), endpoint.parameters()).ok());
   app::JointConfig j = joint.config();
   app::CanEndpointConfig booted{};  // the defaults of the next boot
