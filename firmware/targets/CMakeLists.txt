@@ -24,6 +24,10 @@ find_program(TJC_ARM_SIZE NAMES arm-none-eabi-size HINTS ${_tjc_bin_dir} REQUIRE
 
 set(TJC_IMAGE_FLASH_BUDGET 65536 CACHE STRING "Flash budget of the real image in bytes")
 set(TJC_IMAGE_RAM_BUDGET 16384 CACHE STRING "Static RAM budget (incl. stack) of the real image")
+# The QEMU self-test variant is the real image plus its self-test (scripted host commands, the
+# tick-cost report): it may use flash sector 4 too. The real image keeps sectors 0-3.
+set(TJC_SELFTEST_IMAGE_FLASH_BUDGET 81920 CACHE STRING
+    "Flash budget of the QEMU self-test image in bytes")
 
 # Startup, fault record, stack painting: compiled into every image.
 add_library(tjc_cortex_m STATIC cortex_m/startup.cpp)

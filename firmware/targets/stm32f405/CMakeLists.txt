@@ -27,13 +27,15 @@ foreach(variant real qemu)
   if(variant STREQUAL real)
     set(name tjc_joint_stm32f405)
     set(defs "")
+    set(flash_budget ${TJC_IMAGE_FLASH_BUDGET})
   else()
     set(name tjc_joint_stm32f405_qemu)
     set(defs TJC_QEMU_SELFTEST)
+    set(flash_budget ${TJC_SELFTEST_IMAGE_FLASH_BUDGET})
   endif()
   tjc_add_image(${name} REAL
     LINKER_SCRIPT ${ld} STACK_SIZE 4096
-    FLASH_LIMIT ${TJC_IMAGE_FLASH_BUDGET} RAM_LIMIT ${TJC_IMAGE_RAM_BUDGET}
+    FLASH_LIMIT ${flash_budget} RAM_LIMIT ${TJC_IMAGE_RAM_BUDGET}
     SOURCES main_joint.cpp image.cpp vectors.cpp
     LIBS tjc_app tjc_hal_stm32f4 tjc_storage
     DEFINES ${defs} TJC_HSE_HZ=${TJC_HSE_HZ}u TJC_BOARD_NAME="stm32f405")

@@ -294,16 +294,12 @@ extern "C" int tjc_board_main() {
   t << "watchdog: " << (watchdog.start(kRunWdgPrescaler, kRunWdgReload) ? "100 ms" : "start timeout");
   say(t);
 
-  // Every BSY wait bounded at 2.5 s of polls at the fastest poll (kPollCyclesMin): past the worst
-  // 128 KiB erase (2 s, DS8626), and at the slowest poll (2x as long: 5 s) below the store's
-  // watchdog with the LSI at its fastest (11.2 s).
-  constexpr uint32_t kFlashBusyBoundMs = 2500;
-  constexpr uint64_t kStoreWdgMinMs = (uint64_t{4} << kStoreWdgPrescaler) * (kStoreWdgReload + 1u) *
-                                      1000u / 47'000u;  // LSI at 47 kHz
-  static_assert(uint64_t{kFlashBusyBoundMs} * f4::kPollCyclesMax / f4::kPollCyclesMin <
-                kStoreWdgMinMs);
+  // Every BSY wait bounded past the worst erase at the fastest poll, and under the store's
+  // watchdog at the slowest (store_watchdog.hpp).
+  static_assert(tjc::board::kFlashBusyLongestMs <
+                tjc::board::iwdg_timeout_ms(tjc::board::kStoreIwdg, tjc::board::kLsiMaxHz));
   static FlashT flash{f4::mmio::flash(), {},
-                      clock.sysclk_hz / f4::kPollCyclesMin / 1000u * kFlashBusyBoundMs};
+                      clock.sysclk_hz / f4::kPollCyclesMin / 1000u * tjc::board::kFlashBusyBoundMs};
   static PersistenceT persistence{flash, {.bank_a_sector = kParamBankA,
                                           .bank_b_sector = kParamBankB}};
   static StoreWatchdogT store_watchdog{watchdog, {kRunWdgPrescaler, kRunWdgReload}};

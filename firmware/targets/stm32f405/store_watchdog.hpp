@@ -6,13 +6,25 @@
 #include <cstdint>
 
 #include "app/param_store_flow.hpp"
+#include "hal/stm32f4/clock.hpp"
 
 namespace tjc::board {
 
 // DS8626 (STM32F405xx/407xx) rev. 9, table "Flash memory programming", x32 parallelism
 // (PSIZE = 0b10, VDD 2.7..3.6 V): 128 KB sector erase 1 s typical, 2 s maximum; word program
 // 16 us typical, 100 us maximum. The banks are 128 KB sectors (10 and 11).
-inline constexpr app::StoreTiming kF405StoreTiming{.erase_max_ms = 2000, .program_max_us = 100};
+inline constexpr uint32_t kSectorEraseMaxMs = 2000, kWordProgramMaxUs = 100;
+
+// The flash driver bounds each BSY wait in polls of SR (hal/stm32f4/flash.hpp). At the fastest
+// poll (kPollCyclesMin) the bound must be past the worst erase; at the slowest it lasts
+// kPollCyclesMax / kPollCyclesMin times longer. The store's supervision covers that longest
+// wait, so a hung erase ends in the driver's busy_timeout, which the host is told, and not in a
+// watchdog reset.
+inline constexpr uint32_t kFlashBusyBoundMs = kSectorEraseMaxMs * 11u / 10u;
+inline constexpr uint32_t kFlashBusyLongestMs =
+    kFlashBusyBoundMs * hal::stm32f4::kPollCyclesMax / hal::stm32f4::kPollCyclesMin;
+inline constexpr app::StoreTiming kF405StoreTiming{.erase_max_ms = kFlashBusyLongestMs,
+                                                   .program_max_us = kWordProgramMaxUs};
 inline constexpr uint32_t kStoreSupervisionMs = app::store_supervision_ms(kF405StoreTiming);
 
 // The LSI that clocks the IWDG is 17..47 kHz (DS8626, LSI oscillator characteristics): a setting
@@ -44,10 +56,11 @@ constexpr IwdgSetting iwdg_at_least_ms(uint32_t ms) noexcept {
 inline constexpr IwdgSetting kStoreIwdg = iwdg_at_least_ms(kStoreSupervisionMs);
 static_assert(iwdg_timeout_ms(kStoreIwdg, kLsiMaxHz) >= kStoreSupervisionMs,
               "the store's watchdog must outlast the worst erase at the fastest LSI");
-static_assert(kStoreSupervisionMs >= 3000 && kStoreSupervisionMs < 3200,
-              "the store's supervision: 2 s erase + the record's words, +50 %, +50 ms");
-static_assert(iwdg_timeout_ms(kStoreIwdg, kLsiMinHz) < 10'000,
-              "at the slowest LSI a hung store still resets within 10 s");
+static_assert(kStoreSupervisionMs >= 6600 && kStoreSupervisionMs < 6700,
+              "the store's supervision: the driver's longest BSY wait + the record's words, "
+              "+50 %, +50 ms");
+static_assert(iwdg_timeout_ms(kStoreIwdg, kLsiMinHz) < 20'000,
+              "at the slowest LSI a hung store still resets within 20 s");
 
 // app::StoreWatchdog over the f4 Watchdog driver (hal/stm32f4/system.hpp).
 template <class Watchdog>
