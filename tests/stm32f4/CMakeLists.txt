@@ -4,6 +4,7 @@
 add_executable(test_stm32f4
   clock_timer_test.cpp
   sensors_test.cpp
+  adc_trigger_test.cpp
   bxcan_flash_test.cpp
   flash_sector_test.cpp)
 target_link_libraries(test_stm32f4 PRIVATE tjc_hal_stm32f4 tjc_storage GTest::gtest_main

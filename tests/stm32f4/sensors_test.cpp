@@ -286,9 +286,12 @@ struct AdcFixture {
 };
 constexpr uint32_t kAdcSrStrt = 1u << 4;
 using TorqueAdc = f4::AdcTorqueSensor<f4::AdcBlock<FakeReg>, f4::AdcCommonBlock<FakeReg>>;
-constexpr uint32_t kAdcStart = f4::adc::kCr2Adon | f4::adc::kCr2Eocs | f4::adc::kCr2Swstart;
+// Converted on TIM3's TRGO (rising edge), never started by software (adc_trigger_test.cpp).
+constexpr uint32_t kAdcTriggered = f4::adc::kCr2Adon | f4::adc::kCr2Eocs |
+                                   f4::adc::kCr2ExtenRising |
+                                   (f4::adc::kExtselTim3Trgo << f4::adc::kCr2ExtselShift);
 
-TEST(Stm32AdcTorque, TakesTheFinishedConversionAndStartsTheNext) {
+TEST(Stm32AdcTorque, TakesTheFinishedConversion) {
   AdcFixture f;
   TorqueAdc s(f.adc, f.common, 10);
   s.init();
@@ -297,18 +300,17 @@ TEST(Stm32AdcTorque, TakesTheFinishedConversionAndStartsTheNext) {
   EXPECT_EQ(f.adc.SQR3.value, 10u);
   EXPECT_EQ(f.adc.SQR1.value, 0u);
   EXPECT_EQ(f.adc.SMPR1.value, 4u);  // channel 10: SMP10 in SMPR1 bits 2:0
-  EXPECT_EQ(f.adc.CR2.value, kAdcStart);
+  EXPECT_EQ(f.adc.CR2.value, kAdcTriggered);
   EXPECT_EQ(s.full_scale_code(), 2047);
   f.adc.SR.value = f4::adc::kSrEoc | kAdcSrStrt;
   f.adc.DR.value = 2048 + 300;
   f.bus.clear();
   EXPECT_EQ(s.read_code(), 300);
-  // SR, DR, OVR cleared (1s elsewhere: no effect on the rc_w0 flags), then the next start.
+  // SR, DR, OVR cleared (1s elsewhere: no effect on the rc_w0 flags); the trigger starts the next.
   using tjc::test::Access;
   const std::vector<Access> expected = {{"ADC", 0x00, false, f4::adc::kSrEoc | kAdcSrStrt},
                                         {"ADC", 0x4C, false, 2048 + 300},
-                                        {"ADC", 0x00, true, 0x1Fu},
-                                        {"ADC", 0x08, true, kAdcStart}};
+                                        {"ADC", 0x00, true, 0x1Fu}};
   EXPECT_EQ(f.bus.log, expected);
   EXPECT_EQ(f.adc.SR.value, kAdcSrStrt);  // the write left STRT alone
   EXPECT_EQ(s.stale(), 0u);
@@ -336,10 +338,10 @@ TEST(Stm32AdcTorque, NoFreshConversionKeepsTheLastValueCountedStale) {
   EXPECT_EQ(s.stale(), 2u);
   EXPECT_EQ(f.bus.first_write("ADC", 0x4C), -1);
   for (const auto& a : f.bus.log) EXPECT_FALSE(!a.write && a.offset == 0x4C);  // DR not read
-  EXPECT_EQ(f.bus.writes_to("ADC", 0x08), (std::vector<uint32_t>{kAdcStart, kAdcStart}));
+  EXPECT_TRUE(f.bus.writes_to("ADC", 0x08).empty());  // no software start either
 }
 
-TEST(Stm32AdcTorque, OverrunClearedBeforeTheRestartAndALateEocKept) {
+TEST(Stm32AdcTorque, OverrunClearedForTheNextTriggerAndALateEocKept) {
   AdcFixture f;
   TorqueAdc s(f.adc, f.common, 10);
   s.init();
@@ -347,8 +349,7 @@ TEST(Stm32AdcTorque, OverrunClearedBeforeTheRestartAndALateEocKept) {
   f.adc.DR.value = 100;
   f.bus.clear();
   EXPECT_EQ(s.read_code(), 100 - 2048);
-  EXPECT_EQ(f.adc.SR.value & f4::adc::kSrOvr, 0u);                            // OVR cleared (rc_w0)
-  EXPECT_LT(f.bus.first_write("ADC", 0x00), f.bus.first_write("ADC", 0x08));  // before SWSTART
+  EXPECT_EQ(f.adc.SR.value & f4::adc::kSrOvr, 0u);  // OVR cleared (rc_w0)
   // Overrun without EOC: cleared too, the last value kept.
   f.adc.SR.value = f4::adc::kSrOvr;
   EXPECT_EQ(s.read_code(), 100 - 2048);

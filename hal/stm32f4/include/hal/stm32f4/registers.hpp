@@ -172,6 +172,7 @@ namespace tim {
 inline constexpr uint32_t kCr1Cen = 1u << 0, kCr1Udis = 1u << 1, kCr1Urs = 1u << 2,
                           kCr1Dir = 1u << 4, kCr1CmsCenter1 = 1u << 5, kCr1Arpe = 1u << 7;
 inline constexpr uint32_t kCr2MmsUpdate = 0x2u << 4;  // TRGO on update
+inline constexpr uint32_t kCr2MmsComparePulse = 0x3u << 4;  // TRGO pulse on each CC1 match
 inline constexpr uint32_t kSmcrSmsEncoder3 = 0x3u;    // count on TI1 and TI2 edges (x4)
 inline constexpr uint32_t kDierUie = 1u << 0;
 inline constexpr uint32_t kSrUif = 1u << 0;
@@ -237,6 +238,9 @@ struct AdcCommonBlock {
 namespace adc {
 inline constexpr uint32_t kSrEoc = 1u << 1, kSrOvr = 1u << 5;
 inline constexpr uint32_t kCr2Adon = 1u << 0, kCr2Eocs = 1u << 10, kCr2Swstart = 1u << 30;
+// Regular group external trigger (RM0090 13.13.3): EXTEN = 01 (rising edge), EXTSEL[27:24].
+inline constexpr uint32_t kCr2ExtenRising = 0x1u << 28, kCr2ExtselShift = 24;
+inline constexpr uint32_t kExtselTim3Trgo = 0x8u;
 inline constexpr uint32_t kCcrAdcpreDiv4 = 0x1u << 16;  // PCLK2 84 MHz / 4 = 21 MHz (max 36)
 }  // namespace adc
 

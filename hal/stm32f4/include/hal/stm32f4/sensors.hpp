@@ -106,18 +106,25 @@ class SpiAbsoluteEncoder {
 };
 
 // Torque sensor: a bridge amplifier with a mid-rail output on one ADC channel, 12 bits. The
-// conversion for the next tick is started at the end of each read, so the tick never waits for
-// the converter: it takes the result of the conversion started one period earlier (on silicon it
-// finished ~1 us after the start). No fresh result (EOC clear): the last value stays and
-// stale() counts it. hal::TorqueSensor: code = raw - 2048, |code| <= 2047.
+// conversion is started by a timer's TRGO (rising edge) that the control timer pulses shortly
+// before each tick (ControlTimerDriver::set_trigger_lead_us): 84 + 12 = 96 ADC clocks at 21 MHz
+// is 4.6 us (RM0090 13.5), so with the board's 10 us lead the result is ready when the tick
+// reads it, and the tick takes a sample ~10 us old, as fresh as the encoders' (a software start
+// at the end of each read, as before, gave the tick the sample of the previous tick, 1 ms old).
+// The tick never waits for the converter. No fresh result (EOC clear: no trigger came; QEMU
+// never sets EOC): the last value stays and stale() counts it.
+// hal::TorqueSensor: code = raw - 2048, |code| <= 2047.
 template <class Adc, class AdcCommon>
 class AdcTorqueSensor {
  public:
   static constexpr int32_t kMidCode = 2048;
-  AdcTorqueSensor(Adc& adc, AdcCommon& common, uint32_t channel) noexcept
-      : adc_(adc), common_(common), channel_(channel) {}
+  // `trigger`: the EXTSEL code of the timer TRGO that starts each conversion.
+  AdcTorqueSensor(Adc& adc, AdcCommon& common, uint32_t channel,
+                  uint32_t trigger = adc::kExtselTim3Trgo) noexcept
+      : adc_(adc), common_(common), channel_(channel), trigger_(trigger) {}
 
-  // 12-bit, right aligned, one regular conversion of `channel`, sample time 84 cycles (code 4).
+  // 12-bit, right aligned, one regular conversion of `channel`, sample time 84 cycles (code 4),
+  // started by the trigger's rising edge.
   void init() noexcept {
     common_.CCR.write(adc::kCcrAdcpreDiv4);
     adc_.CR1.write(0);  // RES = 00: 12 bits
@@ -129,8 +136,10 @@ class AdcTorqueSensor {
     }
     adc_.SQR1.write(0);  // L = 0: one conversion
     adc_.SQR3.write(channel_ & 0x1Fu);
-    adc_.CR2.write(adc::kCr2Adon | adc::kCr2Eocs);  // ALIGN = 0: right aligned
-    start();
+    // ALIGN = 0: right aligned. The first trigger comes a period after the timer starts, long
+    // after the converter's stabilisation time.
+    adc_.CR2.write(adc::kCr2Adon | adc::kCr2Eocs | adc::kCr2ExtenRising |
+                   ((trigger_ & 0xFu) << adc::kCr2ExtselShift));
   }
 
   int32_t read_code() noexcept {
@@ -147,11 +156,10 @@ class AdcTorqueSensor {
       ++stale_;
     }
     // OVR cleared unconditionally instead of tested: the flags are rc_w0, so 1s leave the others
-    // as they are (RM0090 13.13.1 ADC_SR), and clearing OVR then SWSTART is the overrun recovery
-    // (13.8 data management). A conversion that ends between the SR read and this write keeps
-    // its EOC.
+    // as they are (RM0090 13.13.1 ADC_SR). An overrun (a trigger while EOC was still set: a tick
+    // missed, e.g. in a flash erase stall) stops the regular conversions until OVR is cleared;
+    // the next trigger then converts again (13.8.1).
     adc.SR.write(kSrFlags & ~adc::kSrOvr);
-    start();
     return code;
   }
   int32_t full_scale_code() const noexcept { return kMidCode - 1; }
@@ -159,11 +167,11 @@ class AdcTorqueSensor {
 
  private:
   static constexpr uint32_t kSrFlags = 0x3Fu;  // AWD EOC JEOC JSTRT STRT OVR; 31:6 reserved
-  void start() noexcept { adc_.CR2.write(adc::kCr2Adon | adc::kCr2Eocs | adc::kCr2Swstart); }
 
   Adc& adc_;
   AdcCommon& common_;
   uint32_t channel_;
+  uint32_t trigger_;
   int32_t code_ = 0;
   uint32_t stale_ = 0;
 };

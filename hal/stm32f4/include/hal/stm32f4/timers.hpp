@@ -19,7 +19,14 @@ class ControlTimerDriver {
   ControlTimerDriver(Tim& tim, uint32_t clock_hz, bool counter_32bit) noexcept
       : tim_(tim), clock_hz_(clock_hz), max_arr_(counter_32bit ? 0xFFFF'FFFFu : 0xFFFFu) {}
 
-  // period = (PSC + 1) (ARR + 1) / clock. Picks the smallest prescaler that fits ARR.
+  // A TRGO pulse `lead_us` before every update, from a CC1 compare match (OC1 frozen, no pin;
+  // MMS = 011 compare pulse, RM0090 18.4.2), to start a converter (ADC EXTSEL = this timer's
+  // TRGO) so that its result is ready when the tick reads it: the tick then reads a sample
+  // `lead_us` old instead of one period old. Takes effect at the next start(); 0: no trigger.
+  void set_trigger_lead_us(uint32_t lead_us) noexcept { lead_us_ = lead_us; }
+
+  // period = (PSC + 1) (ARR + 1) / clock. Picks the smallest prescaler that fits ARR. False, the
+  // timer untouched, for a period it cannot make or a trigger lead of not 1 .. ARR counts.
   bool start(uint32_t period_us, TickHandler handler, void* context) noexcept {
     if (period_us == 0 || handler == nullptr) return false;
     const uint64_t ticks = static_cast<uint64_t>(clock_hz_) * period_us / 1'000'000u;
@@ -27,9 +34,16 @@ class ControlTimerDriver {
     uint64_t psc = (ticks - 1) / (static_cast<uint64_t>(max_arr_) + 1);
     if (psc > 0xFFFF) return false;
     const uint64_t arr = ticks / (psc + 1) - 1;
+    const uint64_t lead = static_cast<uint64_t>(clock_hz_) * lead_us_ / 1'000'000u / (psc + 1);
+    if (lead_us_ != 0 && (lead == 0 || lead > arr)) return false;
     handler_ = handler;
     context_ = context;
     tim_.CR1.write(0);
+    if (lead_us_ != 0) {
+      tim_.CCMR1.write(0);  // CC1 output, frozen: the match only sets CC1IF and pulses TRGO
+      tim_.CCR1.write(static_cast<uint32_t>(arr + 1 - lead));  // CNT counts 0 .. ARR
+      tim_.CR2.write(tim::kCr2MmsComparePulse);
+    }
     tim_.PSC.write(static_cast<uint32_t>(psc));
     tim_.ARR.write(static_cast<uint32_t>(arr));
     tim_.CNT.write(0);
@@ -57,6 +71,7 @@ class ControlTimerDriver {
   Tim& tim_;
   uint32_t clock_hz_;
   uint32_t max_arr_;
+  uint32_t lead_us_ = 0;
   TickHandler handler_ = nullptr;
   void* context_ = nullptr;
 };
