@@ -11,7 +11,6 @@
 #include <set>
 #include <sstream>
 
-#include "control/paper_gains.hpp"
 #include "toml_section.hpp"
 
 namespace tjc::sil {
@@ -66,7 +65,6 @@ void visit_fields(Visitor& top, SilConfig& c) {
   top.section("motor_encoder", [&](auto& s) {
     s.integer("counts_per_rev", c.motor_encoder.counts_per_rev, 4, 1 << 24);
   });
-  top.section("link_encoder", [&](auto& s) { s.integer("bits", c.link_encoder.bits, 8, 24); });
   top.section("torque_sensor", [&](auto& s) {
     sim::TorqueSensorParams& t = c.torque_sensor;
     s.number("range_nm", t.range_nm, 1e-3, 1e5);
@@ -192,39 +190,27 @@ std::string ConfigIssue::to_string() const {
 
 SilConfig default_config() {
   SilConfig c;
-  const double period = c.period_s;
-  const auto dob = control::to_si(control::kPaperDobGains, c.torque_constant_nm_per_a, period);
-  const auto fric =
-      control::to_si(control::kPaperFrictionGains, c.torque_constant_nm_per_a, period);
-  c.dob_gains = {dob.kp, dob.ki, control::kPaperDobGains.kpp, control::kPaperDobGains.kpd};
-  c.friction_gains = {fric.kp, fric.ki, control::kPaperFrictionGains.kpp,
-                      control::kPaperFrictionGains.kpd};
+  using control::Compensation;
+  c.dob_gains = app::paper_gains(Compensation::dob, c.torque_constant_nm_per_a, c.period_s);
+  c.friction_gains =
+      app::paper_gains(Compensation::friction, c.torque_constant_nm_per_a, c.period_s);
   c.none_gains = c.friction_gains;
   c.joint.control.pi.output_max_nm = c.drive.max_torque_nm;
   return c;
 }
 
 app::JointConfig joint_config_for(const SilConfig& c, control::Compensation compensation) {
-  app::JointConfig j = c.joint;
-  control::ControllerConfig& k = j.control;
-  k.period_s = c.period_s;
-  k.compensation = compensation;
   const GainSet& g = compensation == control::Compensation::dob        ? c.dob_gains
                      : compensation == control::Compensation::friction ? c.friction_gains
                                                                        : c.none_gains;
-  k.pi.kp = g.torque_kp;
-  k.pi.ki = g.torque_ki;
-  k.pi.output_min_nm = -k.pi.output_max_nm;
-  k.pd.kp_nm_per_rad = g.position_kp;
-  k.pd.kd_nm_s_per_rad = g.position_kd;
-  k.pd.gravity_torque_nm = c.gravity_feedforward
-                               ? c.plant.link_mass_kg * c.plant.gravity_m_s2 * c.plant.link_com_m
-                               : 0.0;
-  k.motor_counts_per_rev = c.motor_encoder.counts_per_rev;
-  k.link_counts_per_rev = std::ldexp(1.0, c.link_encoder.bits);
-  j.torque_sensor.nm_per_code =
-      c.torque_sensor.range_nm / std::ldexp(1.0, c.torque_sensor.bits - 1);
-  j.torque_sensor.offset_code = 0;  // the firmware does not know the sensor's offset error
+  const app::SensorResolution sensors{static_cast<double>(c.motor_encoder.counts_per_rev),
+                                      c.link_encoder.bits, c.torque_sensor.range_nm,
+                                      c.torque_sensor.bits};
+  app::JointConfig j = app::joint_config_with(c.joint, compensation, g, sensors,
+                                              c.joint.control.pi.output_max_nm, c.period_s);
+  j.control.pd.gravity_torque_nm =
+      c.gravity_feedforward ? c.plant.link_mass_kg * c.plant.gravity_m_s2 * c.plant.link_com_m
+                            : 0.0;
   return j;
 }
 

@@ -8,18 +8,14 @@
 #include <vector>
 
 #include "app/joint_config.hpp"
+#include "app/paper_config.hpp"
 #include "sim_hal/flexible_joint_plant.hpp"
 #include "sim_hal/sensor_models.hpp"
 
 namespace tjc::sil {
 
-// PI and PD gains of one controller variant, in SI (paper_gains.hpp converts Table 2).
-struct GainSet {
-  double torque_kp = 0.0;    // Nm motor per Nm joint
-  double torque_ki = 0.0;    // 1/s
-  double position_kp = 0.0;  // Nm/rad
-  double position_kd = 0.0;  // Nm s/rad
-};
+// PI and PD gains of one controller variant, in SI (app/paper_config.hpp has the paper's).
+using GainSet = app::LoopGains;
 
 struct SilConfig {
   double period_s = 1e-3;
@@ -41,14 +37,14 @@ struct SilConfig {
 };
 
 // The documented defaults: the paper's Table 1 plant at n = 100, realistic sensors and friction,
-// and the paper's Table 2 gains converted to SI.
+// and the paper's Table 2 gains converted to SI (app::paper_gains).
 SilConfig default_config();
 
 // "dob", "friction" or "none": the variant's name in the TOML ([gains.<name>]) and on the CLI.
 const char* compensation_name(control::Compensation c);
 
 // The controller configuration for one compensation, with that variant's gains and the sensors'
-// resolutions filled in.
+// resolutions filled in (app::joint_config_with, as the board and the target-SIL build theirs).
 app::JointConfig joint_config_for(const SilConfig& config, control::Compensation compensation);
 
 struct ConfigIssue {

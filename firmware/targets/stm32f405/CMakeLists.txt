@@ -37,7 +37,7 @@ foreach(variant real qemu)
     SOURCES main_joint.cpp image.cpp vectors.cpp
     LIBS tjc_app tjc_hal_stm32f4 tjc_storage
     DEFINES ${defs} TJC_HSE_HZ=${TJC_HSE_HZ}u TJC_BOARD_NAME="stm32f405")
-  target_include_directories(${name} PRIVATE ${tsil} ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 endforeach()
 set_source_files_properties(image.cpp PROPERTIES COMPILE_OPTIONS "${tick_options}")
 

@@ -23,12 +23,12 @@
 
 #include "app/can_endpoint.hpp"
 #include "app/joint.hpp"
+#include "app/paper_config.hpp"
 #include "app/param_persistence.hpp"
 #include "board.hpp"
 #include "hal/stm32f4/flash.hpp"
 #include "cortex_m.hpp"
 #include "image.hpp"
-#include "paper_config.hpp"
 #include "systick_timer.hpp"
 #include "text.hpp"
 
@@ -262,11 +262,11 @@ extern "C" int tjc_board_main() {
   g_hal.link_encoder.init();
   g_hal.torque_sensor.init();
   g_hal.drive.init(clock.tim_apb2_hz, board::kPwmHz);
-  const tjc::target::SensorResolution res{board::kMotorCountsPerRev,
-                                          static_cast<int>(board::kLinkEncoderBits),
-                                          board::kTorqueRangeNm, 12};
+  const tjc::app::SensorResolution res{board::kMotorCountsPerRev,
+                                       static_cast<int>(board::kLinkEncoderBits),
+                                       board::kTorqueRangeNm, 12};
   // The paper configuration is the default; the stored parameters go over it.
-  tjc::app::JointConfig joint_config = tjc::target::paper_joint_config(
+  tjc::app::JointConfig joint_config = tjc::app::paper_joint_config(
       tjc::control::Compensation::dob, res, board::kMaxMotorTorqueNm);
   tjc::app::CanEndpointConfig endpoint_config{};
   endpoint_config.storage_available = true;

@@ -12,9 +12,9 @@
 #include <cstring>
 
 #include "app/joint.hpp"
+#include "app/paper_config.hpp"
 #include "cortex_m.hpp"
 #include "hal/control_timer.hpp"
-#include "paper_config.hpp"
 #include "target_sil.hpp"
 #include "text.hpp"
 
@@ -34,7 +34,7 @@ bool run_paper_target_sil(Board& board, control::Compensation compensation, cons
   line << "target_sil: " << board.name() << " scalar=" << scalar
        << " controller=" << (compensation == control::Compensation::dob ? "dob" : "friction");
   board.print(line.c_str());
-  if (const control::ConfigError e = joint.configure(paper_joint_config(compensation))) {
+  if (const control::ConfigError e = joint.configure(app::paper_joint_config(compensation))) {
     line.clear();
     line << "configure failed: " << e.field;
     board.print(line.c_str());
