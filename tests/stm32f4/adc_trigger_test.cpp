@@ -68,7 +68,8 @@ TEST(Stm32AdcTrigger, ControlTimerPulsesTrgoTheLeadBeforeTheUpdate) {
   Fixture f;
   f4::ControlTimerDriver<Tim> timer(f.tim, 84'000'000, false);
   timer.set_trigger_lead_us(10);
-  ASSERT_TRUE(timer.start(1000, [](void*) {}, nullptr));
+  ASSERT_TRUE(timer.start(
+      1000, [](void*) {}, nullptr));
   // PSC 1, ARR 41999: 42 MHz counts, 10 us = 420 counts before the overflow.
   EXPECT_EQ(f.tim.PSC.value, 1u);
   EXPECT_EQ(f.tim.ARR.value, 41'999u);
@@ -83,7 +84,8 @@ TEST(Stm32AdcTrigger, ControlTimerPulsesTrgoTheLeadBeforeTheUpdate) {
   Fixture q;
   f4::ControlTimerDriver<Tim> qemu(q.tim, 1'000'000'000, false);
   qemu.set_trigger_lead_us(10);
-  ASSERT_TRUE(qemu.start(1000, [](void*) {}, nullptr));
+  ASSERT_TRUE(qemu.start(
+      1000, [](void*) {}, nullptr));
   EXPECT_EQ(q.tim.CCR1.value, q.tim.ARR.value + 1u - 625u);
 }
 
@@ -91,14 +93,17 @@ TEST(Stm32AdcTrigger, LeadsItCannotMakeAreRefusedAndNoLeadLeavesTrgoAlone) {
   Fixture f;
   f4::ControlTimerDriver<Tim> timer(f.tim, 84'000'000, false);
   timer.set_trigger_lead_us(1000);  // a whole period: no compare value before the update
-  EXPECT_FALSE(timer.start(1000, [](void*) {}, nullptr));
-  EXPECT_TRUE(f.bus.writes().empty());  // untouched
+  EXPECT_FALSE(timer.start(
+      1000, [](void*) {}, nullptr));
+  EXPECT_TRUE(f.bus.writes().empty());                      // untouched
   f4::ControlTimerDriver<Tim> slow(f.tim, 500'000, false);  // 2 us counts: 1 us is 0 counts
   slow.set_trigger_lead_us(1);
-  EXPECT_FALSE(slow.start(1000, [](void*) {}, nullptr));
+  EXPECT_FALSE(slow.start(
+      1000, [](void*) {}, nullptr));
   EXPECT_TRUE(f.bus.writes().empty());
   f4::ControlTimerDriver<Tim> plain(f.tim, 84'000'000, false);
-  ASSERT_TRUE(plain.start(1000, [](void*) {}, nullptr));
+  ASSERT_TRUE(plain.start(
+      1000, [](void*) {}, nullptr));
   EXPECT_TRUE(f.bus.writes_to("TIM3", 0x04).empty());  // CR2: TRGO stays reset (update)
   EXPECT_TRUE(f.bus.writes_to("TIM3", 0x34).empty());  // CCR1
 }
@@ -118,7 +123,8 @@ TEST(Stm32AdcTrigger, TheTickReadsTheConversionOfItsOwnPeriod) {
   f4::ControlTimerDriver<Tim> timer(f.tim, 84'000'000, false);
   timer.set_trigger_lead_us(10);
   ASSERT_TRUE(timer.start(
-      1000, [](void* c) {
+      1000,
+      [](void* c) {
         auto* t = static_cast<Tick*>(c);
         t->read.push_back(t->sensor->read_code());
       },

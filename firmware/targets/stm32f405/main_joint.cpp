@@ -266,8 +266,8 @@ extern "C" int tjc_board_main() {
                                        static_cast<int>(board::kLinkEncoderBits),
                                        board::kTorqueRangeNm, 12};
   // The paper configuration is the default; the stored parameters go over it.
-  tjc::app::JointConfig joint_config = tjc::app::paper_joint_config(
-      tjc::control::Compensation::dob, res, board::kMaxMotorTorqueNm);
+  tjc::app::JointConfig joint_config =
+      tjc::app::paper_joint_config(tjc::control::Compensation::dob, res, board::kMaxMotorTorqueNm);
   tjc::app::CanEndpointConfig endpoint_config{};
   endpoint_config.storage_available = true;
   const tjc::app::PersistenceLoad load = persistence.load(joint_config, endpoint_config);

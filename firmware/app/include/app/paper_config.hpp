@@ -66,10 +66,9 @@ inline JointConfig joint_config_with(JointConfig base, control::Compensation com
 inline JointConfig paper_joint_config(control::Compensation compensation,
                                       const SensorResolution& sensors = {},
                                       double max_motor_torque_nm = 0.3, double period_s = 1e-3) {
-  return joint_config_with(
-      JointConfig{}, compensation,
-      paper_gains(compensation, control::kPaperTorqueConstantNmPerA, period_s), sensors,
-      max_motor_torque_nm, period_s);
+  return joint_config_with(JointConfig{}, compensation,
+                           paper_gains(compensation, control::kPaperTorqueConstantNmPerA, period_s),
+                           sensors, max_motor_torque_nm, period_s);
 }
 
 }  // namespace tjc::app
