@@ -23,6 +23,13 @@ std::uint64_t splitmix64(std::uint64_t& state) {
   return z ^ (z >> 31U);
 }
 
+void check_delay(int delay_ticks, ParamErrors& errors) {
+  if (delay_ticks < 0 || delay_ticks > kMaxSampleDelayTicks) {
+    errors.push_back({"delay_ticks", static_cast<double>(delay_ticks),
+                      "0 .. " + std::to_string(kMaxSampleDelayTicks)});
+  }
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------- Rng
@@ -115,6 +122,7 @@ ParamErrors validate(const MotorEncoderParams& p) {
   if (p.counts_per_rev <= 0) {
     errors.push_back({"counts_per_rev", static_cast<double>(p.counts_per_rev), "> 0"});
   }
+  check_delay(p.delay_ticks, errors);
   return errors;
 }
 
@@ -147,6 +155,7 @@ std::int32_t MotorEncoderModel::difference(std::int32_t newer, std::int32_t olde
 ParamErrors validate(const LinkEncoderParams& p) {
   ParamErrors errors;
   if (p.bits < 1 || p.bits > 31) errors.push_back({"bits", static_cast<double>(p.bits), "1 .. 31"});
+  check_delay(p.delay_ticks, errors);
   return errors;
 }
 
@@ -193,6 +202,7 @@ ParamErrors validate(const TorqueSensorParams& p) {
   if (!(std::isfinite(p.gain_error) && p.gain_error > -1.0)) {
     errors.push_back({"gain_error", p.gain_error, "> -1 and finite"});
   }
+  check_delay(p.delay_ticks, errors);
   return errors;
 }
 
@@ -226,10 +236,7 @@ ParamErrors validate(const DriveParams& p) {
   if (!(std::isfinite(p.max_torque_nm) && p.max_torque_nm > 0.0)) {
     errors.push_back({"max_torque_nm", p.max_torque_nm, "> 0 and finite"});
   }
-  if (p.delay_ticks < 0 || p.delay_ticks > DriveModel::kMaxDelayTicks) {
-    errors.push_back({"delay_ticks", static_cast<double>(p.delay_ticks),
-                      "0 .. " + std::to_string(DriveModel::kMaxDelayTicks)});
-  }
+  check_delay(p.delay_ticks, errors);
   return errors;
 }
 
@@ -241,11 +248,8 @@ double DriveModel::update(double command_nm) {
   const double command = std::isnan(command_nm) ? 0.0 : command_nm;
   const double limited = std::clamp(command, -params_.max_torque_nm, params_.max_torque_nm);
   saturated_ = limited != command;
-  ring_[head_] = limited;
-  const auto delay = static_cast<std::uint32_t>(params_.delay_ticks);
-  const double applied = ring_[(head_ - delay) & (kRingSize - 1U)];
-  head_ = (head_ + 1U) & (kRingSize - 1U);
-  return applied;
+  commands_.push(limited);
+  return commands_.at(params_.delay_ticks);
 }
 
 }  // namespace tjc::sim

@@ -6,6 +6,7 @@ add_executable(test_sim_hal
   test_plant_physics.cpp
   test_plant_accuracy.cpp
   test_sensor_models.cpp
-  test_deterministic_timer.cpp)
+  test_deterministic_timer.cpp
+  test_sample_delays.cpp)
 target_link_libraries(test_sim_hal PRIVATE tjc_sim_hal tjc_hal_interface GTest::gtest_main tjc_warnings)
 gtest_discover_tests(test_sim_hal TEST_PREFIX "sim_hal." PROPERTIES LABELS sim)

@@ -62,8 +62,16 @@ void visit_fields(Visitor& top, SilConfig& c) {
       d.number("ripple_phase_rad", p.disturbance.ripple_phase_rad, -100.0, 100.0);
     });
   });
+  // delay_ticks: the ticks between a sensor's sample (or the drive's set value) and its effect,
+  // the board's by default (sim_hal/sensor_models.hpp).
+  constexpr int kMaxDelay = sim::kMaxSampleDelayTicks;
   top.section("motor_encoder", [&](auto& s) {
     s.integer("counts_per_rev", c.motor_encoder.counts_per_rev, 4, 1 << 24);
+    s.integer("delay_ticks", c.motor_encoder.delay_ticks, 0, kMaxDelay);
+  });
+  top.section("link_encoder", [&](auto& s) {
+    s.integer("bits", c.link_encoder.bits, 8, 24);
+    s.integer("delay_ticks", c.link_encoder.delay_ticks, 0, kMaxDelay);
   });
   top.section("torque_sensor", [&](auto& s) {
     sim::TorqueSensorParams& t = c.torque_sensor;
@@ -72,10 +80,11 @@ void visit_fields(Visitor& top, SilConfig& c) {
     s.number("noise_std_nm", t.noise_std_nm, 0.0, 100.0);
     s.number("offset_nm", t.offset_nm, -1e3, 1e3);
     s.number("gain_error", t.gain_error, -0.5, 0.5);
+    s.integer("delay_ticks", t.delay_ticks, 0, kMaxDelay);
   });
   top.section("drive", [&](auto& s) {
     s.number("max_torque_nm", c.drive.max_torque_nm, 1e-4, 100.0);
-    s.integer("delay_ticks", c.drive.delay_ticks, 0, 8);
+    s.integer("delay_ticks", c.drive.delay_ticks, 0, kMaxDelay);
     s.number("torque_constant_nm_per_a", c.torque_constant_nm_per_a, 1e-5, 10.0);
   });
   top.section("controller", [&](auto& s) {

@@ -22,6 +22,7 @@
 
 #include "app/joint.hpp"
 #include "sim_hal/flexible_joint_plant.hpp"
+#include "sim_hal/sensed_plant.hpp"
 #include "sim_hal/sensor_models.hpp"
 
 namespace tjc::target {
@@ -47,6 +48,7 @@ class SilBundle {
         torque_model_(p.torque_sensor, p.seed),
         drive_model_(p.drive),
         max_drive_nm_(static_cast<float>(p.drive.max_torque_nm)),
+        sensed_(plant_, p.motor_encoder, p.link_encoder, p.torque_sensor),
         hal{{this}, {this}, {this}, {this}, {this}} {}
   SilBundle(const SilBundle&) = delete;
   SilBundle& operator=(const SilBundle&) = delete;
@@ -91,12 +93,12 @@ class SilBundle {
     ClockPort clock;
   };
 
-  // Before a tick: sample the sensors from the plant's current state.
+  // Before a tick: sample the sensors from the plant's state, each as old as its delay_ticks
+  // (sim_hal's SilJoint, the same rule).
   void sample_sensors() {
-    const sim::PlantState& x = plant_.state();
-    motor_counts_ = motor_model_.counts(x.motor_angle_rad);
-    link_code_ = link_model_.code(x.link_angle_rad);
-    torque_code_ = torque_model_.sample(plant_.joint_torque_nm());
+    motor_counts_ = motor_model_.counts(sensed_.motor_angle_rad());
+    link_code_ = link_model_.code(sensed_.link_angle_rad());
+    torque_code_ = torque_model_.sample(sensed_.joint_torque_nm());
     now_us_ = static_cast<uint64_t>(plant_.time_s() * 1e6 + 0.5);  // soft-float double: not in the tick
   }
   // After a tick: the drive takes the command (SilJoint: update(command) or update(0) when off),
@@ -104,6 +106,7 @@ class SilBundle {
   void advance() {
     const double held = drive_model_.update(drive_on_ ? static_cast<double>(command_nm_) : 0.0);
     plant_.step(held);
+    sensed_.ticked();
   }
   const sim::FlexibleJointPlant& plant() const { return plant_; }
 
@@ -114,6 +117,7 @@ class SilBundle {
   sim::TorqueSensorModel torque_model_;
   sim::DriveModel drive_model_;
   float max_drive_nm_;
+  sim::SensedPlant sensed_;
   int32_t motor_counts_ = 0;
   uint32_t link_code_ = 0;
   int32_t torque_code_ = 0;

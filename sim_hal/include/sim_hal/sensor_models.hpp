@@ -29,6 +29,34 @@ class Rng {
   bool has_spare_ = false;
 };
 
+// The last kMaxDelayTicks + 1 values of something sampled once per control tick, for a sensor
+// or a drive that hands its value on some ticks late (the board's sample and set-value delays).
+// Starts filled with `initial`: before the first push the past is the initial value.
+template <class T>
+class DelayLine {
+ public:
+  static constexpr int kMaxDelayTicks = 15;
+
+  explicit DelayLine(const T& initial = T{}) { ring_.fill(initial); }
+  void push(const T& value) {
+    head_ = (head_ + 1U) & (kSize - 1U);
+    ring_[head_] = value;
+  }
+  // The value pushed `delay` pushes before the newest (0: the newest).
+  // Precondition: 0 <= delay <= kMaxDelayTicks.
+  const T& at(int delay) const {
+    return ring_[(head_ - static_cast<std::uint32_t>(delay)) & (kSize - 1U)];
+  }
+
+ private:
+  static constexpr std::uint32_t kSize = 16;  // power of two > kMaxDelayTicks
+  static_assert(kSize > static_cast<std::uint32_t>(kMaxDelayTicks));
+  std::array<T, kSize> ring_{};
+  std::uint32_t head_ = 0;
+};
+// The range every sample delay (delay_ticks) is validated against.
+inline constexpr int kMaxSampleDelayTicks = DelayLine<double>::kMaxDelayTicks;
+
 namespace detail {
 // Natural log for x > 0 from basic operations only (what gaussian() uses); |rel. error| < 4e-16.
 double log_positive(double x);
@@ -38,6 +66,9 @@ double log_positive(double x);
 // consecutive readings with MotorEncoderModel::difference(), never use them as absolute angles.
 struct MotorEncoderParams {
   std::int32_t counts_per_rev = 16384;  // after quadrature decoding
+  // Ticks between the sample and the tick that reads it. The board: 0 (the tick reads TIM8's
+  // counter itself).
+  int delay_ticks = 0;
 };
 ParamErrors validate(const MotorEncoderParams& params);
 
@@ -63,8 +94,10 @@ class MotorEncoderModel {
 // Absolute single-turn link encoder (e.g. a 19-bit magnetic or optical ring).
 struct LinkEncoderParams {
   int bits = 19;
+  int delay_ticks = 0;  // the board: 0 (the tick clocks the code out over SPI itself)
 };
-ParamErrors validate(const LinkEncoderParams& params);  // 1 <= bits <= 31
+// 1 <= bits <= 31, 0 <= delay_ticks <= kMaxSampleDelayTicks
+ParamErrors validate(const LinkEncoderParams& params);
 
 class LinkEncoderModel {
  public:
@@ -90,6 +123,10 @@ struct TorqueSensorParams {
   double noise_std_nm = 0.05;
   double offset_nm = 0.0;
   double gain_error = 0.0;  // relative: 0.01 reads 1 % high
+  // Ticks between the sample and the tick that reads it. The board: 0 (the control timer
+  // triggers the conversion 10 us before the tick, docs/FIRMWARE.md); 1 was the board before
+  // that (the tick took the conversion it had started one period earlier).
+  int delay_ticks = 0;
 };
 ParamErrors validate(const TorqueSensorParams& params);
 
@@ -115,8 +152,10 @@ class TorqueSensorModel {
   std::int32_t max_code_;
 };
 
-// Motor drive: saturates the torque command and applies it delay_ticks control ticks later
-// (PWM update, current-loop latency).
+// Motor drive: saturates the torque command and applies it delay_ticks control ticks later: the
+// amplifier's set-value delay (the PWM period it measures the duty over, its input filter and
+// current loop). The board's value, 1, is an upper bound until measured (docs/FIRMWARE.md,
+// bring-up checklist).
 struct DriveParams {
   double max_torque_nm = 0.3;
   int delay_ticks = 1;
@@ -125,7 +164,7 @@ ParamErrors validate(const DriveParams& params);  // 0 <= delay_ticks <= DriveMo
 
 class DriveModel {
  public:
-  static constexpr int kMaxDelayTicks = 15;
+  static constexpr int kMaxDelayTicks = kMaxSampleDelayTicks;
 
   // Precondition: validate(params) is empty. The pipeline starts filled with 0 Nm.
   explicit DriveModel(const DriveParams& params = {});
@@ -137,12 +176,8 @@ class DriveModel {
   bool saturated() const { return saturated_; }
 
  private:
-  static constexpr std::uint32_t kRingSize = 16;  // power of two > kMaxDelayTicks
-  static_assert(kRingSize > static_cast<std::uint32_t>(kMaxDelayTicks));
-
   DriveParams params_;
-  std::array<double, kRingSize> ring_{};
-  std::uint32_t head_ = 0;
+  DelayLine<double> commands_{0.0};
   bool saturated_ = false;
 };
 

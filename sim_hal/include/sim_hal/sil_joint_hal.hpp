@@ -7,6 +7,7 @@
 
 #include "hal/joint_hal.hpp"
 #include "sim_hal/flexible_joint_plant.hpp"
+#include "sim_hal/sensed_plant.hpp"
 #include "sim_hal/sensor_models.hpp"
 
 namespace tjc::sim {
@@ -23,7 +24,9 @@ struct SilJointParams {
 };
 
 // Owns the simulated joint. Sensors sample the plant when the firmware reads them; advance()
-// moves the plant one period with the torque the drive holds.
+// moves the plant one period with the torque the drive holds. A sensor with delay_ticks N reads
+// the plant as it was N ticks (advance() calls) ago, the state before the first tick for the
+// first N; 0 reads the plant as it is now.
 class SilJoint {
  public:
   // Precondition: every params struct passed its validate().
@@ -35,6 +38,7 @@ class SilJoint {
         fault_rng_(p.seed ^ 0x5AFE'F417'0000'0009u),
         drive_model_(p.drive),
         max_drive_torque_nm_(p.drive.max_torque_nm),
+        sensed_(plant_, p.motor_encoder, p.link_encoder, p.torque_sensor),
         hal{MotorEncoderPort{this}, LinkEncoderPort{this}, TorqueSensorPort{this}, DrivePort{this},
             ClockPort{this}} {}
 
@@ -55,7 +59,7 @@ class SilJoint {
   struct MotorEncoderPort {
     SilJoint* joint;
     int32_t read_counts() {
-      const int32_t counts = joint->motor_encoder_model_.counts(joint->plant_.state().motor_angle_rad);
+      const int32_t counts = joint->motor_encoder_model_.counts(joint->sensed_.motor_angle_rad());
       return static_cast<int32_t>(static_cast<uint32_t>(counts) +
                                   static_cast<uint32_t>(joint->faults_.motor_encoder_slip_counts));
     }
@@ -63,7 +67,7 @@ class SilJoint {
   struct LinkEncoderPort {
     SilJoint* joint;
     uint32_t read_code() {
-      const uint32_t code = joint->link_encoder_model_.code(joint->plant_.state().link_angle_rad);
+      const uint32_t code = joint->link_encoder_model_.code(joint->sensed_.link_angle_rad());
       const auto cpr = static_cast<int64_t>(joint->link_encoder_model_.code_count());
       const int64_t slipped = (static_cast<int64_t>(code) + joint->faults_.link_encoder_slip_counts) % cpr;
       return static_cast<uint32_t>(slipped < 0 ? slipped + cpr : slipped);
@@ -76,7 +80,7 @@ class SilJoint {
       if (joint->faults_.torque_sensor_stuck) return joint->last_torque_code_;
       const double extra = joint->faults_.torque_sensor_extra_noise_nm;
       joint->last_torque_code_ = joint->torque_sensor_model_.sample(
-          joint->plant_.joint_torque_nm() + joint->faults_.torque_sensor_offset_nm +
+          joint->sensed_.joint_torque_nm() + joint->faults_.torque_sensor_offset_nm +
           (extra > 0.0 ? extra * joint->fault_rng_.gaussian() : 0.0));
       return joint->last_torque_code_;
     }
@@ -105,7 +109,10 @@ class SilJoint {
   };
 
   // One control period of physics with the torque the drive now holds.
-  void advance() { plant_.step(held_torque_nm_); }
+  void advance() {
+    plant_.step(held_torque_nm_);
+    sensed_.ticked();
+  }
 
   FlexibleJointPlant& plant() { return plant_; }
   const FlexibleJointPlant& plant() const { return plant_; }
@@ -119,6 +126,7 @@ class SilJoint {
   DriveModel drive_model_;
   double max_drive_torque_nm_;
   double held_torque_nm_ = 0.0;  // what the motor produces over the coming period
+  SensedPlant sensed_;           // after plant_: it reads it
   InjectedFaults faults_{};
   int32_t last_torque_code_ = 0;
 
