@@ -7,6 +7,7 @@ add_library(tjc_sim_hal STATIC
   src/friction_model.cpp
   src/plant_params.cpp
   src/rk4_reference_plant.cpp
+  src/sensed_plant.cpp
   src/sensor_models.cpp)
 add_library(tjc::sim_hal ALIAS tjc_sim_hal)
 target_include_directories(tjc_sim_hal PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -91,7 +91,7 @@ function(tjc_add_target_sim_hal)
   set(src ${PROJECT_SOURCE_DIR}/sim_hal/src)
   add_library(tjc_sim_hal_target STATIC
     ${src}/flexible_joint_plant.cpp ${src}/friction_model.cpp ${src}/plant_params.cpp
-    ${src}/sensor_models.cpp)
+    ${src}/sensed_plant.cpp ${src}/sensor_models.cpp)
   target_include_directories(tjc_sim_hal_target PUBLIC ${PROJECT_SOURCE_DIR}/sim_hal/include)
   target_include_directories(tjc_sim_hal_target SYSTEM PRIVATE ${TJC_EIGEN3_INCLUDE_DIR})
   target_compile_definitions(tjc_sim_hal_target PRIVATE EIGEN_NO_MALLOC EIGEN_NO_IO

@@ -94,8 +94,9 @@ class SilBundle {
   };
 
   // Before a tick: sample the sensors from the plant's state, each as old as its delay_ticks
-  // (sim_hal's SilJoint, the same rule).
-  void sample_sensors() {
+  // (sim_hal's SilJoint, the same rule). Not inlined, nor advance(): in the interrupt handler
+  // they made gcc 12 emit a branch out of range under -fno-reorder-blocks (the build stops).
+  [[gnu::noinline]] void sample_sensors() {
     motor_counts_ = motor_model_.counts(sensed_.motor_angle_rad());
     link_code_ = link_model_.code(sensed_.link_angle_rad());
     torque_code_ = torque_model_.sample(sensed_.joint_torque_nm());
@@ -103,7 +104,7 @@ class SilBundle {
   }
   // After a tick: the drive takes the command (SilJoint: update(command) or update(0) when off),
   // then the plant moves one period with what the drive holds.
-  void advance() {
+  [[gnu::noinline]] void advance() {
     const double held = drive_model_.update(drive_on_ ? static_cast<double>(command_nm_) : 0.0);
     plant_.step(held);
     sensed_.ticked();

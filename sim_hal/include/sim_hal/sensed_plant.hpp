@@ -1,6 +1,7 @@
 // The plant as the joint's sensors see it: each sensor samples it delay_ticks control ticks
 // before the tick that reads it (its params' delay_ticks, the board's sample delay). Shared by
-// the host SIL's SilJoint and the target-SIL's sensor bundle, so both sample alike.
+// the host SIL's SilJoint and the target-SIL's sensor bundle, so both sample alike. Out of line:
+// inlined into the target-SIL's interrupt it pushed a branch there out of range.
 #pragma once
 
 #include "sim_hal/flexible_joint_plant.hpp"
@@ -22,21 +23,11 @@ class SensedPlant {
 
   // After each plant step. Without a delay there is no history to keep (the joint torque costs
   // a few hundred soft-float instructions per period on an MCU).
-  void ticked() {
-    if (motor_delay_ != 0 || link_delay_ != 0 || torque_delay_ != 0) history_.push(now());
-  }
+  void ticked();
   // Delay 0 reads the plant as it is (a set_state() between ticks shows at once).
-  double motor_angle_rad() const {
-    return motor_delay_ == 0 ? plant_.state().motor_angle_rad
-                             : history_.at(motor_delay_).motor_angle_rad;
-  }
-  double link_angle_rad() const {
-    return link_delay_ == 0 ? plant_.state().link_angle_rad
-                            : history_.at(link_delay_).link_angle_rad;
-  }
-  double joint_torque_nm() const {
-    return torque_delay_ == 0 ? plant_.joint_torque_nm() : history_.at(torque_delay_).torque_nm;
-  }
+  double motor_angle_rad() const;
+  double link_angle_rad() const;
+  double joint_torque_nm() const;
 
  private:
   struct Sample {
@@ -44,10 +35,7 @@ class SensedPlant {
     double link_angle_rad = 0.0;
     double torque_nm = 0.0;
   };
-  Sample now() const {
-    return {plant_.state().motor_angle_rad, plant_.state().link_angle_rad,
-            plant_.joint_torque_nm()};
-  }
+  Sample now() const;
 
   const FlexibleJointPlant& plant_;
   int motor_delay_;
