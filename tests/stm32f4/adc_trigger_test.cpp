@@ -143,4 +143,12 @@ TEST(Stm32AdcTrigger, TheTickReadsTheConversionOfItsOwnPeriod) {
   }
 }
 
+TEST(Stm32AdcTrigger, ConversionTimeFromTheAdcClockRoundedUp) {
+  // 96 ADC clocks at PCLK2 / 4: 4.57 us at 84 MHz, 24 us at 16 MHz (HSI), 2.74 us at 140 MHz.
+  EXPECT_EQ(TorqueAdc::conversion_us(84'000'000), 5u);
+  EXPECT_EQ(TorqueAdc::conversion_us(16'000'000), 24u);
+  EXPECT_EQ(TorqueAdc::conversion_us(140'000'000), 3u);
+  EXPECT_EQ(TorqueAdc::conversion_us(384'000'000), 1u);  // exactly 1 us: not rounded up
+}
+
 }  // namespace

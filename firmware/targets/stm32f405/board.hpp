@@ -4,7 +4,7 @@
 //   motor encoder  TIM8 encoder mode, CH1 PC6 / CH2 PC7 (AF3)          hal::MotorEncoder
 //   link encoder   SPI1 SCK PA5 / MISO PA6 / MOSI PA7 (AF5), CS PA4    hal::LinkEncoder (19 bit)
 //   torque sensor  ADC1 channel 10 on PC0 (bridge amplifier, mid-rail) hal::TorqueSensor,
-//                  converted on TIM3's TRGO, kAdcTriggerLeadUs before each tick
+//                  converted on TIM3's TRGO, adc_trigger_lead_us() before each tick
 //   motor drive    TIM1 CH1 PA8 (AF1) PWM set value 20 kHz, enable PB0  hal::MotorDrive
 //   CAN            CAN1 RX PB8 / TX PB9 (AF9), 1 Mbit/s                hal::CanPort
 //   control tick   TIM3 update interrupt, 1 kHz
@@ -38,9 +38,14 @@ inline constexpr uint32_t kMotorCountsPerRev = 16384;  // 4096-line encoder, x4
 inline constexpr double kTorqueRangeNm = 50.0;         // +-2047 codes over +-50 Nm
 inline constexpr float kMaxMotorTorqueNm = 0.3f;       // the amplifier's current limit x kt
 inline constexpr uint32_t kPwmHz = 20'000;
-// TIM3 pulses TRGO this long before each tick to start the torque conversion (4.6 us): the tick
-// reads a sample this old (the SIL's torque_sensor.delay_ticks = 0 models it).
-inline constexpr uint32_t kAdcTriggerLeadUs = 10;
+// TIM3 pulses TRGO this long before each tick to start the torque conversion: the conversion
+// (4.6 us at PCLK2 84 MHz, 24 us on the HSI fallback) and 5 us for the interrupt entry and the
+// tick's first reads. The tick reads a sample this old: 10 us at 168 MHz (the SIL's
+// torque_sensor.delay_ticks = 0 models it).
+inline constexpr uint32_t adc_trigger_lead_us(uint32_t pclk2_hz) {
+  return f4::AdcTorqueSensor<Adc, AdcCommon>::conversion_us(pclk2_hz) + 5u;
+}
+static_assert(adc_trigger_lead_us(84'000'000) == 10);
 
 // Monotonic microseconds (hal::LowWordClock): TIM5 counting at 1 MHz, extended to 64 bits by the
 // control tick's count (its 32 bits wrap every 71.6 minutes; the ticks are within a few ms of it).

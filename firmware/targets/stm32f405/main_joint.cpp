@@ -312,7 +312,7 @@ extern "C" int tjc_board_main() {
   static f4::ControlTimerDriver<board::Tim> timer{f4::mmio::tim<f4::addr::kTim3>(),
                                                   clock.tim_apb1_hz, false};
   g_timer = &timer;
-  timer.set_trigger_lead_us(board::kAdcTriggerLeadUs);  // the torque conversion (board.hpp)
+  timer.set_trigger_lead_us(board::adc_trigger_lead_us(clock.pclk2_hz));  // torque conversion
   tjc::target::nvic::set_priority(board::kIrqTim3, 1);
   tjc::target::nvic::enable(board::kIrqTim3);
 #endif

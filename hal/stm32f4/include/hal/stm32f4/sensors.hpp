@@ -108,16 +108,24 @@ class SpiAbsoluteEncoder {
 // Torque sensor: a bridge amplifier with a mid-rail output on one ADC channel, 12 bits. The
 // conversion is started by a timer's TRGO (rising edge) that the control timer pulses shortly
 // before each tick (ControlTimerDriver::set_trigger_lead_us): 84 + 12 = 96 ADC clocks at 21 MHz
-// is 4.6 us (RM0090 13.5), so with the board's 10 us lead the result is ready when the tick
-// reads it, and the tick takes a sample ~10 us old, as fresh as the encoders' (a software start
-// at the end of each read, as before, gave the tick the sample of the previous tick, 1 ms old).
-// The tick never waits for the converter. No fresh result (EOC clear: no trigger came; QEMU
-// never sets EOC): the last value stays and stale() counts it.
+// is 4.6 us (RM0090 13.5), so with the board's lead (conversion_us() + 5 us, 10 us at 168 MHz)
+// the result is ready when the tick reads it, and the tick takes a sample ~10 us old, as fresh as
+// the encoders' (a software start at the end of each read, as before, gave the tick the sample of
+// the previous tick, 1 ms old). The tick never waits for the converter. No fresh result (EOC clear:
+// no trigger came; QEMU never sets EOC): the last value stays and stale() counts it.
 // hal::TorqueSensor: code = raw - 2048, |code| <= 2047.
 template <class Adc, class AdcCommon>
 class AdcTorqueSensor {
  public:
   static constexpr int32_t kMidCode = 2048;
+  // 84 sampling + 12 conversion cycles of the ADC clock, PCLK2 / 4 (init()).
+  static constexpr uint32_t kConversionAdcClocks = 84 + 12, kAdcPrescaler = 4;
+  // One conversion in whole microseconds, rounded up: 5 at PCLK2 84 MHz, 24 on the 16 MHz HSI
+  // fallback. The trigger must lead the tick by more than this.
+  static constexpr uint32_t conversion_us(uint32_t pclk2_hz) noexcept {
+    const uint64_t clocks_x_1e6 = uint64_t{kConversionAdcClocks} * kAdcPrescaler * 1'000'000u;
+    return static_cast<uint32_t>((clocks_x_1e6 + pclk2_hz - 1u) / pclk2_hz);
+  }
   // `trigger`: the EXTSEL code of the timer TRGO that starts each conversion.
   AdcTorqueSensor(Adc& adc, AdcCommon& common, uint32_t channel,
                   uint32_t trigger = adc::kExtselTim3Trgo) noexcept
