@@ -4,6 +4,7 @@
 add_executable(test_stm32f4
   clock_timer_test.cpp
   sensors_test.cpp
+  adc_trigger_test.cpp
   bxcan_flash_test.cpp
   flash_sector_test.cpp
   store_watchdog_test.cpp)

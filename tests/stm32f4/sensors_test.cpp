@@ -312,27 +312,31 @@ struct AdcFixture {
 };
 constexpr uint32_t kAdcSrStrt = 1u << 4;
 using TorqueAdc = f4::AdcTorqueSensor<f4::AdcBlock<FakeReg>, f4::AdcCommonBlock<FakeReg>>;
-constexpr uint32_t kAdcStart = f4::adc::kCr2Adon | f4::adc::kCr2Eocs | f4::adc::kCr2Swstart;
+// Converted on TIM3's TRGO (rising edge), never started by software (adc_trigger_test.cpp).
+constexpr uint32_t kAdcTriggered = f4::adc::kCr2Adon | f4::adc::kCr2Eocs |
+                                   f4::adc::kCr2ExtenRising |
+                                   (f4::adc::kExtselTim3Trgo << f4::adc::kCr2ExtselShift);
 
-// After the first ADON the converter needs t_STAB (<= 3 us) before a conversion starts: at least
-// 3 us x f_CPU one-cycle reads between ADON and SWSTART (they used to follow each other).
-TEST(Stm32AdcTorque, FirstConversionWaitsForTheStabilisationTime) {
+// After the first ADON the converter needs t_STAB (<= 3 us) before a conversion starts: init()
+// returns (and the timer that triggers the conversions can start) only after at least
+// 3 us x f_CPU one-cycle reads following ADON (they used to follow each other at once).
+TEST(Stm32AdcTorque, InitWaitsTheStabilisationTimeAfterAdon) {
   for (const uint32_t cpu_hz : {168'000'000u, 16'000'000u}) {
     AdcFixture f;
     TorqueAdc s(f.adc, f.common, 10);
     s.init(cpu_hz);
     const long adon = f.bus.first_write("ADC", 0x08, f4::adc::kCr2Adon, f4::adc::kCr2Adon);
-    const long swstart =
-        f.bus.first_write("ADC", 0x08, f4::adc::kCr2Swstart, f4::adc::kCr2Swstart);
     ASSERT_GE(adon, 0);
-    ASSERT_GT(swstart, adon);
     long reads = 0;
-    for (long i = adon + 1; i < swstart; ++i) reads += f.bus.log[i].write ? 0 : 1;
+    for (long i = adon + 1; i < static_cast<long>(f.bus.log.size()); ++i) {
+      reads += f.bus.log[i].write ? 0 : 1;
+    }
     EXPECT_GE(reads, static_cast<long>(TorqueAdc::kStabUs * (cpu_hz / 1'000'000u))) << cpu_hz;
+    EXPECT_LT(f.bus.first_write("ADC", 0x08, f4::adc::kCr2Swstart, f4::adc::kCr2Swstart), 0);
   }
 }
 
-TEST(Stm32AdcTorque, TakesTheFinishedConversionAndStartsTheNext) {
+TEST(Stm32AdcTorque, TakesTheFinishedConversion) {
   AdcFixture f;
   TorqueAdc s(f.adc, f.common, 10);
   s.init();
@@ -341,18 +345,17 @@ TEST(Stm32AdcTorque, TakesTheFinishedConversionAndStartsTheNext) {
   EXPECT_EQ(f.adc.SQR3.value, 10u);
   EXPECT_EQ(f.adc.SQR1.value, 0u);
   EXPECT_EQ(f.adc.SMPR1.value, 4u);  // channel 10: SMP10 in SMPR1 bits 2:0
-  EXPECT_EQ(f.adc.CR2.value, kAdcStart);
+  EXPECT_EQ(f.adc.CR2.value, kAdcTriggered);
   EXPECT_EQ(s.full_scale_code(), 2047);
   f.adc.SR.value = f4::adc::kSrEoc | kAdcSrStrt;
   f.adc.DR.value = 2048 + 300;
   f.bus.clear();
   EXPECT_EQ(s.read_code(), 300);
-  // SR, DR, OVR cleared (1s elsewhere: no effect on the rc_w0 flags), then the next start.
+  // SR, DR, OVR cleared (1s elsewhere: no effect on the rc_w0 flags); the trigger starts the next.
   using tjc::test::Access;
   const std::vector<Access> expected = {{"ADC", 0x00, false, f4::adc::kSrEoc | kAdcSrStrt},
                                         {"ADC", 0x4C, false, 2048 + 300},
-                                        {"ADC", 0x00, true, 0x1Fu},
-                                        {"ADC", 0x08, true, kAdcStart}};
+                                        {"ADC", 0x00, true, 0x1Fu}};
   EXPECT_EQ(f.bus.log, expected);
   EXPECT_EQ(f.adc.SR.value, kAdcSrStrt);  // the write left STRT alone
   EXPECT_EQ(s.stale(), 0u);
@@ -380,10 +383,10 @@ TEST(Stm32AdcTorque, NoFreshConversionKeepsTheLastValueCountedStale) {
   EXPECT_EQ(s.stale(), 2u);
   EXPECT_EQ(f.bus.first_write("ADC", 0x4C), -1);
   for (const auto& a : f.bus.log) EXPECT_FALSE(!a.write && a.offset == 0x4C);  // DR not read
-  EXPECT_EQ(f.bus.writes_to("ADC", 0x08), (std::vector<uint32_t>{kAdcStart, kAdcStart}));
+  EXPECT_TRUE(f.bus.writes_to("ADC", 0x08).empty());  // no software start either
 }
 
-TEST(Stm32AdcTorque, OverrunClearedBeforeTheRestartAndALateEocKept) {
+TEST(Stm32AdcTorque, OverrunClearedForTheNextTriggerAndALateEocKept) {
   AdcFixture f;
   TorqueAdc s(f.adc, f.common, 10);
   s.init();
@@ -391,8 +394,7 @@ TEST(Stm32AdcTorque, OverrunClearedBeforeTheRestartAndALateEocKept) {
   f.adc.DR.value = 100;
   f.bus.clear();
   EXPECT_EQ(s.read_code(), 100 - 2048);
-  EXPECT_EQ(f.adc.SR.value & f4::adc::kSrOvr, 0u);                            // OVR cleared (rc_w0)
-  EXPECT_LT(f.bus.first_write("ADC", 0x00), f.bus.first_write("ADC", 0x08));  // before SWSTART
+  EXPECT_EQ(f.adc.SR.value & f4::adc::kSrOvr, 0u);  // OVR cleared (rc_w0)
   // Overrun without EOC: cleared too, the last value kept.
   f.adc.SR.value = f4::adc::kSrOvr;
   EXPECT_EQ(s.read_code(), 100 - 2048);

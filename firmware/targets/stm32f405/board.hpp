@@ -4,7 +4,8 @@
 //   motor encoder  TIM2 encoder mode (32 bit), CH1 PA0 / CH2 PA1 (AF1) hal::MotorEncoder
 //   link encoder   SPI1 SCK PA5 / MISO PA6 (pull-up) / MOSI PA7 (AF5),  hal::LinkEncoder (19 bit)
 //                  CS PA4 (high before it is an output)
-//   torque sensor  ADC1 channel 10 on PC0 (bridge amplifier, mid-rail) hal::TorqueSensor
+//   torque sensor  ADC1 channel 10 on PC0 (bridge amplifier, mid-rail) hal::TorqueSensor,
+//                  converted on TIM3's TRGO, adc_trigger_lead_us() before each tick
 //   motor drive    TIM1 CH1 PA8 (AF1) PWM set value 2 kHz, enable PB0   hal::MotorDrive
 //   CAN            CAN1 RX PB8 / TX PB9 (AF9), 1 Mbit/s                hal::CanPort
 //   control tick   TIM3 update interrupt, 1 kHz
@@ -42,6 +43,14 @@ inline constexpr float kMaxMotorTorqueNm = 0.3f;       // the amplifier's curren
 // +-max torque on 15 %/85 % inside its 10..90 %.
 inline constexpr f4::PwmSetValue kPwmSetValue{2'000, 0.35f};
 inline constexpr uint32_t kCanBitrate = 1'000'000;
+// TIM3 pulses TRGO this long before each tick to start the torque conversion: the conversion
+// (4.6 us at PCLK2 84 MHz, 24 us on the HSI fallback) and 5 us for the interrupt entry and the
+// tick's first reads. The tick reads a sample this old: 10 us at 168 MHz (the SIL's
+// torque_sensor.delay_ticks = 0 models it).
+inline constexpr uint32_t adc_trigger_lead_us(uint32_t pclk2_hz) {
+  return f4::AdcTorqueSensor<Adc, AdcCommon>::conversion_us(pclk2_hz) + 5u;
+}
+static_assert(adc_trigger_lead_us(84'000'000) == 10);
 
 // Monotonic microseconds (hal::LowWordClock): TIM5 counting at 1 MHz, extended to 64 bits by the
 // control tick's count (its 32 bits wrap every 71.6 minutes; the ticks are within a few ms of it).

@@ -23,13 +23,13 @@
 
 #include "app/can_endpoint.hpp"
 #include "app/joint.hpp"
+#include "app/paper_config.hpp"
 #include "app/param_persistence.hpp"
 #include "app/param_store_flow.hpp"
 #include "board.hpp"
 #include "hal/stm32f4/flash.hpp"
 #include "cortex_m.hpp"
 #include "image.hpp"
-#include "paper_config.hpp"
 #include "store_watchdog.hpp"
 #include "systick_timer.hpp"
 #include "text.hpp"
@@ -323,12 +323,12 @@ extern "C" int tjc_board_main() {
       << " Hz not achievable: the enable line stays low";
     say(t);
   }
-  const tjc::target::SensorResolution res{board::kMotorCountsPerRev,
-                                          static_cast<int>(board::kLinkEncoderBits),
-                                          board::kTorqueRangeNm, 12};
+  const tjc::app::SensorResolution res{board::kMotorCountsPerRev,
+                                       static_cast<int>(board::kLinkEncoderBits),
+                                       board::kTorqueRangeNm, 12};
   // The paper configuration is the default; the stored parameters go over it.
-  tjc::app::JointConfig joint_config = tjc::target::paper_joint_config(
-      tjc::control::Compensation::dob, res, board::kMaxMotorTorqueNm);
+  tjc::app::JointConfig joint_config =
+      tjc::app::paper_joint_config(tjc::control::Compensation::dob, res, board::kMaxMotorTorqueNm);
   tjc::app::CanEndpointConfig endpoint_config{};
   endpoint_config.storage_available = true;
   const tjc::app::PersistenceLoad load = persistence.load(joint_config, endpoint_config);
@@ -384,6 +384,7 @@ extern "C" int tjc_board_main() {
   static f4::ControlTimerDriver<board::Tim> timer{f4::mmio::tim<f4::addr::kTim3>(),
                                                   clock.tim_apb1_hz, false};
   g_timer = &timer;
+  timer.set_trigger_lead_us(board::adc_trigger_lead_us(clock.pclk2_hz));  // torque conversion
   tjc::target::nvic::set_priority(board::kIrqTim3, 1);
   tjc::target::nvic::enable(board::kIrqTim3);
 #endif
