@@ -5,6 +5,7 @@
 #include <array>
 #include <cstddef>
 
+#include "protocol/bus_timing.hpp"
 #include "protocol/protocol.hpp"
 
 namespace {

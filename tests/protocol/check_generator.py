@@ -11,7 +11,6 @@ message naming the problem; the unmodified spec must load.
 
 import argparse
 import contextlib
-import importlib.util
 import io
 import sys
 import tempfile
@@ -61,12 +60,13 @@ def main():
     ap.add_argument("--generator", required=True, type=Path)
     ap.add_argument("--spec", required=True, type=Path)
     args = ap.parse_args()
-    module_spec = importlib.util.spec_from_file_location("generate", args.generator)
-    gen = importlib.util.module_from_spec(module_spec)
-    sys.modules["generate"] = gen
-    module_spec.loader.exec_module(gen)
+    # generate.py is the entry point of the tjc_protocol_gen package beside it.
+    sys.path.insert(0, str(args.generator.resolve().parent))
+    from tjc_protocol_gen.cli import main as generator_main
+    from tjc_protocol_gen.errors import SpecError
+    from tjc_protocol_gen.spec_loader import load_spec
     text = args.spec.read_text(encoding="utf-8")
-    gen.load_spec(args.spec)  # the real spec is fine
+    load_spec(args.spec)  # the real spec is fine
     failures = []
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "mutated.toml"
@@ -76,9 +76,9 @@ def main():
                 continue
             path.write_text(text.replace(old, new), encoding="utf-8")
             try:
-                gen.load_spec(path)
+                load_spec(path)
                 failures.append(f"{what}: accepted")
-            except gen.SpecError as e:
+            except SpecError as e:
                 if expected not in str(e):
                     failures.append(f"{what}: rejected, but with {str(e)!r}")
         # The command line reports a spec error with status 2 and the file name.
@@ -86,7 +86,7 @@ def main():
                                      "classic_target_percent = 15.0"), encoding="utf-8")
         err = io.StringIO()
         with contextlib.redirect_stderr(err):
-            status = gen.main(["--spec", str(path), "--out-dir", tmp])
+            status = generator_main(["--spec", str(path), "--out-dir", tmp])
         if status != 2 or "mutated.toml: spec error: bus load" not in err.getvalue():
             failures.append(f"command line: status {status}, stderr {err.getvalue()!r}")
     for f in failures:

@@ -1,6 +1,8 @@
 // What the generated codec (protocol/joint_protocol.hpp) is built from: status codes, the
-// identifier scheme, FD payload lengths, and exact, portable bit packing. Header-only, no heap,
-// no exceptions; everything is constexpr so tests can check it at compile time.
+// identifier scheme, FD payload lengths, exact and portable bit packing, the types of the
+// generated tables and the frame dispatch over any list of messages. Only what the spec decides
+// is generated; everything here is the same for every spec. Header-only, no heap, no exceptions;
+// everything is constexpr so tests can check it at compile time.
 #pragma once
 
 #include <array>
@@ -8,6 +10,7 @@
 #include <cstdint>
 #include <span>
 #include <string_view>
+#include <type_traits>
 
 namespace tjc::protocol {
 
@@ -216,4 +219,151 @@ constexpr T saturate_cast(double v, double lo, double hi) noexcept {
 }
 
 }  // namespace detail
+
+// ---- Types of the generated tables ----------------------------------------------------------
+
+template <class... Ms>
+struct MessageList {
+  static constexpr std::size_t size = sizeof...(Ms);
+};
+
+// Calls f(std::type_identity<Msg>{}) for every message type of the list, in its order.
+template <class... Ms, class F>
+constexpr void for_each_in(MessageList<Ms...>, F&& f) {
+  (f(std::type_identity<Ms>{}), ...);
+}
+
+struct MessageInfo {
+  std::string_view name;
+  uint8_t function;
+  Direction direction;
+  NodeScope nodes;
+  uint8_t classic_length;
+  uint8_t fd_length;
+  uint16_t rate_hz;
+  uint16_t first_signal;
+  uint16_t signal_count;
+};
+
+enum class SignalType : uint8_t { scaled, integer, enumeration, boolean, float32 };
+
+// Every signal as the DBC describes it: the test suite compares this table with the DBC.
+struct SignalInfo {
+  std::string_view message;
+  std::string_view name;
+  uint8_t function;
+  uint16_t start;  // LSB position, little-endian (Intel)
+  uint8_t length;
+  bool little_endian;
+  bool is_signed;
+  SignalType type;
+  bool fd_only;  // only in the FD layout
+  double scale;
+  double offset;
+  double min;  // physical
+  double max;
+  int64_t raw_min;  // the raw values min..max map to (float32: unused, 0)
+  int64_t raw_max;
+  std::string_view unit;
+  std::string_view enum_name;  // enumeration signals
+};
+
+struct EnumValueInfo {
+  std::string_view enum_name;
+  std::string_view name;
+  uint8_t value;
+};
+
+struct BusLoadTargets {
+  uint32_t classic_bitrate;
+  double classic_target_percent;  // per joint
+  uint32_t fd_arbitration_bitrate;
+  uint32_t fd_data_bitrate;
+  uint8_t fd_joints;
+  double fd_target_percent;
+  uint16_t rate_hz;
+  uint8_t command_function;
+  uint8_t telemetry_function;
+};
+
+// ---- Frame dispatch -------------------------------------------------------------------------
+
+namespace detail {
+
+// decode() and encode() are found by argument-dependent lookup: the generated overloads.
+template <class Msg, class Visitor>
+constexpr DecodeStatus decode_and_visit(std::span<const uint8_t> data, uint8_t node,
+                                        Visitor& visitor) noexcept {
+  if constexpr (requires(Visitor& v, const Msg& m, uint8_t n) { v.on(m, n); }) {
+    Msg m{};
+    const DecodeStatus s = decode(data, &m);
+    if (s == DecodeStatus::ok) visitor.on(static_cast<const Msg&>(m), node);
+    return s;
+  } else {
+    static_cast<void>(data);
+    static_cast<void>(node);
+    static_cast<void>(visitor);
+    return DecodeStatus::ignored;
+  }
+}
+
+template <class Visitor>
+struct DispatchEntry {
+  NodeScope nodes;
+  DecodeStatus (*decode)(std::span<const uint8_t>, uint8_t, Visitor&) noexcept;
+};
+
+// Indexed by function code; nullptr where the list has no message.
+template <class Visitor, class... Ms>
+constexpr std::array<DispatchEntry<Visitor>, kFunctionCount> make_dispatch(MessageList<Ms...>) {
+  std::array<DispatchEntry<Visitor>, kFunctionCount> table{};
+  for (DispatchEntry<Visitor>& e : table) e = {NodeScope::unicast, nullptr};
+  ((table[Ms::kFunction] = {Ms::kNodes, &decode_and_visit<Ms, Visitor>}), ...);
+  return table;
+}
+
+template <class Visitor, class List>
+inline constexpr std::array<DispatchEntry<Visitor>, kFunctionCount> kDispatch =
+    make_dispatch<Visitor>(List{});
+
+}  // namespace detail
+
+// Decodes a received standard (11-bit) frame of one of List's messages and calls
+// visitor.on(const Msg&, uint8_t node) for it. Returns unknown_id for an id above 0x7FF, a
+// function code no message of the list has or a node the message does not allow; ignored
+// (without decoding) when the visitor has no on() for the message; otherwise what decode()
+// returned. The visitor is called only for ok. (joint_protocol.hpp's decode_frame: the spec's
+// messages.)
+template <class List, class Visitor>
+constexpr DecodeStatus decode_frame_of(uint32_t id, std::span<const uint8_t> data,
+                                       Visitor& visitor) noexcept {
+  if (id > kMaxStandardId) return DecodeStatus::unknown_id;
+  const detail::DispatchEntry<Visitor>& e = detail::kDispatch<Visitor, List>[function_of(id)];
+  const uint8_t node = node_of(id);
+  if (e.decode == nullptr || !node_in_scope(e.nodes, node)) return DecodeStatus::unknown_id;
+  return e.decode(data, node, visitor);
+}
+
+// Encodes m into a frame for node (checked against the message's node scope).
+template <class Msg>
+constexpr EncodeStatus encode_frame(const Msg& m, uint8_t node, bool fd, Frame& frame) noexcept {
+  if (!Msg::node_allowed(node)) return EncodeStatus::bad_node;
+  uint8_t length = 0;
+  const EncodeStatus s = encode(m, std::span<uint8_t>(frame.data), fd, &length);
+  if (s != EncodeStatus::ok) return s;
+  frame.id = Msg::can_id(node);
+  frame.length = length;
+  frame.fd = fd;
+  return EncodeStatus::ok;
+}
+
+// The entry of a generated table (kMessages, kParameters) whose `key` member equals k, or nullptr.
+template <auto Key, class Table, class K>
+constexpr const typename Table::value_type* find_in(const Table& table, K k) noexcept {
+  for (const auto& entry : table) {
+    if (entry.*Key == k) return &entry;
+  }
+  return nullptr;
+}
+
 }  // namespace tjc::protocol

@@ -1,0 +1,5 @@
+"""The one exception a spec error raises."""
+
+
+class SpecError(Exception):
+    pass
