@@ -58,33 +58,66 @@ TEST(CanFrameTime, RemoteFrameCarriesNoData) {
 }
 
 TEST(CanFrameTime, FdWithAndWithoutBitRateSwitch) {
-  // Standard FD, 8 bytes, BRS: arbitration 17 + floor(16 / 4) = 4 stuff + tail 13 = 34 nominal;
-  // data phase 5 + 64 = 69, dynamic stuff floor((17 + 69 - 1) / 4) = 21 of which 4 nominal, so
-  // 17; CRC field 4 + 17 + 6 = 27: 69 + 17 + 27 = 113 at the data rate.
-  EXPECT_EQ(worst_case_frame_bits(frame(8, false, true, true)).nominal, 34u);
-  EXPECT_EQ(worst_case_frame_bits(frame(8, false, true, true)).data, 113u);
-  // 16 bytes still has CRC17: data 133, stuff floor(149 / 4) - 4 = 33, CRC 27: 193.
-  EXPECT_EQ(worst_case_frame_bits(frame(16, false, true, true)).data, 193u);
-  // 20 bytes switches to CRC21: data 165, stuff floor(181 / 4) - 4 = 41, CRC 4 + 21 + 7 = 32: 238.
-  EXPECT_EQ(worst_case_frame_bits(frame(20, false, true, true)).data, 238u);
-  // 64 bytes: data 517, stuff floor(533 / 4) - 4 = 129, CRC 32: 678.
+  // Standard FD, 8 bytes, BRS: arbitration 17 + 3 stuff bits (after bits 5, 9, 13; one after
+  // bit 17, the BRS bit, is sent at the data rate) + tail 13 = 33 nominal; data phase 5 + 64 =
+  // 69, dynamic stuff floor((17 + 69 - 1) / 4) = 21 of which 3 nominal, so 18; CRC field
+  // 4 + 17 + 6 = 27: 69 + 18 + 27 = 114 at the data rate.
+  EXPECT_EQ(worst_case_frame_bits(frame(8, false, true, true)).nominal, 33u);
+  EXPECT_EQ(worst_case_frame_bits(frame(8, false, true, true)).data, 114u);
+  // 16 bytes still has CRC17: data 133, stuff floor(149 / 4) - 3 = 34, CRC 27: 194.
+  EXPECT_EQ(worst_case_frame_bits(frame(16, false, true, true)).data, 194u);
+  // 20 bytes switches to CRC21: data 165, stuff floor(181 / 4) - 3 = 42, CRC 4 + 21 + 7 = 32: 239.
+  EXPECT_EQ(worst_case_frame_bits(frame(20, false, true, true)).data, 239u);
+  // 64 bytes: data 517, stuff floor(533 / 4) - 3 = 130, CRC 32: 679.
   const CanFrameBits fd64 = worst_case_frame_bits(frame(64, false, true, true));
-  EXPECT_EQ(fd64.nominal, 34u);
-  EXPECT_EQ(fd64.data, 678u);
-  // Extended FD, 64 bytes: arbitration 36 + floor(35 / 4) = 8 + 13 = 57; data 517 +
+  EXPECT_EQ(fd64.nominal, 33u);
+  EXPECT_EQ(fd64.data, 679u);
+  // Extended FD, 64 bytes: arbitration 36 + floor(34 / 4) = 8 + 13 = 57; data 517 +
   // (floor(552 / 4) - 8 = 130) + 32 = 679.
   const CanFrameBits ext64 = worst_case_frame_bits(frame(64, true, true, true));
   EXPECT_EQ(ext64.nominal, 57u);
   EXPECT_EQ(ext64.data, 679u);
   // Without BRS everything is nominal.
   const CanFrameBits slow = worst_case_frame_bits(frame(64, false, true, false));
-  EXPECT_EQ(slow.nominal, 34u + 678u);
+  EXPECT_EQ(slow.nominal, 33u + 679u);
   EXPECT_EQ(slow.data, 0u);
-  // 1 Mbit/s arbitration, 5 Mbit/s data: 34 us + 678 * 200 ns.
-  EXPECT_EQ(frame_time_ns(frame(64, false, true, true), 1'000'000, 5'000'000), 169'600u);
+  // 1 Mbit/s arbitration, 5 Mbit/s data: 33 us + 679 * 200 ns.
+  EXPECT_EQ(frame_time_ns(frame(64, false, true, true), 1'000'000, 5'000'000), 168'800u);
   // No data bitrate configured: the data phase runs at the nominal rate.
   EXPECT_EQ(frame_time_ns(frame(64, false, true, true), 1'000'000, 0), 712'000u);
   EXPECT_EQ(frame_time_ns(frame(64, false, true, false), 1'000'000, 5'000'000), 712'000u);
+}
+
+TEST(CanFrameTime, FdDataBitsEveryPayloadLength) {
+  // Data phase 5 + 8n + (floor((22 + 8n - 1) / 4) - 3) + 4 + CRC + fixed stuff bits, n padded.
+  const CanFrameFormat fd{.extended = false, .fd = true, .brs = true};
+  EXPECT_EQ(worst_case_frame_bits(0, fd).data, 34u);   // 5 + 0 + 2 + 4 + 17 + 6
+  EXPECT_EQ(worst_case_frame_bits(12, fd).data, 154u);  // 5 + 96 + 26 + 4 + 17 + 6
+  EXPECT_EQ(worst_case_frame_bits(32, fd).data, 359u);  // 5 + 256 + 66 + 4 + 21 + 7
+  EXPECT_EQ(worst_case_frame_bits(9, fd).data, worst_case_frame_bits(12, fd).data);  // padded
+  EXPECT_EQ(worst_case_frame_bits(33, fd).data, worst_case_frame_bits(48, fd).data);
+  EXPECT_EQ(worst_case_frame_bits(65, fd).data, worst_case_frame_bits(64, fd).data);
+  for (uint32_t n = 0; n <= 64; ++n) EXPECT_EQ(worst_case_frame_bits(n, fd).nominal, 33u) << n;
+  // The payload-length form and the frame form agree.
+  for (const int n : {0, 1, 8, 12, 16, 20, 24, 32, 48, 64}) {
+    const auto length = static_cast<uint8_t>(n);
+    EXPECT_EQ(worst_case_frame_bits(frame(length, false, true, true)).data,
+              worst_case_frame_bits(length, fd).data)
+        << n;
+  }
+}
+
+TEST(CanFrameTime, MicrosecondsForBusLoad) {
+  const CanFrameFormat fd{.extended = false, .fd = true, .brs = true};
+  EXPECT_DOUBLE_EQ(frame_time_us(worst_case_frame_bits(8, {}), 1'000'000, 0), 135.0);
+  EXPECT_DOUBLE_EQ(frame_time_us(worst_case_frame_bits(8, {}), 500'000, 0), 270.0);
+  EXPECT_DOUBLE_EQ(frame_time_us(worst_case_frame_bits(0, {}), 250'000, 0), 220.0);
+  EXPECT_DOUBLE_EQ(frame_time_us(worst_case_frame_bits(8, {}), 0, 0), 0.0);
+  EXPECT_NEAR(frame_time_us(worst_case_frame_bits(0, fd), 1'000'000, 5'000'000), 39.8, 1e-9);
+  EXPECT_NEAR(frame_time_us(worst_case_frame_bits(8, fd), 1'000'000, 5'000'000), 55.8, 1e-9);
+  EXPECT_NEAR(frame_time_us(worst_case_frame_bits(64, fd), 1'000'000, 5'000'000), 168.8, 1e-9);
+  EXPECT_NEAR(frame_time_us(worst_case_frame_bits(64, fd), 1'000'000, 2'000'000), 372.5, 1e-9);
+  EXPECT_NEAR(frame_time_us(worst_case_frame_bits(20, fd), 500'000, 2'000'000), 185.5, 1e-9);
 }
 
 TEST(CanFrameTime, RoundsUpToWholeNanoseconds) {

@@ -675,9 +675,9 @@ TEST(VirtualCanBus, FdDataPhaseRunsAtTheDataBitrate) {
   bus.advance_to(1000);
   CanFrame got;
   ASSERT_EQ(b.receive(got), CanStatus::ok);
-  // 34 nominal bits at 1 Mbit/s + 678 data bits at 5 Mbit/s = 169.6 us, delivered at 170.
-  EXPECT_EQ(got.timestamp_us, 170u);
-  EXPECT_EQ(bus.stats().busy_ns, 169'600u);
+  // 33 nominal bits at 1 Mbit/s + 679 data bits at 5 Mbit/s = 168.8 us, delivered at 169.
+  EXPECT_EQ(got.timestamp_us, 169u);
+  EXPECT_EQ(bus.stats().busy_ns, 168'800u);
 }
 
 }  // namespace

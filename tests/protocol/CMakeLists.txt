@@ -1,15 +1,16 @@
 # Tests of the protocol (firmware/protocol): the generated codec message by message and signal
-# by signal, dispatch, parameters, frame timing and bus load (GoogleTest); the DBC files against
-# the codec, the committed docs against the spec, and the generator's spec checks (python3).
+# by signal, dispatch, parameters and bus load (GoogleTest); the DBC files against the codec, the
+# committed docs against the spec, the generator's spec checks and its frame lengths against
+# hal/can_frame_time.hpp (python3).
 find_package(Python3 3.11 REQUIRED COMPONENTS Interpreter)
 
 add_executable(test_protocol
-  bus_timing_test.cpp
+  bus_load_test.cpp
   codec_test.cpp
   dispatch_test.cpp
   parameters_test.cpp)
 target_include_directories(test_protocol PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(test_protocol PRIVATE tjc_protocol tjc_warnings GTest::gtest GTest::gtest_main)
+target_link_libraries(test_protocol PRIVATE tjc_protocol tjc_hal_interface tjc_warnings GTest::gtest GTest::gtest_main)
 gtest_discover_tests(test_protocol
   TEST_PREFIX "protocol."
   DISCOVERY_TIMEOUT 60
@@ -19,6 +20,14 @@ gtest_discover_tests(test_protocol
 add_executable(protocol_signal_dump signal_dump.cpp)
 target_link_libraries(protocol_signal_dump PRIVATE tjc_protocol tjc_warnings)
 
+# hal/can_frame_time.hpp's bit counts per message, for the generator comparison.
+add_executable(protocol_frame_bits_dump frame_bits_dump.cpp)
+target_link_libraries(protocol_frame_bits_dump PRIVATE tjc_protocol tjc_hal_interface tjc_warnings)
+
+add_test(NAME protocol.frame_bits_agree_with_hal
+  COMMAND ${Python3_EXECUTABLE} -B ${CMAKE_CURRENT_SOURCE_DIR}/check_frame_bits.py
+    --generator ${TJC_PROTOCOL_GENERATOR} --spec ${TJC_PROTOCOL_SPEC}
+    --dump $<TARGET_FILE:protocol_frame_bits_dump>)
 add_test(NAME protocol.dbc_agrees_with_codec
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_dbc.py
     --dump $<TARGET_FILE:protocol_signal_dump>
@@ -32,4 +41,4 @@ add_test(NAME protocol.generator_rejects_broken_specs
     --generator ${TJC_PROTOCOL_GENERATOR} --spec ${TJC_PROTOCOL_SPEC})
 set_tests_properties(
   protocol.dbc_agrees_with_codec protocol.docs_up_to_date protocol.generator_rejects_broken_specs
-  PROPERTIES LABELS protocol TIMEOUT 60)
+  protocol.frame_bits_agree_with_hal PROPERTIES LABELS protocol TIMEOUT 60)

@@ -5,7 +5,7 @@
 #include <limits>
 #include <string_view>
 
-#include "protocol/bus_timing.hpp"
+#include "hal/can_frame_time.hpp"
 #include "protocol/protocol.hpp"
 
 namespace tjc::busload {
@@ -45,7 +45,7 @@ std::string number(double v) {
   return s;
 }
 
-// A bit rate the bus_timing helpers take: a whole number of bit/s in 1..2^32-1.
+// A bit rate the frame-time helpers take: a whole number of bit/s in 1..2^32-1.
 std::optional<uint32_t> to_bitrate(double v) {
   if (!std::isfinite(v) || v <= 0.0 || v != std::floor(v) ||
       v > static_cast<double>(std::numeric_limits<uint32_t>::max())) {
@@ -209,14 +209,12 @@ ComputeResult compute(const BusConfig& c) {
     }
     l.frames_per_s = frames_per_period * s.rate_hz;
     l.payload_bytes = c.fd ? m->fd_length : m->classic_length;
-    if (c.fd) {
-      l.arbitration_bits = p::fd_arbitration_bits(l.payload_bytes);
-      l.data_bits = p::fd_data_bits(l.payload_bytes);
-      l.us_per_frame = p::fd_frame_time_us(l.payload_bytes, *arb, *data);
-    } else {
-      l.arbitration_bits = p::classic_frame_bits(l.payload_bytes);
-      l.us_per_frame = p::classic_frame_time_us(l.payload_bytes, *arb);
-    }
+    // 11-bit identifiers; FD frames switch the bit rate.
+    const hal::CanFrameBits bits =
+        hal::worst_case_frame_bits(l.payload_bytes, {.extended = false, .fd = c.fd, .brs = c.fd});
+    l.arbitration_bits = bits.nominal;
+    l.data_bits = bits.data;
+    l.us_per_frame = hal::frame_time_us(bits, *arb, c.fd ? *data : 0);
     l.bits_per_frame = l.arbitration_bits + l.data_bits;
     l.us_per_s = l.frames_per_s * l.us_per_frame;
     l.percent = l.us_per_s / 1e4;  // of 1e6 us per second

@@ -1,6 +1,6 @@
 // Bus-load calculator for a configuration of joints, message rates and (classic or FD) bit rates,
 // worst-case bit stuffing. Frame lengths come from the protocol's kMessages table and frame times
-// from protocol/bus_timing.hpp only (docs/PROTOCOL.md, "Bus load: the calculation").
+// from hal/can_frame_time.hpp only (docs/PROTOCOL.md, "Bus load: the calculation").
 #pragma once
 
 #include <optional>

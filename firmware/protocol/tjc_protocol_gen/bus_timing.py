@@ -1,4 +1,9 @@
-"""Worst-case CAN frame lengths and the bus-load figures of the spec."""
+"""Worst-case CAN frame lengths and the bus-load figures of the spec.
+
+The frame lengths are hal/can_frame_time.hpp's (the project's one definition), written again here
+only because the generator runs before anything is compiled; tests/protocol/check_frame_bits.py
+compares the two over every message, classic and FD (11-bit identifiers, FD with bit-rate switch).
+"""
 
 from __future__ import annotations
 

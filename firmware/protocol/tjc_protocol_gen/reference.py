@@ -116,7 +116,7 @@ def _md_bus_load(spec: Spec) -> list[str]:
     w("### Bus load")
     w("")
     w(f"Worst-case bit stuffing, 11-bit ids, interframe space included (the formulas are "
-      f"derived in docs/PROTOCOL.md and implemented in protocol/bus_timing.hpp). At "
+      f"derived in docs/PROTOCOL.md and implemented in hal/can_frame_time.hpp). At "
       f"{b['rate_hz']} Hz:")
     w("")
     w("| target | frames per period | time per period | load | target |")

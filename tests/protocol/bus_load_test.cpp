@@ -1,54 +1,30 @@
-// Frame-time helpers against values computed by hand (docs/PROTOCOL.md shows the arithmetic),
-// and the spec's bus-load targets recomputed from the generated message table.
+// The spec's bus-load targets recomputed from the generated message table with the project's
+// one frame-time formula (hal/can_frame_time.hpp; docs/PROTOCOL.md shows the arithmetic).
 #include <gtest/gtest.h>
 
-#include <array>
 #include <cstddef>
+#include <cstdint>
 
-#include "protocol/bus_timing.hpp"
+#include "hal/can_frame_time.hpp"
 #include "protocol/protocol.hpp"
 
 namespace {
 
 using namespace tjc::protocol;
 
-TEST(BusTiming, ClassicFrameBitsWithWorstCaseStuffing) {
-  // 47 + 8n + floor((34 + 8n - 1) / 4)
-  constexpr std::array<unsigned, 9> kBits = {55, 65, 75, 85, 95, 105, 115, 125, 135};
-  for (std::size_t n = 0; n <= 8; ++n) EXPECT_EQ(classic_frame_bits(n), kBits[n]) << n;
-  EXPECT_EQ(classic_frame_bits(9), 0u);
-  EXPECT_DOUBLE_EQ(classic_frame_time_us(8, 1'000'000), 135.0);
-  EXPECT_DOUBLE_EQ(classic_frame_time_us(8, 500'000), 270.0);
-  EXPECT_DOUBLE_EQ(classic_frame_time_us(0, 250'000), 220.0);
-  EXPECT_DOUBLE_EQ(classic_frame_time_us(8, 0), 0.0);
-  static_assert(classic_frame_bits(8) == 135);
+uint32_t classic_frame_bits(std::size_t payload_bytes) {
+  return tjc::hal::worst_case_frame_bits(static_cast<uint32_t>(payload_bytes), {}).total();
 }
 
-TEST(BusTiming, FdFrameTimeSplitsArbitrationAndDataPhase) {
-  // Arbitration phase 33 bits; data phase 5 + 8n + (floor((22 + 8n - 1) / 4) - 3) + 4 + CRC + FSB.
-  EXPECT_EQ(fd_arbitration_bits(12), 33u);
-  EXPECT_EQ(fd_data_bits(0), 34u);               // 5 + 0 + 2 + 4 + 17 + 6
-  EXPECT_EQ(fd_data_bits(8), 114u);              // 5 + 64 + 18 + 4 + 17 + 6
-  EXPECT_EQ(fd_data_bits(12), 154u);             // 5 + 96 + 26 + 4 + 17 + 6
-  EXPECT_EQ(fd_data_bits(16), 194u);             // 5 + 128 + 34 + 4 + 17 + 6
-  EXPECT_EQ(fd_data_bits(20), 239u);             // 5 + 160 + 42 + 4 + 21 + 7
-  EXPECT_EQ(fd_data_bits(32), 359u);             // 5 + 256 + 66 + 4 + 21 + 7
-  EXPECT_EQ(fd_data_bits(64), 679u);             // 5 + 512 + 130 + 4 + 21 + 7
-  EXPECT_EQ(fd_data_bits(9), fd_data_bits(12));  // padded to the next FD length
-  EXPECT_EQ(fd_data_bits(33), fd_data_bits(48));
-  EXPECT_EQ(fd_data_bits(65), 0u);
-  EXPECT_NEAR(fd_frame_time_us(0, 1'000'000, 5'000'000), 39.8, 1e-9);
-  EXPECT_NEAR(fd_frame_time_us(8, 1'000'000, 5'000'000), 55.8, 1e-9);
-  EXPECT_NEAR(fd_frame_time_us(12, 1'000'000, 5'000'000), 63.8, 1e-9);
-  EXPECT_NEAR(fd_frame_time_us(32, 1'000'000, 5'000'000), 104.8, 1e-9);
-  EXPECT_NEAR(fd_frame_time_us(64, 1'000'000, 5'000'000), 168.8, 1e-9);
-  EXPECT_NEAR(fd_frame_time_us(64, 1'000'000, 2'000'000), 372.5, 1e-9);
-  EXPECT_NEAR(fd_frame_time_us(20, 500'000, 2'000'000), 185.5, 1e-9);
-  EXPECT_EQ(fd_frame_time_us(65, 1'000'000, 5'000'000), 0.0);
-  EXPECT_EQ(fd_frame_time_us(8, 0, 5'000'000), 0.0);
+// An FD frame with bit-rate switch, 11-bit identifier.
+double fd_frame_time_us(std::size_t payload_bytes, uint32_t arbitration_bps, uint32_t data_bps) {
+  const tjc::hal::CanFrameFormat fd{.extended = false, .fd = true, .brs = true};
+  return tjc::hal::frame_time_us(
+      tjc::hal::worst_case_frame_bits(static_cast<uint32_t>(payload_bytes), fd), arbitration_bps,
+      data_bps);
 }
 
-TEST(BusTiming, FdLengths) {
+TEST(ProtocolFdLengths, PaddedToTheNextFdLength) {
   for (std::size_t n = 0; n <= 64; ++n) {
     const std::size_t p = fd_padded_length(n);
     EXPECT_GE(p, n);
