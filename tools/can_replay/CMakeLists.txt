@@ -6,6 +6,8 @@ add_library(tjc_can_log STATIC
   src/candump_format.cpp
   src/log_io.cpp
   src/signal_decode.cpp
+  src/signal_format.cpp
+  src/signal_sinks.cpp
   src/synth_log.cpp)
 add_library(tjc::can_log ALIAS tjc_can_log)
 target_include_directories(tjc_can_log PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

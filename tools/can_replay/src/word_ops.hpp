@@ -1,4 +1,4 @@
-// Eight bytes at a time in one 64-bit word, for the candump parser and the decimal formatters
+// Eight bytes at a time in one 64-bit word, for the candump parser
 // (no SIMD intrinsics: plain integer operations). A word holds text in memory order, its first
 // byte in the low bits, on either byte order.
 #pragma once
@@ -19,11 +19,6 @@ inline uint64_t load8(const char* p) {
   std::memcpy(&w, p, 8);
   if constexpr (std::endian::native == std::endian::big) w = __builtin_bswap64(w);
   return w;
-}
-
-inline void store8(char* o, uint64_t w) {
-  if constexpr (std::endian::native == std::endian::big) w = __builtin_bswap64(w);
-  std::memcpy(o, &w, 8);
 }
 
 // 0x80 in each byte of w that is zero (exact: no carry crosses a byte).

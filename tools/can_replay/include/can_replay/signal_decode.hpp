@@ -1,5 +1,7 @@
 // Frames of a log decoded through the protocol spec (firmware/protocol) into named signals, and
-// written as CSV (one row per signal) or JSON (one object per frame).
+// written as CSV (one row per signal) or JSON (one object per frame). Implemented in
+// signal_decode.cpp (decoding and the decode loop), signal_format.cpp (the text of values, times
+// and names) and signal_sinks.cpp (the CSV and JSON writers).
 #pragma once
 
 #include <array>
@@ -40,17 +42,16 @@ const protocol::MessageInfo* find_message_by_name(std::string_view name);
 
 // Formats a signal's value: integers as integers, scaled signals as the exact decimal of
 // raw * scale + offset (e.g. 0.006, not 0.0060000001), float32 signals as the shortest decimal
-// that reads back to the same float. Returns the length (at most 32); `out` needs 40 bytes of
-// room (the formatters write whole words past the end).
+// that reads back to the same float. Writes at most 32 bytes at `out` and returns the length.
 std::size_t format_value(uint16_t signal_index, double value, char* out);
 // The enum value's name for an enum signal ("" otherwise or when undefined).
 std::string_view enum_label(uint16_t signal_index, double value);
-// "1700000000.123456" (9 fraction digits when the time has sub-microsecond digits). `out`
-// needs 40 bytes of room.
+// "1700000000.123456" (9 fraction digits when the time has sub-microsecond digits). Writes at
+// most 40 bytes at `out` and returns the length.
 std::size_t format_time(uint64_t timestamp_ns, char* out);
 
 // format_time with the seconds' digits kept from the previous call (they rarely change); the
-// same room.
+// same bound.
 class TimeFormatter {
  public:
   std::size_t format(uint64_t timestamp_ns, char* out);

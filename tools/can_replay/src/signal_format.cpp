@@ -1,0 +1,226 @@
+// The formatter: signal values, times and names as text (signal_format.hpp).
+#include "signal_format.hpp"
+
+#include <cmath>
+
+#include "can_replay/signal_decode.hpp"
+
+namespace tjc::can_log {
+
+namespace text {
+
+namespace {
+
+using protocol::kSignals;
+using protocol::SignalInfo;
+using protocol::SignalType;
+
+constexpr std::array<uint64_t, 10> kPow10 = {1,      10,      100,      1000,      10000,
+                                             100000, 1000000, 10000000, 100000000, 1000000000};
+
+bool as_scaled_integer(double x, int d, int64_t& out) {
+  const double k = x * static_cast<double>(kPow10[static_cast<std::size_t>(d)]);
+  const double r = std::round(k);
+  if (std::fabs(k - r) > 1e-9 * (std::fabs(k) > 1.0 ? std::fabs(k) : 1.0)) return false;
+  out = static_cast<int64_t>(r);
+  return true;
+}
+
+// Integers as integers; scaled signals whose scale and offset are short decimals as the exact
+// decimal of raw * scale + offset (fewer than three decimals printed as three: the trailing
+// zeros are dropped again, and three take their fraction from a table); the rest as floats.
+ValueFormat value_format(const SignalInfo& s) {
+  ValueFormat f;
+  if (s.type == SignalType::float32) {
+    f.kind = ValueFormat::floating;
+    return f;
+  }
+  if (s.type != SignalType::scaled && s.scale == 1.0 && s.offset == 0.0) return f;
+  f.kind = ValueFormat::floating;  // when the scale is no short decimal
+  for (int d = 0; d <= 9; ++d) {
+    int64_t mul = 0;
+    int64_t add = 0;
+    if (as_scaled_integer(s.scale, d, mul) && as_scaled_integer(s.offset, d, add)) {
+      const auto widen = static_cast<int64_t>(d < 3 ? kPow10[static_cast<std::size_t>(3 - d)] : 1);
+      f.kind = ValueFormat::decimal;
+      f.decimals = static_cast<uint8_t>(d < 3 ? 3 : d);
+      f.mul = mul * widen;
+      f.add = add * widen;
+      f.offset = s.offset;
+      f.inv_scale = 1.0 / s.scale;
+      break;
+    }
+  }
+  return f;
+}
+
+// The text of each fraction of three decimals, trailing zeros and a bare point dropped: 685 ->
+// ".685", 820 -> ".82", 0 -> "".
+struct FractionText {
+  std::array<char, 4> text{};
+  uint8_t length = 0;
+};
+constexpr std::array<FractionText, 1000> make_fraction_texts() {
+  std::array<FractionText, 1000> t{};
+  for (int f = 0; f < 1000; ++f) {
+    FractionText& e = t[static_cast<std::size_t>(f)];
+    e.text = {'.', static_cast<char>('0' + f / 100), static_cast<char>('0' + f / 10 % 10),
+              static_cast<char>('0' + f % 10)};
+    e.length = static_cast<uint8_t>(f == 0 ? 0 : f % 10 != 0 ? 4 : f % 100 != 0 ? 3 : 2);
+  }
+  return t;
+}
+constexpr std::array<FractionText, 1000> kFractionTexts = make_fraction_texts();
+
+// mag / 10^decimals, trailing zeros and a bare point dropped: 6 -> "0.006" for 3 decimals,
+// 1500 -> "1.5".
+void put_decimal(Appender& out, uint64_t mag, unsigned decimals) {
+  const uint64_t div = kPow10[decimals];
+  out.put_number(mag / div);
+  uint64_t fraction = mag % div;
+  if (decimals == 3) {
+    const FractionText& f = kFractionTexts[fraction];
+    out.put(std::string_view(f.text.data(), f.length));
+    return;
+  }
+  if (fraction == 0) return;
+  unsigned digits = decimals;
+  while (fraction % 10 == 0) {
+    fraction /= 10;
+    --digits;
+  }
+  out.put('.');
+  out.put_zero_padded(fraction, static_cast<int>(digits));
+}
+
+}  // namespace
+
+Tables::Tables() {
+  for (const protocol::MessageInfo& m : protocol::kMessages) {
+    by_function[m.function] = &m;
+    message_name[m.function].append(m.name).append(",");
+  }
+  for (std::size_t i = 0; i < kSignals.size(); ++i) {
+    const SignalInfo& s = kSignals[i];
+    formats[i] = value_format(s);
+    signal_name[i].append(s.name).append(",");
+    labels[i].fill(std::string_view{});
+    if (s.type == SignalType::enumeration) {
+      for (const protocol::EnumValueInfo& v : protocol::kEnumValues) {
+        if (v.enum_name == s.enum_name && v.value < 32) labels[i][v.value] = v.name;
+      }
+    }
+    const std::size_t tails = s.type == SignalType::enumeration ? row_tail[i].size() : 1;
+    for (std::size_t v = 0; v < tails; ++v) {
+      std::string& tail = row_tail[i][v];
+      tail.append(",").append(s.unit).append(",").append(labels[i][v]).append("\n");
+      const std::size_t row = signal_name[i].size() + row_tail[i][v].size();
+      if (row > longest_row_text) longest_row_text = row;
+    }
+  }
+}
+
+const Tables& tables() {
+  static const Tables t;
+  return t;
+}
+
+void put_value(Appender& out, const Tables& t, uint16_t signal_index, double value) {
+  if (signal_index >= kSignals.size() || !std::isfinite(value)) {
+    out.put("nan");
+    return;
+  }
+  const ValueFormat& f = t.formats[signal_index];
+  switch (f.kind) {
+    case ValueFormat::integer:
+      out.put_number(static_cast<int64_t>(value));
+      return;
+    case ValueFormat::decimal: {
+      const double x = (value - f.offset) * f.inv_scale;  // exact to well under 0.5 (spec rule)
+      const auto raw = static_cast<int64_t>(x + std::copysign(0.5, x));
+      const int64_t n = raw * f.mul + f.add;
+      if (n < 0) out.put('-');
+      put_decimal(out, n < 0 ? 0u - static_cast<uint64_t>(n) : static_cast<uint64_t>(n),
+                  f.decimals);
+      return;
+    }
+    case ValueFormat::floating:
+      out.put_number(static_cast<float>(value));  // the shortest text that reads back the same
+      return;
+  }
+}
+
+void put_csv_interface(Appender& out, std::string_view name) {
+  if (name.find_first_of(",\"\\") == std::string_view::npos) {
+    out.put(name);
+    return;
+  }
+  out.put('"');
+  for (const char c : name) {
+    if (c == '"') out.put('"');
+    out.put(c);
+  }
+  out.put('"');
+}
+
+void put_json_string(Appender& out, std::string_view s) {
+  out.put('"');
+  for (const char c : s) {
+    if (c == '"' || c == '\\') out.put('\\');
+    out.put(c);
+  }
+  out.put('"');
+}
+
+}  // namespace text
+
+std::size_t format_value(uint16_t signal_index, double value, char* out) {
+  text::Appender a(out, out + text::kMaxValueText);
+  text::put_value(a, text::tables(), signal_index, value);
+  return static_cast<std::size_t>(a.pos() - out);
+}
+
+std::string_view enum_label(uint16_t signal_index, double value) {
+  if (signal_index >= protocol::kSignals.size()) return {};
+  return text::tables().labels[signal_index][text::Tables::label_slot(value)];
+}
+
+namespace {
+
+// The fraction of a second: 6 digits when the time is whole microseconds, else 9 (as candump).
+void put_fraction(text::Appender& out, uint32_t ns) {
+  if (ns % 1000u == 0) {
+    out.put_zero_padded(ns / 1000u, 6);
+  } else {
+    out.put_zero_padded(ns, 9);
+  }
+}
+
+}  // namespace
+
+std::size_t format_time(uint64_t timestamp_ns, char* out) {
+  text::Appender a(out, out + 40);
+  a.put_number(timestamp_ns / 1'000'000'000u);
+  a.put('.');
+  put_fraction(a, static_cast<uint32_t>(timestamp_ns % 1'000'000'000u));
+  return static_cast<std::size_t>(a.pos() - out);
+}
+
+std::size_t TimeFormatter::format(uint64_t timestamp_ns, char* out) {
+  uint64_t ns = timestamp_ns - second_ns_;  // within the last call's second: no division
+  if (timestamp_ns < second_ns_ || ns >= 1'000'000'000u || length_ == 0) {
+    const uint64_t secs = timestamp_ns / 1'000'000'000u;
+    second_ns_ = secs * 1'000'000'000u;
+    ns = timestamp_ns - second_ns_;
+    text::Appender s(text_, text_ + sizeof text_);
+    s.put_number(secs);
+    s.put('.');
+    length_ = static_cast<std::size_t>(s.pos() - text_);
+  }
+  text::Appender a(out, out + 40);
+  a.put(std::string_view(text_, length_));
+  put_fraction(a, static_cast<uint32_t>(ns));
+  return static_cast<std::size_t>(a.pos() - out);
+}
+
+}  // namespace tjc::can_log
