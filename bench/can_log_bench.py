@@ -7,13 +7,15 @@ telemetry, heartbeats for a few joints, every payload encoded by the protocol co
 --repeat):
   - can_replay decode LOG -o /dev/null      (every frame decoded into signals, CSV long format)
   - can_replay decode LOG --threads 2 -o /dev/null   (the same, parse | format on two threads)
-  - can_replay decode LOG -o LOG.csv        (the same, written to a file)
+  - can_replay decode LOG -o LOG.csv        (the same, written to a file; the file of the
+                                             previous run is removed first)
   - python-can: every message of CanutilsLogReader(LOG) iterated (no decoding at all)
   - log2asc -I LOG -O /dev/null can0        (can-utils' format conversion)
 and prints the ratios of wall time and of CPU time (user + sys; steadier on a shared machine).
 The tools' runs are interleaved round by round (python-can's spread over the rounds), so a burst
 of load from another process on a shared machine falls on all of them alike.
-Targets: >= 20x python-can, faster than log2asc. Exit status 1 when a wall-time target is missed.
+Targets: decoding to the CSV file >= 20x python-can, faster than log2asc, in CPU time (wall time
+on a shared machine measures the scheduler). Exit status 1 when a target is missed.
 
     python3 bench/can_log_bench.py --build build/host [--frames 1000000] [--joints 4] [--fd]
 """
@@ -33,8 +35,10 @@ def find_python_can():
     return None
 
 
-def run(cmd):
-    """Wall seconds, CPU seconds (user + sys) and stderr of one run of cmd."""
+def run(cmd, remove_first=None):
+    """Wall seconds, CPU seconds (user + sys, all threads) and stderr of one run of cmd."""
+    if remove_first and os.path.exists(remove_first):
+        os.remove(remove_first)
     t = time.perf_counter()
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     err = p.stderr.read()
@@ -47,15 +51,16 @@ def run(cmd):
 
 
 def timed(cmds):
-    """For each (cmd, repeat): the best wall and the best CPU seconds of its runs, and its last
-    stderr. The runs go round by round, a command with fewer repeats spread over the rounds."""
-    rounds = max(repeat for _, repeat in cmds)
+    """For each (cmd, repeat, file to remove before each run): the best wall and the best CPU
+    seconds of its runs, and its last stderr. The runs go round by round, a command with fewer
+    repeats spread over the rounds."""
+    rounds = max(repeat for _, repeat, _ in cmds)
     best = [[None, None, ""] for _ in cmds]
     for r in range(rounds):
-        for (cmd, repeat), b in zip(cmds, best):
+        for (cmd, repeat, remove_first), b in zip(cmds, best):
             if (r * repeat) % rounds >= repeat:
                 continue
-            wall, cpu, b[2] = run(cmd)
+            wall, cpu, b[2] = run(cmd, remove_first)
             b[0] = wall if b[0] is None else min(b[0], wall)
             b[1] = cpu if b[1] is None else min(b[1], cpu)
     return [((w, c), err) for w, c, err in best]
@@ -104,11 +109,11 @@ def main():
 
     csv_path = os.path.join(work, "bench.csv")
     (ours, summary), (ours_2, _), (ours_csv, _), (l2a, _), (pyc, _) = timed([
-        ([can_replay, "decode", log, "-o", "/dev/null"], args.repeat),
-        ([can_replay, "decode", log, "--threads", "2", "-o", "/dev/null"], args.repeat),
-        ([can_replay, "decode", log, "-o", csv_path], args.repeat),
-        (["log2asc", "-I", log, "-O", "/dev/null", "can0"], args.repeat),
-        ([pycan, "-c", PYCAN_READ, log, str(args.frames)], args.pycan_repeat),
+        ([can_replay, "decode", log, "-o", "/dev/null"], args.repeat, None),
+        ([can_replay, "decode", log, "--threads", "2", "-o", "/dev/null"], args.repeat, None),
+        ([can_replay, "decode", log, "-o", csv_path], args.repeat, csv_path),
+        (["log2asc", "-I", log, "-O", "/dev/null", "can0"], args.repeat, None),
+        ([pycan, "-c", PYCAN_READ, log, str(args.frames)], args.pycan_repeat, None),
     ])
     if f"{args.frames} decoded" not in summary:
         sys.exit(f"can_replay did not decode every frame:\n{summary}")
@@ -127,13 +132,13 @@ def main():
     for name, (wall, cpu) in rows:
         print(f"{name:46s} {wall:8.3f} {cpu:8.3f} {args.frames / wall:16,.0f}")
     for label, i in (("wall", 0), ("CPU", 1)):
-        print(f"{label:4s} ratio python-can / can_replay decode: {pyc[i] / ours[i]:6.1f}x (target >= 20x); "
-              f"log2asc / can_replay decode: {l2a[i] / ours[i]:5.1f}x (target > 1x); "
-              f"to a CSV file: {pyc[i] / ours_csv[i]:.1f}x and {l2a[i] / ours_csv[i]:.1f}x; "
-              f"two threads: {pyc[i] / ours_2[i]:.1f}x")
+        print(f"{label:4s} ratio python-can / can_replay decode to the CSV file: "
+              f"{pyc[i] / ours_csv[i]:6.1f}x (target >= 20x); log2asc / the same: "
+              f"{l2a[i] / ours_csv[i]:5.1f}x (target > 1x); to /dev/null: {pyc[i] / ours[i]:.1f}x "
+              f"and {l2a[i] / ours[i]:.1f}x; two threads to /dev/null: {pyc[i] / ours_2[i]:.1f}x")
     if not args.work:
         shutil.rmtree(work)
-    ok = pyc[0] / ours[0] >= 20 and l2a[0] / ours[0] > 1
+    ok = pyc[1] / ours_csv[1] >= 20 and l2a[1] / ours_csv[1] > 1
     return 0 if ok else 1
 
 

@@ -15,11 +15,8 @@ using protocol::kSignals;
 using protocol::SignalInfo;
 using protocol::SignalType;
 
-constexpr std::array<uint64_t, 10> kPow10 = {1,      10,      100,      1000,      10000,
-                                             100000, 1000000, 10000000, 100000000, 1000000000};
-
 bool as_scaled_integer(double x, int d, int64_t& out) {
-  const double k = x * static_cast<double>(kPow10[static_cast<std::size_t>(d)]);
+  const double k = x * static_cast<double>(kPow10Table[static_cast<std::size_t>(d)]);
   const double r = std::round(k);
   if (std::fabs(k - r) > 1e-9 * (std::fabs(k) > 1.0 ? std::fabs(k) : 1.0)) return false;
   out = static_cast<int64_t>(r);
@@ -41,7 +38,7 @@ ValueFormat value_format(const SignalInfo& s) {
     int64_t mul = 0;
     int64_t add = 0;
     if (as_scaled_integer(s.scale, d, mul) && as_scaled_integer(s.offset, d, add)) {
-      const auto widen = static_cast<int64_t>(d < 3 ? kPow10[static_cast<std::size_t>(3 - d)] : 1);
+      const auto widen = static_cast<int64_t>(d < 3 ? kPow10Table[static_cast<std::size_t>(3 - d)] : 1);
       f.kind = ValueFormat::decimal;
       f.decimals = static_cast<uint8_t>(d < 3 ? 3 : d);
       f.mul = mul * widen;
@@ -52,45 +49,6 @@ ValueFormat value_format(const SignalInfo& s) {
     }
   }
   return f;
-}
-
-// The text of each fraction of three decimals, trailing zeros and a bare point dropped: 685 ->
-// ".685", 820 -> ".82", 0 -> "".
-struct FractionText {
-  std::array<char, 4> text{};
-  uint8_t length = 0;
-};
-constexpr std::array<FractionText, 1000> make_fraction_texts() {
-  std::array<FractionText, 1000> t{};
-  for (int f = 0; f < 1000; ++f) {
-    FractionText& e = t[static_cast<std::size_t>(f)];
-    e.text = {'.', static_cast<char>('0' + f / 100), static_cast<char>('0' + f / 10 % 10),
-              static_cast<char>('0' + f % 10)};
-    e.length = static_cast<uint8_t>(f == 0 ? 0 : f % 10 != 0 ? 4 : f % 100 != 0 ? 3 : 2);
-  }
-  return t;
-}
-constexpr std::array<FractionText, 1000> kFractionTexts = make_fraction_texts();
-
-// mag / 10^decimals, trailing zeros and a bare point dropped: 6 -> "0.006" for 3 decimals,
-// 1500 -> "1.5".
-void put_decimal(Appender& out, uint64_t mag, unsigned decimals) {
-  const uint64_t div = kPow10[decimals];
-  out.put_number(mag / div);
-  uint64_t fraction = mag % div;
-  if (decimals == 3) {
-    const FractionText& f = kFractionTexts[fraction];
-    out.put(std::string_view(f.text.data(), f.length));
-    return;
-  }
-  if (fraction == 0) return;
-  unsigned digits = decimals;
-  while (fraction % 10 == 0) {
-    fraction /= 10;
-    --digits;
-  }
-  out.put('.');
-  out.put_zero_padded(fraction, static_cast<int>(digits));
 }
 
 }  // namespace
@@ -125,33 +83,10 @@ const Tables& tables() {
   return t;
 }
 
-void put_value(Appender& out, const Tables& t, uint16_t signal_index, double value) {
-  if (signal_index >= kSignals.size() || !std::isfinite(value)) {
-    out.put("nan");
-    return;
-  }
-  const ValueFormat& f = t.formats[signal_index];
-  switch (f.kind) {
-    case ValueFormat::integer:
-      out.put_number(static_cast<int64_t>(value));
-      return;
-    case ValueFormat::decimal: {
-      const double x = (value - f.offset) * f.inv_scale;  // exact to well under 0.5 (spec rule)
-      const auto raw = static_cast<int64_t>(x + std::copysign(0.5, x));
-      const int64_t n = raw * f.mul + f.add;
-      if (n < 0) out.put('-');
-      put_decimal(out, n < 0 ? 0u - static_cast<uint64_t>(n) : static_cast<uint64_t>(n),
-                  f.decimals);
-      return;
-    }
-    case ValueFormat::floating:
-      out.put_number(static_cast<float>(value));  // the shortest text that reads back the same
-      return;
-  }
-}
-
 void put_csv_interface(Appender& out, std::string_view name) {
-  if (name.find_first_of(",\"\\") == std::string_view::npos) {
+  bool plain = true;  // a loop over the few characters: no library call per frame
+  for (const char c : name) plain &= c != ',' && c != '"' && c != '\\';
+  if (plain) {
     out.put(name);
     return;
   }

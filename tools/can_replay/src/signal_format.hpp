@@ -5,6 +5,7 @@
 
 #include <array>
 #include <charconv>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -15,6 +16,16 @@
 #include "protocol/protocol.hpp"
 
 namespace tjc::can_log::text {
+
+// "00" "01" ... "99".
+inline constexpr std::array<char, 200> kDigitPairs = [] {
+  std::array<char, 200> t{};
+  for (int i = 0; i < 100; ++i) {
+    t[static_cast<std::size_t>(2 * i)] = static_cast<char>('0' + i / 10);
+    t[static_cast<std::size_t>(2 * i + 1)] = static_cast<char>('0' + i % 10);
+  }
+  return t;
+}();
 
 // Appends text at a position in room the caller reserved (OutputBuffer::reserve): the caller
 // reserves for the longest text it appends, so the appends check nothing; numbers go through
@@ -28,19 +39,22 @@ class Appender {
   void put_number_text(std::size_t n) { pos_ += n; }
   void put(char c) { *pos_++ = c; }
   void put(std::string_view s) {
-    if (!s.empty()) std::memcpy(pos_, s.data(), s.size());
+    copy_exact(pos_, s.data(), s.size());
     pos_ += s.size();
   }
   template <class T>
   void put_number(T v) {
     pos_ = std::to_chars(pos_, end_, v).ptr;
   }
-  // v in exactly `width` decimal digits, leading zeros kept (v < 10^width).
+  // v in exactly `width` decimal digits, leading zeros kept (v < 10^width), two at a time.
   void put_zero_padded(uint64_t v, int width) {
-    for (int i = width - 1; i >= 0; --i) {
-      pos_[i] = static_cast<char>('0' + v % 10);
-      v /= 10;
+    int i = width;
+    while (i >= 2) {
+      i -= 2;
+      std::memcpy(pos_ + i, &kDigitPairs[2 * (v % 100)], 2);
+      v /= 100;
     }
+    if (i == 1) pos_[0] = static_cast<char>('0' + v);
     pos_ += width;
   }
   // The last `digits` hex digits of v, upper case.
@@ -54,6 +68,29 @@ class Appender {
   }
 
  private:
+  // memcpy of exactly n bytes, short ones inline (the texts of a row are a few to a few dozen
+  // bytes: a library call each would cost more than the copy): two fixed-size copies that
+  // overlap in the middle cover every length from k to 2k.
+  static void copy_exact(char* d, const char* s, std::size_t n) {
+    if (n > 32 && n <= 64) {
+      std::memcpy(d, s, 32);
+      std::memcpy(d + n - 32, s + n - 32, 32);
+    } else if (n >= 16 && n <= 32) {
+      std::memcpy(d, s, 16);
+      std::memcpy(d + n - 16, s + n - 16, 16);
+    } else if (n >= 8 && n < 16) {
+      std::memcpy(d, s, 8);
+      std::memcpy(d + n - 8, s + n - 8, 8);
+    } else if (n >= 4 && n < 8) {
+      std::memcpy(d, s, 4);
+      std::memcpy(d + n - 4, s + n - 4, 4);
+    } else if (n > 64) {
+      std::memcpy(d, s, n);
+    } else {
+      for (std::size_t i = 0; i < n; ++i) d[i] = s[i];
+    }
+  }
+
   char* pos_;
   char* end_;
 };
@@ -100,8 +137,75 @@ const Tables& tables();
 // The longest value text: a float's shortest form ("-1.2345678e-38", 15) or an int64 (20).
 inline constexpr std::size_t kMaxValueText = 32;
 
-// The value's text (format_value's).
-void put_value(Appender& out, const Tables& t, uint16_t signal_index, double value);
+inline constexpr std::array<uint64_t, 10> kPow10Table = {
+    1, 10, 100, 1000, 10000, 100000, 1000000, 10000000, 100000000, 1000000000};
+
+// The text of each fraction of three decimals, trailing zeros and a bare point dropped: 685 ->
+// ".685", 820 -> ".82", 0 -> "".
+struct FractionText {
+  std::array<char, 4> text{};
+  uint8_t length = 0;
+};
+inline constexpr std::array<FractionText, 1000> make_fraction_texts() {
+  std::array<FractionText, 1000> t{};
+  for (int f = 0; f < 1000; ++f) {
+    FractionText& e = t[static_cast<std::size_t>(f)];
+    e.text = {'.', static_cast<char>('0' + f / 100), static_cast<char>('0' + f / 10 % 10),
+              static_cast<char>('0' + f % 10)};
+    e.length = static_cast<uint8_t>(f == 0 ? 0 : f % 10 != 0 ? 4 : f % 100 != 0 ? 3 : 2);
+  }
+  return t;
+}
+inline constexpr std::array<FractionText, 1000> kFractionTexts = make_fraction_texts();
+
+// mag / 10^decimals, trailing zeros and a bare point dropped: 6 -> "0.006" for 3 decimals,
+// 1500 -> "1.5".
+inline void put_decimal(Appender& out, uint64_t mag, unsigned decimals) {
+  if (decimals == 3) {  // most scaled signals: a division by a constant, the fraction's text
+    out.put_number(mag / 1000u);  // from the table
+    const FractionText& f = kFractionTexts[mag % 1000u];
+    out.put(std::string_view(f.text.data(), f.length));
+    return;
+  }
+  const uint64_t div = kPow10Table[decimals];
+  out.put_number(mag / div);
+  uint64_t fraction = mag % div;
+  if (fraction == 0) return;
+  unsigned digits = decimals;
+  while (fraction % 10 == 0) {
+    fraction /= 10;
+    --digits;
+  }
+  out.put('.');
+  out.put_zero_padded(fraction, static_cast<int>(digits));
+}
+
+// The value's text (format_value's): inline, the CSV and JSON loops keep the appender in
+// registers.
+inline void put_value(Appender& out, const Tables& t, uint16_t signal_index, double value) {
+  if (signal_index >= protocol::kSignals.size() || !std::isfinite(value)) {
+    out.put("nan");
+    return;
+  }
+  const ValueFormat& f = t.formats[signal_index];
+  switch (f.kind) {
+    case ValueFormat::integer:
+      out.put_number(static_cast<int64_t>(value));
+      return;
+    case ValueFormat::decimal: {
+      const double x = (value - f.offset) * f.inv_scale;  // exact to well under 0.5 (spec rule)
+      const auto raw = static_cast<int64_t>(x + std::copysign(0.5, x));
+      const int64_t n = raw * f.mul + f.add;
+      if (n < 0) out.put('-');
+      put_decimal(out, n < 0 ? 0u - static_cast<uint64_t>(n) : static_cast<uint64_t>(n),
+                  f.decimals);
+      return;
+    }
+    case ValueFormat::floating:
+      out.put_number(static_cast<float>(value));  // the shortest text that reads back the same
+      return;
+  }
+}
 
 // The interface as a CSV field (quoted when it holds ',' '"' or '\\'); at most 2 + 2 * 31 bytes.
 void put_csv_interface(Appender& out, std::string_view name);
