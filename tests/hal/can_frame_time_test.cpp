@@ -91,7 +91,7 @@ TEST(CanFrameTime, FdWithAndWithoutBitRateSwitch) {
 TEST(CanFrameTime, FdDataBitsEveryPayloadLength) {
   // Data phase 5 + 8n + (floor((22 + 8n - 1) / 4) - 3) + 4 + CRC + fixed stuff bits, n padded.
   const CanFrameFormat fd{.extended = false, .fd = true, .brs = true};
-  EXPECT_EQ(worst_case_frame_bits(0, fd).data, 34u);   // 5 + 0 + 2 + 4 + 17 + 6
+  EXPECT_EQ(worst_case_frame_bits(0, fd).data, 34u);    // 5 + 0 + 2 + 4 + 17 + 6
   EXPECT_EQ(worst_case_frame_bits(12, fd).data, 154u);  // 5 + 96 + 26 + 4 + 17 + 6
   EXPECT_EQ(worst_case_frame_bits(32, fd).data, 359u);  // 5 + 256 + 66 + 4 + 21 + 7
   EXPECT_EQ(worst_case_frame_bits(9, fd).data, worst_case_frame_bits(12, fd).data);  // padded

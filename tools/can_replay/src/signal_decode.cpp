@@ -50,7 +50,8 @@ protocol::DecodeStatus decode_signals(const LogFrame& frame, DecodedFrame& out) 
   out.message = nullptr;
   if (frame.extended || frame.remote || frame.error) return protocol::DecodeStatus::unknown_id;
   Collect c{&out};
-  return protocol::decode_frame(frame.id, std::span<const uint8_t>(frame.data.data(), frame.length), c);
+  return protocol::decode_frame(frame.id, std::span<const uint8_t>(frame.data.data(), frame.length),
+                                c);
 }
 
 const protocol::MessageInfo* find_message_by_name(std::string_view name) {
@@ -70,9 +71,15 @@ class FrameDecoder {
   FrameDecoder(LogReader& reader, const DecodeOptions& options, DecodeSummary& sum,
                const std::function<void(const LogError&)>& on_error,
                const std::function<void(const LogReader&)>& on_progress)
-      : reader_(reader), options_(options), sum_(sum), on_error_(on_error), on_progress_(on_progress),
-        from_ns_(options.from_s ? static_cast<int64_t>(std::llround(*options.from_s * 1e9)) : INT64_MIN),
-        to_ns_(options.to_s ? static_cast<int64_t>(std::llround(*options.to_s * 1e9)) : INT64_MAX) {}
+      : reader_(reader),
+        options_(options),
+        sum_(sum),
+        on_error_(on_error),
+        on_progress_(on_progress),
+        from_ns_(options.from_s ? static_cast<int64_t>(std::llround(*options.from_s * 1e9))
+                                : INT64_MIN),
+        to_ns_(options.to_s ? static_cast<int64_t>(std::llround(*options.to_s * 1e9)) : INT64_MAX) {
+  }
 
   // The next decoded frame; false at the end of the log or when strict mode stops.
   bool next(LogFrame& frame, DecodedFrame& decoded) {
@@ -101,7 +108,8 @@ class FrameDecoder {
       }
       const int64_t rel = static_cast<int64_t>(frame.timestamp_ns - t0_);
       if (rel < from_ns_ || rel > to_ns_) continue;
-      if (options_.node && (frame.extended || protocol::node_of(frame.id) != *options_.node)) continue;
+      if (options_.node && (frame.extended || protocol::node_of(frame.id) != *options_.node))
+        continue;
       if (options_.message != nullptr &&
           (frame.extended || protocol::function_of(frame.id) != options_.message->function)) {
         continue;
@@ -126,15 +134,16 @@ class FrameDecoder {
     if (on_progress_) on_progress_(reader_);
     sum_.lines = reader_.line_number();
     sum_.frames = reader_.frames();
-    for (std::size_t k = 0; k < kErrorKindCount; ++k) sum_.errors.by_kind[k] += reader_.error_counts().by_kind[k];
+    for (std::size_t k = 0; k < kErrorKindCount; ++k)
+      sum_.errors.by_kind[k] += reader_.error_counts().by_kind[k];
   }
 
  private:
   void report(const LogFrame& frame, protocol::DecodeStatus ds) {
-    const DecodeRejection r =
-        decode_rejection(ds, frame.extended ? "extended identifier (the protocol uses 11-bit identifiers)"
-                             : frame.remote ? "remote request (the protocol defines none)"
-                                            : "no protocol message with this function code and node");
+    const DecodeRejection r = decode_rejection(
+        ds, frame.extended ? "extended identifier (the protocol uses 11-bit identifiers)"
+            : frame.remote ? "remote request (the protocol defines none)"
+                           : "no protocol message with this function code and node");
     const ErrorKind kind = r.kind;
     const char* why = r.why;
     const protocol::MessageInfo* m =
@@ -142,7 +151,8 @@ class FrameDecoder {
     const std::string_view name = m != nullptr ? m->name : std::string_view{};
     std::snprintf(message_, sizeof message_, "id 0x%X%s%.*s, %u bytes: %s",
                   static_cast<unsigned>(frame.id), m != nullptr ? " " : "",
-                  static_cast<int>(name.size()), name.data(), static_cast<unsigned>(frame.length), why);
+                  static_cast<int>(name.size()), name.data(), static_cast<unsigned>(frame.length),
+                  why);
     sum_.errors.add(kind);
     if (on_error_) on_error_(LogError{reader_.line_number(), kind, message_, 0, true});
   }
@@ -235,7 +245,6 @@ DecodeSummary run_decode(LogReader& reader, const DecodeOptions& options, Signal
   decoder.finish();
   return sum;
 }
-
 
 DecodeRejection decode_rejection(protocol::DecodeStatus status, const char* unknown) {
   switch (status) {

@@ -38,7 +38,8 @@ ValueFormat value_format(const SignalInfo& s) {
     int64_t mul = 0;
     int64_t add = 0;
     if (as_scaled_integer(s.scale, d, mul) && as_scaled_integer(s.offset, d, add)) {
-      const auto widen = static_cast<int64_t>(d < 3 ? kPow10Table[static_cast<std::size_t>(3 - d)] : 1);
+      const auto widen =
+          static_cast<int64_t>(d < 3 ? kPow10Table[static_cast<std::size_t>(3 - d)] : 1);
       f.kind = ValueFormat::decimal;
       f.decimals = static_cast<uint8_t>(d < 3 ? 3 : d);
       f.mul = mul * widen;

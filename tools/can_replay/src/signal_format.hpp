@@ -126,8 +126,7 @@ struct Tables {
     return value >= 0.0 && value < 32.0 ? static_cast<unsigned>(value) : 32;
   }
   std::string_view tail(uint16_t signal_index, double value) const {
-    const bool is_enum =
-        protocol::kSignals[signal_index].type == protocol::SignalType::enumeration;
+    const bool is_enum = protocol::kSignals[signal_index].type == protocol::SignalType::enumeration;
     return row_tail[signal_index][is_enum ? label_slot(value) : 0];
   }
 };

@@ -294,7 +294,7 @@ namespace detail {
 template <class Msg, class Visitor>
 constexpr DecodeStatus decode_and_visit(std::span<const uint8_t> data, uint8_t node,
                                         Visitor& visitor) noexcept {
-  if constexpr (requires(Visitor& v, const Msg& m, uint8_t n) { v.on(m, n); }) {
+  if constexpr (requires(Visitor & v, const Msg& m, uint8_t n) { v.on(m, n); }) {
     Msg m{};
     const DecodeStatus s = decode(data, &m);
     if (s == DecodeStatus::ok) visitor.on(static_cast<const Msg&>(m), node);
