@@ -16,7 +16,9 @@
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
 
+#include "board_variant.hpp"
 #include "hal/stm32f4/bxcan.hpp"
 #include "hal/stm32f4/clock.hpp"
 #include "hal/stm32f4/registers.hpp"
@@ -75,8 +77,7 @@ struct BoardClock {
 // Both read one word at a fixed address, so the tick's instruction count is the same.
 struct DwtCycleCounter {
   static volatile uint32_t& reg(uintptr_t a) { return *reinterpret_cast<volatile uint32_t*>(a); }
-  static constexpr uintptr_t kDemcr = 0xE000'EDFC, kDwtCtrl = 0xE000'1000,
-                             kDwtCyccnt = 0xE000'1004;
+  static constexpr uintptr_t kDemcr = 0xE000'EDFC, kDwtCtrl = 0xE000'1000, kDwtCyccnt = 0xE000'1004;
   void start() noexcept {
     reg(kDemcr) = reg(kDemcr) | (1u << 24);  // TRCENA
     reg(kDwtCyccnt) = 0;
@@ -84,15 +85,15 @@ struct DwtCycleCounter {
   }
   uint32_t now() const noexcept { return reg(kDwtCyccnt); }
 };
-#if defined(TJC_QEMU_SELFTEST)
-using TickCounter = f4::FreeRunningCounter<Tim>;
-inline constexpr uintptr_t kMotorEncoderTim = f4::addr::kTim8;
-inline uint32_t tick_count() noexcept { return f4::mmio::tim<f4::addr::kTim2>().CNT.read(); }
-#else
-using TickCounter = DwtCycleCounter;
-inline constexpr uintptr_t kMotorEncoderTim = f4::addr::kTim2;
-inline uint32_t tick_count() noexcept { return DwtCycleCounter{}.now(); }
-#endif
+// QEMU's: TIM2 free running (PSC 0), one count per instruction under -icount shift=0.
+struct Tim2InstructionCounter : f4::FreeRunningCounter<Tim> {
+  Tim2InstructionCounter() noexcept : FreeRunningCounter(f4::mmio::tim<f4::addr::kTim2>()) {}
+};
+using TickCounter = std::conditional_t<kQemu, Tim2InstructionCounter, DwtCycleCounter>;
+inline constexpr uintptr_t kMotorEncoderTim = kQemu ? f4::addr::kTim8 : f4::addr::kTim2;
+inline uint32_t tick_count() noexcept {
+  return TickCounter{}.now();
+}
 
 // The tick's timing probe (hal::HasTickProbe): the tick counter when the tick has actuated.
 struct TickProbe {
@@ -114,27 +115,27 @@ static_assert(hal::JointHal<JointHal>);
 inline void enable_peripherals() {
   auto& rcc = f4::mmio::rcc();
   f4::set_bits(rcc.AHB1ENR, f4::rcc::kAhb1GpioA | f4::rcc::kAhb1GpioB | f4::rcc::kAhb1GpioC);
-  f4::set_bits(rcc.APB1ENR, f4::rcc::kApb1Tim2 | f4::rcc::kApb1Tim3 | f4::rcc::kApb1Tim5 |
-                                f4::rcc::kApb1Can1);
-  f4::set_bits(rcc.APB2ENR, f4::rcc::kApb2Tim1 | f4::rcc::kApb2Usart1 |
-                                f4::rcc::kApb2Adc1 | f4::rcc::kApb2Spi1);
+  f4::set_bits(rcc.APB1ENR,
+               f4::rcc::kApb1Tim2 | f4::rcc::kApb1Tim3 | f4::rcc::kApb1Tim5 | f4::rcc::kApb1Can1);
+  f4::set_bits(rcc.APB2ENR,
+               f4::rcc::kApb2Tim1 | f4::rcc::kApb2Usart1 | f4::rcc::kApb2Adc1 | f4::rcc::kApb2Spi1);
   auto& a = f4::mmio::gpio<f4::addr::kGpioA>();
   auto& b = f4::mmio::gpio<f4::addr::kGpioB>();
   auto& c = f4::mmio::gpio<f4::addr::kGpioC>();
   using M = f4::gpio::Mode;
-  f4::configure_pin(a, 9, M::alternate, 7);   // USART1 TX
-  f4::configure_pin(a, 10, M::alternate, 7);  // USART1 RX
-  f4::configure_pin(a, 5, M::alternate, 5);   // SPI1 SCK
-  f4::configure_pin(a, 6, M::alternate, 5, f4::gpio::Pull::up);  // SPI1 MISO: open reads 1s
-  f4::configure_pin(a, 7, M::alternate, 5);                       // SPI1 MOSI
+  f4::configure_pin(a, 9, M::alternate, 7);                           // USART1 TX
+  f4::configure_pin(a, 10, M::alternate, 7);                          // USART1 RX
+  f4::configure_pin(a, 5, M::alternate, 5);                           // SPI1 SCK
+  f4::configure_pin(a, 6, M::alternate, 5, f4::gpio::Pull::up);       // SPI1 MISO: open reads 1s
+  f4::configure_pin(a, 7, M::alternate, 5);                           // SPI1 MOSI
   f4::configure_pin(a, 4, M::output, 0, f4::gpio::Pull::none, true);  // link encoder CS, high
-  f4::configure_pin(a, 8, M::alternate, 1);   // TIM1 CH1
-  f4::configure_pin(b, 0, M::output);         // drive enable
-  f4::configure_pin(b, 8, M::alternate, 9);   // CAN1 RX
-  f4::configure_pin(b, 9, M::alternate, 9);   // CAN1 TX
-  f4::configure_pin(a, 0, M::alternate, 1);   // TIM2 CH1 (motor encoder A)
-  f4::configure_pin(a, 1, M::alternate, 1);   // TIM2 CH2 (motor encoder B)
-  f4::configure_pin(c, 0, M::analog);         // ADC1 IN10
+  f4::configure_pin(a, 8, M::alternate, 1);                           // TIM1 CH1
+  f4::configure_pin(b, 0, M::output);                                 // drive enable
+  f4::configure_pin(b, 8, M::alternate, 9);                           // CAN1 RX
+  f4::configure_pin(b, 9, M::alternate, 9);                           // CAN1 TX
+  f4::configure_pin(a, 0, M::alternate, 1);                           // TIM2 CH1 (motor encoder A)
+  f4::configure_pin(a, 1, M::alternate, 1);                           // TIM2 CH2 (motor encoder B)
+  f4::configure_pin(c, 0, M::analog);                                 // ADC1 IN10
 }
 
 }  // namespace tjc::board

@@ -7,11 +7,7 @@ namespace tjc::board {
 
 volatile uint32_t g_ticks = 0;
 TickCosts g_tick_costs{};
-#if defined(TJC_QEMU_SELFTEST)
-TickCounter g_counter{f4::mmio::tim<f4::addr::kTim2>()};
-#else
 TickCounter g_counter{};
-#endif
 
 JointHal g_hal{
     f4::EncoderTimer<Tim>{f4::mmio::tim<kMotorEncoderTim>()},
@@ -37,9 +33,9 @@ void on_tick(void*) {
   c.last = actuated - t0;
   c.last_after = end - actuated;
   if (g_ticks > 0) {  // the first tick also sets the encoders' references (Joint::start)
-    TickCosts::Kind& k = g_joint.faults() != faults                                   ? c.fault
+    TickCosts::Kind& k = g_joint.faults() != faults                           ? c.fault
                          : g_joint.state() != state || g_joint.mode() != mode ? c.command
-                                                                                      : c.control;
+                                                                              : c.control;
     ++k.ticks;
     if (c.last > k.max) k.max = c.last;
     if (end - actuated > k.after_max) k.after_max = end - actuated;

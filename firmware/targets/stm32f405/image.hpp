@@ -12,12 +12,13 @@ namespace tjc::board {
 using JointT = app::Joint<JointHal, float>;
 
 extern volatile uint32_t g_ticks;
-// Tick counter counts (board.hpp TickCounter: instructions in QEMU) of Joint::tick() after the first, the longest of each kind of tick: control ticks
-// (state, mode and faults as they were: the streamed setpoints, the quick stop's ramp ending in
-// the hold), the ticks that latch a fault (its reaction included), and those in which a command
-// changed the state or the mode (enable, disable, quick stop, mode select, clear faults).
-// `max`: from the start to the actuation and the snapshot (Joint::tick's on_actuated); `after_max`:
-// the rest, the commands applied at the end of the tick and the sequence count's release.
+// Tick counter counts (board.hpp TickCounter: instructions in QEMU) of Joint::tick() after the
+// first, the longest of each kind of tick: control ticks (state, mode and faults as they were: the
+// streamed setpoints, the quick stop's ramp ending in the hold), the ticks that latch a fault (its
+// reaction included), and those in which a command changed the state or the mode (enable, disable,
+// quick stop, mode select, clear faults). `max`: from the start to the actuation and the snapshot
+// (Joint::tick's on_actuated); `after_max`: the rest, the commands applied at the end of the tick
+// and the sequence count's release.
 struct TickCosts {
   struct Kind {
     uint32_t max = 0;
@@ -41,11 +42,11 @@ void on_tick(void*);
 // on) is instantiated in image.cpp, compiled for speed. Without these declarations the first unit
 // that uses one (the board main, compiled for size, through configure()) would instantiate it,
 // and the linker keeps the first copy of a template instance it sees.
-#define TJC_TICK_PATH_INSTANCES(kind)                                                       \
-  kind template void tjc::board::JointT::enter_state(tjc::app::DriveState) noexcept;        \
-  kind template void tjc::board::JointT::change_mode(tjc::app::ControlMode) noexcept;       \
-  kind template void tjc::board::JointT::end_ramp(float) noexcept;                          \
-  kind template void tjc::board::JointT::apply_waiting_commands() noexcept;                 \
-  kind template void tjc::board::JointT::raise_fault(uint16_t) noexcept;                    \
+#define TJC_TICK_PATH_INSTANCES(kind)                                                 \
+  kind template void tjc::board::JointT::enter_state(tjc::app::DriveState) noexcept;  \
+  kind template void tjc::board::JointT::change_mode(tjc::app::ControlMode) noexcept; \
+  kind template void tjc::board::JointT::end_ramp(float) noexcept;                    \
+  kind template void tjc::board::JointT::apply_waiting_commands() noexcept;           \
+  kind template void tjc::board::JointT::raise_fault(uint16_t) noexcept;              \
   kind template void tjc::board::JointT::raise_fault(uint16_t, float) noexcept;
 TJC_TICK_PATH_INSTANCES(extern)

@@ -27,8 +27,9 @@
 #include "app/param_persistence.hpp"
 #include "app/param_store_flow.hpp"
 #include "board.hpp"
-#include "hal/stm32f4/flash.hpp"
+#include "board_variant.hpp"
 #include "cortex_m.hpp"
+#include "hal/stm32f4/flash.hpp"
 #include "image.hpp"
 #include "store_watchdog.hpp"
 #include "systick_timer.hpp"
@@ -306,13 +307,9 @@ extern "C" int tjc_board_main() {
   static StoreFlowT store_flow{persistence, store_watchdog, tjc::board::kF405StoreTiming};
 
   tjc::board::g_counter.start();
-#if defined(TJC_QEMU_SELFTEST)
-  constexpr uint32_t kTimerClockHz = 1'000'000'000;  // QEMU clocks TIM2-5 at 1 GHz, whatever RCC says
-#else
-  const uint32_t kTimerClockHz = clock.tim_apb1_hz;
-#endif
-  if (!g_hal.clock.counter.start(kTimerClockHz)) {
-    t << "clock: TIM5 cannot count microseconds at " << kTimerClockHz << " Hz";
+  const uint32_t timer_clock_hz = board::apb1_timer_clock_hz(clock);
+  if (!g_hal.clock.counter.start(timer_clock_hz)) {
+    t << "clock: TIM5 cannot count microseconds at " << timer_clock_hz << " Hz";
     say(t);
   }
   g_hal.motor_encoder.init();
@@ -397,13 +394,7 @@ extern "C" int tjc_board_main() {
 
   uint32_t seen = 0;
   for (;;) {
-#if defined(TJC_QEMU_SELFTEST)
-    // Busy, not WFI: under -icount QEMU 7.2 loses every other timer interrupt that should wake
-    // the CPU (2 ms between ticks: the TIM5 clock saw each as an overrun).
-    tjc::target::busy_256_instructions();
-#else
-    tjc::target::wait_for_interrupt();
-#endif
+    board::wait_for_interrupt();
     const uint32_t now = g_ticks;
     if (now == seen) continue;
     seen = now;
