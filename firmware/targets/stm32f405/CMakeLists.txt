@@ -21,22 +21,25 @@ tjc_add_image(tjc_target_sil_stm32f405
 target_include_directories(tjc_target_sil_stm32f405 PRIVATE ${tsil})
 set_source_files_properties(main_target_sil.cpp PROPERTIES COMPILE_OPTIONS "${tick_options}")
 
-# The real joint image (what `--target flash` writes) and its QEMU self-test variant.
+# The real joint image (what `--target flash` writes) and its QEMU self-test variant: the same
+# board main, with the self-test unit linked and TJC_QEMU_SELFTEST for board_variant.hpp.
 set(TJC_HSE_HZ 8000000 CACHE STRING "HSE crystal of the joint board in Hz (PLLM = HSE / 1 MHz)")
 foreach(variant real qemu)
   if(variant STREQUAL real)
     set(name tjc_joint_stm32f405)
     set(defs "")
+    set(selftest "")
     set(flash_budget ${TJC_IMAGE_FLASH_BUDGET})
   else()
     set(name tjc_joint_stm32f405_qemu)
     set(defs TJC_QEMU_SELFTEST)
+    set(selftest selftest.cpp)
     set(flash_budget ${TJC_SELFTEST_IMAGE_FLASH_BUDGET})
   endif()
   tjc_add_image(${name} REAL
     LINKER_SCRIPT ${ld} STACK_SIZE 4096
     FLASH_LIMIT ${flash_budget} RAM_LIMIT ${TJC_IMAGE_RAM_BUDGET}
-    SOURCES main_joint.cpp image.cpp vectors.cpp
+    SOURCES main_joint.cpp image.cpp vectors.cpp ${selftest}
     LIBS tjc_app tjc_hal_stm32f4 tjc_storage
     DEFINES ${defs} TJC_HSE_HZ=${TJC_HSE_HZ}u TJC_BOARD_NAME="stm32f405")
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

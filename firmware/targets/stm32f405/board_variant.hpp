@@ -2,7 +2,8 @@
 // flash` writes) or its QEMU self-test variant (tjc_joint_stm32f405_qemu, never flashed: the
 // CMakeLists define TJC_QEMU_SELFTEST for it). The only place the preprocessor tells them apart;
 // what QEMU 7.2 forces to differ (docs/FIRMWARE.md, "Run in QEMU") is chosen from kQemu at
-// compile time: here and in board.hpp (the tick counter, the encoder's timer).
+// compile time: here, in board.hpp (the tick counter, the encoder's timer), in selftest.hpp (the
+// self-test's hooks) and in the board main's control tick source (TIM3 or SysTick).
 #pragma once
 
 #include <cstdint>

@@ -6,19 +6,15 @@
 // queue), telemetry publishing, watchdog, reports. The watchdog is fed only when the tick ran, so
 // a stalled control interrupt resets the MCU.
 //
-// TJC_QEMU_SELFTEST (the tjc_joint_stm32f405_qemu variant, never flashed): the tick comes from
-// SysTick (QEMU's TIM model cannot make a periodic interrupt, systick_timer.hpp); the main loop
-// plays the host (mode, enable, a position setpoint per tick, as they would arrive over CAN),
-// prints `tick_instructions` after 2000 ticks, then raises one UsageFault to check that the fault
-// record survives the reset and is reported by the next boot, and ends with TJC_DONE. Before the
-// tick starts it runs one parameter store (QEMU: the flash is ROM and its controller reads 0, so
-// the store ends in blank_check_failed), and with the drive on it checks a store is refused.
+// The QEMU self-test image (tjc_joint_stm32f405_qemu) is this main with the self-test's hooks
+// (selftest.hpp: before the tick starts and after each tick) and what QEMU forces to differ,
+// chosen from board::kQemu (board_variant.hpp): the tick from SysTick (selftest.cpp), TIM2-5's
+// clock, a busy wait for WFI, the tick counter and the encoder's timer (board.hpp).
 //
 // Parameters (docs/FIRMWARE.md, "Parameter storage"): loaded at boot from flash sectors 10/11
 // before the joint is configured; store_parameters runs in the main loop through
 // app::ParamStoreFlow with the drive off only (every erase stalls the CPU, the tick included, for
 // up to 2 s on this single-bank flash) and the watchdog widened for it (store_watchdog.hpp).
-#include <bit>
 #include <cstdint>
 
 #include "app/can_endpoint.hpp"
@@ -31,8 +27,8 @@
 #include "cortex_m.hpp"
 #include "hal/stm32f4/flash.hpp"
 #include "image.hpp"
+#include "selftest.hpp"
 #include "store_watchdog.hpp"
-#include "systick_timer.hpp"
 #include "text.hpp"
 
 namespace f4 = tjc::hal::stm32f4;
@@ -53,9 +49,6 @@ using tjc::board::on_tick;
 
 f4::DebugUart<f4::UsartBlock<f4::MmioReg>> g_console{f4::mmio::usart<f4::addr::kUsart1>()};
 f4::ControlTimerDriver<board::Tim>* g_timer = nullptr;
-#if defined(TJC_QEMU_SELFTEST)
-tjc::target::SysTickControlTimer* g_systick = nullptr;
-#endif
 CanT* g_can = nullptr;
 
 void say(Text& t) {
@@ -69,8 +62,8 @@ void say(Text& t) {
 struct BootNote {
   static constexpr uint32_t kMagic = 0xB007'0C1Cu;
   uint32_t magic;
-  uint32_t no_crystal;       // 1: the last boot ran on the HSI, CAN off the bus
-  uint32_t clock_failure;    // its f4::ClockFailure
+  uint32_t no_crystal;     // 1: the last boot ran on the HSI, CAN off the bus
+  uint32_t clock_failure;  // its f4::ClockFailure
 };
 __attribute__((section(".noinit"))) BootNote g_boot_note;
 
@@ -151,16 +144,6 @@ void say_store(Text& t, const tjc::app::StoreReport& r) {
   say(t);
 }
 
-// One store now, with the board's rules (app::ParamStoreFlow::store_now): the self-test's
-// direct stores. The host's requests go through StoreFlowT::service in the main loop.
-[[maybe_unused]] tjc::protocol::ParamStatus store_parameters(StoreFlowT& flow,
-                                            const tjc::app::CanEndpoint<CanT, JointT>& endpoint,
-                                            Text& t) {
-  const tjc::app::StoreReport r = flow.store_now(g_joint, endpoint.parameters());
-  say_store(t, r);
-  return r.answer();
-}
-
 const char* reset_cause(uint32_t csr) {
   namespace r = f4::rcc;
   if (csr & r::kCsrIwdgRstf) return "watchdog";
@@ -171,6 +154,44 @@ const char* reset_cause(uint32_t csr) {
   if (csr & r::kCsrPinRstf) return "pin";
   if (csr & r::kCsrLpwrRstf) return "low-power";
   return "none";
+}
+
+// The last run's fault record, reported and cleared: its count of faults since power-on, or 0.
+uint32_t report_fault_record(Text& t) {
+  const tjc::target::FaultRecord* f = tjc::target::last_fault();
+  if (f == nullptr) {
+    t << "fault_record: none";
+    say(t);
+    return 0;
+  }
+  const uint32_t count = f->count;
+  t << "fault_record: exception=" << f->exception << " pc=";
+  t.hex(f->pc, 8) << " lr=";
+  t.hex(f->lr, 8) << " cfsr=";
+  t.hex(f->cfsr, 8) << " hfsr=";
+  t.hex(f->hfsr, 8) << " bfar=";
+  t.hex(f->bfar, 8) << " count=" << f->count;
+  if (f->exception == 2) t << " (NMI: the clock security system, the crystal stopped)";
+  say(t);
+  tjc::target::clear_fault_record();
+  return count;
+}
+
+// The 1 kHz control tick: TIM3's update interrupt, which also starts the torque conversion
+// (board::adc_trigger_lead_us). QEMU's TIM model cannot make a periodic interrupt: its image
+// ticks from SysTick (selftest.cpp).
+bool start_control_tick(const f4::ClockResult& clock) {
+  if constexpr (board::kQemu) {
+    return tjc::board::selftest::qemu::start_control_tick(on_tick);
+  } else {
+    static f4::ControlTimerDriver<board::Tim> timer{f4::mmio::tim<f4::addr::kTim3>(),
+                                                    clock.tim_apb1_hz, false};
+    g_timer = &timer;
+    timer.set_trigger_lead_us(board::adc_trigger_lead_us(clock.pclk2_hz));
+    tjc::target::nvic::set_priority(board::kIrqTim3, 1);
+    tjc::target::nvic::enable(board::kIrqTim3);
+    return timer.start(1000, on_tick, nullptr);
+  }
 }
 
 }  // namespace
@@ -194,49 +215,12 @@ extern "C" __attribute__((naked)) void NMI_Handler() {
 extern "C" void TIM3_IRQHandler() {
   if (g_timer != nullptr) g_timer->on_interrupt();
 }
-#if defined(TJC_QEMU_SELFTEST)
-extern "C" void SysTick_Handler() {
-  if (g_systick != nullptr) g_systick->on_interrupt();
-}
-#endif
 extern "C" void CAN1_RX0_IRQHandler() {
   if (g_can != nullptr) g_can->on_rx_interrupt(g_hal.clock.now_us());
 }
 extern "C" void CAN1_SCE_IRQHandler() {
   if (g_can != nullptr) g_can->on_error_interrupt(g_hal.clock.now_us());
 }
-
-#if defined(TJC_QEMU_SELFTEST)
-namespace {
-void selftest_write(tjc::protocol::ParamId id, float value) {
-  tjc::app::Command w{tjc::app::Command::Kind::write_parameter};
-  w.param_id = static_cast<uint16_t>(id);
-  w.param_type = tjc::protocol::ParamType::float32;
-  w.param_bits = std::bit_cast<uint32_t>(value);
-  g_joint.submit(w);
-}
-// The last tick's costs, in the main loop right after it (the tick that applied the write).
-void selftest_report(Text& t, bool can_ok, const char* what) {
-  const tjc::board::TickCosts& c = tjc::board::g_tick_costs;
-  tjc::app::ParamResult r;
-  const bool answered = !can_ok && g_joint.take_param_result(r);  // else the endpoint's
-  t << "selftest: parameter write with the drive off (" << what << "): "
-    << (answered ? (r.status == tjc::protocol::ParamStatus::ok ? "ok" : "failed") : "sent")
-    << ", its tick " << c.last << " instructions to the actuation and " << c.last_after
-    << " after it";
-  say(t);
-}
-// About `ms` of QEMU's virtual time (under -icount shift=0 an instruction is 1 ns) with the
-// interrupts masked: the tick due meanwhile comes late.
-void selftest_stall_masked(uint32_t ms) {
-  tjc::target::disable_irq();
-  for (uint32_t i = 0; i < ms * (1'000'000u / 258u); ++i) {
-    tjc::target::busy_256_instructions();
-  }
-  tjc::target::enable_irq();
-}
-}  // namespace
-#endif
 
 extern "C" int tjc_board_main() {
   auto& rcc = f4::mmio::rcc();
@@ -247,8 +231,8 @@ extern "C" int tjc_board_main() {
   // A debugger halt stops TIM1's set value, the timers, CAN and the watchdogs.
   f4::freeze_on_debug_halt(f4::mmio::dbgmcu());
   // Once per board: before the watchdog runs (its bound: ~1 s of BSY polls at the fastest poll).
-  const f4::OptionStatus bor = f4::program_bor_level3(
-      f4::mmio::flash(), clock.sysclk_hz / f4::kPollCyclesMin);
+  const f4::OptionStatus bor =
+      f4::program_bor_level3(f4::mmio::flash(), clock.sysclk_hz / f4::kPollCyclesMin);
   board::enable_peripherals();
   g_console.init(clock.pclk2_hz, 115200);
   Text t;
@@ -257,8 +241,7 @@ extern "C" int tjc_board_main() {
   t << "reset: " << reset_cause(csr);
   say(t);
   t << "clock: " << (clock.source == f4::ClockSource::pll_hse ? "pll_hse" : "hsi")
-    << " sysclk_hz=" << clock.sysclk_hz << " failure="
-    << f4::clock_failure_name(clock.failure)
+    << " sysclk_hz=" << clock.sysclk_hz << " failure=" << f4::clock_failure_name(clock.failure)
     << (clock.failure != f4::ClockFailure::none ? " (fallback to HSI)" : "");
   say(t);
   t << "vtor: ";
@@ -273,36 +256,22 @@ extern "C" int tjc_board_main() {
   }
   g_boot_note = {BootNote::kMagic, clock.source == f4::ClockSource::hsi ? 1u : 0u,
                  static_cast<uint32_t>(clock.failure)};
-  uint32_t fault_count = 0;
-  if (const tjc::target::FaultRecord* f = tjc::target::last_fault()) {
-    fault_count = f->count;
-    t << "fault_record: exception=" << f->exception << " pc=";
-    t.hex(f->pc, 8) << " lr=";
-    t.hex(f->lr, 8) << " cfsr=";
-    t.hex(f->cfsr, 8) << " hfsr=";
-    t.hex(f->hfsr, 8) << " bfar=";
-    t.hex(f->bfar, 8) << " count=" << f->count;
-    if (f->exception == 2) t << " (NMI: the clock security system, the crystal stopped)";
-    say(t);
-    tjc::target::clear_fault_record();
-  } else {
-    t << "fault_record: none";
-    say(t);
-  }
+  const uint32_t faults_recorded = report_fault_record(t);
 
   WatchdogT watchdog{f4::mmio::iwdg()};
-  (void)fault_count;  // used by the self-test
-  t << "watchdog: " << (watchdog.start(kRunWdgPrescaler, kRunWdgReload) ? "100 ms" : "start timeout");
+  t << "watchdog: "
+    << (watchdog.start(kRunWdgPrescaler, kRunWdgReload) ? "100 ms" : "start timeout");
   say(t);
 
   // Every BSY wait bounded past the worst erase at the fastest poll, and under the store's
   // watchdog at the slowest (store_watchdog.hpp).
   static_assert(tjc::board::kFlashBusyLongestMs <
                 tjc::board::iwdg_timeout_ms(tjc::board::kStoreIwdg, tjc::board::kLsiMaxHz));
-  static FlashT flash{f4::mmio::flash(), {},
+  static FlashT flash{f4::mmio::flash(),
+                      {},
                       clock.sysclk_hz / f4::kPollCyclesMin / 1000u * tjc::board::kFlashBusyBoundMs};
-  static PersistenceT persistence{flash, {.bank_a_sector = kParamBankA,
-                                          .bank_b_sector = kParamBankB}};
+  static PersistenceT persistence{flash,
+                                  {.bank_a_sector = kParamBankA, .bank_b_sector = kParamBankB}};
   static StoreWatchdogT store_watchdog{watchdog, {kRunWdgPrescaler, kRunWdgReload}};
   static StoreFlowT store_flow{persistence, store_watchdog, tjc::board::kF405StoreTiming};
 
@@ -338,9 +307,10 @@ extern "C" int tjc_board_main() {
   // A watchdog reset comes up in fault (watchdog_reset latched at the first tick) until the host
   // clears it: the last run stalled, and it may have left the arm anywhere.
   namespace r = f4::rcc;
-  g_joint.report_reset_cause((csr & (r::kCsrIwdgRstf | r::kCsrWwdgRstf)) != 0 ? tjc::app::ResetCause::watchdog
-                             : (csr & r::kCsrPorRstf) != 0                   ? tjc::app::ResetCause::power_on
-                                                                             : tjc::app::ResetCause::other);
+  g_joint.report_reset_cause((csr & (r::kCsrIwdgRstf | r::kCsrWwdgRstf)) != 0
+                                 ? tjc::app::ResetCause::watchdog
+                             : (csr & r::kCsrPorRstf) != 0 ? tjc::app::ResetCause::power_on
+                                                           : tjc::app::ResetCause::other);
 
   // The bit timing from the clock that runs; without the crystal the node keeps off the bus (the
   // controller is never opened: its TX pin stays recessive).
@@ -369,23 +339,12 @@ extern "C" int tjc_board_main() {
   static tjc::app::CanEndpoint<CanT, JointT> endpoint(can, g_joint, endpoint_config);
   endpoint.set_param_load_status(load.status);
 
-#if defined(TJC_QEMU_SELFTEST)
-  // A store with the drive off, before the tick runs (QEMU: ends in a failed status, see above).
-  (void)store_parameters(store_flow, endpoint, t);
-  // QEMU's TIM model cannot make a periodic interrupt (systick_timer.hpp): SysTick ticks here.
-  static tjc::target::SysTickControlTimer timer{tjc::target::measure_systick_hz_under_icount()};
-  g_systick = &timer;
-  g_joint.submit({tjc::app::Command::Kind::select_mode, tjc::app::ControlMode::position});
-  g_joint.submit({tjc::app::Command::Kind::enable});
-#else
-  static f4::ControlTimerDriver<board::Tim> timer{f4::mmio::tim<f4::addr::kTim3>(),
-                                                  clock.tim_apb1_hz, false};
-  g_timer = &timer;
-  timer.set_trigger_lead_us(board::adc_trigger_lead_us(clock.pclk2_hz));  // torque conversion
-  tjc::target::nvic::set_priority(board::kIrqTim3, 1);
-  tjc::target::nvic::enable(board::kIrqTim3);
-#endif
-  if (!timer.start(1000, on_tick, nullptr)) {
+  const board::selftest::Board selftest{
+      t, say,
+      [](Text& text) { say_store(text, store_flow.store_now(g_joint, endpoint.parameters())); },
+      can_ok, faults_recorded};
+  board::selftest::before_tick(selftest);
+  if (!start_control_tick(clock)) {
     t << "control timer: 1 kHz not achievable";
     say(t);
   }
@@ -417,112 +376,6 @@ extern "C" int tjc_board_main() {
       // store's answer before it sends more.
       if (store_flow.service(endpoint, g_joint)) say_store(t, store_flow.last());
     }
-#if defined(TJC_QEMU_SELFTEST)
-    {
-      // The host's part: a fresh position setpoint every tick (0.2 rad/s ramp).
-      tjc::app::Command c;
-      c.kind = tjc::app::Command::Kind::position_setpoint;
-      c.sequence = static_cast<uint8_t>(now);
-      c.angle_rad = 0.0002f * static_cast<float>(now % 1000);
-      c.velocity_rad_s = 0.2f;
-      g_joint.submit(c);
-    }
-    // Every kind of change the host can ask for, so that command_tick_instructions covers them:
-    // a mode change each way, a quick stop (its ramp ends at once on QEMU's still joint: the
-    // hold) and the enable out of it, a disable and the enable that restarts the torque loop.
-    using Kind = tjc::app::Command::Kind;
-    static const float tau = static_cast<float>(g_joint.config().control.dob.filter_time_constant_s);
-    switch (now) {
-      case 10: g_joint.submit({Kind::select_mode, tjc::app::ControlMode::torque}); break;
-      case 12: g_joint.submit({Kind::select_mode, tjc::app::ControlMode::position}); break;
-      case 15: g_joint.submit({Kind::quick_stop}); break;
-      case 20: g_joint.submit({Kind::enable}); break;
-      case 25: g_joint.submit({Kind::disable}); break;
-      // Parameter writes with the drive off, each applied after its tick's actuation: the
-      // observer's filter (a redesign: the longest write and the deepest stack), back, and one the
-      // observer does not depend on (it keeps its design).
-      case 26: selftest_write(tjc::protocol::ParamId::dob_filter_time_constant_s, tau + 0.001f); break;
-      case 27:
-        selftest_report(t, can_ok, "the observer's filter");
-        selftest_write(tjc::protocol::ParamId::dob_filter_time_constant_s, tau);
-        break;
-      case 28:
-        selftest_report(t, can_ok, "the observer's filter back");
-        selftest_write(tjc::protocol::ParamId::command_timeout_s, 0.05f);
-        break;
-      case 29: selftest_report(t, can_ok, "a timeout"); break;
-      case 30: g_joint.submit({Kind::enable}); break;
-      case 32: {
-        const tjc::app::Telemetry tm = g_joint.telemetry();
-        t << "selftest: after the mode changes, quick stop, disable and enable: state="
-          << static_cast<uint32_t>(tm.state) << " mode=" << static_cast<uint32_t>(tm.mode)
-          << " faults=" << static_cast<uint32_t>(tm.faults);
-        say(t);
-        const tjc::app::TickTiming& timing = g_joint.timing();
-        t << "selftest: tick timing (TIM5): jitter max " << timing.jitter_max_us << " us, last "
-          << timing.jitter_last_us << " us, overruns " << timing.overruns;
-        say(t);
-        break;
-      }
-      default: break;
-    }
-    // The tick's clock is time (TIM5), not a tick count: a 3 ms stall with the interrupts masked
-    // makes the next tick an overrun (a fault); the same stall with the timing checks suspended,
-    // as the board does around a flash erase, does not.
-    static uint32_t overruns_before = 0, stalled_at = 0;
-    if (stalled_at != 0 && now > stalled_at) {  // the tick after the stall has run
-      const bool suspended = stalled_at == 1500;
-      if (suspended) g_joint.resume_timing_checks();
-      t << "selftest: a 3 ms stall" << (suspended ? " with the timing checks suspended" : "")
-        << ": overruns +" << g_joint.timing().overruns - overruns_before << ", control_overrun "
-        << ((g_joint.faults() & tjc::app::kFaultControlOverrun) != 0 ? "latched" : "not latched");
-      say(t);
-      stalled_at = 0;
-    }
-    if (now == 1500 || now == 1600) {  // suspended first: the second stall latches the fault
-      if (now == 1500) g_joint.suspend_timing_checks();
-      overruns_before = g_joint.timing().overruns;
-      selftest_stall_masked(3);
-      stalled_at = now;
-    }
-    if (now == 1000) {
-      t << "selftest: store with the drive " << (tjc::app::store_allowed(g_joint.state()) ? "off" : "on");
-      say(t);
-      (void)store_parameters(store_flow, endpoint, t);
-    }
-    if (now == 2000) {
-      const tjc::app::Telemetry tm = g_joint.telemetry();
-      t << "ticks: " << now << " state=" << static_cast<uint32_t>(tm.state)
-        << " mode=" << static_cast<uint32_t>(tm.mode)
-        << " faults=" << static_cast<uint32_t>(tm.faults);
-      say(t);
-      const tjc::board::TickCosts& c = tjc::board::g_tick_costs;
-      t << "tick_instructions: " << c.control.max << "  (" << c.control.ticks
-        << " control ticks: state, mode and faults unchanged; last " << c.last << ")";
-      say(t);
-      t << "fault_tick_instructions: " << c.fault.max << "  (" << c.fault.ticks
-        << " ticks that latched a fault)";
-      say(t);
-      t << "command_tick_instructions: " << c.command.max << "  (" << c.command.ticks
-        << " ticks in which a command changed the state or the mode)";
-      say(t);
-      // What the ticks do after the actuation: the state, mode and parameter commands (the
-      // parameter write is a control tick: it changes neither the state nor the mode).
-      t << "after_actuation_instructions: " << c.command.after_max << " in command ticks, "
-        << c.control.after_max << " in control ticks (the parameter write's), " << c.fault.after_max
-        << " in fault ticks";
-      say(t);
-      t << "stack_used: " << static_cast<uint32_t>(tjc::target::stack_used()) << " of "
-        << static_cast<uint32_t>(tjc::target::stack_size());
-      say(t);
-      if (fault_count == 0) {
-        t << "selftest: raising a UsageFault (undefined instruction)";
-        say(t);
-        asm volatile("udf #0");
-      }
-      t << "TJC_DONE";
-      say(t);
-    }
-#endif
+    board::selftest::after_tick(selftest, now);
   }
 }

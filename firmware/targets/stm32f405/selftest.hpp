@@ -1,0 +1,39 @@
+// The QEMU self-test's hooks: the fixed points at which the board main (main_joint.cpp) hands over
+// to the self-test (selftest.cpp). Only the QEMU image (board_variant.hpp) links selftest.cpp;
+// in the real image every hook is an empty inline function and the self-test is absent.
+#pragma once
+
+#include <cstdint>
+
+#include "board_variant.hpp"
+#include "hal/control_timer.hpp"
+#include "text.hpp"
+
+namespace tjc::board::selftest {
+
+// What the self-test reaches of the board main.
+struct Board {
+  target::Text& text;
+  void (*say)(target::Text&);               // writes the line to the console and clears it
+  void (*store_parameters)(target::Text&);  // one store now, the board's rules, reported
+  const bool& can_ok;                       // on the bus: the endpoint takes the joint's answers
+  uint32_t faults_recorded;                 // the fault record's count at this boot (0: none)
+};
+
+namespace qemu {  // selftest.cpp
+void before_tick(const Board& board);
+bool start_control_tick(hal::TickHandler tick);
+void after_tick(const Board& board, uint32_t ticks);
+}  // namespace qemu
+
+// The boot done, the endpoint up, before the control tick starts.
+inline void before_tick(const Board& board) {
+  if constexpr (kQemu) qemu::before_tick(board);
+}
+
+// Each main-loop pass in which a tick ran (`ticks` of them so far), after the board's own work.
+inline void after_tick(const Board& board, uint32_t ticks) {
+  if constexpr (kQemu) qemu::after_tick(board, ticks);
+}
+
+}  // namespace tjc::board::selftest
