@@ -20,10 +20,13 @@ struct Board {
   uint32_t faults_recorded;                 // the fault record's count at this boot (0: none)
 };
 
-namespace qemu {  // selftest.cpp
+// Defined in selftest.cpp; called only when kQemu (the real image has no definitions).
+namespace qemu {
 void before_tick(const Board& board);
-bool start_control_tick(hal::TickHandler tick);
 void after_tick(const Board& board, uint32_t ticks);
+// The QEMU image's 1 kHz tick from SysTick: QEMU's TIM model cannot make a periodic interrupt
+// (systick_timer.hpp). main_joint.cpp's start_control_tick calls it in place of TIM3.
+bool start_control_tick(hal::TickHandler tick);
 }  // namespace qemu
 
 // The boot done, the endpoint up, before the control tick starts.
