@@ -10,7 +10,7 @@ namespace tjc::target {
 
 namespace scb {
 inline volatile uint32_t& reg(uintptr_t a) {
-  return *reinterpret_cast<volatile uint32_t*>(a);
+  return *reinterpret_cast<volatile uint32_t*>(a);  // NOLINT(performance-no-int-to-ptr): MMIO
 }
 inline volatile uint32_t& ICSR() {
   return reg(0xE000'ED04);
@@ -56,6 +56,7 @@ inline void disable(uint32_t irq) {
 }
 // Priority 0 (highest) .. 15 in the implemented upper 4 bits (STM32F4 and the AN385 both have 3+).
 inline void set_priority(uint32_t irq, uint32_t prio) {
+  // NOLINTNEXTLINE(performance-no-int-to-ptr): NVIC_IPR, memory-mapped
   *reinterpret_cast<volatile uint8_t*>(0xE000'E400 + irq) = static_cast<uint8_t>(prio << 4);
 }
 }  // namespace nvic

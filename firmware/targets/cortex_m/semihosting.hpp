@@ -11,7 +11,7 @@ namespace tjc::target::semihosting {
 
 extern "C" inline __attribute__((noinline, used)) uint32_t tjc_semihosting_call(uint32_t op,
                                                                                 const void* arg) {
-  uint32_t result;
+  uint32_t result = 0;
   asm volatile("mov r0, %1\n mov r1, %2\n bkpt 0xAB\n mov %0, r0"
                : "=r"(result)
                : "r"(op), "r"(arg)

@@ -6,12 +6,14 @@
 #include "cortex_m.hpp"
 
 extern "C" {
-// From the linker script.
+// From the linker script (the toolchain's reserved names, as the linker defines them).
 extern uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _sstack, _estack;
+// NOLINTBEGIN(bugprone-reserved-identifier)
 extern void (*__preinit_array_start[])();
 extern void (*__preinit_array_end[])();
 extern void (*__init_array_start[])();
 extern void (*__init_array_end[])();
+// NOLINTEND(bugprone-reserved-identifier)
 int tjc_board_main();  // the image's entry (not main: ISO C++ forbids calling main)
 void Reset_Handler();
 void tjc_fault_entry(const uint32_t* frame, uint32_t exc_return);
@@ -46,6 +48,7 @@ std::size_t stack_size() {
 }
 std::size_t stack_used() {
   const uint32_t* p = &_sstack;
+  // cppcheck-suppress comparePointers ; linker symbols: the two ends of one region
   while (p < &_estack && *p == kStackPaint) ++p;
   return static_cast<std::size_t>(reinterpret_cast<uintptr_t>(&_estack) -
                                   reinterpret_cast<uintptr_t>(p));
@@ -62,17 +65,22 @@ __attribute__((noreturn, used)) void Reset_Handler() {
   asm volatile("dsb\n isb" ::: "memory");
 #endif
   // Paint the stack below the current frame (the reset handler's own frame is at the top).
-  uint32_t* sp;
+  uint32_t* sp = nullptr;
   asm volatile("mov %0, sp" : "=r"(sp));
+  // cppcheck-suppress comparePointers ; linker symbols: the two ends of one region
   for (uint32_t* p = &_sstack; p < sp - 16; ++p) *p = kStackPaint;
   // .data from flash, .bss zero.
+  // cppcheck-suppress comparePointers ; linker symbols: the two ends of one region
   for (uint32_t *src = &_sidata, *dst = &_sdata; dst < &_edata;) *dst++ = *src++;
+  // cppcheck-suppress comparePointers ; linker symbols: the two ends of one region
   for (uint32_t* dst = &_sbss; dst < &_ebss;) *dst++ = 0;
   // Usage/bus/memory faults get their own handlers (they escalate to HardFault otherwise), and a
   // division by zero traps instead of returning 0.
   tjc::target::scb::SHCSR() = tjc::target::scb::SHCSR() | tjc::target::scb::kShcsrFaultsEnable;
   tjc::target::scb::CCR() = tjc::target::scb::CCR() | tjc::target::scb::kCcrDiv0Trap;
+  // cppcheck-suppress comparePointers ; linker symbols: the two ends of one region
   for (auto f = __preinit_array_start; f < __preinit_array_end; ++f) (*f)();
+  // cppcheck-suppress comparePointers ; linker symbols: the two ends of one region
   for (auto f = __init_array_start; f < __init_array_end; ++f) (*f)();
   tjc_board_main();
   tjc::target::system_reset();
@@ -82,7 +90,7 @@ __attribute__((noreturn, used)) void Reset_Handler() {
 // reset. The next boot reports it (tjc::target::last_fault()).
 __attribute__((used, noreturn)) void tjc_fault_entry(const uint32_t* frame, uint32_t) {
   using namespace tjc::target;
-  uint32_t ipsr;
+  uint32_t ipsr = 0;
   asm volatile("mrs %0, ipsr" : "=r"(ipsr));
   const uint32_t count = g_fault_record.magic == FaultRecord::kMagic ? g_fault_record.count : 0;
   g_fault_record.exception = ipsr & 0x1FFu;
@@ -110,9 +118,11 @@ __attribute__((naked)) void tjc_fault_handler() {
       "b tjc_fault_entry\n");
 }
 
-// Freestanding: no atexit destructors, no C++ runtime shutdown.
+// Freestanding: no atexit destructors, no C++ runtime shutdown. The names are the C++ ABI's.
+// NOLINTBEGIN(bugprone-reserved-identifier)
 void* __dso_handle = nullptr;
 int __aeabi_atexit(void*, void (*)(void*), void*) {
   return 0;
 }
+// NOLINTEND(bugprone-reserved-identifier)
 }

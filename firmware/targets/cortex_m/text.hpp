@@ -48,7 +48,7 @@ class Text {
   }
   // Rounded to 10 significant digits in scientific form, then the exact bits.
   Text& real(double v) {
-    uint64_t bits;
+    uint64_t bits = 0;
     std::memcpy(&bits, &v, sizeof bits);
     if (v != v) {
       *this << "nan";
@@ -70,7 +70,8 @@ class Text {
           --exp10;
         }
       }
-      auto digits = static_cast<uint64_t>(v * 1e9 + 0.5);  // 10 significant digits
+      // v * 1e9 is in [1e9, 1e10): positive, and + 0.5 is exact there (no lround in the image).
+      auto digits = static_cast<uint64_t>(v * 1e9 + 0.5);  // NOLINT(bugprone-incorrect-roundings)
       if (digits >= 10'000'000'000ull) {
         digits /= 10u;
         ++exp10;

@@ -40,7 +40,9 @@ void on_tick(void*);
 // What the tick calls out of line when the state changes (a command, a fault, the drive coming
 // on) is instantiated in image.cpp, compiled for speed. Without these declarations the first unit
 // that uses one (the board main, compiled for size, through configure()) would instantiate it,
-// and the linker keeps the first copy of a template instance it sees.
+// and the linker keeps the first copy of a template instance it sees. `kind` is `extern` or
+// nothing: a keyword cannot be put in parentheses.
+// NOLINTBEGIN(bugprone-macro-parentheses)
 #define TJC_TICK_PATH_INSTANCES(kind)                                                       \
   kind template void tjc::board::JointT::enter_state(tjc::app::DriveState) noexcept;        \
   kind template void tjc::board::JointT::change_mode(tjc::app::ControlMode) noexcept;       \
@@ -48,4 +50,5 @@ void on_tick(void*);
   kind template void tjc::board::JointT::apply_waiting_commands() noexcept;                 \
   kind template void tjc::board::JointT::raise_fault(uint16_t) noexcept;                    \
   kind template void tjc::board::JointT::raise_fault(uint16_t, float) noexcept;
+// NOLINTEND(bugprone-macro-parentheses)
 TJC_TICK_PATH_INSTANCES(extern)

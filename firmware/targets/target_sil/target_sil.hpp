@@ -97,7 +97,8 @@ class SilBundle {
     motor_counts_ = motor_model_.counts(x.motor_angle_rad);
     link_code_ = link_model_.code(x.link_angle_rad);
     torque_code_ = torque_model_.sample(plant_.joint_torque_nm());
-    now_us_ = static_cast<uint64_t>(plant_.time_s() * 1e6 + 0.5);  // soft-float double: not in the tick
+    // soft-float double, not in the tick; time >= 0 and far below 2^52 us, so + 0.5 is exact.
+    now_us_ = static_cast<uint64_t>(plant_.time_s() * 1e6 + 0.5);  // NOLINT(bugprone-incorrect-roundings)
   }
   // After a tick: the drive takes the command (SilJoint: update(command) or update(0) when off),
   // then the plant moves one period with what the drive holds.
@@ -129,10 +130,10 @@ static_assert(hal::JointHal<SilBundle::Hal>);
 // tools/joint_sil/metrics.cpp for a scenario without a step, computed as the samples arrive.
 class StreamingMetrics {
  public:
-  StreamingMetrics(double dt, double start_s) : start_s_(start_s) {
-    hp1_ = Biquad::butterworth_high_pass(2.0, dt, 0.54119610);
-    hp2_ = Biquad::butterworth_high_pass(2.0, dt, 1.30656296);
-  }
+  StreamingMetrics(double dt, double start_s)
+      : start_s_(start_s),
+        hp1_(Biquad::butterworth_high_pass(2.0, dt, 0.54119610)),
+        hp2_(Biquad::butterworth_high_pass(2.0, dt, 1.30656296)) {}
   void add(double t_s, double q, double q_ref, double tau, double tau_true, double tau_ref,
            uint8_t status, uint16_t fault) {
     const double oscillation = hp2_.step(hp1_.step(tau_ref - tau_true));

@@ -36,12 +36,13 @@ inline constexpr uint32_t kFlashSectors = 12;
 
 struct MmioMemory {
   static void write32(uint32_t address, uint32_t value) noexcept {
-    *reinterpret_cast<volatile uint32_t*>(address) = value;
+    *reinterpret_cast<volatile uint32_t*>(address) = value;  // NOLINT(performance-no-int-to-ptr)
   }
   static uint32_t read32(uint32_t address) noexcept {
-    return *reinterpret_cast<volatile const uint32_t*>(address);
+    return *reinterpret_cast<volatile const uint32_t*>(address);  // NOLINT(performance-no-int-to-ptr)
   }
   static void copy(uint32_t address, std::span<uint8_t> out) noexcept {
+    // NOLINTNEXTLINE(performance-no-int-to-ptr): flash is memory-mapped (the MmioMemory above)
     std::memcpy(out.data(), reinterpret_cast<const void*>(static_cast<uintptr_t>(address)),
                 out.size());
   }

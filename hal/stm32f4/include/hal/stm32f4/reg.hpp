@@ -47,6 +47,7 @@ inline bool wait_bits(const R& r, uint32_t mask, uint32_t expected, uint32_t bud
 // hand the drivers a reference to a fake block instead.
 template <class Block, uintptr_t kAddress>
 struct Placed {
+  // NOLINTNEXTLINE(performance-no-int-to-ptr): the peripheral is at kAddress
   static Block& get() noexcept { return *reinterpret_cast<Block*>(kAddress); }
 };
 

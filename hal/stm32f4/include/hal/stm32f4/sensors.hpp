@@ -136,7 +136,8 @@ class AdcTorqueSensor {
   int32_t read_code() noexcept {
     Adc& adc = adc_;
     const uint32_t sr = adc.SR.read();
-    int32_t code;
+    // Both branches assign it; an initialiser would be a dead load in the tick (its budget).
+    int32_t code;  // NOLINT(cppcoreguidelines-init-variables)
     if ((sr & adc::kSrEoc) != 0) [[likely]] {
       // 12 bits right aligned: DR[15:12] read 0 (RM0090 13.4 data alignment), no mask. Reading
       // DR clears EOC.
