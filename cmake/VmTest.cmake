@@ -143,8 +143,10 @@ function(tjc_add_vm_test)
   endif()
   add_test(NAME vm.${VM_NAME} COMMAND ${cmd})
   math(EXPR ctest_timeout "${VM_TIMEOUT} + 20")
+  # One VM at a time: two emulators beside the rest of a -j2 run starve each other's guest (the
+  # timeouts hold at a 5x slowdown, TJC_VM_SLOWDOWN; no need to test more than that).
   set_tests_properties(vm.${VM_NAME} PROPERTIES LABELS "vm;${VM_LABELS}" TIMEOUT ${ctest_timeout}
-                       PROCESSORS 1)
+                       PROCESSORS 1 RESOURCE_LOCK tjc_vm)
 endfunction()
 
 function(tjc_add_vm_run)

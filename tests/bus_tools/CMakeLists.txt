@@ -5,18 +5,20 @@ if(NOT TARGET tjc::socketcan OR NOT TARGET joint_sil OR NOT TARGET jointctl
    OR NOT TARGET can_replay OR NOT TARGET busload)
   return()
 endif()
-set(bus_lib ${CMAKE_CURRENT_SOURCE_DIR}/bus_lib.sh=/test/bus_lib.sh)
+set(bus_lib ${CMAKE_CURRENT_SOURCE_DIR}/bus_lib.sh=/test/bus_lib.sh
+            ${CMAKE_CURRENT_SOURCE_DIR}/vm_joint.toml=/test/vm_joint.toml)
 
 # jointctl through a torque step and a position move, candump's recording decoded by can_replay
 # against jointctl's own --record log and --telemetry CSV; list, params, latency, exit codes.
+# The TIMEOUTs hold at TJC_VM_SLOWDOWN=5 (tests/vm/README.md), about 2x what such a run takes.
 tjc_add_vm_test(NAME jointctl_vcan SCRIPT vm_jointctl.sh
-                PROGRAMS joint_sil jointctl can_replay FILES ${bus_lib} TIMEOUT 60)
+                PROGRAMS joint_sil jointctl can_replay FILES ${bus_lib} TIMEOUT 150)
 # The same on CAN FD.
 tjc_add_vm_test(NAME jointctl_vcan_fd SCRIPT vm_jointctl_fd.sh
-                PROGRAMS joint_sil jointctl can_replay FILES ${bus_lib} TIMEOUT 50)
+                PROGRAMS joint_sil jointctl can_replay FILES ${bus_lib} TIMEOUT 120)
 # canbusload against the bus-load calculator on 4 running SIL joints.
 tjc_add_vm_test(NAME sil_canbusload SCRIPT vm_sil_canbusload.sh
-                PROGRAMS joint_sil busload FILES ${bus_lib} TIMEOUT 50)
+                PROGRAMS joint_sil busload FILES ${bus_lib} TIMEOUT 120)
 
 # Benchmark (not a test): cmake --build <dir> --target run_vm_bus_tools_bench
 tjc_add_vm_run(NAME bus_tools_bench SCRIPT vm_bench.sh PROGRAMS joint_sil jointctl

@@ -12,6 +12,13 @@ bg_kill_all() {
 }
 trap bg_kill_all EXIT
 
+# The VM's one emulated CPU runs at a fraction of real time on a loaded host (the tests must pass
+# at TJC_VM_SLOWDOWN=5): joint_sil runs with /test/vm_joint.toml (a command timeout of 5 s, not
+# 50 ms), jointctl with per-request timeouts of 2 s (a wait ends at the answer, the timeout only
+# bounds a lost one), and every wait below is long enough for a 5x slower guest.
+SIL_CONFIG="--config /test/vm_joint.toml"
+JC_TIMEOUT="--timeout 2000"
+
 # wait_exit PID SECONDS: waits for a background process to end (fails after SECONDS) and returns
 # its exit status.
 wait_exit() {
@@ -24,10 +31,10 @@ wait_exit() {
   wait "$1"
 }
 
-# stop_bg PID: SIGINT (candump and canbusload flush their output and exit), at most 5 s.
+# stop_bg PID: SIGINT (candump and canbusload flush their output and exit), at most 10 s.
 stop_bg() {
   kill -INT "$1" 2>/dev/null || true
-  wait_exit "$1" 5 || true
+  wait_exit "$1" 10 || true
 }
 
 # wait_frame IFACE FILTER SECONDS WHAT: one frame matching the candump filter within SECONDS.
@@ -38,7 +45,7 @@ wait_frame() {
 # wait_lines FILE N SECONDS: FILE has at least N lines within SECONDS.
 wait_lines() {
   n=0
-  while [ "$(wc -l < "$1" 2>/dev/null || echo 0)" -lt "$2" ]; do
+  while [ "$(cat "$1" 2>/dev/null | wc -l)" -lt "$2" ]; do  # the writer may not have created it
     n=$((n + 1))
     [ "$n" -le $(($3 * 10)) ] || fail "$1 has fewer than $2 lines after $3 s"
     sleep 0.1
@@ -50,7 +57,7 @@ candump_start() {
   candump -L vcan0 > "$1" &
   TJC_DUMP=$!
   bg_add $TJC_DUMP
-  wait_lines "$1" 1 5
+  wait_lines "$1" 1 10
 }
 
 # The protocol's host -> joint messages (firmware/protocol/spec: direction = "host->joint"):

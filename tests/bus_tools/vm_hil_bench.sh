@@ -7,14 +7,14 @@ echo 8388608 > /proc/sys/net/core/rmem_max
 echo 8388608 > /proc/sys/net/core/rmem_default
 
 step "joint_sil: node 1 on vcan0"
-joint_sil --can vcan0 --node 1 > /tmp/sil.txt 2>&1 &
+joint_sil $SIL_CONFIG --can vcan0 --node 1 > /tmp/sil.txt 2>&1 &
 sil=$!
 bg_add $sil
-wait_frame vcan0 181:7FF 10 "telemetry_fast of node 1"
+wait_frame vcan0 181:7FF 30 "telemetry_fast of node 1"
 
 step "hil_bench --target can: the smoke scenario passes, the overload scenario is skipped"
 rc=0
-timeout 40 hil_bench --target can --can vcan0 --node 1 --quiet --junit /tmp/bench.xml \
+timeout 120 hil_bench --target can --can vcan0 --node 1 --quiet --junit /tmp/bench.xml \
   --log /tmp/bench.log /test/bench_smoke.toml /test/overload.toml || rc=$?
 cat /tmp/bench.xml
 [ "$rc" -eq 0 ] || fail "hil_bench exit $rc"
@@ -29,11 +29,11 @@ grep -q ',torque_setpoint,torque_nm,1.5,' /tmp/bench.csv || fail "no 1.5 Nm setp
 grep -q ',telemetry_fast,joint_torque_nm,' /tmp/bench.csv || fail "no telemetry in the log"
 
 step "the joint is left disabled"
-out=$(timeout 10 jointctl --can vcan0 --node 1 faults) || fail "jointctl faults: exit $?"
+out=$(timeout 30 jointctl --can vcan0 $JC_TIMEOUT --node 1 faults) || fail "jointctl faults: exit $?"
 echo "$out"
 echo "$out" | grep -q "node 1: disabled" || fail "expected the joint disabled after the run"
 
 step "a target that does not answer: exit 3"
 rc=0
-timeout 20 hil_bench --target can --can vcan0 --node 9 --quiet /test/bench_smoke.toml || rc=$?
+timeout 60 hil_bench --target can --can vcan0 --node 9 --quiet /test/bench_smoke.toml || rc=$?
 [ "$rc" -eq 3 ] || fail "hil_bench against a missing node: exit $rc, expected 3"

@@ -11,14 +11,14 @@ echo 8388608 > /proc/sys/net/core/rmem_max
 echo 8388608 > /proc/sys/net/core/rmem_default
 
 step "joint_sil --fd: nodes 1 and 2 on vcan0"
-joint_sil --can vcan0 --node 1,2 --fd > /tmp/sil.txt 2>&1 &
+joint_sil $SIL_CONFIG --can vcan0 --node 1,2 --fd > /tmp/sil.txt 2>&1 &
 sil=$!
 bg_add $sil
-wait_frame vcan0 181:7FF 10 "telemetry_fast of node 1"
-wait_frame vcan0 182:7FF 5 "telemetry_fast of node 2"
+wait_frame vcan0 181:7FF 30 "telemetry_fast of node 1"
+wait_frame vcan0 182:7FF 10 "telemetry_fast of node 2"
 
 step "jointctl --fd list: both joints, FD capable"
-out=$(timeout 10 jointctl --can vcan0 --fd list) || fail "jointctl list: exit $?"
+out=$(timeout 30 jointctl --can vcan0 --fd $JC_TIMEOUT list) || fail "jointctl list: exit $?"
 echo "$out"
 for n in 1 2; do
   echo "$out" | grep -Eq "^ +$n  1\.[0-9]+ +0x[0-9a-f]{8}  yes +yes +disabled$" \
@@ -27,8 +27,8 @@ done
 
 step "torque step on node 1 over CAN FD, candump recording"
 candump_start /tmp/bus.log
-timeout 20 jointctl --can vcan0 --fd --node 1 --record /tmp/jc.log --telemetry /tmp/jc.csv \
-  mode torque enable torque 2 --hold 0.5 disable || fail "jointctl torque step: exit $?"
+timeout 60 jointctl --can vcan0 --fd $JC_TIMEOUT --node 1 --record /tmp/jc.log --telemetry /tmp/jc.csv \
+  mode torque enable torque 2 --hold 2 disable || fail "jointctl torque step: exit $?"
 stop_bg $TJC_DUMP
 kill -STOP $sil  # the checks get the emulated CPU (joint_sil skips the stopped periods)
 check_recording fd /tmp/jc.log /tmp/jc.csv /tmp/bus.log
@@ -48,17 +48,17 @@ echo "torque_setpoint on the bus: $n of $all with torque_nm = 2"
 kill -CONT $sil
 
 step "latency over CAN FD"
-expect_output "100 of 100 answered" timeout 20 jointctl --can vcan0 --fd --node 1 --timeout 500 \
+expect_output "100 of 100 answered" timeout 60 jointctl --can vcan0 --fd --node 1 $JC_TIMEOUT \
   latency -c 100 --interval 2
 
 step "a classic host hears nothing from FD joints: no answer (exit 3)"
 set +e
-timeout 10 jointctl --can vcan0 list; rc=$?
+timeout 30 jointctl --can vcan0 list; rc=$?
 set -e
 [ $rc -eq 3 ] || fail "classic jointctl on an FD bus: exit $rc, want 3"
 
 kill $sil
-wait_exit $sil 5 || fail "joint_sil exit status $?"
+wait_exit $sil 10 || fail "joint_sil exit status $?"
 cat /tmp/sil.txt
 ! grep -Eq "tx failures [1-9]" /tmp/sil.txt || fail "joint_sil could not send every frame"
 step "done"

@@ -42,18 +42,27 @@ grep -q "^telemetry_fast 1000 " /tmp/streams.txt || fail "telemetry_fast is not 
 grep -q "^telemetry_slow 100 " /tmp/streams.txt || fail "telemetry_slow is not 100 Hz"
 grep -q "^heartbeat 10 " /tmp/streams.txt || fail "heartbeat is not 10 Hz"
 
-step "joint_sil: $joints joints for $seconds s with canbusload watching"
+step "joint_sil: $joints joints for $seconds s of joint time (15 s of wall time at most), canbusload watching"
 # canbusload reads one frame per select(): give its socket room for joint_sil's catch-up bursts.
 echo 8388608 > /proc/sys/net/core/rmem_max
 echo 8388608 > /proc/sys/net/core/rmem_default
+r0=$(can_receivers vcan0)
 canbusload vcan0@1000000 > /tmp/load.txt &
 cbl=$!
 bg_add $cbl
-sleep 0.5
+wait_receivers vcan0 "$r0" 20  # canbusload listens before the first frame
 joint_sil --can vcan0 --node 1,2,3,4 --duration $seconds > /tmp/sil.txt 2>&1 &
 sil=$!
 bg_add $sil
-wait_exit $sil $((seconds * 10 + 10)) || fail "joint_sil exit status $?"
+# --duration counts ticks (joint time): at a few dozen ticks/s (a loaded host) that would be a
+# minute, so after 15 s of wall time joint_sil is stopped (SIGINT: it finishes the tick and
+# reports how many it ran, which is what the checks below count with).
+end=$(awk '{ print int($1) + 15 }' /proc/uptime)  # the clock, not a count of sleeps: a slow
+while kill -0 $sil 2>/dev/null && [ "$(awk '{ print int($1) }' /proc/uptime)" -lt "$end" ]; do
+  sleep 0.2                                      # guest takes long to run each `sleep`
+done
+kill -INT $sil 2>/dev/null || true
+wait_exit $sil 20 || fail "joint_sil exit status $?"
 sleep 2.1  # canbusload prints each second: two more windows flush the last frames
 stop_bg $cbl
 cat /tmp/sil.txt

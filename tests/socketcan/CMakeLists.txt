@@ -19,7 +19,7 @@ tjc_add_vm_test(NAME socketcan_vcan SCRIPT vm_vcan.sh
 add_executable(test_socketcan_kvaser socketcan_kvaser_test.cpp)
 target_link_libraries(test_socketcan_kvaser PRIVATE tjc_socketcan GTest::gtest_main tjc_warnings)
 tjc_add_vm_test(NAME socketcan_kvaser SCRIPT vm_kvaser.sh KVASER
-                PROGRAMS test_socketcan_kvaser canprobe canif TIMEOUT 60)
+                PROGRAMS test_socketcan_kvaser canprobe canif TIMEOUT 120)
 
 # canbusload (can-utils) against the project's bus-load calculator (tools/busload).
 if(TARGET tjc_busload)

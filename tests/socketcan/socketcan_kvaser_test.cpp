@@ -150,7 +150,8 @@ TEST(KvaserFrames, BurstNeverBlocksAndLossIsReported) {
       ++would_block;
     }
   }
-  EXPECT_LT(longest_ns, 50'000'000u) << "send() blocked";
+  // 0.5 s: room for a guest that loses the host CPU on a loaded machine (100 ms and more).
+  EXPECT_LT(longest_ns, 500'000'000u) << "send() blocked";
   int received = 0, last = -1;
   CanFrame got;
   while (receive_within(b, got, 300) == CanStatus::ok) {

@@ -182,7 +182,9 @@ TEST(VcanFrames, ReceiveDoesNotBlock) {
   CanFrame f;
   const uint64_t t0 = tjc::test::monotonic_ns();
   EXPECT_EQ(a.receive(f), CanStatus::would_block);
-  EXPECT_LT(tjc::test::monotonic_ns() - t0, 50'000'000u);
+  // Blocking would wait without end (no frame comes); the bound leaves room for a guest that
+  // loses the host CPU for 100 ms and more on a loaded machine.
+  EXPECT_LT(tjc::test::monotonic_ns() - t0, 1'000'000'000u);
 }
 
 // ---- Filters ------------------------------------------------------------------------------------

@@ -16,9 +16,10 @@ step "traffic on vcan0 with canbusload watching"
 # canbusload reads one frame per select(): give its socket room for the sender's catch-up bursts.
 echo 8388608 > /proc/sys/net/core/rmem_max
 echo 8388608 > /proc/sys/net/core/rmem_default
+r0=$(can_receivers vcan0)
 canbusload vcan0@1000000 > /tmp/load.txt &
 cbl=$!
-sleep 0.5
+wait_receivers vcan0 "$r0" 20  # canbusload listens before the first frame
 busload_pattern vcan0 4 3 1000000 > /tmp/pattern.txt
 sleep 2.1  # canbusload prints each second: two more windows flush the last frames
 kill $cbl

@@ -21,9 +21,10 @@ canif vcan0 --bitrate 500000; [ $? -eq 1 ] || fail "bit rate on vcan: want exit 
 canif vcan0 --up >/dev/null 2>&1  # vcan back up after the refused change
 set -e
 step "frames can0 -> can1 through can-utils"
-canprobe recv can1 2 2000 > /tmp/r.txt &
+r0=$(can_receivers can1)
+canprobe recv can1 2 10000 > /tmp/r.txt &
 p=$!
-sleep 0.3
+wait_receivers can1 "$r0" 20
 cansend can0 123#11223344
 cansend can0 1FFFFFFF#
 wait $p || fail "can1 did not receive 2 frames"

@@ -4,20 +4,22 @@ step "driver on vcan0 (gtest, stops at the first failure)"
 test_socketcan_vcan --gtest_fail_fast --gtest_brief=1
 
 step "cansend -> driver, driver -> candump"
-canprobe recv vcan0 3 2000 > /tmp/recv.txt &
+r0=$(can_receivers vcan0)
+canprobe recv vcan0 3 10000 > /tmp/recv.txt &
 probe=$!
-sleep 0.3
+wait_receivers vcan0 "$r0" 20
 cansend vcan0 123#DEADBEEF
 cansend vcan0 1ABCDEF0#0102
 cansend vcan0 456##1112233445566778899AABBCC
-wait $probe || fail "canprobe recv did not get 3 frames within 2 s"
+wait $probe || fail "canprobe recv did not get 3 frames within 10 s"
 cat /tmp/recv.txt
 printf '123#DEADBEEF\n1ABCDEF0#0102\n456##1112233445566778899AABBCC\n' > /tmp/want.txt
 diff /tmp/want.txt /tmp/recv.txt || fail "frames from cansend differ"
 
-timeout 3 candump -L -n 2 vcan0 > /tmp/dump.txt &
+r0=$(can_receivers vcan0)
+timeout 20 candump -L -n 2 vcan0 > /tmp/dump.txt &
 dump=$!
-sleep 0.3
+wait_receivers vcan0 "$r0" 20
 canprobe send vcan0 7FF#0011223344556677 12345678##00A0B0C0D0E0F101112131415
 wait $dump || fail "candump did not see 2 frames"
 cat /tmp/dump.txt

@@ -1,6 +1,6 @@
 # Self-tests of the VM harness (cmake/VmTest.cmake): a failing script fails the test at its first
 # failing command, and a guest that never finishes is killed and reported as "VM hung".
-tjc_add_vm_test(NAME harness_fails SCRIPT selftest_fails.sh TIMEOUT 40)
+tjc_add_vm_test(NAME harness_fails SCRIPT selftest_fails.sh TIMEOUT 60)
 tjc_add_vm_test(NAME harness_hangs SCRIPT selftest_hangs.sh TIMEOUT 12)
 if(TEST vm.harness_fails)
   set_tests_properties(vm.harness_fails PROPERTIES

@@ -28,3 +28,20 @@ expect_output() {
   echo "$out"
   echo "$out" | grep -Eq -- "$pattern" || fail "output of '$*' lacks /$pattern/"
 }
+
+# can_receivers IFACE: how many CAN receivers (socket filters) the kernel lists on IFACE.
+can_receivers() {
+  cat /proc/net/can/rcvlist_* 2>/dev/null | awk -v i="$1" '$1 == i { ++n } END { print n + 0 }'
+}
+
+# wait_receivers IFACE N SECONDS: waits until IFACE has more than N receivers, i.e. a reader
+# started in the background has bound its socket (an event, not a sleep that a slow guest
+# outruns; SECONDS only bounds a reader that never comes).
+wait_receivers() {
+  n=0
+  while [ "$(can_receivers "$1")" -le "$2" ]; do
+    n=$((n + 1))
+    [ "$n" -le $(($3 * 10)) ] || fail "no new reader on $1 within $3 s"
+    sleep 0.1
+  done
+}
