@@ -10,12 +10,13 @@ set(bus_lib ${CMAKE_CURRENT_SOURCE_DIR}/bus_lib.sh=/test/bus_lib.sh
 
 # jointctl through a torque step and a position move, candump's recording decoded by can_replay
 # against jointctl's own --record log and --telemetry CSV; list, params, latency, exit codes.
-# The TIMEOUTs hold at TJC_VM_SLOWDOWN=5 (tests/vm/README.md), about 2x what such a run takes.
+# The TIMEOUTs are 2.5-3x a run at TJC_VM_SLOWDOWN=5 (tests/vm/README.md) or beside two
+# CPU-bound processes on a busy 2-core host (jointctl_vcan: 65 and 81 s).
 tjc_add_vm_test(NAME jointctl_vcan SCRIPT vm_jointctl.sh
-                PROGRAMS joint_sil jointctl can_replay FILES ${bus_lib} TIMEOUT 150)
+                PROGRAMS joint_sil jointctl can_replay FILES ${bus_lib} TIMEOUT 200)
 # The same on CAN FD.
 tjc_add_vm_test(NAME jointctl_vcan_fd SCRIPT vm_jointctl_fd.sh
-                PROGRAMS joint_sil jointctl can_replay FILES ${bus_lib} TIMEOUT 120)
+                PROGRAMS joint_sil jointctl can_replay FILES ${bus_lib} TIMEOUT 160)
 # canbusload against the bus-load calculator on 4 running SIL joints.
 tjc_add_vm_test(NAME sil_canbusload SCRIPT vm_sil_canbusload.sh
                 PROGRAMS joint_sil busload FILES ${bus_lib} TIMEOUT 120)
