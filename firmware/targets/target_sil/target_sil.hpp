@@ -98,7 +98,8 @@ class SilBundle {
     link_code_ = link_model_.code(x.link_angle_rad);
     torque_code_ = torque_model_.sample(plant_.joint_torque_nm());
     // soft-float double, not in the tick; time >= 0 and far below 2^52 us, so + 0.5 is exact.
-    now_us_ = static_cast<uint64_t>(plant_.time_s() * 1e6 + 0.5);  // NOLINT(bugprone-incorrect-roundings)
+    // NOLINTNEXTLINE(bugprone-incorrect-roundings)
+    now_us_ = static_cast<uint64_t>(plant_.time_s() * 1e6 + 0.5);
   }
   // After a tick: the drive takes the command (SilJoint: update(command) or update(0) when off),
   // then the plant moves one period with what the drive holds.

@@ -36,10 +36,12 @@ inline constexpr uint32_t kFlashSectors = 12;
 
 struct MmioMemory {
   static void write32(uint32_t address, uint32_t value) noexcept {
-    *reinterpret_cast<volatile uint32_t*>(address) = value;  // NOLINT(performance-no-int-to-ptr)
+    // NOLINTNEXTLINE(performance-no-int-to-ptr): flash and its controller are memory-mapped
+    *reinterpret_cast<volatile uint32_t*>(address) = value;
   }
   static uint32_t read32(uint32_t address) noexcept {
-    return *reinterpret_cast<volatile const uint32_t*>(address);  // NOLINT(performance-no-int-to-ptr)
+    // NOLINTNEXTLINE(performance-no-int-to-ptr)
+    return *reinterpret_cast<volatile const uint32_t*>(address);
   }
   static void copy(uint32_t address, std::span<uint8_t> out) noexcept {
     // NOLINTNEXTLINE(performance-no-int-to-ptr): flash is memory-mapped (the MmioMemory above)
