@@ -1,7 +1,7 @@
 # The SocketCAN VM test harness: ctests (label vm) that boot a throw-away qemu VM on Debian's own
 # kernel with the CAN modules, vcan0 up, the given programs and can-utils in the initramfs, and run
 # a shell script as the guest's test (sh -e: the first failing command fails the test).
-# The host kernel has no CAN; see tests/vm/README.md and ../shared/PLATFORM_NOTES.md.
+# The host kernel has no CAN (socket(AF_CAN) fails, no vcan module); see tests/vm/README.md.
 #
 #   tjc_add_vm_test(NAME name SCRIPT script.sh
 #                   [PROGRAMS target...]      project targets, in the guest's PATH (/test/bin)
@@ -143,8 +143,10 @@ function(tjc_add_vm_test)
   endif()
   add_test(NAME vm.${VM_NAME} COMMAND ${cmd})
   math(EXPR ctest_timeout "${VM_TIMEOUT} + 20")
+  # One VM at a time: two emulators beside the rest of a -j2 run starve each other's guest (the
+  # timeouts hold at a 5x slowdown, TJC_VM_SLOWDOWN; no need to test more than that).
   set_tests_properties(vm.${VM_NAME} PROPERTIES LABELS "vm;${VM_LABELS}" TIMEOUT ${ctest_timeout}
-                       PROCESSORS 1)
+                       PROCESSORS 1 RESOURCE_LOCK tjc_vm)
 endfunction()
 
 function(tjc_add_vm_run)
