@@ -279,11 +279,12 @@ TEST(FirmwareReplay, CommandLineExitStatus) {
   EXPECT_EQ(run("firmware " + classic_log() + " --config " + config + " --tolerance 1000"), 0);
   EXPECT_EQ(run("firmware " + classic_log() + " --controller friction"), 1);
 
-  EXPECT_EQ(run("firmware " + temp_path("does_not_exist.log")), 2);
+  // The tools' exit codes (docs/JOINTCTL.md): 8 an input that cannot be used, 2 usage.
+  EXPECT_EQ(run("firmware " + temp_path("does_not_exist.log")), 8);
   EXPECT_EQ(run("firmware " + classic_log() + " --controller pid"), 2);
   write_file(config, "[gains.dob]\ntorque_kp = \"high\"\n");
-  EXPECT_EQ(run("firmware " + classic_log() + " --config " + config), 2);
-  EXPECT_EQ(run("firmware " + classic_log() + " --node 7"), 2);  // no raw ticks for node 7
+  EXPECT_EQ(run("firmware " + classic_log() + " --config " + config), 8);
+  EXPECT_EQ(run("firmware " + classic_log() + " --node 7"), 8);  // no raw ticks for node 7
 }
 
 }  // namespace

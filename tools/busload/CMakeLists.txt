@@ -6,4 +6,4 @@ target_include_directories(tjc_busload PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tjc_busload PUBLIC tjc_protocol PRIVATE tjc_warnings)
 
 add_executable(busload main.cpp)
-target_link_libraries(busload PRIVATE tjc_busload CLI11::CLI11 tjc_warnings)
+target_link_libraries(busload PRIVATE tjc_busload tjc_tool_common CLI11::CLI11 tjc_warnings)

@@ -9,6 +9,8 @@
 #include <vector>
 
 #include "bus_load.hpp"
+#include "tool_common/files.hpp"
+#include "tool_common/numbers.hpp"
 
 namespace {
 
@@ -143,12 +145,16 @@ int main(int argc, char** argv) {
   bool fd = false, only_fast = false, json = false;
   double bitrate = 1e6, data_bitrate = 5e6;
   std::vector<std::string> rates;
-  cli.add_option("--joints", joints, "joints on the bus (1..63)")->capture_default_str();
+  cli.add_option("--joints", joints, "joints on the bus (1..63)")
+      ->check(CLI::Range(1, 63))
+      ->capture_default_str();
   CLI::Option* fd_flag = cli.add_flag("--fd", fd, "CAN FD with bit-rate switch (FD layouts)");
   cli.add_option("--bitrate", bitrate,
                  "classic bit rate, or the FD arbitration (nominal) bit rate, in bit/s")
+      ->check(tjc::tools::finite_range(1e3, 2e7))
       ->capture_default_str();
   cli.add_option("--data-bitrate", data_bitrate, "CAN FD data-phase bit rate in bit/s")
+      ->check(tjc::tools::finite_range(1e3, 2e7))
       ->capture_default_str()
       ->needs(fd_flag);
   cli.add_option("--rate", rates,
@@ -158,6 +164,7 @@ int main(int argc, char** argv) {
   cli.add_flag("--only-fast", only_fast,
                "only the 1 kHz command + telemetry pair (torque_group, telemetry_fast)");
   cli.add_flag("--json", json, "print the report as JSON instead of the table");
+  tjc::tools::check_stdout_at_exit("busload");
   try {
     cli.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -9,6 +9,8 @@
 #include <string>
 
 #include "hal/socketcan_interface.hpp"
+#include "tool_common/files.hpp"
+#include "tool_common/numbers.hpp"
 
 namespace {
 
@@ -68,11 +70,14 @@ int main(int argc, char** argv) {
   cli.add_option("--bitrate", bitrate, "nominal bit rate in bit/s (e.g. 1000000)")
       ->check(CLI::Range(1u, 8'000'000u));
   cli.add_option("--sample-point", sample_point, "sample point, 0 < X < 1 (e.g. 0.875)")
-      ->check(CLI::Range(0.001, 0.999));
-  cli.add_option("--dbitrate", dbitrate, "CAN FD data bit rate in bit/s (see below)");
-  cli.add_option("--restart-ms", restart_ms, "automatic restart after bus-off, ms (0: off)");
+      ->check(tjc::tools::finite_range(0.001, 0.999));  // CLI::Range lets NaN through
+  cli.add_option("--dbitrate", dbitrate, "CAN FD data bit rate in bit/s (see below)")
+      ->check(CLI::Range(1u, 20'000'000u));
+  cli.add_option("--restart-ms", restart_ms, "automatic restart after bus-off, ms (0: off)")
+      ->check(CLI::Range(0u, 3'600'000u));
   auto* up_flag = cli.add_flag("--up", up, "start the interface (after configuring it)");
   cli.add_flag("--down", down, "stop the interface")->excludes(up_flag);
+  tjc::tools::check_stdout_at_exit("canif");
   try {
     cli.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

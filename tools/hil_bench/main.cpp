@@ -1,12 +1,13 @@
 // hil_bench: bench scenarios (TOML) against the in-process SIL, joint_sil over SocketCAN, or a
-// joint on the bench. Exit status: 0 every scenario passed (or was skipped), 1 a scenario
-// failed, 2 an invalid scenario file or usage, 3 the target did not answer.
+// joint on the bench. Exit status (the tools' convention, docs/JOINTCTL.md): 0 every scenario
+// passed (or was skipped), 1 a scenario failed, 2 usage, 3 the target did not answer, 6 no
+// SocketCAN, 8 an invalid scenario or configuration file, 9 an output that cannot be written,
+// 10 a plot failed.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -18,11 +19,19 @@
 #include "runner.hpp"
 #include "scenario.hpp"
 #include "sil_config.hpp"
+#include "tool_common/exit_codes.hpp"
+#include "tool_common/files.hpp"
+#include "tool_common/spawn.hpp"
 
 namespace {
 
 using namespace tjc;
 namespace fs = std::filesystem;
+
+int output_error(const std::string& message) {
+  std::fprintf(stderr, "hil_bench: %s\n", message.c_str());
+  return tools::kOutput;
+}
 
 // The SIL configuration for a scenario: --sil-config, or the scenario's own [sil] config (a path
 // relative to the scenario file), then its seed.
@@ -55,18 +64,34 @@ int main(int argc, char** argv) {
   app.add_option("--junit", junit, "JUnit XML results");
   app.add_option("--report", report_dir, "folder for report.md, a PNG and CSV per scenario, run.log");
   app.add_option("--log", log_path, "candump log of the whole run (default: REPORT/run.log)");
-  app.add_option("--sil-config", sil_config, "joint_sil TOML for --target sil")
-      ->check(CLI::ExistingFile);
+  app.add_option("--sil-config", sil_config, "joint_sil TOML for --target sil");
   app.add_flag("-q,--quiet", quiet, "no progress");
   app.add_option("scenarios", files, "scenario files")->required()->check(CLI::ExistingFile);
+  tools::check_stdout_at_exit("hil_bench");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    return app.exit(e) == 0 ? tools::kOk : tools::kUsage;
   }
   if (target_name == "can" && iface.empty()) {
     std::fprintf(stderr, "hil_bench: --target can needs --can IFACE\n");
-    return 2;
+    return tools::kUsage;
+  }
+  // No output may replace an input (a scenario or the SIL configuration).
+  std::vector<std::string> inputs = files;
+  inputs.push_back(sil_config);
+  for (const auto& [option, path] : {std::pair<const char*, const std::string&>{"--junit", junit},
+                                     {"--log", log_path},
+                                     {"--report", report_dir}}) {
+    if (std::string e = tools::check_not_an_input(path, inputs, option); !e.empty()) {
+      return output_error(e);
+    }
+  }
+  if (!sil_config.empty()) {  // checked once up front, not after the first scenario ran
+    sil::SilConfig probe;
+    const auto issues = sil::load_config_file(sil_config, &probe);
+    for (const auto& i : issues) std::fprintf(stderr, "hil_bench: %s\n", i.to_string().c_str());
+    if (!issues.empty()) return tools::kInput;
   }
 
   // Every file is checked before anything runs: a typo in the fifth file should not cost a
@@ -79,15 +104,14 @@ int main(int argc, char** argv) {
       invalid = true;
     }
   }
-  if (invalid) return 2;
+  if (invalid) return tools::kInput;
 
   if (!report_dir.empty()) {
     std::error_code ec;
     fs::create_directories(report_dir, ec);
     if (ec) {
-      std::fprintf(stderr, "hil_bench: cannot create %s: %s\n", report_dir.c_str(),
-                   ec.message().c_str());
-      return 2;
+      return output_error("--report " + report_dir + ": cannot create the folder: " +
+                          ec.message());
     }
     if (log_path.empty()) log_path = (fs::path(report_dir) / "run.log").string();
   }
@@ -95,10 +119,10 @@ int main(int argc, char** argv) {
   // and kept in time order with the kernel-stamped received ones).
   jointctl::FrameLog log;
   const std::string log_iface = target_name == "can" ? iface : "sil0";
-  if (!log_path.empty() && !log.open(log_path, log_iface)) {
-    std::fprintf(stderr, "hil_bench: %s\n", log.error().c_str());
-    return 2;
-  }
+  if (!log_path.empty() && !log.open(log_path, log_iface)) return output_error(log.error());
+  // Opened (and truncated) before the run: a path that cannot be written fails now, not after.
+  tools::OutputFile junit_file;
+  if (!junit.empty() && !junit_file.open(junit)) return output_error("--junit " + junit_file.error());
 
   // One CAN target for the whole run (the same joint); a fresh SIL joint per scenario.
   std::unique_ptr<bench::Target> can_target;
@@ -107,13 +131,13 @@ int main(int argc, char** argv) {
     auto opened = jointctl::SocketCanTransport::open(iface, false);
     if (!opened) {
       std::fprintf(stderr, "hil_bench: %s\n", opened.error().c_str());
-      return 3;
+      return tools::kNoAnswer;
     }
     can_target = std::make_unique<bench::CanTarget>(std::move(*opened), iface,
                                                     static_cast<uint8_t>(node));
 #else
     std::fprintf(stderr, "hil_bench: built without SocketCAN support (hal/socketcan)\n");
-    return 3;
+    return tools::kTransport;
 #endif
   }
   // The log's time: the target's clock (kernel time on SocketCAN, the virtual clock in the SIL,
@@ -142,6 +166,7 @@ int main(int argc, char** argv) {
 
   std::vector<bench::ScenarioResult> results;
   std::vector<std::string> plots;
+  std::vector<std::string> plot_errors;
   std::string target_description;
   bool target_silent = false;
   for (size_t i = 0; i < scenarios.size(); ++i) {
@@ -150,7 +175,7 @@ int main(int argc, char** argv) {
     bench::Target* target = can_target.get();
     if (!target) {
       sil::SilConfig config;
-      if (!sil_config_for(sc, sil_config, config)) return 2;
+      if (!sil_config_for(sc, sil_config, config)) return tools::kInput;
       sil_target = std::make_unique<bench::SilTarget>(config, sc.sil);
       target = sil_target.get();
       log_offset_us = log_last_us + 1000;
@@ -184,39 +209,42 @@ int main(int argc, char** argv) {
     if (!report_dir.empty() && !record.fast.empty()) {
       const std::string base = bench::slug(sc.name);
       const fs::path csv = fs::path(report_dir) / (base + ".csv");
-      if (bench::write_samples_csv(csv.string(), record)) {
-        const fs::path png = fs::path(report_dir) / (base + ".png");
-        const std::string cmd = std::string(TJC_PYTHON) + " " + TJC_PLOT_SCRIPT + " " +
-                                csv.string() + " " + png.string() + " --title '" + sc.name +
-                                "' >/dev/null 2>&1";
-        if (std::system(cmd.c_str()) == 0) plot = base + ".png";
+      if (std::string e = bench::write_samples_csv(csv.string(), record); !e.empty()) {
+        return output_error(e);
+      }
+      const fs::path png = fs::path(report_dir) / (base + ".png");
+      // An argv, no shell: a scenario name or folder with quotes is passed as it is.
+      const std::string e = tools::run_helper(
+          {TJC_PYTHON, TJC_PLOT_SCRIPT, csv.string(), png.string(), "--title", sc.name},
+          tools::SpawnOptions{.quiet = true});
+      if (e.empty()) {
+        plot = base + ".png";
+      } else {
+        plot_errors.push_back(png.string() + ": " + e);
       }
     }
     plots.push_back(plot);
     results.push_back(std::move(result));
   }
-  if (!log.close()) {
-    std::fprintf(stderr, "hil_bench: %s: %s\n", log_path.c_str(), log.error().c_str());
-    return 2;
-  }
+  if (!log.close()) return output_error(log_path + ": " + log.error());
 
-  if (!junit.empty()) {
-    std::ofstream out(junit);
-    out << bench::junit_xml(results, target_description);
-    if (!out) {
-      std::fprintf(stderr, "hil_bench: cannot write %s\n", junit.c_str());
-      return 2;
-    }
+  if (junit_file.is_open()) {
+    junit_file.write(bench::junit_xml(results, target_description));
+    if (!junit_file.close()) return output_error("--junit " + junit_file.error());
   }
   if (!report_dir.empty()) {
-    std::ofstream out(fs::path(report_dir) / "report.md");
-    out << bench::markdown_report(results, target_description, plots);
+    const std::string e = tools::write_text_file(
+        (fs::path(report_dir) / "report.md").string(),
+        bench::markdown_report(results, target_description, plots));
+    if (!e.empty()) return output_error(e);
   }
   int failed = 0;
   for (const auto& r : results) failed += (!r.skipped && (!r.passed || !r.error.empty())) ? 1 : 0;
   if (!quiet) {
     std::fprintf(stderr, "%zu scenario(s), %d failed\n", results.size(), failed);
   }
-  if (target_silent) return 3;
-  return failed > 0 ? 1 : 0;
+  if (target_silent) return tools::kNoAnswer;
+  if (failed > 0) return tools::kNegative;
+  for (const std::string& e : plot_errors) std::fprintf(stderr, "hil_bench: plot %s\n", e.c_str());
+  return plot_errors.empty() ? tools::kOk : tools::kHelper;
 }

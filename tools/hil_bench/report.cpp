@@ -1,5 +1,7 @@
 #include "report.hpp"
 
+#include "tool_common/files.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -107,11 +109,11 @@ std::string junit_xml(const std::vector<ScenarioResult>& results, const std::str
   return o.str();
 }
 
-bool write_samples_csv(const std::string& path, const RunRecord& r) {
-  std::ofstream out(path);
-  if (!out) return false;
-  out << "t_s,torque_nm,torque_cmd_nm,angle_rad,angle_cmd_rad,velocity_rad_s,motor_torque_nm,"
-         "dob_nm,state,mode,step\n";
+std::string write_samples_csv(const std::string& path, const RunRecord& r) {
+  tools::OutputFile out;
+  if (!out.open(path)) return out.error();
+  out.write("t_s,torque_nm,torque_cmd_nm,angle_rad,angle_cmd_rad,velocity_rad_s,motor_torque_nm,"
+         "dob_nm,state,mode,step\n");
   char line[256];
   const auto num = [](double v) { return std::isnan(v) ? std::string() : std::to_string(v); };
   for (const Sample& s : r.fast) {
@@ -120,9 +122,10 @@ bool write_samples_csv(const std::string& path, const RunRecord& r) {
                   static_cast<double>(s.angle_rad), num(s.angle_cmd_rad).c_str(),
                   static_cast<double>(s.velocity_rad_s), static_cast<double>(s.motor_torque_nm),
                   static_cast<double>(s.dob_nm), s.state, s.mode, s.step);
-    out << line;
+    out.write(line);
   }
-  return static_cast<bool>(out);
+  out.close();
+  return out.error();
 }
 
 std::string markdown_report(const std::vector<ScenarioResult>& results, const std::string& target,

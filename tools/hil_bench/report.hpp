@@ -12,7 +12,8 @@ namespace tjc::bench {
 
 std::string junit_xml(const std::vector<ScenarioResult>& results, const std::string& target);
 // Per-scenario telemetry: t, torque, commanded torque, angle, commanded angle, state, step.
-bool write_samples_csv(const std::string& path, const RunRecord& record);
+// Empty on success, else the error naming the file.
+std::string write_samples_csv(const std::string& path, const RunRecord& record);
 std::string markdown_report(const std::vector<ScenarioResult>& results, const std::string& target,
                             const std::vector<std::string>& plots);
 // File-name form of a scenario name.

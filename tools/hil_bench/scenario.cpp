@@ -1,5 +1,7 @@
 #include "scenario.hpp"
 
+#include "tool_common/files.hpp"
+
 #include <toml++/toml.h>
 
 #include <cstdio>
@@ -381,11 +383,11 @@ std::vector<sil::ConfigIssue> parse_scenario(const std::string& toml_text,
 }
 
 std::vector<sil::ConfigIssue> load_scenario(const std::string& path, Scenario* out) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return {{path, 0, "cannot read the file"}};
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_scenario(text.str(), path, out);
+  std::string text;
+  if (std::string e = tools::read_regular_file(path, tools::kMaxConfigBytes, &text); !e.empty()) {
+    return {{path, 0, e.substr(path.size() + 2)}};
+  }
+  return parse_scenario(text, path, out);
 }
 
 }  // namespace tjc::bench

@@ -33,6 +33,15 @@ bool NodeInfo::compatible() const {
   return protocol_major == p::kProtocolVersionMajor && spec_hash == p::kSpecHash;
 }
 
+std::string describe(const p::ErrorReport& r) {
+  const p::MessageInfo* m = p::find_message(p::function_of(r.rejected_id));
+  char id[16];
+  std::snprintf(id, sizeof id, "0x%03x", static_cast<unsigned>(r.rejected_id));
+  return "rejected " + (m != nullptr ? std::string(m->name) : std::string("an unknown message")) +
+         " (id " + id + ", " + std::to_string(r.received_length) +
+         " bytes): " + std::string(p::to_string(r.reason));
+}
+
 std::string fault_names(uint16_t faults) {
   // The spec's enum fault: value k names bit k of the fault words.
   std::string out;
@@ -119,7 +128,10 @@ void JointClient::dispatch(const hal::CanFrame& frame, uint64_t t_us) {
       v->heartbeat = m;
       v->heartbeat_time_us = t;
     }
-    void on(const p::FaultReport& m, uint8_t) { v->fault_report = m; }
+    void on(const p::FaultReport& m, uint8_t) {
+      v->fault_report = m;
+      v->fault_time_us = t;
+    }
     void on(const p::ErrorReport& m, uint8_t) {
       v->error_report = m;
       v->error_time_us = t;

@@ -69,6 +69,7 @@ struct JointView {
   std::optional<protocol::Heartbeat> heartbeat;
   uint64_t heartbeat_time_us = 0;
   std::optional<protocol::FaultReport> fault_report;
+  uint64_t fault_time_us = 0;
   std::optional<protocol::ErrorReport> error_report;
   uint64_t error_time_us = 0;
   uint64_t frames = 0;
@@ -93,6 +94,9 @@ struct ClientOptions {
 
 // Named faults of the latched fault bits (firmware/app/joint.hpp FaultBit), for messages.
 std::string fault_names(uint16_t faults);
+
+// An error_report for a person: "rejected torque_setpoint (id 0x041, 4 bytes): refused".
+std::string describe(const protocol::ErrorReport& report);
 
 class JointClient {
  public:

@@ -5,7 +5,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <sstream>
 
@@ -13,6 +12,10 @@
 #include "can_boards.hpp"
 #endif
 #include "metrics.hpp"
+#include "tool_common/exit_codes.hpp"
+#include "tool_common/files.hpp"
+#include "tool_common/numbers.hpp"
+#include "tool_common/spawn.hpp"
 #include "scenarios.hpp"
 #include "sil_config.hpp"
 #include "sil_runner.hpp"
@@ -21,17 +24,20 @@ namespace {
 
 using tjc::control::Compensation;
 using namespace tjc::sil;
+namespace tools = tjc::tools;
 
-void write_csv(const std::string& path, const RunResult& run) {
-  std::ofstream out(path);
-  out << "t,q,q_ref,dq,theta_m,tau,tau_true,tau_ref,tau_m,tau_e,mode,fault,status\n";
-  char line[320];
-  for (const Sample& s : run.samples) {
-    std::snprintf(line, sizeof line, "%.4f,%.7g,%.7g,%.7g,%.9g,%.7g,%.7g,%.7g,%.7g,%.7g,%u,%u,%u\n",
-                  s.t_s, s.q_rad, s.q_ref_rad, s.dq_rad_s, s.theta_m_rad, s.tau_nm, s.tau_true_nm,
-                  s.tau_ref_nm, s.tau_m_nm, s.tau_e_nm, s.mode, s.fault, s.status);
-    out << line;
-  }
+constexpr const char* kCsvHeader =
+    "t,q,q_ref,dq,theta_m,tau,tau_true,tau_ref,tau_m,tau_e,mode,fault,status\n";
+
+void write_csv_row(tjc::tools::OutputFile& out, const Sample& s) {
+  out.printf("%.4f,%.7g,%.7g,%.7g,%.9g,%.7g,%.7g,%.7g,%.7g,%.7g,%u,%u,%u\n", s.t_s, s.q_rad,
+             s.q_ref_rad, s.dq_rad_s, s.theta_m_rad, s.tau_nm, s.tau_true_nm, s.tau_ref_nm,
+             s.tau_m_nm, s.tau_e_nm, s.mode, s.fault, s.status);
+}
+
+int output_error(const std::string& message) {
+  std::cerr << "joint_sil: " << message << "\n";
+  return tjc::tools::kOutput;
 }
 
 std::string json_number(double v) {
@@ -78,7 +84,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"dob", "friction", "none", "both"}))
       ->capture_default_str();
   cli.add_option("--duration", duration, "simulated seconds (default: the scenario's)")
-      ->check(CLI::Range(1e-3, 1e6));
+      ->check(tjc::tools::finite_range(1e-3, 1e6));
   cli.add_option("--link", link, "free, or locked (contact: the link held at its angle)")
       ->check(CLI::IsMember({"free", "locked"}))
       ->capture_default_str();
@@ -114,26 +120,39 @@ int main(int argc, char** argv) {
                  "no record, defaults)")
       ->delimiter(',')
       ->needs(can_opt);
-  CLI11_PARSE(cli, argc, argv);
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return cli.exit(e) == 0 ? tools::kOk : tools::kUsage;  // --help is 0, usage errors 2
+  }
 
   SilConfig config = default_config();
   if (!config_path.empty()) {
     const auto issues = load_config_file(config_path, &config);
     if (!issues.empty()) {
       for (const auto& i : issues) std::cerr << "error: " << i.to_string() << "\n";
-      return 2;
+      return tools::kInput;
+    }
+  }
+  // Nothing written may replace what is read.
+  std::vector<std::string> inputs = param_stores;
+  inputs.push_back(config_path);
+  for (const std::string* out : {&csv, &summary, &plot}) {
+    if (std::string e = tools::check_not_an_input(*out, inputs, "--csv/--summary-json/--plot");
+        !e.empty()) {
+      return output_error(e);
     }
   }
   if (seed >= 0) config.seed = static_cast<uint64_t>(seed);
   if (print_config) {
     std::cout << to_toml(config);
-    return 0;
+    return tools::kOk;
   }
 
   if (!can_interface.empty()) {
     if (controller == "both") {
       std::cerr << "error: --can runs one controller per joint: dob, friction or none\n";
-      return 2;
+      return tools::kUsage;
     }
     const Compensation c = controller == "dob"        ? Compensation::dob
                            : controller == "friction" ? Compensation::friction
@@ -145,7 +164,7 @@ int main(int argc, char** argv) {
       for (const uint8_t seen : bo.nodes) {
         if (seen == n) {
           std::cerr << "error: --node " << n << " given twice\n";
-          return 2;
+          return tools::kUsage;
         }
       }
       bo.nodes.push_back(static_cast<uint8_t>(n));
@@ -153,7 +172,7 @@ int main(int argc, char** argv) {
     if (!param_stores.empty() && param_stores.size() != can_nodes.size()) {
       std::cerr << "error: --param-store needs one file per --node (" << can_nodes.size()
                 << " node(s), " << param_stores.size() << " file(s))\n";
-      return 2;
+      return tools::kUsage;
     }
     bo.param_stores = param_stores;
     bo.fd = can_fd;
@@ -164,7 +183,7 @@ int main(int argc, char** argv) {
 #else
     (void)c;
     std::cerr << "error: joint_sil was built without SocketCAN support (hal/socketcan)\n";
-    return 6;
+    return tools::kTransport;
 #endif
   }
 
@@ -185,9 +204,32 @@ int main(int argc, char** argv) {
   options.scalar = scalar == "fixed" ? ControlScalar::fixed_q16 : ControlScalar::float32;
   const bool show_progress = !quiet && (realtime || isatty(STDERR_FILENO));
 
+  // Every output is opened before the first tick, so a bad path fails at once, not after the run.
+  tools::OutputFile summary_file;
+  if (!summary.empty() && !summary_file.open(summary)) return output_error(summary_file.error());
   std::vector<std::string> csv_paths;
-  std::vector<std::pair<std::string, Metrics>> results;
   for (const Compensation variant : variants) {
+    const std::string name = compensation_name(variant);
+    std::string path = csv;
+    if (path.empty() && !plot.empty()) {
+      path = (std::filesystem::temp_directory_path() /
+              ("joint_sil-" + std::to_string(getpid()) + "-" + name + ".csv"))
+                 .string();
+    } else if (!path.empty() && variants.size() > 1) {
+      path = with_suffix(path, name);
+    }
+    csv_paths.push_back(path);
+  }
+  const auto remove_temporary_csvs = [&] {
+    if (!csv.empty()) return;
+    for (const auto& p : csv_paths) {
+      if (!p.empty()) std::filesystem::remove(p);
+    }
+  };
+
+  std::vector<std::pair<std::string, Metrics>> results;
+  for (size_t v = 0; v < variants.size(); ++v) {
+    const Compensation variant = variants[v];
     const std::string name = compensation_name(variant);
     if (show_progress) {
       // On a terminal, one line updated in place; in a log, a line every 10 %.
@@ -202,26 +244,31 @@ int main(int argc, char** argv) {
         if (tty && f >= 1.0) std::fprintf(stderr, "\n");
       };
     }
+    // The samples are streamed (CSV row, online metrics), never stored: memory does not grow
+    // with --duration.
+    tools::OutputFile csv_file;
+    if (!csv_paths[v].empty()) {
+      if (!csv_file.open(csv_paths[v])) return output_error(csv_file.error());
+      csv_file.write(kCsvHeader);
+    }
+    const double run_s = duration > 0 ? duration : scenario.default_duration_s;
+    MetricsAccumulator metrics(scenario, config.period_s, run_s);
+    options.keep_samples = false;
+    options.on_sample = [&](const Sample& s) {
+      metrics.add(s);
+      if (csv_file.is_open()) write_csv_row(csv_file, s);
+    };
     const RunResult run = run_scenario(config, scenario, variant, options);
-    const Metrics m = compute_metrics(run, scenario);
-    results.emplace_back(name, m);
+    if (!csv_file.close()) {
+      remove_temporary_csvs();
+      return output_error(csv_file.error());
+    }
+    results.emplace_back(name, metrics.finish());
     if (run.realtime.enabled) {
       std::printf("realtime %s: %s; jitter p50 %.1f us, p99 %.1f us, max %.1f us; overruns %llu\n",
                   name.c_str(), run.realtime.sched_message.c_str(), run.realtime.jitter_p50_us,
                   run.realtime.jitter_p99_us, run.realtime.jitter_max_us,
                   static_cast<unsigned long long>(run.realtime.overruns));
-    }
-    std::string path = csv;
-    if (path.empty() && !plot.empty()) {
-      path = (std::filesystem::temp_directory_path() /
-              ("joint_sil-" + std::to_string(getpid()) + "-" + name + ".csv"))
-                 .string();
-    } else if (!path.empty() && variants.size() > 1) {
-      path = with_suffix(path, name);
-    }
-    if (!path.empty()) {
-      write_csv(path, run);
-      csv_paths.push_back(path);
     }
   }
 
@@ -236,8 +283,8 @@ int main(int argc, char** argv) {
       std::printf("\n");
     }
   }
-  if (!summary.empty()) {
-    std::ofstream out(summary);
+  if (summary_file.is_open()) {
+    std::ostringstream out;
     out << "{\n  \"scenario\": \"" << scenario.name << "\",\n  \"link\": \"" << link
         << "\",\n  \"seed\": " << config.seed << ",\n  \"controllers\": {";
     for (size_t r = 0; r < results.size(); ++r) {
@@ -250,23 +297,31 @@ int main(int argc, char** argv) {
       out << "\n    }";
     }
     out << "\n  }\n}\n";
+    summary_file.write(out.str());
+    if (!summary_file.close()) {
+      remove_temporary_csvs();
+      return output_error(summary_file.error());
+    }
   }
   if (!plot.empty()) {
     const double run_s = duration > 0 ? duration : scenario.default_duration_s;
-    std::string cmd = "/usr/bin/python3 '" TJC_PLOT_SCRIPT "' --title '" + scenario.name +
-                      "' --metrics-from " + std::to_string(metrics_start_s(scenario, run_s)) +
-                      " --out '" + plot + "'";
-    for (size_t i = 0; i < csv_paths.size(); ++i)
-      cmd += " '" + results[i].first + "=" + csv_paths[i] + "'";
-    const int rc = std::system(cmd.c_str());
-    if (csv.empty()) {
-      for (const auto& p : csv_paths) std::filesystem::remove(p);
-    }
-    if (rc != 0) {
-      std::cerr << "error: plotting failed (" << cmd << ")\n";
-      return 1;
+    // An argv, no shell: the paths reach the plotter as they are, quotes and $(...) included.
+    std::vector<std::string> plot_argv{"/usr/bin/python3",
+                                  TJC_PLOT_SCRIPT,
+                                  "--title",
+                                  scenario.name,
+                                  "--metrics-from",
+                                  std::to_string(metrics_start_s(scenario, run_s)),
+                                  "--out",
+                                  plot};
+    for (size_t i = 0; i < csv_paths.size(); ++i) plot_argv.push_back(results[i].first + "=" + csv_paths[i]);
+    const std::string error = tools::run_helper(plot_argv);
+    remove_temporary_csvs();
+    if (!error.empty()) {
+      std::cerr << "joint_sil: plotting " << plot << " failed: " << error << "\n";
+      return tools::kHelper;
     }
     if (!quiet) std::printf("plot: %s\n", plot.c_str());
   }
-  return 0;
+  return tools::kOk;
 }

@@ -7,92 +7,102 @@ namespace tjc::sil {
 
 namespace {
 
+constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
+
 // Second-order section, bilinear transform with pre-warping; two make a 4th-order Butterworth
 // (the 1/Q values of its pole pairs are 2 sin(pi/8) and 2 sin(3 pi/8)).
-struct Biquad {
-  double b0, b1, b2, a1, a2, z1 = 0, z2 = 0;
-  static Biquad butterworth_high_pass(double cutoff_hz, double dt, double inv_q) {
-    const double k = std::tan(3.14159265358979323846 * cutoff_hz * dt);
-    const double norm = 1.0 / (1.0 + inv_q * k + k * k);
-    return {norm, -2.0 * norm, norm, 2.0 * (k * k - 1.0) * norm, (1.0 - inv_q * k + k * k) * norm};
-  }
-  double step(double x) {  // transposed direct form II
-    const double y = b0 * x + z1;
-    z1 = b1 * x - a1 * y + z2;
-    z2 = b2 * x - a2 * y;
-    return y;
-  }
-};
+template <class Biquad>
+Biquad butterworth_high_pass(double cutoff_hz, double dt, double inv_q) {
+  const double k = std::tan(3.14159265358979323846 * cutoff_hz * dt);
+  const double norm = 1.0 / (1.0 + inv_q * k + k * k);
+  return {norm, -2.0 * norm, norm, 2.0 * (k * k - 1.0) * norm, (1.0 - inv_q * k + k * k) * norm};
+}
 
 }  // namespace
 
-Metrics compute_metrics(const RunResult& run, const ScenarioInfo& scenario) {
-  Metrics m;
-  const auto& s = run.samples;
-  if (s.empty()) return m;
-  const double dt = s.size() > 1 ? s[1].t_s - s[0].t_s : 1e-3;
-  // Oscillation: the torque error above 2 Hz (4th-order Butterworth high-pass), i.e. with the
-  // tracking lag at the reference frequency (0.5 Hz in the paper's run) and its first harmonics
-  // removed: what is left is ringing and chatter.
-  Biquad hp1 = Biquad::butterworth_high_pass(2.0, dt, 0.54119610);
-  Biquad hp2 = Biquad::butterworth_high_pass(2.0, dt, 1.30656296);
-  double sq = 0, sq_meas = 0, sq_osc = 0, sq_pos = 0;
-  size_t saturated = 0, counted = 0;
-  const double start_s = metrics_start_s(scenario, s.back().t_s + dt);
-  for (const Sample& x : s) {
-    const double oscillation = hp2.step(hp1.step(x.tau_ref_nm - x.tau_true_nm));
-    if (x.t_s < start_s) continue;
-    ++counted;
-    sq_osc += oscillation * oscillation;
-    m.oscillation_peak_nm = std::fmax(m.oscillation_peak_nm, std::fabs(oscillation));
-    const double e = x.tau_ref_nm - x.tau_true_nm;
-    const double em = x.tau_ref_nm - x.tau_nm;
-    sq += e * e;
-    sq_meas += em * em;
-    m.max_torque_error_nm = std::fmax(m.max_torque_error_nm, std::fabs(e));
-    const double ep = x.q_ref_rad - x.q_rad;
-    sq_pos += ep * ep;
-    m.max_position_error_rad = std::fmax(m.max_position_error_rad, std::fabs(ep));
-    if (x.status & app::kStatusOutputSaturated) ++saturated;
-    if (x.fault) ++m.fault_ticks;
-  }
-  const double n = static_cast<double>(counted > 0 ? counted : 1);
-  m.rms_torque_error_nm = std::sqrt(sq / n);
-  m.rms_torque_error_measured_nm = std::sqrt(sq_meas / n);
-  m.oscillation_rms_nm = std::sqrt(sq_osc / n);
-  m.saturation_fraction = static_cast<double>(saturated) / n;
-  if (scenario.mode == app::ControlMode::position) {
-    m.rms_position_error_rad = std::sqrt(sq_pos / n);
-  } else {
-    m.rms_position_error_rad = m.max_position_error_rad = std::numeric_limits<double>::quiet_NaN();
-  }
+double MetricsAccumulator::Biquad::step(double x) {  // transposed direct form II
+  const double y = b0 * x + z1;
+  z1 = b1 * x - a1 * y + z2;
+  z2 = b2 * x - a2 * y;
+  return y;
+}
 
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  m.overshoot_pct = m.rise_time_s = m.settling_time_s = nan;
-  if (scenario.step_signal != StepSignal::none) {
-    auto value = [&](const Sample& x) {
-      return scenario.step_signal == StepSignal::joint_torque ? x.tau_true_nm : x.q_rad;
-    };
-    const double size = scenario.step_size;
-    double initial = 0;
-    double peak = -std::numeric_limits<double>::infinity();
-    double t10 = nan, t90 = nan, last_out = scenario.step_time_s;
-    for (const Sample& x : s) {
-      if (x.t_s < scenario.step_time_s) {
-        initial = value(x);
-        continue;
-      }
-      const double frac = (value(x) - initial) / size;
-      peak = std::fmax(peak, frac);
-      if (std::isnan(t10) && frac >= 0.1) t10 = x.t_s;
-      if (std::isnan(t90) && frac >= 0.9) t90 = x.t_s;
-      if (std::fabs(frac - 1.0) > 0.02) last_out = x.t_s + dt;
+// Oscillation: the torque error above 2 Hz (4th-order Butterworth high-pass), i.e. with the
+// tracking lag at the reference frequency (0.5 Hz in the paper's run) and its first harmonics
+// removed: what is left is ringing and chatter.
+MetricsAccumulator::MetricsAccumulator(const ScenarioInfo& scenario, double dt_s, double duration_s)
+    : scenario_(scenario),
+      dt_s_(dt_s),
+      start_s_(metrics_start_s(scenario, duration_s)),
+      hp1_(butterworth_high_pass<Biquad>(2.0, dt_s, 0.54119610)),
+      hp2_(butterworth_high_pass<Biquad>(2.0, dt_s, 1.30656296)),
+      peak_(-std::numeric_limits<double>::infinity()),
+      t10_(kNan),
+      t90_(kNan),
+      last_out_(scenario.step_time_s) {}
+
+void MetricsAccumulator::add(const Sample& x) {
+  ++seen_;
+  last_t_s_ = x.t_s;
+  const double oscillation = hp2_.step(hp1_.step(x.tau_ref_nm - x.tau_true_nm));
+  if (scenario_.step_signal != StepSignal::none) {
+    const double value =
+        scenario_.step_signal == StepSignal::joint_torque ? x.tau_true_nm : x.q_rad;
+    if (x.t_s < scenario_.step_time_s) {
+      initial_ = value;
+    } else {
+      const double frac = (value - initial_) / scenario_.step_size;
+      peak_ = std::fmax(peak_, frac);
+      if (std::isnan(t10_) && frac >= 0.1) t10_ = x.t_s;
+      if (std::isnan(t90_) && frac >= 0.9) t90_ = x.t_s;
+      if (std::fabs(frac - 1.0) > 0.02) last_out_ = x.t_s + dt_s_;
     }
-    m.overshoot_pct = std::fmax(0.0, (peak - 1.0) * 100.0);
-    m.rise_time_s = t90 - t10;
-    m.settling_time_s = last_out >= s.back().t_s ? nan : last_out - scenario.step_time_s;
+  }
+  if (x.t_s < start_s_) return;
+  ++counted_;
+  sq_osc_ += oscillation * oscillation;
+  m_.oscillation_peak_nm = std::fmax(m_.oscillation_peak_nm, std::fabs(oscillation));
+  const double e = x.tau_ref_nm - x.tau_true_nm;
+  const double em = x.tau_ref_nm - x.tau_nm;
+  sq_ += e * e;
+  sq_meas_ += em * em;
+  m_.max_torque_error_nm = std::fmax(m_.max_torque_error_nm, std::fabs(e));
+  const double ep = x.q_ref_rad - x.q_rad;
+  sq_pos_ += ep * ep;
+  m_.max_position_error_rad = std::fmax(m_.max_position_error_rad, std::fabs(ep));
+  if (x.status & app::kStatusOutputSaturated) ++saturated_;
+  if (x.fault) ++m_.fault_ticks;
+}
+
+Metrics MetricsAccumulator::finish() const {
+  Metrics m = m_;
+  if (seen_ == 0) return Metrics{};
+  const double n = static_cast<double>(counted_ > 0 ? counted_ : 1);
+  m.rms_torque_error_nm = std::sqrt(sq_ / n);
+  m.rms_torque_error_measured_nm = std::sqrt(sq_meas_ / n);
+  m.oscillation_rms_nm = std::sqrt(sq_osc_ / n);
+  m.saturation_fraction = static_cast<double>(saturated_) / n;
+  if (scenario_.mode == app::ControlMode::position) {
+    m.rms_position_error_rad = std::sqrt(sq_pos_ / n);
+  } else {
+    m.rms_position_error_rad = m.max_position_error_rad = kNan;
+  }
+  m.overshoot_pct = m.rise_time_s = m.settling_time_s = kNan;
+  if (scenario_.step_signal != StepSignal::none) {
+    m.overshoot_pct = std::fmax(0.0, (peak_ - 1.0) * 100.0);
+    m.rise_time_s = t90_ - t10_;
+    m.settling_time_s = last_out_ >= last_t_s_ ? kNan : last_out_ - scenario_.step_time_s;
   }
   return m;
+}
+
+Metrics compute_metrics(const RunResult& run, const ScenarioInfo& scenario) {
+  const auto& s = run.samples;
+  if (s.empty()) return Metrics{};
+  const double dt = s.size() > 1 ? s[1].t_s - s[0].t_s : 1e-3;
+  MetricsAccumulator acc(scenario, dt, s.back().t_s + dt);
+  for (const Sample& x : s) acc.add(x);
+  return acc.finish();
 }
 
 double metrics_start_s(const ScenarioInfo& scenario, double duration_s) {

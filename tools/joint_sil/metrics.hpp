@@ -27,6 +27,33 @@ struct Metrics {
   int fault_ticks = 0;
 };
 
+// The metrics computed online, one sample at a time (constant memory however long the run):
+// add() every sample of the run in order, then finish().
+class MetricsAccumulator {
+ public:
+  // dt_s: the sample period; duration_s: the run's length (it places the metrics window).
+  MetricsAccumulator(const ScenarioInfo& scenario, double dt_s, double duration_s);
+  void add(const Sample& x);
+  Metrics finish() const;
+
+ private:
+  struct Biquad {
+    double b0, b1, b2, a1, a2, z1 = 0, z2 = 0;
+    double step(double x);
+  };
+  const ScenarioInfo& scenario_;
+  double dt_s_;
+  double start_s_;
+  Biquad hp1_, hp2_;
+  Metrics m_;
+  double sq_ = 0, sq_meas_ = 0, sq_osc_ = 0, sq_pos_ = 0;
+  size_t saturated_ = 0, counted_ = 0, seen_ = 0;
+  double last_t_s_ = 0;
+  // Step metrics.
+  double initial_ = 0, peak_, t10_, t90_, last_out_;
+};
+
+// The same metrics from a run that kept its samples (tests).
 Metrics compute_metrics(const RunResult& run, const ScenarioInfo& scenario);
 
 // Where the metrics window starts: the scenario's start-up window, or the middle of a run too

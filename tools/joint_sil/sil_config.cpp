@@ -1,5 +1,7 @@
 #include "sil_config.hpp"
 
+#include "tool_common/files.hpp"
+
 #include <toml++/toml.h>
 #include <algorithm>
 #include <cmath>
@@ -326,11 +328,12 @@ std::string to_toml(const SilConfig& config) {
 }
 
 std::vector<ConfigIssue> load_config_file(const std::string& path, SilConfig* out) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return {{path, 0, "cannot open the file"}};
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_config(text.str(), path, default_config(), out);
+  // A bounded regular file: a directory, a FIFO or /dev/zero is refused, never read.
+  std::string text;
+  if (std::string e = tools::read_regular_file(path, tools::kMaxConfigBytes, &text); !e.empty()) {
+    return {{path, 0, e.substr(path.size() + 2)}};
+  }
+  return parse_config(text, path, default_config(), out);
 }
 
 }  // namespace tjc::sil

@@ -44,18 +44,27 @@ class WallClockPacer {
       }
       clock_gettime(CLOCK_MONOTONIC, &now);
     }
-    jitter_us_.push_back(static_cast<double>(diff_ns(now, next_)) * 1e-3);
+    const double jitter_us = static_cast<double>(diff_ns(now, next_)) * 1e-3;
+    // A histogram in 1 us bins, not a list: constant memory however long the run.
+    const auto bin = static_cast<size_t>(std::clamp(jitter_us, 0.0, static_cast<double>(kBins - 1)));
+    ++histogram_[bin];
+    ++count_;
+    max_us_ = std::max(max_us_, jitter_us);
   }
   void finish() {
-    if (jitter_us_.empty()) return;
-    std::sort(jitter_us_.begin(), jitter_us_.end());
+    if (count_ == 0) return;
     auto pct = [&](double p) {
-      return jitter_us_[std::min(jitter_us_.size() - 1,
-                                 static_cast<size_t>(p * static_cast<double>(jitter_us_.size())))];
+      const auto rank = static_cast<uint64_t>(p * static_cast<double>(count_));
+      uint64_t seen = 0;
+      for (size_t b = 0; b < kBins; ++b) {
+        seen += histogram_[b];
+        if (seen > rank) return static_cast<double>(b);
+      }
+      return max_us_;
     };
     stats_->jitter_p50_us = pct(0.50);
     stats_->jitter_p99_us = pct(0.99);
-    stats_->jitter_max_us = jitter_us_.back();
+    stats_->jitter_max_us = max_us_;
   }
 
  private:
@@ -72,7 +81,10 @@ class WallClockPacer {
   int64_t period_ns_;
   RealtimeStats* stats_;
   timespec next_{};
-  std::vector<double> jitter_us_;
+  static constexpr size_t kBins = 100'000;  // 0..100 ms; later ticks count in the last bin
+  std::vector<uint32_t> histogram_ = std::vector<uint32_t>(kBins);
+  uint64_t count_ = 0;
+  double max_us_ = 0;
 };
 
 sim::SilJointParams sim_params(const SilConfig& c, const ScenarioInfo& scenario, bool locked) {
@@ -93,7 +105,6 @@ RunResult run_with(const SilConfig& config, const ScenarioInfo& scenario,
   result.compensation = compensation;
   const double duration = options.duration_s > 0 ? options.duration_s : scenario.default_duration_s;
   const auto ticks = static_cast<int64_t>(std::llround(duration / config.period_s));
-  result.samples.reserve(static_cast<size_t>(ticks));
 
   sim::SilJoint sim(sim_params(config, scenario, options.link_locked));
   app::Joint<sim::SilJoint::Hal, Scalar> joint(sim.hal);
@@ -134,13 +145,21 @@ RunResult run_with(const SilConfig& config, const ScenarioInfo& scenario,
     const double true_torque = sim.plant().joint_torque_nm();
     timer.fire();  // the control interrupt: Joint::tick()
     const app::Telemetry tm = joint.telemetry();
-    result.samples.push_back(
-        {t, static_cast<double>(tm.link_angle_rad), static_cast<double>(tm.angle_ref_rad),
-         static_cast<double>(tm.link_velocity_rad_s), static_cast<double>(tm.motor_angle_rad),
-         static_cast<double>(tm.joint_torque_nm), true_torque,
-         static_cast<double>(tm.torque_ref_nm), static_cast<double>(tm.motor_torque_nm),
-         static_cast<double>(tm.compensation_nm), static_cast<uint8_t>(tm.state), tm.faults,
-         tm.status});
+    const Sample sample{t,
+                        static_cast<double>(tm.link_angle_rad),
+                        static_cast<double>(tm.angle_ref_rad),
+                        static_cast<double>(tm.link_velocity_rad_s),
+                        static_cast<double>(tm.motor_angle_rad),
+                        static_cast<double>(tm.joint_torque_nm),
+                        true_torque,
+                        static_cast<double>(tm.torque_ref_nm),
+                        static_cast<double>(tm.motor_torque_nm),
+                        static_cast<double>(tm.compensation_nm),
+                        static_cast<uint8_t>(tm.state),
+                        tm.faults,
+                        tm.status};
+    if (options.keep_samples) result.samples.push_back(sample);
+    if (options.on_sample) options.on_sample(sample);
     sim.advance();
     if (options.progress && k % progress_every == 0) {
       options.progress(static_cast<double>(k) / static_cast<double>(ticks));

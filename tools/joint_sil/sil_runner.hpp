@@ -46,12 +46,16 @@ struct RunOptions {
   double command_dropout_s = -1.0;
   // Called about every 1 % of the run with the fraction done (progress display).
   std::function<void(double)> progress;
+  // Every tick's sample as it is made. With keep_samples false the run stores none (constant
+  // memory for any duration: joint_sil streams its CSV and computes the metrics online).
+  std::function<void(const Sample&)> on_sample;
+  bool keep_samples = true;
 };
 
 struct RunResult {
   std::string scenario;
   control::Compensation compensation;
-  std::vector<Sample> samples;
+  std::vector<Sample> samples;  // empty unless RunOptions::keep_samples
   RealtimeStats realtime;
 };
 

@@ -2,12 +2,12 @@
 // to simulated joints in-process (--sil N). Subcommands run in the order given, so one line can
 // enable a joint, command it and stream its telemetry:
 //   jointctl --sil 1 mode torque enable torque 2.0 --hold 0.5 stream --duration 0.2 -o t.csv
-// Exit status: 0 done, 1 other failure, 2 usage or invalid value, 3 no answer, 4 refused by the
-// joint, 5 joint in fault, 6 bus error, 7 protocol mismatch (docs/JOINTCTL.md).
+// Exit status: the tools' convention (tool_common/exit_codes.hpp, docs/JOINTCTL.md): 2 usage,
+// 3 no answer, 4 refused by the joint, 5 joint in fault, 6 bus error, 7 protocol mismatch,
+// 8 input file, 9 output file.
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -18,6 +18,9 @@
 #include "recording_bus.hpp"
 #include "sil_config.hpp"
 #include "sil_transport.hpp"
+#include "tool_common/exit_codes.hpp"
+#include "tool_common/files.hpp"
+#include "tool_common/numbers.hpp"
 #ifdef TJC_HAVE_SOCKETCAN
 #include "socketcan_transport.hpp"
 #endif
@@ -28,16 +31,9 @@ using namespace tjc;
 using client::ErrorCode;
 namespace p = tjc::protocol;
 
-enum Exit : int {
-  kOk = 0,
-  kFailure = 1,
-  kUsage = 2,
-  kNoAnswer = 3,
-  kRefused = 4,
-  kFault = 5,
-  kTransport = 6,
-  kMismatch = 7,
-};
+using tools::kFault, tools::kInput, tools::kMismatch, tools::kNoAnswer, tools::kOk, tools::kOutput,
+    tools::kRefused, tools::kTransport, tools::kUsage;
+constexpr int kFailure = tools::kNegative;
 
 int exit_code(ErrorCode c) {
   switch (c) {
@@ -65,9 +61,9 @@ int fail(const client::ClientError& e) {
 // Telemetry as CSV, one row per telemetry_fast frame (the --telemetry file and `stream`).
 class TelemetryCsv {
  public:
-  explicit TelemetryCsv(std::ostream& out) : out_(out) {
-    out_ << "time_s,node,state,mode,joint_torque_nm,link_angle_rad,link_velocity_rad_s,"
-            "motor_torque_nm,dob_estimate_nm,seq\n";
+  explicit TelemetryCsv(tools::OutputFile& out) : out_(out) {
+    out_.write("time_s,node,state,mode,joint_torque_nm,link_angle_rad,link_velocity_rad_s,"
+            "motor_torque_nm,dob_estimate_nm,seq\n");
   }
   void on_frame(const hal::CanFrame& f) {
     if (p::function_of(f.id) != p::TelemetryFast::kFunction || f.extended || f.remote) return;
@@ -82,13 +78,13 @@ class TelemetryCsv {
                   static_cast<double>(t.link_velocity_rad_s),
                   static_cast<double>(t.motor_torque_nm), static_cast<double>(t.dob_estimate_nm),
                   t.seq);
-    out_ << line;
+    out_.write(line);
     ++rows_;
   }
   uint64_t rows() const { return rows_; }
 
  private:
-  std::ostream& out_;
+  tools::OutputFile& out_;
   uint64_t rows_ = 0;
 };
 
@@ -103,12 +99,34 @@ struct Options {
   std::string record_log;
 };
 
+// A joint in fault: its fault_report names the fault, but it may still be on its way (the
+// telemetry that shows the state can arrive first), so wait for it up to the request timeout.
+int report_fault(client::JointClient& c, uint8_t node, uint64_t since_us) {
+  const uint64_t deadline = c.bus().now_us() + c.options().timeout_us;
+  while (!(c.view(node).fault_report && c.view(node).fault_time_us >= since_us) &&
+         c.bus().now_us() < deadline) {
+    c.listen(2'000);
+  }
+  const client::JointView& v = c.view(node);
+  const uint16_t faults = v.fault_report ? v.fault_report->faults
+                                         : (v.slow ? v.slow->faults : uint16_t{0});
+  std::fprintf(stderr, "jointctl: node %d faulted (%s)\n", node, client::fault_names(faults).c_str());
+  return kFault;
+}
+
 // Setpoints at `rate_hz` for `hold_s` (at least one), with host heartbeats every 20 ms; stops
-// early if the joint faults.
+// early if the joint faults or answers a setpoint with an error_report.
 template <class Send>
 int hold(client::JointClient& c, uint8_t node, double hold_s, double rate_hz, Send send_one) {
   const auto interval = static_cast<uint64_t>(1e6 / rate_hz);
   const uint64_t start = c.bus().now_us();
+  // An error_report the joint sent for this node since the first setpoint: name it and stop.
+  const auto refused = [&] {
+    const client::JointView& v = c.view(node);
+    if (!v.error_report || v.error_time_us < start) return false;
+    std::fprintf(stderr, "jointctl: node %d %s\n", node, client::describe(*v.error_report).c_str());
+    return true;
+  };
   const uint64_t end = start + static_cast<uint64_t>(hold_s * 1e6);
   uint64_t next_heartbeat = start;
   do {
@@ -119,14 +137,15 @@ int hold(client::JointClient& c, uint8_t node, double hold_s, double rate_hz, Se
       next_heartbeat = t + 20'000;
     }
     c.listen(interval);
+    if (refused()) return kRefused;
     const client::JointView& v = c.view(node);
-    if (v.fast && v.fast->state == p::State::fault) {
-      const uint16_t faults = v.fault_report ? v.fault_report->faults : 0;
-      std::fprintf(stderr, "jointctl: node %d faulted (%s)\n", node,
-                   client::fault_names(faults).c_str());
-      return kFault;
-    }
+    if (v.fast && v.fast->state == p::State::fault) return report_fault(c, node, start);
   } while (c.bus().now_us() < end);
+  // An answer to the last setpoint takes a bus round trip: wait for it before saying "done".
+  c.listen(std::min<uint64_t>(c.options().timeout_us, 20'000));
+  if (refused()) return kRefused;
+  const client::JointView& v = c.view(node);
+  if (v.fast && v.fast->state == p::State::fault) return report_fault(c, node, start);
   return kOk;
 }
 
@@ -169,11 +188,10 @@ int main(int argc, char** argv) {
   auto* sil_opt = app.add_option("--sil", o.sil, "simulate N joints (nodes 1..N) in-process instead")
                       ->check(CLI::Range(1, 63));
   can_opt->excludes(sil_opt);
-  app.add_option("--sil-config", o.sil_config, "joint_sil TOML configuration for --sil")
-      ->check(CLI::ExistingFile);
+  app.add_option("--sil-config", o.sil_config, "joint_sil TOML configuration for --sil");
   app.add_flag("--fd", o.fd, "CAN FD layouts (the joints must be FD capable)");
   app.add_option("-n,--node", o.node, "joint node id")->check(CLI::Range(1, 63));
-  app.add_option("--timeout", o.timeout_ms, "per-request timeout, ms")->check(CLI::Range(1.0, 60000.0));
+  app.add_option("--timeout", o.timeout_ms, "per-request timeout, ms")->check(tools::finite_range(1.0, 60000.0));
   app.add_option("--telemetry", o.telemetry_csv,
                  "write every telemetry_fast frame of the whole run to this CSV");
   app.add_option("--record", o.record_log,
@@ -194,32 +212,37 @@ int main(int argc, char** argv) {
   auto* cmd_torque = app.add_subcommand("torque", "joint torque setpoints");
   float torque_nm = 0;
   double torque_hold = 0, torque_rate = 500;
-  cmd_torque->add_option("torque_nm", torque_nm, "joint torque, Nm")->required();
+  // Setpoint values: finite here; the protocol's ranges are checked by the client library.
+  const CLI::Validator setpoint = tools::finite_range(-1e6, 1e6);
+  cmd_torque->add_option("torque_nm", torque_nm, "joint torque, Nm")->required()->check(setpoint);
   cmd_torque->add_option("--hold", torque_hold, "keep sending for this long, s (0: one frame)")
-      ->check(CLI::Range(0.0, 3600.0));
-  cmd_torque->add_option("--rate", torque_rate, "setpoints per second")->check(CLI::Range(1.0, 1000.0));
+      ->check(tools::finite_range(0.0, 3600.0));
+  cmd_torque->add_option("--rate", torque_rate, "setpoints per second")
+      ->check(tools::finite_range(1.0, 1000.0));
 
   auto* cmd_position = app.add_subcommand("position", "link position setpoints");
   float angle_rad = 0, velocity = 0, torque_ff = 0;
   double position_hold = 0, position_rate = 500;
-  cmd_position->add_option("angle_rad", angle_rad, "link angle, rad")->required();
-  cmd_position->add_option("--velocity", velocity, "velocity feed-forward, rad/s");
-  cmd_position->add_option("--ff", torque_ff, "torque feed-forward, Nm");
+  cmd_position->add_option("angle_rad", angle_rad, "link angle, rad")->required()->check(setpoint);
+  cmd_position->add_option("--velocity", velocity, "velocity feed-forward, rad/s")->check(setpoint);
+  cmd_position->add_option("--ff", torque_ff, "torque feed-forward, Nm")->check(setpoint);
   cmd_position->add_option("--hold", position_hold, "keep sending for this long, s")
-      ->check(CLI::Range(0.0, 3600.0));
+      ->check(tools::finite_range(0.0, 3600.0));
   cmd_position->add_option("--rate", position_rate, "setpoints per second")
-      ->check(CLI::Range(1.0, 1000.0));
+      ->check(tools::finite_range(1.0, 1000.0));
 
   auto* cmd_stream = app.add_subcommand("stream", "telemetry to CSV");
   double stream_s = 1.0;
   std::string stream_out = "-";
-  cmd_stream->add_option("-d,--duration", stream_s, "seconds")->check(CLI::Range(0.0, 86400.0));
+  cmd_stream->add_option("-d,--duration", stream_s, "seconds")
+      ->check(tools::finite_range(0.0, 86400.0));
   cmd_stream->add_option("-o,--output", stream_out, "CSV file ('-': stdout)");
 
   auto* cmd_record = app.add_subcommand("record", "every frame on the bus to a candump -L log");
   double record_s = 1.0;
   std::string record_out;
-  cmd_record->add_option("-d,--duration", record_s, "seconds")->check(CLI::Range(0.0, 86400.0));
+  cmd_record->add_option("-d,--duration", record_s, "seconds")
+      ->check(tools::finite_range(0.0, 86400.0));
   cmd_record->add_option("-o,--output", record_out, "candump log file ('-': stdout)")->required();
 
   auto* cmd_param = app.add_subcommand("param", "read a parameter, or write it with a value");
@@ -234,8 +257,9 @@ int main(int argc, char** argv) {
   double latency_interval_ms = 2;
   cmd_latency->add_option("-c,--count", latency_count, "requests")->check(CLI::Range(1, 1000000));
   cmd_latency->add_option("--interval", latency_interval_ms, "ms between requests")
-      ->check(CLI::Range(0.0, 10000.0));
+      ->check(tools::finite_range(0.0, 10000.0));
 
+  tools::check_stdout_at_exit("jointctl");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -254,8 +278,8 @@ int main(int argc, char** argv) {
     if (!o.sil_config.empty()) {
       const auto issues = sil::load_config_file(o.sil_config, &config);
       if (!issues.empty()) {
-        for (const auto& i : issues) std::fprintf(stderr, "%s\n", i.to_string().c_str());
-        return kUsage;
+        for (const auto& i : issues) std::fprintf(stderr, "jointctl: %s\n", i.to_string().c_str());
+        return kInput;
       }
     }
     std::vector<uint8_t> nodes;
@@ -278,6 +302,18 @@ int main(int argc, char** argv) {
 #endif
   }
 
+  // No output may replace the input (--sil-config); each is checked before it is created.
+  const std::vector<std::string> inputs{o.sil_config};
+  for (const auto& [option, path] : {std::pair<const char*, const std::string&>{"--telemetry", o.telemetry_csv},
+                                     {"--record", o.record_log},
+                                     {"stream -o", stream_out},
+                                     {"record -o", record_out}}) {
+    if (std::string e = tools::check_not_an_input(path, inputs, option); !e.empty()) {
+      std::fprintf(stderr, "jointctl: %s\n", e.c_str());
+      return kOutput;
+    }
+  }
+
   client::ClientOptions copts;
   copts.timeout_us = static_cast<uint64_t>(o.timeout_ms * 1000);
   // Every frame passes the recorder: --record's log for the whole run, `record`'s while it runs.
@@ -287,20 +323,18 @@ int main(int argc, char** argv) {
   if (!o.record_log.empty()) {
     if (!run_log.open(o.record_log, log_iface)) {
       std::fprintf(stderr, "jointctl: --record: %s\n", run_log.error().c_str());
-      return kFailure;
+      return kOutput;
     }
     recorder.attach(&run_log);
   }
   client::JointClient c(recorder, copts);
-  std::ofstream telemetry_file;
+  tools::OutputFile telemetry_file;
   std::optional<TelemetryCsv> telemetry;
   std::optional<TelemetryCsv> stream_csv;
-  std::ofstream stream_file;
   if (!o.telemetry_csv.empty()) {
-    telemetry_file.open(o.telemetry_csv);
-    if (!telemetry_file) {
-      std::fprintf(stderr, "jointctl: cannot write %s\n", o.telemetry_csv.c_str());
-      return kFailure;
+    if (!telemetry_file.open(o.telemetry_csv)) {
+      std::fprintf(stderr, "jointctl: --telemetry: %s\n", telemetry_file.error().c_str());
+      return kOutput;
     }
     telemetry.emplace(telemetry_file);
   }
@@ -331,20 +365,19 @@ int main(int argc, char** argv) {
       rc = hold(c, node, position_hold, position_rate,
                 [&] { return c.position(node, angle_rad, velocity, torque_ff); });
     } else if (sub == cmd_stream) {
-      std::ostream* out = &std::cout;
-      if (stream_out != "-") {
-        stream_file.open(stream_out);
-        if (!stream_file) {
-          std::fprintf(stderr, "jointctl: cannot write %s\n", stream_out.c_str());
-          return kFailure;
-        }
-        out = &stream_file;
+      tools::OutputFile out;
+      if (!out.open(stream_out)) {
+        std::fprintf(stderr, "jointctl: stream: %s\n", out.error().c_str());
+        return kOutput;
       }
-      stream_csv.emplace(*out);
+      stream_csv.emplace(out);
       c.listen(static_cast<uint64_t>(stream_s * 1e6));
       const uint64_t rows = stream_csv->rows();
       stream_csv.reset();
-      out->flush();
+      if (!out.close()) {
+        std::fprintf(stderr, "jointctl: stream: %s\n", out.error().c_str());
+        return kOutput;
+      }
       if (rows == 0) {
         std::fprintf(stderr, "jointctl: no telemetry from any joint in %.3g s\n", stream_s);
         rc = kNoAnswer;
@@ -353,14 +386,14 @@ int main(int argc, char** argv) {
       jointctl::FrameLog log;
       if (!log.open(record_out, log_iface)) {
         std::fprintf(stderr, "jointctl: record: %s\n", log.error().c_str());
-        return kFailure;
+        return kOutput;
       }
       recorder.attach(&log);
       c.listen(static_cast<uint64_t>(record_s * 1e6));
       recorder.detach(&log);
       if (!log.close()) {
         std::fprintf(stderr, "jointctl: record: %s: %s\n", record_out.c_str(), log.error().c_str());
-        return kFailure;
+        return kOutput;
       }
       if (log.frames() == 0) {
         std::fprintf(stderr, "jointctl: record: no frame on the bus in %.3g s\n", record_s);
@@ -419,7 +452,14 @@ int main(int argc, char** argv) {
   if (!run_log.close()) {
     std::fprintf(stderr, "jointctl: --record: %s: %s\n", o.record_log.c_str(),
                  run_log.error().c_str());
-    return kFailure;
+    return kOutput;
+  }
+  if (telemetry) {
+    telemetry.reset();
+    if (!telemetry_file.close()) {
+      std::fprintf(stderr, "jointctl: --telemetry: %s\n", telemetry_file.error().c_str());
+      return kOutput;
+    }
   }
   return kOk;
 }

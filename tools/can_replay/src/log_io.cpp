@@ -224,17 +224,26 @@ OutputBuffer::OutputBuffer(std::size_t capacity)
     : buffer_(std::make_unique_for_overwrite<char[]>(capacity < 4096 ? 4096 : capacity)),
       capacity_(capacity < 4096 ? 4096 : capacity) {}
 
-OutputBuffer::~OutputBuffer() {
+OutputBuffer::~OutputBuffer() { close(); }
+
+bool OutputBuffer::close() {
   flush();
-  if (own_fd_ && fd_ >= 0) ::close(fd_);
+  if (own_fd_ && fd_ >= 0 && ::close(fd_) != 0 && error_.empty()) {
+    error_ = path_ + ": close failed: " + std::strerror(errno);
+  }
+  own_fd_ = false;
+  fd_ = -1;
+  return error_.empty();
 }
 
 bool OutputBuffer::open_file(const std::string& path) {
   to_string_ = false;
   if (path == "-") {
     fd_ = STDOUT_FILENO;
+    path_ = "standard output";
     return true;
   }
+  path_ = path;
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd_ < 0) {
     error_ = "cannot create " + path + ": " + std::strerror(errno);
@@ -274,7 +283,7 @@ void OutputBuffer::flush_buffer() {
       const ssize_t n = ::write(fd_, p, left);
       if (n < 0) {
         if (errno == EINTR) continue;
-        error_ = std::string("write failed: ") + std::strerror(errno);
+        error_ = path_ + ": write failed: " + std::strerror(errno);
         break;
       }
       p += n;

@@ -5,8 +5,9 @@
 //   can_replay synth -o LOG [--frames N] [--joints J] [--fd]      (test and benchmark logs)
 //   can_replay firmware LOG [--config FILE] [--controller dob|friction|none] [--tolerance NM]
 //                           [--node N] [--report OUT.csv] [--plot OUT.png]
-// Exit status: 0 clean, 1 the input had errors (or --strict stopped at one), 2 usage or I/O;
-// firmware: 0 within the tolerance, 1 diverged beyond it, 2 usage or input error.
+// Exit status (the tools' convention, tool_common/exit_codes.hpp): 0 clean, 1 the log had errors
+// (or --strict stopped at one; firmware: diverged beyond the tolerance), 2 usage, 6 SocketCAN,
+// 8 an input file cannot be read or used, 9 an output file cannot be written, 10 the plotter failed.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -27,6 +28,10 @@
 #include "can_replay/synth_log.hpp"
 #include "sil_config.hpp"
 #include "sim_hal/sensor_models.hpp"
+#include "tool_common/exit_codes.hpp"
+#include "tool_common/files.hpp"
+#include "tool_common/numbers.hpp"
+#include "tool_common/spawn.hpp"
 #if defined(TJC_CAN_REPLAY_HAVE_SOCKETCAN)
 #include "hal/socketcan_port.hpp"
 #endif
@@ -34,6 +39,23 @@
 namespace {
 
 using namespace tjc::can_log;
+namespace tools = tjc::tools;
+
+// A log to read: a regular file, a FIFO or standard input; not a directory or a device.
+bool check_log(const char* command, const std::string& log) {
+  const std::string e = tools::check_stream_input(log);
+  if (e.empty()) return true;
+  std::fprintf(stderr, "can_replay %s: %s\n", command, e.c_str());
+  return false;
+}
+
+// An output that would replace an input is refused before anything is truncated.
+bool check_output(const char* command, const std::string& out, const std::vector<std::string>& inputs) {
+  const std::string e = tools::check_not_an_input(out, inputs);
+  if (e.empty()) return true;
+  std::fprintf(stderr, "can_replay %s: %s\n", command, e.c_str());
+  return false;
+}
 
 std::atomic<bool> g_stop{false};
 extern "C" void on_signal(int) {
@@ -116,7 +138,7 @@ int run_decode_command(const DecodeArgs& a) {
         std::fprintf(stderr, " %.*s", static_cast<int>(m.name.size()), m.name.data());
       }
       std::fprintf(stderr, "\n");
-      return 2;
+      return tools::kUsage;
     }
   }
   std::string format = a.format;
@@ -127,15 +149,17 @@ int run_decode_command(const DecodeArgs& a) {
     format = ends(".jsonl") ? "jsonl" : ends(".json") ? "json" : "csv";
   }
 
+  if (!check_log("decode", a.log)) return tools::kInput;
+  if (!check_output("decode", a.out, {a.log})) return tools::kOutput;
   LogReader reader;
   if (!reader.open_file(a.log)) {
     std::fprintf(stderr, "can_replay decode: %s\n", reader.open_error().c_str());
-    return 2;
+    return tools::kInput;
   }
   OutputBuffer out;
   if (!out.open_file(a.out)) {
     std::fprintf(stderr, "can_replay decode: %s\n", out.error().c_str());
-    return 2;
+    return tools::kOutput;
   }
   CsvSink csv(out);
   JsonSink json(out, format == "jsonl");
@@ -166,12 +190,12 @@ int run_decode_command(const DecodeArgs& a) {
   const DecodeSummary sum = run_decode(
       reader, opt, sink, [&](const LogError& e) { printer(e); },
       progress ? std::function<void(const LogReader&)>(on_progress) : std::function<void(const LogReader&)>());
-  const bool write_ok = out.flush();
+  const bool write_ok = out.close();
   if (printed_progress && tty) std::fprintf(stderr, "\n");
   printer.finish();
   if (!write_ok) {
     std::fprintf(stderr, "can_replay decode: %s\n", out.error().c_str());
-    return 2;
+    return tools::kOutput;
   }
   if (!a.quiet) {
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -259,7 +283,7 @@ bool parse_remap(const std::string& s, NodeRemap& r) {
 
 template <class Port>
 int play_on(Port& port, const PlayArgs& a, const PlayOptions& opt, LogReader& reader) {
-  SteadyClock clock;
+  SteadyClock clock(&g_stop);
   ErrorPrinter printer(a.log, a.show_errors);
   const PlayStats st = play_log(reader, port, clock, opt, [&](const LogError& e) { printer(e); }, &g_stop);
   printer.finish();
@@ -283,7 +307,7 @@ int play_on_socketcan(const PlayArgs& a, const PlayOptions& opt, LogReader& read
   tjc::hal::SocketCanOpenResult r = tjc::hal::SocketCanPort::open(a.iface, so);
   if (!r) {
     std::fprintf(stderr, "can_replay play: %s\n", r.error.c_str());
-    return 2;
+    return tools::kTransport;
   }
   return play_on(*r.port, a, opt, reader);
 }
@@ -298,28 +322,32 @@ int run_play_command(const PlayArgs& a) {
     NodeRemap r;
     if (!parse_remap(s, r)) {
       std::fprintf(stderr, "can_replay play: --remap-node wants FROM:TO with nodes 0..63, not '%s'\n", s.c_str());
-      return 2;
+      return tools::kUsage;
     }
     opt.remap.push_back(r);
   }
+  if (!check_log("play", a.log)) return tools::kInput;
   LogReader reader;
   if (!reader.open_file(a.log)) {
     std::fprintf(stderr, "can_replay play: %s\n", reader.open_error().c_str());
-    return 2;
+    return tools::kInput;
   }
   if (opt.loops != 1 && reader.size_bytes() == 0 && a.log == "-") {
     std::fprintf(stderr, "can_replay play: --loop needs a file, not standard input\n");
-    return 2;
+    return tools::kUsage;
   }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   if (a.dry_run) {
     OutputBuffer out(1 << 12);
-    if (!out.open_file("-")) return 2;
+    if (!out.open_file("-")) return tools::kOutput;
     SteadyClock clock;
     PrintingPort port(out, clock, a.iface.empty() ? "can0" : a.iface);
     const int rc = play_on(port, a, opt, reader);
-    out.flush();
+    if (!out.close()) {
+      std::fprintf(stderr, "can_replay play: %s\n", out.error().c_str());
+      return tools::kOutput;
+    }
     return rc;
   }
 #if defined(TJC_CAN_REPLAY_HAVE_SOCKETCAN)
@@ -328,7 +356,7 @@ int run_play_command(const PlayArgs& a) {
   std::fprintf(stderr,
                "can_replay play: SocketCAN support is not built (hal/socketcan, target tjc::socketcan, was "
                "not part of this build); --dry-run prints the timed frames instead\n");
-  return 2;
+  return tools::kTransport;
 #endif
 }
 
@@ -370,7 +398,11 @@ int run_firmware_command(const FirmwareArgs& a) {
   if (!a.config.empty()) {
     const std::vector<tjc::sil::ConfigIssue> issues = tjc::sil::load_config_file(a.config, &config);
     for (const auto& i : issues) std::fprintf(stderr, "can_replay firmware: %s\n", i.to_string().c_str());
-    if (!issues.empty()) return 2;
+    if (!issues.empty()) return tools::kInput;
+  }
+  if (!check_log("firmware", a.log)) return tools::kInput;
+  for (const std::string* out : {&a.report, &a.plot}) {
+    if (!check_output("firmware", *out, {a.log, a.config})) return tools::kOutput;
   }
   const tjc::control::Compensation compensation = a.controller == "friction" ? tjc::control::Compensation::friction
                                                   : a.controller == "none"   ? tjc::control::Compensation::none
@@ -391,7 +423,7 @@ int run_firmware_command(const FirmwareArgs& a) {
   if (!report_path.empty()) {
     if (!report.open_file(report_path)) {
       std::fprintf(stderr, "can_replay firmware: %s\n", report.error().c_str());
-      return 2;
+      return tools::kOutput;
     }
     report.write("tick,seq,line,time_s,recorded_nm,replayed_nm,diff_nm,recorded_state,replayed_state,diverged\n");
   }
@@ -439,9 +471,10 @@ int run_firmware_command(const FirmwareArgs& a) {
   const FirmwareReplaySummary sum = run_firmware_replay(a.log, opt, cb);
   if (printed_progress && tty) std::fprintf(stderr, "\n");
   printer.finish();
-  if (!report_path.empty() && !report.flush()) {
+  if (!report_path.empty() && !report.close()) {
     std::fprintf(stderr, "can_replay firmware: %s\n", report.error().c_str());
-    return 2;
+    if (temp_report) std::remove(report_path.c_str());
+    return tools::kOutput;
   }
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!a.quiet) {
@@ -475,20 +508,22 @@ int run_firmware_command(const FirmwareArgs& a) {
   }
   if (!sum.problem.empty()) {
     std::fprintf(stderr, "can_replay firmware: %s\n", sum.problem.c_str());
-    return 2;
+    if (temp_report) std::remove(report_path.c_str());
+    return tools::kInput;
   }
   if (sum.stopped) {
     std::fprintf(stderr, "can_replay firmware: stopped at the first error (--strict)\n");
-    return 2;
+    if (temp_report) std::remove(report_path.c_str());
+    return tools::kNegative;
   }
   if (!a.plot.empty()) {
-    const std::string cmd = std::string("/usr/bin/python3 '") + TJC_PLOT_REPLAY_SCRIPT + "' --report '" + report_path +
-                            "' --out '" + a.plot + "'";
-    const int rc = std::system(cmd.c_str());
+    // An argv, no shell: the paths reach the plotter as they are written.
+    const std::string error = tools::run_helper(
+        {"/usr/bin/python3", TJC_PLOT_REPLAY_SCRIPT, "--report", report_path, "--out", a.plot});
     if (temp_report) std::remove(report_path.c_str());
-    if (rc != 0) {
-      std::fprintf(stderr, "can_replay firmware: plotting failed (%s)\n", cmd.c_str());
-      return 2;
+    if (!error.empty()) {
+      std::fprintf(stderr, "can_replay firmware: plotting %s failed: %s\n", a.plot.c_str(), error.c_str());
+      return tools::kHelper;
     }
   }
   const bool diverged = sum.ticks_diverged != 0;
@@ -514,12 +549,16 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"csv", "json", "jsonl"}));
   dec->add_option("--node", d.node, "only frames of this node (0..63)")->check(CLI::Range(0, 63));
   dec->add_option("--message", d.message, "only this message (e.g. telemetry_fast)");
-  dec->add_option("--from", d.from_s, "only frames at least T seconds after the log's first frame");
-  dec->add_option("--to", d.to_s, "only frames at most T seconds after the log's first frame");
+  dec->add_option("--from", d.from_s, "only frames at least T seconds after the log's first frame")
+      ->check(tools::finite_range(0, 1e9));
+  dec->add_option("--to", d.to_s, "only frames at most T seconds after the log's first frame")
+      ->check(tools::finite_range(0, 1e9));
   dec->add_flag("--strict", d.strict, "stop at the first error");
   dec->add_flag("--progress", d.progress, "progress on stderr even when it is not a terminal");
   dec->add_flag("-q,--quiet", d.quiet, "no progress and no summary");
-  dec->add_option("--show-errors", d.show_errors, "print at most N errors (all are counted)");
+  const CLI::Validator error_limit = tools::finite_range(0, 1e12);
+  dec->add_option("--show-errors", d.show_errors, "print at most N errors (all are counted)")
+      ->check(error_limit);
   dec->add_option("--threads", d.threads, "1 (default): all on one thread; 2: parse and format on two")
       ->check(CLI::Range(1u, 2u));
 
@@ -527,13 +566,14 @@ int main(int argc, char** argv) {
   CLI::App* play = app.add_subcommand("play", "Replay a log onto a CAN interface with its timing");
   play->add_option("log", p.log, "candump -L log file")->required();
   play->add_option("--can", p.iface, "SocketCAN interface (e.g. can0, vcan0)");
-  play->add_option("--speed", p.speed, "time scale: 2 plays twice as fast")->check(CLI::PositiveNumber);
+  play->add_option("--speed", p.speed, "time scale: 2 plays twice as fast")->check(tools::finite_range(1e-3, 1e6));
   play->add_flag("--loop", p.loop, "repeat until interrupted");
   play->add_option("--loops", p.loops, "play the log N times")->check(CLI::Range(1u, 1000000000u));
   play->add_option("--remap-node", p.remap, "replace node A by B in standard identifiers (A:B, repeatable)");
   play->add_flag("--strict", p.strict, "stop at the first error in the log");
   play->add_flag("--dry-run", p.dry_run, "print the frames as a candump log when they would be sent");
-  play->add_option("--show-errors", p.show_errors, "print at most N errors (all are counted)");
+  play->add_option("--show-errors", p.show_errors, "print at most N errors (all are counted)")
+      ->check(error_limit);
 
   SynthOptions s;
   std::string synth_out;
@@ -541,7 +581,8 @@ int main(int argc, char** argv) {
   int synth_joints = 4;
   CLI::App* syn = app.add_subcommand("synth", "Write a protocol-valid synthetic log (tests, benchmarks)");
   syn->add_option("-o,--output", synth_out, "log file ('-': stdout)")->required();
-  syn->add_option("--frames", synth_frames, "number of frames");
+  syn->add_option("--frames", synth_frames, "number of frames (1..1e9)")
+      ->check(tools::finite_range(1, 1e9));
   syn->add_option("--joints", synth_joints, "joints 1..8")->check(CLI::Range(1, 8));
   syn->add_flag("--fd", s.fd, "CAN FD layouts (BRS) and the raw_tick stream");
 
@@ -553,20 +594,22 @@ int main(int argc, char** argv) {
   fwc->add_option("--controller", fw.controller, "compensation: dob (default), friction or none")
       ->check(CLI::IsMember({"dob", "friction", "none"}));
   fwc->add_option("--tolerance", fw.tolerance_nm, "allowed |motor torque difference| in Nm (0: bit-exact)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(tools::finite_range(0, 1e6));
   fwc->add_option("--node", fw.node, "the joint to replay (default: the first with raw ticks)")->check(CLI::Range(1, 63));
   fwc->add_option("--report", fw.report, "CSV: every compared tick, recorded vs replayed");
   fwc->add_option("--plot", fw.plot, "PNG: recorded vs replayed motor torque and the difference");
   fwc->add_flag("--strict", fw.strict, "stop at the first error in the log");
   fwc->add_flag("--progress", fw.progress, "progress on stderr even when it is not a terminal");
   fwc->add_flag("-q,--quiet", fw.quiet, "no progress and no summary");
-  fwc->add_option("--show-errors", fw.show_errors, "print at most N errors and notes (all are counted)");
+  fwc->add_option("--show-errors", fw.show_errors, "print at most N errors and notes (all are counted)")
+      ->check(error_limit);
 
+  tools::check_stdout_at_exit("can_replay");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
-    return rc == 0 ? 0 : 2;  // --help is 0; every usage error is 2
+    return rc == 0 ? tools::kOk : tools::kUsage;  // --help is 0; every usage error is 2
   }
 
   if (fwc->parsed()) return run_firmware_command(fw);
@@ -575,7 +618,7 @@ int main(int argc, char** argv) {
   if (play->parsed()) {
     if (p.iface.empty() && !p.dry_run) {
       std::fprintf(stderr, "can_replay play: --can IFACE is required (or --dry-run)\n");
-      return 2;
+      return tools::kUsage;
     }
     return run_play_command(p);
   }
@@ -583,15 +626,15 @@ int main(int argc, char** argv) {
     OutputBuffer out;
     if (!out.open_file(synth_out)) {
       std::fprintf(stderr, "can_replay synth: %s\n", out.error().c_str());
-      return 2;
+      return tools::kOutput;
     }
     s.frames = synth_frames;
     s.joints = static_cast<uint8_t>(synth_joints);
     LogWriter w(out);
     const uint64_t n = synthesize_log(s, w);
-    if (!out.flush()) {
+    if (!out.close()) {
       std::fprintf(stderr, "can_replay synth: %s\n", out.error().c_str());
-      return 2;
+      return tools::kOutput;
     }
     std::fprintf(stderr, "synth: %llu frames\n", static_cast<unsigned long long>(n));
   }

@@ -114,8 +114,10 @@ class OutputBuffer {
   void commit(std::size_t n) { used_ += n; }
   void write(std::string_view s);
   void put(char c) { *reserve(1) = c; ++used_; }
-  // Writes out what is buffered; false (with error()) if a write failed (sticky).
+  // Writes out what is buffered; false (with error(), naming the file) if a write failed (sticky).
   bool flush();
+  // Flushes and closes the file; false with error() if a write or close(2) failed. Idempotent.
+  bool close();
   const std::string& error() const { return error_; }
 
  private:
@@ -128,6 +130,7 @@ class OutputBuffer {
   bool own_fd_ = false;
   bool to_string_ = false;
   std::string string_;
+  std::string path_;
   std::string error_;
 };
 

@@ -33,20 +33,33 @@ concept FrameSource = requires(S& s, LogFrame& f) {
   { s.rewind() } -> std::same_as<bool>;
 };
 
-// The wall clock (std::chrono::steady_clock).
+// The wall clock (std::chrono::steady_clock). With a stop flag, a sleep wakes every
+// kStopPollUs to look at it and returns early once it is raised: a gap of hours in a log's
+// timestamps does not delay Ctrl-C.
 class SteadyClock {
  public:
+  static constexpr uint64_t kStopPollUs = 10'000;
+  explicit SteadyClock(const std::atomic<bool>* stop = nullptr) : stop_(stop) {}
   uint64_t now_us() const {
     return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
                                      std::chrono::steady_clock::now() - start_)
                                      .count());
   }
   void sleep_until_us(uint64_t t) const {
-    std::this_thread::sleep_until(start_ + std::chrono::microseconds(t));
+    if (stop_ == nullptr) {
+      std::this_thread::sleep_until(start_ + std::chrono::microseconds(t));
+      return;
+    }
+    for (uint64_t now = now_us(); now < t && !stop_->load(std::memory_order_relaxed);
+         now = now_us()) {
+      const uint64_t slice = t - now < kStopPollUs ? t - now : kStopPollUs;
+      std::this_thread::sleep_until(start_ + std::chrono::microseconds(now + slice));
+    }
   }
 
  private:
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  const std::atomic<bool>* stop_ = nullptr;
 };
 
 struct NodeRemap {
@@ -139,6 +152,11 @@ PlayStats play_log(Source& source, Port& port, Clock& clock, const PlayOptions& 
       const uint64_t due = base_us + static_cast<uint64_t>(offset_us + 0.5);
       last_scheduled_us = due;
       if (clock.now_us() < due) clock.sleep_until_us(due);
+      // Interrupted while waiting for this frame's time: it is not sent.
+      if (stop != nullptr && stop->load(std::memory_order_relaxed)) {
+        stats.stopped = true;
+        return stats;
+      }
       const uint64_t now = clock.now_us();
       if (now > due && now - due > stats.max_lateness_us) stats.max_lateness_us = now - due;
 
@@ -162,6 +180,10 @@ PlayStats play_log(Source& source, Port& port, Clock& clock, const PlayOptions& 
         if (t >= give_up) {
           ++stats.dropped;
           break;
+        }
+        if (stop != nullptr && stop->load(std::memory_order_relaxed)) {
+          stats.stopped = true;
+          return stats;
         }
         clock.sleep_until_us(t + options.retry_interval_us);
       }
