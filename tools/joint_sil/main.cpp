@@ -120,6 +120,7 @@ int main(int argc, char** argv) {
                  "no record, defaults)")
       ->delimiter(',')
       ->needs(can_opt);
+  tools::check_stdout_at_exit("joint_sil");
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
