@@ -92,7 +92,7 @@ cat /tmp/err.txt
 [ $rc -eq 6 ] || fail "not a CAN interface: exit $rc, want 6"
 timeout 10 jointctl --can vcan0 --node 1 record -d 0.1 -o /nonexistent/x.log 2> /tmp/err.txt; rc=$?
 cat /tmp/err.txt
-[ $rc -eq 1 ] || fail "record to an impossible file: exit $rc, want 1"
+[ $rc -eq 9 ] || fail "record to an impossible file: exit $rc, want 9 (output file)"
 set -e
 
 step "joint_sil stops on SIGTERM with no transmit failures"

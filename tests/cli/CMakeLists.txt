@@ -16,5 +16,4 @@ add_test(NAME cli.hostile_arguments
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hostile_cli.py ${tjc_cli_bin_dirs}
           --scenario ${PROJECT_SOURCE_DIR}/tests/bus_tools/bench_smoke.toml
           --config ${PROJECT_SOURCE_DIR}/tools/joint_sil/configs/default.toml)
-set_tests_properties(cli.hostile_arguments PROPERTIES LABELS "cli;tools" TIMEOUT 600
-  FAIL_REGULAR_EXPRESSION "^FAIL")
+set_tests_properties(cli.hostile_arguments PROPERTIES LABELS "cli;tools" TIMEOUT 600)

@@ -198,3 +198,25 @@ TEST(FaultNames, NamesEveryBitWithTheSpecsNames) {
 }
 
 }  // namespace
+
+namespace {
+
+// jointctl prints a refusal by name from the codec's tables (issue 19).
+TEST(ErrorReportText, NamesTheRejectedMessageAndTheReason) {
+  tjc::protocol::ErrorReport r;
+  r.rejected_id = static_cast<uint16_t>(tjc::protocol::TorqueSetpoint::can_id(1));
+  r.reason = tjc::protocol::ErrorReason::refused;
+  r.received_length = 4;
+  const std::string text = tjc::client::describe(r);
+  EXPECT_NE(text.find("rejected torque_setpoint"), std::string::npos) << text;
+  EXPECT_NE(text.find(": refused"), std::string::npos) << text;
+  EXPECT_NE(text.find("4 bytes"), std::string::npos) << text;
+  r.rejected_id = static_cast<uint16_t>(tjc::protocol::PositionSetpoint::can_id(2));
+  r.reason = tjc::protocol::ErrorReason::stale;
+  EXPECT_NE(tjc::client::describe(r).find("position_setpoint"), std::string::npos);
+  EXPECT_NE(tjc::client::describe(r).find("stale"), std::string::npos);
+  r.rejected_id = 0x7FF;  // function 31: none in the spec
+  EXPECT_NE(tjc::client::describe(r).find("unknown message"), std::string::npos);
+}
+
+}  // namespace

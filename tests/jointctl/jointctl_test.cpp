@@ -209,7 +209,7 @@ TEST(Jointctl, RecordSubcommandRecordsOnlyWhileItRuns) {
   std::filesystem::remove(log);
 
   const Outcome bad = jointctl("--sil 1 --record /nonexistent/dir/x.log list");
-  EXPECT_EQ(bad.status, 1) << bad.out;
+  EXPECT_EQ(bad.status, 9) << bad.out;
   EXPECT_NE(bad.out.find("cannot create /nonexistent/dir/x.log"), std::string::npos) << bad.out;
   EXPECT_EQ(jointctl("--sil 1 record -d 0.01").status, 2) << "-o is required";
 }
@@ -218,6 +218,39 @@ TEST(Jointctl, LatencyReportsTheRoundTrip) {
   const Outcome r = jointctl("--sil 1 latency -c 10");
   EXPECT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("10 of 10 answered"), std::string::npos) << r.out;
+}
+
+}  // namespace
+
+namespace {
+
+// A setpoint the joint does not apply (41 Nm: above torque_ref_limit_nm, inside the protocol's
+// range) must not end in "faulted (none)": jointctl waits for the fault_report and names the
+// fault, or, where the joint answers the setpoint with an error_report, names the refusal.
+TEST(Jointctl, NamesTheFaultOrTheRefusalOfARefusedSetpoint) {
+  const Outcome r = jointctl("--sil 1 mode torque enable torque 41 --hold 0.1");
+  EXPECT_EQ(r.out.find("(none)"), std::string::npos) << r.out;
+  if (r.status == 4) {
+    EXPECT_NE(r.out.find("rejected torque_setpoint"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("refused"), std::string::npos) << r.out;
+  } else {
+    EXPECT_EQ(r.status, 5) << r.out;
+    EXPECT_NE(r.out.find("node 1 faulted (command_timeout)"), std::string::npos) << r.out;
+  }
+}
+
+// Setpoints too far apart for the command timeout: the fault is named, exit 5.
+TEST(Jointctl, NamesTheFaultWhenTheJointFaultsDuringHold) {
+  const Outcome r = jointctl("--sil 1 mode torque enable torque 1 --hold 2 --rate 1");
+  EXPECT_EQ(r.status, 5) << r.out;
+  EXPECT_NE(r.out.find("node 1 faulted (command_timeout)"), std::string::npos) << r.out;
+}
+
+// Exit codes of the tools' convention (docs/JOINTCTL.md): 8 input file, 9 output file.
+TEST(Jointctl, InputAndOutputFileErrorsHaveTheirOwnExitCodes) {
+  EXPECT_EQ(jointctl("--sil 1 --sil-config /dev/zero list").status, 8);
+  EXPECT_EQ(jointctl("--sil 1 stream -d 0.05 -o /dev/full").status, 9);
+  EXPECT_EQ(jointctl("--sil 1 record -d nan -o /dev/null").status, 2);
 }
 
 }  // namespace

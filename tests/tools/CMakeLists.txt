@@ -4,6 +4,10 @@ target_compile_definitions(test_joint_sil PRIVATE
   TJC_CONFIG_DIR="${PROJECT_SOURCE_DIR}/tools/joint_sil/configs")
 gtest_discover_tests(test_joint_sil TEST_PREFIX "joint_sil." PROPERTIES LABELS sil)
 
+add_executable(test_tool_common tool_common_test.cpp)
+target_link_libraries(test_tool_common PRIVATE tjc_tool_common GTest::gtest_main tjc_warnings)
+gtest_discover_tests(test_tool_common TEST_PREFIX "tool_common." PROPERTIES LABELS "tools;cli")
+
 # The command-line tool itself: help, a bad config and the plot.
 add_test(NAME joint_sil.cli_help COMMAND joint_sil --help)
 set_tests_properties(joint_sil.cli_help PROPERTIES LABELS sil

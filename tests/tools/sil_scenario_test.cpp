@@ -203,3 +203,51 @@ TEST(Scenarios, LockedLinkStaysPut) {
 }
 
 }  // namespace
+
+namespace {
+
+// joint_sil streams its samples (issue 19: memory must not grow with --duration): the online
+// metrics must equal the ones computed from a stored run, and the run must store nothing.
+TEST(StreamedRun, OnlineMetricsEqualStoredOnesAndNothingIsKept) {
+  const SilConfig c = default_config();
+  for (const char* name : {"torque-step", "position-step", "paper"}) {
+    const ScenarioInfo s = *find_scenario(name);
+    RunOptions stored;
+    stored.duration_s = 1.5;
+    const RunResult kept = run_scenario(c, s, Compensation::dob, stored);
+    const Metrics expected = compute_metrics(kept, s);
+
+    RunOptions streamed = stored;
+    streamed.keep_samples = false;
+    MetricsAccumulator acc(s, c.period_s, streamed.duration_s);
+    size_t n = 0;
+    double last_t = -1;
+    streamed.on_sample = [&](const Sample& x) {
+      EXPECT_GT(x.t_s, last_t) << "samples in time order";
+      last_t = x.t_s;
+      acc.add(x);
+      ++n;
+    };
+    const RunResult run = run_scenario(c, s, Compensation::dob, streamed);
+    EXPECT_TRUE(run.samples.empty()) << name;
+    EXPECT_EQ(n, kept.samples.size()) << name;
+    const auto a = metric_fields(expected), b = metric_fields(acc.finish());
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t i = 0; i < a.size(); ++i) {
+      if (std::isnan(a[i].second)) {
+        EXPECT_TRUE(std::isnan(b[i].second)) << name << " " << a[i].first;
+      } else {
+        EXPECT_EQ(a[i].second, b[i].second) << name << " " << a[i].first;
+      }
+    }
+  }
+  // A step scenario's step metrics are measured, not NaN (the online step logic ran).
+  const ScenarioInfo step = *find_scenario("torque-step");
+  RunOptions o;
+  o.duration_s = 1.5;
+  const Metrics m = compute_metrics(run_scenario(c, step, Compensation::dob, o), step);
+  EXPECT_TRUE(std::isfinite(m.rise_time_s));
+  EXPECT_GT(m.rise_time_s, 0.0);
+}
+
+}  // namespace

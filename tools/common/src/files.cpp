@@ -76,7 +76,8 @@ std::string check_stream_input(const std::string& path) {
 
 bool same_file(const std::string& a, const std::string& b) {
   if (a == "-" || b == "-") return false;
-  struct stat sa {}, sb {};
+  struct stat sa {
+  }, sb{};
   if (::stat(a.c_str(), &sa) != 0 || ::stat(b.c_str(), &sb) != 0) return false;
   return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
 }
@@ -92,7 +93,9 @@ std::string check_not_an_input(const std::string& output, const std::vector<std:
   return {};
 }
 
-OutputFile::~OutputFile() { close(); }
+OutputFile::~OutputFile() {
+  close();
+}
 
 bool OutputFile::open(const std::string& path, const std::vector<std::string>& inputs) {
   close();

@@ -32,9 +32,8 @@ std::string check_number(const std::string& text, double lo, double hi) {
 }
 
 CLI::Validator finite_range(double lo, double hi) {
-  return CLI::Validator(
-      [lo, hi](std::string& text) { return check_number(text, lo, hi); },
-      "FINITE in [" + format_bound(lo) + ", " + format_bound(hi) + "]");
+  return CLI::Validator([lo, hi](std::string& text) { return check_number(text, lo, hi); },
+                        "FINITE in [" + format_bound(lo) + ", " + format_bound(hi) + "]");
 }
 
 }  // namespace tjc::tools

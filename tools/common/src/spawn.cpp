@@ -37,7 +37,8 @@ std::string run_helper(const std::vector<std::string>& argv, const SpawnOptions&
     // posix_spawnp reports exec failures as exit status 127 on glibc.
     return argv[0] + " exited with status " + std::to_string(WEXITSTATUS(status));
   }
-  if (WIFSIGNALED(status)) return argv[0] + " was killed by signal " + std::to_string(WTERMSIG(status));
+  if (WIFSIGNALED(status))
+    return argv[0] + " was killed by signal " + std::to_string(WTERMSIG(status));
   return argv[0] + " ended abnormally";
 }
 

@@ -15,8 +15,8 @@ enum Exit : int {
   kMismatch = 7,   // protocol version or spec hash differs
   kInput = 8,      // an input file cannot be read or is not acceptable (not a regular file, too
                    // large, invalid configuration or scenario)
-  kOutput = 9,     // an output file cannot be created, written, flushed or closed, or it is an input
-  kHelper = 10,    // a helper program (the plotter) could not run or failed
+  kOutput = 9,   // an output file cannot be created, written, flushed or closed, or it is an input
+  kHelper = 10,  // a helper program (the plotter) could not run or failed
 };
 
 }  // namespace tjc::tools
