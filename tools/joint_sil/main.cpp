@@ -207,7 +207,9 @@ int main(int argc, char** argv) {
 
   // Every output is opened before the first tick, so a bad path fails at once, not after the run.
   tools::OutputFile summary_file;
-  if (!summary.empty() && !summary_file.open(summary)) return output_error(summary_file.error());
+  if (!summary.empty() && !summary_file.open(summary, inputs)) {
+    return output_error(summary_file.error());
+  }
   std::vector<std::string> csv_paths;
   for (const Compensation variant : variants) {
     const std::string name = compensation_name(variant);
@@ -249,11 +251,21 @@ int main(int argc, char** argv) {
     // with --duration.
     tools::OutputFile csv_file;
     if (!csv_paths[v].empty()) {
-      if (!csv_file.open(csv_paths[v])) return output_error(csv_file.error());
-      csv_file.write(kCsvHeader);
+      // The header is written out at once: a full device fails now, not after a long run.
+      if (csv_file.open(csv_paths[v], inputs)) {
+        csv_file.write(kCsvHeader);
+        csv_file.flush();
+      }
+      if (!csv_file.ok()) {
+        remove_temporary_csvs();
+        return output_error(csv_file.error());
+      }
     }
+    // The run's length as the runner counts it (whole ticks): it places the metrics window.
     const double run_s = duration > 0 ? duration : scenario.default_duration_s;
-    MetricsAccumulator metrics(scenario, config.period_s, run_s);
+    MetricsAccumulator metrics(scenario, config.period_s,
+                               static_cast<double>(std::llround(run_s / config.period_s)) *
+                                   config.period_s);
     options.keep_samples = false;
     options.on_sample = [&](const Sample& s) {
       metrics.add(s);
@@ -315,7 +327,9 @@ int main(int argc, char** argv) {
                                   std::to_string(metrics_start_s(scenario, run_s)),
                                   "--out",
                                   plot};
-    for (size_t i = 0; i < csv_paths.size(); ++i) plot_argv.push_back(results[i].first + "=" + csv_paths[i]);
+    for (size_t i = 0; i < csv_paths.size(); ++i) {
+      plot_argv.push_back(results[i].first + "=" + csv_paths[i]);
+    }
     const std::string error = tools::run_helper(plot_argv);
     remove_temporary_csvs();
     if (!error.empty()) {
