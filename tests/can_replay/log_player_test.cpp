@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "can_replay/log_player.hpp"
@@ -215,6 +216,45 @@ TEST(PlayLog, StopFlagEndsAnEndlessLoop) {
   const PlayStats st = play_log(r, port, clock, o, {}, &stop);
   EXPECT_TRUE(st.stopped);
   EXPECT_EQ(st.sent, 25u);
+}
+
+// Ctrl-C during the wait for a frame's time (a long gap in the log): the frame is not sent.
+TEST(PlayLog, StopDuringTheWaitSendsNothingMore) {
+  Rig rig;
+  std::atomic<bool> stop{false};
+  struct InterruptedClock {
+    VirtualCanBus& bus;
+    std::atomic<bool>& stop;
+    uint64_t now_us() const { return bus.now_us(); }
+    void sleep_until_us(uint64_t t) {
+      bus.advance_to(bus.now_us() + (t - bus.now_us()) / 2);  // the signal comes mid-gap
+      stop = true;
+    }
+  } clock{rig.bus, stop};
+  LogReader r;
+  r.open_memory("(1000.000000) can0 181#01\n(2000.000000) can0 182#02\n");
+  const PlayStats st = play_log(r, *rig.sender, clock, PlayOptions{}, {}, &stop);
+  EXPECT_TRUE(st.stopped);
+  EXPECT_EQ(st.sent, 1u);
+  EXPECT_EQ(rig.drain().size(), 1u);
+}
+
+// The wall clock with a stop flag: a sleep into a 1000 s gap returns once the flag is up (this
+// would hang, not run slow, if the flag were not looked at).
+TEST(SteadyClock, SleepReturnsWhenTheStopFlagIsRaised) {
+  std::atomic<bool> stop{true};
+  const SteadyClock clock(&stop);
+  clock.sleep_until_us(clock.now_us() + 1'000'000'000);
+  EXPECT_LT(clock.now_us(), 1'000'000'000u);
+  std::atomic<bool> later{false};
+  const SteadyClock clock2(&later);
+  std::thread raiser([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    later = true;
+  });
+  clock2.sleep_until_us(clock2.now_us() + 1'000'000'000);
+  raiser.join();
+  EXPECT_TRUE(later.load());
 }
 
 }  // namespace
