@@ -59,7 +59,9 @@ int main(int argc, char** argv) {
   CLI::App cli{
       "joint_sil: the joint firmware (the same Joint application as on the MCU) running\n"
       "against a simulated flexible joint (paper Eq. 1-3), deterministic and as fast as\n"
-      "possible unless --realtime. Scenarios:\n" +
+      "possible unless --realtime. Exit status: 0 done, 2 usage, 6 no SocketCAN, 8 a\n"
+      "configuration that cannot be used, 9 an output that cannot be written, 10 the plot\n"
+      "failed (docs/JOINTCTL.md). Scenarios:\n" +
       [] {
         std::string s;
         for (const auto& sc : scenarios()) s += "  " + sc.name + ": " + sc.description + "\n";

@@ -100,7 +100,7 @@ OutputFile::~OutputFile() {
 bool OutputFile::open(const std::string& path, const std::vector<std::string>& inputs) {
   close();
   error_.clear();
-  path_ = path;
+  path_ = path == "-" ? "standard output" : path;
   if (std::string e = check_not_an_input(path, inputs, "the output"); !e.empty()) {
     error_ = std::move(e);
     return false;
