@@ -8,6 +8,7 @@
 #include <bit>
 #include <limits>
 #include <optional>
+#include <vector>
 
 #include "fake_hal.hpp"
 #include "hal/virtual_can_bus.hpp"
@@ -204,6 +205,169 @@ TEST_F(CanEndpointTest, TelemetryIsClampedIntoTheProtocolRangeNotDropped) {
   EXPECT_GT(joint.telemetry().link_velocity_rad_s, 30.0f);
   EXPECT_FLOAT_EQ(t->link_velocity_rad_s, app::endpoint_detail::kVelocity.max);
   EXPECT_EQ(endpoint.tx_failures(), 0u);
+}
+
+// ---- Refusals: commands the joint takes off the queue and refuses ----------------------------
+
+// Each refusal kind over the bus: one error_report naming the frame and the reason, and the frame
+// counted in rx_rejected_count (the heartbeat's and the parameter's).
+class CanEndpointRefusalTest : public CanEndpointTest {
+ protected:
+  std::vector<p::ErrorReport> host_error_reports() {
+    std::vector<p::ErrorReport> all;
+    struct V {
+      std::vector<p::ErrorReport>* out;
+      void on(const p::ErrorReport& m, uint8_t) { out->push_back(m); }
+    } v{&all};
+    hal::CanFrame f;
+    while (host.receive(f) == hal::CanStatus::ok) p::decode_frame(f.id, f.payload(), v);
+    return all;
+  }
+  void enable(p::Mode mode) {
+    host_send(p::StateCommand{p::Command::select_mode, mode});
+    host_send(p::StateCommand{p::Command::enable, mode});
+    run_ms();
+    ASSERT_EQ(joint.state(), app::DriveState::enabled);
+    host_error_reports();  // drain
+  }
+  void send_torque(float nm) {
+    p::TorqueSetpoint sp;
+    sp.torque_nm = nm;
+    sp.sequence = ++seq;
+    host_send(sp);
+  }
+  void send_position(float rad, float rad_s = 0.0f) {
+    p::PositionSetpoint sp;
+    sp.angle_rad = rad;
+    sp.velocity_rad_s = rad_s;
+    sp.sequence = ++seq;
+    host_send(sp);
+  }
+  // The one error_report of the last tick, checked: `id` refused for `reason`, `count` so far.
+  void expect_one_report(uint32_t id, p::ErrorReason reason, uint32_t count) {
+    const std::vector<p::ErrorReport> reports = host_error_reports();
+    ASSERT_EQ(reports.size(), 1u);
+    EXPECT_EQ(reports[0].rejected_id, id);
+    EXPECT_EQ(reports[0].reason, reason);
+    EXPECT_EQ(reports[0].rejected_count, count);
+    EXPECT_EQ(endpoint.rejected_count(), count);
+    uint32_t bits = 0;
+    ASSERT_TRUE(endpoint.read_parameter(static_cast<uint16_t>(p::ParamId::rx_rejected_count), bits));
+    EXPECT_EQ(bits, count);
+  }
+};
+
+TEST_F(CanEndpointRefusalTest, ATorqueAboveTheReferenceLimitIsRefusedAndNeverReachesTheDrive) {
+  enable(p::Mode::torque);
+  send_torque(41.0f);  // torque_ref_limit_nm is 40; the protocol's range is wider
+  run_ms();
+  expect_one_report(p::TorqueSetpoint::can_id(kNode), p::ErrorReason::refused, 1);
+  EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 0.0f);
+  EXPECT_EQ(joint.command_counters().rejected, 1u);
+  send_torque(39.0f);  // within the limit: taken
+  run_ms();
+  EXPECT_TRUE(host_error_reports().empty());
+  EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 39.0f);
+  // The heartbeat carries the count (every 100 ticks).
+  std::optional<p::Heartbeat> hb;
+  for (int i = 0; i < 100 && !hb; ++i) {
+    run_ms();
+    hb = host_last<p::Heartbeat>();
+  }
+  ASSERT_TRUE(hb.has_value());
+  EXPECT_EQ(hb->rx_rejected_count, 1u);
+}
+
+TEST_F(CanEndpointRefusalTest, APositionBeyondTheAngleLimitsIsRefused) {
+  enable(p::Mode::position);
+  send_position(3.5f);  // max_angle_rad is 3
+  run_ms();
+  expect_one_report(p::PositionSetpoint::can_id(kNode), p::ErrorReason::refused, 1);
+  EXPECT_FLOAT_EQ(joint.telemetry().angle_ref_rad, 0.0f);
+  send_position(0.5f, 9.0f);  // a velocity feed-forward beyond the over-speed limit (8 rad/s)
+  run_ms();
+  expect_one_report(p::PositionSetpoint::can_id(kNode), p::ErrorReason::refused, 2);
+  EXPECT_FLOAT_EQ(joint.telemetry().angle_ref_rad, 0.0f);
+}
+
+TEST_F(CanEndpointRefusalTest, ASetpointInAStateThatTakesNoneIsRefused) {
+  send_torque(1.0f);  // disabled
+  run_ms();
+  expect_one_report(p::TorqueSetpoint::can_id(kNode), p::ErrorReason::refused, 1);
+  enable(p::Mode::torque);
+  host_send(p::StateCommand{p::Command::quick_stop, p::Mode::torque});
+  run_ms();
+  ASSERT_EQ(joint.state(), app::DriveState::quick_stop);
+  send_torque(1.0f);
+  run_ms();
+  expect_one_report(p::TorqueSetpoint::can_id(kNode), p::ErrorReason::refused, 2);
+  EXPECT_EQ(joint.command_counters().rejected, 2u);
+}
+
+TEST_F(CanEndpointRefusalTest, ASetpointOfTheOtherModeIsRefused) {
+  enable(p::Mode::position);
+  send_torque(1.0f);
+  run_ms();
+  expect_one_report(p::TorqueSetpoint::can_id(kNode), p::ErrorReason::refused, 1);
+  host_send(p::StateCommand{p::Command::select_mode, p::Mode::torque});
+  run_ms();
+  send_position(0.1f);
+  run_ms();
+  expect_one_report(p::PositionSetpoint::can_id(kNode), p::ErrorReason::refused, 2);
+  send_torque(1.0f);  // the mode's own kind is taken
+  run_ms();
+  EXPECT_TRUE(host_error_reports().empty());
+  EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 1.0f);
+}
+
+TEST_F(CanEndpointRefusalTest, AStateCommandNotAllowedNowIsRefused) {
+  host_send(p::StateCommand{p::Command::quick_stop, p::Mode::torque});  // disabled: nothing to stop
+  run_ms();
+  expect_one_report(p::StateCommand::can_id(kNode), p::ErrorReason::refused, 1);
+  EXPECT_EQ(joint.state(), app::DriveState::disabled);
+}
+
+TEST_F(CanEndpointRefusalTest, AStaleSetpointIsAnsweredAsStale) {
+  enable(p::Mode::torque);
+  p::TorqueSetpoint sp;
+  sp.torque_nm = 1.0f;
+  sp.sequence = 7;
+  host_send(sp);
+  run_ms();
+  sp.torque_nm = 2.0f;  // the same sequence number: a stale repeat
+  host_send(sp);
+  run_ms();
+  expect_one_report(p::TorqueSetpoint::can_id(kNode), p::ErrorReason::stale, 1);
+  EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 1.0f);
+}
+
+TEST_F(CanEndpointRefusalTest, OneReportPerTickTheRestCounted) {
+  enable(p::Mode::torque);
+  for (int i = 0; i < 3; ++i) send_torque(45.0f);
+  run_ms();
+  expect_one_report(p::TorqueSetpoint::can_id(kNode), p::ErrorReason::refused, 3);
+  // A frame the decoder rejects and a refusal in one tick: the decoder's report alone.
+  const uint8_t bytes[2] = {0x10, 0x00};
+  host_send_raw(p::TorqueSetpoint::can_id(kNode), bytes);
+  send_torque(45.0f);
+  run_ms();
+  const std::vector<p::ErrorReport> reports = host_error_reports();
+  ASSERT_EQ(reports.size(), 1u);
+  EXPECT_EQ(reports[0].reason, p::ErrorReason::wrong_length);
+  EXPECT_EQ(endpoint.rejected_count(), 5u);
+}
+
+TEST_F(CanEndpointRefusalTest, ARefusedBroadcastIsCountedNotAnswered) {
+  enable(p::Mode::torque);
+  p::TorqueGroup g;
+  g.group = 0;  // node 3 is slot 2
+  g.sequence = 1;
+  g.torque_nm = {0.5f, 1.0f, 40.5f, 2.0f};  // the group's range ends at 40.955 Nm
+  host_send(g, p::kBroadcastNode);
+  run_ms();
+  EXPECT_TRUE(host_error_reports().empty());
+  EXPECT_EQ(endpoint.rejected_count(), 1u);
+  EXPECT_EQ(joint.command_counters().rejected, 1u);
 }
 
 // ---- Parameters ----------------------------------------------------------------------------

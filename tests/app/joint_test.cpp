@@ -130,12 +130,20 @@ TEST_F(JointTest, OutOfRangeAndNonFiniteSetpointsAreRejectedAndCounted) {
   joint.tick();
   torque(1e6f);
   torque(std::numeric_limits<float>::quiet_NaN());
+  position(0.1f, 1.0f);  // within the limits, but torque mode takes torque setpoints only
+  joint.tick();
+  EXPECT_EQ(joint.command_counters().rejected, 3u);
+  EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 1.0f) << "a rejected setpoint changes nothing";
+  joint.submit({Command::Kind::select_mode, ControlMode::position});
+  joint.tick();
+  const uint32_t accepted = joint.command_counters().accepted;
   position(100.0f);       // outside the angle limits
   position(0.1f, 50.0f);  // velocity beyond 8 rad/s
   position(0.1f, 1.0f);   // fine
   joint.tick();
-  EXPECT_EQ(joint.command_counters().rejected, 4u);
-  EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 1.0f) << "a rejected setpoint changes nothing";
+  EXPECT_EQ(joint.command_counters().rejected, 5u);
+  EXPECT_EQ(joint.command_counters().accepted, accepted + 1);
+  EXPECT_FLOAT_EQ(joint.telemetry().angle_ref_rad, 0.1f);
 }
 
 // submit() checks a setpoint against the limits of that moment; a parameter write queued before it
@@ -145,7 +153,8 @@ TEST_F(JointTest, ASetpointCheckedBeforeALimitChangeIsCheckedAgain) {
   w.param_id = static_cast<uint16_t>(protocol::ParamId::torque_ref_limit_nm);
   w.param_type = protocol::ParamType::float32;
   w.param_bits = std::bit_cast<uint32_t>(5.0f);
-  ASSERT_TRUE(joint.submit(w));
+  ASSERT_TRUE(joint.submit(w));  // with the drive off
+  ASSERT_TRUE(joint.submit({Command::Kind::enable}));
   torque(10.0f);  // within the 40 Nm in effect now, beyond the 5 Nm of the write before it
   torque(4.0f);   // within both
   joint.tick();
@@ -153,7 +162,7 @@ TEST_F(JointTest, ASetpointCheckedBeforeALimitChangeIsCheckedAgain) {
   ASSERT_TRUE(joint.take_param_result(r));
   ASSERT_EQ(r.status, protocol::ParamStatus::ok);
   EXPECT_EQ(joint.command_counters().rejected, 1u);
-  EXPECT_EQ(joint.command_counters().accepted, 2u);  // the write and the 4 Nm setpoint
+  EXPECT_EQ(joint.command_counters().accepted, 3u);  // the write, the enable, the 4 Nm setpoint
   torque(10.0f);  // checked at submit against the 5 Nm now in effect
   joint.tick();
   EXPECT_EQ(joint.command_counters().rejected, 2u);

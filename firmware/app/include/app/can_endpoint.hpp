@@ -2,7 +2,8 @@
 // joint's SPSC queue) and publishes its telemetry, all through the generated protocol codec.
 // service_rx() runs in the CAN receive context (interrupt or main loop), publish() after each
 // tick. A rejected frame changes nothing but counters, and is answered with one error_report
-// per service_rx() call where the protocol says so (docs/PROTOCOL.md).
+// per tick where the protocol says so (docs/PROTOCOL.md): a frame the decoder rejects by
+// service_rx(), else a command the joint refused in the tick (or found stale) by publish().
 // Parameters: the endpoint answers the ones it owns (node id, CAN FD, telemetry rates, raw stream,
 // storage, counters) at once; the joint's configuration parameters go through the joint's command
 // queue, so they change between ticks (and a replayed log applies them at the same tick), and
@@ -128,16 +129,19 @@ class CanEndpoint {
         continue;
       }
       Visitor v{this};
+      v.frame_id = static_cast<uint16_t>(frame.id);
+      v.frame_length = frame.length;
       const protocol::DecodeStatus s = protocol::decode_frame(frame.id, frame.payload(), v);
       counters_.count(s);
       const bool rejected = s != protocol::DecodeStatus::ok && s != protocol::DecodeStatus::ignored;
       if (rejected && !answered && protocol::should_answer_error(frame.id, config_.node)) {
         answered = true;
         send(protocol::make_error_report(frame.id, protocol::to_error_reason(s), frame.length,
-                                         static_cast<uint16_t>(counters_.rejected())));
+                                         static_cast<uint16_t>(rejected_count())));
       }
       if (v.queue_full) ++queue_full_;
     }
+    answered_ = answered;
   }
 
   // Publishes one tick's telemetry (telemetry_fast, the slower ones by divider, the raw tick) and
@@ -145,6 +149,7 @@ class CanEndpoint {
   void publish(const Telemetry& t) noexcept {
     ParamResult r;
     while (joint_.take_param_result(r)) send_param_response(r.id, r.type, r.bits, r.status);
+    answer_refusals(t);
     if (config_.raw_stream) publish_raw(t);
     publish_telemetry(t);
   }
@@ -178,6 +183,8 @@ class CanEndpoint {
   uint8_t pending_node() const noexcept { return pending_node_; }
 
   const protocol::RxCounters& rx_counters() const noexcept { return counters_; }
+  // Frames rejected: by the decoder (rx_counters()) and by the joint (refused or stale commands).
+  uint32_t rejected_count() const noexcept { return counters_.rejected() + joint_rejected_; }
   uint32_t tx_failures() const noexcept { return tx_failures_; }
   uint32_t queue_full() const noexcept { return queue_full_; }
 
@@ -204,6 +211,20 @@ class CanEndpoint {
         bus_off_since_us_ = now_us_;  // one attempt per recovery time
       }
     }
+  }
+
+  // The commands the joint refused since the last publish(): counted, and the last answered with
+  // an error_report unless service_rx() answered a frame this tick (one per tick, docs/PROTOCOL.md).
+  void answer_refusals(const Telemetry& t) noexcept {
+    const bool answered = answered_;
+    answered_ = false;
+    if (t.refused_commands == seen_refusals_) return;
+    joint_rejected_ += t.refused_commands - seen_refusals_;
+    seen_refusals_ = t.refused_commands;
+    if (answered || !protocol::should_answer_error(t.last_refused_id, config_.node)) return;
+    send(protocol::make_error_report(t.last_refused_id, t.last_refused_reason,
+                                     t.last_refused_length,
+                                     static_cast<uint16_t>(rejected_count())));
   }
 
   void publish_raw(const Telemetry& t) noexcept {
@@ -276,7 +297,7 @@ class CanEndpoint {
       hb.state = fast.state;
       hb.mode = fast.mode;
       hb.counter = heartbeat_counter_++;
-      hb.rx_rejected_count = static_cast<uint16_t>(counters_.rejected());
+      hb.rx_rejected_count = static_cast<uint16_t>(rejected_count());
       send(hb);
     }
   }
@@ -332,7 +353,7 @@ class CanEndpoint {
         bits = counters_.accepted;
         return true;
       case ParamId::rx_rejected_count:
-        bits = counters_.rejected();
+        bits = rejected_count();
         return true;
       case ParamId::can_tx_error_count:
         bits = port_.error_counters().tx;
@@ -401,8 +422,12 @@ class CanEndpoint {
   struct Visitor {
     CanEndpoint* self;
     bool queue_full = false;
+    uint16_t frame_id = Command::kNotFromBus;  // the frame being decoded
+    uint8_t frame_length = 0;
 
-    void submit(const Command& c) {
+    void submit(Command c) {
+      c.frame_id = frame_id;
+      c.frame_length = frame_length;
       if (!self->joint_.submit(c)) queue_full = true;
     }
     void on(const protocol::StateCommand& m, uint8_t) {
@@ -518,6 +543,9 @@ class CanEndpoint {
   uint64_t now_us_ = 0;
   uint32_t tx_failures_ = 0;
   uint32_t queue_full_ = 0;
+  uint32_t joint_rejected_ = 0;  // commands the joint refused (answer_refusals)
+  uint32_t seen_refusals_ = 0;   // Telemetry::refused_commands as last published
+  bool answered_ = false;        // service_rx() sent an error_report since the last publish()
   uint16_t last_faults_ = 0;  // as last reported
   uint16_t seen_faults_ = 0;  // as the last telemetry had them
   uint32_t fault_change_tick_ = 0;

@@ -69,6 +69,11 @@ struct Command {
   uint16_t param_id = 0;   // read_parameter, write_parameter
   protocol::ParamType param_type = protocol::ParamType::boolean;  // write_parameter
   uint32_t param_bits = 0;                                        // write_parameter
+  // The CAN frame that carried the command (the endpoint's error_report names it when the joint
+  // refuses the command), or kNotFromBus.
+  static constexpr uint16_t kNotFromBus = 0xFFFF;
+  uint16_t frame_id = kNotFromBus;
+  uint8_t frame_length = 0;
 };
 
 // The answer to a read_parameter or write_parameter command.
@@ -98,6 +103,12 @@ struct Telemetry {
   uint8_t status = 0;
   uint8_t last_sequence = 0;       // of the last accepted setpoint
   uint32_t command_age_ticks = 0;  // since the last fresh setpoint
+  // Commands from the bus the joint refused (not allowed in its state or mode, beyond a limit) or
+  // found stale, and the last of them: the endpoint answers it with an error_report.
+  uint32_t refused_commands = 0;
+  uint16_t last_refused_id = 0;
+  uint8_t last_refused_length = 0;
+  protocol::ErrorReason last_refused_reason = protocol::ErrorReason::refused;
 };
 
 // Control interrupt timing, from the HAL clock at each tick (read-only parameters).
@@ -547,6 +558,10 @@ class Joint {
     t.status = status();
     t.last_sequence = static_cast<uint8_t>(last_sequence_);
     t.command_age_ticks = command_age_ticks_;
+    t.refused_commands = refusals_.count;
+    t.last_refused_id = refusals_.id;
+    t.last_refused_length = refusals_.length;
+    t.last_refused_reason = refusals_.reason;
     return t;
   }
 
@@ -828,12 +843,14 @@ class Joint {
     S velocity{}, torque_ff{};   // position_setpoint
     uint16_t param_id = 0;
     protocol::ParamType param_type = protocol::ParamType::boolean;
+    uint8_t frame_length = 0;
     uint32_t param_bits = 0;
-    // A setpoint found finite and within the limits: the limits_version_ of those limits; else
-    // kNotChecked (versions are even). One compare in the tick says "valid and still current".
+    // A setpoint found finite and within the limits: key_of() the limits_version_ of those
+    // limits; else kNotChecked. One compare in the tick says "valid, current and taken now".
     uint32_t valid_under = kNotChecked;
+    uint16_t frame_id = Command::kNotFromBus;
   };
-  static constexpr uint32_t kNotChecked = 1;
+  static constexpr uint32_t kNotChecked = 1, kAcceptNothing = 3;
   static_assert(sizeof(QueuedCommand) == 32);
 
   // In submit()'s context: converted, and checked against the limits of limits_version_.
@@ -846,21 +863,33 @@ class Joint {
     q.param_id = c.param_id;
     q.param_type = c.param_type;
     q.param_bits = c.param_bits;
+    q.frame_id = c.frame_id;
+    q.frame_length = c.frame_length;
     if (c.kind == Command::Kind::torque_setpoint) {
       q.finite = finite(c.torque_nm);
       q.torque_or_angle = Ops::from_float(c.torque_nm);
-      if (within_setpoint_limits(q)) q.valid_under = version;
+      if (within_setpoint_limits(q)) q.valid_under = key_of(version, c.kind);
     } else if (c.kind == Command::Kind::position_setpoint) {
       q.finite = finite(c.angle_rad) && finite(c.velocity_rad_s) && finite(c.torque_ff_nm);
       q.torque_or_angle = Ops::from_float(c.angle_rad);
       q.velocity = Ops::from_float(c.velocity_rad_s);
       q.torque_ff = Ops::from_float(c.torque_ff_nm);
-      if (within_setpoint_limits(q)) q.valid_under = version;
+      if (within_setpoint_limits(q)) q.valid_under = key_of(version, c.kind);
     }
     return q;
   }
 
   enum class Outcome : uint8_t { accepted, rejected, stale };
+  // A command from the bus refused or stale: counted, and the last one kept for the endpoint's
+  // error_report (telemetry() hands both over). Parameter commands have their own answer.
+  [[gnu::noinline, gnu::cold]] Outcome refuse(const QueuedCommand& c, Outcome o) noexcept {
+    if (c.frame_id == Command::kNotFromBus) return o;
+    ++refusals_.count;
+    refusals_.id = c.frame_id;
+    refusals_.length = c.frame_length;
+    refusals_.reason = o == Outcome::stale ? protocol::ErrorReason::stale : protocol::ErrorReason::refused;
+    return o;
+  }
   void count(Outcome o) noexcept {
     switch (o) {
       case Outcome::accepted:
@@ -912,15 +941,15 @@ class Joint {
         return Outcome::accepted;
       // Checked in S after the conversion (saturating: a huge value stays out of range).
       case K::torque_setpoint: {
-        if (!setpoint_valid(c)) return Outcome::rejected;
-        if (stale(c.sequence)) return Outcome::stale;
+        if (!setpoint_valid(c)) return refuse(c, Outcome::rejected);
+        if (stale(c.sequence)) return refuse(c, Outcome::stale);
         torque_ref_ = c.torque_or_angle;
         fresh_setpoint(c.sequence);
         return Outcome::accepted;
       }
       default: {  // position_setpoint (the only other streamed kind: no range check here)
-        if (!setpoint_valid(c)) return Outcome::rejected;
-        if (stale(c.sequence)) return Outcome::stale;
+        if (!setpoint_valid(c)) return refuse(c, Outcome::rejected);
+        if (stale(c.sequence)) return refuse(c, Outcome::stale);
         angle_ref_ = c.torque_or_angle;
         velocity_ref_ = c.velocity;
         torque_ff_ = c.torque_ff;
@@ -940,7 +969,7 @@ class Joint {
         return apply_streamed(c);  // queued behind a command that waited for the tick's end
       case K::raise_fault: {
         const auto bits = static_cast<uint16_t>(c.param_bits & kExternalFaults);
-        if (bits == 0) return Outcome::rejected;
+        if (bits == 0) return Outcome::rejected;  // never from the bus
         raise_fault(bits);
         return Outcome::accepted;
       }
@@ -957,39 +986,57 @@ class Joint {
         enter_state(DriveState::disabled);
         return Outcome::accepted;
       case K::ready:
-        if (state_ != DriveState::disabled && state_ != DriveState::ready) return Outcome::rejected;
+        if (state_ != DriveState::disabled && state_ != DriveState::ready) return refuse(c, Outcome::rejected);
         enter_state(DriveState::ready);
         return Outcome::accepted;
       case K::enable:
-        if (faulted) return Outcome::rejected;
+        if (faulted) return refuse(c, Outcome::rejected);
         if (state_ != DriveState::enabled) enter_state(DriveState::enabled);
         return Outcome::accepted;
       case K::disable:
-        if (faulted) return Outcome::rejected;  // only clear_faults leaves the fault state
+        if (faulted) return refuse(c, Outcome::rejected);  // only clear_faults leaves the fault state
         enter_state(DriveState::disabled);
         return Outcome::accepted;
       case K::quick_stop:
-        if (state_ != DriveState::enabled) return Outcome::rejected;
+        if (state_ != DriveState::enabled) return refuse(c, Outcome::rejected);
         enter_state(DriveState::quick_stop);
         return Outcome::accepted;
       case K::select_mode:
-        if (faulted) return Outcome::rejected;
+        if (faulted) return refuse(c, Outcome::rejected);
         if (c.mode != ControlMode::torque && c.mode != ControlMode::position) {
-          return Outcome::rejected;
+          return refuse(c, Outcome::rejected);
         }
         if (c.mode != mode_) change_mode(c.mode);
         return Outcome::accepted;
     }
-    return Outcome::rejected;
+    return refuse(c, Outcome::rejected);
   }
 
   // Setpoints are checked where they are submitted (the producer's context, off the tick). The
   // limits can change in between, by a parameter write the tick applies: limits_version_ counts
-  // those changes. A setpoint found valid under the current version is valid; any other (checked
-  // under an older version, or found invalid) is checked again here (the rare case).
+  // those changes. A setpoint found valid under the current version, of the kind the state and
+  // mode take (accept_key_), is valid; any other (checked under an older version, found invalid,
+  // or not taken now) is checked again here (the rare case).
   bool setpoint_valid(const QueuedCommand& c) const noexcept {
-    if (c.valid_under == limits_version_.load(std::memory_order_relaxed)) [[likely]] return true;
-    return within_setpoint_limits(c);
+    if (c.valid_under == accept_key_) [[likely]] return true;
+    return setpoint_taken_now(c.kind) && within_setpoint_limits(c);
+  }
+  // Setpoints drive the enabled state's loop: torque setpoints in torque mode, position setpoints
+  // in position mode. Anywhere else they would be dropped unseen (an enable starts from a hold).
+  bool setpoint_taken_now(Command::Kind kind) const noexcept {
+    if (state_ != DriveState::enabled) return false;
+    return (kind == Command::Kind::position_setpoint) == (mode_ == ControlMode::position);
+  }
+  // The key a setpoint valid under the current limits and taken now carries (valid_under).
+  static constexpr uint32_t key_of(uint32_t version, Command::Kind kind) noexcept {
+    return version + (kind == Command::Kind::position_setpoint ? 2u : 0u);
+  }
+  void update_accept_key() noexcept {
+    const uint32_t version = limits_version_.load(std::memory_order_relaxed);
+    accept_key_ = state_ != DriveState::enabled ? kAcceptNothing
+                  : mode_ == ControlMode::position
+                      ? key_of(version, Command::Kind::position_setpoint)
+                      : key_of(version, Command::Kind::torque_setpoint);
   }
 
   // A torque setpoint within the torque reference limit; a position setpoint with its torque
@@ -1016,7 +1063,9 @@ class Joint {
     set(setpoint_limits_.min_angle, config.limits.min_angle_rad);
     set(setpoint_limits_.max_angle, config.limits.max_angle_rad);
     set(setpoint_limits_.velocity, config.limits.max_link_velocity_rad_s);
-    store_release(limits_version_, limits_version_.load(std::memory_order_relaxed) + 2u);  // even
+    // Multiples of 4: key_of() adds 2 for position setpoints; kNotChecked and kAcceptNothing odd.
+    store_release(limits_version_, limits_version_.load(std::memory_order_relaxed) + 4u);
+    update_accept_key();
   }
 
   ParamResult read_parameter(uint16_t id) const noexcept {
@@ -1131,6 +1180,7 @@ class Joint {
       hold_angle_ = link_angle;
       quick_stop_holding_ = false;
       state_ = DriveState::fault;  // enter_state() has nothing to do for the fault state
+      accept_key_ = kAcceptNothing;  // update_accept_key() in the fault state
     }
     // A zero-torque fault now (one latched earlier already made the reaction zero torque).
     if (bits & kZeroTorqueFaults) {
@@ -1151,6 +1201,7 @@ class Joint {
     mode_ = mode;
     // Only the enabled state's behaviour depends on the mode (behaviour_of(), see there).
     if (state_ == DriveState::enabled) set_behaviour(run_behaviour(mode));
+    update_accept_key();
     hold_here();  // position mode starts holding where the link is, torque mode at zero
   }
 
@@ -1168,6 +1219,7 @@ class Joint {
     }
     if (next == DriveState::quick_stop) quick_stop_holding_ = false;
     state_ = next;
+    update_accept_key();
     // behaviour_of() for the states a command enters (never fault: raise_fault enters it).
     set_behaviour(next == DriveState::enabled      ? run_behaviour(mode_)
                   : next == DriveState::quick_stop ? kRamp
@@ -1187,6 +1239,7 @@ class Joint {
   Snapshot snapshot_{};
   std::atomic<uint32_t> sequence_{0};  // odd while a tick runs
   bool commands_waiting_ = false;  // for the end of the tick (take_streamed_commands)
+  uint32_t accept_key_ = kAcceptNothing;  // see setpoint_valid()
 
   control::CoefOf<S> link_rad_per_count_{};
   control::CoefOf<S> nm_per_code_{};
@@ -1260,6 +1313,13 @@ class Joint {
   };
   SetpointLimits setpoint_limits_{};
   std::atomic<uint32_t> limits_version_{0};
+  struct Refusals {
+    uint32_t count = 0;
+    uint16_t id = 0;
+    uint8_t length = 0;
+    protocol::ErrorReason reason = protocol::ErrorReason::refused;
+  };
+  Refusals refusals_{};
   JointConfig config_{};
   SpscQueue<ParamResult, kCommandQueueDepth> results_{};
 };
