@@ -45,6 +45,7 @@ class CanEndpointTest : public ::testing::Test {
       endpoint.service_rx(bus.now_us());
       joint.tick();
       endpoint.publish(joint.telemetry());
+      joint.background();  // the main loop's share: a parameter write's preparation
       bus.advance_by(500);
     }
   }
@@ -389,7 +390,7 @@ class CanEndpointParamTest : public CanEndpointTest {
     w.type = type;
     w.value = bits;
     host_send(w);
-    run_ms();
+    run_ms(2);  // a joint parameter: prepared in the main loop after the first tick
     return host_last<p::ParamResponse>();
   }
   std::optional<p::ParamResponse> write_float(p::ParamId id, float v) {

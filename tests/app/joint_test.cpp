@@ -8,6 +8,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <vector>
 
 namespace {
 
@@ -157,7 +158,9 @@ TEST_F(JointTest, ASetpointCheckedBeforeALimitChangeIsCheckedAgain) {
   ASSERT_TRUE(joint.submit({Command::Kind::enable}));
   torque(10.0f);  // within the 40 Nm in effect now, beyond the 5 Nm of the write before it
   torque(4.0f);   // within both
-  joint.tick();
+  joint.tick();  // hands the write to background(); the rest waits behind it
+  joint.background();
+  joint.tick();  // installs it, then the rest in order
   app::ParamResult r;
   ASSERT_TRUE(joint.take_param_result(r));
   ASSERT_EQ(r.status, protocol::ParamStatus::ok);
@@ -394,6 +397,7 @@ class JointObserverAcrossWritesTest : public JointTest {
         EXPECT_TRUE(joint.submit(w));
       }
       joint.tick();
+      joint.background();  // the main loop's share of the write
     }
     app::ParamResult r;
     EXPECT_TRUE(joint.take_param_result(r));
@@ -694,3 +698,84 @@ TEST(JointConfigTest, InvalidConfigIsRejectedAndNamed) {
 }
 
 }  // namespace
+
+// ---- Parameter writes: prepared by background(), off the tick --------------------------------
+
+class JointParamWriteTest : public JointTest {
+ protected:
+  void write(protocol::ParamId id, float value) {
+    Command w{Command::Kind::write_parameter};
+    w.param_id = static_cast<uint16_t>(id);
+    w.param_type = protocol::ParamType::float32;
+    w.param_bits = std::bit_cast<uint32_t>(value);
+    ASSERT_TRUE(joint.submit(w));
+  }
+  void read(protocol::ParamId id) {
+    Command r{Command::Kind::read_parameter};
+    r.param_id = static_cast<uint16_t>(id);
+    ASSERT_TRUE(joint.submit(r));
+  }
+  std::vector<app::ParamResult> results() {
+    std::vector<app::ParamResult> all;
+    app::ParamResult r;
+    while (joint.take_param_result(r)) all.push_back(r);
+    return all;
+  }
+};
+
+TEST_F(JointParamWriteTest, TheCommandsQueuedAroundAWriteKeepTheirOrder) {
+  read(protocol::ParamId::torque_ref_limit_nm);  // before the write: the old value, at once
+  write(protocol::ParamId::torque_ref_limit_nm, 5.0f);
+  read(protocol::ParamId::torque_ref_limit_nm);  // behind it: the new value
+  select(ControlMode::torque);
+  send(Command::Kind::enable);
+  torque(4.0f);
+  joint.tick();
+  std::vector<app::ParamResult> r = results();
+  ASSERT_EQ(r.size(), 1u) << "the read before the write is answered in its tick";
+  EXPECT_EQ(std::bit_cast<float>(r[0].bits), 40.0f);
+  EXPECT_EQ(joint.state(), DriveState::disabled) << "the enable waits behind the write";
+  joint.tick();  // background() has not run: the write and everything behind it still wait
+  EXPECT_TRUE(results().empty());
+  EXPECT_EQ(joint.state(), DriveState::disabled);
+  joint.background();
+  EXPECT_EQ(joint.config().control.torque_ref_limit_nm, 40.0) << "installed by the tick only";
+  joint.tick();
+  r = results();
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_EQ(r[0].status, protocol::ParamStatus::ok);  // the write's answer: ok, the new value
+  EXPECT_EQ(std::bit_cast<float>(r[0].bits), 5.0f);
+  EXPECT_EQ(std::bit_cast<float>(r[1].bits), 5.0f);  // the read behind it sees the write
+  EXPECT_EQ(joint.state(), DriveState::enabled);
+  joint.tick();
+  EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 4.0f);
+  EXPECT_EQ(joint.queued_commands(), 0u);
+}
+
+TEST_F(JointParamWriteTest, ARefusedWriteChangesNothing) {
+  const app::JointConfig before = joint.config();
+  // Inconsistent: the reference limit above the over-torque limit (45 Nm).
+  write(protocol::ParamId::torque_ref_limit_nm, 50.0f);
+  send(Command::Kind::enable);
+  joint.tick();
+  joint.background();
+  joint.tick();
+  std::vector<app::ParamResult> r = results();
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].status, protocol::ParamStatus::refused);
+  EXPECT_EQ(std::bit_cast<float>(r[0].bits), 40.0f) << "the value in force";
+  EXPECT_EQ(joint.config().control.torque_ref_limit_nm, before.control.torque_ref_limit_nm);
+  EXPECT_EQ(joint.state(), DriveState::enabled) << "the queue goes on behind a refused write";
+  // With the drive on: refused when the tick would install it, though it was consistent.
+  write(protocol::ParamId::torque_ref_limit_nm, 5.0f);
+  joint.tick();
+  joint.background();
+  joint.tick();
+  r = results();
+  ASSERT_EQ(r.size(), 1u);
+  EXPECT_EQ(r[0].status, protocol::ParamStatus::refused);
+  EXPECT_EQ(joint.config().control.torque_ref_limit_nm, 40.0);
+  torque(30.0f);  // still within the limit in force
+  joint.tick();
+  EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 30.0f);
+}

@@ -103,6 +103,16 @@ foreach(kind fault command)
   set_tests_properties(qemu_tick_budget_m4f_float_real_drivers_${kind}_tick PROPERTIES
     LABELS "qemu;budget" TIMEOUT 10 FIXTURES_REQUIRED log_boot)
 endforeach()
+# The tick's share of a parameter write (issue 19: <= 2,000 instructions): the longest part after
+# the actuation of any control tick, where the self-test's writes are handed to the main loop and,
+# once prepared there, installed.
+set(TJC_PARAM_WRITE_BUDGET_M4F 2000 CACHE STRING "A parameter write's share of a tick, M4F")
+add_test(NAME qemu_tick_budget_m4f_param_write
+  COMMAND ${budget} --log ${logs}/qemu_stm32f405_boot.log --name param_write_after_actuation
+          --regex "^after_actuation_instructions: [0-9]+ in command ticks, ([0-9]+) in control ticks"
+          --max ${TJC_PARAM_WRITE_BUDGET_M4F})
+set_tests_properties(qemu_tick_budget_m4f_param_write PROPERTIES LABELS "qemu;budget"
+  TIMEOUT 10 FIXTURES_REQUIRED log_boot)
 add_test(NAME qemu_tick_budget_m3_q16
   COMMAND ${budget} --log ${logs}/qemu_target_sil_mps2_q16.log
           --name tick_instructions --max ${TJC_TICK_BUDGET_M3_Q16})

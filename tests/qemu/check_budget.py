@@ -7,6 +7,7 @@ import sys
 ap = argparse.ArgumentParser()
 ap.add_argument("--log", action="append", required=True)
 ap.add_argument("--name", required=True)
+ap.add_argument("--regex", help="the line's pattern, its first group the number (default: 'NAME: N')")
 ap.add_argument("--max", type=int, required=True)
 a = ap.parse_args()
 bad = 0
@@ -17,7 +18,8 @@ for path in a.log:
         print(f"FAIL: {path}: {e}")
         bad += 1
         continue
-    vals = [int(v) for v in re.findall(rf"^{re.escape(a.name)}: (\d+)", text, re.M)]
+    pattern = a.regex if a.regex else rf"^{re.escape(a.name)}: (\d+)"
+    vals = [int(v) for v in re.findall(pattern, text, re.M)]
     if not vals:
         print(f"FAIL: {path}: no '{a.name}: N' line")
         bad += 1

@@ -51,6 +51,7 @@ class SilBoard {
     endpoint_.service_rx(now_us);
     joint_.tick();
     endpoint_.publish(joint_.telemetry());
+    joint_.background();  // the main loop's share of a parameter write
     if (persistence_) persistence_->service(endpoint_, joint_);
     sim_.advance();
   }

@@ -133,6 +133,7 @@ RunResult run_with(const SilConfig& config, const ScenarioInfo& scenario,
     if (pacer) pacer->wait_next();
     const double true_torque = sim.plant().joint_torque_nm();
     timer.fire();  // the control interrupt: Joint::tick()
+    joint.background();  // the main loop's share of a parameter write
     const app::Telemetry tm = joint.telemetry();
     result.samples.push_back(
         {t, static_cast<double>(tm.link_angle_rad), static_cast<double>(tm.angle_ref_rad),

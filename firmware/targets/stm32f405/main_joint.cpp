@@ -349,6 +349,7 @@ extern "C" int tjc_board_main() {
         endpoint.complete_store(store_parameters(persistence, watchdog, endpoint, t));
       }
     }
+    g_joint.background();  // a parameter write's preparation, off the interrupt
 #if defined(TJC_QEMU_SELFTEST)
     {
       // The host's part: a fresh position setpoint every tick (0.2 rad/s ramp).
@@ -374,17 +375,19 @@ extern "C" int tjc_board_main() {
       // observer's filter (a redesign: the longest write and the deepest stack), back, and one the
       // observer does not depend on (it keeps its design).
       case 26: selftest_write(tjc::protocol::ParamId::dob_filter_time_constant_s, tau + 0.001f); break;
-      case 27:
+      // Each write: handed over by the next tick, prepared by the main loop, installed and
+      // answered by the tick after.
+      case 28:
         selftest_report(t, can_ok, "the observer's filter");
         selftest_write(tjc::protocol::ParamId::dob_filter_time_constant_s, tau);
         break;
-      case 28:
+      case 30:
         selftest_report(t, can_ok, "the observer's filter back");
         selftest_write(tjc::protocol::ParamId::command_timeout_s, 0.05f);
         break;
-      case 29: selftest_report(t, can_ok, "a timeout"); break;
-      case 30: g_joint.submit({Kind::enable}); break;
-      case 32: {
+      case 32: selftest_report(t, can_ok, "a timeout"); break;
+      case 34: g_joint.submit({Kind::enable}); break;
+      case 36: {
         const tjc::app::Telemetry tm = g_joint.telemetry();
         t << "selftest: after the mode changes, quick stop, disable and enable: state="
           << static_cast<uint32_t>(tm.state) << " mode=" << static_cast<uint32_t>(tm.mode)

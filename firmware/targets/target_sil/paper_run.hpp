@@ -124,6 +124,7 @@ bool run_paper_target_sil(Board& board, control::Compensation compensation, cons
   // 3-instruction poll loop made a run take minutes); an interrupt is taken at the end of a block.
   while (run.done < static_cast<uint32_t>(kTicks)) {
     tjc::target::busy_256_instructions();
+    joint.background();  // the main loop's share of a parameter write (none in this run)
   }
   board.stop_tick();
   StreamingMetrics& metrics = run.metrics;

@@ -508,6 +508,7 @@ FirmwareReplaySummary run_firmware_replay(const std::string& path, const Firmwar
     e.in.applied_nm = t.applied_nm;
     e.joint.tick();
     e.endpoint.publish(e.joint.telemetry());
+    e.joint.background();  // as the board's main loop, after each tick
     ++sum.ticks_replayed;
     prev = t;
     have_prev = true;

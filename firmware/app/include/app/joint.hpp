@@ -165,7 +165,9 @@ class Joint {
   // Validates and applies a configuration; the joint is disabled afterwards with its faults
   // cleared. On error nothing changes and the joint stays as it was.
   control::ConfigError configure(const JointConfig& config) noexcept {
-    if (const control::ConfigError e = apply_config(config)) return e;
+    if (const control::ConfigError e = prepare(config, nullptr, prepared_)) return e;
+    install(prepared_);
+    mailbox_.store(Mailbox::idle, std::memory_order_relaxed);  // a write waiting is prepared again
     run_.store(Run::first_tick, std::memory_order_relaxed);
     signals_ = Signals{};
     // No streak before the next tick (the "in a row" checks count it as their first).
@@ -182,6 +184,17 @@ class Joint {
     if (queue_.push(queued(command))) return true;
     ++counters_.dropped;
     return false;
+  }
+
+  // The work of a parameter write that does not belong in the interrupt: a write the tick handed
+  // over (it waits at the head of the command queue, and what is queued behind it with it) is
+  // checked and its configuration prepared here; the next tick installs it, answers it and goes
+  // on with the queue. Call it between ticks from the context that submits (the main loop); it
+  // returns at once when nothing waits. A runner that never calls it never finishes a write.
+  void background() noexcept {
+    if (load_acquire(mailbox_) != Mailbox::requested) return;
+    prepare_write(write_);
+    store_release(mailbox_, Mailbox::prepared);
   }
 
   // Consumer side of the parameter answers (the context that publishes telemetry).
@@ -227,12 +240,12 @@ class Joint {
     if (run != Run::running) [[unlikely]] start(run, now_us, motor_counts, link_code);
     const uint32_t dt = now_us - last_tick_us_;
     // |dt - period| without a branch (an EOR and a SUB with the sign as shifted operand).
-    const auto late = static_cast<int32_t>(dt - period_us_);
+    const auto late = static_cast<int32_t>(dt - tuning_.period_us);
     const uint32_t dev = static_cast<uint32_t>((late ^ (late >> 31)) - (late >> 31));
     timing_.jitter_last_us = dev;
     if (dev > timing_.jitter_max_us) timing_.jitter_max_us = dev;
     bool overrun = false;
-    if (dt > overrun_us_) {
+    if (dt > tuning_.overrun_us) {
       ++timing_.overruns;
       overrun = true;
     }
@@ -311,64 +324,77 @@ class Joint {
   const JointConfig& config() const noexcept { return config_; }
 
  private:
-  // Coefficients and controller from a validated configuration; state, faults and estimator
-  // history stay (used by configure() and by parameter writes with the drive off).
+  struct Tuning;
+  struct Prepared;
+
   // `current`: the configuration in force (a parameter write), or nullptr (configure()).
-  control::ConfigError apply_config(const JointConfig& config,
-                                    const JointConfig* current = nullptr) noexcept {
+  control::ConfigError prepare(const JointConfig& config, const JointConfig* current,
+                               Prepared& p) noexcept {
     if (const control::ConfigError e = validate(config)) return e;
-    if (const control::ConfigError e =
-            current != nullptr ? controller_.reconfigure(config.control, current->control)
-                               : controller_.configure(config.control)) {
-      return e;
-    }
-    config_ = config;
+    if (const control::ConfigError e = p.controller.configure(config.control)) return e;
+    p.keep_observer = current != nullptr && control::JointController<S>::observer_unchanged(
+                                                config.control, current->control);
+    p.config = config;
+    Tuning& t = p.tuning;
     const double two_pi = 2.0 * control::kPi;
-    link_rad_per_count_ = Ops::coef(two_pi / config.control.link_counts_per_rev);
-    motor_rad_per_count_f_ = static_cast<float>(two_pi / config.control.motor_counts_per_rev);
-    nm_per_code_ = Ops::coef(config.torque_sensor.nm_per_code);
-    max_torque_ = Ops::from_double(config.limits.max_joint_torque_nm);
-    max_velocity_ = Ops::from_double(config.limits.max_link_velocity_rad_s);
-    configure_integer_ranges(config);
-    publish_setpoint_limits(config);
-    damping_ = Ops::coef(config.safety.damping_nm_s_per_rad);
-    hold_velocity_ = Ops::from_double(config.safety.quick_stop_hold_velocity_rad_s);
+    t.link_rad_per_count = Ops::coef(two_pi / config.control.link_counts_per_rev);
+    t.motor_rad_per_count_f = static_cast<float>(two_pi / config.control.motor_counts_per_rev);
+    t.nm_per_code = Ops::coef(config.torque_sensor.nm_per_code);
+    t.max_torque = Ops::from_double(config.limits.max_joint_torque_nm);
+    t.max_velocity = Ops::from_double(config.limits.max_link_velocity_rad_s);
+    integer_ranges(config, t);
+    t.setpoint_torque = Ops::from_double(config.control.torque_ref_limit_nm);
+    t.setpoint_min_angle = Ops::from_double(config.limits.min_angle_rad);
+    t.setpoint_max_angle = Ops::from_double(config.limits.max_angle_rad);
+    t.setpoint_velocity = Ops::from_double(config.limits.max_link_velocity_rad_s);
+    t.damping = Ops::coef(config.safety.damping_nm_s_per_rad);
+    t.hold_velocity = Ops::from_double(config.safety.quick_stop_hold_velocity_rad_s);
     const double period = config.control.period_s;
-    command_timeout_ticks_ = timeout_ticks(config.safety.command_timeout_s, period);
-    heartbeat_timeout_ticks_ = timeout_ticks(config.safety.heartbeat_timeout_s, period);
-    configure_fault_checks(config);
+    t.command_timeout_ticks = timeout_ticks(config.safety.command_timeout_s, period);
+    t.heartbeat_timeout_ticks = timeout_ticks(config.safety.heartbeat_timeout_s, period);
+    fault_checks(config, t);
     return {};
+  }
+
+  // Copies only: the tick's share of a parameter write. State, faults and estimator history stay;
+  // the spring model is zeroed against the sensor at the next tick.
+  void install(const Prepared& p) noexcept {
+    config_ = p.config;
+    controller_.install(p.controller, p.keep_observer);
+    tuning_ = p.tuning;
+    publish_setpoint_limits();
+    model_zeroed_ = false;
   }
 
   // The fault checks' thresholds in the tick's units (counts, ticks, S), so that each check in the
   // tick is a comparison or two.
-  void configure_fault_checks(const JointConfig& config) noexcept {
+  static void fault_checks(const JointConfig& config, Tuning& t) noexcept {
     const double two_pi = 2.0 * control::kPi;
     const double period = config.control.period_s;
     const JointModel& m = config.model;
     const FaultDetectionConfig& d = config.detection;
-    period_us_ = static_cast<uint32_t>(period * 1e6 + 0.5);
-    overrun_us_ = period_us_ + period_us_ / 2;
-    ks_per_motor_count_ =
+    t.period_us = static_cast<uint32_t>(period * 1e6 + 0.5);
+    t.overrun_us = t.period_us + t.period_us / 2;
+    t.ks_per_motor_count =
         Ops::coef(m.stiffness_nm_per_rad * two_pi / (config.control.motor_counts_per_rev * m.gear_ratio));
-    ks_per_link_count_ = Ops::coef(m.stiffness_nm_per_rad * two_pi / config.control.link_counts_per_rev);
-    kd_over_ks_period_ = Ops::coef(m.damping_nm_s_per_rad / (m.stiffness_nm_per_rad * period));
-    noise_alpha_ = Ops::coef(0.25);
+    t.ks_per_link_count = Ops::coef(m.stiffness_nm_per_rad * two_pi / config.control.link_counts_per_rev);
+    t.kd_over_ks_period = Ops::coef(m.damping_nm_s_per_rad / (m.stiffness_nm_per_rad * period));
+    t.noise_alpha = Ops::coef(0.25);
     // A threshold of 0 disables its check: it becomes one no value exceeds, so that the tick
     // compares once.
-    mismatch_nm_ = threshold(d.deflection_mismatch_nm);
-    mismatch_ticks_ = at_least_one_tick(d.deflection_mismatch_time_s, period);
-    stuck_change_nm_ = threshold(d.torque_stuck_change_nm);
-    stuck_ticks_ = at_least_one_tick(d.torque_stuck_time_s, period);
-    noise_limit_nm_ = threshold(d.torque_noise_limit_nm);
-    noise_clip_nm_ = Ops::from_double(2.0 * d.torque_noise_limit_nm);
-    encoder_spring_limit_nm_ = threshold(d.encoder_deflection_limit_nm);
-    following_error_rad_ = threshold(d.following_error_rad);
-    following_ticks_ = at_least_one_tick(d.following_error_time_s, period);
-    dob_limit_nm_ = threshold(d.dob_fault_limit_nm);
-    dob_estimate_limit_ = Ops::from_double(config.control.dob.estimate_limit_nm);
-    inv_gear_ratio_ = Ops::coef(1.0 / m.gear_ratio);
-    dob_ticks_ = at_least_one_tick(d.dob_fault_time_s, period);
+    t.mismatch_nm = threshold(d.deflection_mismatch_nm);
+    t.mismatch_ticks = at_least_one_tick(d.deflection_mismatch_time_s, period);
+    t.stuck_change_nm = threshold(d.torque_stuck_change_nm);
+    t.stuck_ticks = at_least_one_tick(d.torque_stuck_time_s, period);
+    t.noise_limit_nm = threshold(d.torque_noise_limit_nm);
+    t.noise_clip_nm = Ops::from_double(2.0 * d.torque_noise_limit_nm);
+    t.encoder_spring_limit_nm = threshold(d.encoder_deflection_limit_nm);
+    t.following_error_rad = threshold(d.following_error_rad);
+    t.following_ticks = at_least_one_tick(d.following_error_time_s, period);
+    t.dob_limit_nm = threshold(d.dob_fault_limit_nm);
+    t.dob_estimate_limit = Ops::from_double(config.control.dob.estimate_limit_nm);
+    t.inv_gear_ratio = Ops::coef(1.0 / m.gear_ratio);
+    t.dob_ticks = at_least_one_tick(d.dob_fault_time_s, period);
     // Largest motor acceleration: (|drive limit| + max joint torque / n) / Jm^ (Jm^ errs low, so
     // this errs high), twice that as the margin, over one period squared, in counts.
     const double drive_max = config.control.pi.output_max_nm > -config.control.pi.output_min_nm
@@ -382,28 +408,27 @@ class Joint {
         2.0 * config.limits.max_link_velocity_rad_s * period * config.control.link_counts_per_rev / two_pi;
     const double overspeed =
         1.1 * config.limits.max_link_velocity_rad_s * period * config.control.link_counts_per_rev / two_pi;
-    overspeed_counts_ = overspeed < 1.0 ? 1u : (overspeed > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(overspeed + 1.0));
-    motor_jump_counts_ = motor_jump < 1.0 ? 1u : (motor_jump > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(motor_jump + 1.0));
-    link_jump_counts_ = link_jump < 1.0 ? 1u : (link_jump > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(link_jump + 1.0));
+    t.overspeed_counts = overspeed < 1.0 ? 1u : (overspeed > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(overspeed + 1.0));
+    t.motor_jump_counts = motor_jump < 1.0 ? 1u : (motor_jump > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(motor_jump + 1.0));
+    t.link_jump_counts = link_jump < 1.0 ? 1u : (link_jump > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(link_jump + 1.0));
     // tick_body tests the link jump only beyond the over-speed increment (2x vs 1.1x the limit).
-    if (link_jump_counts_ < overspeed_counts_) link_jump_counts_ = overspeed_counts_;
+    if (t.link_jump_counts < t.overspeed_counts) t.link_jump_counts = t.overspeed_counts;
     for (std::size_t i = 0; i < kFaultCount; ++i) {
-      reaction_of_[i] = reaction_of(config.safety, kFaultTable[i].reaction);
-      reaction_start_[i] = kReactionStart[static_cast<std::size_t>(reaction_of_[i]) & 3u];
+      t.reaction_of[i] = reaction_of(config.safety, kFaultTable[i].reaction);
+      t.reaction_start[i] = kReactionStart[static_cast<std::size_t>(t.reaction_of[i]) & 3u];
     }
-    model_zeroed_ = false;  // the spring model is zeroed against the sensor at the next tick
   }
 
   // The HAL's encoder and converter ranges and the angle limits in link counts, for the tick's
-  // integer range checks (one unsigned compare each) and the link wrap.
-  void configure_integer_ranges(const JointConfig& config) noexcept {
-    link_cpr_ = static_cast<int32_t>(hal_.link_encoder.counts_per_rev());
-    link_half_cpr_ = link_cpr_ / 2;
+  // integer range checks and the link wrap.
+  void integer_ranges(const JointConfig& config, Tuning& t) const noexcept {
+    t.link_cpr = static_cast<int32_t>(hal_.link_encoder.counts_per_rev());
+    t.link_half_cpr = t.link_cpr / 2;
     // Valid codes are -(fs - 1) .. fs - 1; a full scale below 1 leaves only 0.
     const int32_t fs = hal_.torque_sensor.full_scale_code();
     const uint32_t valid_max = fs > 1 ? static_cast<uint32_t>(fs) - 1u : 0u;
-    torque_code_bias_ = valid_max;
-    torque_code_span_ = 2u * valid_max;
+    t.torque_code_bias = valid_max;
+    t.torque_code_span = 2u * valid_max;
     // The angle limits with their margin, rounded inwards to whole counts (at least one count).
     const double rad_per_count = 2.0 * control::kPi / config.control.link_counts_per_rev;
     const auto to_counts = [](double c) {
@@ -414,8 +439,8 @@ class Joint {
     int32_t hi = to_counts(
         std::floor((config.limits.max_angle_rad + config.limits.angle_margin_rad) / rad_per_count));
     if (hi < lo) hi = lo;
-    min_link_counts_ = static_cast<uint32_t>(lo);
-    link_counts_span_ = static_cast<uint32_t>(hi) - static_cast<uint32_t>(lo);
+    t.min_link_counts = static_cast<uint32_t>(lo);
+    t.link_counts_span = static_cast<uint32_t>(hi) - static_cast<uint32_t>(lo);
   }
 
   static S threshold(double v) noexcept {
@@ -438,12 +463,12 @@ class Joint {
   // previous tick (no jitter). A tick while the timing checks are suspended: on time.
   [[gnu::noinline]] void start(Run run, uint32_t now_us, int32_t motor_counts,
                                uint32_t link_code) noexcept {
-    last_tick_us_ = now_us - period_us_;
+    last_tick_us_ = now_us - tuning_.period_us;
     if (run != Run::first_tick) return;
     last_motor_counts_ = motor_counts;
     last_link_code_ = link_code;
     link_counts_ = static_cast<int32_t>(link_code);
-    if (link_counts_ > link_half_cpr_) link_counts_ -= link_cpr_;
+    if (link_counts_ > tuning_.link_half_cpr) link_counts_ -= tuning_.link_cpr;
     run_.store(Run::running, std::memory_order_relaxed);
   }
 
@@ -476,7 +501,7 @@ class Joint {
     in.angle_ref_rad = b.holding() ? hold_angle_ : angle_ref_;  // holding is a position loop
     in.velocity_ref_rad_s = b.holding() ? S{} : velocity_ref_;
     in.torque_ff_nm = b.holding() ? S{} : torque_ff_;
-    if (b.damping()) in.torque_ref_nm = -(link_velocity_ * damping_);
+    if (b.damping()) in.torque_ref_nm = -(link_velocity_ * tuning_.damping);
 
     // 4. Torque loop (drive off: the estimators alone).
     const control::ControlOutput<S> out =
@@ -485,29 +510,29 @@ class Joint {
 
     // 5. Limits and faults.
     uint32_t new_faults = 0;  // 32 bits while collecting: no narrowing after each bit
-    if (abs(in.joint_torque_nm) > max_torque_) new_faults |= kFaultOverTorque;
+    if (abs(in.joint_torque_nm) > tuning_.max_torque) new_faults |= kFaultOverTorque;
     // Range checks on integers as one unsigned compare: x outside [lo, hi] <=> x - lo > hi - lo.
-    if (static_cast<uint32_t>(torque_code) + torque_code_bias_ > torque_code_span_) {
+    if (static_cast<uint32_t>(torque_code) + tuning_.torque_code_bias > tuning_.torque_code_span) {
       new_faults |= kFaultTorqueSensorRange;  // at or beyond full scale, either sign
     }
     // Over-speed on the filtered velocity, or at once on one raw increment beyond 1.1 x the limit
     // (the filter's lag alone would take ~5 ms). An increment beyond twice the limit is one no
     // motion makes in a tick: the link encoder slipped or glitched (check_sensors' encoder
-    // mismatch; tested only here, as link_jump_counts_ >= overspeed_counts_).
-    if (abs(out.link_velocity_rad_s) > max_velocity_) new_faults |= kFaultOverSpeed;
-    if (beyond(link_delta, overspeed_counts_)) [[unlikely]] {
+    // mismatch; tested only here, as tuning_.link_jump_counts >= tuning_.overspeed_counts).
+    if (abs(out.link_velocity_rad_s) > tuning_.max_velocity) new_faults |= kFaultOverSpeed;
+    if (beyond(link_delta, tuning_.overspeed_counts)) [[unlikely]] {
       new_faults |= kFaultOverSpeed;
-      if (beyond(link_delta, link_jump_counts_)) new_faults |= kFaultEncoderMismatch;
+      if (beyond(link_delta, tuning_.link_jump_counts)) new_faults |= kFaultEncoderMismatch;
     }
     // The angle limits plus margin, in link counts (the angle is counts times a constant).
-    if (static_cast<uint32_t>(link_counts_) - min_link_counts_ > link_counts_span_) {
+    if (static_cast<uint32_t>(link_counts_) - tuning_.min_link_counts > tuning_.link_counts_span) {
       new_faults |= kFaultPositionLimit;
     }
     new_faults |= check_sensors(in, torque_code, motor_delta, link_delta);
     new_faults |= check_control(b.active(), in);
     if (overrun) new_faults |= kFaultControlOverrun;
     if ((new_faults & ~uint32_t{faults_}) != 0) raise_fault(static_cast<uint16_t>(new_faults), in.link_angle_rad);  // latched ones change nothing
-    if (behaviour_.ramping() && abs(out.link_velocity_rad_s) < hold_velocity_) [[unlikely]] {
+    if (behaviour_.ramping() && abs(out.link_velocity_rad_s) < tuning_.hold_velocity) [[unlikely]] {
       end_ramp(in.link_angle_rad);  // slow enough: hold where it is
     }
 
@@ -544,7 +569,7 @@ class Joint {
     t.tick = tick_count_ > 0 ? tick_count_ - 1 : 0;  // the last tick's number, from 0
     t.link_angle_rad = Ops::to_float(link_angle());
     t.link_velocity_rad_s = Ops::to_float(link_velocity_);
-    t.motor_angle_rad = static_cast<float>(motor_counts_rel_) * motor_rad_per_count_f_;
+    t.motor_angle_rad = static_cast<float>(motor_counts_rel_) * tuning_.motor_rad_per_count_f;
     t.joint_torque_nm = Ops::to_float(joint_torque(last_torque_code_));
     t.torque_ref_nm = behaviour_.active() ? Ops::to_float(snapshot_.torque_ref) : 0.0f;
     t.motor_torque_nm = Ops::to_float(snapshot_.motor_torque);
@@ -581,8 +606,8 @@ class Joint {
   uint32_t check_sensors(const control::ControlInput<S>& in, int32_t torque_code,
                          int32_t motor_delta, int32_t link_delta) noexcept {
     uint32_t f = 0;
-    const S spring_raw = Ops::scale_int(motor_counts_rel_, ks_per_motor_count_) -
-                         Ops::scale_int(link_counts_, ks_per_link_count_);
+    const S spring_raw = Ops::scale_int(motor_counts_rel_, tuning_.ks_per_motor_count) -
+                         Ops::scale_int(link_counts_, tuning_.ks_per_link_count);
     if (!model_zeroed_) {  // boot or new model: the deflection now is what the sensor reads
       spring_zero_ = spring_raw - in.joint_torque_nm;
       last_spring_ = spring_raw - spring_zero_;
@@ -596,12 +621,12 @@ class Joint {
       model_zeroed_ = true;
     }
     const S spring = spring_raw - spring_zero_;
-    const S model = spring + (spring - last_spring_) * kd_over_ks_period_;
+    const S model = spring + (spring - last_spring_) * tuning_.kd_over_ks_period;
     last_spring_ = spring;
     const S residual = in.joint_torque_nm - model;
-    // Deflection mismatch: the sensor against the spring model, for mismatch_ticks_ in a row.
-    if (mismatch_nm_ < abs(residual)) {
-      if (tick_count_ - mismatch_clear_tick_ >= mismatch_ticks_) f |= kFaultDeflectionMismatch;
+    // Deflection mismatch: the sensor against the spring model, for tuning_.mismatch_ticks in a row.
+    if (tuning_.mismatch_nm < abs(residual)) {
+      if (tick_count_ - mismatch_clear_tick_ >= tuning_.mismatch_ticks) f |= kFaultDeflectionMismatch;
     } else {
       mismatch_clear_tick_ = tick_count_;
     }
@@ -611,14 +636,14 @@ class Joint {
     // at most half the limit, sustained noise beyond the limit gets there in three ticks.
     const S step = abs(residual - last_residual_);
     last_residual_ = residual;
-    noise_level_ = noise_level_ + ((noise_clip_nm_ < step ? noise_clip_nm_ : step) - noise_level_) * noise_alpha_;
-    if (noise_limit_nm_ < noise_level_) f |= kFaultTorqueSensorNoise;
+    noise_level_ = noise_level_ + ((tuning_.noise_clip_nm < step ? tuning_.noise_clip_nm : step) - noise_level_) * tuning_.noise_alpha;
+    if (tuning_.noise_limit_nm < noise_level_) f |= kFaultTorqueSensorNoise;
     // Stuck: the code frozen while the modelled joint torque moved.
     // The code's age is the tick count since it changed (wraps after 49 days at 1 kHz: a code
     // frozen that long while the model moved latched the fault long before).
     if (torque_code == last_torque_code_) {
-      if (tick_count_ - code_change_tick_ >= stuck_ticks_ &&
-          stuck_change_nm_ < abs(model - spring_at_code_change_)) {
+      if (tick_count_ - code_change_tick_ >= tuning_.stuck_ticks &&
+          tuning_.stuck_change_nm < abs(model - spring_at_code_change_)) {
         f |= kFaultTorqueSensorStuck;
       }
     } else {
@@ -633,7 +658,7 @@ class Joint {
     // twice the over-speed limit (tested with the raw over-speed in tick_body).
     const int32_t motor_change = motor_delta - last_motor_delta_;
     last_motor_delta_ = motor_delta;
-    if (beyond(motor_change, motor_jump_counts_) || encoder_spring_limit_nm_ < abs(spring)) {
+    if (beyond(motor_change, tuning_.motor_jump_counts) || tuning_.encoder_spring_limit_nm < abs(spring)) {
       f |= kFaultEncoderMismatch;
     }
     signals_.residual = residual;
@@ -649,8 +674,8 @@ class Joint {
     S error{};
     if (state_ == DriveState::enabled && mode_ == ControlMode::position) {
       error = abs(in.angle_ref_rad - in.link_angle_rad);
-      if (following_error_rad_ < error) {
-        if (tick_count_ - following_clear_tick_ >= following_ticks_) f |= kFaultFollowingError;
+      if (tuning_.following_error_rad < error) {
+        if (tick_count_ - following_clear_tick_ >= tuning_.following_ticks) f |= kFaultFollowingError;
       } else {
         following_clear_tick_ = tick_count_;
       }
@@ -664,11 +689,11 @@ class Joint {
       // bound, is the load nobody commanded.
       bool beyond = false;  // the observer's bound caps the part it can explain
       const S reaction =
-          control::clamp_symmetric(in.joint_torque_nm * inv_gear_ratio_, dob_estimate_limit_, beyond);
+          control::clamp_symmetric(in.joint_torque_nm * tuning_.inv_gear_ratio, tuning_.dob_estimate_limit, beyond);
       const S estimate = abs(controller_.dob_estimate() - reaction);
       signals_.dob_excess = estimate;
-      if (dob_limit_nm_ < estimate) {
-        if (tick_count_ - dob_clear_tick_ >= dob_ticks_) f |= kFaultDobBound;
+      if (tuning_.dob_limit_nm < estimate) {
+        if (tick_count_ - dob_clear_tick_ >= tuning_.dob_ticks) f |= kFaultDobBound;
       } else {
         dob_clear_tick_ = tick_count_;
       }
@@ -815,8 +840,8 @@ class Joint {
   int32_t wrap_link_delta(uint32_t code) const noexcept {
     const auto d = static_cast<int32_t>(code - last_link_code_);  // codes < 2^31: no overflow
     // Beyond half a turn either way: the code wrapped (one compare for both sides).
-    if (beyond(d, static_cast<uint32_t>(link_half_cpr_))) [[unlikely]] {
-      return d > 0 ? d - link_cpr_ : d + link_cpr_;
+    if (beyond(d, static_cast<uint32_t>(tuning_.link_half_cpr))) [[unlikely]] {
+      return d > 0 ? d - tuning_.link_cpr : d + tuning_.link_cpr;
     }
     return d;
   }
@@ -824,9 +849,9 @@ class Joint {
   // The calibrated torque and the link angle from the integers the tick keeps (the same values the
   // tick computed: telemetry and transitions recompute them instead of the tick storing them).
   S joint_torque(int32_t torque_code) const noexcept {
-    return Ops::scale_int(torque_code - config_.torque_sensor.offset_code, nm_per_code_);
+    return Ops::scale_int(torque_code - config_.torque_sensor.offset_code, tuning_.nm_per_code);
   }
-  S link_angle() const noexcept { return Ops::scale_int(link_counts_, link_rad_per_count_); }
+  S link_angle() const noexcept { return Ops::scale_int(link_counts_, tuning_.link_rad_per_count); }
 
   // Not NaN or infinite: the exponent is not all ones (integer operations: no soft float).
   static bool finite(float v) noexcept {
@@ -920,7 +945,11 @@ class Joint {
   [[gnu::noinline]] void apply_waiting_commands() noexcept {
     commands_waiting_ = false;
     const bool was_active = behaviour_.active();
-    queue_.consume_all([this](const QueuedCommand& c) { count(apply_command(c)); });
+    queue_.consume_while([this](const QueuedCommand& c) {
+      if (c.kind == Command::Kind::write_parameter) [[unlikely]] return take_write(c);
+      count(apply_command(c));
+      return true;
+    });
     if (was_active && !behaviour_.active()) {
       hal_.drive.disable();
       applied_ = S{};  // the next tick's observer input: nothing is applied from now on
@@ -973,13 +1002,13 @@ class Joint {
         raise_fault(bits);
         return Outcome::accepted;
       }
-      case K::read_parameter:
-      case K::write_parameter: {
-        const ParamResult r = c.kind == K::read_parameter ? read_parameter(c.param_id)
-                                                          : write_parameter(c);
+      case K::read_parameter: {
+        const ParamResult r = read_parameter(c.param_id);
         results_.push(r);  // lost only if the publisher stopped draining (the host times out)
         return r.status == protocol::ParamStatus::ok ? Outcome::accepted : Outcome::rejected;
       }
+      case K::write_parameter:
+        return Outcome::rejected;  // take_write() takes them
       case K::clear_faults:
         if (!faulted) return Outcome::accepted;  // nothing latched: harmless
         faults_ = 0;
@@ -1055,14 +1084,12 @@ class Joint {
 
   // Written in the tick's context (or before the first tick), read by submit() in another: the
   // values first, then the version that stands for them.
-  void publish_setpoint_limits(const JointConfig& config) noexcept {
-    const auto set = [](std::atomic<S>& v, double x) {
-      v.store(Ops::from_double(x), std::memory_order_relaxed);
-    };
-    set(setpoint_limits_.torque, config.control.torque_ref_limit_nm);
-    set(setpoint_limits_.min_angle, config.limits.min_angle_rad);
-    set(setpoint_limits_.max_angle, config.limits.max_angle_rad);
-    set(setpoint_limits_.velocity, config.limits.max_link_velocity_rad_s);
+  void publish_setpoint_limits() noexcept {
+    const auto set = [](std::atomic<S>& v, S x) { v.store(x, std::memory_order_relaxed); };
+    set(setpoint_limits_.torque, tuning_.setpoint_torque);
+    set(setpoint_limits_.min_angle, tuning_.setpoint_min_angle);
+    set(setpoint_limits_.max_angle, tuning_.setpoint_max_angle);
+    set(setpoint_limits_.velocity, tuning_.setpoint_velocity);
     // Multiples of 4: key_of() adds 2 for position setpoints; kNotChecked and kAcceptNothing odd.
     store_release(limits_version_, limits_version_.load(std::memory_order_relaxed) + 4u);
     update_accept_key();
@@ -1092,7 +1119,7 @@ class Joint {
         r.bits = timing_.overruns;
         return r;
       case protocol::ParamId::command_age_ms: {
-        const uint64_t us = uint64_t{command_age_ticks_} * period_us_;
+        const uint64_t us = uint64_t{command_age_ticks_} * tuning_.period_us;
         r.bits = us / 1000u > 0xFFFF'FFFFu ? 0xFFFF'FFFFu : static_cast<uint32_t>(us / 1000u);
         return r;
       }
@@ -1103,28 +1130,55 @@ class Joint {
     return r;
   }
 
-  // Checked in the spec's order (id, access, type, range), then consistency with the rest of
-  // the configuration, then the drive state: gains change only with the drive off, so a write
-  // never bumps a running loop. Nothing changes unless the answer is ok.
-  ParamResult write_parameter(const QueuedCommand& c) noexcept {
-    ParamResult r = read_parameter(c.param_id);
+  // A parameter write, checked in the spec's order (id, access, type, range), then for consistency
+  // with the rest of the configuration (here, off the tick: background()), then for the drive
+  // state at the tick that installs it (finish_write): gains change only with the drive off, so a
+  // write never bumps a running loop. Nothing changes unless the answer is ok.
+  void prepare_write(const QueuedCommand& c) noexcept {
     protocol::ParamWrite w;
     w.param_id = c.param_id;
     w.type = c.param_type;
     w.value = c.param_bits;
-    r.status = protocol::check_param_write(w);
-    if (r.status != protocol::ParamStatus::ok) return r;
-    JointConfig next = config_;
+    write_status_ = protocol::check_param_write(w);
+    if (write_status_ != protocol::ParamStatus::ok) return;
+    JointConfig next = config_;  // the tick changes config_ only in finish_write()
     if (!write_joint_parameter(next, c.param_id, c.param_bits)) {
-      r.status = protocol::ParamStatus::unknown_param;
-      return r;
+      write_status_ = protocol::ParamStatus::unknown_param;
+    } else if (prepare(next, &config_, prepared_)) {
+      write_status_ = protocol::ParamStatus::refused;
     }
-    if (behaviour_.active() || apply_config(next, &config_)) {
+  }
+
+  // The write at the head of the queue, in the tick: handed to background() (it stays queued, and
+  // the commands behind it wait: their order is kept), then, once prepared, answered and
+  // installed. True when it is done (off the queue).
+  bool take_write(const QueuedCommand& c) noexcept {
+    switch (load_acquire(mailbox_)) {
+      case Mailbox::idle:
+        write_ = c;
+        store_release(mailbox_, Mailbox::requested);
+        return false;
+      case Mailbox::requested:
+        return false;  // background() has not run yet
+      case Mailbox::prepared:
+        break;
+    }
+    count(finish_write(c));
+    mailbox_.store(Mailbox::idle, std::memory_order_relaxed);
+    return true;
+  }
+  [[gnu::noinline]] Outcome finish_write(const QueuedCommand& c) noexcept {
+    ParamResult r = read_parameter(c.param_id);  // its type, and its value unless it changes
+    r.status = write_status_;
+    if (r.status == protocol::ParamStatus::ok && behaviour_.active()) {
       r.status = protocol::ParamStatus::refused;
-      return r;
     }
-    read_joint_parameter(config_, c.param_id, r.bits);
-    return r;
+    if (r.status == protocol::ParamStatus::ok) {
+      install(prepared_);
+      read_joint_parameter(config_, c.param_id, r.bits);
+    }
+    results_.push(r);  // lost only if the publisher stopped draining (the host times out)
+    return r.status == protocol::ParamStatus::ok ? Outcome::accepted : Outcome::rejected;
   }
 
   // A setpoint repeating the last accepted sequence number is a stale repeat (a host stuck
@@ -1149,11 +1203,11 @@ class Joint {
   // age exceeds).
   void check_timeouts() noexcept {
     if (state_ == DriveState::enabled) {
-      if (command_age_ticks_ > command_timeout_ticks_) raise_fault(kFaultCommandTimeout);
+      if (command_age_ticks_ > tuning_.command_timeout_ticks) raise_fault(kFaultCommandTimeout);
     } else if (state_ != DriveState::quick_stop) {
       return;
     }
-    if (heartbeat_age_ticks_ > heartbeat_timeout_ticks_) raise_fault(kFaultHeartbeatLoss);
+    if (heartbeat_age_ticks_ > tuning_.heartbeat_timeout_ticks) raise_fault(kFaultHeartbeatLoss);
   }
 
   // Latches the bits. The fault that takes the joint into the fault state chooses the reaction
@@ -1175,8 +1229,8 @@ class Joint {
     Behaviour next = behaviour_;  // a fault while in fault changes nothing but the zero torque below
     if (state_ != DriveState::fault) {
       const auto first = static_cast<std::size_t>(__builtin_ctz(bits));  // < 16: uint16_t bits
-      fault_reaction_ = reaction_of_[first];
-      next = reaction_start_[first];
+      fault_reaction_ = tuning_.reaction_of[first];
+      next = tuning_.reaction_start[first];
       hold_angle_ = link_angle;
       quick_stop_holding_ = false;
       state_ = DriveState::fault;  // enter_state() has nothing to do for the fault state
@@ -1241,27 +1295,44 @@ class Joint {
   bool commands_waiting_ = false;  // for the end of the tick (take_streamed_commands)
   uint32_t accept_key_ = kAcceptNothing;  // see setpoint_valid()
 
-  control::CoefOf<S> link_rad_per_count_{};
-  control::CoefOf<S> nm_per_code_{};
-  control::CoefOf<S> damping_{};
-  float motor_rad_per_count_f_ = 0;
-  S max_torque_{}, max_velocity_{}, hold_velocity_{};
-  // Integer ranges (configure_integer_ranges).
-  int32_t link_cpr_ = 1, link_half_cpr_ = 0;
-  uint32_t torque_code_bias_ = 0, torque_code_span_ = 0;
-  uint32_t min_link_counts_ = 0, link_counts_span_ = 0;
-  uint32_t command_timeout_ticks_ = UINT32_MAX;
-  uint32_t heartbeat_timeout_ticks_ = UINT32_MAX;
-  // Fault checks (configure_fault_checks) and their state.
-  std::array<Reaction, kFaultCount> reaction_of_{};
-  std::array<Behaviour, kFaultCount> reaction_start_{};  // kReactionStart[reaction_of_[i]]
-  control::CoefOf<S> ks_per_motor_count_{}, ks_per_link_count_{}, kd_over_ks_period_{}, noise_alpha_{};
-  S mismatch_nm_{}, stuck_change_nm_{}, noise_limit_nm_{}, noise_clip_nm_{}, encoder_spring_limit_nm_{};
-  S following_error_rad_{}, dob_limit_nm_{}, dob_estimate_limit_{};
-  control::CoefOf<S> inv_gear_ratio_{};
-  uint16_t mismatch_ticks_ = 1, stuck_ticks_ = 1, following_ticks_ = 1, dob_ticks_ = 1;
-  uint32_t motor_jump_counts_ = 1, link_jump_counts_ = 1;
-  uint32_t overspeed_counts_ = 1;
+  // Everything a configuration gives the tick, in the tick's units: prepared off the tick for a
+  // parameter write (prepare()), copied in at a tick boundary (install()).
+  struct Tuning {
+    control::CoefOf<S> link_rad_per_count{};
+    control::CoefOf<S> nm_per_code{};
+    control::CoefOf<S> damping{};
+    float motor_rad_per_count_f = 0;
+    S max_torque{}, max_velocity{}, hold_velocity{};
+    // Integer ranges (integer_ranges).
+    int32_t link_cpr = 1, link_half_cpr = 0;
+    uint32_t torque_code_bias = 0, torque_code_span = 0;
+    uint32_t min_link_counts = 0, link_counts_span = 0;
+    uint32_t command_timeout_ticks = UINT32_MAX;
+    uint32_t heartbeat_timeout_ticks = UINT32_MAX;
+    // Fault checks (fault_checks).
+    std::array<Reaction, kFaultCount> reaction_of{};
+    std::array<Behaviour, kFaultCount> reaction_start{};  // kReactionStart[reaction_of[i]]
+    control::CoefOf<S> ks_per_motor_count{}, ks_per_link_count{}, kd_over_ks_period{}, noise_alpha{};
+    S mismatch_nm{}, stuck_change_nm{}, noise_limit_nm{}, noise_clip_nm{}, encoder_spring_limit_nm{};
+    S following_error_rad{}, dob_limit_nm{}, dob_estimate_limit{};
+    control::CoefOf<S> inv_gear_ratio{};
+    uint16_t mismatch_ticks = 1, stuck_ticks = 1, following_ticks = 1, dob_ticks = 1;
+    uint32_t motor_jump_counts = 1, link_jump_counts = 1;
+    uint32_t overspeed_counts = 1;
+    uint32_t period_us = 1000, overrun_us = 1500;
+    S setpoint_torque{}, setpoint_min_angle{}, setpoint_max_angle{}, setpoint_velocity{};
+  };
+  Tuning tuning_{};
+  // A configuration ready to install: validated, its controller designed, the tick's tuning
+  // computed. Prepared in the context that asks for it (configure(), or background() for a
+  // parameter write), installed by install() at a tick boundary.
+  struct Prepared {
+    JointConfig config{};
+    control::JointController<S> controller{};
+    Tuning tuning{};
+    bool keep_observer = false;  // the observer's design is unchanged: the running one stays
+  };
+
   S spring_zero_{}, last_spring_{}, last_residual_{}, noise_level_{}, spring_at_code_change_{};
   // The motor's multi-turn count: the spring model's input and the telemetry's motor angle. int32
   // wraps after 131072 turns at 16384 counts per turn; the float telemetry lost whole counts at 2^24
@@ -1281,7 +1352,7 @@ class Joint {
   };
   Signals signals_{};
   // Timing.
-  uint32_t period_us_ = 1000, overrun_us_ = 1500, last_tick_us_ = 0;
+  uint32_t last_tick_us_ = 0;
   TickTiming timing_{};
 
   S applied_{};
@@ -1322,6 +1393,13 @@ class Joint {
   Refusals refusals_{};
   JointConfig config_{};
   SpscQueue<ParamResult, kCommandQueueDepth> results_{};
+  // A parameter write between the tick and background() (take_write): the tick writes write_ and
+  // then requests; background() writes prepared_ and write_status_ and then answers.
+  enum class Mailbox : uint8_t { idle, requested, prepared };
+  std::atomic<Mailbox> mailbox_{Mailbox::idle};
+  QueuedCommand write_{};
+  protocol::ParamStatus write_status_ = protocol::ParamStatus::ok;
+  Prepared prepared_{};
 };
 
 }  // namespace tjc::app

@@ -69,13 +69,43 @@ class JointController {
  public:
   using Ops = ScalarOps<S>;
 
-  ConfigError configure(const ControllerConfig& config) noexcept { return configure(config, nullptr); }
-  // As configure(), for a controller configured with `current` now (a parameter write): the
-  // observer keeps its design and its state when nothing it depends on changed. Its design is
-  // most of a configuration's cost (soft double on the M4F: ~85 k of ~94 k instructions), and a
-  // converged estimate need not restart because, say, a timeout changed.
-  ConfigError reconfigure(const ControllerConfig& next, const ControllerConfig& current) noexcept {
-    return configure(next, &current);
+  // Rejects an invalid configuration (nothing changes then); the state starts afresh.
+  ConfigError configure(const ControllerConfig& config) noexcept {
+    if (const ConfigError e = validate(config)) return e;
+    compensation_ = config.compensation;
+    torque_ref_limit_ = Ops::from_double(config.torque_ref_limit_nm);
+    const double motor_rad_per_count = 2.0 * kPi / config.motor_counts_per_rev;
+    const double link_rad_per_count = 2.0 * kPi / config.link_counts_per_rev;
+    pi_.configure(config.pi, config.period_s);
+    pd_.configure(config.pd);
+    friction_.configure(config.friction);
+    dob_.configure(config.dob, dob_signals(config));
+    motor_velocity_.configure(motor_rad_per_count, config.period_s, config.motor_velocity_filter_s);
+    link_velocity_.configure(link_rad_per_count, config.period_s, config.link_velocity_filter_s);
+    configured_ = true;
+    return {};
+  }
+
+  // Nothing the observer depends on differs: a controller going from `current` to `next` may keep
+  // its observer, design and state (a converged estimate need not restart because, say, a gain
+  // changed).
+  static bool observer_unchanged(const ControllerConfig& next,
+                                 const ControllerConfig& current) noexcept {
+    return next.dob == current.dob && dob_signals(next) == dob_signals(current);
+  }
+
+  // Takes over `prepared` (configured in another context: the design costs ~85 k instructions of
+  // soft double on the M4F), keeping this controller's observer when `keep_observer`: copies only.
+  void install(const JointController& prepared, bool keep_observer) noexcept {
+    pi_ = prepared.pi_;
+    pd_ = prepared.pd_;
+    friction_ = prepared.friction_;
+    if (!keep_observer) dob_ = prepared.dob_;
+    motor_velocity_ = prepared.motor_velocity_;
+    link_velocity_ = prepared.link_velocity_;
+    torque_ref_limit_ = prepared.torque_ref_limit_;
+    compensation_ = prepared.compensation_;
+    configured_ = prepared.configured_;
   }
 
   bool configured() const noexcept { return configured_; }
@@ -173,26 +203,6 @@ class JointController {
   }
 
  private:
-  // `current`: the configuration the controller has now, or nullptr (first configuration).
-  ConfigError configure(const ControllerConfig& config, const ControllerConfig* current) noexcept {
-    if (const ConfigError e = validate(config)) return e;
-    compensation_ = config.compensation;
-    torque_ref_limit_ = Ops::from_double(config.torque_ref_limit_nm);
-    const double motor_rad_per_count = 2.0 * kPi / config.motor_counts_per_rev;
-    const double link_rad_per_count = 2.0 * kPi / config.link_counts_per_rev;
-    pi_.configure(config.pi, config.period_s);
-    pd_.configure(config.pd);
-    friction_.configure(config.friction);
-    const DobSignals signals = dob_signals(config);
-    if (current == nullptr || config.dob != current->dob || signals != dob_signals(*current)) {
-      dob_.configure(config.dob, signals);
-    }
-    motor_velocity_.configure(motor_rad_per_count, config.period_s, config.motor_velocity_filter_s);
-    link_velocity_.configure(link_rad_per_count, config.period_s, config.link_velocity_filter_s);
-    configured_ = true;
-    return {};
-  }
-
   static DobSignals dob_signals(const ControllerConfig& config) noexcept {
     DobSignals signals;
     signals.period_s = config.period_s;
