@@ -209,55 +209,6 @@ TEST(JointController, ResetIsBumplessForEveryCompensation) {
   }
 }
 
-template <typename S>
-void check_non_finite_inputs_change_nothing() {
-  using Ops = ScalarOps<S>;
-  S ControlInput<S>::*const fields[] = {
-      &ControlInput<S>::torque_ref_nm,      &ControlInput<S>::angle_ref_rad,
-      &ControlInput<S>::velocity_ref_rad_s, &ControlInput<S>::joint_torque_nm,
-      &ControlInput<S>::link_angle_rad,     &ControlInput<S>::applied_motor_torque_nm,
-      &ControlInput<S>::torque_ff_nm};
-  for (Compensation comp : {Compensation::none, Compensation::dob, Compensation::friction}) {
-    for (LoopMode mode : {LoopMode::torque, LoopMode::position}) {
-      for (std::size_t f = 0; f < std::size(fields); ++f) {
-        for (double bad : {kNan, kInf, -kInf}) {
-          JointController<S> c, twin;
-          ASSERT_FALSE(c.configure(base_config(comp)));
-          ASSERT_FALSE(twin.configure(base_config(comp)));
-          c.reset(S{});
-          twin.reset(S{});
-          for (int k = 0; k < 300; ++k) {
-            const ControlInput<S> in = test::convert_input<S>(varied_input(k));
-            if (k == 150) {  // the bad step: only `c` sees it
-              ControlInput<S> broken = in;
-              broken.*fields[f] = static_cast<S>(bad);
-              const ControlOutput<S> out = c.step(mode, broken);
-              ASSERT_TRUE(out.invalid_input);
-              ASSERT_EQ(Ops::to_double(out.motor_torque_nm), 0.0);
-              ASSERT_EQ(Ops::to_double(out.compensation_nm), 0.0);
-              continue;
-            }
-            const ControlOutput<S> a = c.step(mode, in);
-            const ControlOutput<S> b = twin.step(mode, in);
-            ASSERT_FALSE(a.invalid_input);
-            // Bit-identical: the bad step changed no state.
-            ASSERT_EQ(Ops::to_double(a.motor_torque_nm), Ops::to_double(b.motor_torque_nm))
-                << "field " << f << " value " << bad << " step " << k;
-            ASSERT_EQ(Ops::to_double(a.compensation_nm), Ops::to_double(b.compensation_nm));
-            ASSERT_EQ(Ops::to_double(a.link_velocity_rad_s), Ops::to_double(b.link_velocity_rad_s));
-          }
-        }
-      }
-    }
-  }
-}
-
-TEST(JointController, NonFiniteInputGivesZeroCommandAndChangesNoStateDouble) {
-  check_non_finite_inputs_change_nothing<double>();
-}
-TEST(JointController, NonFiniteInputGivesZeroCommandAndChangesNoStateFloat) {
-  check_non_finite_inputs_change_nothing<float>();
-}
 
 TEST(JointController, InvalidConfigurationIsReportedAndChangesNothing) {
   ControllerConfig bad = base_config(Compensation::dob);

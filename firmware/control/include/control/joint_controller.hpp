@@ -61,7 +61,6 @@ struct ControlOutput {
   bool output_saturated = false;
   bool torque_ref_limited = false;
   bool dob_saturated = false;
-  bool invalid_input = false;  // a non-finite input: command is 0 and no state changed
 };
 
 template <typename S>
@@ -94,8 +93,8 @@ class JointController {
     return next.dob == current.dob && dob_signals(next) == dob_signals(current);
   }
 
-  // Takes over `prepared` (configured in another context: the design costs ~85 k instructions of
-  // soft double on the M4F), keeping this controller's observer when `keep_observer`: copies only.
+  // Takes over `prepared` (configured in another context: the observer's design is most of a
+  // configuration's cost), keeping this controller's observer when `keep_observer`: copies only.
   void install(const JointController& prepared, bool keep_observer) noexcept {
     pi_ = prepared.pi_;
     pd_ = prepared.pd_;
@@ -122,18 +121,9 @@ class JointController {
   // store: app::Joint calls it in the tick that turns the drive on.
   void resume() noexcept { pi_.reset_to_zero(); }
 
+  // One period. The inputs are finite: the caller checks what comes from outside (app::Joint:
+  // integer sensors, setpoints checked when submitted, the drive's reply checked).
   ControlOutput<S> step(LoopMode mode, const ControlInput<S>& in) noexcept {
-    if (!inputs_finite(in)) {
-      ControlOutput<S> out;
-      out.invalid_input = true;
-      return out;
-    }
-    return step_finite(mode, in);
-  }
-
-  // step() for a caller that guarantees finite inputs (app::Joint: integer sensors, setpoints
-  // checked when submitted, the drive's reply checked), without the test.
-  ControlOutput<S> step_finite(LoopMode mode, const ControlInput<S>& in) noexcept {
     ControlOutput<S> out;
     // Estimate (the motor velocity only for the friction compensator that uses it).
     out.link_velocity_rad_s = link_velocity_.update(in.link_counts_delta);
@@ -212,22 +202,6 @@ class JointController {
     signals.max_counts_per_period =
         config.max_motor_velocity_rad_s * config.period_s / signals.motor_rad_per_count;
     return signals;
-  }
-
-  static bool inputs_finite(const ControlInput<S>& in) noexcept {
-    if constexpr (Ops::kIsFloatingPoint) {
-      // x - x is 0 for every finite x and NaN for NaN and +-inf; NaN survives the sum. One
-      // comparison instead of seven.
-      const S zero = (in.torque_ref_nm - in.torque_ref_nm) + (in.angle_ref_rad - in.angle_ref_rad) +
-                     (in.velocity_ref_rad_s - in.velocity_ref_rad_s) +
-                     (in.torque_ff_nm - in.torque_ff_nm) +
-                     (in.joint_torque_nm - in.joint_torque_nm) +
-                     (in.link_angle_rad - in.link_angle_rad) +
-                     (in.applied_motor_torque_nm - in.applied_motor_torque_nm);
-      return zero == S{};
-    } else {
-      return true;  // every fixed-point value is finite
-    }
   }
 
   PiController<S> pi_;

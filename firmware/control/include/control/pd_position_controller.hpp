@@ -30,7 +30,7 @@ class PdPositionController {
 
   // Returns tau_r (unlimited; the caller applies the joint-torque limit).
   S step(S angle_ref, S velocity_ref, S angle, S velocity) const noexcept {
-    // Without gravity feed-forward the sine is skipped (~50 instructions of a 1 kHz tick on the M4F).
+    // Without gravity feed-forward the sine is skipped (most of the PD's cost in the tick).
     // (No + 0 without it: a float add of zero is not optimised away, -0 + 0 being +0.)
     const S pd = (angle_ref - angle) * kp_ + (velocity_ref - velocity) * kd_;
     return has_gravity_ ? pd + sin_approx(angle_ref) * gravity_ : pd;

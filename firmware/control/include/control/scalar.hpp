@@ -32,7 +32,6 @@ struct ScalarOps<T> {
   static constexpr Coef coef(double v) noexcept { return static_cast<T>(v); }
   // An integer count times a coefficient (encoder counts to radians, converter codes to Nm).
   static constexpr T scale_int(int32_t v, Coef c) noexcept { return static_cast<T>(v) * c; }
-  static bool is_finite(T v) noexcept { return std::isfinite(v); }
   // Nearest integer (half away from zero); NaN gives 0, saturates outside int32.
   static int32_t round_to_int(T v) noexcept {
     if (std::isnan(v)) return 0;
@@ -93,7 +92,6 @@ struct ScalarOps<Fixed<F>> {
     if (product < -limit) return S::lowest();
     return S::from_raw(fixed_detail::saturate32(product * (int64_t{1} << up)));
   }
-  static constexpr bool is_finite(S) noexcept { return true; }
   static constexpr int32_t round_to_int(S v) noexcept {
     return static_cast<int32_t>(fixed_detail::shift_round_product<F>(v.raw));
   }
