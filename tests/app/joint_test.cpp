@@ -779,3 +779,16 @@ TEST_F(JointParamWriteTest, ARefusedWriteChangesNothing) {
   joint.tick();
   EXPECT_FLOAT_EQ(joint.telemetry().torque_ref_nm, 30.0f);
 }
+
+// A fault raised by a command (the endpoint's bus-off) refuses the setpoints queued behind it.
+TEST_F(JointTest, ASetpointBehindAFaultIsRefused) {
+  enable_torque_mode();
+  Command f{Command::Kind::raise_fault};
+  f.param_bits = app::kFaultCanBusOff;
+  ASSERT_TRUE(joint.submit(f));
+  torque(1.0f);
+  const uint32_t rejected = joint.command_counters().rejected;
+  joint.tick();
+  EXPECT_EQ(joint.state(), DriveState::fault);
+  EXPECT_EQ(joint.command_counters().rejected, rejected + 1);
+}

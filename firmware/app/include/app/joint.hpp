@@ -127,6 +127,9 @@ class Joint {
     tick_body(motor_counts, link_code, torque_code, overrun);
     if constexpr (hal::HasTickProbe<Hal>) hal_.tick_probe.actuated();
     if (commands_waiting_) [[unlikely]] apply_waiting_commands();
+    // A fault raised in this tick takes no more setpoints (update_accept_key(), out of the path
+    // to the actuation).
+    if (state_ == DriveState::fault) [[unlikely]] accept_key_ = kAcceptNothing;
     std::atomic_signal_fence(std::memory_order_seq_cst);
     store_release(sequence_, sequence + 2);
   }
@@ -279,7 +282,7 @@ class Joint {
     if (t.link_jump_counts < t.overspeed_counts) t.link_jump_counts = t.overspeed_counts;
     for (std::size_t i = 0; i < kFaultCount; ++i) {
       t.reaction_of[i] = reaction_of(config.safety, kFaultTable[i].reaction);
-      t.reaction_start[i] = kReactionStart[static_cast<std::size_t>(t.reaction_of[i]) & 3u];
+      t.fault_start[i] = fault_rule(t.reaction_of[i]);
     }
   }
 
@@ -568,9 +571,8 @@ class Joint {
     return f;
   }
 
-  // What the tick does in the current state: behaviour_of() gives the rules, behaviour_ keeps it
-  // (set wherever state_, mode_, fault_reaction_ or quick_stop_holding_ change). One byte of
-  // flags: a change is one store, a table lookup one load.
+  // What the tick does in the current state: behaviour_of() gives the rules, behaviour_ keeps
+  // their answer for the tick (update_behaviour()). One byte of flags.
   class Behaviour {
    public:
     enum : uint8_t { kActive = 1, kPosition = 2, kDamping = 4, kHolding = 8, kRamping = 16 };
@@ -598,23 +600,22 @@ class Joint {
   static constexpr Behaviour kDamp{Behaviour::kActive | Behaviour::kDamping};
   static constexpr Behaviour kHold{Behaviour::kActive | Behaviour::kPosition | Behaviour::kHolding};
   static constexpr Behaviour kRamp{Behaviour::kActive | Behaviour::kDamping | Behaviour::kRamping};
-  // A reaction as it starts (Reaction's values index it; quick stop starts with the ramp).
-  static constexpr std::array<Behaviour, 4> kReactionStart{kOff, kDamp, kHold, kRamp};
-  static_assert(static_cast<int>(Reaction::zero_torque) == 0 && static_cast<int>(Reaction::damp) == 1 &&
-                static_cast<int>(Reaction::hold_position) == 2 &&
-                static_cast<int>(Reaction::quick_stop) == 3);
 
-  // The drive coming on restarts the torque loop bumplessly from what was applied: 0, as the
-  // drive was off (the tick holds applied_ at 0 then); the estimators, the observer included,
-  // kept running. Going off needs nothing: the loops run only with the drive on, and telemetry
-  // shows no observer estimate while it is off.
+  // behaviour_ from the rules: after every change of state_, mode_, fault_reaction_ or
+  // quick_stop_holding_. The drive coming on restarts the torque loop bumplessly from what was
+  // applied: 0, as the drive was off (the tick holds applied_ at 0 then); the estimators, the
+  // observer included, kept running. Going off needs nothing: the loops run only with the drive
+  // on, and telemetry shows no observer estimate while it is off.
+  void update_behaviour() noexcept {
+    set_behaviour(kRules[rule_index(state_, mode_, quick_stop_holding_, fault_reaction_)]);
+  }
   void set_behaviour(Behaviour next) noexcept {
     if (!behaviour_.active() && next.active()) controller_.resume();
     behaviour_ = next;
   }
 
-  // The rules. Each change takes the behaviour they give it directly (enter_state(), select_mode,
-  // the ramp ending, raise_fault's kReactionStart), checked against them below.
+  // The rules: what the tick does in each state (the mode counts only when enabled; quick stop,
+  // in the state or as a fault's reaction, ramps until it holds).
   static constexpr Behaviour behaviour_of(DriveState state, ControlMode mode, bool holding,
                                           Reaction reaction) noexcept {
     switch (state) {
@@ -640,40 +641,46 @@ class Joint {
     }
     return kOff;
   }
-  static_assert(static_cast<int>(DriveState::fault) == 4 && static_cast<int>(ControlMode::position) == 1);
-  static constexpr Behaviour run_behaviour(ControlMode mode) noexcept {
-    return behaviour_of(DriveState::enabled, mode, false, Reaction::zero_torque);
+  static constexpr std::size_t rule_index(DriveState state, ControlMode mode, bool holding,
+                                          Reaction reaction) noexcept {
+    return ((static_cast<std::size_t>(state) * 2u + static_cast<std::size_t>(mode)) * 2u +
+            (holding ? 1u : 0u)) * 4u + static_cast<std::size_t>(reaction);
   }
-  // The behaviours the changes set directly are the rules': checked here over every combination.
-  static constexpr bool shortcuts_follow_the_rules() noexcept {
-    for (unsigned i = 0; i < 5 * 2 * 2 * 4; ++i) {
-      const auto state = static_cast<DriveState>(i / 16);
-      const auto mode = static_cast<ControlMode>((i / 8) % 2);
-      const bool holding = ((i / 4) % 2) != 0;
-      const auto reaction = static_cast<Reaction>(i % 4);
-      const Behaviour b = behaviour_of(state, mode, holding, reaction);
-      // enter_state(): the state alone (and the mode when enabled; quick stop starts ramping).
-      if (state == DriveState::enabled && b != run_behaviour(mode)) return false;
-      if (state == DriveState::quick_stop && !holding && b != kRamp) return false;
-      if ((state == DriveState::disabled || state == DriveState::ready) && b != kOff) return false;
-      // select_mode: outside enabled the mode changes nothing.
-      const auto other = mode == ControlMode::torque ? ControlMode::position : ControlMode::torque;
-      if (state != DriveState::enabled && b != behaviour_of(state, other, holding, reaction)) {
-        return false;
+  // behaviour_of() for every combination (update_behaviour()).
+  static constexpr std::array<Behaviour, 5 * 2 * 2 * 4> kRules = [] {
+    std::array<Behaviour, 5 * 2 * 2 * 4> rules{};
+    for (unsigned s = 0; s < 5; ++s) {
+      for (unsigned m = 0; m < 2; ++m) {
+        for (unsigned h = 0; h < 2; ++h) {
+          for (unsigned r = 0; r < 4; ++r) {
+            const auto state = static_cast<DriveState>(s);
+            const auto mode = static_cast<ControlMode>(m);
+            const auto reaction = static_cast<Reaction>(r);
+            rules[rule_index(state, mode, h != 0, reaction)] =
+                behaviour_of(state, mode, h != 0, reaction);
+          }
+        }
       }
-      // The ramp ending: holding in quick stop, or in the quick-stop reaction, is the hold.
-      const bool ramp_ended = holding && (state == DriveState::quick_stop ||
-                                          (state == DriveState::fault && reaction == Reaction::quick_stop));
-      if (ramp_ended && b != kHold) return false;
-      // raise_fault(): a reaction starts (not holding) as kReactionStart says.
-      if (state == DriveState::fault && !holding &&
-          b != kReactionStart[static_cast<std::size_t>(reaction)]) {
-        return false;
+    }
+    return rules;
+  }();
+  static constexpr bool fault_rules_ignore_the_mode() noexcept {
+    for (unsigned h = 0; h < 2; ++h) {
+      for (unsigned r = 0; r < 4; ++r) {
+        const auto reaction = static_cast<Reaction>(r);
+        if (behaviour_of(DriveState::fault, ControlMode::torque, h != 0, reaction) !=
+            behaviour_of(DriveState::fault, ControlMode::position, h != 0, reaction)) {
+          return false;
+        }
       }
     }
     return true;
   }
-  static_assert(shortcuts_follow_the_rules());
+  static_assert(fault_rules_ignore_the_mode());
+  // How the fault state starts with `reaction`.
+  static constexpr Behaviour fault_rule(Reaction reaction) noexcept {
+    return kRules[rule_index(DriveState::fault, ControlMode::torque, false, reaction)];
+  }
 
   // 0 s disables the timeout: an age no tick count exceeds.
   static uint32_t timeout_ticks(double seconds, double period_s) noexcept {
@@ -864,6 +871,7 @@ class Joint {
         const auto bits = static_cast<uint16_t>(c.param_bits & kExternalFaults);
         if (bits == 0) return Outcome::rejected;  // never from the bus
         raise_fault(bits);
+        update_accept_key();  // for the setpoints queued behind it
         return Outcome::accepted;
       }
       case K::read_parameter: {
@@ -1090,35 +1098,34 @@ class Joint {
   // `bits` is not 0 (every caller raises something): the lowest bit indexes the reaction tables.
   [[gnu::noinline, gnu::cold]] void raise_fault(uint16_t bits, S link_angle) noexcept {
     faults_ |= bits;
-    Behaviour next = behaviour_;  // a fault while in fault changes nothing but the zero torque below
+    const bool zero = (bits & kZeroTorqueFaults) != 0;
+    if (state_ == DriveState::fault && !zero) return;  // in fault, only zero torque changes it
+    Reaction reaction = Reaction::zero_torque;
+    Behaviour next = fault_rule(Reaction::zero_torque);
     if (state_ != DriveState::fault) {
-      const auto first = static_cast<std::size_t>(__builtin_ctz(bits));  // < 16: uint16_t bits
-      fault_reaction_ = tuning_.reaction_of[first];
-      next = tuning_.reaction_start[first];
+      if (!zero) {
+        const auto first = static_cast<std::size_t>(__builtin_ctz(bits));  // < 16: uint16_t bits
+        reaction = tuning_.reaction_of[first];
+        next = tuning_.fault_start[first];
+      }
       hold_angle_ = link_angle;
       quick_stop_holding_ = false;
       state_ = DriveState::fault;  // enter_state() has nothing to do for the fault state
-      accept_key_ = kAcceptNothing;  // update_accept_key() in the fault state
     }
-    // A zero-torque fault now (one latched earlier already made the reaction zero torque).
-    if (bits & kZeroTorqueFaults) {
-      fault_reaction_ = Reaction::zero_torque;
-      next = kOff;
-    }
+    fault_reaction_ = reaction;
     set_behaviour(next);
   }
 
   // The quick stop's ramp (in the state or as a fault's reaction) ends in the hold at `angle`.
   [[gnu::noinline, gnu::cold]] void end_ramp(S angle) noexcept {
     quick_stop_holding_ = true;
-    behaviour_ = kHold;  // behaviour_of()'s hold; from the ramp: the drive stays on
     hold_angle_ = angle;
+    update_behaviour();
   }
 
   [[gnu::noinline]] void change_mode(ControlMode mode) noexcept {
     mode_ = mode;
-    // Only the enabled state's behaviour depends on the mode (behaviour_of(), see there).
-    if (state_ == DriveState::enabled) set_behaviour(run_behaviour(mode));
+    update_behaviour();
     update_accept_key();
     hold_here();  // position mode starts holding where the link is, torque mode at zero
   }
@@ -1138,10 +1145,7 @@ class Joint {
     if (next == DriveState::quick_stop) quick_stop_holding_ = false;
     state_ = next;
     update_accept_key();
-    // behaviour_of() for the states a command enters (never fault: raise_fault enters it).
-    set_behaviour(next == DriveState::enabled      ? run_behaviour(mode_)
-                  : next == DriveState::quick_stop ? kRamp
-                                                   : kOff);
+    update_behaviour();
   }
 
   // The tick's state first: within the short load/store offsets of the M4's FPU instructions
@@ -1175,7 +1179,7 @@ class Joint {
     uint32_t heartbeat_timeout_ticks = UINT32_MAX;
     // Fault checks (fault_checks).
     std::array<Reaction, kFaultCount> reaction_of{};
-    std::array<Behaviour, kFaultCount> reaction_start{};  // kReactionStart[reaction_of[i]]
+    std::array<Behaviour, kFaultCount> fault_start{};  // fault_rule(reaction_of[i])
     control::CoefOf<S> ks_per_motor_count{}, ks_per_link_count{}, kd_over_ks_period{}, noise_alpha{};
     S mismatch_nm{}, stuck_change_nm{}, noise_limit_nm{}, noise_clip_nm{}, encoder_spring_limit_nm{};
     S following_error_rad{}, dob_limit_nm{}, dob_estimate_limit{};
