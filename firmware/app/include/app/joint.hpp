@@ -18,6 +18,8 @@
 #include "app/fault_table.hpp"
 #include "app/joint_config.hpp"
 #include "app/joint_parameters.hpp"
+#include "app/joint_behaviour.hpp"
+#include "app/joint_tuning.hpp"
 #include "app/joint_types.hpp"
 #include "app/seqlock.hpp"
 #include "app/spsc_queue.hpp"
@@ -191,7 +193,8 @@ class Joint {
   const JointConfig& config() const noexcept { return config_; }
 
  private:
-  struct Tuning;
+  using Behaviour = behaviour::Behaviour;
+  using Tuning = JointTuning<S>;
   struct Prepared;
 
   // `current`: the configuration in force (a parameter write), or nullptr (configure()).
@@ -202,24 +205,8 @@ class Joint {
     p.keep_observer = current != nullptr && control::JointController<S>::observer_unchanged(
                                                 config.control, current->control);
     p.config = config;
-    Tuning& t = p.tuning;
-    const double two_pi = 2.0 * control::kPi;
-    t.link_rad_per_count = Ops::coef(two_pi / config.control.link_counts_per_rev);
-    t.motor_rad_per_count_f = static_cast<float>(two_pi / config.control.motor_counts_per_rev);
-    t.nm_per_code = Ops::coef(config.torque_sensor.nm_per_code);
-    t.max_torque = Ops::from_double(config.limits.max_joint_torque_nm);
-    t.max_velocity = Ops::from_double(config.limits.max_link_velocity_rad_s);
-    integer_ranges(config, t);
-    t.setpoint_torque = Ops::from_double(config.control.torque_ref_limit_nm);
-    t.setpoint_min_angle = Ops::from_double(config.limits.min_angle_rad);
-    t.setpoint_max_angle = Ops::from_double(config.limits.max_angle_rad);
-    t.setpoint_velocity = Ops::from_double(config.limits.max_link_velocity_rad_s);
-    t.damping = Ops::coef(config.safety.damping_nm_s_per_rad);
-    t.hold_velocity = Ops::from_double(config.safety.quick_stop_hold_velocity_rad_s);
-    const double period = config.control.period_s;
-    t.command_timeout_ticks = timeout_ticks(config.safety.command_timeout_s, period);
-    t.heartbeat_timeout_ticks = timeout_ticks(config.safety.heartbeat_timeout_s, period);
-    fault_checks(config, t);
+    compute_tuning(config, static_cast<int32_t>(hal_.link_encoder.counts_per_rev()),
+                   hal_.torque_sensor.full_scale_code(), p.tuning);
     return {};
   }
 
@@ -231,97 +218,6 @@ class Joint {
     tuning_ = p.tuning;
     publish_setpoint_limits();
     model_zeroed_ = false;
-  }
-
-  // The fault checks' thresholds in the tick's units (counts, ticks, S), so that each check in the
-  // tick is a comparison or two.
-  static void fault_checks(const JointConfig& config, Tuning& t) noexcept {
-    const double two_pi = 2.0 * control::kPi;
-    const double period = config.control.period_s;
-    const JointModel& m = config.model;
-    const FaultDetectionConfig& d = config.detection;
-    t.period_us = static_cast<uint32_t>(period * 1e6 + 0.5);
-    t.overrun_us = t.period_us + t.period_us / 2;
-    t.ks_per_motor_count =
-        Ops::coef(m.stiffness_nm_per_rad * two_pi / (config.control.motor_counts_per_rev * m.gear_ratio));
-    t.ks_per_link_count = Ops::coef(m.stiffness_nm_per_rad * two_pi / config.control.link_counts_per_rev);
-    t.kd_over_ks_period = Ops::coef(m.damping_nm_s_per_rad / (m.stiffness_nm_per_rad * period));
-    t.noise_alpha = Ops::coef(0.25);
-    // A threshold of 0 disables its check: it becomes one no value exceeds, so that the tick
-    // compares once.
-    t.mismatch_nm = threshold(d.deflection_mismatch_nm);
-    t.mismatch_ticks = at_least_one_tick(d.deflection_mismatch_time_s, period);
-    t.stuck_change_nm = threshold(d.torque_stuck_change_nm);
-    t.stuck_ticks = at_least_one_tick(d.torque_stuck_time_s, period);
-    t.noise_limit_nm = threshold(d.torque_noise_limit_nm);
-    t.noise_clip_nm = Ops::from_double(2.0 * d.torque_noise_limit_nm);
-    t.encoder_spring_limit_nm = threshold(d.encoder_deflection_limit_nm);
-    t.following_error_rad = threshold(d.following_error_rad);
-    t.following_ticks = at_least_one_tick(d.following_error_time_s, period);
-    t.dob_limit_nm = threshold(d.dob_fault_limit_nm);
-    t.dob_estimate_limit = Ops::from_double(config.control.dob.estimate_limit_nm);
-    t.inv_gear_ratio = Ops::coef(1.0 / m.gear_ratio);
-    t.dob_ticks = at_least_one_tick(d.dob_fault_time_s, period);
-    // Largest motor acceleration: (|drive limit| + max joint torque / n) / Jm^ (Jm^ errs low, so
-    // this errs high), twice that as the margin, over one period squared, in counts.
-    const double drive_max = config.control.pi.output_max_nm > -config.control.pi.output_min_nm
-                                 ? config.control.pi.output_max_nm
-                                 : -config.control.pi.output_min_nm;
-    const double motor_accel = (drive_max + config.limits.max_joint_torque_nm / m.gear_ratio) /
-                               config.control.dob.nominal_inertia_kg_m2;
-    const double motor_jump =
-        2.0 * motor_accel * period * period * config.control.motor_counts_per_rev / two_pi;
-    const double link_jump =
-        2.0 * config.limits.max_link_velocity_rad_s * period * config.control.link_counts_per_rev / two_pi;
-    const double overspeed =
-        1.1 * config.limits.max_link_velocity_rad_s * period * config.control.link_counts_per_rev / two_pi;
-    t.overspeed_counts = overspeed < 1.0 ? 1u : (overspeed > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(overspeed + 1.0));
-    t.motor_jump_counts = motor_jump < 1.0 ? 1u : (motor_jump > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(motor_jump + 1.0));
-    t.link_jump_counts = link_jump < 1.0 ? 1u : (link_jump > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(link_jump + 1.0));
-    // tick_body tests the link jump only beyond the over-speed increment (2x vs 1.1x the limit).
-    if (t.link_jump_counts < t.overspeed_counts) t.link_jump_counts = t.overspeed_counts;
-    for (std::size_t i = 0; i < kFaultCount; ++i) {
-      t.reaction_of[i] = reaction_of(config.safety, kFaultTable[i].reaction);
-      t.fault_start[i] = fault_rule(t.reaction_of[i]);
-    }
-  }
-
-  // The HAL's encoder and converter ranges and the angle limits in link counts, for the tick's
-  // integer range checks and the link wrap.
-  void integer_ranges(const JointConfig& config, Tuning& t) const noexcept {
-    t.link_cpr = static_cast<int32_t>(hal_.link_encoder.counts_per_rev());
-    t.link_half_cpr = t.link_cpr / 2;
-    // Valid codes are -(fs - 1) .. fs - 1; a full scale below 1 leaves only 0.
-    const int32_t fs = hal_.torque_sensor.full_scale_code();
-    const uint32_t valid_max = fs > 1 ? static_cast<uint32_t>(fs) - 1u : 0u;
-    t.torque_code_bias = valid_max;
-    t.torque_code_span = 2u * valid_max;
-    // The angle limits with their margin, rounded inwards to whole counts (at least one count).
-    const double rad_per_count = 2.0 * control::kPi / config.control.link_counts_per_rev;
-    const auto to_counts = [](double c) {
-      return c < -2147483648.0 ? INT32_MIN : (c > 2147483647.0 ? INT32_MAX : static_cast<int32_t>(c));
-    };
-    const int32_t lo = to_counts(
-        std::ceil((config.limits.min_angle_rad - config.limits.angle_margin_rad) / rad_per_count));
-    int32_t hi = to_counts(
-        std::floor((config.limits.max_angle_rad + config.limits.angle_margin_rad) / rad_per_count));
-    if (hi < lo) hi = lo;
-    t.min_link_counts = static_cast<uint32_t>(lo);
-    t.link_counts_span = static_cast<uint32_t>(hi) - static_cast<uint32_t>(lo);
-  }
-
-  static S threshold(double v) noexcept {
-    if (v > 0.0) return Ops::from_double(v);
-    if constexpr (Ops::kIsFloatingPoint) {
-      return std::numeric_limits<S>::infinity();
-    } else {
-      return S::max();
-    }
-  }
-
-  static uint16_t at_least_one_tick(double seconds, double period_s) noexcept {
-    const uint32_t t = ticks_for(seconds, period_s);
-    return t < 1 ? uint16_t{1} : (t > 0xFFFF ? uint16_t{0xFFFF} : static_cast<uint16_t>(t));
   }
 
   enum class Run : uint8_t { unconfigured, first_tick, running, timing_suspended };
@@ -571,125 +467,17 @@ class Joint {
     return f;
   }
 
-  // What the tick does in the current state: behaviour_of() gives the rules, behaviour_ keeps
-  // their answer for the tick (update_behaviour()). One byte of flags.
-  class Behaviour {
-   public:
-    enum : uint8_t { kActive = 1, kPosition = 2, kDamping = 4, kHolding = 8, kRamping = 16 };
-    constexpr Behaviour() noexcept = default;  // off
-    constexpr explicit Behaviour(unsigned bits) noexcept : bits_(static_cast<uint8_t>(bits)) {}
-    constexpr bool active() const noexcept { return (bits_ & kActive) != 0; }  // drive on
-    constexpr control::LoopMode loop() const noexcept {
-      return (bits_ & kPosition) != 0 ? control::LoopMode::position : control::LoopMode::torque;
-    }
-    constexpr bool damping() const noexcept { return (bits_ & kDamping) != 0; }  // tau_r = -d q'
-    // Position loop on hold_angle_ (loop() is position).
-    constexpr bool holding() const noexcept { return (bits_ & kHolding) != 0; }
-    // The quick-stop ramp: damping until slow enough to hold.
-    constexpr bool ramping() const noexcept { return (bits_ & kRamping) != 0; }
-    friend constexpr bool operator==(Behaviour, Behaviour) noexcept = default;
-
-   private:
-    uint8_t bits_ = 0;
-  };
-
-  // The behaviours there are (quick stop: the ramp until slow enough, then holding).
-  static constexpr Behaviour kOff{0};
-  static constexpr Behaviour kRunTorque{Behaviour::kActive};
-  static constexpr Behaviour kRunPosition{Behaviour::kActive | Behaviour::kPosition};
-  static constexpr Behaviour kDamp{Behaviour::kActive | Behaviour::kDamping};
-  static constexpr Behaviour kHold{Behaviour::kActive | Behaviour::kPosition | Behaviour::kHolding};
-  static constexpr Behaviour kRamp{Behaviour::kActive | Behaviour::kDamping | Behaviour::kRamping};
-
   // behaviour_ from the rules: after every change of state_, mode_, fault_reaction_ or
   // quick_stop_holding_. The drive coming on restarts the torque loop bumplessly from what was
   // applied: 0, as the drive was off (the tick holds applied_ at 0 then); the estimators, the
   // observer included, kept running. Going off needs nothing: the loops run only with the drive
   // on, and telemetry shows no observer estimate while it is off.
   void update_behaviour() noexcept {
-    set_behaviour(kRules[rule_index(state_, mode_, quick_stop_holding_, fault_reaction_)]);
+    set_behaviour(behaviour::kRules[behaviour::rule_index(state_, mode_, quick_stop_holding_, fault_reaction_)]);
   }
   void set_behaviour(Behaviour next) noexcept {
     if (!behaviour_.active() && next.active()) controller_.resume();
     behaviour_ = next;
-  }
-
-  // The rules: what the tick does in each state (the mode counts only when enabled; quick stop,
-  // in the state or as a fault's reaction, ramps until it holds).
-  static constexpr Behaviour behaviour_of(DriveState state, ControlMode mode, bool holding,
-                                          Reaction reaction) noexcept {
-    switch (state) {
-      case DriveState::enabled:
-        return mode == ControlMode::position ? kRunPosition : kRunTorque;
-      case DriveState::quick_stop:
-        return holding ? kHold : kRamp;
-      case DriveState::fault:
-        switch (reaction) {
-          case Reaction::damp:
-            return kDamp;
-          case Reaction::hold_position:
-            return kHold;
-          case Reaction::quick_stop:
-            return holding ? kHold : kRamp;
-          case Reaction::zero_torque:
-            break;
-        }
-        return kOff;
-      case DriveState::disabled:
-      case DriveState::ready:
-        break;
-    }
-    return kOff;
-  }
-  static constexpr std::size_t rule_index(DriveState state, ControlMode mode, bool holding,
-                                          Reaction reaction) noexcept {
-    return ((static_cast<std::size_t>(state) * 2u + static_cast<std::size_t>(mode)) * 2u +
-            (holding ? 1u : 0u)) * 4u + static_cast<std::size_t>(reaction);
-  }
-  // behaviour_of() for every combination (update_behaviour()).
-  static constexpr std::array<Behaviour, 5 * 2 * 2 * 4> kRules = [] {
-    std::array<Behaviour, 5 * 2 * 2 * 4> rules{};
-    for (unsigned s = 0; s < 5; ++s) {
-      for (unsigned m = 0; m < 2; ++m) {
-        for (unsigned h = 0; h < 2; ++h) {
-          for (unsigned r = 0; r < 4; ++r) {
-            const auto state = static_cast<DriveState>(s);
-            const auto mode = static_cast<ControlMode>(m);
-            const auto reaction = static_cast<Reaction>(r);
-            rules[rule_index(state, mode, h != 0, reaction)] =
-                behaviour_of(state, mode, h != 0, reaction);
-          }
-        }
-      }
-    }
-    return rules;
-  }();
-  static constexpr bool fault_rules_ignore_the_mode() noexcept {
-    for (unsigned h = 0; h < 2; ++h) {
-      for (unsigned r = 0; r < 4; ++r) {
-        const auto reaction = static_cast<Reaction>(r);
-        if (behaviour_of(DriveState::fault, ControlMode::torque, h != 0, reaction) !=
-            behaviour_of(DriveState::fault, ControlMode::position, h != 0, reaction)) {
-          return false;
-        }
-      }
-    }
-    return true;
-  }
-  static_assert(fault_rules_ignore_the_mode());
-  // How the fault state starts with `reaction`.
-  static constexpr Behaviour fault_rule(Reaction reaction) noexcept {
-    return kRules[rule_index(DriveState::fault, ControlMode::torque, false, reaction)];
-  }
-
-  // 0 s disables the timeout: an age no tick count exceeds.
-  static uint32_t timeout_ticks(double seconds, double period_s) noexcept {
-    const uint32_t t = ticks_for(seconds, period_s);
-    return t > 0 ? t : UINT32_MAX;
-  }
-
-  static uint32_t ticks_for(double seconds, double period_s) noexcept {
-    return seconds > 0.0 ? static_cast<uint32_t>(seconds / period_s + 0.5) : 0u;
   }
 
   static S abs(S v) noexcept {
@@ -1101,7 +889,7 @@ class Joint {
     const bool zero = (bits & kZeroTorqueFaults) != 0;
     if (state_ == DriveState::fault && !zero) return;  // in fault, only zero torque changes it
     Reaction reaction = Reaction::zero_torque;
-    Behaviour next = fault_rule(Reaction::zero_torque);
+    Behaviour next = behaviour::fault_rule(Reaction::zero_torque);
     if (state_ != DriveState::fault) {
       if (!zero) {
         const auto first = static_cast<std::size_t>(__builtin_ctz(bits));  // < 16: uint16_t bits
@@ -1163,33 +951,6 @@ class Joint {
   bool commands_waiting_ = false;  // for the end of the tick (take_streamed_commands)
   uint32_t accept_key_ = kAcceptNothing;  // see setpoint_valid()
 
-  // Everything a configuration gives the tick, in the tick's units: prepared off the tick for a
-  // parameter write (prepare()), copied in at a tick boundary (install()).
-  struct Tuning {
-    control::CoefOf<S> link_rad_per_count{};
-    control::CoefOf<S> nm_per_code{};
-    control::CoefOf<S> damping{};
-    float motor_rad_per_count_f = 0;
-    S max_torque{}, max_velocity{}, hold_velocity{};
-    // Integer ranges (integer_ranges).
-    int32_t link_cpr = 1, link_half_cpr = 0;
-    uint32_t torque_code_bias = 0, torque_code_span = 0;
-    uint32_t min_link_counts = 0, link_counts_span = 0;
-    uint32_t command_timeout_ticks = UINT32_MAX;
-    uint32_t heartbeat_timeout_ticks = UINT32_MAX;
-    // Fault checks (fault_checks).
-    std::array<Reaction, kFaultCount> reaction_of{};
-    std::array<Behaviour, kFaultCount> fault_start{};  // fault_rule(reaction_of[i])
-    control::CoefOf<S> ks_per_motor_count{}, ks_per_link_count{}, kd_over_ks_period{}, noise_alpha{};
-    S mismatch_nm{}, stuck_change_nm{}, noise_limit_nm{}, noise_clip_nm{}, encoder_spring_limit_nm{};
-    S following_error_rad{}, dob_limit_nm{}, dob_estimate_limit{};
-    control::CoefOf<S> inv_gear_ratio{};
-    uint16_t mismatch_ticks = 1, stuck_ticks = 1, following_ticks = 1, dob_ticks = 1;
-    uint32_t motor_jump_counts = 1, link_jump_counts = 1;
-    uint32_t overspeed_counts = 1;
-    uint32_t period_us = 1000, overrun_us = 1500;
-    S setpoint_torque{}, setpoint_min_angle{}, setpoint_max_angle{}, setpoint_velocity{};
-  };
   Tuning tuning_{};
   // A configuration ready to install: validated, its controller designed, the tick's tuning
   // computed. Prepared in the context that asks for it (configure(), or background() for a
@@ -1241,7 +1002,7 @@ class Joint {
   ControlMode mode_ = ControlMode::torque;
   Reaction fault_reaction_ = Reaction::zero_torque;
   bool quick_stop_holding_ = false;
-  Behaviour behaviour_ = kOff;
+  Behaviour behaviour_ = behaviour::kOff;
   // configure() has not run / the next tick is the first after it (start()) / ticking.
   std::atomic<Run> run_{Run::unconfigured};  // written by configure() and the timing checks' switch
 
