@@ -16,12 +16,13 @@
 #include <limits>
 
 #include "app/fault_table.hpp"
+#include "app/joint_behaviour.hpp"
 #include "app/joint_config.hpp"
 #include "app/joint_parameters.hpp"
-#include "app/joint_behaviour.hpp"
 #include "app/joint_tuning.hpp"
 #include "app/joint_types.hpp"
 #include "app/seqlock.hpp"
+#include "app/setpoint_gate.hpp"
 #include "app/spsc_queue.hpp"
 #include "control/joint_controller.hpp"
 #include "control/math.hpp"
@@ -57,7 +58,7 @@ class Joint {
   // The setpoint values are converted to S here, and their finiteness noted, so that the tick
   // only compares.
   bool submit(const Command& command) noexcept {
-    if (queue_.push(queued(command))) return true;
+    if (queue_.push(gate_.queued(command))) return true;
     ++counters_.dropped;
     return false;
   }
@@ -113,7 +114,8 @@ class Joint {
     const int32_t motor_counts = hal_.motor_encoder.read_counts();
     const uint32_t link_code = hal_.link_encoder.read_code();
     const int32_t torque_code = hal_.torque_sensor.read_code();
-    if (run != Run::running) [[unlikely]] start(run, now_us, motor_counts, link_code);
+    if (run != Run::running) [[unlikely]]
+      start(run, now_us, motor_counts, link_code);
     const uint32_t dt = now_us - last_tick_us_;
     // |dt - period|.
     const auto late = static_cast<int32_t>(dt - tuning_.period_us);
@@ -128,10 +130,12 @@ class Joint {
     last_tick_us_ = now_us;
     tick_body(motor_counts, link_code, torque_code, overrun);
     if constexpr (hal::HasTickProbe<Hal>) hal_.tick_probe.actuated();
-    if (commands_waiting_) [[unlikely]] apply_waiting_commands();
+    if (commands_waiting_) [[unlikely]]
+      apply_waiting_commands();
     // A fault raised in this tick takes no more setpoints (update_accept_key(), out of the path
     // to the actuation).
-    if (state_ == DriveState::fault) [[unlikely]] accept_key_ = kAcceptNothing;
+    if (state_ == DriveState::fault) [[unlikely]]
+      accept_key_ = Gate::kAcceptNothing;
     std::atomic_signal_fence(std::memory_order_seq_cst);
     store_release(sequence_, sequence + 2);
   }
@@ -195,6 +199,8 @@ class Joint {
  private:
   using Behaviour = behaviour::Behaviour;
   using Tuning = JointTuning<S>;
+  using Gate = SetpointGate<S>;
+  using QueuedCommand = app::QueuedCommand<S>;
   struct Prepared;
 
   // `current`: the configuration in force (a parameter write), or nullptr (configure()).
@@ -216,7 +222,8 @@ class Joint {
     config_ = p.config;
     controller_.install(p.controller, p.keep_observer);
     tuning_ = p.tuning;
-    publish_setpoint_limits();
+    gate_.publish(tuning_);
+    update_accept_key();
     model_zeroed_ = false;
   }
 
@@ -236,8 +243,8 @@ class Joint {
   }
 
   // Inlined into tick(): one function, one prologue.
-  [[gnu::always_inline]] void tick_body(int32_t motor_counts, uint32_t link_code, int32_t torque_code,
-                 bool overrun) noexcept {
+  [[gnu::always_inline]] void tick_body(int32_t motor_counts, uint32_t link_code,
+                                        int32_t torque_code, bool overrun) noexcept {
     // 2. Estimate: increments (wrap-safe), multi-turn angles, calibrated torque.
     const auto motor_delta = static_cast<int32_t>(static_cast<uint32_t>(motor_counts) -
                                                   static_cast<uint32_t>(last_motor_counts_));
@@ -294,7 +301,9 @@ class Joint {
     new_faults |= check_sensors(in, torque_code, motor_delta, link_delta);
     new_faults |= check_control(b.active(), in);
     if (overrun) new_faults |= kFaultControlOverrun;
-    if ((new_faults & ~uint32_t{faults_}) != 0) raise_fault(static_cast<uint16_t>(new_faults), in.link_angle_rad);  // latched ones change nothing
+    if ((new_faults & ~uint32_t{faults_}) != 0)
+      raise_fault(static_cast<uint16_t>(new_faults),
+                  in.link_angle_rad);  // latched ones change nothing
     if (behaviour_.ramping() && abs(out.link_velocity_rad_s) < tuning_.hold_velocity) [[unlikely]] {
       end_ramp(in.link_angle_rad);  // slow enough: hold where it is
     }
@@ -313,7 +322,8 @@ class Joint {
       applied_ = Ops::from_float(reply);
       // The one float from outside that reaches the control core (the next tick's input).
       if constexpr (!hal::FiniteReplyDrive<decltype(hal_.drive)>) {
-        if (!finite(reply)) [[unlikely]] drive_reply_invalid();
+        if (!gate_detail::finite(reply)) [[unlikely]]
+          drive_reply_invalid();
       }
     }
     ++command_age_ticks_;
@@ -387,9 +397,11 @@ class Joint {
     const S model = spring + (spring - last_spring_) * tuning_.kd_over_ks_period;
     last_spring_ = spring;
     const S residual = in.joint_torque_nm - model;
-    // Deflection mismatch: the sensor against the spring model, for tuning_.mismatch_ticks in a row.
+    // Deflection mismatch: the sensor against the spring model, for tuning_.mismatch_ticks in a
+    // row.
     if (tuning_.mismatch_nm < abs(residual)) {
-      if (tick_count_ - mismatch_clear_tick_ >= tuning_.mismatch_ticks) f |= kFaultDeflectionMismatch;
+      if (tick_count_ - mismatch_clear_tick_ >= tuning_.mismatch_ticks)
+        f |= kFaultDeflectionMismatch;
     } else {
       mismatch_clear_tick_ = tick_count_;
     }
@@ -399,7 +411,9 @@ class Joint {
     // at most half the limit, sustained noise beyond the limit gets there in three ticks.
     const S step = abs(residual - last_residual_);
     last_residual_ = residual;
-    noise_level_ = noise_level_ + ((tuning_.noise_clip_nm < step ? tuning_.noise_clip_nm : step) - noise_level_) * tuning_.noise_alpha;
+    noise_level_ = noise_level_ +
+                   ((tuning_.noise_clip_nm < step ? tuning_.noise_clip_nm : step) - noise_level_) *
+                       tuning_.noise_alpha;
     if (tuning_.noise_limit_nm < noise_level_) f |= kFaultTorqueSensorNoise;
     // Stuck: the code frozen while the modelled joint torque moved.
     // The code's age is the tick count since it changed (wraps after 49 days at 1 kHz: a code
@@ -421,7 +435,8 @@ class Joint {
     // twice the over-speed limit (tested with the raw over-speed in tick_body).
     const int32_t motor_change = motor_delta - last_motor_delta_;
     last_motor_delta_ = motor_delta;
-    if (beyond(motor_change, tuning_.motor_jump_counts) || tuning_.encoder_spring_limit_nm < abs(spring)) {
+    if (beyond(motor_change, tuning_.motor_jump_counts) ||
+        tuning_.encoder_spring_limit_nm < abs(spring)) {
       f |= kFaultEncoderMismatch;
     }
     signals_.residual = residual;
@@ -438,7 +453,8 @@ class Joint {
     if (state_ == DriveState::enabled && mode_ == ControlMode::position) {
       error = abs(in.angle_ref_rad - in.link_angle_rad);
       if (tuning_.following_error_rad < error) {
-        if (tick_count_ - following_clear_tick_ >= tuning_.following_ticks) f |= kFaultFollowingError;
+        if (tick_count_ - following_clear_tick_ >= tuning_.following_ticks)
+          f |= kFaultFollowingError;
       } else {
         following_clear_tick_ = tick_count_;
       }
@@ -451,8 +467,8 @@ class Joint {
       // tau / n included: what is left after that (measured) part, within the observer's own
       // bound, is the load nobody commanded.
       bool beyond = false;  // the observer's bound caps the part it can explain
-      const S reaction =
-          control::clamp_symmetric(in.joint_torque_nm * tuning_.inv_gear_ratio, tuning_.dob_estimate_limit, beyond);
+      const S reaction = control::clamp_symmetric(in.joint_torque_nm * tuning_.inv_gear_ratio,
+                                                  tuning_.dob_estimate_limit, beyond);
       const S estimate = abs(controller_.dob_estimate() - reaction);
       signals_.dob_excess = estimate;
       if (tuning_.dob_limit_nm < estimate) {
@@ -473,7 +489,8 @@ class Joint {
   // observer included, kept running. Going off needs nothing: the loops run only with the drive
   // on, and telemetry shows no observer estimate while it is off.
   void update_behaviour() noexcept {
-    set_behaviour(behaviour::kRules[behaviour::rule_index(state_, mode_, quick_stop_holding_, fault_reaction_)]);
+    set_behaviour(behaviour::kRules[behaviour::rule_index(state_, mode_, quick_stop_holding_,
+                                                          fault_reaction_)]);
   }
   void set_behaviour(Behaviour next) noexcept {
     if (!behaviour_.active() && next.active()) controller_.resume();
@@ -488,7 +505,8 @@ class Joint {
     }
   }
 
-  // |x| > limit as one unsigned compare (limit < 2^31): x + limit wraps above 2 limit when x < -limit.
+  // |x| > limit as one unsigned compare (limit < 2^31): x + limit wraps above 2 limit when x <
+  // -limit.
   static bool beyond(int32_t x, uint32_t limit) noexcept {
     return static_cast<uint32_t>(x) + limit > 2u * limit;
   }
@@ -512,57 +530,6 @@ class Joint {
   }
   S link_angle() const noexcept { return Ops::scale_int(link_counts_, tuning_.link_rad_per_count); }
 
-  // Not NaN or infinite: the exponent is not all ones (integer operations: no soft float).
-  static bool finite(float v) noexcept {
-    return (std::bit_cast<uint32_t>(v) & 0x7F80'0000u) != 0x7F80'0000u;
-  }
-
-  // A command as the queue holds it: the setpoint values in S, their finiteness checked.
-  struct alignas(32) QueuedCommand {  // a power of two: the slot index is one shift
-    Command::Kind kind = Command::Kind::disable;
-    ControlMode mode = ControlMode::torque;
-    uint8_t sequence = 0;
-    bool finite = true;          // every float value of the command is finite
-    S torque_or_angle{};         // torque_setpoint: torque; position_setpoint: angle
-    S velocity{}, torque_ff{};   // position_setpoint
-    uint16_t param_id = 0;
-    protocol::ParamType param_type = protocol::ParamType::boolean;
-    uint8_t frame_length = 0;
-    uint32_t param_bits = 0;
-    // A setpoint found finite and within the limits: key_of() the limits_version_ of those
-    // limits; else kNotChecked. One compare in the tick says "valid, current and taken now".
-    uint32_t valid_under = kNotChecked;
-    uint16_t frame_id = Command::kNotFromBus;
-  };
-  static constexpr uint32_t kNotChecked = 1, kAcceptNothing = 3;
-  static_assert(sizeof(QueuedCommand) == 32);
-
-  // In submit()'s context: converted, and checked against the limits of limits_version_.
-  QueuedCommand queued(const Command& c) const noexcept {
-    QueuedCommand q;
-    const uint32_t version = load_acquire(limits_version_);  // then the limits it stands for
-    q.kind = c.kind;
-    q.mode = c.mode;
-    q.sequence = c.sequence;
-    q.param_id = c.param_id;
-    q.param_type = c.param_type;
-    q.param_bits = c.param_bits;
-    q.frame_id = c.frame_id;
-    q.frame_length = c.frame_length;
-    if (c.kind == Command::Kind::torque_setpoint) {
-      q.finite = finite(c.torque_nm);
-      q.torque_or_angle = Ops::from_float(c.torque_nm);
-      if (within_setpoint_limits(q)) q.valid_under = key_of(version, c.kind);
-    } else if (c.kind == Command::Kind::position_setpoint) {
-      q.finite = finite(c.angle_rad) && finite(c.velocity_rad_s) && finite(c.torque_ff_nm);
-      q.torque_or_angle = Ops::from_float(c.angle_rad);
-      q.velocity = Ops::from_float(c.velocity_rad_s);
-      q.torque_ff = Ops::from_float(c.torque_ff_nm);
-      if (within_setpoint_limits(q)) q.valid_under = key_of(version, c.kind);
-    }
-    return q;
-  }
-
   enum class Outcome : uint8_t { accepted, rejected, stale };
   // A command from the bus refused or stale: counted, and the last one kept for the endpoint's
   // error_report (telemetry() hands both over). Parameter commands have their own answer.
@@ -571,7 +538,8 @@ class Joint {
     ++refusals_.count;
     refusals_.id = c.frame_id;
     refusals_.length = c.frame_length;
-    refusals_.reason = o == Outcome::stale ? protocol::ErrorReason::stale : protocol::ErrorReason::refused;
+    refusals_.reason =
+        o == Outcome::stale ? protocol::ErrorReason::stale : protocol::ErrorReason::refused;
     return o;
   }
   void count(Outcome o) noexcept {
@@ -596,7 +564,8 @@ class Joint {
       count(apply_streamed(c));
       return true;
     });
-    if (stopped) [[unlikely]] commands_waiting_ = true;
+    if (stopped) [[unlikely]]
+      commands_waiting_ = true;
   }
 
   // After the actuation: everything queued, in order. A drive that this turns off (a disable, a
@@ -605,7 +574,8 @@ class Joint {
     commands_waiting_ = false;
     const bool was_active = behaviour_.active();
     queue_.consume_while([this](const QueuedCommand& c) {
-      if (c.kind == Command::Kind::write_parameter) [[unlikely]] return take_write(c);
+      if (c.kind == Command::Kind::write_parameter) [[unlikely]]
+        return take_write(c);
       count(apply_command(c));
       return true;
     });
@@ -675,7 +645,8 @@ class Joint {
         enter_state(DriveState::disabled);
         return Outcome::accepted;
       case K::ready:
-        if (state_ != DriveState::disabled && state_ != DriveState::ready) return refuse(c, Outcome::rejected);
+        if (state_ != DriveState::disabled && state_ != DriveState::ready)
+          return refuse(c, Outcome::rejected);
         enter_state(DriveState::ready);
         return Outcome::accepted;
       case K::enable:
@@ -683,7 +654,8 @@ class Joint {
         if (state_ != DriveState::enabled) enter_state(DriveState::enabled);
         return Outcome::accepted;
       case K::disable:
-        if (faulted) return refuse(c, Outcome::rejected);  // only clear_faults leaves the fault state
+        if (faulted)
+          return refuse(c, Outcome::rejected);  // only clear_faults leaves the fault state
         enter_state(DriveState::disabled);
         return Outcome::accepted;
       case K::quick_stop:
@@ -702,13 +674,14 @@ class Joint {
   }
 
   // Setpoints are checked where they are submitted (the producer's context, off the tick). The
-  // limits can change in between, by a parameter write the tick applies: limits_version_ counts
+  // limits can change in between, by a parameter write the tick applies: the gate's version counts
   // those changes. A setpoint found valid under the current version, of the kind the state and
   // mode take (accept_key_), is valid; any other (checked under an older version, found invalid,
   // or not taken now) is checked again here (the rare case).
   bool setpoint_valid(const QueuedCommand& c) const noexcept {
-    if (c.valid_under == accept_key_) [[likely]] return true;
-    return setpoint_taken_now(c.kind) && within_setpoint_limits(c);
+    if (c.valid_under == accept_key_) [[likely]]
+      return true;
+    return setpoint_taken_now(c.kind) && gate_.within_limits(c);
   }
   // Setpoints drive the enabled state's loop: torque setpoints in torque mode, position setpoints
   // in position mode. Anywhere else they would be dropped unseen (an enable starts from a hold).
@@ -716,43 +689,12 @@ class Joint {
     if (state_ != DriveState::enabled) return false;
     return (kind == Command::Kind::position_setpoint) == (mode_ == ControlMode::position);
   }
-  // The key a setpoint valid under the current limits and taken now carries (valid_under).
-  static constexpr uint32_t key_of(uint32_t version, Command::Kind kind) noexcept {
-    return version + (kind == Command::Kind::position_setpoint ? 2u : 0u);
-  }
   void update_accept_key() noexcept {
-    const uint32_t version = limits_version_.load(std::memory_order_relaxed);
-    accept_key_ = state_ != DriveState::enabled ? kAcceptNothing
+    const uint32_t version = gate_.version();
+    accept_key_ = state_ != DriveState::enabled ? Gate::kAcceptNothing
                   : mode_ == ControlMode::position
-                      ? key_of(version, Command::Kind::position_setpoint)
-                      : key_of(version, Command::Kind::torque_setpoint);
-  }
-
-  // A torque setpoint within the torque reference limit; a position setpoint with its torque
-  // feed-forward within it, the angle within the limits, the velocity feed-forward within the
-  // over-speed limit (refused, not clipped: a velocity the joint may not reach). Checked in S
-  // after the conversion (saturating: a huge value stays out of range).
-  [[gnu::noinline]] bool within_setpoint_limits(const QueuedCommand& c) const noexcept {
-    const auto get = [](const std::atomic<S>& v) { return v.load(std::memory_order_relaxed); };
-    const S torque_limit = get(setpoint_limits_.torque);
-    if (!c.finite) return false;
-    if (c.kind == Command::Kind::torque_setpoint) return !(torque_limit < abs(c.torque_or_angle));
-    return !(torque_limit < abs(c.torque_ff)) && !(c.torque_or_angle < get(setpoint_limits_.min_angle)) &&
-           !(get(setpoint_limits_.max_angle) < c.torque_or_angle) &&
-           !(get(setpoint_limits_.velocity) < abs(c.velocity));
-  }
-
-  // Written in the tick's context (or before the first tick), read by submit() in another: the
-  // values first, then the version that stands for them.
-  void publish_setpoint_limits() noexcept {
-    const auto set = [](std::atomic<S>& v, S x) { v.store(x, std::memory_order_relaxed); };
-    set(setpoint_limits_.torque, tuning_.setpoint_torque);
-    set(setpoint_limits_.min_angle, tuning_.setpoint_min_angle);
-    set(setpoint_limits_.max_angle, tuning_.setpoint_max_angle);
-    set(setpoint_limits_.velocity, tuning_.setpoint_velocity);
-    // Multiples of 4: key_of() adds 2 for position setpoints; kNotChecked and kAcceptNothing odd.
-    store_release(limits_version_, limits_version_.load(std::memory_order_relaxed) + 4u);
-    update_accept_key();
+                      ? Gate::key_of(version, Command::Kind::position_setpoint)
+                      : Gate::key_of(version, Command::Kind::torque_setpoint);
   }
 
   ParamResult read_parameter(uint16_t id) const noexcept {
@@ -843,9 +785,7 @@ class Joint {
 
   // A setpoint repeating the last accepted sequence number is a stale repeat (a host stuck
   // resending): it neither changes the reference nor feeds the command timeout.
-  bool stale(uint8_t sequence) const noexcept {
-    return sequence == last_sequence_;
-  }
+  bool stale(uint8_t sequence) const noexcept { return sequence == last_sequence_; }
   void fresh_setpoint(uint8_t sequence) noexcept {
     last_sequence_ = sequence;
     command_age_ticks_ = 0;
@@ -881,7 +821,9 @@ class Joint {
   }
 
   // The reaction is settled before the state changes: one behaviour update per fault.
-  [[gnu::noinline, gnu::cold]] void raise_fault(uint16_t bits) noexcept { raise_fault(bits, link_angle()); }
+  [[gnu::noinline, gnu::cold]] void raise_fault(uint16_t bits) noexcept {
+    raise_fault(bits, link_angle());
+  }
   // `link_angle`: where a hold reaction holds (the tick passes the angle it has computed).
   // `bits` is not 0 (every caller raises something): the lowest bit indexes the reaction tables.
   [[gnu::noinline, gnu::cold]] void raise_fault(uint16_t bits, S link_angle) noexcept {
@@ -947,9 +889,9 @@ class Joint {
     S torque_ref{}, motor_torque{}, angle_ref{};
   };
   Snapshot snapshot_{};
-  std::atomic<uint32_t> sequence_{0};  // odd while a tick runs
-  bool commands_waiting_ = false;  // for the end of the tick (take_streamed_commands)
-  uint32_t accept_key_ = kAcceptNothing;  // see setpoint_valid()
+  std::atomic<uint32_t> sequence_{0};           // odd while a tick runs
+  bool commands_waiting_ = false;               // for the end of the tick (take_streamed_commands)
+  uint32_t accept_key_ = Gate::kAcceptNothing;  // see setpoint_valid()
 
   Tuning tuning_{};
   // A configuration ready to install: validated, its controller designed, the tick's tuning
@@ -964,8 +906,8 @@ class Joint {
 
   S spring_zero_{}, last_spring_{}, last_residual_{}, noise_level_{}, spring_at_code_change_{};
   // The motor's multi-turn count: the spring model's input and the telemetry's motor angle. int32
-  // wraps after 131072 turns at 16384 counts per turn; the float telemetry lost whole counts at 2^24
-  // (a joint within its angle limits stays far from both).
+  // wraps after 131072 turns at 16384 counts per turn; the float telemetry lost whole counts at
+  // 2^24 (a joint within its angle limits stays far from both).
   int32_t motor_counts_rel_ = 0;
   int32_t last_motor_delta_ = 0;
   int32_t last_torque_code_ = 0;
@@ -1008,11 +950,7 @@ class Joint {
 
   // The commands next (their fields within reach of the FPU's load offsets), then the cold rest.
   SpscQueue<QueuedCommand, kCommandQueueDepth> queue_{};
-  struct SetpointLimits {
-    std::atomic<S> torque{}, min_angle{}, max_angle{}, velocity{};
-  };
-  SetpointLimits setpoint_limits_{};
-  std::atomic<uint32_t> limits_version_{0};
+  Gate gate_{};
   struct Refusals {
     uint32_t count = 0;
     uint16_t id = 0;

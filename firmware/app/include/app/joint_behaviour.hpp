@@ -45,7 +45,7 @@ inline constexpr Behaviour kRamp{Behaviour::kActive | Behaviour::kDamping | Beha
 // The rules: what the tick does in each state (the mode counts only when enabled; quick stop,
 // in the state or as a fault's reaction, ramps until it holds).
 constexpr Behaviour behaviour_of(DriveState state, ControlMode mode, bool holding,
-                                        Reaction reaction) noexcept {
+                                 Reaction reaction) noexcept {
   switch (state) {
     case DriveState::enabled:
       return mode == ControlMode::position ? kRunPosition : kRunTorque;
@@ -70,9 +70,11 @@ constexpr Behaviour behaviour_of(DriveState state, ControlMode mode, bool holdin
   return kOff;
 }
 constexpr std::size_t rule_index(DriveState state, ControlMode mode, bool holding,
-                                        Reaction reaction) noexcept {
+                                 Reaction reaction) noexcept {
   return ((static_cast<std::size_t>(state) * 2u + static_cast<std::size_t>(mode)) * 2u +
-          (holding ? 1u : 0u)) * 4u + static_cast<std::size_t>(reaction);
+          (holding ? 1u : 0u)) *
+             4u +
+         static_cast<std::size_t>(reaction);
 }
 // behaviour_of() for every combination (Joint::update_behaviour()).
 inline constexpr std::array<Behaviour, 5 * 2 * 2 * 4> kRules = [] {

@@ -33,7 +33,8 @@ struct JointTuning {
   uint32_t heartbeat_timeout_ticks = UINT32_MAX;
   // Fault checks (fault_checks).
   std::array<Reaction, kFaultCount> reaction_of{};
-  std::array<behaviour::Behaviour, kFaultCount> fault_start{};  // behaviour::fault_rule(reaction_of[i])
+  std::array<behaviour::Behaviour, kFaultCount>
+      fault_start{};  // behaviour::fault_rule(reaction_of[i])
   control::CoefOf<S> ks_per_motor_count{}, ks_per_link_count{}, kd_over_ks_period{}, noise_alpha{};
   S mismatch_nm{}, stuck_change_nm{}, noise_limit_nm{}, noise_clip_nm{}, encoder_spring_limit_nm{};
   S following_error_rad{}, dob_limit_nm{}, dob_estimate_limit{};
@@ -50,7 +51,6 @@ namespace tuning_detail {
 inline uint32_t ticks_for(double seconds, double period_s) noexcept {
   return seconds > 0.0 ? static_cast<uint32_t>(seconds / period_s + 0.5) : 0u;
 }
-
 
 // 0 s disables the timeout: an age no tick count exceeds.
 inline uint32_t timeout_ticks(double seconds, double period_s) noexcept {
@@ -85,9 +85,10 @@ void fault_checks(const JointConfig& config, JointTuning<S>& t) noexcept {
   const FaultDetectionConfig& d = config.detection;
   t.period_us = static_cast<uint32_t>(period * 1e6 + 0.5);
   t.overrun_us = t.period_us + t.period_us / 2;
-  t.ks_per_motor_count =
-      Ops::coef(m.stiffness_nm_per_rad * two_pi / (config.control.motor_counts_per_rev * m.gear_ratio));
-  t.ks_per_link_count = Ops::coef(m.stiffness_nm_per_rad * two_pi / config.control.link_counts_per_rev);
+  t.ks_per_motor_count = Ops::coef(m.stiffness_nm_per_rad * two_pi /
+                                   (config.control.motor_counts_per_rev * m.gear_ratio));
+  t.ks_per_link_count =
+      Ops::coef(m.stiffness_nm_per_rad * two_pi / config.control.link_counts_per_rev);
   t.kd_over_ks_period = Ops::coef(m.damping_nm_s_per_rad / (m.stiffness_nm_per_rad * period));
   t.noise_alpha = Ops::coef(0.25);
   // A threshold of 0 disables its check: it becomes one no value exceeds, so that the tick
@@ -114,13 +115,20 @@ void fault_checks(const JointConfig& config, JointTuning<S>& t) noexcept {
                              config.control.dob.nominal_inertia_kg_m2;
   const double motor_jump =
       2.0 * motor_accel * period * period * config.control.motor_counts_per_rev / two_pi;
-  const double link_jump =
-      2.0 * config.limits.max_link_velocity_rad_s * period * config.control.link_counts_per_rev / two_pi;
-  const double overspeed =
-      1.1 * config.limits.max_link_velocity_rad_s * period * config.control.link_counts_per_rev / two_pi;
-  t.overspeed_counts = overspeed < 1.0 ? 1u : (overspeed > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(overspeed + 1.0));
-  t.motor_jump_counts = motor_jump < 1.0 ? 1u : (motor_jump > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(motor_jump + 1.0));
-  t.link_jump_counts = link_jump < 1.0 ? 1u : (link_jump > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(link_jump + 1.0));
+  const double link_jump = 2.0 * config.limits.max_link_velocity_rad_s * period *
+                           config.control.link_counts_per_rev / two_pi;
+  const double overspeed = 1.1 * config.limits.max_link_velocity_rad_s * period *
+                           config.control.link_counts_per_rev / two_pi;
+  t.overspeed_counts =
+      overspeed < 1.0 ? 1u
+                      : (overspeed > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(overspeed + 1.0));
+  t.motor_jump_counts =
+      motor_jump < 1.0
+          ? 1u
+          : (motor_jump > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(motor_jump + 1.0));
+  t.link_jump_counts =
+      link_jump < 1.0 ? 1u
+                      : (link_jump > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(link_jump + 1.0));
   // tick_body tests the link jump only beyond the over-speed increment (2x vs 1.1x the limit).
   if (t.link_jump_counts < t.overspeed_counts) t.link_jump_counts = t.overspeed_counts;
   for (std::size_t i = 0; i < kFaultCount; ++i) {
@@ -177,7 +185,8 @@ void compute_tuning(const JointConfig& config, int32_t link_cpr, int32_t torque_
   t.hold_velocity = Ops::from_double(config.safety.quick_stop_hold_velocity_rad_s);
   const double period = config.control.period_s;
   t.command_timeout_ticks = tuning_detail::timeout_ticks(config.safety.command_timeout_s, period);
-  t.heartbeat_timeout_ticks = tuning_detail::timeout_ticks(config.safety.heartbeat_timeout_s, period);
+  t.heartbeat_timeout_ticks =
+      tuning_detail::timeout_ticks(config.safety.heartbeat_timeout_s, period);
   tuning_detail::fault_checks(config, t);
 }
 

@@ -106,13 +106,13 @@ struct TickTiming {
 
 // The fault checks' signals of the last tick, in float SI: what each threshold is compared with.
 struct FaultMonitor {
-  float residual_nm = 0;         // torque sensor - spring model
-  float spring_torque_nm = 0;    // ks (theta_m/n - q) from the encoders
-  float noise_nm = 0;            // the sensor's noise level
-  float following_error_rad = 0; // |q_r - q| while enabled in position mode, else 0
-  float dob_excess_nm = 0;       // |tau_e - tau/n| while the drive is on, else 0
-  int32_t motor_step_counts = 0; // |change of the motor increment|
-  int32_t link_step_counts = 0;  // |link increment|
+  float residual_nm = 0;          // torque sensor - spring model
+  float spring_torque_nm = 0;     // ks (theta_m/n - q) from the encoders
+  float noise_nm = 0;             // the sensor's noise level
+  float following_error_rad = 0;  // |q_r - q| while enabled in position mode, else 0
+  float dob_excess_nm = 0;        // |tau_e - tau/n| while the drive is on, else 0
+  int32_t motor_step_counts = 0;  // |change of the motor increment|
+  int32_t link_step_counts = 0;   // |link increment|
 };
 
 // How close a run came to each threshold: `peaks` keeps the largest |value| of each of m's
