@@ -243,10 +243,24 @@ Status JointClient::state_command(uint8_t node, p::Command command, p::Mode mode
     };
     const bool done = wait_for(sent + options_.timeout_us, settled);
     const std::string who = "node " + std::to_string(node);
-    if (rejected) {
+    if (rejected) {  // the joint answered with an error_report: say why, and where it stays
+      // The tick's telemetry follows its error_report.
+      (void)wait_for(sent + options_.timeout_us, [&] {
+        return (v.fast && v.fast_time_us > sent) || (v.heartbeat && v.heartbeat_time_us > sent);
+      });
+      const std::optional<p::State> now = v.fast        ? std::optional(v.fast->state)
+                                          : v.heartbeat ? std::optional(v.heartbeat->state)
+                                                        : std::nullopt;
+      if (now == p::State::fault) {
+        const uint16_t faults = v.fault_report ? v.fault_report->faults
+                                               : (v.slow ? v.slow->faults : uint16_t{0});
+        return ClientError{ErrorCode::fault, who + " is in fault (" + fault_names(faults) +
+                                                 "): clear-faults first"};
+      }
       return ClientError{ErrorCode::refused,
                          who + " rejected " + std::string(p::to_string(command)) + " (" +
-                             std::string(p::to_string(v.error_report->reason)) + ")"};
+                             std::string(p::to_string(v.error_report->reason)) + ")" +
+                             (now ? ": stays " + std::string(p::to_string(*now)) : "")};
     }
     if (done) return Done{};
     // Not there within the timeout. (A fault seen earlier may be telemetry from before the
