@@ -118,8 +118,8 @@ class Joint {
       start(run, now_us, motor_counts, link_code);
     const uint32_t dt = now_us - last_tick_us_;
     // |dt - period|.
-    const auto late = static_cast<int32_t>(dt - tuning_.period_us);
-    const uint32_t dev = static_cast<uint32_t>((late ^ (late >> 31)) - (late >> 31));
+    const uint32_t period = tuning_.period_us;
+    const uint32_t dev = dt > period ? dt - period : period - dt;
     timing_.jitter_last_us = dev;
     if (dev > timing_.jitter_max_us) timing_.jitter_max_us = dev;
     bool overrun = false;
@@ -505,8 +505,8 @@ class Joint {
     }
   }
 
-  // |x| > limit as one unsigned compare (limit < 2^31): x + limit wraps above 2 limit when x <
-  // -limit.
+  // |x| > limit (limit < 2^31), as one unsigned compare: x + limit wraps above 2 limit when
+  // x < -limit. Kept for the fault tick's budget (the plain two-sided test measured more there).
   static bool beyond(int32_t x, uint32_t limit) noexcept {
     return static_cast<uint32_t>(x) + limit > 2u * limit;
   }
