@@ -56,6 +56,7 @@ class SilBoard {
     endpoint_.service_rx(now_us);
     joint_.tick();
     endpoint_.publish(joint_.telemetry());
+    joint_.background();  // the main loop's share of a parameter write
     if (store_flow_) store_flow_->service(endpoint_, joint_);
     sim_.advance();
   }

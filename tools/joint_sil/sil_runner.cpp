@@ -144,6 +144,7 @@ RunResult run_with(const SilConfig& config, const ScenarioInfo& scenario,
     if (pacer) pacer->wait_next();
     const double true_torque = sim.plant().joint_torque_nm();
     timer.fire();  // the control interrupt: Joint::tick()
+    joint.background();  // the main loop's share of a parameter write
     const app::Telemetry tm = joint.telemetry();
     const Sample sample{t,
                         static_cast<double>(tm.link_angle_rad),

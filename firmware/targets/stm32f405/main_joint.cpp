@@ -376,6 +376,7 @@ extern "C" int tjc_board_main() {
       // store's answer before it sends more.
       if (store_flow.service(endpoint, g_joint)) say_store(t, store_flow.last());
     }
+    g_joint.background();  // a parameter write's preparation, off the interrupt
     board::selftest::after_tick(selftest, now);
   }
 }

@@ -79,27 +79,29 @@ void play_commands(const Board& b, uint32_t now) {
     case 25:
       g_joint.submit({Kind::disable});
       break;
-    // Parameter writes with the drive off, each applied after its tick's actuation: the
+    // Parameter writes with the drive off, each installed after a tick's actuation: the
     // observer's filter (a redesign: the longest write and the deepest stack), back, and one the
     // observer does not depend on (it keeps its design).
     case 26:
       write_parameter(protocol::ParamId::dob_filter_time_constant_s, tau + 0.001f);
       break;
-    case 27:
+    // Each write: handed over by the next tick, prepared by the main loop, installed and
+    // answered by the tick after.
+    case 28:
       report_write(b, "the observer's filter");
       write_parameter(protocol::ParamId::dob_filter_time_constant_s, tau);
       break;
-    case 28:
+    case 30:
       report_write(b, "the observer's filter back");
       write_parameter(protocol::ParamId::command_timeout_s, 0.05f);
       break;
-    case 29:
+    case 32:
       report_write(b, "a timeout");
       break;
-    case 30:
+    case 34:
       g_joint.submit({Kind::enable});
       break;
-    case 32: {
+    case 36: {
       const app::Telemetry tm = g_joint.telemetry();
       b.text << "selftest: after the mode changes, quick stop, disable and enable: state="
              << static_cast<uint32_t>(tm.state) << " mode=" << static_cast<uint32_t>(tm.mode)

@@ -2,7 +2,8 @@
 // joint's SPSC queue) and publishes its telemetry, all through the generated protocol codec.
 // service_rx() runs in the CAN receive context (interrupt or main loop), publish() after each
 // tick. A rejected frame changes nothing but counters, and is answered with one error_report
-// per service_rx() call where the protocol says so (docs/PROTOCOL.md).
+// per tick where the protocol says so (docs/PROTOCOL.md): a frame the decoder rejects by
+// service_rx(), else a command the joint refused in the tick (or found stale) by publish().
 // Parameters: the endpoint answers the ones it owns (node id, CAN FD, telemetry rates, raw stream,
 // storage, counters) at once; the joint's configuration parameters go through the joint's command
 // queue, so they change between ticks (and a replayed log applies them at the same tick), and
@@ -102,6 +103,8 @@ class CanEndpoint {
         continue;
       }
       Visitor v{this};
+      v.frame_id = static_cast<uint16_t>(frame.id);
+      v.frame_length = frame.length;
       const protocol::DecodeStatus s = protocol::decode_frame(frame.id, frame.payload(), v);
       if (v.refused) {
         ++refused_;  // decoded, not accepted
@@ -119,6 +122,7 @@ class CanEndpoint {
       }
       if (v.queue_full) ++queue_full_;
     }
+    answered_ = answered;
   }
 
   // Publishes one tick's telemetry (telemetry_fast, the slower ones by divider, the raw tick) and
@@ -126,6 +130,7 @@ class CanEndpoint {
   void publish(const Telemetry& t) noexcept {
     ParamResult r;
     while (joint_.take_param_result(r)) send_param_response(r.id, r.type, r.bits, r.status);
+    answer_refusals(t);
     if (config_.raw_stream) publish_raw(t);
     publish_telemetry(t);
   }
@@ -161,12 +166,17 @@ class CanEndpoint {
   uint8_t pending_node() const noexcept { return pending_node_; }
 
   const protocol::RxCounters& rx_counters() const noexcept { return counters_; }
-  // Valid frames refused in this state (counted in rx_rejected_count too).
+  // Valid frames the endpoint refused in this state (counted in rx_rejected_count too).
   uint32_t refused() const noexcept { return refused_; }
   // Bus-off recovery: requests made (one per episode, plus retries) and retries after a request
   // that did not get the controller off bus-off within bus_off_recovery_timeout_ms.
   uint32_t recovery_requests() const noexcept { return recovery_requests_; }
   uint32_t recovery_retries() const noexcept { return recovery_retries_; }
+  // Frames rejected: by the decoder (rx_counters()), by the endpoint (refused()) and by the joint
+  // (refused or stale commands).
+  uint32_t rejected_count() const noexcept {
+    return counters_.rejected() + refused_ + joint_rejected_;
+  }
   uint32_t tx_failures() const noexcept { return tx_failures_; }
   uint32_t queue_full() const noexcept { return queue_full_; }
 
@@ -206,6 +216,20 @@ class CanEndpoint {
       recovery_requested_ = true;
       bus_off_since_us_ = now_us_;  // from here: the wait for the controller
     }
+  }
+
+  // The commands the joint refused since the last publish(): counted, and the last answered with
+  // an error_report unless service_rx() answered a frame this tick (one per tick, docs/PROTOCOL.md).
+  void answer_refusals(const Telemetry& t) noexcept {
+    const bool answered = answered_;
+    answered_ = false;
+    if (t.refused_commands == seen_refusals_) return;
+    joint_rejected_ += t.refused_commands - seen_refusals_;
+    seen_refusals_ = t.refused_commands;
+    if (answered || !protocol::should_answer_error(t.last_refused_id, config_.node)) return;
+    send(protocol::make_error_report(t.last_refused_id, t.last_refused_reason,
+                                     t.last_refused_length,
+                                     static_cast<uint16_t>(rejected_count())));
   }
 
   void publish_raw(const Telemetry& t) noexcept {
@@ -378,14 +402,17 @@ class CanEndpoint {
   uint32_t tick_period_us() const noexcept {
     return period_us_of(joint_.config().control.period_s);
   }
-  uint32_t rejected_count() const noexcept { return counters_.rejected() + refused_; }
 
   struct Visitor {
     CanEndpoint* self;
     bool queue_full = false;
     bool refused = false;  // valid, but not allowed now (answered with error_report refused)
+    uint16_t frame_id = Command::kNotFromBus;  // the frame being decoded
+    uint8_t frame_length = 0;
 
-    void submit(const Command& c) {
+    void submit(Command c) {
+      c.frame_id = frame_id;
+      c.frame_length = frame_length;
       if (!self->joint_.submit(c)) queue_full = true;
     }
     void on(const protocol::StateCommand& m, uint8_t) {
@@ -505,6 +532,9 @@ class CanEndpoint {
   uint64_t now_us_ = 0;
   uint32_t tx_failures_ = 0;
   uint32_t queue_full_ = 0;
+  uint32_t joint_rejected_ = 0;  // commands the joint refused (answer_refusals)
+  uint32_t seen_refusals_ = 0;   // Telemetry::refused_commands as last published
+  bool answered_ = false;        // service_rx() sent an error_report since the last publish()
   uint16_t last_faults_ = 0;  // as last reported
   uint16_t seen_faults_ = 0;  // as the last telemetry had them
   uint32_t fault_change_tick_ = 0;

@@ -3,8 +3,10 @@
 //   read sensors -> estimate -> reference -> torque PI + compensation -> limits and faults
 //   -> actuate -> telemetry snapshot.
 // Commands arrive from another context (CAN receive interrupt, host thread) through a lock-free
-// SPSC queue and are applied at the start of the reference stage. Nothing here allocates, blocks,
-// throws or calls through a vtable.
+// SPSC queue: the tick takes the streamed setpoints and heartbeats at the head of the queue before
+// its control step, and every other command after the actuation, in order. A parameter write is
+// prepared off the interrupt by background() and installed by the tick after. Nothing here
+// allocates, blocks, throws or calls through a vtable.
 #pragma once
 
 #include <atomic>
@@ -14,8 +16,13 @@
 #include <limits>
 
 #include "app/fault_table.hpp"
+#include "app/joint_behaviour.hpp"
 #include "app/joint_config.hpp"
 #include "app/joint_parameters.hpp"
+#include "app/joint_tuning.hpp"
+#include "app/joint_types.hpp"
+#include "app/seqlock.hpp"
+#include "app/setpoint_gate.hpp"
 #include "app/spsc_queue.hpp"
 #include "control/joint_controller.hpp"
 #include "control/math.hpp"
@@ -23,125 +30,6 @@
 #include "hal/joint_hal.hpp"
 
 namespace tjc::app {
-
-// The drive state machine (CiA 402 vocabulary, simplified for a torque joint):
-//   disabled --ready--> ready --enable--> enabled --quick_stop--> quick_stop
-//   any --disable--> disabled (except fault);  any --fault--> fault --clear_faults--> disabled
-// `enable` from disabled passes through ready. quick_stop damps the link, then holds it; enable
-// resumes from there. A fault applies its reaction and stays latched until clear_faults.
-enum class DriveState : uint8_t { disabled = 0, ready = 1, enabled = 2, quick_stop = 3, fault = 4 };
-enum class ControlMode : uint8_t { torque = 0, position = 1 };
-
-// The latched fault bits (FaultBit) and what raises them: app/fault_table.hpp.
-
-// Why the MCU last reset, as the board's reset-status register says (Joint::report_reset_cause).
-enum class ResetCause : uint8_t { power_on, watchdog, other };
-
-// Status bits of one tick (not latched).
-enum StatusBit : uint8_t {
-  kStatusOutputSaturated = 1u << 0,
-  kStatusTorqueRefLimited = 1u << 1,
-  kStatusDobSaturated = 1u << 2,
-};
-
-struct Command {
-  enum class Kind : uint8_t {
-    ready,              // disabled -> ready (CiA 402 "shutdown")
-    enable,             // -> enabled (from disabled, ready or quick_stop)
-    disable,            // -> disabled (from anything but fault)
-    quick_stop,         // enabled -> quick_stop
-    clear_faults,       // fault -> disabled
-    select_mode,        // torque or position; allowed in any state but fault
-    torque_setpoint,    // joint torque reference
-    position_setpoint,  // angle + velocity feed-forward
-    heartbeat,          // host alive
-    read_parameter,     // a joint parameter by id: answered through take_param_result()
-    write_parameter,    // checked (id, access, type, range, consistency, drive off) then applied
-    raise_fault,        // internal (never from the wire): param_bits = kExternalFaults bits
-  };
-  Kind kind = Kind::disable;
-  ControlMode mode = ControlMode::torque;  // select_mode
-  uint8_t sequence = 0;  // setpoints: a repeat of the last accepted value is stale
-  float torque_nm = 0;   // torque_setpoint
-  float angle_rad = 0;   // position_setpoint
-  float velocity_rad_s = 0;
-  float torque_ff_nm = 0;  // position_setpoint: added to the PD output (e.g. a dynamics model)
-  uint16_t param_id = 0;   // read_parameter, write_parameter
-  protocol::ParamType param_type = protocol::ParamType::boolean;  // write_parameter
-  uint32_t param_bits = 0;                                        // write_parameter
-};
-
-// The answer to a read_parameter or write_parameter command.
-struct ParamResult {
-  uint16_t id = 0;
-  protocol::ParamType type = protocol::ParamType::boolean;
-  uint32_t bits = 0;  // the parameter's value now
-  protocol::ParamStatus status = protocol::ParamStatus::unknown_param;
-};
-
-// One tick's snapshot, in float SI units whatever the control scalar.
-struct Telemetry {
-  uint32_t tick = 0;
-  float link_angle_rad = 0;
-  float link_velocity_rad_s = 0;
-  float motor_angle_rad = 0;  // motor side, multi-turn
-  float joint_torque_nm = 0;  // torque sensor
-  float torque_ref_nm = 0;
-  float motor_torque_nm = 0;  // command sent to the drive
-  float applied_motor_torque_nm = 0;
-  float compensation_nm = 0;  // tau_e or tau_F^
-  float dob_estimate_nm = 0;  // tau_e, also while another compensation is active
-  float angle_ref_rad = 0;
-  DriveState state = DriveState::disabled;
-  ControlMode mode = ControlMode::torque;
-  uint16_t faults = 0;
-  uint8_t status = 0;
-  uint8_t last_sequence = 0;       // of the last accepted setpoint
-  uint32_t command_age_ticks = 0;  // since the last fresh setpoint
-};
-
-// Control interrupt timing, from the HAL clock at each tick (read-only parameters).
-struct TickTiming {
-  uint32_t jitter_last_us = 0;  // |interval - period| of the last tick
-  uint32_t jitter_max_us = 0;   // largest since reset
-  uint32_t overruns = 0;        // intervals longer than 1.5 periods
-};
-
-// The fault checks' signals of the last tick, in float SI: what each threshold is compared with.
-struct FaultMonitor {
-  float residual_nm = 0;         // torque sensor - spring model
-  float spring_torque_nm = 0;    // ks (theta_m/n - q) from the encoders
-  float noise_nm = 0;            // the sensor's noise level
-  float following_error_rad = 0; // |q_r - q| while enabled in position mode, else 0
-  float dob_excess_nm = 0;       // |tau_e - tau/n| while the drive is on, else 0
-  int32_t motor_step_counts = 0; // |change of the motor increment|
-  int32_t link_step_counts = 0;  // |link increment|
-};
-
-// How close a run came to each threshold: `peaks` keeps the largest |value| of each of m's
-// signals. Fed after every tick by whoever wants it (the no-false-positive tests check the margins
-// with it); kept out of the tick, which only stores its signals.
-inline void keep_peaks(FaultMonitor& peaks, const FaultMonitor& m) noexcept {
-  const auto peak = [](float& so_far, float v) {
-    const float a = v < 0.0f ? -v : v;
-    if (a > so_far) so_far = a;
-  };
-  peak(peaks.residual_nm, m.residual_nm);
-  peak(peaks.spring_torque_nm, m.spring_torque_nm);
-  peak(peaks.noise_nm, m.noise_nm);
-  peak(peaks.following_error_rad, m.following_error_rad);
-  peak(peaks.dob_excess_nm, m.dob_excess_nm);
-  if (m.motor_step_counts > peaks.motor_step_counts) peaks.motor_step_counts = m.motor_step_counts;
-  if (m.link_step_counts > peaks.link_step_counts) peaks.link_step_counts = m.link_step_counts;
-}
-
-struct CommandCounters {
-  uint32_t accepted = 0;
-  uint32_t rejected = 0;  // out of range, non-finite, not allowed in this state
-  uint32_t stale = 0;     // setpoints repeating the last sequence number
-  uint32_t dropped = 0;   // queue full
-  uint32_t taken() const noexcept { return accepted + rejected + stale; }  // off the queue
-};
 
 template <hal::JointHal Hal, typename S>
 class Joint {
@@ -154,7 +42,9 @@ class Joint {
   // Validates and applies a configuration; the joint is disabled afterwards with its faults
   // cleared. On error nothing changes and the joint stays as it was.
   control::ConfigError configure(const JointConfig& config) noexcept {
-    if (const control::ConfigError e = apply_config(config)) return e;
+    if (const control::ConfigError e = prepare(config, nullptr, prepared_)) return e;
+    install(prepared_);
+    mailbox_.store(Mailbox::idle, std::memory_order_relaxed);  // a write waiting is prepared again
     run_.store(Run::first_tick, std::memory_order_relaxed);
     signals_ = Signals{};
     // No streak before the next tick (the "in a row" checks count it as their first).
@@ -168,9 +58,20 @@ class Joint {
   // The setpoint values are converted to S here, and their finiteness noted, so that the tick
   // only compares.
   bool submit(const Command& command) noexcept {
-    if (queue_.push(queued(command))) return true;
+    if (queue_.push(gate_.queued(command))) return true;
     ++counters_.dropped;
     return false;
+  }
+
+  // The work of a parameter write that does not belong in the interrupt: a write the tick handed
+  // over (it waits at the head of the command queue, and what is queued behind it with it) is
+  // checked and its configuration prepared here; the next tick installs it, answers it and goes
+  // on with the queue. Call it between ticks from the context that submits (the main loop); it
+  // returns at once when nothing waits. A runner that never calls it never finishes a write.
+  void background() noexcept {
+    if (load_acquire(mailbox_) != Mailbox::requested) return;
+    prepare_write(write_);
+    store_release(mailbox_, Mailbox::prepared);
   }
 
   // Consumer side of the parameter answers (the context that publishes telemetry).
@@ -213,22 +114,28 @@ class Joint {
     const int32_t motor_counts = hal_.motor_encoder.read_counts();
     const uint32_t link_code = hal_.link_encoder.read_code();
     const int32_t torque_code = hal_.torque_sensor.read_code();
-    if (run != Run::running) [[unlikely]] start(run, now_us, motor_counts, link_code);
+    if (run != Run::running) [[unlikely]]
+      start(run, now_us, motor_counts, link_code);
     const uint32_t dt = now_us - last_tick_us_;
-    // |dt - period| without a branch (an EOR and a SUB with the sign as shifted operand).
-    const auto late = static_cast<int32_t>(dt - period_us_);
-    const uint32_t dev = static_cast<uint32_t>((late ^ (late >> 31)) - (late >> 31));
+    // |dt - period|.
+    const uint32_t period = tuning_.period_us;
+    const uint32_t dev = dt > period ? dt - period : period - dt;
     timing_.jitter_last_us = dev;
     if (dev > timing_.jitter_max_us) timing_.jitter_max_us = dev;
     bool overrun = false;
-    if (dt > overrun_us_) {
+    if (dt > tuning_.overrun_us) {
       ++timing_.overruns;
       overrun = true;
     }
     last_tick_us_ = now_us;
     tick_body(motor_counts, link_code, torque_code, overrun);
     if constexpr (hal::HasTickProbe<Hal>) hal_.tick_probe.actuated();
-    if (commands_waiting_) [[unlikely]] apply_waiting_commands();
+    if (commands_waiting_) [[unlikely]]
+      apply_waiting_commands();
+    // A fault raised in this tick takes no more setpoints (update_accept_key(), out of the path
+    // to the actuation).
+    if (state_ == DriveState::fault) [[unlikely]]
+      accept_key_ = Gate::kAcceptNothing;
     std::atomic_signal_fence(std::memory_order_seq_cst);
     store_release(sequence_, sequence + 2);
   }
@@ -236,13 +143,7 @@ class Joint {
   // The last tick's snapshot, converted to float here rather than in the tick. Safe from a context
   // that the tick interrupts (the board's main loop): a read that a tick overlapped is repeated.
   Telemetry telemetry() const noexcept {
-    for (;;) {
-      const uint32_t before = load_acquire(sequence_);
-      std::atomic_signal_fence(std::memory_order_seq_cst);
-      const Telemetry t = make_telemetry();
-      std::atomic_signal_fence(std::memory_order_seq_cst);
-      if ((before & 1u) == 0 && load_acquire(sequence_) == before) return t;
-    }
+    return read_consistent(sequence_, [this] { return make_telemetry(); });
   }
   // The last tick's HAL inputs as read and what the drive answered (the raw-tick stream).
   struct RawInputs {
@@ -253,13 +154,9 @@ class Joint {
   };
   // Under the sequence count, as telemetry(): the tick keeps these as its references.
   RawInputs raw_inputs() const noexcept {
-    for (;;) {
-      const uint32_t before = load_acquire(sequence_);
-      std::atomic_signal_fence(std::memory_order_seq_cst);
-      const RawInputs r{last_motor_counts_, last_link_code_, last_torque_code_, applied_reply_};
-      std::atomic_signal_fence(std::memory_order_seq_cst);
-      if ((before & 1u) == 0 && load_acquire(sequence_) == before) return r;
-    }
+    return read_consistent(sequence_, [this] {
+      return RawInputs{last_motor_counts_, last_link_code_, last_torque_code_, applied_reply_};
+    });
   }
   DriveState state() const noexcept { return state_; }
   ControlMode mode() const noexcept { return mode_; }
@@ -300,125 +197,34 @@ class Joint {
   const JointConfig& config() const noexcept { return config_; }
 
  private:
-  // Coefficients and controller from a validated configuration; state, faults and estimator
-  // history stay (used by configure() and by parameter writes with the drive off).
+  using Behaviour = behaviour::Behaviour;
+  using Tuning = JointTuning<S>;
+  using Gate = SetpointGate<S>;
+  using QueuedCommand = app::QueuedCommand<S>;
+  struct Prepared;
+
   // `current`: the configuration in force (a parameter write), or nullptr (configure()).
-  control::ConfigError apply_config(const JointConfig& config,
-                                    const JointConfig* current = nullptr) noexcept {
+  control::ConfigError prepare(const JointConfig& config, const JointConfig* current,
+                               Prepared& p) noexcept {
     if (const control::ConfigError e = validate(config)) return e;
-    if (const control::ConfigError e =
-            current != nullptr ? controller_.reconfigure(config.control, current->control)
-                               : controller_.configure(config.control)) {
-      return e;
-    }
-    config_ = config;
-    const double two_pi = 2.0 * control::kPi;
-    link_rad_per_count_ = Ops::coef(two_pi / config.control.link_counts_per_rev);
-    motor_rad_per_count_f_ = static_cast<float>(two_pi / config.control.motor_counts_per_rev);
-    nm_per_code_ = Ops::coef(config.torque_sensor.nm_per_code);
-    max_torque_ = Ops::from_double(config.limits.max_joint_torque_nm);
-    max_velocity_ = Ops::from_double(config.limits.max_link_velocity_rad_s);
-    configure_integer_ranges(config);
-    publish_setpoint_limits(config);
-    damping_ = Ops::coef(config.safety.damping_nm_s_per_rad);
-    hold_velocity_ = Ops::from_double(config.safety.quick_stop_hold_velocity_rad_s);
-    const double period = config.control.period_s;
-    command_timeout_ticks_ = timeout_ticks(config.safety.command_timeout_s, period);
-    heartbeat_timeout_ticks_ = timeout_ticks(config.safety.heartbeat_timeout_s, period);
-    configure_fault_checks(config);
+    if (const control::ConfigError e = p.controller.configure(config.control)) return e;
+    p.keep_observer = current != nullptr && control::JointController<S>::observer_unchanged(
+                                                config.control, current->control);
+    p.config = config;
+    compute_tuning(config, static_cast<int32_t>(hal_.link_encoder.counts_per_rev()),
+                   hal_.torque_sensor.full_scale_code(), p.tuning);
     return {};
   }
 
-  // The fault checks' thresholds in the tick's units (counts, ticks, S), so that each check in the
-  // tick is a comparison or two.
-  void configure_fault_checks(const JointConfig& config) noexcept {
-    const double two_pi = 2.0 * control::kPi;
-    const double period = config.control.period_s;
-    const JointModel& m = config.model;
-    const FaultDetectionConfig& d = config.detection;
-    period_us_ = static_cast<uint32_t>(period * 1e6 + 0.5);
-    overrun_us_ = period_us_ + period_us_ / 2;
-    ks_per_motor_count_ =
-        Ops::coef(m.stiffness_nm_per_rad * two_pi / (config.control.motor_counts_per_rev * m.gear_ratio));
-    ks_per_link_count_ = Ops::coef(m.stiffness_nm_per_rad * two_pi / config.control.link_counts_per_rev);
-    kd_over_ks_period_ = Ops::coef(m.damping_nm_s_per_rad / (m.stiffness_nm_per_rad * period));
-    noise_alpha_ = Ops::coef(0.25);
-    // A threshold of 0 disables its check: it becomes one no value exceeds, so that the tick
-    // compares once.
-    mismatch_nm_ = threshold(d.deflection_mismatch_nm);
-    mismatch_ticks_ = at_least_one_tick(d.deflection_mismatch_time_s, period);
-    stuck_change_nm_ = threshold(d.torque_stuck_change_nm);
-    stuck_ticks_ = at_least_one_tick(d.torque_stuck_time_s, period);
-    noise_limit_nm_ = threshold(d.torque_noise_limit_nm);
-    noise_clip_nm_ = Ops::from_double(2.0 * d.torque_noise_limit_nm);
-    encoder_spring_limit_nm_ = threshold(d.encoder_deflection_limit_nm);
-    following_error_rad_ = threshold(d.following_error_rad);
-    following_ticks_ = at_least_one_tick(d.following_error_time_s, period);
-    dob_limit_nm_ = threshold(d.dob_fault_limit_nm);
-    dob_estimate_limit_ = Ops::from_double(config.control.dob.estimate_limit_nm);
-    inv_gear_ratio_ = Ops::coef(1.0 / m.gear_ratio);
-    dob_ticks_ = at_least_one_tick(d.dob_fault_time_s, period);
-    // Largest motor acceleration: (|drive limit| + max joint torque / n) / Jm^ (Jm^ errs low, so
-    // this errs high), twice that as the margin, over one period squared, in counts.
-    const double drive_max = config.control.pi.output_max_nm > -config.control.pi.output_min_nm
-                                 ? config.control.pi.output_max_nm
-                                 : -config.control.pi.output_min_nm;
-    const double motor_accel = (drive_max + config.limits.max_joint_torque_nm / m.gear_ratio) /
-                               config.control.dob.nominal_inertia_kg_m2;
-    const double motor_jump =
-        2.0 * motor_accel * period * period * config.control.motor_counts_per_rev / two_pi;
-    const double link_jump =
-        2.0 * config.limits.max_link_velocity_rad_s * period * config.control.link_counts_per_rev / two_pi;
-    const double overspeed =
-        1.1 * config.limits.max_link_velocity_rad_s * period * config.control.link_counts_per_rev / two_pi;
-    overspeed_counts_ = overspeed < 1.0 ? 1u : (overspeed > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(overspeed + 1.0));
-    motor_jump_counts_ = motor_jump < 1.0 ? 1u : (motor_jump > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(motor_jump + 1.0));
-    link_jump_counts_ = link_jump < 1.0 ? 1u : (link_jump > 1e9 ? 1'000'000'000u : static_cast<uint32_t>(link_jump + 1.0));
-    // tick_body tests the link jump only beyond the over-speed increment (2x vs 1.1x the limit).
-    if (link_jump_counts_ < overspeed_counts_) link_jump_counts_ = overspeed_counts_;
-    for (std::size_t i = 0; i < kFaultCount; ++i) {
-      reaction_of_[i] = reaction_of(config.safety, kFaultTable[i].reaction);
-      reaction_start_[i] = kReactionStart[static_cast<std::size_t>(reaction_of_[i]) & 3u];
-    }
-    model_zeroed_ = false;  // the spring model is zeroed against the sensor at the next tick
-  }
-
-  // The HAL's encoder and converter ranges and the angle limits in link counts, for the tick's
-  // integer range checks (one unsigned compare each) and the link wrap.
-  void configure_integer_ranges(const JointConfig& config) noexcept {
-    link_cpr_ = static_cast<int32_t>(hal_.link_encoder.counts_per_rev());
-    link_half_cpr_ = link_cpr_ / 2;
-    // Valid codes are -(fs - 1) .. fs - 1; a full scale below 1 leaves only 0.
-    const int32_t fs = hal_.torque_sensor.full_scale_code();
-    const uint32_t valid_max = fs > 1 ? static_cast<uint32_t>(fs) - 1u : 0u;
-    torque_code_bias_ = valid_max;
-    torque_code_span_ = 2u * valid_max;
-    // The angle limits with their margin, rounded inwards to whole counts (at least one count).
-    const double rad_per_count = 2.0 * control::kPi / config.control.link_counts_per_rev;
-    const auto to_counts = [](double c) {
-      return c < -2147483648.0 ? INT32_MIN : (c > 2147483647.0 ? INT32_MAX : static_cast<int32_t>(c));
-    };
-    const int32_t lo = to_counts(
-        std::ceil((config.limits.min_angle_rad - config.limits.angle_margin_rad) / rad_per_count));
-    int32_t hi = to_counts(
-        std::floor((config.limits.max_angle_rad + config.limits.angle_margin_rad) / rad_per_count));
-    if (hi < lo) hi = lo;
-    min_link_counts_ = static_cast<uint32_t>(lo);
-    link_counts_span_ = static_cast<uint32_t>(hi) - static_cast<uint32_t>(lo);
-  }
-
-  static S threshold(double v) noexcept {
-    if (v > 0.0) return Ops::from_double(v);
-    if constexpr (Ops::kIsFloatingPoint) {
-      return std::numeric_limits<S>::infinity();
-    } else {
-      return S::max();
-    }
-  }
-
-  static uint16_t at_least_one_tick(double seconds, double period_s) noexcept {
-    const uint32_t t = ticks_for(seconds, period_s);
-    return t < 1 ? uint16_t{1} : (t > 0xFFFF ? uint16_t{0xFFFF} : static_cast<uint16_t>(t));
+  // Copies only: the tick's share of a parameter write. State, faults and estimator history stay;
+  // the spring model is zeroed against the sensor at the next tick.
+  void install(const Prepared& p) noexcept {
+    config_ = p.config;
+    controller_.install(p.controller, p.keep_observer);
+    tuning_ = p.tuning;
+    gate_.publish(tuning_);
+    update_accept_key();
+    model_zeroed_ = false;
   }
 
   enum class Run : uint8_t { unconfigured, first_tick, running, timing_suspended };
@@ -427,18 +233,18 @@ class Joint {
   // previous tick (no jitter). A tick while the timing checks are suspended: on time.
   [[gnu::noinline]] void start(Run run, uint32_t now_us, int32_t motor_counts,
                                uint32_t link_code) noexcept {
-    last_tick_us_ = now_us - period_us_;
+    last_tick_us_ = now_us - tuning_.period_us;
     if (run != Run::first_tick) return;
     last_motor_counts_ = motor_counts;
     last_link_code_ = link_code;
     link_counts_ = static_cast<int32_t>(link_code);
-    if (link_counts_ > link_half_cpr_) link_counts_ -= link_cpr_;
+    if (link_counts_ > tuning_.link_half_cpr) link_counts_ -= tuning_.link_cpr;
     run_.store(Run::running, std::memory_order_relaxed);
   }
 
   // Inlined into tick(): one function, one prologue.
-  [[gnu::always_inline]] void tick_body(int32_t motor_counts, uint32_t link_code, int32_t torque_code,
-                 bool overrun) noexcept {
+  [[gnu::always_inline]] void tick_body(int32_t motor_counts, uint32_t link_code,
+                                        int32_t torque_code, bool overrun) noexcept {
     // 2. Estimate: increments (wrap-safe), multi-turn angles, calibrated torque.
     const auto motor_delta = static_cast<int32_t>(static_cast<uint32_t>(motor_counts) -
                                                   static_cast<uint32_t>(last_motor_counts_));
@@ -465,38 +271,40 @@ class Joint {
     in.angle_ref_rad = b.holding() ? hold_angle_ : angle_ref_;  // holding is a position loop
     in.velocity_ref_rad_s = b.holding() ? S{} : velocity_ref_;
     in.torque_ff_nm = b.holding() ? S{} : torque_ff_;
-    if (b.damping()) in.torque_ref_nm = -(link_velocity_ * damping_);
+    if (b.damping()) in.torque_ref_nm = -(link_velocity_ * tuning_.damping);
 
     // 4. Torque loop (drive off: the estimators alone).
     const control::ControlOutput<S> out =
-        b.active() ? controller_.step_finite(b.loop(), in) : controller_.estimate(in);
+        b.active() ? controller_.step(b.loop(), in) : controller_.estimate(in);
     link_velocity_ = out.link_velocity_rad_s;
 
     // 5. Limits and faults.
     uint32_t new_faults = 0;  // 32 bits while collecting: no narrowing after each bit
-    if (abs(in.joint_torque_nm) > max_torque_) new_faults |= kFaultOverTorque;
+    if (abs(in.joint_torque_nm) > tuning_.max_torque) new_faults |= kFaultOverTorque;
     // Range checks on integers as one unsigned compare: x outside [lo, hi] <=> x - lo > hi - lo.
-    if (static_cast<uint32_t>(torque_code) + torque_code_bias_ > torque_code_span_) {
+    if (static_cast<uint32_t>(torque_code) + tuning_.torque_code_bias > tuning_.torque_code_span) {
       new_faults |= kFaultTorqueSensorRange;  // at or beyond full scale, either sign
     }
     // Over-speed on the filtered velocity, or at once on one raw increment beyond 1.1 x the limit
     // (the filter's lag alone would take ~5 ms). An increment beyond twice the limit is one no
     // motion makes in a tick: the link encoder slipped or glitched (check_sensors' encoder
-    // mismatch; tested only here, as link_jump_counts_ >= overspeed_counts_).
-    if (abs(out.link_velocity_rad_s) > max_velocity_) new_faults |= kFaultOverSpeed;
-    if (beyond(link_delta, overspeed_counts_)) [[unlikely]] {
+    // mismatch; tested only here, as tuning_.link_jump_counts >= tuning_.overspeed_counts).
+    if (abs(out.link_velocity_rad_s) > tuning_.max_velocity) new_faults |= kFaultOverSpeed;
+    if (beyond(link_delta, tuning_.overspeed_counts)) [[unlikely]] {
       new_faults |= kFaultOverSpeed;
-      if (beyond(link_delta, link_jump_counts_)) new_faults |= kFaultEncoderMismatch;
+      if (beyond(link_delta, tuning_.link_jump_counts)) new_faults |= kFaultEncoderMismatch;
     }
     // The angle limits plus margin, in link counts (the angle is counts times a constant).
-    if (static_cast<uint32_t>(link_counts_) - min_link_counts_ > link_counts_span_) {
+    if (static_cast<uint32_t>(link_counts_) - tuning_.min_link_counts > tuning_.link_counts_span) {
       new_faults |= kFaultPositionLimit;
     }
     new_faults |= check_sensors(in, torque_code, motor_delta, link_delta);
     new_faults |= check_control(b.active(), in);
     if (overrun) new_faults |= kFaultControlOverrun;
-    if ((new_faults & ~uint32_t{faults_}) != 0) raise_fault(static_cast<uint16_t>(new_faults), in.link_angle_rad);  // latched ones change nothing
-    if (behaviour_.ramping() && abs(out.link_velocity_rad_s) < hold_velocity_) [[unlikely]] {
+    if ((new_faults & ~uint32_t{faults_}) != 0)
+      raise_fault(static_cast<uint16_t>(new_faults),
+                  in.link_angle_rad);  // latched ones change nothing
+    if (behaviour_.ramping() && abs(out.link_velocity_rad_s) < tuning_.hold_velocity) [[unlikely]] {
       end_ramp(in.link_angle_rad);  // slow enough: hold where it is
     }
 
@@ -514,7 +322,8 @@ class Joint {
       applied_ = Ops::from_float(reply);
       // The one float from outside that reaches the control core (the next tick's input).
       if constexpr (!hal::FiniteReplyDrive<decltype(hal_.drive)>) {
-        if (!finite(reply)) [[unlikely]] drive_reply_invalid();
+        if (!gate_detail::finite(reply)) [[unlikely]]
+          drive_reply_invalid();
       }
     }
     ++command_age_ticks_;
@@ -533,7 +342,7 @@ class Joint {
     t.tick = tick_count_ > 0 ? tick_count_ - 1 : 0;  // the last tick's number, from 0
     t.link_angle_rad = Ops::to_float(link_angle());
     t.link_velocity_rad_s = Ops::to_float(link_velocity_);
-    t.motor_angle_rad = static_cast<float>(motor_counts_rel_) * motor_rad_per_count_f_;
+    t.motor_angle_rad = static_cast<float>(motor_counts_rel_) * tuning_.motor_rad_per_count_f;
     t.joint_torque_nm = Ops::to_float(joint_torque(last_torque_code_));
     t.torque_ref_nm = behaviour_.active() ? Ops::to_float(snapshot_.torque_ref) : 0.0f;
     t.motor_torque_nm = Ops::to_float(snapshot_.motor_torque);
@@ -547,6 +356,10 @@ class Joint {
     t.status = status();
     t.last_sequence = static_cast<uint8_t>(last_sequence_);
     t.command_age_ticks = command_age_ticks_;
+    t.refused_commands = refusals_.count;
+    t.last_refused_id = refusals_.id;
+    t.last_refused_length = refusals_.length;
+    t.last_refused_reason = refusals_.reason;
     return t;
   }
 
@@ -566,8 +379,8 @@ class Joint {
   uint32_t check_sensors(const control::ControlInput<S>& in, int32_t torque_code,
                          int32_t motor_delta, int32_t link_delta) noexcept {
     uint32_t f = 0;
-    const S spring_raw = Ops::scale_int(motor_counts_rel_, ks_per_motor_count_) -
-                         Ops::scale_int(link_counts_, ks_per_link_count_);
+    const S spring_raw = Ops::scale_int(motor_counts_rel_, tuning_.ks_per_motor_count) -
+                         Ops::scale_int(link_counts_, tuning_.ks_per_link_count);
     if (!model_zeroed_) {  // boot or new model: the deflection now is what the sensor reads
       spring_zero_ = spring_raw - in.joint_torque_nm;
       last_spring_ = spring_raw - spring_zero_;
@@ -581,12 +394,14 @@ class Joint {
       model_zeroed_ = true;
     }
     const S spring = spring_raw - spring_zero_;
-    const S model = spring + (spring - last_spring_) * kd_over_ks_period_;
+    const S model = spring + (spring - last_spring_) * tuning_.kd_over_ks_period;
     last_spring_ = spring;
     const S residual = in.joint_torque_nm - model;
-    // Deflection mismatch: the sensor against the spring model, for mismatch_ticks_ in a row.
-    if (mismatch_nm_ < abs(residual)) {
-      if (tick_count_ - mismatch_clear_tick_ >= mismatch_ticks_) f |= kFaultDeflectionMismatch;
+    // Deflection mismatch: the sensor against the spring model, for tuning_.mismatch_ticks in a
+    // row.
+    if (tuning_.mismatch_nm < abs(residual)) {
+      if (tick_count_ - mismatch_clear_tick_ >= tuning_.mismatch_ticks)
+        f |= kFaultDeflectionMismatch;
     } else {
       mismatch_clear_tick_ = tick_count_;
     }
@@ -596,14 +411,16 @@ class Joint {
     // at most half the limit, sustained noise beyond the limit gets there in three ticks.
     const S step = abs(residual - last_residual_);
     last_residual_ = residual;
-    noise_level_ = noise_level_ + ((noise_clip_nm_ < step ? noise_clip_nm_ : step) - noise_level_) * noise_alpha_;
-    if (noise_limit_nm_ < noise_level_) f |= kFaultTorqueSensorNoise;
+    noise_level_ = noise_level_ +
+                   ((tuning_.noise_clip_nm < step ? tuning_.noise_clip_nm : step) - noise_level_) *
+                       tuning_.noise_alpha;
+    if (tuning_.noise_limit_nm < noise_level_) f |= kFaultTorqueSensorNoise;
     // Stuck: the code frozen while the modelled joint torque moved.
     // The code's age is the tick count since it changed (wraps after 49 days at 1 kHz: a code
     // frozen that long while the model moved latched the fault long before).
     if (torque_code == last_torque_code_) {
-      if (tick_count_ - code_change_tick_ >= stuck_ticks_ &&
-          stuck_change_nm_ < abs(model - spring_at_code_change_)) {
+      if (tick_count_ - code_change_tick_ >= tuning_.stuck_ticks &&
+          tuning_.stuck_change_nm < abs(model - spring_at_code_change_)) {
         f |= kFaultTorqueSensorStuck;
       }
     } else {
@@ -618,7 +435,8 @@ class Joint {
     // twice the over-speed limit (tested with the raw over-speed in tick_body).
     const int32_t motor_change = motor_delta - last_motor_delta_;
     last_motor_delta_ = motor_delta;
-    if (beyond(motor_change, motor_jump_counts_) || encoder_spring_limit_nm_ < abs(spring)) {
+    if (beyond(motor_change, tuning_.motor_jump_counts) ||
+        tuning_.encoder_spring_limit_nm < abs(spring)) {
       f |= kFaultEncoderMismatch;
     }
     signals_.residual = residual;
@@ -634,8 +452,9 @@ class Joint {
     S error{};
     if (state_ == DriveState::enabled && mode_ == ControlMode::position) {
       error = abs(in.angle_ref_rad - in.link_angle_rad);
-      if (following_error_rad_ < error) {
-        if (tick_count_ - following_clear_tick_ >= following_ticks_) f |= kFaultFollowingError;
+      if (tuning_.following_error_rad < error) {
+        if (tick_count_ - following_clear_tick_ >= tuning_.following_ticks)
+          f |= kFaultFollowingError;
       } else {
         following_clear_tick_ = tick_count_;
       }
@@ -648,12 +467,12 @@ class Joint {
       // tau / n included: what is left after that (measured) part, within the observer's own
       // bound, is the load nobody commanded.
       bool beyond = false;  // the observer's bound caps the part it can explain
-      const S reaction =
-          control::clamp_symmetric(in.joint_torque_nm * inv_gear_ratio_, dob_estimate_limit_, beyond);
+      const S reaction = control::clamp_symmetric(in.joint_torque_nm * tuning_.inv_gear_ratio,
+                                                  tuning_.dob_estimate_limit, beyond);
       const S estimate = abs(controller_.dob_estimate() - reaction);
       signals_.dob_excess = estimate;
-      if (dob_limit_nm_ < estimate) {
-        if (tick_count_ - dob_clear_tick_ >= dob_ticks_) f |= kFaultDobBound;
+      if (tuning_.dob_limit_nm < estimate) {
+        if (tick_count_ - dob_clear_tick_ >= tuning_.dob_ticks) f |= kFaultDobBound;
       } else {
         dob_clear_tick_ = tick_count_;
       }
@@ -664,132 +483,30 @@ class Joint {
     return f;
   }
 
-  // What the tick does in the current state: behaviour_of() gives the rules, behaviour_ keeps it
-  // (set wherever state_, mode_, fault_reaction_ or quick_stop_holding_ change). One byte of
-  // flags: a change is one store, a table lookup one load.
-  class Behaviour {
-   public:
-    enum : uint8_t { kActive = 1, kPosition = 2, kDamping = 4, kHolding = 8, kRamping = 16 };
-    constexpr Behaviour() noexcept = default;  // off
-    constexpr explicit Behaviour(unsigned bits) noexcept : bits_(static_cast<uint8_t>(bits)) {}
-    constexpr bool active() const noexcept { return (bits_ & kActive) != 0; }  // drive on
-    constexpr control::LoopMode loop() const noexcept {
-      return (bits_ & kPosition) != 0 ? control::LoopMode::position : control::LoopMode::torque;
-    }
-    constexpr bool damping() const noexcept { return (bits_ & kDamping) != 0; }  // tau_r = -d q'
-    // Position loop on hold_angle_ (loop() is position).
-    constexpr bool holding() const noexcept { return (bits_ & kHolding) != 0; }
-    // The quick-stop ramp: damping until slow enough to hold.
-    constexpr bool ramping() const noexcept { return (bits_ & kRamping) != 0; }
-    friend constexpr bool operator==(Behaviour, Behaviour) noexcept = default;
-
-   private:
-    uint8_t bits_ = 0;
-  };
-
-  // The behaviours there are (quick stop: the ramp until slow enough, then holding).
-  static constexpr Behaviour kOff{0};
-  static constexpr Behaviour kRunTorque{Behaviour::kActive};
-  static constexpr Behaviour kRunPosition{Behaviour::kActive | Behaviour::kPosition};
-  static constexpr Behaviour kDamp{Behaviour::kActive | Behaviour::kDamping};
-  static constexpr Behaviour kHold{Behaviour::kActive | Behaviour::kPosition | Behaviour::kHolding};
-  static constexpr Behaviour kRamp{Behaviour::kActive | Behaviour::kDamping | Behaviour::kRamping};
-  // A reaction as it starts (Reaction's values index it; quick stop starts with the ramp).
-  static constexpr std::array<Behaviour, 4> kReactionStart{kOff, kDamp, kHold, kRamp};
-  static_assert(static_cast<int>(Reaction::zero_torque) == 0 && static_cast<int>(Reaction::damp) == 1 &&
-                static_cast<int>(Reaction::hold_position) == 2 &&
-                static_cast<int>(Reaction::quick_stop) == 3);
-
-  // The drive coming on restarts the torque loop bumplessly from what was applied: 0, as the
-  // drive was off (the tick holds applied_ at 0 then); the estimators, the observer included,
-  // kept running. Going off needs nothing: the loops run only with the drive on, and telemetry
-  // shows no observer estimate while it is off.
+  // behaviour_ from the rules: after every change of state_, mode_, fault_reaction_ or
+  // quick_stop_holding_. The drive coming on restarts the torque loop bumplessly from what was
+  // applied: 0, as the drive was off (the tick holds applied_ at 0 then); the estimators, the
+  // observer included, kept running. Going off needs nothing: the loops run only with the drive
+  // on, and telemetry shows no observer estimate while it is off.
+  void update_behaviour() noexcept {
+    set_behaviour(behaviour::kRules[behaviour::rule_index(state_, mode_, quick_stop_holding_,
+                                                          fault_reaction_)]);
+  }
   void set_behaviour(Behaviour next) noexcept {
     if (!behaviour_.active() && next.active()) controller_.resume();
     behaviour_ = next;
   }
 
-  // The rules. Each change takes the behaviour they give it directly (enter_state(), select_mode,
-  // the ramp ending, raise_fault's kReactionStart), checked against them below.
-  static constexpr Behaviour behaviour_of(DriveState state, ControlMode mode, bool holding,
-                                          Reaction reaction) noexcept {
-    switch (state) {
-      case DriveState::enabled:
-        return mode == ControlMode::position ? kRunPosition : kRunTorque;
-      case DriveState::quick_stop:
-        return holding ? kHold : kRamp;
-      case DriveState::fault:
-        switch (reaction) {
-          case Reaction::damp:
-            return kDamp;
-          case Reaction::hold_position:
-            return kHold;
-          case Reaction::quick_stop:
-            return holding ? kHold : kRamp;
-          case Reaction::zero_torque:
-            break;
-        }
-        return kOff;
-      case DriveState::disabled:
-      case DriveState::ready:
-        break;
-    }
-    return kOff;
-  }
-  static_assert(static_cast<int>(DriveState::fault) == 4 && static_cast<int>(ControlMode::position) == 1);
-  static constexpr Behaviour run_behaviour(ControlMode mode) noexcept {
-    return behaviour_of(DriveState::enabled, mode, false, Reaction::zero_torque);
-  }
-  // The behaviours the changes set directly are the rules': checked here over every combination.
-  static constexpr bool shortcuts_follow_the_rules() noexcept {
-    for (unsigned i = 0; i < 5 * 2 * 2 * 4; ++i) {
-      const auto state = static_cast<DriveState>(i / 16);
-      const auto mode = static_cast<ControlMode>((i / 8) % 2);
-      const bool holding = ((i / 4) % 2) != 0;
-      const auto reaction = static_cast<Reaction>(i % 4);
-      const Behaviour b = behaviour_of(state, mode, holding, reaction);
-      // enter_state(): the state alone (and the mode when enabled; quick stop starts ramping).
-      if (state == DriveState::enabled && b != run_behaviour(mode)) return false;
-      if (state == DriveState::quick_stop && !holding && b != kRamp) return false;
-      if ((state == DriveState::disabled || state == DriveState::ready) && b != kOff) return false;
-      // select_mode: outside enabled the mode changes nothing.
-      const auto other = mode == ControlMode::torque ? ControlMode::position : ControlMode::torque;
-      if (state != DriveState::enabled && b != behaviour_of(state, other, holding, reaction)) {
-        return false;
-      }
-      // The ramp ending: holding in quick stop, or in the quick-stop reaction, is the hold.
-      const bool ramp_ended = holding && (state == DriveState::quick_stop ||
-                                          (state == DriveState::fault && reaction == Reaction::quick_stop));
-      if (ramp_ended && b != kHold) return false;
-      // raise_fault(): a reaction starts (not holding) as kReactionStart says.
-      if (state == DriveState::fault && !holding &&
-          b != kReactionStart[static_cast<std::size_t>(reaction)]) {
-        return false;
-      }
-    }
-    return true;
-  }
-  static_assert(shortcuts_follow_the_rules());
-
-  // 0 s disables the timeout: an age no tick count exceeds.
-  static uint32_t timeout_ticks(double seconds, double period_s) noexcept {
-    const uint32_t t = ticks_for(seconds, period_s);
-    return t > 0 ? t : UINT32_MAX;
-  }
-
-  static uint32_t ticks_for(double seconds, double period_s) noexcept {
-    return seconds > 0.0 ? static_cast<uint32_t>(seconds / period_s + 0.5) : 0u;
-  }
-
   static S abs(S v) noexcept {
     if constexpr (Ops::kIsFloatingPoint) {
-      return std::fabs(v);  // one instruction (vabs), a compare and a branch otherwise
+      return std::fabs(v);
     } else {
       return v < S{} ? -v : v;
     }
   }
 
-  // |x| > limit as one unsigned compare (limit < 2^31): x + limit wraps above 2 limit when x < -limit.
+  // |x| > limit (limit < 2^31), as one unsigned compare: x + limit wraps above 2 limit when
+  // x < -limit. Kept for the fault tick's budget (the plain two-sided test measured more there).
   static bool beyond(int32_t x, uint32_t limit) noexcept {
     return static_cast<uint32_t>(x) + limit > 2u * limit;
   }
@@ -800,8 +517,8 @@ class Joint {
   int32_t wrap_link_delta(uint32_t code) const noexcept {
     const auto d = static_cast<int32_t>(code - last_link_code_);  // codes < 2^31: no overflow
     // Beyond half a turn either way: the code wrapped (one compare for both sides).
-    if (beyond(d, static_cast<uint32_t>(link_half_cpr_))) [[unlikely]] {
-      return d > 0 ? d - link_cpr_ : d + link_cpr_;
+    if (beyond(d, static_cast<uint32_t>(tuning_.link_half_cpr))) [[unlikely]] {
+      return d > 0 ? d - tuning_.link_cpr : d + tuning_.link_cpr;
     }
     return d;
   }
@@ -809,58 +526,22 @@ class Joint {
   // The calibrated torque and the link angle from the integers the tick keeps (the same values the
   // tick computed: telemetry and transitions recompute them instead of the tick storing them).
   S joint_torque(int32_t torque_code) const noexcept {
-    return Ops::scale_int(torque_code - config_.torque_sensor.offset_code, nm_per_code_);
+    return Ops::scale_int(torque_code - config_.torque_sensor.offset_code, tuning_.nm_per_code);
   }
-  S link_angle() const noexcept { return Ops::scale_int(link_counts_, link_rad_per_count_); }
-
-  // Not NaN or infinite: the exponent is not all ones (integer operations: no soft float).
-  static bool finite(float v) noexcept {
-    return (std::bit_cast<uint32_t>(v) & 0x7F80'0000u) != 0x7F80'0000u;
-  }
-
-  // A command as the queue holds it: the setpoint values in S, their finiteness checked.
-  struct alignas(32) QueuedCommand {  // a power of two: the slot index is one shift
-    Command::Kind kind = Command::Kind::disable;
-    ControlMode mode = ControlMode::torque;
-    uint8_t sequence = 0;
-    bool finite = true;          // every float value of the command is finite
-    S torque_or_angle{};         // torque_setpoint: torque; position_setpoint: angle
-    S velocity{}, torque_ff{};   // position_setpoint
-    uint16_t param_id = 0;
-    protocol::ParamType param_type = protocol::ParamType::boolean;
-    uint32_t param_bits = 0;
-    // A setpoint found finite and within the limits: the limits_version_ of those limits; else
-    // kNotChecked (versions are even). One compare in the tick says "valid and still current".
-    uint32_t valid_under = kNotChecked;
-  };
-  static constexpr uint32_t kNotChecked = 1;
-  static_assert(sizeof(QueuedCommand) == 32);
-
-  // In submit()'s context: converted, and checked against the limits of limits_version_.
-  QueuedCommand queued(const Command& c) const noexcept {
-    QueuedCommand q;
-    const uint32_t version = load_acquire(limits_version_);  // then the limits it stands for
-    q.kind = c.kind;
-    q.mode = c.mode;
-    q.sequence = c.sequence;
-    q.param_id = c.param_id;
-    q.param_type = c.param_type;
-    q.param_bits = c.param_bits;
-    if (c.kind == Command::Kind::torque_setpoint) {
-      q.finite = finite(c.torque_nm);
-      q.torque_or_angle = Ops::from_float(c.torque_nm);
-      if (within_setpoint_limits(q)) q.valid_under = version;
-    } else if (c.kind == Command::Kind::position_setpoint) {
-      q.finite = finite(c.angle_rad) && finite(c.velocity_rad_s) && finite(c.torque_ff_nm);
-      q.torque_or_angle = Ops::from_float(c.angle_rad);
-      q.velocity = Ops::from_float(c.velocity_rad_s);
-      q.torque_ff = Ops::from_float(c.torque_ff_nm);
-      if (within_setpoint_limits(q)) q.valid_under = version;
-    }
-    return q;
-  }
+  S link_angle() const noexcept { return Ops::scale_int(link_counts_, tuning_.link_rad_per_count); }
 
   enum class Outcome : uint8_t { accepted, rejected, stale };
+  // A command from the bus refused or stale: counted, and the last one kept for the endpoint's
+  // error_report (telemetry() hands both over). Parameter commands have their own answer.
+  [[gnu::noinline, gnu::cold]] Outcome refuse(const QueuedCommand& c, Outcome o) noexcept {
+    if (c.frame_id == Command::kNotFromBus) return o;
+    ++refusals_.count;
+    refusals_.id = c.frame_id;
+    refusals_.length = c.frame_length;
+    refusals_.reason =
+        o == Outcome::stale ? protocol::ErrorReason::stale : protocol::ErrorReason::refused;
+    return o;
+  }
   void count(Outcome o) noexcept {
     switch (o) {
       case Outcome::accepted:
@@ -883,7 +564,8 @@ class Joint {
       count(apply_streamed(c));
       return true;
     });
-    if (stopped) [[unlikely]] commands_waiting_ = true;
+    if (stopped) [[unlikely]]
+      commands_waiting_ = true;
   }
 
   // After the actuation: everything queued, in order. A drive that this turns off (a disable, a
@@ -891,7 +573,12 @@ class Joint {
   [[gnu::noinline]] void apply_waiting_commands() noexcept {
     commands_waiting_ = false;
     const bool was_active = behaviour_.active();
-    queue_.consume_all([this](const QueuedCommand& c) { count(apply_command(c)); });
+    queue_.consume_while([this](const QueuedCommand& c) {
+      if (c.kind == Command::Kind::write_parameter) [[unlikely]]
+        return take_write(c);
+      count(apply_command(c));
+      return true;
+    });
     if (was_active && !behaviour_.active()) {
       hal_.drive.disable();
       applied_ = S{};  // the next tick's observer input: nothing is applied from now on
@@ -912,15 +599,15 @@ class Joint {
         return Outcome::accepted;
       // Checked in S after the conversion (saturating: a huge value stays out of range).
       case K::torque_setpoint: {
-        if (!setpoint_valid(c)) return Outcome::rejected;
-        if (stale(c.sequence)) return Outcome::stale;
+        if (!setpoint_valid(c)) return refuse(c, Outcome::rejected);
+        if (stale(c.sequence)) return refuse(c, Outcome::stale);
         torque_ref_ = c.torque_or_angle;
         fresh_setpoint(c.sequence);
         return Outcome::accepted;
       }
       default: {  // position_setpoint (the only other streamed kind: no range check here)
-        if (!setpoint_valid(c)) return Outcome::rejected;
-        if (stale(c.sequence)) return Outcome::stale;
+        if (!setpoint_valid(c)) return refuse(c, Outcome::rejected);
+        if (stale(c.sequence)) return refuse(c, Outcome::stale);
         angle_ref_ = c.torque_or_angle;
         velocity_ref_ = c.velocity;
         torque_ff_ = c.torque_ff;
@@ -940,83 +627,74 @@ class Joint {
         return apply_streamed(c);  // queued behind a command that waited for the tick's end
       case K::raise_fault: {
         const auto bits = static_cast<uint16_t>(c.param_bits & kExternalFaults);
-        if (bits == 0) return Outcome::rejected;
+        if (bits == 0) return Outcome::rejected;  // never from the bus
         raise_fault(bits);
+        update_accept_key();  // for the setpoints queued behind it
         return Outcome::accepted;
       }
-      case K::read_parameter:
-      case K::write_parameter: {
-        const ParamResult r = c.kind == K::read_parameter ? read_parameter(c.param_id)
-                                                          : write_parameter(c);
+      case K::read_parameter: {
+        const ParamResult r = read_parameter(c.param_id);
         results_.push(r);  // lost only if the publisher stopped draining (the host times out)
         return r.status == protocol::ParamStatus::ok ? Outcome::accepted : Outcome::rejected;
       }
+      case K::write_parameter:
+        return Outcome::rejected;  // take_write() takes them
       case K::clear_faults:
         if (!faulted) return Outcome::accepted;  // nothing latched: harmless
         faults_ = 0;
         enter_state(DriveState::disabled);
         return Outcome::accepted;
       case K::ready:
-        if (state_ != DriveState::disabled && state_ != DriveState::ready) return Outcome::rejected;
+        if (state_ != DriveState::disabled && state_ != DriveState::ready)
+          return refuse(c, Outcome::rejected);
         enter_state(DriveState::ready);
         return Outcome::accepted;
       case K::enable:
-        if (faulted) return Outcome::rejected;
+        if (faulted) return refuse(c, Outcome::rejected);
         if (state_ != DriveState::enabled) enter_state(DriveState::enabled);
         return Outcome::accepted;
       case K::disable:
-        if (faulted) return Outcome::rejected;  // only clear_faults leaves the fault state
+        if (faulted)
+          return refuse(c, Outcome::rejected);  // only clear_faults leaves the fault state
         enter_state(DriveState::disabled);
         return Outcome::accepted;
       case K::quick_stop:
-        if (state_ != DriveState::enabled) return Outcome::rejected;
+        if (state_ != DriveState::enabled) return refuse(c, Outcome::rejected);
         enter_state(DriveState::quick_stop);
         return Outcome::accepted;
       case K::select_mode:
-        if (faulted) return Outcome::rejected;
+        if (faulted) return refuse(c, Outcome::rejected);
         if (c.mode != ControlMode::torque && c.mode != ControlMode::position) {
-          return Outcome::rejected;
+          return refuse(c, Outcome::rejected);
         }
         if (c.mode != mode_) change_mode(c.mode);
         return Outcome::accepted;
     }
-    return Outcome::rejected;
+    return refuse(c, Outcome::rejected);
   }
 
   // Setpoints are checked where they are submitted (the producer's context, off the tick). The
-  // limits can change in between, by a parameter write the tick applies: limits_version_ counts
-  // those changes. A setpoint found valid under the current version is valid; any other (checked
-  // under an older version, or found invalid) is checked again here (the rare case).
+  // limits can change in between, by a parameter write the tick applies: the gate's version counts
+  // those changes. A setpoint found valid under the current version, of the kind the state and
+  // mode take (accept_key_), is valid; any other (checked under an older version, found invalid,
+  // or not taken now) is checked again here (the rare case).
   bool setpoint_valid(const QueuedCommand& c) const noexcept {
-    if (c.valid_under == limits_version_.load(std::memory_order_relaxed)) [[likely]] return true;
-    return within_setpoint_limits(c);
+    if (c.valid_under == accept_key_) [[likely]]
+      return true;
+    return setpoint_taken_now(c.kind) && gate_.within_limits(c);
   }
-
-  // A torque setpoint within the torque reference limit; a position setpoint with its torque
-  // feed-forward within it, the angle within the limits, the velocity feed-forward within the
-  // over-speed limit (refused, not clipped: a velocity the joint may not reach). Checked in S
-  // after the conversion (saturating: a huge value stays out of range).
-  [[gnu::noinline]] bool within_setpoint_limits(const QueuedCommand& c) const noexcept {
-    const auto get = [](const std::atomic<S>& v) { return v.load(std::memory_order_relaxed); };
-    const S torque_limit = get(setpoint_limits_.torque);
-    if (!c.finite) return false;
-    if (c.kind == Command::Kind::torque_setpoint) return !(torque_limit < abs(c.torque_or_angle));
-    return !(torque_limit < abs(c.torque_ff)) && !(c.torque_or_angle < get(setpoint_limits_.min_angle)) &&
-           !(get(setpoint_limits_.max_angle) < c.torque_or_angle) &&
-           !(get(setpoint_limits_.velocity) < abs(c.velocity));
+  // Setpoints drive the enabled state's loop: torque setpoints in torque mode, position setpoints
+  // in position mode. Anywhere else they would be dropped unseen (an enable starts from a hold).
+  bool setpoint_taken_now(Command::Kind kind) const noexcept {
+    if (state_ != DriveState::enabled) return false;
+    return (kind == Command::Kind::position_setpoint) == (mode_ == ControlMode::position);
   }
-
-  // Written in the tick's context (or before the first tick), read by submit() in another: the
-  // values first, then the version that stands for them.
-  void publish_setpoint_limits(const JointConfig& config) noexcept {
-    const auto set = [](std::atomic<S>& v, double x) {
-      v.store(Ops::from_double(x), std::memory_order_relaxed);
-    };
-    set(setpoint_limits_.torque, config.control.torque_ref_limit_nm);
-    set(setpoint_limits_.min_angle, config.limits.min_angle_rad);
-    set(setpoint_limits_.max_angle, config.limits.max_angle_rad);
-    set(setpoint_limits_.velocity, config.limits.max_link_velocity_rad_s);
-    store_release(limits_version_, limits_version_.load(std::memory_order_relaxed) + 2u);  // even
+  void update_accept_key() noexcept {
+    const uint32_t version = gate_.version();
+    accept_key_ = state_ != DriveState::enabled ? Gate::kAcceptNothing
+                  : mode_ == ControlMode::position
+                      ? Gate::key_of(version, Command::Kind::position_setpoint)
+                      : Gate::key_of(version, Command::Kind::torque_setpoint);
   }
 
   ParamResult read_parameter(uint16_t id) const noexcept {
@@ -1043,7 +721,7 @@ class Joint {
         r.bits = timing_.overruns;
         return r;
       case protocol::ParamId::command_age_ms: {
-        const uint64_t us = uint64_t{command_age_ticks_} * period_us_;
+        const uint64_t us = uint64_t{command_age_ticks_} * tuning_.period_us;
         r.bits = us / 1000u > 0xFFFF'FFFFu ? 0xFFFF'FFFFu : static_cast<uint32_t>(us / 1000u);
         return r;
       }
@@ -1054,35 +732,60 @@ class Joint {
     return r;
   }
 
-  // Checked in the spec's order (id, access, type, range), then consistency with the rest of
-  // the configuration, then the drive state: gains change only with the drive off, so a write
-  // never bumps a running loop. Nothing changes unless the answer is ok.
-  ParamResult write_parameter(const QueuedCommand& c) noexcept {
-    ParamResult r = read_parameter(c.param_id);
+  // A parameter write, checked in the spec's order (id, access, type, range), then for consistency
+  // with the rest of the configuration (here, off the tick: background()), then for the drive
+  // state at the tick that installs it (finish_write): gains change only with the drive off, so a
+  // write never bumps a running loop. Nothing changes unless the answer is ok.
+  void prepare_write(const QueuedCommand& c) noexcept {
     protocol::ParamWrite w;
     w.param_id = c.param_id;
     w.type = c.param_type;
     w.value = c.param_bits;
-    r.status = protocol::check_param_write(w);
-    if (r.status != protocol::ParamStatus::ok) return r;
-    JointConfig next = config_;
+    write_status_ = protocol::check_param_write(w);
+    if (write_status_ != protocol::ParamStatus::ok) return;
+    JointConfig next = config_;  // the tick changes config_ only in finish_write()
     if (!write_joint_parameter(next, c.param_id, c.param_bits)) {
-      r.status = protocol::ParamStatus::unknown_param;
-      return r;
+      write_status_ = protocol::ParamStatus::unknown_param;
+    } else if (prepare(next, &config_, prepared_)) {
+      write_status_ = protocol::ParamStatus::refused;
     }
-    if (behaviour_.active() || apply_config(next, &config_)) {
+  }
+
+  // The write at the head of the queue, in the tick: handed to background() (it stays queued, and
+  // the commands behind it wait: their order is kept), then, once prepared, answered and
+  // installed. True when it is done (off the queue).
+  bool take_write(const QueuedCommand& c) noexcept {
+    switch (load_acquire(mailbox_)) {
+      case Mailbox::idle:
+        write_ = c;
+        store_release(mailbox_, Mailbox::requested);
+        return false;
+      case Mailbox::requested:
+        return false;  // background() has not run yet
+      case Mailbox::prepared:
+        break;
+    }
+    count(finish_write(c));
+    mailbox_.store(Mailbox::idle, std::memory_order_relaxed);
+    return true;
+  }
+  [[gnu::noinline]] Outcome finish_write(const QueuedCommand& c) noexcept {
+    ParamResult r = read_parameter(c.param_id);  // its type, and its value unless it changes
+    r.status = write_status_;
+    if (r.status == protocol::ParamStatus::ok && behaviour_.active()) {
       r.status = protocol::ParamStatus::refused;
-      return r;
     }
-    read_joint_parameter(config_, c.param_id, r.bits);
-    return r;
+    if (r.status == protocol::ParamStatus::ok) {
+      install(prepared_);
+      read_joint_parameter(config_, c.param_id, r.bits);
+    }
+    results_.push(r);  // lost only if the publisher stopped draining (the host times out)
+    return r.status == protocol::ParamStatus::ok ? Outcome::accepted : Outcome::rejected;
   }
 
   // A setpoint repeating the last accepted sequence number is a stale repeat (a host stuck
   // resending): it neither changes the reference nor feeds the command timeout.
-  bool stale(uint8_t sequence) const noexcept {
-    return sequence == last_sequence_;
-  }
+  bool stale(uint8_t sequence) const noexcept { return sequence == last_sequence_; }
   void fresh_setpoint(uint8_t sequence) noexcept {
     last_sequence_ = sequence;
     command_age_ticks_ = 0;
@@ -1100,11 +803,11 @@ class Joint {
   // age exceeds).
   void check_timeouts() noexcept {
     if (state_ == DriveState::enabled) {
-      if (command_age_ticks_ > command_timeout_ticks_) raise_fault(kFaultCommandTimeout);
+      if (command_age_ticks_ > tuning_.command_timeout_ticks) raise_fault(kFaultCommandTimeout);
     } else if (state_ != DriveState::quick_stop) {
       return;
     }
-    if (heartbeat_age_ticks_ > heartbeat_timeout_ticks_) raise_fault(kFaultHeartbeatLoss);
+    if (heartbeat_age_ticks_ > tuning_.heartbeat_timeout_ticks) raise_fault(kFaultHeartbeatLoss);
   }
 
   // Latches the bits. The fault that takes the joint into the fault state chooses the reaction
@@ -1118,39 +821,42 @@ class Joint {
   }
 
   // The reaction is settled before the state changes: one behaviour update per fault.
-  [[gnu::noinline, gnu::cold]] void raise_fault(uint16_t bits) noexcept { raise_fault(bits, link_angle()); }
+  [[gnu::noinline, gnu::cold]] void raise_fault(uint16_t bits) noexcept {
+    raise_fault(bits, link_angle());
+  }
   // `link_angle`: where a hold reaction holds (the tick passes the angle it has computed).
   // `bits` is not 0 (every caller raises something): the lowest bit indexes the reaction tables.
   [[gnu::noinline, gnu::cold]] void raise_fault(uint16_t bits, S link_angle) noexcept {
     faults_ |= bits;
-    Behaviour next = behaviour_;  // a fault while in fault changes nothing but the zero torque below
+    const bool zero = (bits & kZeroTorqueFaults) != 0;
+    if (state_ == DriveState::fault && !zero) return;  // in fault, only zero torque changes it
+    Reaction reaction = Reaction::zero_torque;
+    Behaviour next = behaviour::fault_rule(Reaction::zero_torque);
     if (state_ != DriveState::fault) {
-      const auto first = static_cast<std::size_t>(__builtin_ctz(bits));  // < 16: uint16_t bits
-      fault_reaction_ = reaction_of_[first];
-      next = reaction_start_[first];
+      if (!zero) {
+        const auto first = static_cast<std::size_t>(__builtin_ctz(bits));  // < 16: uint16_t bits
+        reaction = tuning_.reaction_of[first];
+        next = tuning_.fault_start[first];
+      }
       hold_angle_ = link_angle;
       quick_stop_holding_ = false;
       state_ = DriveState::fault;  // enter_state() has nothing to do for the fault state
     }
-    // A zero-torque fault now (one latched earlier already made the reaction zero torque).
-    if (bits & kZeroTorqueFaults) {
-      fault_reaction_ = Reaction::zero_torque;
-      next = kOff;
-    }
+    fault_reaction_ = reaction;
     set_behaviour(next);
   }
 
   // The quick stop's ramp (in the state or as a fault's reaction) ends in the hold at `angle`.
   [[gnu::noinline, gnu::cold]] void end_ramp(S angle) noexcept {
     quick_stop_holding_ = true;
-    behaviour_ = kHold;  // behaviour_of()'s hold; from the ramp: the drive stays on
     hold_angle_ = angle;
+    update_behaviour();
   }
 
   [[gnu::noinline]] void change_mode(ControlMode mode) noexcept {
     mode_ = mode;
-    // Only the enabled state's behaviour depends on the mode (behaviour_of(), see there).
-    if (state_ == DriveState::enabled) set_behaviour(run_behaviour(mode));
+    update_behaviour();
+    update_accept_key();
     hold_here();  // position mode starts holding where the link is, torque mode at zero
   }
 
@@ -1168,10 +874,8 @@ class Joint {
     }
     if (next == DriveState::quick_stop) quick_stop_holding_ = false;
     state_ = next;
-    // behaviour_of() for the states a command enters (never fault: raise_fault enters it).
-    set_behaviour(next == DriveState::enabled      ? run_behaviour(mode_)
-                  : next == DriveState::quick_stop ? kRamp
-                                                   : kOff);
+    update_accept_key();
+    update_behaviour();
   }
 
   // The tick's state first: within the short load/store offsets of the M4's FPU instructions
@@ -1185,34 +889,25 @@ class Joint {
     S torque_ref{}, motor_torque{}, angle_ref{};
   };
   Snapshot snapshot_{};
-  std::atomic<uint32_t> sequence_{0};  // odd while a tick runs
-  bool commands_waiting_ = false;  // for the end of the tick (take_streamed_commands)
+  std::atomic<uint32_t> sequence_{0};           // odd while a tick runs
+  bool commands_waiting_ = false;               // for the end of the tick (take_streamed_commands)
+  uint32_t accept_key_ = Gate::kAcceptNothing;  // see setpoint_valid()
 
-  control::CoefOf<S> link_rad_per_count_{};
-  control::CoefOf<S> nm_per_code_{};
-  control::CoefOf<S> damping_{};
-  float motor_rad_per_count_f_ = 0;
-  S max_torque_{}, max_velocity_{}, hold_velocity_{};
-  // Integer ranges (configure_integer_ranges).
-  int32_t link_cpr_ = 1, link_half_cpr_ = 0;
-  uint32_t torque_code_bias_ = 0, torque_code_span_ = 0;
-  uint32_t min_link_counts_ = 0, link_counts_span_ = 0;
-  uint32_t command_timeout_ticks_ = UINT32_MAX;
-  uint32_t heartbeat_timeout_ticks_ = UINT32_MAX;
-  // Fault checks (configure_fault_checks) and their state.
-  std::array<Reaction, kFaultCount> reaction_of_{};
-  std::array<Behaviour, kFaultCount> reaction_start_{};  // kReactionStart[reaction_of_[i]]
-  control::CoefOf<S> ks_per_motor_count_{}, ks_per_link_count_{}, kd_over_ks_period_{}, noise_alpha_{};
-  S mismatch_nm_{}, stuck_change_nm_{}, noise_limit_nm_{}, noise_clip_nm_{}, encoder_spring_limit_nm_{};
-  S following_error_rad_{}, dob_limit_nm_{}, dob_estimate_limit_{};
-  control::CoefOf<S> inv_gear_ratio_{};
-  uint16_t mismatch_ticks_ = 1, stuck_ticks_ = 1, following_ticks_ = 1, dob_ticks_ = 1;
-  uint32_t motor_jump_counts_ = 1, link_jump_counts_ = 1;
-  uint32_t overspeed_counts_ = 1;
+  Tuning tuning_{};
+  // A configuration ready to install: validated, its controller designed, the tick's tuning
+  // computed. Prepared in the context that asks for it (configure(), or background() for a
+  // parameter write), installed by install() at a tick boundary.
+  struct Prepared {
+    JointConfig config{};
+    control::JointController<S> controller{};
+    Tuning tuning{};
+    bool keep_observer = false;  // the observer's design is unchanged: the running one stays
+  };
+
   S spring_zero_{}, last_spring_{}, last_residual_{}, noise_level_{}, spring_at_code_change_{};
   // The motor's multi-turn count: the spring model's input and the telemetry's motor angle. int32
-  // wraps after 131072 turns at 16384 counts per turn; the float telemetry lost whole counts at 2^24
-  // (a joint within its angle limits stays far from both).
+  // wraps after 131072 turns at 16384 counts per turn; the float telemetry lost whole counts at
+  // 2^24 (a joint within its angle limits stays far from both).
   int32_t motor_counts_rel_ = 0;
   int32_t last_motor_delta_ = 0;
   int32_t last_torque_code_ = 0;
@@ -1228,7 +923,7 @@ class Joint {
   };
   Signals signals_{};
   // Timing.
-  uint32_t period_us_ = 1000, overrun_us_ = 1500, last_tick_us_ = 0;
+  uint32_t last_tick_us_ = 0;
   TickTiming timing_{};
 
   S applied_{};
@@ -1249,19 +944,29 @@ class Joint {
   ControlMode mode_ = ControlMode::torque;
   Reaction fault_reaction_ = Reaction::zero_torque;
   bool quick_stop_holding_ = false;
-  Behaviour behaviour_ = kOff;
+  Behaviour behaviour_ = behaviour::kOff;
   // configure() has not run / the next tick is the first after it (start()) / ticking.
   std::atomic<Run> run_{Run::unconfigured};  // written by configure() and the timing checks' switch
 
   // The commands next (their fields within reach of the FPU's load offsets), then the cold rest.
   SpscQueue<QueuedCommand, kCommandQueueDepth> queue_{};
-  struct SetpointLimits {
-    std::atomic<S> torque{}, min_angle{}, max_angle{}, velocity{};
+  Gate gate_{};
+  struct Refusals {
+    uint32_t count = 0;
+    uint16_t id = 0;
+    uint8_t length = 0;
+    protocol::ErrorReason reason = protocol::ErrorReason::refused;
   };
-  SetpointLimits setpoint_limits_{};
-  std::atomic<uint32_t> limits_version_{0};
+  Refusals refusals_{};
   JointConfig config_{};
   SpscQueue<ParamResult, kCommandQueueDepth> results_{};
+  // A parameter write between the tick and background() (take_write): the tick writes write_ and
+  // then requests; background() writes prepared_ and write_status_ and then answers.
+  enum class Mailbox : uint8_t { idle, requested, prepared };
+  std::atomic<Mailbox> mailbox_{Mailbox::idle};
+  QueuedCommand write_{};
+  protocol::ParamStatus write_status_ = protocol::ParamStatus::ok;
+  Prepared prepared_{};
 };
 
 }  // namespace tjc::app

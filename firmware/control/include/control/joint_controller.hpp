@@ -61,7 +61,6 @@ struct ControlOutput {
   bool output_saturated = false;
   bool torque_ref_limited = false;
   bool dob_saturated = false;
-  bool invalid_input = false;  // a non-finite input: command is 0 and no state changed
 };
 
 template <typename S>
@@ -69,13 +68,43 @@ class JointController {
  public:
   using Ops = ScalarOps<S>;
 
-  ConfigError configure(const ControllerConfig& config) noexcept { return configure(config, nullptr); }
-  // As configure(), for a controller configured with `current` now (a parameter write): the
-  // observer keeps its design and its state when nothing it depends on changed. Its design is
-  // most of a configuration's cost (soft double on the M4F: ~85 k of ~94 k instructions), and a
-  // converged estimate need not restart because, say, a timeout changed.
-  ConfigError reconfigure(const ControllerConfig& next, const ControllerConfig& current) noexcept {
-    return configure(next, &current);
+  // Rejects an invalid configuration (nothing changes then); the state starts afresh.
+  ConfigError configure(const ControllerConfig& config) noexcept {
+    if (const ConfigError e = validate(config)) return e;
+    compensation_ = config.compensation;
+    torque_ref_limit_ = Ops::from_double(config.torque_ref_limit_nm);
+    const double motor_rad_per_count = 2.0 * kPi / config.motor_counts_per_rev;
+    const double link_rad_per_count = 2.0 * kPi / config.link_counts_per_rev;
+    pi_.configure(config.pi, config.period_s);
+    pd_.configure(config.pd);
+    friction_.configure(config.friction);
+    dob_.configure(config.dob, dob_signals(config));
+    motor_velocity_.configure(motor_rad_per_count, config.period_s, config.motor_velocity_filter_s);
+    link_velocity_.configure(link_rad_per_count, config.period_s, config.link_velocity_filter_s);
+    configured_ = true;
+    return {};
+  }
+
+  // Nothing the observer depends on differs: a controller going from `current` to `next` may keep
+  // its observer, design and state (a converged estimate need not restart because, say, a gain
+  // changed).
+  static bool observer_unchanged(const ControllerConfig& next,
+                                 const ControllerConfig& current) noexcept {
+    return next.dob == current.dob && dob_signals(next) == dob_signals(current);
+  }
+
+  // Takes over `prepared` (configured in another context: the observer's design is most of a
+  // configuration's cost), keeping this controller's observer when `keep_observer`: copies only.
+  void install(const JointController& prepared, bool keep_observer) noexcept {
+    pi_ = prepared.pi_;
+    pd_ = prepared.pd_;
+    friction_ = prepared.friction_;
+    if (!keep_observer) dob_ = prepared.dob_;
+    motor_velocity_ = prepared.motor_velocity_;
+    link_velocity_ = prepared.link_velocity_;
+    torque_ref_limit_ = prepared.torque_ref_limit_;
+    compensation_ = prepared.compensation_;
+    configured_ = prepared.configured_;
   }
 
   bool configured() const noexcept { return configured_; }
@@ -92,18 +121,9 @@ class JointController {
   // store: app::Joint calls it in the tick that turns the drive on.
   void resume() noexcept { pi_.reset_to_zero(); }
 
+  // One period. The inputs are finite: the caller checks what comes from outside (app::Joint:
+  // integer sensors, setpoints checked when submitted, the drive's reply checked).
   ControlOutput<S> step(LoopMode mode, const ControlInput<S>& in) noexcept {
-    if (!inputs_finite(in)) {
-      ControlOutput<S> out;
-      out.invalid_input = true;
-      return out;
-    }
-    return step_finite(mode, in);
-  }
-
-  // step() for a caller that guarantees finite inputs (app::Joint: integer sensors, setpoints
-  // checked when submitted, the drive's reply checked), without the test.
-  ControlOutput<S> step_finite(LoopMode mode, const ControlInput<S>& in) noexcept {
     ControlOutput<S> out;
     // Estimate (the motor velocity only for the friction compensator that uses it).
     out.link_velocity_rad_s = link_velocity_.update(in.link_counts_delta);
@@ -173,26 +193,6 @@ class JointController {
   }
 
  private:
-  // `current`: the configuration the controller has now, or nullptr (first configuration).
-  ConfigError configure(const ControllerConfig& config, const ControllerConfig* current) noexcept {
-    if (const ConfigError e = validate(config)) return e;
-    compensation_ = config.compensation;
-    torque_ref_limit_ = Ops::from_double(config.torque_ref_limit_nm);
-    const double motor_rad_per_count = 2.0 * kPi / config.motor_counts_per_rev;
-    const double link_rad_per_count = 2.0 * kPi / config.link_counts_per_rev;
-    pi_.configure(config.pi, config.period_s);
-    pd_.configure(config.pd);
-    friction_.configure(config.friction);
-    const DobSignals signals = dob_signals(config);
-    if (current == nullptr || config.dob != current->dob || signals != dob_signals(*current)) {
-      dob_.configure(config.dob, signals);
-    }
-    motor_velocity_.configure(motor_rad_per_count, config.period_s, config.motor_velocity_filter_s);
-    link_velocity_.configure(link_rad_per_count, config.period_s, config.link_velocity_filter_s);
-    configured_ = true;
-    return {};
-  }
-
   static DobSignals dob_signals(const ControllerConfig& config) noexcept {
     DobSignals signals;
     signals.period_s = config.period_s;
@@ -202,22 +202,6 @@ class JointController {
     signals.max_counts_per_period =
         config.max_motor_velocity_rad_s * config.period_s / signals.motor_rad_per_count;
     return signals;
-  }
-
-  static bool inputs_finite(const ControlInput<S>& in) noexcept {
-    if constexpr (Ops::kIsFloatingPoint) {
-      // x - x is 0 for every finite x and NaN for NaN and +-inf; NaN survives the sum. One
-      // comparison instead of seven.
-      const S zero = (in.torque_ref_nm - in.torque_ref_nm) + (in.angle_ref_rad - in.angle_ref_rad) +
-                     (in.velocity_ref_rad_s - in.velocity_ref_rad_s) +
-                     (in.torque_ff_nm - in.torque_ff_nm) +
-                     (in.joint_torque_nm - in.joint_torque_nm) +
-                     (in.link_angle_rad - in.link_angle_rad) +
-                     (in.applied_motor_torque_nm - in.applied_motor_torque_nm);
-      return zero == S{};
-    } else {
-      return true;  // every fixed-point value is finite
-    }
   }
 
   PiController<S> pi_;
