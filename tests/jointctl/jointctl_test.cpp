@@ -225,18 +225,14 @@ TEST(Jointctl, LatencyReportsTheRoundTrip) {
 namespace {
 
 // A setpoint the joint does not apply (41 Nm: above torque_ref_limit_nm, inside the protocol's
-// range) must not end in "faulted (none)": jointctl waits for the fault_report and names the
-// fault, or, where the joint answers the setpoint with an error_report, names the refusal.
-TEST(Jointctl, NamesTheFaultOrTheRefusalOfARefusedSetpoint) {
+// range) is answered with an error_report: jointctl names the refused message and the reason and
+// exits 4, never "faulted (none)".
+TEST(Jointctl, NamesTheRefusalOfARefusedSetpoint) {
   const Outcome r = jointctl("--sil 1 mode torque enable torque 41 --hold 0.1");
   EXPECT_EQ(r.out.find("(none)"), std::string::npos) << r.out;
-  if (r.status == 4) {
-    EXPECT_NE(r.out.find("rejected torque_setpoint"), std::string::npos) << r.out;
-    EXPECT_NE(r.out.find("refused"), std::string::npos) << r.out;
-  } else {
-    EXPECT_EQ(r.status, 5) << r.out;
-    EXPECT_NE(r.out.find("node 1 faulted (command_timeout)"), std::string::npos) << r.out;
-  }
+  EXPECT_EQ(r.status, 4) << r.out;
+  EXPECT_NE(r.out.find("rejected torque_setpoint"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("refused"), std::string::npos) << r.out;
 }
 
 // Setpoints too far apart for the command timeout: the fault is named, exit 5.
