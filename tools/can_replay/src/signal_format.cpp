@@ -62,7 +62,8 @@ Tables::Tables() {
   for (std::size_t i = 0; i < kSignals.size(); ++i) {
     const SignalInfo& s = kSignals[i];
     formats[i] = value_format(s);
-    signal_name[i].append(s.name).append(",");
+    signal_name[i].assign(std::string(s.name).append(","));
+    is_enum[i] = s.type == SignalType::enumeration;
     labels[i].fill(std::string_view{});
     if (s.type == SignalType::enumeration) {
       for (const protocol::EnumValueInfo& v : protocol::kEnumValues) {
@@ -71,10 +72,12 @@ Tables::Tables() {
     }
     const std::size_t tails = s.type == SignalType::enumeration ? row_tail[i].size() : 1;
     for (std::size_t v = 0; v < tails; ++v) {
-      std::string& tail = row_tail[i][v];
-      tail.append(",").append(s.unit).append(",").append(labels[i][v]).append("\n");
-      const std::size_t row = signal_name[i].size() + row_tail[i][v].size();
+      SlotText& tail = row_tail[i][v];
+      tail.assign(std::string(",").append(s.unit).append(",").append(labels[i][v]).append("\n"));
+      const std::size_t row = signal_name[i].text.size() + tail.text.size();
       if (row > longest_row_text) longest_row_text = row;
+      const std::size_t room = signal_name[i].room() + tail.room();
+      if (room > longest_row_room) longest_row_room = room;
     }
   }
 }

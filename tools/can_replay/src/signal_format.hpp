@@ -11,6 +11,7 @@
 #include <cstring>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "can_replay/candump_format.hpp"
 #include "protocol/protocol.hpp"
@@ -27,6 +28,22 @@ inline constexpr std::array<char, 200> kDigitPairs = [] {
   return t;
 }();
 
+// A short text of the spec (a signal's "name," or a row's ",unit,label\n") also held zero-padded
+// in a slot of kRoom bytes, for Appender::put_slot.
+struct SlotText {
+  static constexpr std::size_t kRoom = 32;
+  std::array<char, kRoom> padded{};  // the text and zeros, when it fits
+  std::string text;
+
+  void assign(std::string s) {
+    text = std::move(s);
+    padded.fill('\0');
+    if (text.size() <= kRoom) std::memcpy(padded.data(), text.data(), text.size());
+  }
+  // The bytes put_slot may write: the slot, or the text when longer.
+  std::size_t room() const { return text.size() > kRoom ? text.size() : kRoom; }
+};
+
 // Appends text at a position in room the caller reserved (OutputBuffer::reserve): the caller
 // reserves for the longest text it appends, so the appends check nothing; numbers go through
 // std::to_chars, bounded by the end of that room.
@@ -41,6 +58,27 @@ class Appender {
   void put(std::string_view s) {
     copy_exact(pos_, s.data(), s.size());
     pos_ += s.size();
+  }
+  // The text of a slot: the whole slot copied (one fixed-size copy, no branch on the length; the
+  // caller reserved s.room() for it), the position advanced by the text's length.
+  void put_slot(const SlotText& s) {
+    if (s.text.size() <= SlotText::kRoom) {
+      std::memcpy(pos_, s.padded.data(), SlotText::kRoom);
+      pos_ += s.text.size();
+    } else {
+      put(s.text);
+    }
+  }
+  // Exactly `n` bytes of `s`, copied as a whole block of kBlock bytes when n fits in it (the
+  // caller reserved the block and `s` holds kBlock readable bytes).
+  static constexpr std::size_t kBlock = 64;
+  void put_block(const char* s, std::size_t n) {
+    if (n <= kBlock) {
+      std::memcpy(pos_, s, kBlock);
+      pos_ += n;
+    } else {
+      put(std::string_view(s, n));
+    }
   }
   template <class T>
   void put_number(T v) {
@@ -110,12 +148,14 @@ struct Tables {
   std::array<ValueFormat, protocol::kSignals.size()> formats{};
   std::array<const protocol::MessageInfo*, protocol::kFunctionCount> by_function{};
   std::array<std::string, protocol::kFunctionCount> message_name{};  // "name,"
-  std::array<std::string, protocol::kSignals.size()> signal_name{};  // "name,"
+  std::array<SlotText, protocol::kSignals.size()> signal_name{};      // "name,"
+  std::array<bool, protocol::kSignals.size()> is_enum{};
   // What follows the value in a CSV row, ",unit,label\n": for an enum signal one per value
   // (the last for values without a name and past 31), else one.
-  std::array<std::array<std::string, 33>, protocol::kSignals.size()> row_tail{};
+  std::array<std::array<SlotText, 33>, protocol::kSignals.size()> row_tail{};
   std::array<std::array<std::string_view, 33>, protocol::kSignals.size()> labels{};
   std::size_t longest_row_text = 0;  // the longest signal_name + row_tail
+  std::size_t longest_row_room = 0;  // the most room() of a signal_name and a row_tail
 
   Tables();
   Tables(const Tables&) = delete;  // labels point into the enum value table
@@ -125,9 +165,8 @@ struct Tables {
   static unsigned label_slot(double value) {
     return value >= 0.0 && value < 32.0 ? static_cast<unsigned>(value) : 32;
   }
-  std::string_view tail(uint16_t signal_index, double value) const {
-    const bool is_enum = protocol::kSignals[signal_index].type == protocol::SignalType::enumeration;
-    return row_tail[signal_index][is_enum ? label_slot(value) : 0];
+  const SlotText& tail(uint16_t signal_index, double value) const {
+    return row_tail[signal_index][is_enum[signal_index] ? label_slot(value) : 0];
   }
 };
 

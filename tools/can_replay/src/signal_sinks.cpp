@@ -1,6 +1,7 @@
 // The sinks of decoded frames: CSV (one row per signal) and JSON (one object per frame), written
 // into the output buffer through the formatter (signal_format.hpp).
 #include <cstddef>
+#include <string>
 #include <string_view>
 
 #include "can_replay/signal_decode.hpp"
@@ -26,29 +27,40 @@ void CsvSink::begin() {
 void CsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
   const text::Tables& t = text::tables();
   const std::string_view message = t.message_name[d.message->function];
-  const std::size_t row_room =
-      kFrameColumnsRoom + message.size() + t.longest_row_text + text::kMaxValueText;
+  // The columns every row of this frame shares, formatted once into shared_ and copied into each
+  // row as one block.
+  const std::size_t shared_room = kFrameColumnsRoom + message.size() + text::Appender::kBlock;
+  if (shared_.size() < shared_room) shared_.resize(shared_room);
+  text::Appender s(shared_.data(), shared_.data() + shared_.size());
+  s.put_number_text(time_.format(f.timestamp_ns, s.pos()));
+  s.put(',');
+  const std::string_view iface = f.interface_name();
+  if (iface != iface_name_) {  // the interface's CSV field, kept while it repeats
+    iface_name_.assign(iface);
+    char field[2 + 2 * kMaxIfaceLength];
+    text::Appender a(field, field + sizeof field);
+    text::put_csv_interface(a, iface);
+    iface_field_.assign(field, a.pos());
+  }
+  s.put(iface_field_);
+  s.put(',');
+  text::put_hex_id(s, f);
+  s.put(',');
+  s.put_number(d.node);
+  s.put(',');
+  s.put(message);
+  const std::size_t shared = static_cast<std::size_t>(s.pos() - shared_.data());
+
+  // Per row: the shared block, the name's slot, the value, the tail's slot.
+  const std::size_t row_room = (shared > text::Appender::kBlock ? shared : text::Appender::kBlock) +
+                               t.longest_row_room + text::kMaxValueText;
   char* const start = out_.reserve(d.count * row_room);
-  // The columns every row of this frame shares, written once as the first row's start and
-  // copied from there for the others.
   text::Appender o(start, start + d.count * row_room);
-  o.put_number_text(time_.format(f.timestamp_ns, o.pos()));
-  o.put(',');
-  text::put_csv_interface(o, f.interface_name());
-  o.put(',');
-  text::put_hex_id(o, f);
-  o.put(',');
-  o.put_number(d.node);
-  o.put(',');
-  o.put(message);
-  const std::string_view shared(start, static_cast<std::size_t>(o.pos() - start));
-  bool first = true;
-  for (const DecodedSignal& s : d.view()) {
-    if (!first) o.put(shared);
-    first = false;
-    o.put(t.signal_name[s.index]);
-    text::put_value(o, t, s.index, s.value);
-    o.put(t.tail(s.index, s.value));
+  for (const DecodedSignal& sig : d.view()) {
+    o.put_block(shared_.data(), shared);
+    o.put_slot(t.signal_name[sig.index]);
+    text::put_value(o, t, sig.index, sig.value);
+    o.put_slot(t.tail(sig.index, sig.value));
   }
   out_.commit(static_cast<std::size_t>(o.pos() - start));
 }

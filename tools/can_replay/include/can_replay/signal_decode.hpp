@@ -9,6 +9,7 @@
 #include <functional>
 #include <optional>
 #include <span>
+#include <string>
 #include <string_view>
 
 #include "can_replay/candump_format.hpp"
@@ -80,6 +81,9 @@ class CsvSink final : public SignalSink {
  private:
   OutputBuffer& out_;
   TimeFormatter time_;
+  std::string shared_;       // the current frame's shared columns (and room to copy them by block)
+  std::string iface_name_;   // the last frame's interface
+  std::string iface_field_;  // and its CSV field
 };
 
 // JSON: an array of frame objects (lines = false) or one object per line (JSON lines).
