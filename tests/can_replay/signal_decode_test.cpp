@@ -2,7 +2,12 @@
 // formatting, CSV/JSON shape, filters, error kinds at decode, strict mode.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <random>
 #include <string>
 
 #include "can_replay/signal_decode.hpp"
@@ -95,6 +100,66 @@ TEST(SignalDecode, NotDecodableFramesSayWhy) {
   EXPECT_EQ(decode_signals(f, d), p::DecodeStatus::unknown_id);
   ASSERT_TRUE(parse_line("(1.0) can0 001#0F", f).ok);  // state_command, command 15
   EXPECT_EQ(decode_signals(f, d), p::DecodeStatus::bad_enum);
+}
+
+// The decimal the text of raw * scale + offset must be: the fewest decimals that hold the scale
+// and the offset exactly, printed by snprintf, trailing zeros and a bare point dropped.
+std::string reference_decimal(int64_t raw, double scale, double offset) {
+  int d = 0;
+  double p10 = 1.0;
+  while (d < 9 && (std::fabs(scale * p10 - std::round(scale * p10)) > 1e-9 * scale * p10 ||
+                   std::fabs(offset * p10 - std::round(offset * p10)) > 1e-9)) {
+    ++d;
+    p10 *= 10.0;
+  }
+  const double n = static_cast<double>(raw) * std::round(scale * p10) + std::round(offset * p10);
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", d, n / p10);
+  std::string t(buf);
+  if (t.find('.') != std::string::npos) {
+    while (t.back() == '0') t.pop_back();
+    if (t.back() == '.') t.pop_back();
+  }
+  return t == "-0" ? "0" : t;
+}
+
+// Every signal of the spec with random raw values (and the small ones and the limits): integers
+// print as snprintf's %lld, scaled values as the reference decimal, and every text reads back
+// (strtod) to the float the codec decoded; float32 values read back exactly.
+TEST(SignalDecode, ValueTextsMatchTheReferenceAndReadBack) {
+  std::mt19937_64 rng(2026);
+  char buf[40];
+  for (std::size_t i = 0; i < p::kSignals.size(); ++i) {
+    const p::SignalInfo& s = p::kSignals[i];
+    const auto index = static_cast<uint16_t>(i);
+    if (s.type == p::SignalType::float32) {
+      std::uniform_real_distribution<float> u(-1e6f, 1e6f);
+      for (int k = 0; k < 2000; ++k) {
+        const float v = k % 2 == 0 ? u(rng) : u(rng) * 1e-9f;
+        const std::string t(buf, format_value(index, static_cast<double>(v), buf));
+        EXPECT_EQ(std::strtof(t.c_str(), nullptr), v) << s.name << " " << t;
+      }
+      continue;
+    }
+    std::uniform_int_distribution<int64_t> u(s.raw_min, s.raw_max);
+    for (int k = 0; k < 3000; ++k) {
+      int64_t raw = k < 2 ? (k == 0 ? s.raw_min : s.raw_max) : u(rng);
+      if (k >= 2 && k < 250) raw = std::clamp<int64_t>(s.raw_min + k - 2, s.raw_min, s.raw_max);
+      const bool plain_integer = s.type != p::SignalType::scaled && s.scale == 1.0 && s.offset == 0.0;
+      const double value = plain_integer ? static_cast<double>(raw)
+                                         : static_cast<double>(static_cast<float>(  // the codec's rounding
+                                               static_cast<double>(raw) * s.scale + s.offset));
+      const std::string t(buf, format_value(index, value, buf));
+      if (plain_integer) {
+        std::snprintf(buf, sizeof buf, "%lld", static_cast<long long>(raw));
+        EXPECT_EQ(t, buf) << s.name;
+      } else {
+        EXPECT_EQ(t, reference_decimal(raw, s.scale, s.offset)) << s.name << " raw " << raw;
+        EXPECT_EQ(static_cast<float>(std::strtod(t.c_str(), nullptr)), static_cast<float>(value))
+            << s.name << " " << t;
+      }
+    }
+  }
 }
 
 TEST(SignalDecode, CsvRowsAndJson) {

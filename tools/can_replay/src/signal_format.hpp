@@ -84,6 +84,18 @@ class Appender {
   void put_number(T v) {
     pos_ = std::to_chars(pos_, end_, v).ptr;
   }
+  // v in decimal: below 100 (most integer parts and counters) from the digit pairs, else
+  // through std::to_chars.
+  void put_unsigned(uint64_t v) {
+    if (v < 10) {
+      *pos_++ = static_cast<char>('0' + v);
+    } else if (v < 100) {
+      std::memcpy(pos_, &kDigitPairs[2 * v], 2);
+      pos_ += 2;
+    } else {
+      put_number(v);
+    }
+  }
   // v in exactly `width` decimal digits, leading zeros kept (v < 10^width), two at a time.
   void put_zero_padded(uint64_t v, int width) {
     int i = width;
@@ -200,13 +212,13 @@ inline constexpr std::array<FractionText, 1000> kFractionTexts = make_fraction_t
 // 1500 -> "1.5".
 inline void put_decimal(Appender& out, uint64_t mag, unsigned decimals) {
   if (decimals == 3) {  // most scaled signals: a division by a constant, the fraction's text
-    out.put_number(mag / 1000u);  // from the table
+    out.put_unsigned(mag / 1000u);  // from the table
     const FractionText& f = kFractionTexts[mag % 1000u];
     out.put(std::string_view(f.text.data(), f.length));
     return;
   }
   const uint64_t div = kPow10Table[decimals];
-  out.put_number(mag / div);
+  out.put_unsigned(mag / div);
   uint64_t fraction = mag % div;
   if (fraction == 0) return;
   unsigned digits = decimals;
@@ -227,9 +239,12 @@ inline void put_value(Appender& out, const Tables& t, uint16_t signal_index, dou
   }
   const ValueFormat& f = t.formats[signal_index];
   switch (f.kind) {
-    case ValueFormat::integer:
-      out.put_number(static_cast<int64_t>(value));
+    case ValueFormat::integer: {
+      const auto v = static_cast<int64_t>(value);
+      if (v < 0) out.put('-');
+      out.put_unsigned(v < 0 ? 0u - static_cast<uint64_t>(v) : static_cast<uint64_t>(v));
       return;
+    }
     case ValueFormat::decimal: {
       const double x = (value - f.offset) * f.inv_scale;  // exact to well under 0.5 (spec rule)
       const auto raw = static_cast<int64_t>(x + std::copysign(0.5, x));

@@ -46,7 +46,7 @@ void CsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
   s.put(',');
   text::put_hex_id(s, f);
   s.put(',');
-  s.put_number(d.node);
+  s.put_unsigned(d.node);
   s.put(',');
   s.put(message);
   const std::size_t shared = static_cast<std::size_t>(s.pos() - shared_.data());
