@@ -9,6 +9,7 @@
 #include <cstring>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "can_replay/signal_decode.hpp"
 #include "can_replay/synth_log.hpp"
@@ -195,6 +196,39 @@ TEST(SignalDecode, CsvRowsAndJson) {
             "{\"name\":\"mode\",\"value\":0,\"unit\":\"\",\"label\":\"torque\"},"
             "{\"name\":\"counter\",\"value\":7,\"unit\":\"\"},"
             "{\"name\":\"rx_rejected_count\",\"value\":300,\"unit\":\"\"}]}\n");
+}
+
+// The interface column follows each frame's interface (the sink keeps the last one's field) and
+// is quoted, quotes doubled, when it holds ',' '"' or '\\', up to 31 quotes (64 bytes).
+TEST(SignalDecode, CsvInterfaceFieldFollowsEachFrame) {
+  p::Heartbeat h;
+  h.state = p::State::fault;
+  h.counter = 7;
+  h.rx_rejected_count = 300;
+  const std::vector<std::string> names = {"can0", "v,can\"1", "can0", std::string(31, '"'),
+                                          "a\\b", "vcan12"};
+  OutputBuffer out;
+  out.open_string();
+  CsvSink csv(out);
+  std::string expected;
+  for (const std::string& name : names) {
+    LogFrame f = encoded(h, 3, false, 1'700'000'000'000'001'000ull);
+    ASSERT_TRUE(f.set_interface(name));
+    DecodedFrame d;
+    ASSERT_EQ(decode_signals(f, d), p::DecodeStatus::ok);
+    csv.frame(f, d);
+    std::string field = name;
+    if (name.find_first_of(",\"\\") != std::string::npos) {
+      field.clear();
+      for (const char c : name) field += c == '"' ? std::string("\"\"") : std::string(1, c);
+      field = '"' + field + '"';
+    }
+    const std::string start = "1700000000.000001," + field + ",0x243,3,heartbeat,";
+    expected += start + "state,4,,fault\n" + start + "mode,0,,torque\n" + start +
+                "counter,7,,\n" + start + "rx_rejected_count,300,,\n";
+  }
+  out.flush();
+  EXPECT_EQ(out.str(), expected);
 }
 
 class CountingSink final : public SignalSink {

@@ -57,7 +57,7 @@ ValueFormat value_format(const SignalInfo& s) {
 Tables::Tables() {
   for (const protocol::MessageInfo& m : protocol::kMessages) {
     by_function[m.function] = &m;
-    message_name[m.function].append(m.name).append(",");
+    message_name[m.function].assign(std::string(m.name).append(","));
   }
   for (std::size_t i = 0; i < kSignals.size(); ++i) {
     const SignalInfo& s = kSignals[i];
@@ -151,13 +151,13 @@ std::size_t TimeFormatter::format(uint64_t timestamp_ns, char* out) {
     const uint64_t secs = timestamp_ns / 1'000'000'000u;
     second_ns_ = secs * 1'000'000'000u;
     ns = timestamp_ns - second_ns_;
-    text::Appender s(text_, text_ + sizeof text_);
+    text::Appender s(text_.data(), text_.data() + text_.size());
     s.put_number(secs);
     s.put('.');
-    length_ = static_cast<std::size_t>(s.pos() - text_);
+    length_ = static_cast<std::size_t>(s.pos() - text_.data());
   }
   text::Appender a(out, out + 40);
-  a.put(std::string_view(text_, length_));
+  a.put_head(text_, length_);  // all of text_ (24 of the 40 bytes), then the fraction after "s."
   put_fraction(a, static_cast<uint32_t>(ns));
   return static_cast<std::size_t>(a.pos() - out);
 }

@@ -63,11 +63,16 @@ class Appender {
   // caller reserved s.room() for it), the position advanced by the text's length.
   void put_slot(const SlotText& s) {
     if (s.text.size() <= SlotText::kRoom) {
-      std::memcpy(pos_, s.padded.data(), SlotText::kRoom);
-      pos_ += s.text.size();
+      put_head(s.padded, s.text.size());
     } else {
       put(s.text);
     }
+  }
+  // The first n bytes of `a`, by a copy of all of `a` (the caller reserved N bytes).
+  template <std::size_t N>
+  void put_head(const std::array<char, N>& a, std::size_t n) {
+    std::memcpy(pos_, a.data(), N);
+    pos_ += n;
   }
   // Exactly `n` bytes of `s`, copied as a whole block of kBlock bytes when n fits in it (the
   // caller reserved the block and `s` holds kBlock readable bytes).
@@ -159,7 +164,7 @@ struct ValueFormat {
 struct Tables {
   std::array<ValueFormat, protocol::kSignals.size()> formats{};
   std::array<const protocol::MessageInfo*, protocol::kFunctionCount> by_function{};
-  std::array<std::string, protocol::kFunctionCount> message_name{};  // "name,"
+  std::array<SlotText, protocol::kFunctionCount> message_name{};      // "name,"
   std::array<SlotText, protocol::kSignals.size()> signal_name{};      // "name,"
   std::array<bool, protocol::kSignals.size()> is_enum{};
   // What follows the value in a CSV row, ",unit,label\n": for an enum signal one per value
@@ -214,7 +219,7 @@ inline void put_decimal(Appender& out, uint64_t mag, unsigned decimals) {
   if (decimals == 3) {  // most scaled signals: a division by a constant, the fraction's text
     out.put_unsigned(mag / 1000u);  // from the table
     const FractionText& f = kFractionTexts[mag % 1000u];
-    out.put(std::string_view(f.text.data(), f.length));
+    out.put_head(f.text, f.length);
     return;
   }
   const uint64_t div = kPow10Table[decimals];

@@ -26,10 +26,10 @@ void CsvSink::begin() {
 
 void CsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
   const text::Tables& t = text::tables();
-  const std::string_view message = t.message_name[d.message->function];
+  const text::SlotText& message = t.message_name[d.message->function];
   // The columns every row of this frame shares, formatted once into shared_ and copied into each
   // row as one block.
-  const std::size_t shared_room = kFrameColumnsRoom + message.size() + text::Appender::kBlock;
+  const std::size_t shared_room = kFrameColumnsRoom + message.room() + text::Appender::kBlock;
   if (shared_.size() < shared_room) shared_.resize(shared_room);
   text::Appender s(shared_.data(), shared_.data() + shared_.size());
   s.put_number_text(time_.format(f.timestamp_ns, s.pos()));
@@ -37,18 +37,17 @@ void CsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
   const std::string_view iface = f.interface_name();
   if (iface != iface_name_) {  // the interface's CSV field, kept while it repeats
     iface_name_.assign(iface);
-    char field[2 + 2 * kMaxIfaceLength];
-    text::Appender a(field, field + sizeof field);
+    text::Appender a(iface_field_.data(), iface_field_.data() + iface_field_.size());
     text::put_csv_interface(a, iface);
-    iface_field_.assign(field, a.pos());
+    iface_field_length_ = static_cast<std::size_t>(a.pos() - iface_field_.data());
   }
-  s.put(iface_field_);
+  s.put_head(iface_field_, iface_field_length_);
   s.put(',');
   text::put_hex_id(s, f);
   s.put(',');
   s.put_unsigned(d.node);
   s.put(',');
-  s.put(message);
+  s.put_slot(message);
   const std::size_t shared = static_cast<std::size_t>(s.pos() - shared_.data());
 
   // Per row: the shared block, the name's slot, the value, the tail's slot.

@@ -59,7 +59,7 @@ class TimeFormatter {
 
  private:
   uint64_t second_ns_ = 0;  // the start of the second text_ holds ("secs."; none while length_ is 0)
-  char text_[24] = {};
+  std::array<char, 24> text_{};
   std::size_t length_ = 0;
 };
 
@@ -81,9 +81,10 @@ class CsvSink final : public SignalSink {
  private:
   OutputBuffer& out_;
   TimeFormatter time_;
-  std::string shared_;       // the current frame's shared columns (and room to copy them by block)
-  std::string iface_name_;   // the last frame's interface
-  std::string iface_field_;  // and its CSV field
+  std::string shared_;  // the current frame's shared columns (and room to copy them by block)
+  std::string iface_name_;  // the last frame's interface
+  std::array<char, 2 + 2 * kMaxIfaceLength> iface_field_{};  // and its CSV field (quoted at most)
+  std::size_t iface_field_length_ = 0;
 };
 
 // JSON: an array of frame objects (lines = false) or one object per line (JSON lines).
