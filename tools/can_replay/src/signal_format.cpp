@@ -82,11 +82,6 @@ Tables::Tables() {
   }
 }
 
-const Tables& tables() {
-  static const Tables t;
-  return t;
-}
-
 void put_csv_interface(Appender& out, std::string_view name) {
   bool plain = true;  // a loop over the few characters: no library call per frame
   for (const char c : name) plain &= c != ',' && c != '"' && c != '\\';

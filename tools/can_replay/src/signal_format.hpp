@@ -187,7 +187,11 @@ struct Tables {
   }
 };
 
-const Tables& tables();
+// Inline: the sinks and the decoder ask for it once a frame (a guard check, no call).
+inline const Tables& tables() {
+  static const Tables t;
+  return t;
+}
 
 // The longest value text: a float's shortest form ("-1.2345678e-38", 15) or an int64 (20).
 inline constexpr std::size_t kMaxValueText = 32;
