@@ -9,9 +9,12 @@ telemetry, heartbeats for a few joints, every payload encoded by the protocol co
   - can_replay decode LOG --threads 2 -o /dev/null   (the same, parse | format on two threads)
   - can_replay decode LOG -o LOG.csv        (the same, written to a file; the file of the
                                              previous run is removed first)
+  - can_replay decode LOG --message host_heartbeat -o /dev/null   (every line read and parsed,
+                                             almost nothing decoded: the parser's share)
   - python-can: every message of CanutilsLogReader(LOG) iterated (no decoding at all)
   - log2asc -I LOG -O /dev/null can0        (can-utils' format conversion)
-and prints the ratios of wall time and of CPU time (user + sys; steadier on a shared machine).
+and prints the ratios of wall time and of CPU time (user + sys; steadier on a shared machine), and
+the floor of decoding to the file: the parse plus the kernel's copy of the CSV into the file.
 The tools' runs are interleaved round by round (python-can's spread over the rounds), so a burst
 of load from another process on a shared machine falls on all of them alike.
 Targets: decoding to the CSV file >= 20x python-can, faster than log2asc, in CPU time (wall time
@@ -36,7 +39,7 @@ def find_python_can():
 
 
 def run(cmd, remove_first=None):
-    """Wall seconds, CPU seconds (user + sys, all threads) and stderr of one run of cmd."""
+    """Wall seconds, (user, sys) CPU seconds (all threads) and stderr of one run of cmd."""
     if remove_first and os.path.exists(remove_first):
         os.remove(remove_first)
     t = time.perf_counter()
@@ -47,23 +50,24 @@ def run(cmd, remove_first=None):
     code = os.waitstatus_to_exitcode(status)
     if code != 0:
         sys.exit(f"{' '.join(cmd)} failed ({code}): {err[-2000:]}")
-    return wall, ru.ru_utime + ru.ru_stime, err
+    return wall, (ru.ru_utime, ru.ru_stime), err
 
 
 def timed(cmds):
     """For each (cmd, repeat, file to remove before each run): the best wall and the best CPU
-    seconds of its runs, and its last stderr. The runs go round by round, a command with fewer
-    repeats spread over the rounds."""
+    seconds of its runs (with the user and sys seconds of that run), and its last stderr. The
+    runs go round by round, a command with fewer repeats spread over the rounds."""
     rounds = max(repeat for _, repeat, _ in cmds)
-    best = [[None, None, ""] for _ in cmds]
+    best = [[None, None, None, ""] for _ in cmds]
     for r in range(rounds):
         for (cmd, repeat, remove_first), b in zip(cmds, best):
             if (r * repeat) % rounds >= repeat:
                 continue
-            wall, cpu, b[2] = run(cmd, remove_first)
+            wall, user_sys, b[3] = run(cmd, remove_first)
             b[0] = wall if b[0] is None else min(b[0], wall)
-            b[1] = cpu if b[1] is None else min(b[1], cpu)
-    return [((w, c), err) for w, c, err in best]
+            if b[1] is None or sum(user_sys) < b[1]:
+                b[1], b[2] = sum(user_sys), user_sys
+    return [((w, c, us), err) for w, c, us, err in best]
 
 
 PYCAN_READ = """
@@ -108,10 +112,13 @@ def main():
           f"{size_mb:.1f} MB ({log})")
 
     csv_path = os.path.join(work, "bench.csv")
-    (ours, summary), (ours_2, _), (ours_csv, _), (l2a, _), (pyc, _) = timed([
+    (ours, summary), (ours_2, _), (ours_csv, _), (parse, _), (l2a, _), (pyc, _) = timed([
         ([can_replay, "decode", log, "-o", "/dev/null"], args.repeat, None),
         ([can_replay, "decode", log, "--threads", "2", "-o", "/dev/null"], args.repeat, None),
         ([can_replay, "decode", log, "-o", csv_path], args.repeat, csv_path),
+        # Every line read and parsed, almost none decoded: what the reader and parser cost.
+        ([can_replay, "decode", log, "--message", "host_heartbeat", "-o", "/dev/null"],
+         args.repeat, None),
         (["log2asc", "-I", log, "-O", "/dev/null", "can0"], args.repeat, None),
         ([pycan, "-c", PYCAN_READ, log, str(args.frames)], args.pycan_repeat, None),
     ])
@@ -124,13 +131,21 @@ def main():
         ("can_replay decode -o /dev/null", ours),
         ("can_replay decode --threads 2 -o /dev/null", ours_2),
         (f"can_replay decode -o bench.csv ({csv_mb:.0f} MB)", ours_csv),
+        ("can_replay decode --message host_heartbeat", parse),
         ("log2asc -O /dev/null", l2a),
         ("python-can CanutilsLogReader (iterate)", pyc),
     ]
     print(f"load average before: {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs")
-    print(f"{'tool':46s} {'wall s':>8s} {'CPU s':>8s} {'frames/s (wall)':>16s}")
-    for name, (wall, cpu) in rows:
-        print(f"{name:46s} {wall:8.3f} {cpu:8.3f} {args.frames / wall:16,.0f}")
+    print(f"{'tool':46s} {'wall s':>8s} {'CPU s':>8s} {'user':>6s} {'sys':>6s} "
+          f"{'frames/s (wall)':>16s}")
+    for name, (wall, cpu, (user, sys_s)) in rows:
+        print(f"{name:46s} {wall:8.3f} {cpu:8.3f} {user:6.3f} {sys_s:6.3f} "
+              f"{args.frames / wall:16,.0f}")
+    # What no formatter can save: reading and parsing the log, and the kernel's copy of the CSV
+    # into the file (the sys time to the file beyond the sys time to /dev/null).
+    floor = parse[1] + max(0.0, ours_csv[2][1] - ours[2][1])
+    print(f"floor of the CSV file (parse + the file's extra sys time): {floor:.3f} s CPU, "
+          f"{pyc[1] / floor:.1f}x python-can at most")
     for label, i in (("wall", 0), ("CPU", 1)):
         print(f"{label:4s} ratio python-can / can_replay decode to the CSV file: "
               f"{pyc[i] / ours_csv[i]:6.1f}x (target >= 20x); log2asc / the same: "
