@@ -141,10 +141,11 @@ def main():
     for name, (wall, cpu, (user, sys_s)) in rows:
         print(f"{name:46s} {wall:8.3f} {cpu:8.3f} {user:6.3f} {sys_s:6.3f} "
               f"{args.frames / wall:16,.0f}")
-    # What no formatter can save: reading and parsing the log, and the kernel's copy of the CSV
-    # into the file (the sys time to the file beyond the sys time to /dev/null).
-    floor = parse[1] + max(0.0, ours_csv[2][1] - ours[2][1])
-    print(f"floor of the CSV file (parse + the file's extra sys time): {floor:.3f} s CPU, "
+    # What no decoder or formatter can save: reading and parsing the log, and the kernel's copy
+    # of the CSV into the file (the CPU time to the file beyond that to /dev/null; the kernel
+    # splits user from sys by sampling, so the totals are compared, not the sys times).
+    floor = parse[1] + max(0.0, ours_csv[1] - ours[1])
+    print(f"floor of the CSV file (parse + the file's extra CPU time): {floor:.3f} s CPU, "
           f"{pyc[1] / floor:.1f}x python-can at most")
     for label, i in (("wall", 0), ("CPU", 1)):
         print(f"{label:4s} ratio python-can / can_replay decode to the CSV file: "
