@@ -146,10 +146,12 @@ TEST(SignalDecode, ValueTextsMatchTheReferenceAndReadBack) {
     for (int k = 0; k < 3000; ++k) {
       int64_t raw = k < 2 ? (k == 0 ? s.raw_min : s.raw_max) : u(rng);
       if (k >= 2 && k < 250) raw = std::clamp<int64_t>(s.raw_min + k - 2, s.raw_min, s.raw_max);
-      const bool plain_integer = s.type != p::SignalType::scaled && s.scale == 1.0 && s.offset == 0.0;
-      const double value = plain_integer ? static_cast<double>(raw)
-                                         : static_cast<double>(static_cast<float>(  // the codec's rounding
-                                               static_cast<double>(raw) * s.scale + s.offset));
+      const bool plain_integer =
+          s.type != p::SignalType::scaled && s.scale == 1.0 && s.offset == 0.0;
+      const double value = plain_integer
+                               ? static_cast<double>(raw)
+                               : static_cast<double>(static_cast<float>(  // the codec's rounding
+                                     static_cast<double>(raw) * s.scale + s.offset));
       const std::string t(buf, format_value(index, value, buf));
       if (plain_integer) {
         std::snprintf(buf, sizeof buf, "%lld", static_cast<long long>(raw));
@@ -224,8 +226,8 @@ TEST(SignalDecode, CsvInterfaceFieldFollowsEachFrame) {
       field = '"' + field + '"';
     }
     const std::string start = "1700000000.000001," + field + ",0x243,3,heartbeat,";
-    expected += start + "state,4,,fault\n" + start + "mode,0,,torque\n" + start +
-                "counter,7,,\n" + start + "rx_rejected_count,300,,\n";
+    expected += start + "state,4,,fault\n" + start + "mode,0,,torque\n" + start + "counter,7,,\n" +
+                start + "rx_rejected_count,300,,\n";
   }
   out.flush();
   EXPECT_EQ(out.str(), expected);

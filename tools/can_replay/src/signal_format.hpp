@@ -164,8 +164,8 @@ struct ValueFormat {
 struct Tables {
   std::array<ValueFormat, protocol::kSignals.size()> formats{};
   std::array<const protocol::MessageInfo*, protocol::kFunctionCount> by_function{};
-  std::array<SlotText, protocol::kFunctionCount> message_name{};      // "name,"
-  std::array<SlotText, protocol::kSignals.size()> signal_name{};      // "name,"
+  std::array<SlotText, protocol::kFunctionCount> message_name{};  // "name,"
+  std::array<SlotText, protocol::kSignals.size()> signal_name{};  // "name,"
   std::array<bool, protocol::kSignals.size()> is_enum{};
   // What follows the value in a CSV row, ",unit,label\n": for an enum signal one per value
   // (the last for values without a name and past 31), else one.

@@ -81,7 +81,7 @@ class CsvSink final : public SignalSink {
  private:
   OutputBuffer& out_;
   TimeFormatter time_;
-  std::string shared_;  // the current frame's shared columns (and room to copy them by block)
+  std::string shared_;      // the current frame's shared columns (and room to copy them by block)
   std::string iface_name_;  // the last frame's interface
   std::array<char, 2 + 2 * kMaxIfaceLength> iface_field_{};  // and its CSV field (quoted at most)
   std::size_t iface_field_length_ = 0;
