@@ -57,12 +57,13 @@ ValueFormat value_format(const SignalInfo& s) {
 Tables::Tables() {
   for (const protocol::MessageInfo& m : protocol::kMessages) {
     by_function[m.function] = &m;
-    message_name[m.function].append(m.name).append(",");
+    message_name[m.function].assign(std::string(m.name).append(","));
   }
   for (std::size_t i = 0; i < kSignals.size(); ++i) {
     const SignalInfo& s = kSignals[i];
     formats[i] = value_format(s);
-    signal_name[i].append(s.name).append(",");
+    signal_name[i].assign(std::string(s.name).append(","));
+    is_enum[i] = s.type == SignalType::enumeration;
     labels[i].fill(std::string_view{});
     if (s.type == SignalType::enumeration) {
       for (const protocol::EnumValueInfo& v : protocol::kEnumValues) {
@@ -71,17 +72,14 @@ Tables::Tables() {
     }
     const std::size_t tails = s.type == SignalType::enumeration ? row_tail[i].size() : 1;
     for (std::size_t v = 0; v < tails; ++v) {
-      std::string& tail = row_tail[i][v];
-      tail.append(",").append(s.unit).append(",").append(labels[i][v]).append("\n");
-      const std::size_t row = signal_name[i].size() + row_tail[i][v].size();
+      SlotText& tail = row_tail[i][v];
+      tail.assign(std::string(",").append(s.unit).append(",").append(labels[i][v]).append("\n"));
+      const std::size_t row = signal_name[i].text.size() + tail.text.size();
       if (row > longest_row_text) longest_row_text = row;
+      const std::size_t room = signal_name[i].room() + tail.room();
+      if (room > longest_row_room) longest_row_room = room;
     }
   }
-}
-
-const Tables& tables() {
-  static const Tables t;
-  return t;
 }
 
 void put_csv_interface(Appender& out, std::string_view name) {
@@ -148,13 +146,13 @@ std::size_t TimeFormatter::format(uint64_t timestamp_ns, char* out) {
     const uint64_t secs = timestamp_ns / 1'000'000'000u;
     second_ns_ = secs * 1'000'000'000u;
     ns = timestamp_ns - second_ns_;
-    text::Appender s(text_, text_ + sizeof text_);
+    text::Appender s(text_.data(), text_.data() + text_.size());
     s.put_number(secs);
     s.put('.');
-    length_ = static_cast<std::size_t>(s.pos() - text_);
+    length_ = static_cast<std::size_t>(s.pos() - text_.data());
   }
   text::Appender a(out, out + 40);
-  a.put(std::string_view(text_, length_));
+  a.put_head(text_, length_);  // all of text_ (24 of the 40 bytes), then the fraction after "s."
   put_fraction(a, static_cast<uint32_t>(ns));
   return static_cast<std::size_t>(a.pos() - out);
 }

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "can_replay/candump_format.hpp"
 #include "protocol/protocol.hpp"
@@ -27,6 +28,22 @@ inline constexpr std::array<char, 200> kDigitPairs = [] {
   return t;
 }();
 
+// A short text of the spec (a signal's "name," or a row's ",unit,label\n") also held zero-padded
+// in a slot of kRoom bytes, for Appender::put_slot.
+struct SlotText {
+  static constexpr std::size_t kRoom = 32;
+  std::array<char, kRoom> padded{};  // the text and zeros, when it fits
+  std::string text;
+
+  void assign(std::string s) {
+    text = std::move(s);
+    padded.fill('\0');
+    if (text.size() <= kRoom) std::memcpy(padded.data(), text.data(), text.size());
+  }
+  // The bytes put_slot may write: the slot, or the text when longer.
+  std::size_t room() const { return text.size() > kRoom ? text.size() : kRoom; }
+};
+
 // Appends text at a position in room the caller reserved (OutputBuffer::reserve): the caller
 // reserves for the longest text it appends, so the appends check nothing; numbers go through
 // std::to_chars, bounded by the end of that room.
@@ -42,9 +59,47 @@ class Appender {
     copy_exact(pos_, s.data(), s.size());
     pos_ += s.size();
   }
+  // The text of a slot: the whole slot copied (one fixed-size copy, no branch on the length; the
+  // caller reserved s.room() for it), the position advanced by the text's length.
+  void put_slot(const SlotText& s) {
+    if (s.text.size() <= SlotText::kRoom) {
+      put_head(s.padded, s.text.size());
+    } else {
+      put(s.text);
+    }
+  }
+  // The first n bytes of `a`, by a copy of all of `a` (the caller reserved N bytes).
+  template <std::size_t N>
+  void put_head(const std::array<char, N>& a, std::size_t n) {
+    std::memcpy(pos_, a.data(), N);
+    pos_ += n;
+  }
+  // Exactly `n` bytes of `s`, copied as a whole block of kBlock bytes when n fits in it (the
+  // caller reserved the block and `s` holds kBlock readable bytes).
+  static constexpr std::size_t kBlock = 64;
+  void put_block(const char* s, std::size_t n) {
+    if (n <= kBlock) {
+      std::memcpy(pos_, s, kBlock);
+      pos_ += n;
+    } else {
+      put(std::string_view(s, n));
+    }
+  }
   template <class T>
   void put_number(T v) {
     pos_ = std::to_chars(pos_, end_, v).ptr;
+  }
+  // v in decimal: below 100 (most integer parts and counters) from the digit pairs, else
+  // through std::to_chars.
+  void put_unsigned(uint64_t v) {
+    if (v < 10) {
+      *pos_++ = static_cast<char>('0' + v);
+    } else if (v < 100) {
+      std::memcpy(pos_, &kDigitPairs[2 * v], 2);
+      pos_ += 2;
+    } else {
+      put_number(v);
+    }
   }
   // v in exactly `width` decimal digits, leading zeros kept (v < 10^width), two at a time.
   void put_zero_padded(uint64_t v, int width) {
@@ -109,13 +164,15 @@ struct ValueFormat {
 struct Tables {
   std::array<ValueFormat, protocol::kSignals.size()> formats{};
   std::array<const protocol::MessageInfo*, protocol::kFunctionCount> by_function{};
-  std::array<std::string, protocol::kFunctionCount> message_name{};  // "name,"
-  std::array<std::string, protocol::kSignals.size()> signal_name{};  // "name,"
+  std::array<SlotText, protocol::kFunctionCount> message_name{};  // "name,"
+  std::array<SlotText, protocol::kSignals.size()> signal_name{};  // "name,"
+  std::array<bool, protocol::kSignals.size()> is_enum{};
   // What follows the value in a CSV row, ",unit,label\n": for an enum signal one per value
   // (the last for values without a name and past 31), else one.
-  std::array<std::array<std::string, 33>, protocol::kSignals.size()> row_tail{};
+  std::array<std::array<SlotText, 33>, protocol::kSignals.size()> row_tail{};
   std::array<std::array<std::string_view, 33>, protocol::kSignals.size()> labels{};
   std::size_t longest_row_text = 0;  // the longest signal_name + row_tail
+  std::size_t longest_row_room = 0;  // the most room() of a signal_name and a row_tail
 
   Tables();
   Tables(const Tables&) = delete;  // labels point into the enum value table
@@ -125,13 +182,16 @@ struct Tables {
   static unsigned label_slot(double value) {
     return value >= 0.0 && value < 32.0 ? static_cast<unsigned>(value) : 32;
   }
-  std::string_view tail(uint16_t signal_index, double value) const {
-    const bool is_enum = protocol::kSignals[signal_index].type == protocol::SignalType::enumeration;
-    return row_tail[signal_index][is_enum ? label_slot(value) : 0];
+  const SlotText& tail(uint16_t signal_index, double value) const {
+    return row_tail[signal_index][is_enum[signal_index] ? label_slot(value) : 0];
   }
 };
 
-const Tables& tables();
+// Inline: the sinks and the decoder ask for it once a frame (a guard check, no call).
+inline const Tables& tables() {
+  static const Tables t;
+  return t;
+}
 
 // The longest value text: a float's shortest form ("-1.2345678e-38", 15) or an int64 (20).
 inline constexpr std::size_t kMaxValueText = 32;
@@ -161,13 +221,13 @@ inline constexpr std::array<FractionText, 1000> kFractionTexts = make_fraction_t
 // 1500 -> "1.5".
 inline void put_decimal(Appender& out, uint64_t mag, unsigned decimals) {
   if (decimals == 3) {  // most scaled signals: a division by a constant, the fraction's text
-    out.put_number(mag / 1000u);  // from the table
+    out.put_unsigned(mag / 1000u);  // from the table
     const FractionText& f = kFractionTexts[mag % 1000u];
-    out.put(std::string_view(f.text.data(), f.length));
+    out.put_head(f.text, f.length);
     return;
   }
   const uint64_t div = kPow10Table[decimals];
-  out.put_number(mag / div);
+  out.put_unsigned(mag / div);
   uint64_t fraction = mag % div;
   if (fraction == 0) return;
   unsigned digits = decimals;
@@ -188,9 +248,12 @@ inline void put_value(Appender& out, const Tables& t, uint16_t signal_index, dou
   }
   const ValueFormat& f = t.formats[signal_index];
   switch (f.kind) {
-    case ValueFormat::integer:
-      out.put_number(static_cast<int64_t>(value));
+    case ValueFormat::integer: {
+      const auto v = static_cast<int64_t>(value);
+      if (v < 0) out.put('-');
+      out.put_unsigned(v < 0 ? 0u - static_cast<uint64_t>(v) : static_cast<uint64_t>(v));
       return;
+    }
     case ValueFormat::decimal: {
       const double x = (value - f.offset) * f.inv_scale;  // exact to well under 0.5 (spec rule)
       const auto raw = static_cast<int64_t>(x + std::copysign(0.5, x));
