@@ -39,3 +39,16 @@ foreach(tool cppcheck clang-tidy)
       ENVIRONMENT TJC_LINT_JOBS=2 FIXTURES_REQUIRED lint_stm32f405 RESOURCE_LOCK build_stm32f405)
   endif()
 endforeach()
+
+# Formatting: every hand-written C++ source follows .clang-format (scripts/check_format.py names
+# each file that differs and its first lines; --fix rewrites them).
+find_program(TJC_CLANG_FORMAT clang-format)
+find_package(Python3 3.11 REQUIRED COMPONENTS Interpreter)
+if(TJC_CLANG_FORMAT)
+  add_test(NAME lint.clang-format
+    COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_format.py
+            --clang-format ${TJC_CLANG_FORMAT})
+  set_tests_properties(lint.clang-format PROPERTIES LABELS lint TIMEOUT 300)
+else()
+  message(STATUS "lint: clang-format not found, lint.clang-format not registered")
+endif()

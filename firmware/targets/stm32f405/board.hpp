@@ -76,7 +76,10 @@ struct BoardClock {
 // by QEMU: it reads 0, as a joint at rest; QEMU's TIM2-5 would count at 1 GHz in any mode).
 // Both read one word at a fixed address, so the tick's instruction count is the same.
 struct DwtCycleCounter {
-  static volatile uint32_t& reg(uintptr_t a) { return *reinterpret_cast<volatile uint32_t*>(a); }
+  static volatile uint32_t& reg(uintptr_t a) {
+    // NOLINTNEXTLINE(performance-no-int-to-ptr): the core's debug registers are at fixed addresses
+    return *reinterpret_cast<volatile uint32_t*>(a);
+  }
   static constexpr uintptr_t kDemcr = 0xE000'EDFC, kDwtCtrl = 0xE000'1000, kDwtCyccnt = 0xE000'1004;
   void start() noexcept {
     reg(kDemcr) = reg(kDemcr) | (1u << 24);  // TRCENA

@@ -87,7 +87,7 @@ class ParamPersistence {
  public:
   using Store = storage::ParamStore<Flash, static_cast<uint16_t>(kPersistentParameterCount)>;
 
-  ParamPersistence(Flash& flash, storage::ParamStoreConfig config)
+  ParamPersistence(Flash& flash, const storage::ParamStoreConfig& config)
       : store_(flash, with_schema(config)) {}
 
   // Boot: the stored record over `joint` and `endpoint` (which hold the defaults going in). Both
