@@ -25,14 +25,16 @@ namespace {
 using namespace tjc;
 using namespace tjc::storage;
 
-[[noreturn]] void violated() { __builtin_trap(); }
+[[noreturn]] void violated() {
+  __builtin_trap();
+}
 
 constexpr uint32_t kSector = 1024;
 constexpr uint16_t kSchema = 3;
 
 bool migrate(uint16_t schema, ParamEntry& e) {
   if (schema == 1 && e.id == 5) return false;  // dropped
-  if (schema <= 2 && e.id == 40) e.id = 48;     // renumbered
+  if (schema <= 2 && e.id == 40) e.id = 48;    // renumbered
   if (schema == 1 && e.id == 17) e.value /= 1000u;
   return true;
 }
@@ -49,8 +51,8 @@ void fix_crcs(std::span<uint8_t> bank) {
   const uint32_t header_bytes = version >> 16;
   const uint32_t count = record::load_u32(bank, record::kSchemaCountOffset) >> 16;
   if (header_bytes == record::kHeaderBytes && record::record_bytes(count) <= bank.size()) {
-    const auto payload = std::span<const uint8_t>(bank).subspan(record::kHeaderBytes,
-                                                                count * record::kEntryBytes);
+    const auto payload =
+        std::span<const uint8_t>(bank).subspan(record::kHeaderBytes, count * record::kEntryBytes);
     record::store_u32(bank, record::kPayloadCrcOffset, crc32(payload));
   }
   if (header_bytes >= record::kMinHeaderBytes && header_bytes <= record::kMaxHeaderBytes &&

@@ -18,7 +18,9 @@ namespace {
 using tjc::sil::ConfigIssue;
 using tjc::sil::SilConfig;
 
-[[noreturn]] void violated() { __builtin_trap(); }
+[[noreturn]] void violated() {
+  __builtin_trap();
+}
 
 std::vector<ConfigIssue> parse_no_throw(const std::string& text, const SilConfig& base,
                                         SilConfig* out) {

@@ -4,8 +4,8 @@
 
 #include <gtest/gtest.h>
 
-#include <cmath>
 #include <bit>
+#include <cmath>
 #include <limits>
 #include <optional>
 #include <vector>
@@ -25,7 +25,9 @@ constexpr uint8_t kNode = 3;
 
 class CanEndpointTest : public ::testing::Test {
  protected:
-  CanEndpointTest() { EXPECT_FALSE(joint.configure(test::without_model_checks(app::JointConfig{}))); }
+  CanEndpointTest() {
+    EXPECT_FALSE(joint.configure(test::without_model_checks(app::JointConfig{})));
+  }
 
   template <class Msg>
   void host_send(const Msg& m, uint8_t node = kNode) {
@@ -255,7 +257,8 @@ class CanEndpointRefusalTest : public CanEndpointTest {
     EXPECT_EQ(reports[0].rejected_count, count);
     EXPECT_EQ(endpoint.rejected_count(), count);
     uint32_t bits = 0;
-    ASSERT_TRUE(endpoint.read_parameter(static_cast<uint16_t>(p::ParamId::rx_rejected_count), bits));
+    ASSERT_TRUE(
+        endpoint.read_parameter(static_cast<uint16_t>(p::ParamId::rx_rejected_count), bits));
     EXPECT_EQ(bits, count);
   }
 };
@@ -481,8 +484,8 @@ TEST_F(CanEndpointParamTest, BadWritesAreRefusedWithTheirReasonAndChangeNothing)
       // over-torque limit, min angle above max angle.
       {static_cast<uint16_t>(p::ParamId::torque_ref_limit_nm), p::ParamType::float32,
        p::param_bits(100.0f), p::ParamStatus::refused},
-      {static_cast<uint16_t>(p::ParamId::min_angle_rad), p::ParamType::float32,
-       p::param_bits(4.0f), p::ParamStatus::refused},
+      {static_cast<uint16_t>(p::ParamId::min_angle_rad), p::ParamType::float32, p::param_bits(4.0f),
+       p::ParamStatus::refused},
       {static_cast<uint16_t>(p::ParamId::can_fd), p::ParamType::boolean, 1,
        p::ParamStatus::refused},  // the port is classic only
       {static_cast<uint16_t>(p::ParamId::store_parameters), p::ParamType::boolean, 1,
@@ -509,11 +512,10 @@ TEST_F(CanEndpointParamTest, EveryWritableParameterTakesItsRangeEndsOrRefusesThe
       continue;
     }
     for (const double end : {info.min, info.max}) {
-      const uint32_t bits = info.type == p::ParamType::float32
-                                ? p::param_bits(static_cast<float>(end))
-                            : info.type == p::ParamType::int32
-                                ? p::param_bits(static_cast<int32_t>(end))
-                                : static_cast<uint32_t>(end);
+      const uint32_t bits =
+          info.type == p::ParamType::float32 ? p::param_bits(static_cast<float>(end))
+          : info.type == p::ParamType::int32 ? p::param_bits(static_cast<int32_t>(end))
+                                             : static_cast<uint32_t>(end);
       const auto before = read(static_cast<p::ParamId>(info.id));
       ASSERT_TRUE(before.has_value());
       const auto r = write_raw(info.id, info.type, bits);
@@ -652,8 +654,7 @@ TEST_F(CanEndpointParamTest, RawTickCarriesTheTicksInputsAndOutputBitExactly) {
   hal.motor_encoder.counts = -123456;  // from the first tick on: no jump, no over-speed
   hal.link_encoder.code = 0x5ABCD;     // 19-bit code (-1.83 rad)
   hal.torque_sensor.code = -4321;
-  ASSERT_EQ(write(p::ParamId::raw_stream, p::ParamType::boolean, 1)->status,
-            p::ParamStatus::ok);
+  ASSERT_EQ(write(p::ParamId::raw_stream, p::ParamType::boolean, 1)->status, p::ParamStatus::ok);
   host_send(p::StateCommand{p::Command::enable, p::Mode::torque});
   p::TorqueSetpoint sp;
   sp.torque_nm = 1.5f;

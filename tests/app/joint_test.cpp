@@ -158,7 +158,7 @@ TEST_F(JointTest, ASetpointCheckedBeforeALimitChangeIsCheckedAgain) {
   ASSERT_TRUE(joint.submit({Command::Kind::enable}));
   torque(10.0f);  // within the 40 Nm in effect now, beyond the 5 Nm of the write before it
   torque(4.0f);   // within both
-  joint.tick();  // hands the write to background(); the rest waits behind it
+  joint.tick();   // hands the write to background(); the rest waits behind it
   joint.background();
   joint.tick();  // installs it, then the rest in order
   app::ParamResult r;
@@ -646,7 +646,7 @@ TEST(JointTimingTest, SuspendingBeforeTheFirstTickChangesNothing) {
   FakeHal hal;
   app::Joint<FakeHal, float> joint{hal};
   ASSERT_FALSE(joint.configure(test_config()));
-  joint.suspend_timing_checks();  // not running yet: the first tick still takes its references
+  joint.suspend_timing_checks();    // not running yet: the first tick still takes its references
   hal.motor_encoder.counts = 5000;  // a reference, not an increment
   hal.clock.us = 7'000'000;
   joint.tick();

@@ -24,18 +24,22 @@ int dump(const char* path) {
     if (s == ReadStatus::end) break;
     if (s == ReadStatus::error) {
       const std::string_view k = to_string(r.error().kind);
-      std::printf("{\"line\":%llu,\"error\":\"%.*s\"}\n", static_cast<unsigned long long>(r.error().line),
-                  static_cast<int>(k.size()), k.data());
+      std::printf("{\"line\":%llu,\"error\":\"%.*s\"}\n",
+                  static_cast<unsigned long long>(r.error().line), static_cast<int>(k.size()),
+                  k.data());
       if (!r.error().frame_valid) continue;
     }
     std::printf(
         "{\"line\":%llu,\"t_ns\":%llu,\"iface\":\"%.*s\",\"id\":%u,\"ext\":%s,\"rtr\":%s,\"fd\":%s,"
         "\"brs\":%s,\"esi\":%s,\"err\":%s,\"len\":%u,\"len8_dlc\":%u,\"dir\":\"%s\",\"data\":\"",
-        static_cast<unsigned long long>(r.line_number()), static_cast<unsigned long long>(f.timestamp_ns),
-        static_cast<int>(f.iface_length), f.iface.data(), f.id, f.extended ? "true" : "false",
-        f.remote ? "true" : "false", f.fd ? "true" : "false", f.brs() ? "true" : "false",
-        f.esi() ? "true" : "false", f.error ? "true" : "false", unsigned{f.length}, unsigned{f.len8_dlc},
-        f.direction == Direction::rx ? "R" : f.direction == Direction::tx ? "T" : "");
+        static_cast<unsigned long long>(r.line_number()),
+        static_cast<unsigned long long>(f.timestamp_ns), static_cast<int>(f.iface_length),
+        f.iface.data(), f.id, f.extended ? "true" : "false", f.remote ? "true" : "false",
+        f.fd ? "true" : "false", f.brs() ? "true" : "false", f.esi() ? "true" : "false",
+        f.error ? "true" : "false", unsigned{f.length}, unsigned{f.len8_dlc},
+        f.direction == Direction::rx   ? "R"
+        : f.direction == Direction::tx ? "T"
+                                       : "");
     if (!f.remote) {
       for (unsigned i = 0; i < f.length; ++i) std::printf("%02X", f.data[i]);
     }

@@ -2,8 +2,8 @@
 // frame written with the candump writer) replays bit-exactly through the firmware's application;
 // a changed gain moves the output and is reported; broken logs are counted, never a crash.
 #include <gtest/gtest.h>
-#include <unistd.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -189,7 +189,8 @@ TEST(FirmwareReplay, ChangedGainReportsTheFirstDivergence) {
     ASSERT_TRUE(r.sum.first_divergence.has_value());
     const ReplayTick& d = *r.sum.first_divergence;
     EXPECT_GT(d.diff_nm, 0.0);
-    EXPECT_EQ(d.diff_nm, std::fabs(static_cast<double>(d.recorded_nm) - static_cast<double>(d.replayed_nm)));
+    EXPECT_EQ(d.diff_nm,
+              std::fabs(static_cast<double>(d.recorded_nm) - static_cast<double>(d.replayed_nm)));
     EXPECT_EQ(d.recorded_state, static_cast<int>(app::DriveState::enabled));
     EXPECT_GT(r.sum.ticks_diverged, 100u);
     EXPECT_GE(r.sum.max_abs_diff_nm, d.diff_nm);
@@ -258,7 +259,8 @@ TEST(FirmwareReplay, BrokenLogIsCountedAndResynchronised) {
 }
 
 int run(const std::string& args) {
-  const std::string cmd = std::string(TJC_CAN_REPLAY_EXE) + " " + args + " > " + temp_path("cli.out") + " 2>&1";
+  const std::string cmd =
+      std::string(TJC_CAN_REPLAY_EXE) + " " + args + " > " + temp_path("cli.out") + " 2>&1";
   const int rc = std::system(cmd.c_str());
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }

@@ -41,15 +41,15 @@ std::vector<Event> read_all(LogReader& r) {
 
 TEST(LogReader, ReportsEveryErrorWithItsLineAndCountsByKind) {
   const std::string text =
-      "(1.000000) can0 123#00\n"    // 1 ok
-      "\n"                          // 2 blank: skipped
-      "(1.000100) can0 12G#00\n"    // 3 bad_id
-      "(1.000200) can0 123#0\n"     // 4 bad_length
-      "garbage\n"                   // 5 malformed
+      "(1.000000) can0 123#00\n"        // 1 ok
+      "\n"                              // 2 blank: skipped
+      "(1.000100) can0 12G#00\n"        // 3 bad_id
+      "(1.000200) can0 123#0\n"         // 4 bad_length
+      "garbage\n"                       // 5 malformed
       "(1.000300) can0 123#\x01\xff\n"  // 6 binary
-      "(0.999000) can0 124#01\n"    // 7 non_monotonic, frame valid
-      "(1.000400) can0 125#02\n"    // 8 ok
-      "(1.000500) can0 126#0";      // 9 truncated (no newline, does not parse)
+      "(0.999000) can0 124#01\n"        // 7 non_monotonic, frame valid
+      "(1.000400) can0 125#02\n"        // 8 ok
+      "(1.000500) can0 126#0";          // 9 truncated (no newline, does not parse)
   LogReader r;
   r.open_memory(text);
   const std::vector<Event> ev = read_all(r);
@@ -92,13 +92,15 @@ TEST(LogReader, OverLongAndNewlineFreeBinaryIsOneErrorPerLine) {
   ReaderOptions o;
   o.buffer_bytes = 256;
   o.max_line_bytes = 100;
-  const std::string path = ::testing::TempDir() + "can_log_long_" + std::to_string(::getpid()) + ".log";
+  const std::string path =
+      ::testing::TempDir() + "can_log_long_" + std::to_string(::getpid()) + ".log";
   {
     std::ofstream f(path, std::ios::binary);
     f << "(1.0) can0 123#00\n";
     for (int i = 0; i < 5000; ++i) f << static_cast<char>('A' + i % 26);  // 5000 bytes, one line
     f << "\n(2.0) can0 124#01\n";
-    for (int i = 0; i < 3000; ++i) f << static_cast<char>((i * 37) % 256 == 10 ? 0 : (i * 37) % 256);  // no newline
+    for (int i = 0; i < 3000; ++i)
+      f << static_cast<char>((i * 37) % 256 == 10 ? 0 : (i * 37) % 256);  // no newline
   }
   LogReader r(o);
   ASSERT_TRUE(r.open_file(path));
@@ -118,12 +120,13 @@ TEST(LogReader, SmallBufferFileReadsLikeMemory) {
   std::string text;
   for (int i = 0; i < 500; ++i) {
     char line[96];
-    std::snprintf(line, sizeof line, "(%d.%06d) can%d %03X#%02X%s\n", 100 + i / 1000, i,
-                  i % 3, i & 0x7FF, i & 0xFF, i % 7 == 0 ? " R" : "");
+    std::snprintf(line, sizeof line, "(%d.%06d) can%d %03X#%02X%s\n", 100 + i / 1000, i, i % 3,
+                  i & 0x7FF, i & 0xFF, i % 7 == 0 ? " R" : "");
     text += line;
     if (i % 50 == 0) text += "junk line\r\n";
   }
-  const std::string path = ::testing::TempDir() + "can_log_small_" + std::to_string(::getpid()) + ".log";
+  const std::string path =
+      ::testing::TempDir() + "can_log_small_" + std::to_string(::getpid()) + ".log";
   {
     std::ofstream f(path, std::ios::binary);
     f << text;
@@ -160,7 +163,8 @@ TEST(LogWriter, WrittenFramesReadBackIdentically) {
   const char* lines[] = {"(1700000000.000001) can0 123#DEADBEEF",
                          "(1700000000.000002) can1 1FFFFFFF#R",
                          "(1700000000.000003) can0 7FF#R8_F R",
-                         ("(1700000000.000004) can0 000##3" "00112233445566778899AABBCCDDEEFF"),
+                         ("(1700000000.000004) can0 000##3"
+                          "00112233445566778899AABBCCDDEEFF"),
                          "(1700000000.000005) can0 20000004#0004000000000000",
                          "(1700000000.000006) can0 456#1122334455667788_9 T",
                          "(1700000000.000006500) vcan0 00000001##1"};

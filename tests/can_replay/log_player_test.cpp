@@ -115,8 +115,8 @@ TEST(PlayLog, LoopsStartRightAfterTheLastFrame) {
   EXPECT_EQ(st.sent, 12u);
   const std::vector<CanFrame> rx = rig.drain();
   ASSERT_EQ(rx.size(), 12u);
-  EXPECT_EQ(offsets(rx), (std::vector<uint64_t>{0, 1000, 2500, 10000, 10000, 11000, 12500, 20000, 20000,
-                                                21000, 22500, 30000}));
+  EXPECT_EQ(offsets(rx), (std::vector<uint64_t>{0, 1000, 2500, 10000, 10000, 11000, 12500, 20000,
+                                                20000, 21000, 22500, 30000}));
 }
 
 TEST(PlayLog, RemapsNodesOfStandardIdentifiersOnly) {

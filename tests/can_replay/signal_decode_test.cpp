@@ -192,12 +192,14 @@ TEST(SignalDecode, CsvRowsAndJson) {
   json.frame(f, d);
   json.end();
   jout.flush();
-  EXPECT_EQ(jout.str(),
-            "{\"t\":1700000000.000001,\"iface\":\"can0\",\"id\":579,\"node\":3,\"message\":\"heartbeat\","
-            "\"fd\":false,\"signals\":[{\"name\":\"state\",\"value\":4,\"unit\":\"\",\"label\":\"fault\"},"
-            "{\"name\":\"mode\",\"value\":0,\"unit\":\"\",\"label\":\"torque\"},"
-            "{\"name\":\"counter\",\"value\":7,\"unit\":\"\"},"
-            "{\"name\":\"rx_rejected_count\",\"value\":300,\"unit\":\"\"}]}\n");
+  EXPECT_EQ(
+      jout.str(),
+      "{\"t\":1700000000.000001,\"iface\":\"can0\",\"id\":579,\"node\":3,\"message\":\"heartbeat\","
+      "\"fd\":false,\"signals\":[{\"name\":\"state\",\"value\":4,\"unit\":\"\",\"label\":\"fault\"}"
+      ","
+      "{\"name\":\"mode\",\"value\":0,\"unit\":\"\",\"label\":\"torque\"},"
+      "{\"name\":\"counter\",\"value\":7,\"unit\":\"\"},"
+      "{\"name\":\"rx_rejected_count\",\"value\":300,\"unit\":\"\"}]}\n");
 }
 
 // The interface column follows each frame's interface (the sink keeps the last one's field) and
@@ -290,11 +292,11 @@ TEST(RunDecode, FiltersByNodeMessageAndTime) {
 
 TEST(RunDecode, CountsDecodeErrorsAndStrictStops) {
   const std::string text =
-      "(1.000000) can0 181#000000000000\n"  // telemetry_fast 6 bytes: wrong_length
-      "(1.000001) can0 7C1#00\n"            // unknown_id
-      "(1.000002) can0 123\n"               // malformed (no #)
+      "(1.000000) can0 181#000000000000\n"           // telemetry_fast 6 bytes: wrong_length
+      "(1.000001) can0 7C1#00\n"                     // unknown_id
+      "(1.000002) can0 123\n"                        // malformed (no #)
       "(1.000003) can0 20000080#0000000000000000\n"  // a CAN error frame: counted, not an error
-      "(1.000004) can0 241#0200FFFF\n";     // heartbeat node 1: ok
+      "(1.000004) can0 241#0200FFFF\n";              // heartbeat node 1: ok
   std::vector<std::pair<uint64_t, ErrorKind>> seen;
   auto on_error = [&](const LogError& e) { seen.emplace_back(e.line, e.kind); };
   LogReader r;
@@ -347,7 +349,8 @@ TEST(RunDecode, TwoThreadsWriteTheSameOutput) {
     CsvSink sink(out);
     DecodeOptions o;
     o.threads = threads;
-    const DecodeSummary s = run_decode(r, o, sink, [&](const LogError& e) { error_lines.push_back(e.line); });
+    const DecodeSummary s =
+        run_decode(r, o, sink, [&](const LogError& e) { error_lines.push_back(e.line); });
     out.flush();
     csv = out.str();
     return s;

@@ -209,7 +209,6 @@ TEST(JointController, ResetIsBumplessForEveryCompensation) {
   }
 }
 
-
 TEST(JointController, InvalidConfigurationIsReportedAndChangesNothing) {
   ControllerConfig bad = base_config(Compensation::dob);
   bad.pi.ki = kNan;

@@ -67,7 +67,8 @@ int32_t scale_int(int32_t v, ScaledCoef c) {
 }
 // r 2^k for k = 0..62 (beyond 32 the int64 product could overflow: any r != 0 saturates there).
 int32_t scale_pow2(int32_t r, int k) {
-  if (k > 32) return r == 0 ? 0 : (r > 0 ? static_cast<int32_t>(kMax32) : static_cast<int32_t>(kMin32));
+  if (k > 32)
+    return r == 0 ? 0 : (r > 0 ? static_cast<int32_t>(kMax32) : static_cast<int32_t>(kMin32));
   return saturate32(int64_t{r} * (int64_t{1} << k));
 }
 template <int F>
@@ -386,9 +387,23 @@ struct SplitMix64 {
 // Mantissas for one shift: the 29-bit range from_double produces (both ends, both signs), the
 // int32 corners, random ones of every size.
 std::vector<int32_t> coef_mantissas(std::mt19937_64& rng) {
-  std::vector<int32_t> m = {1 << 28, (1 << 28) + 1, (1 << 29) - 1, 1 << 29, -(1 << 28),
-                            -(1 << 28) - 1, -(1 << 29) + 1, -(1 << 29), kMaxRaw, kMinRaw,
-                            kMinRaw + 1, 1, -1, 3, 1 << 30, -(1 << 30), (1 << 30) - 1};
+  std::vector<int32_t> m = {1 << 28,
+                            (1 << 28) + 1,
+                            (1 << 29) - 1,
+                            1 << 29,
+                            -(1 << 28),
+                            -(1 << 28) - 1,
+                            -(1 << 29) + 1,
+                            -(1 << 29),
+                            kMaxRaw,
+                            kMinRaw,
+                            kMinRaw + 1,
+                            1,
+                            -1,
+                            3,
+                            1 << 30,
+                            -(1 << 30),
+                            (1 << 30) - 1};
   for (int i = 0; i < 8; ++i) {
     const auto r = static_cast<int32_t>(rng());
     m.push_back(r >> 3);  // 29 bits
@@ -422,8 +437,8 @@ TEST(FixedPointReference, ScaledCoefEveryShiftDenseRaws) {
 void check_coefs_every_raw(uint64_t begin, uint64_t end) {
   Mismatches bad;
   std::vector<ScaledCoef> coefs;
-  for (double v : {0.3, -0.3, 0.2, -0.45, 0.1, -0.07, 0.05, 0.02, -3e-3, 1e-3, 1e-5, -1e-9, 3e-12,
-                   0.7, -0.9, 1.5, 3.3, -100.0, 1e4, 3e8}) {
+  for (double v : {0.3,  -0.3,  0.2,   -0.45, 0.1,  -0.07, 0.05, 0.02,   -3e-3, 1e-3,
+                   1e-5, -1e-9, 3e-12, 0.7,   -0.9, 1.5,   3.3,  -100.0, 1e4,   3e8}) {
     coefs.push_back(ScaledCoef::from_double(v));
   }
   for (int s : {30, 31, 32, 33, 40, 62}) {
@@ -581,7 +596,8 @@ TEST(FixedPointReference, ScalePow2EveryRaw) {
   for (int k = 0; k <= 62; ++k) {
     for (int32_t r : rs) {
       bad.check(ScalarOps<Q16>::scale_pow2(Q16::from_raw(r), k).raw, spec::scale_pow2(r, k),
-                "scale_pow2", (uint64_t{static_cast<uint32_t>(k)} << 32) | static_cast<uint32_t>(r));
+                "scale_pow2",
+                (uint64_t{static_cast<uint32_t>(k)} << 32) | static_cast<uint32_t>(r));
     }
   }
 }

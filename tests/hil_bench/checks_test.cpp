@@ -19,8 +19,8 @@ TEST(StepResponse, OvershootRiseAndSettlingOfASecondOrderStep) {
   for (int i = 0; i < 2000; ++i) {
     const double ti = i * 1e-3;
     t.push_back(ti);
-    x.push_back(1 - std::exp(-z * w * ti) * (std::cos(wd * ti) + z / std::sqrt(1 - z * z) *
-                                                                      std::sin(wd * ti)));
+    x.push_back(1 - std::exp(-z * w * ti) *
+                        (std::cos(wd * ti) + z / std::sqrt(1 - z * z) * std::sin(wd * ti)));
   }
   const StepResponse r = step_response(t, x, 0.0, 1.0, 2.0);
   EXPECT_NEAR(r.overshoot_percent, 100 * std::exp(-kPi * z / std::sqrt(1 - z * z)), 0.1);
@@ -51,7 +51,8 @@ RunRecord first_order_chirp(const Scenario& sc, double fc) {
   for (int i = 0; i < static_cast<int>(s.duration_s / dt); ++i) {
     const double t = i * dt;
     const double k = std::log(s.f1_hz / s.f0_hz);
-    const double phase = 2 * kPi * s.f0_hz * s.duration_s * (std::exp(k * t / s.duration_s) - 1) / k;
+    const double phase =
+        2 * kPi * s.f0_hz * s.duration_s * (std::exp(k * t / s.duration_s) - 1) / k;
     const double u = s.amplitude * std::sin(phase);
     y = a * y + (1 - a) * u;
     r.fast.push_back({t, static_cast<float>(y), 0, 0, 0, 0, 2, 0, u, kNaN, 0});
@@ -110,8 +111,8 @@ TEST(Checks, TorqueErrorFaultsAndTheImplicitChecks) {
   RunRecord r;
   r.spans = {{0.0, 1.0, true, false, ""}};
   for (int i = 0; i < 1000; ++i) {  // error alternates +-0.1: RMS 0.1
-    r.fast.push_back({i * 1e-3, static_cast<float>(i % 2 ? 0.9 : 1.1), 0, 0, 0, 0, 2, 0, 1.0,
-                      kNaN, 0});
+    r.fast.push_back(
+        {i * 1e-3, static_cast<float>(i % 2 ? 0.9 : 1.1), 0, 0, 0, 0, 2, 0, 1.0, kNaN, 0});
   }
   r.end_s = 1.0;
   ScenarioResult res = evaluate(sc, r);

@@ -58,13 +58,14 @@ TEST_F(JointClientTest, PositionModeWithTheTunedGainsSetOverTheBus) {
   // the gravity feed-forward m g lc, written as parameters, settle in a fraction of a second.
   const sim::PlantParams& plant = world().board(0).sim().plant().params();
   const double mgl = plant.link_mass_kg * plant.gravity_m_s2 * plant.link_com_m;
-  const std::pair<p::ParamId, double> tuned[] = {
-      {p::ParamId::pi_kp, 0.05},           {p::ParamId::pi_ki, 0.3},
-      {p::ParamId::pd_kp_nm_per_rad, 60},  {p::ParamId::pd_kd_nm_s_per_rad, 6},
-      {p::ParamId::gravity_torque_nm, mgl}};
+  const std::pair<p::ParamId, double> tuned[] = {{p::ParamId::pi_kp, 0.05},
+                                                 {p::ParamId::pi_ki, 0.3},
+                                                 {p::ParamId::pd_kp_nm_per_rad, 60},
+                                                 {p::ParamId::pd_kd_nm_s_per_rad, 6},
+                                                 {p::ParamId::gravity_torque_nm, mgl}};
   for (const auto& [id, value] : tuned) {
-    const auto r = client.set_param(1, static_cast<uint16_t>(id),
-                                    p::param_bits(static_cast<float>(value)));
+    const auto r =
+        client.set_param(1, static_cast<uint16_t>(id), p::param_bits(static_cast<float>(value)));
     ASSERT_TRUE(r) << r.error().message;
   }
   ASSERT_TRUE(client.select_mode(1, p::Mode::position));

@@ -51,7 +51,7 @@ TEST(Jointctl, ListFindsEverySimulatedJoint) {
 TEST(Jointctl, EnableTorqueAndStreamToCsv) {
   const auto csv = scratch("stream.csv");
   const Outcome r = jointctl("--sil 1 mode torque enable torque 2.0 --hold 0.3 stream -d 0.02 -o " +
-                         csv.string());
+                             csv.string());
   ASSERT_EQ(r.status, 0) << r.out;
   std::ifstream in(csv);
   std::string header, line, last;

@@ -52,14 +52,14 @@ TEST_P(NoFalsePositives, OverCanWithMarginsToEveryThreshold) {
   EXPECT_TRUE(rig.reports.empty());
   EXPECT_EQ(rig.joint().state(), app::DriveState::enabled);
   const app::FaultDetectionConfig& d = rig.joint().config().detection;
-  std::printf("%s: residual %.3f / %.3f Nm, noise %.3f / %.3f Nm, spring %.2f Nm, following %.3f / "
-              "%.3f rad, dob %.4f / %.4f Nm, steps motor %d link %d counts, jitter max %u us\n",
-              GetParam().c_str(), static_cast<double>(m.residual_nm), d.deflection_mismatch_nm,
-              static_cast<double>(m.noise_nm), d.torque_noise_limit_nm,
-              static_cast<double>(m.spring_torque_nm), static_cast<double>(m.following_error_rad),
-              d.following_error_rad, static_cast<double>(m.dob_excess_nm), d.dob_fault_limit_nm,
-              m.motor_step_counts, m.link_step_counts,
-              rig.joint().timing().jitter_max_us);
+  std::printf(
+      "%s: residual %.3f / %.3f Nm, noise %.3f / %.3f Nm, spring %.2f Nm, following %.3f / "
+      "%.3f rad, dob %.4f / %.4f Nm, steps motor %d link %d counts, jitter max %u us\n",
+      GetParam().c_str(), static_cast<double>(m.residual_nm), d.deflection_mismatch_nm,
+      static_cast<double>(m.noise_nm), d.torque_noise_limit_nm,
+      static_cast<double>(m.spring_torque_nm), static_cast<double>(m.following_error_rad),
+      d.following_error_rad, static_cast<double>(m.dob_excess_nm), d.dob_fault_limit_nm,
+      m.motor_step_counts, m.link_step_counts, rig.joint().timing().jitter_max_us);
   // Margins: at most half of each threshold (so model and noise changes show up here first).
   EXPECT_LT(m.residual_nm, 0.5 * d.deflection_mismatch_nm);
   EXPECT_LT(m.noise_nm, 0.5 * d.torque_noise_limit_nm);
@@ -81,9 +81,9 @@ INSTANTIATE_TEST_SUITE_P(Scenarios, NoFalsePositives,
 // any sample.
 TEST(NoFalsePositivesRunner, EveryScenarioAndCompensation) {
   for (const sil::ScenarioInfo& s : sil::scenarios()) {
-    for (const control::Compensation c : {control::Compensation::dob,
-                                          control::Compensation::friction,
-                                          control::Compensation::none}) {
+    for (const control::Compensation c :
+         {control::Compensation::dob, control::Compensation::friction,
+          control::Compensation::none}) {
       const sil::RunResult r = sil::run_scenario(sil::default_config(), s, c, {});
       uint16_t faults = 0;
       for (const sil::Sample& x : r.samples) faults |= x.fault;

@@ -125,9 +125,9 @@ TEST_F(FaultInjection, TorqueSensorStuckWhileTheTorqueChanges) {
   const double frozen = rig.sim().plant().joint_torque_nm();
   torque_nm = 5.0f;
   uint32_t onset = 0;
-  const int latency = run_until_onset(app::kFaultTorqueSensorStuck, 50, [&] {
-    return std::fabs(rig.sim().plant().joint_torque_nm() - frozen) > 0.3;
-  }, onset);
+  const int latency = run_until_onset(
+      app::kFaultTorqueSensorStuck, 50,
+      [&] { return std::fabs(rig.sim().plant().joint_torque_nm() - frozen) > 0.3; }, onset);
   expect_detected("torque_sensor_stuck", app::kFaultTorqueSensorStuck, onset, latency,
                   Reaction::zero_torque);
   expect_torque_bounded();
@@ -210,9 +210,9 @@ TEST_F(FaultInjection, OverTorqueFromARunawayMotor) {
   d.step_time_s = rig.sim().plant().time_s();
   rig.sim().plant().set_disturbance(d);
   uint32_t onset = 0;
-  const int latency = run_until_onset(app::kFaultOverTorque, 100, [&] {
-    return std::fabs(rig.sim().plant().joint_torque_nm()) > 10.0;
-  }, onset);
+  const int latency = run_until_onset(
+      app::kFaultOverTorque, 100,
+      [&] { return std::fabs(rig.sim().plant().joint_torque_nm()) > 10.0; }, onset);
   expect_detected("over_torque", app::kFaultOverTorque, onset, latency, Reaction::zero_torque);
   // (no torque bound here: the runaway keeps pushing with the drive off, which is the point)
 }
@@ -222,9 +222,9 @@ TEST_F(FaultInjection, OverSpeed) {
   start(p::Mode::torque);
   torque_nm = 8.0f;  // lifts the link fast
   uint32_t onset = 0;
-  const int latency = run_until_onset(app::kFaultOverSpeed, 500, [&] {
-    return std::fabs(rig.sim().plant().state().link_velocity_rad_s) > 1.0;
-  }, onset);
+  const int latency = run_until_onset(
+      app::kFaultOverSpeed, 500,
+      [&] { return std::fabs(rig.sim().plant().state().link_velocity_rad_s) > 1.0; }, onset);
   expect_detected("over_speed", app::kFaultOverSpeed, onset, latency, Reaction::zero_torque);
   expect_torque_bounded();
 }
@@ -236,9 +236,9 @@ TEST_F(FaultInjection, PositionLimitWithHoldReaction) {
   start(p::Mode::torque);
   torque_nm = 8.0f;
   uint32_t onset = 0;
-  const int latency = run_until_onset(app::kFaultPositionLimit, 1000, [&] {
-    return rig.sim().plant().state().link_angle_rad > 0.35;
-  }, onset);
+  const int latency = run_until_onset(
+      app::kFaultPositionLimit, 1000,
+      [&] { return rig.sim().plant().state().link_angle_rad > 0.35; }, onset);
   expect_detected("position_limit", app::kFaultPositionLimit, onset, latency,
                   Reaction::hold_position);
   EXPECT_NE(rig.joint().telemetry().motor_torque_nm, 0.0f) << "hold keeps the drive on";
@@ -250,12 +250,17 @@ TEST_F(FaultInjection, FollowingErrorOnABlockedLink) {
   rig.sim().plant().set_link_locked(true, rig.sim().plant().state().link_angle_rad);
   float ref = 0.0f;
   uint32_t onset = 0;
-  const int latency = run_until_onset(app::kFaultFollowingError, 1000, [&] {
-    return static_cast<double>(ref) - rig.sim().plant().state().link_angle_rad > 0.75;  // the ref sent last
-  }, onset, [&] {
-    ref += 0.002f;  // 2 rad/s ramp into the obstacle
-    rig.position(ref, 2.0f);
-  });
+  const int latency = run_until_onset(
+      app::kFaultFollowingError, 1000,
+      [&] {
+        return static_cast<double>(ref) - rig.sim().plant().state().link_angle_rad >
+               0.75;  // the ref sent last
+      },
+      onset,
+      [&] {
+        ref += 0.002f;  // 2 rad/s ramp into the obstacle
+        rig.position(ref, 2.0f);
+      });
   expect_detected("following_error", app::kFaultFollowingError, onset, latency, Reaction::damp);
   expect_torque_bounded();
 }
@@ -278,8 +283,7 @@ TEST_F(FaultInjection, CommandTimeout) {
   for (int i = 0; i < 50; ++i) rig.step();  // silent host, up to the 50 ms timeout
   EXPECT_EQ(rig.joint().faults(), 0);
   const int latency = run_until(app::kFaultCommandTimeout, last + 50, 20, [] {});
-  expect_detected("command_timeout", app::kFaultCommandTimeout, last + 50, latency,
-                  Reaction::damp);
+  expect_detected("command_timeout", app::kFaultCommandTimeout, last + 50, latency, Reaction::damp);
   expect_torque_bounded();
 }
 

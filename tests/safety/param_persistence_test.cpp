@@ -19,8 +19,10 @@ constexpr storage::ParamStoreConfig kBanks{.bank_a_sector = 1, .bank_b_sector = 
 
 // One boot: the defaults, the stored record over them, a rig running with the result.
 struct Boot {
-  explicit Boot(sim::SimFlash& flash) : persistence(flash, kBanks), flow(persistence, watchdog, {}) {
-    app::JointConfig joint = sil::joint_config_for(sil::default_config(), control::Compensation::dob);
+  explicit Boot(sim::SimFlash& flash)
+      : persistence(flash, kBanks), flow(persistence, watchdog, {}) {
+    app::JointConfig joint =
+        sil::joint_config_for(sil::default_config(), control::Compensation::dob);
     app::CanEndpointConfig endpoint = Rig::endpoint_config();
     endpoint.storage_available = true;
     load = persistence.load(joint, endpoint);
@@ -99,7 +101,8 @@ TEST(ParamPersistence, ParametersSetOverCanAndStoredComeBackAfterAReboot) {
             static_cast<uint32_t>(app::ParamLoadStatus::loaded));
   EXPECT_EQ(second.read(p::ParamId::deflection_mismatch_nm), p::param_bits(3.5f));
   // Unchanged parameters are the defaults as stored: float32, like every float parameter.
-  const double ki = sil::joint_config_for(sil::default_config(), control::Compensation::dob).control.pi.ki;
+  const double ki =
+      sil::joint_config_for(sil::default_config(), control::Compensation::dob).control.pi.ki;
   EXPECT_EQ(j.control.pi.ki, static_cast<double>(static_cast<float>(ki)));
 }
 
@@ -158,7 +161,8 @@ TEST(ParamPersistence, APowerCutDuringAStoreLeavesTheOldSetOrTheNewNeverAMix) {
 }
 
 TEST(ParamPersistence, RecordsTheFirmwareCannotUseLeaveTheDefaults) {
-  app::JointConfig defaults = sil::joint_config_for(sil::default_config(), control::Compensation::dob);
+  app::JointConfig defaults =
+      sil::joint_config_for(sil::default_config(), control::Compensation::dob);
   {  // a newer schema: refused and left in flash
     sim::SimFlash flash = sim::SimFlash::stm32f405();
     storage::ParamStoreConfig newer = kBanks;
@@ -191,12 +195,14 @@ TEST(ParamPersistence, RecordsTheFirmwareCannotUseLeaveTheDefaults) {
       app::CanEndpointConfig e;
       const app::PersistenceLoad load = persistence.load(j, e);
       EXPECT_EQ(load.status, app::ParamLoadStatus::rejected);
-      EXPECT_EQ(j.control.pi.ki, defaults.control.pi.ki) << "nothing applied, not even the good one";
+      EXPECT_EQ(j.control.pi.ki, defaults.control.pi.ki)
+          << "nothing applied, not even the good one";
     }
   }
   {  // bad bank configuration
     sim::SimFlash flash = sim::SimFlash::stm32f405();
-    app::ParamPersistence<sim::SimFlash> persistence(flash, {.bank_a_sector = 3, .bank_b_sector = 3});
+    app::ParamPersistence<sim::SimFlash> persistence(flash,
+                                                     {.bank_a_sector = 3, .bank_b_sector = 3});
     app::JointConfig j = defaults;
     app::CanEndpointConfig e;
     EXPECT_EQ(persistence.load(j, e).status, app::ParamLoadStatus::bad_config);

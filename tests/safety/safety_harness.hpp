@@ -94,7 +94,9 @@ struct Rig {
     send(w);
     step();
   }
-  void write_float(p::ParamId id, float v) { write_param(id, p::ParamType::float32, p::param_bits(v)); }
+  void write_float(p::ParamId id, float v) {
+    write_param(id, p::ParamType::float32, p::param_bits(v));
+  }
 
   app::Joint<sim::SilJoint::Hal, float>& joint() { return board.joint(); }
   sim::SilJoint& sim() { return board.sim(); }

@@ -1,10 +1,11 @@
 // busload_pattern: puts the protocol's periodic 1 kHz traffic (torque_group commands +
-// telemetry_fast per joint, classic CAN, `busload --only-fast`) on a SocketCAN interface through the
-// project's driver, paced by absolute 1 ms deadlines, and prints what the project's bus-load
+// telemetry_fast per joint, classic CAN, `busload --only-fast`) on a SocketCAN interface through
+// the project's driver, paced by absolute 1 ms deadlines, and prints what the project's bus-load
 // calculator (tools/busload) predicts for it, as shell assignments for the VM script:
 //   busload_pattern IFACE JOINTS SECONDS BITRATE
 // prints expected_bits_per_s=..., expected_frames_per_s=..., expected_percent=...,
-// bits_per_frame=... first, then runs, then sent_frames=... late_ticks=... (exit 1 on a send error).
+// bits_per_frame=... first, then runs, then sent_frames=... late_ticks=... (exit 1 on a send
+// error).
 #include <time.h>
 
 #include <cstdio>
@@ -55,15 +56,16 @@ int main(int argc, char** argv) {
     const int per_period = static_cast<int>(s.frames_per_s / 1000.0 + 0.5);
     for (int k = 0; k < per_period; ++k) {
       const auto node = static_cast<uint8_t>(s.scope == tjc::busload::Scope::per_joint ? k + 1 : 0);
-      sources.push_back({tjc::protocol::make_can_id(function, node),
-                         static_cast<uint8_t>(s.payload_bytes)});
+      sources.push_back(
+          {tjc::protocol::make_can_id(function, node), static_cast<uint8_t>(s.payload_bytes)});
     }
     bits_per_s += s.frames_per_s * s.bits_per_frame;
   }
-  std::printf("expected_bits_per_s=%.0f\nexpected_frames_per_s=%.0f\nexpected_percent=%.3f\n"
-              "bits_per_frame=%.4f\n",
-              bits_per_s, result.report->total_frames_per_s, result.report->total_percent,
-              bits_per_s / result.report->total_frames_per_s);
+  std::printf(
+      "expected_bits_per_s=%.0f\nexpected_frames_per_s=%.0f\nexpected_percent=%.3f\n"
+      "bits_per_frame=%.4f\n",
+      bits_per_s, result.report->total_frames_per_s, result.report->total_percent,
+      bits_per_s / result.report->total_frames_per_s);
   std::fflush(stdout);
 
   tjc::hal::SocketCanOpenResult port = tjc::hal::SocketCanPort::open(argv[1]);

@@ -2,7 +2,8 @@
 // syntax, so VM scripts can check the driver against can-utils (cansend, candump).
 //   canprobe send IFACE FRAME...           FRAME: 123#DEADBEEF, 1ABCDEF0#01, 123#R, 456##1AABB..
 //   canprobe recv IFACE COUNT TIMEOUT_MS   prints COUNT frames, one a line; exit 1 on a timeout
-// Exit status: 0 ok, 1 a frame not sent/received in time, 2 bad arguments or the port would not open.
+// Exit status: 0 ok, 1 a frame not sent/received in time, 2 bad arguments or the port would not
+// open.
 #include <cstdio>
 #include <cstdlib>
 #include <string>

@@ -73,13 +73,15 @@ int main(int argc, char** argv) {
   echo.join();
   std::sort(rtt_us.begin(), rtt_us.end());
   auto pct = [&](double p) {
-    return rtt_us.empty() ? 0.0
-                          : rtt_us[std::min(rtt_us.size() - 1,
-                                            static_cast<std::size_t>(p * static_cast<double>(rtt_us.size())))];
+    return rtt_us.empty()
+               ? 0.0
+               : rtt_us[std::min(rtt_us.size() - 1,
+                                 static_cast<std::size_t>(p * static_cast<double>(rtt_us.size())))];
   };
-  std::printf("round trip (send -> echo thread -> receive), %d rounds, %d lost: min %.1f us, "
-              "median %.1f us, p99 %.1f us, max %.1f us\n",
-              rounds, lost, pct(0.0), pct(0.5), pct(0.99), rtt_us.empty() ? 0.0 : rtt_us.back());
+  std::printf(
+      "round trip (send -> echo thread -> receive), %d rounds, %d lost: min %.1f us, "
+      "median %.1f us, p99 %.1f us, max %.1f us\n",
+      rounds, lost, pct(0.0), pct(0.5), pct(0.99), rtt_us.empty() ? 0.0 : rtt_us.back());
 
   // Sustained rate: one sender, one receiver (same thread, interleaved), 1 s.
   host.set_filters({});
@@ -103,10 +105,11 @@ int main(int argc, char** argv) {
   CanFrame r;
   while (receive_within(responder, r, 50) == CanStatus::ok) ++received;
   const double s = static_cast<double>(monotonic_ns() - start) / 1e9;
-  std::printf("sustained: %.0f frames/s sent, %.0f frames/s received (8-byte classic), %llu "
-              "would_block, receiver socket drops %llu\n",
-              static_cast<double>(sent) / s, static_cast<double>(received) / s,
-              static_cast<unsigned long long>(blocked),
-              static_cast<unsigned long long>(responder.stats().rx_dropped));
+  std::printf(
+      "sustained: %.0f frames/s sent, %.0f frames/s received (8-byte classic), %llu "
+      "would_block, receiver socket drops %llu\n",
+      static_cast<double>(sent) / s, static_cast<double>(received) / s,
+      static_cast<unsigned long long>(blocked),
+      static_cast<unsigned long long>(responder.stats().rx_dropped));
   return 0;
 }

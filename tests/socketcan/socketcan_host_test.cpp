@@ -29,7 +29,8 @@ bool host_has_af_can() {
   return errno != EAFNOSUPPORT;
 }
 
-// ---- Error messages ------------------------------------------------------------------------------
+// ---- Error messages
+// ------------------------------------------------------------------------------
 
 TEST(SocketCanErrors, NoAfCanSaysSoAndNamesEafnosupport) {
   const std::string m = can_socket_error(EAFNOSUPPORT);
@@ -80,7 +81,8 @@ TEST(SocketCanErrors, InterfaceControlChecksTheInterfaceFirst) {
   EXPECT_FALSE(lo.bit_timing());
 }
 
-// ---- Frames --------------------------------------------------------------------------------------
+// ---- Frames
+// --------------------------------------------------------------------------------------
 
 CanFrame frame_of(uint32_t id, uint8_t length, bool extended = false, bool fd = false) {
   CanFrame f;
@@ -129,8 +131,9 @@ TEST(SocketCanFrames, FdWithBitRateSwitch) {
 }
 
 TEST(SocketCanFrames, RoundTrips) {
-  std::array<CanFrame, 5> frames{frame_of(0, 0), frame_of(0x7FF, 8), frame_of(kCanExtIdMax, 3, true),
-                                 frame_of(0x10, 12, false, true), frame_of(0x11, 48, true, true)};
+  std::array<CanFrame, 5> frames{frame_of(0, 0), frame_of(0x7FF, 8),
+                                 frame_of(kCanExtIdMax, 3, true), frame_of(0x10, 12, false, true),
+                                 frame_of(0x11, 48, true, true)};
   frames[3].brs = true;
   for (const CanFrame& f : frames) {
     canfd_frame raw;
@@ -187,14 +190,15 @@ TEST(SocketCanFrames, RejectsWhatIsNotAFrame) {
   EXPECT_FALSE(from_socketcan(raw, CAN_MTU, f));  // error frames become events
   raw = {};
   raw.len = 9;
-  EXPECT_FALSE(from_socketcan(raw, CAN_MTU, f));   // classic > 8
+  EXPECT_FALSE(from_socketcan(raw, CAN_MTU, f));  // classic > 8
   raw.len = 65;
   EXPECT_FALSE(from_socketcan(raw, CANFD_MTU, f));  // beyond 64
   raw.len = 8;
   EXPECT_FALSE(from_socketcan(raw, 10, f));  // neither MTU
 }
 
-// ---- Filters -------------------------------------------------------------------------------------
+// ---- Filters
+// -------------------------------------------------------------------------------------
 
 // The kernel's rule (net/can/af_can.c): (frame.can_id & mask) == (filter.can_id & mask).
 bool kernel_accepts(const can_filter& k, const CanFrame& f) {
@@ -216,10 +220,9 @@ TEST(SocketCanFilters, Translation) {
 }
 
 TEST(SocketCanFilters, KernelRuleMatchesTheConcept) {
-  const std::array<CanFilter, 5> filters{CanFilter{0x123, kCanStdIdMax, false},
-                                         CanFilter{0x100, 0x700, false}, CanFilter{0, 0, false},
-                                         CanFilter{0x123, kCanExtIdMax, true},
-                                         CanFilter{0, 0, true}};
+  const std::array<CanFilter, 5> filters{
+      CanFilter{0x123, kCanStdIdMax, false}, CanFilter{0x100, 0x700, false}, CanFilter{0, 0, false},
+      CanFilter{0x123, kCanExtIdMax, true}, CanFilter{0, 0, true}};
   int checked = 0;
   for (const CanFilter& flt : filters) {
     can_filter k{};
@@ -230,8 +233,8 @@ TEST(SocketCanFilters, KernelRuleMatchesTheConcept) {
           CanFrame f = frame_of(id, 1, ext);
           f.remote = remote;
           EXPECT_EQ(kernel_accepts(k, f), filter_accepts(flt, f))
-              << "filter " << flt.id << "/" << flt.mask << (flt.extended ? " ext" : "")
-              << " frame " << id << (ext ? " ext" : "") << (remote ? " rtr" : "");
+              << "filter " << flt.id << "/" << flt.mask << (flt.extended ? " ext" : "") << " frame "
+              << id << (ext ? " ext" : "") << (remote ? " rtr" : "");
           ++checked;
         }
       }
@@ -240,7 +243,8 @@ TEST(SocketCanFilters, KernelRuleMatchesTheConcept) {
   EXPECT_EQ(checked, 5 * 6 * 4);
 }
 
-// ---- Error frames ---------------------------------------------------------------------------------
+// ---- Error frames
+// ---------------------------------------------------------------------------------
 
 can_frame error_frame(canid_t classes, std::array<uint8_t, 8> data = {}) {
   can_frame f{};

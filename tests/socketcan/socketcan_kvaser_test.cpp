@@ -43,8 +43,8 @@ TEST(KvaserControl, BitrateAndSamplePointSetGet) {
   const CanInterface can0("can0");
   ASSERT_FALSE(can0.check()) << can0.check().message;
   ASSERT_FALSE(can0.stop());
-  for (const auto& [bitrate, sp] : {std::pair{1'000'000u, 750u}, std::pair{500'000u, 875u},
-                                    std::pair{250'000u, 800u}}) {
+  for (const auto& [bitrate, sp] :
+       {std::pair{1'000'000u, 750u}, std::pair{500'000u, 875u}, std::pair{250'000u, 800u}}) {
     const CanControlError e = can0.set_bitrate(bitrate, sp);
     ASSERT_FALSE(e) << e.message;
     const auto bt = can0.bit_timing();
@@ -165,10 +165,11 @@ TEST(KvaserFrames, BurstNeverBlocksAndLossIsReported) {
   while (b.poll_event(e)) {
     if (e.kind == CanEventKind::rx_overflow) ++overflow_events;
   }
-  std::printf("burst of 300: %d accepted, %d would_block, longest send %.3f ms; can1 received %d, "
-              "%d rx_overflow events, socket drops %llu\n",
-              ok, would_block, static_cast<double>(longest_ns) / 1e6, received, overflow_events,
-              static_cast<unsigned long long>(b.stats().rx_dropped));
+  std::printf(
+      "burst of 300: %d accepted, %d would_block, longest send %.3f ms; can1 received %d, "
+      "%d rx_overflow events, socket drops %llu\n",
+      ok, would_block, static_cast<double>(longest_ns) / 1e6, received, overflow_events,
+      static_cast<unsigned long long>(b.stats().rx_dropped));
   EXPECT_LE(received, ok);
   EXPECT_GT(received, 0);
   // Measured: about 278 of 300 arrive. qemu's SJA1000 model drops what finds its receive FIFO

@@ -6,9 +6,9 @@
 #include <linux/can.h>
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
+#include <net/if.h>
 #include <sys/socket.h>
 #include <unistd.h>
-#include <net/if.h>
 
 #include <array>
 #include <cstdio>
@@ -195,9 +195,10 @@ TEST(VcanFilters, OnlyAcceptedFramesInOrder) {
                                          CanFilter{0x200, 0x700, false},  // 0x200..0x2FF
                                          CanFilter{0x1000, 0x1FFFF000, true}};
   ASSERT_TRUE(b.set_filters(filters)) << b.last_error();
-  const std::vector<CanFrame> sent{make(0x122, 1), make(0x123, 1), make(0x2AB, 2),
-                                   make(0x300, 1), make(0x123, 1, true), make(0x1ABC, 3, true),
-                                   make(0x2000, 1, true), make(0x1FF, 1), make(0x200, 8)};
+  const std::vector<CanFrame> sent{
+      make(0x122, 1),        make(0x123, 1),       make(0x2AB, 2),
+      make(0x300, 1),        make(0x123, 1, true), make(0x1ABC, 3, true),
+      make(0x2000, 1, true), make(0x1FF, 1),       make(0x200, 8)};
   std::vector<CanFrame> expected;
   for (const CanFrame& f : sent) {
     ASSERT_EQ(a.send(f), CanStatus::ok);
@@ -210,7 +211,8 @@ TEST(VcanFilters, OnlyAcceptedFramesInOrder) {
     expect_same(got, want);
   }
   CanFrame extra;
-  EXPECT_EQ(receive_within(b, extra, 100), CanStatus::would_block) << "id 0x" << std::hex << extra.id;
+  EXPECT_EQ(receive_within(b, extra, 100), CanStatus::would_block)
+      << "id 0x" << std::hex << extra.id;
 
   const std::array<CanFilter, 1> bad{CanFilter{0x800, kCanStdIdMax, false}};
   EXPECT_FALSE(b.set_filters(bad));

@@ -217,8 +217,8 @@ TEST(Stm32Debug, FreezesTheDriveTimersAndWatchdogsOnHalt) {
   f4::DbgmcuBlock<FakeReg> d{};
   bus.add_block(d, "DBGMCU");
   f4::freeze_on_debug_halt(d);
-  EXPECT_EQ(d.APB2_FZ.value & 0x1u, 0x1u);                      // DBG_TIM1_STOP
-  EXPECT_EQ(d.APB1_FZ.value & (1u << 12), 1u << 12);            // DBG_IWDG_STOP
+  EXPECT_EQ(d.APB2_FZ.value & 0x1u, 0x1u);                                        // DBG_TIM1_STOP
+  EXPECT_EQ(d.APB1_FZ.value & (1u << 12), 1u << 12);                              // DBG_IWDG_STOP
   EXPECT_EQ(d.APB1_FZ.value & ((1u << 1) | (1u << 25)), (1u << 1) | (1u << 25));  // TIM3, CAN1
   EXPECT_EQ(d.APB1_FZ.value & 1u, 0u);  // DBG_TIM2_STOP clear
 }

@@ -27,7 +27,7 @@ struct FlashHw {
   int busy_polls = 0;
   bool unlockable = true;
   bool memory_writable = true;
-  uint32_t raise_on_strt = 0;  // SR flags the next erase raises
+  uint32_t raise_on_strt = 0;   // SR flags the next erase raises
   uint32_t raise_on_write = 0;  // SR flags a programmed word raises (nothing programmed then)
   uint32_t last_key = 0;
 
@@ -187,9 +187,9 @@ TEST(Stm32SectorFlash, ArgumentErrorsAreCaughtBeforeTheController) {
   std::array<uint8_t, 8> out{};
   EXPECT_EQ(flash.erase_sector(12), FlashStatus::out_of_range);
   EXPECT_EQ(flash.program_word(12, 0, 0), FlashStatus::out_of_range);
-  EXPECT_EQ(flash.program_word(0, 0x4000, 0), FlashStatus::out_of_range);   // past 16 KiB
-  EXPECT_EQ(flash.program_word(0, 0x3FFE, 0), FlashStatus::out_of_range);   // straddles the end
-  EXPECT_EQ(flash.program_word(4, 0xFFFC, 0), FlashStatus::ok);             // last word of 64 KiB
+  EXPECT_EQ(flash.program_word(0, 0x4000, 0), FlashStatus::out_of_range);  // past 16 KiB
+  EXPECT_EQ(flash.program_word(0, 0x3FFE, 0), FlashStatus::out_of_range);  // straddles the end
+  EXPECT_EQ(flash.program_word(4, 0xFFFC, 0), FlashStatus::ok);            // last word of 64 KiB
   EXPECT_EQ(flash.program_word(5, 2, 0), FlashStatus::misaligned);
   EXPECT_EQ(flash.read(0, 0x3FFC, out), FlashStatus::out_of_range);
   EXPECT_EQ(flash.read(12, 0, out), FlashStatus::out_of_range);
@@ -268,8 +268,7 @@ TEST(Stm32SectorFlash, TheParameterStoreRunsOnTheRegisterLevelDriver) {
     Store store(flash, {10, 11});
     ASSERT_EQ(store.load(params).status, tjc::storage::LoadStatus::no_record);
     const tjc::storage::StoreResult a = store.save(params);
-    ASSERT_TRUE(a.ok()) << tjc::storage::to_string(a.status) << " "
-                        << tjc::hal::to_string(a.flash);
+    ASSERT_TRUE(a.ok()) << tjc::storage::to_string(a.status) << " " << tjc::hal::to_string(a.flash);
     EXPECT_EQ(a.bank, tjc::storage::Bank::a);
     params[1].value = 8;
     const tjc::storage::StoreResult b = store.save(params);
@@ -412,9 +411,9 @@ TEST(Stm32OptionBytes, BrownOutLevelThreeProgrammedOnceInTheManualsOrder) {
   const long bor = h.bus.first_write("FLASH", 0x14, f4::flash::kOptcrBorLevMask, 0);
   const long strt =
       h.bus.first_write("FLASH", 0x14, f4::flash::kOptcrOptstrt, f4::flash::kOptcrOptstrt);
-  const long lock = h.bus.first_write("FLASH", 0x14,
-                                      f4::flash::kOptcrOptlock | f4::flash::kOptcrBorLevMask,
-                                      f4::flash::kOptcrOptlock);
+  const long lock =
+      h.bus.first_write("FLASH", 0x14, f4::flash::kOptcrOptlock | f4::flash::kOptcrBorLevMask,
+                        f4::flash::kOptcrOptlock);
   ASSERT_GE(key1, 0);
   EXPECT_LT(key1, key2);
   EXPECT_LT(key2, bor);
@@ -431,9 +430,9 @@ TEST(Stm32OptionBytes, LockedOrStuckOptionBytesAreReported) {
   OptionHw locked;
   locked.unlockable = false;
   EXPECT_EQ(f4::program_bor_level3(locked.fl, 1000), f4::OptionStatus::locked);
-  EXPECT_EQ(locked.bus.first_write("FLASH", 0x14, f4::flash::kOptcrOptstrt,
-                                   f4::flash::kOptcrOptstrt),
-            -1);
+  EXPECT_EQ(
+      locked.bus.first_write("FLASH", 0x14, f4::flash::kOptcrOptstrt, f4::flash::kOptcrOptstrt),
+      -1);
   OptionHw stuck;
   stuck.fl.SR.value = f4::flash::kSrBsy;
   stuck.bus.on_read(stuck.fl.SR, [] {});  // BSY never clears

@@ -494,11 +494,10 @@ TEST(Stm32PwmDrive, NanIsZeroAndTheLimitClampsBothWays) {
     float in, out;
     uint32_t ccr;
   };
-  for (const Case c :
-       {Case{nan, 0.0f, 21000}, Case{-nan, 0.0f, 21000}, Case{1.0f, 0.3f, 35700},
-        Case{-1.0f, -0.3f, 6300}, Case{inf, 0.3f, 35700}, Case{-inf, -0.3f, 6300},
-        Case{0.3000001f, 0.3f, 35700}, Case{-0.3000001f, -0.3f, 6300}, Case{-0.0f, 0.0f, 21000},
-        Case{0.2999999f, 0.2999999f, 35700}}) {
+  for (const Case c : {Case{nan, 0.0f, 21000}, Case{-nan, 0.0f, 21000}, Case{1.0f, 0.3f, 35700},
+                       Case{-1.0f, -0.3f, 6300}, Case{inf, 0.3f, 35700}, Case{-inf, -0.3f, 6300},
+                       Case{0.3000001f, 0.3f, 35700}, Case{-0.3000001f, -0.3f, 6300},
+                       Case{-0.0f, 0.0f, 21000}, Case{0.2999999f, 0.2999999f, 35700}}) {
     f.tim.CCR1.value = 0;
     const float r = f.d.apply(c.in);
     EXPECT_FALSE(std::isnan(r)) << c.in;

@@ -15,7 +15,9 @@ namespace {
 using test::write_record;
 using test::WriterOptions;
 
-std::span<const uint8_t> bytes_of(const std::vector<uint8_t>& v) { return {v.data(), v.size()}; }
+std::span<const uint8_t> bytes_of(const std::vector<uint8_t>& v) {
+  return {v.data(), v.size()};
+}
 
 std::vector<uint8_t> encode(const std::vector<ParamEntry>& entries, uint32_t sequence,
                             uint16_t schema) {
@@ -36,8 +38,8 @@ TEST(Crc32, MatchesTheStandardCheckValueAndABitwiseReference) {
   for (uint32_t i = 0; i < 1000; ++i) data.push_back(static_cast<uint8_t>(test::value_for(7, i)));
   EXPECT_EQ(crc32(data), test::reference_crc32(data));
   // Incremental use equals one pass.
-  const uint32_t split = crc32_final(
-      crc32_update(crc32_update(kCrc32Init, bytes_of(data).first(333)), bytes_of(data).subspan(333)));
+  const uint32_t split = crc32_final(crc32_update(
+      crc32_update(kCrc32Init, bytes_of(data).first(333)), bytes_of(data).subspan(333)));
   EXPECT_EQ(split, crc32(data));
 }
 
@@ -48,8 +50,8 @@ TEST(RecordFormat, EncoderWritesTheDocumentedLayoutByteForByte) {
   EXPECT_EQ(encode(entries, 7, 3), write_record(sorted, 7, 3));
   // And a few bytes spelled out, so a change of the writer and the encoder together shows too.
   const std::vector<uint8_t> img = encode(entries, 0x0102'0304u, 3);
-  const std::vector<uint8_t> head{'T', 'J', 'C', 'P', 1, 0, 32, 0, 0x3C, 0xC3, 0xA5, 0x5A,
-                                  4,   3,   2,   1,   3, 0, 3,  0};
+  const std::vector<uint8_t> head{'T',  'J',  'C', 'P', 1, 0, 32, 0, 0x3C, 0xC3,
+                                  0xA5, 0x5A, 4,   3,   2, 1, 3,  0, 3,    0};
   EXPECT_EQ(std::vector<uint8_t>(img.begin(), img.begin() + 20), head);
   EXPECT_EQ(std::vector<uint8_t>(img.begin() + 24, img.begin() + 28), std::vector<uint8_t>(4, 0));
   const std::vector<uint8_t> first_entry{1, 0, 0, 0, 5, 0, 0, 0};

@@ -95,14 +95,15 @@ TEST(SimFlash, PartialEraseOnlySetsBitsAndCoversLightToHeavy) {
   std::array<int, 3> seen{};  // fully erased bytes, per density
   for (uint32_t seed = 0; seed < 3; ++seed) {
     SimFlash f({1024});
-    for (uint32_t o = 0; o < 1024; o += 4) ASSERT_EQ(f.program_word(0, o, 0x0000'0000u), FlashStatus::ok);
+    for (uint32_t o = 0; o < 1024; o += 4)
+      ASSERT_EQ(f.program_word(0, o, 0x0000'0000u), FlashStatus::ok);
     f.cut_power_at(f.operations(), PowerCutEffect::partial, seed);
     EXPECT_EQ(f.erase_sector(0), FlashStatus::power_lost);
     f.power_on();
     for (const uint8_t b : f.raw(0)) seen[seed] += b == 0xFF ? 1 : 0;
   }
-  EXPECT_LT(seen[0], 50);    // 1/16 of bits: almost no byte fully erased
-  EXPECT_GT(seen[1], 0);     // 1/2: some (1/256 of bytes)
+  EXPECT_LT(seen[0], 50);  // 1/16 of bits: almost no byte fully erased
+  EXPECT_GT(seen[1], 0);   // 1/2: some (1/256 of bytes)
   EXPECT_LT(seen[1], 30);
   EXPECT_GT(seen[2], 300);   // 15/16: many ((15/16)^8 = 60 %)
   EXPECT_LT(seen[2], 1000);  // but not all

@@ -58,9 +58,8 @@ inline std::vector<uint8_t> write_record(const std::vector<ParamEntry>& entries,
     put32(payload, e.id);
     put32(payload, e.value);
   }
-  const uint32_t count =
-      o.count_override >= 0 ? static_cast<uint32_t>(o.count_override)
-                          : static_cast<uint32_t>(entries.size());
+  const uint32_t count = o.count_override >= 0 ? static_cast<uint32_t>(o.count_override)
+                                               : static_cast<uint32_t>(entries.size());
   std::vector<uint8_t> out;
   put32(out, o.magic);
   put32(out, o.layout | (uint32_t{o.header_bytes} << 16));
@@ -79,7 +78,9 @@ inline std::vector<uint8_t> write_record(const std::vector<ParamEntry>& entries,
 
 // The test flash: sector 0 stands for code (must never change), banks in sectors 1 and 2, 16 KiB
 // each as sectors 1 and 2 of the STM32F405.
-inline sim::SimFlash make_flash() { return sim::SimFlash({16384, 16384, 16384}); }
+inline sim::SimFlash make_flash() {
+  return sim::SimFlash({16384, 16384, 16384});
+}
 inline constexpr uint32_t kBankA = 1;
 inline constexpr uint32_t kBankB = 2;
 inline constexpr uint16_t kSchema = 2;

@@ -25,7 +25,8 @@ namespace p = tjc::protocol;
 namespace fs = std::filesystem;
 
 fs::path temp_file(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("tjc_sil_param_store_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("tjc_sil_param_store_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path f = dir / name;
   fs::remove(f);

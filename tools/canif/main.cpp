@@ -46,9 +46,10 @@ int report(const CanInterface& iface) {
   }
   std::printf("\n");
   if (bt) {
-    std::printf("  bit timing: tq %u ns, prop-seg %u, phase-seg1 %u, phase-seg2 %u, sjw %u, brp %u\n",
-                bt.value->tq_ns, bt.value->prop_seg, bt.value->phase_seg1, bt.value->phase_seg2,
-                bt.value->sjw, bt.value->brp);
+    std::printf(
+        "  bit timing: tq %u ns, prop-seg %u, phase-seg1 %u, phase-seg2 %u, sjw %u, brp %u\n",
+        bt.value->tq_ns, bt.value->prop_seg, bt.value->phase_seg1, bt.value->phase_seg2,
+        bt.value->sjw, bt.value->brp);
   }
   return kExitOk;
 }

@@ -112,8 +112,9 @@ class Evaluator {
           ++n;
         }
         res.measured = n == 0 ? kNaN
-                       : c.kind == CheckKind::rms_position_error ? std::sqrt(sum / static_cast<double>(n))
-                                                                 : peak;
+                       : c.kind == CheckKind::rms_position_error
+                           ? std::sqrt(sum / static_cast<double>(n))
+                           : peak;
         return bound(res, res.measured, c.limit, "rad");
       }
       case CheckKind::max_joint_torque: {
@@ -234,8 +235,8 @@ class Evaluator {
     }
     res.passed = measured <= limit;
     char buf[128];
-    std::snprintf(buf, sizeof buf, "%.4g %s %s %.4g %s", measured, unit,
-                  res.passed ? "<=" : ">", limit, unit);
+    std::snprintf(buf, sizeof buf, "%.4g %s %s %.4g %s", measured, unit, res.passed ? "<=" : ">",
+                  limit, unit);
     res.message = buf;
     return res;
   }
@@ -320,8 +321,8 @@ class Evaluator {
     const double threshold = g0 / std::sqrt(2.0);
     for (size_t i = 1; i < gain.size(); ++i) {
       if (gain[i] < threshold) {
-        return freq[i - 1] + (freq[i] - freq[i - 1]) * (gain[i - 1] - threshold) /
-                                 (gain[i - 1] - gain[i]);
+        return freq[i - 1] +
+               (freq[i] - freq[i - 1]) * (gain[i - 1] - threshold) / (gain[i - 1] - gain[i]);
       }
     }
     return freq.back();  // no -3 dB point inside the sweep: at least its last frequency
@@ -402,8 +403,8 @@ ScenarioResult evaluate(const Scenario& sc, const RunRecord& r) {
   out.passed = std::all_of(out.checks.begin(), out.checks.end(),
                            [](const CheckResult& c) { return c.passed; });
   // An injection this target cannot do: the scenario says nothing about it.
-  out.skipped = std::any_of(r.spans.begin(), r.spans.end(),
-                            [](const StepSpan& s) { return s.skipped; });
+  out.skipped =
+      std::any_of(r.spans.begin(), r.spans.end(), [](const StepSpan& s) { return s.skipped; });
   return out;
 }
 

@@ -62,7 +62,8 @@ int main(int argc, char** argv) {
   app.add_option("--can", iface, "SocketCAN interface for --target can");
   app.add_option("--node", node, "joint node id for --target can")->check(CLI::Range(1, 63));
   app.add_option("--junit", junit, "JUnit XML results");
-  app.add_option("--report", report_dir, "folder for report.md, a PNG and CSV per scenario, run.log");
+  app.add_option("--report", report_dir,
+                 "folder for report.md, a PNG and CSV per scenario, run.log");
   app.add_option("--log", log_path, "candump log of the whole run (default: REPORT/run.log)");
   app.add_option("--sil-config", sil_config, "joint_sil TOML for --target sil");
   app.add_flag("-q,--quiet", quiet, "no progress");
@@ -110,8 +111,7 @@ int main(int argc, char** argv) {
     std::error_code ec;
     fs::create_directories(report_dir, ec);
     if (ec) {
-      return output_error("--report " + report_dir + ": cannot create the folder: " +
-                          ec.message());
+      return output_error("--report " + report_dir + ": cannot create the folder: " + ec.message());
     }
     if (log_path.empty()) log_path = (fs::path(report_dir) / "run.log").string();
   }
@@ -122,7 +122,8 @@ int main(int argc, char** argv) {
   if (!log_path.empty() && !log.open(log_path, log_iface)) return output_error(log.error());
   // Opened (and truncated) before the run: a path that cannot be written fails now, not after.
   tools::OutputFile junit_file;
-  if (!junit.empty() && !junit_file.open(junit)) return output_error("--junit " + junit_file.error());
+  if (!junit.empty() && !junit_file.open(junit))
+    return output_error("--junit " + junit_file.error());
 
   // One CAN target for the whole run (the same joint); a fresh SIL joint per scenario.
   std::unique_ptr<bench::Target> can_target;
@@ -133,8 +134,8 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "hil_bench: %s\n", opened.error().c_str());
       return tools::kNoAnswer;
     }
-    can_target = std::make_unique<bench::CanTarget>(std::move(*opened), iface,
-                                                    static_cast<uint8_t>(node));
+    can_target =
+        std::make_unique<bench::CanTarget>(std::move(*opened), iface, static_cast<uint8_t>(node));
 #else
     std::fprintf(stderr, "hil_bench: built without SocketCAN support (hal/socketcan)\n");
     return tools::kTransport;
@@ -198,8 +199,8 @@ int main(int argc, char** argv) {
                           : result.passed       ? "pass "
                                                 : "FAIL ";
     if (!quiet) {
-      std::fprintf(stderr, "%s%s %s (%.2f s)\n", tty ? "\r\033[K" : "", verdict,
-                   sc.name.c_str(), result.duration_s);
+      std::fprintf(stderr, "%s%s %s (%.2f s)\n", tty ? "\r\033[K" : "", verdict, sc.name.c_str(),
+                   result.duration_s);
       if (!result.error.empty()) std::fprintf(stderr, "      %s\n", result.error.c_str());
       for (const auto& c : result.checks) {
         if (!c.passed) std::fprintf(stderr, "      %s: %s\n", c.name.c_str(), c.message.c_str());
@@ -233,9 +234,9 @@ int main(int argc, char** argv) {
     if (!junit_file.close()) return output_error("--junit " + junit_file.error());
   }
   if (!report_dir.empty()) {
-    const std::string e = tools::write_text_file(
-        (fs::path(report_dir) / "report.md").string(),
-        bench::markdown_report(results, target_description, plots));
+    const std::string e =
+        tools::write_text_file((fs::path(report_dir) / "report.md").string(),
+                               bench::markdown_report(results, target_description, plots));
     if (!e.empty()) return output_error(e);
   }
   int failed = 0;

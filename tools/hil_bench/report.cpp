@@ -99,8 +99,10 @@ std::string junit_xml(const std::vector<ScenarioResult>& results, const std::str
     }
     std::string out;
     for (const CheckResult& c : r.checks) {
-      out += std::string(c.skipped ? "SKIP " : c.passed ? "PASS " : "FAIL ") + c.name + ": " +
-             c.message + "\n";
+      out += std::string(c.skipped  ? "SKIP "
+                         : c.passed ? "PASS "
+                                    : "FAIL ") +
+             c.name + ": " + c.message + "\n";
     }
     o << "      <system-out>" << xml_escape(out) << "</system-out>\n";
     o << "    </testcase>\n";
@@ -112,8 +114,9 @@ std::string junit_xml(const std::vector<ScenarioResult>& results, const std::str
 std::string write_samples_csv(const std::string& path, const RunRecord& r) {
   tools::OutputFile out;
   if (!out.open(path)) return out.error();
-  out.write("t_s,torque_nm,torque_cmd_nm,angle_rad,angle_cmd_rad,velocity_rad_s,motor_torque_nm,"
-         "dob_nm,state,mode,step\n");
+  out.write(
+      "t_s,torque_nm,torque_cmd_nm,angle_rad,angle_cmd_rad,velocity_rad_s,motor_torque_nm,"
+      "dob_nm,state,mode,step\n");
   char line[256];
   const auto num = [](double v) { return std::isnan(v) ? std::string() : std::to_string(v); };
   for (const Sample& s : r.fast) {
@@ -146,7 +149,10 @@ std::string markdown_report(const std::vector<ScenarioResult>& results, const st
     << " skipped.\n\n";
   o << "| scenario | result | time (s) |\n|---|---|---|\n";
   for (const ScenarioResult& r : results) {
-    const char* verdict = !r.error.empty() ? "ERROR" : r.skipped ? "skipped" : r.passed ? "pass" : "FAIL";
+    const char* verdict = !r.error.empty() ? "ERROR"
+                          : r.skipped      ? "skipped"
+                          : r.passed       ? "pass"
+                                           : "FAIL";
     o << "| " << md_escape(r.scenario) << " | " << verdict << " | " << r.duration_s << " |\n";
   }
   for (size_t i = 0; i < results.size(); ++i) {
@@ -162,10 +168,14 @@ std::string markdown_report(const std::vector<ScenarioResult>& results, const st
     }
     o << "| check | result | measured |\n|---|---|---|\n";
     for (const CheckResult& c : r.checks) {
-      o << "| " << md_escape(c.name) << " | " << (c.skipped ? "skip" : c.passed ? "pass" : "FAIL")
+      o << "| " << md_escape(c.name) << " | "
+        << (c.skipped  ? "skip"
+            : c.passed ? "pass"
+                       : "FAIL")
         << " | " << md_escape(c.message) << " |\n";
     }
-    if (i < plots.size() && !plots[i].empty()) o << "\n![" << r.scenario << "](" << plots[i] << ")\n";
+    if (i < plots.size() && !plots[i].empty())
+      o << "\n![" << r.scenario << "](" << plots[i] << ")\n";
   }
   return o.str();
 }

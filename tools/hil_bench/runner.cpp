@@ -236,9 +236,9 @@ class Run {
       if (now >= end) break;
       if (now >= next) {
         const double t = static_cast<double>(now - start) * 1e-6;
-        if (step != nullptr && (step->action == Action::torque_step ||
-                                step->action == Action::torque_sine ||
-                                step->action == Action::torque_chirp)) {
+        if (step != nullptr &&
+            (step->action == Action::torque_step || step->action == Action::torque_sine ||
+             step->action == Action::torque_chirp)) {
           torque_cmd_ = torque_at(*step, t);
           angle_cmd_ = kNaN;
         } else if (step != nullptr && (step->action == Action::position_step ||
@@ -277,9 +277,9 @@ class Run {
 
   void run_step(const Step& s, StepSpan& span) {
     const auto expect = [&](const client::Status& st, const char* what) {
-      const std::string got = st ? "ok"
+      const std::string got = st                                            ? "ok"
                               : st.error().code == client::ErrorCode::fault ? "fault"
-                                                                             : "refused";
+                                                                            : "refused";
       if (got == s.expect) return;
       span.error = std::string(what) + ": expected " + s.expect + ", got " +
                    (st ? std::string("ok") : st.error().message);
@@ -306,8 +306,8 @@ class Run {
         expect(client_.clear_faults(node_), "clear_faults");
         break;
       case Action::mode: {
-        const client::Status st = client_.select_mode(
-            node_, s.mode == "position" ? p::Mode::position : p::Mode::torque);
+        const client::Status st =
+            client_.select_mode(node_, s.mode == "position" ? p::Mode::position : p::Mode::torque);
         if (!st) span.error = "mode " + s.mode + ": " + st.error().message;
         torque_cmd_ = kNaN;
         angle_cmd_ = kNaN;

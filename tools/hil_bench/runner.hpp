@@ -43,9 +43,9 @@ struct RunRecord {
   std::string target;
   std::vector<Sample> fast;
   std::vector<SlowSample> slow;
-  std::vector<StepSpan> spans;  // one per step
+  std::vector<StepSpan> spans;                             // one per step
   std::vector<std::pair<double, uint16_t>> fault_reports;  // time, all latched bits
-  uint16_t faults_seen = 0;  // every bit latched during the run
+  uint16_t faults_seen = 0;                                // every bit latched during the run
   bool aborted = false;
   std::string abort_reason;
   std::string setup_error;  // the target did not answer or could not be prepared

@@ -15,20 +15,21 @@ namespace tjc::bench {
 
 namespace {
 
-constexpr const char* kActions[] = {"enable",       "disable",       "quick_stop",
-                                    "clear_faults", "mode",          "set_param",
-                                    "torque_step",  "torque_sine",   "torque_chirp",
-                                    "position_step", "position_sine", "hold",
-                                    "wait",         "inject"};
-constexpr const char* kInjections[] = {"none",          "torque_sensor_stuck",
-                                       "torque_sensor_offset", "motor_encoder_slip",
-                                       "link_encoder_slip",    "overload",
+constexpr const char* kActions[] = {
+    "enable",        "disable",     "quick_stop",  "clear_faults", "mode",
+    "set_param",     "torque_step", "torque_sine", "torque_chirp", "position_step",
+    "position_sine", "hold",        "wait",        "inject"};
+constexpr const char* kInjections[] = {"none",
+                                       "torque_sensor_stuck",
+                                       "torque_sensor_offset",
+                                       "motor_encoder_slip",
+                                       "link_encoder_slip",
+                                       "overload",
                                        "lost_commands"};
-constexpr const char* kChecks[] = {"rms_torque_error", "max_torque_error", "rms_position_error",
-                                   "max_position_error", "overshoot",      "rise_time",
-                                   "settling_time",      "bandwidth",      "reaction_time",
-                                   "fault",              "no_fault",       "final_state",
-                                   "max_joint_torque"};
+constexpr const char* kChecks[] = {
+    "rms_torque_error", "max_torque_error", "rms_position_error", "max_position_error", "overshoot",
+    "rise_time",        "settling_time",    "bandwidth",          "reaction_time",      "fault",
+    "no_fault",         "final_state",      "max_joint_torque"};
 constexpr const char* kStates[] = {"disabled", "ready", "enabled", "quick_stop", "fault"};
 
 template <size_t N>
@@ -66,15 +67,16 @@ void parse_step(sil::Section& t, int index, Step& s, std::vector<sil::ConfigIssu
   s.line = t.line();
   std::string action;
   if (!t.text("action", action)) {
-    issues.push_back({file, s.line, "step " + std::to_string(index + 1) +
-                                        ": 'action' is required (one of " + joined(kActions) +
-                                        ")"});
+    issues.push_back({file, s.line,
+                      "step " + std::to_string(index + 1) + ": 'action' is required (one of " +
+                          joined(kActions) + ")"});
     return;
   }
   const int a = index_of(kActions, action);
   if (a < 0) {
-    issues.push_back({file, s.line, "step " + std::to_string(index + 1) + ": action '" + action +
-                                        "' is not one of " + joined(kActions)});
+    issues.push_back({file, s.line,
+                      "step " + std::to_string(index + 1) + ": action '" + action +
+                          "' is not one of " + joined(kActions)});
     return;
   }
   s.action = static_cast<Action>(a);
@@ -82,8 +84,8 @@ void parse_step(sil::Section& t, int index, Step& s, std::vector<sil::ConfigIssu
   t.text("label", s.label);
   const auto need = [&](const char* key) {
     if (!t.has(key)) {
-      issues.push_back({file, s.line, "step '" + s.label + "' (" + action + "): '" + key +
-                                          "' is required"});
+      issues.push_back(
+          {file, s.line, "step '" + s.label + "' (" + action + "): '" + key + "' is required"});
     }
   };
   if (is_setpoint(s.action)) {
@@ -149,16 +151,19 @@ void parse_step(sil::Section& t, int index, Step& s, std::vector<sil::ConfigIssu
       if (t.text("fault", fault)) {
         const int i = index_of(kInjections, fault);
         if (i < 0) {
-          issues.push_back({file, s.line, "step '" + s.label + "': fault '" + fault +
-                                              "' is not one of " + joined(kInjections)});
+          issues.push_back({file, s.line,
+                            "step '" + s.label + "': fault '" + fault + "' is not one of " +
+                                joined(kInjections)});
         } else {
           s.injection = static_cast<Injection>(i);
         }
       }
       t.number("value", s.value, -1e9, 1e9);
       if (s.injection == Injection::lost_commands && (s.value < 0.0 || s.value > 1.0)) {
-        issues.push_back({file, s.line, "step '" + s.label + "': lost_commands value is a "
-                                        "probability, 0..1"});
+        issues.push_back({file, s.line,
+                          "step '" + s.label +
+                              "': lost_commands value is a "
+                              "probability, 0..1"});
       }
       break;
     }
@@ -168,8 +173,10 @@ void parse_step(sil::Section& t, int index, Step& s, std::vector<sil::ConfigIssu
     case Action::clear_faults:
       t.text("expect", s.expect);
       if (s.expect != "ok" && s.expect != "refused" && s.expect != "fault") {
-        issues.push_back({file, s.line, "step '" + s.label + "': expect must be ok, refused or "
-                                        "fault"});
+        issues.push_back({file, s.line,
+                          "step '" + s.label +
+                              "': expect must be ok, refused or "
+                              "fault"});
       }
       break;
     case Action::hold:
@@ -183,14 +190,16 @@ void parse_check(sil::Section& t, int index, Check& c, std::vector<sil::ConfigIs
   c.line = t.line();
   std::string kind;
   if (!t.text("kind", kind)) {
-    issues.push_back({file, c.line, "check " + std::to_string(index + 1) +
-                                        ": 'kind' is required (one of " + joined(kChecks) + ")"});
+    issues.push_back({file, c.line,
+                      "check " + std::to_string(index + 1) + ": 'kind' is required (one of " +
+                          joined(kChecks) + ")"});
     return;
   }
   const int k = index_of(kChecks, kind);
   if (k < 0) {
-    issues.push_back({file, c.line, "check " + std::to_string(index + 1) + ": kind '" + kind +
-                                        "' is not one of " + joined(kChecks)});
+    issues.push_back({file, c.line,
+                      "check " + std::to_string(index + 1) + ": kind '" + kind +
+                          "' is not one of " + joined(kChecks)});
     return;
   }
   c.kind = static_cast<CheckKind>(k);
@@ -233,8 +242,9 @@ void parse_check(sil::Section& t, int index, Check& c, std::vector<sil::ConfigIs
       if (!t.text("state", c.name)) {
         issues.push_back({file, c.line, "check '" + kind + "': 'state' is required"});
       } else if (index_of(kStates, c.name) < 0) {
-        issues.push_back({file, c.line, "check '" + kind + "': state '" + c.name +
-                                            "' is not one of " + joined(kStates)});
+        issues.push_back(
+            {file, c.line,
+             "check '" + kind + "': state '" + c.name + "' is not one of " + joined(kStates)});
       }
       break;
     case CheckKind::fault:
@@ -250,18 +260,28 @@ void parse_check(sil::Section& t, int index, Check& c, std::vector<sil::ConfigIs
        c.kind == CheckKind::settling_time || c.kind == CheckKind::bandwidth ||
        c.kind == CheckKind::reaction_time || c.kind == CheckKind::fault) &&
       c.step.empty()) {
-    issues.push_back({file, c.line, "check '" + kind + "': 'step' (the label of the step it "
-                                    "measures) is required"});
+    issues.push_back({file, c.line,
+                      "check '" + kind +
+                          "': 'step' (the label of the step it "
+                          "measures) is required"});
   }
 }
 
 }  // namespace
 
-const char* to_string(Action a) { return kActions[static_cast<int>(a)]; }
-const char* to_string(Injection i) { return kInjections[static_cast<int>(i)]; }
-const char* to_string(CheckKind k) { return kChecks[static_cast<int>(k)]; }
+const char* to_string(Action a) {
+  return kActions[static_cast<int>(a)];
+}
+const char* to_string(Injection i) {
+  return kInjections[static_cast<int>(i)];
+}
+const char* to_string(CheckKind k) {
+  return kChecks[static_cast<int>(k)];
+}
 
-bool needs_sil(Injection i) { return i != Injection::lost_commands && i != Injection::none; }
+bool needs_sil(Injection i) {
+  return i != Injection::lost_commands && i != Injection::none;
+}
 
 bool Scenario::needs_sil() const {
   for (const Step& s : steps) {
@@ -285,8 +305,8 @@ std::vector<sil::ConfigIssue> parse_scenario(const std::string& toml_text,
   try {
     root = toml::parse(toml_text, file_name);
   } catch (const toml::parse_error& e) {
-    issues.push_back({file_name, static_cast<int>(e.source().begin.line),
-                      std::string(e.description())});
+    issues.push_back(
+        {file_name, static_cast<int>(e.source().begin.line), std::string(e.description())});
     return issues;
   }
   Scenario sc;
@@ -374,8 +394,9 @@ std::vector<sil::ConfigIssue> parse_scenario(const std::string& toml_text,
   }
   for (const Check& c : sc.checks) {
     if (!c.step.empty() && !labels.count(c.step)) {
-      issues.push_back({file_name, c.line, "check '" + std::string(to_string(c.kind)) +
-                                               "': no step is labelled '" + c.step + "'"});
+      issues.push_back(
+          {file_name, c.line,
+           "check '" + std::string(to_string(c.kind)) + "': no step is labelled '" + c.step + "'"});
     }
   }
   if (issues.empty()) *out = std::move(sc);

@@ -77,12 +77,12 @@ const char* to_string(CheckKind k);
 struct Check {
   int line = 0;
   CheckKind kind = CheckKind::no_fault;
-  std::string step;             // label of the step whose time span is the window; "" = all
-  double from_s = 0.0;          // window start, relative to the step's start (or the run's)
-  double to_s = -1.0;           // window end relative to the step's start; < 0: the step's end
-  double limit = 0.0;           // max_* / min_hz / max_percent / max_s
-  double band_percent = 2.0;    // settling_time
-  std::string name;             // fault: its name; final_state / reaction_time: the state
+  std::string step;           // label of the step whose time span is the window; "" = all
+  double from_s = 0.0;        // window start, relative to the step's start (or the run's)
+  double to_s = -1.0;         // window end relative to the step's start; < 0: the step's end
+  double limit = 0.0;         // max_* / min_hz / max_percent / max_s
+  double band_percent = 2.0;  // settling_time
+  std::string name;           // fault: its name; final_state / reaction_time: the state
   std::string description() const;
 };
 
@@ -105,7 +105,7 @@ struct Scenario {
   std::string name;
   std::string description;
   double setpoint_rate_hz = 1000.0;
-  double settle_s = 0.05;  // after the last step, before the joint is disabled
+  double settle_s = 0.05;                    // after the last step, before the joint is disabled
   std::vector<std::string> expected_faults;  // faults the scenario causes on purpose
   SafetyLimits limits;
   SilSetup sil;

@@ -104,8 +104,8 @@ Status JointClient::send(const Msg& m, uint8_t node) {
   out.length = f.length;
   std::copy_n(f.data.begin(), f.length, out.data.begin());
   if (!bus_.send(out)) {
-    return ClientError{ErrorCode::transport, "cannot send " + std::string(Msg::kName) + ": " +
-                                                 bus_.last_error()};
+    return ClientError{ErrorCode::transport,
+                       "cannot send " + std::string(Msg::kName) + ": " + bus_.last_error()};
   }
   return Done{};
 }
@@ -196,8 +196,8 @@ Result<std::vector<NodeInfo>> JointClient::discover(uint64_t window_us) {
     const uint8_t node = version_nodes_[i];
     if (std::any_of(nodes.begin(), nodes.end(), [&](const NodeInfo& n) { return n.node == node; }))
       continue;
-    nodes.push_back({node, r.protocol_major, r.protocol_minor, r.spec_hash, r.fd_capable,
-                     r.raw_capable});
+    nodes.push_back(
+        {node, r.protocol_major, r.protocol_minor, r.spec_hash, r.fd_capable, r.raw_capable});
   }
   std::sort(nodes.begin(), nodes.end(),
             [](const NodeInfo& a, const NodeInfo& b) { return a.node < b.node; });
@@ -217,8 +217,8 @@ Result<NodeInfo> JointClient::version(uint8_t node) {
     const size_t i = static_cast<size_t>(
         std::find(version_nodes_.begin(), version_nodes_.end(), node) - version_nodes_.begin());
     const p::VersionResponse& r = versions_[i];
-    return NodeInfo{node,          r.protocol_major, r.protocol_minor,
-                    r.spec_hash,   r.fd_capable,     r.raw_capable};
+    return NodeInfo{node,        r.protocol_major, r.protocol_minor,
+                    r.spec_hash, r.fd_capable,     r.raw_capable};
   }
   return ClientError{ErrorCode::timeout, "node " + std::to_string(node) + " does not answer"};
 }
@@ -264,10 +264,10 @@ Status JointClient::state_command(uint8_t node, p::Command command, p::Mode mode
                                           : v.heartbeat ? std::optional(v.heartbeat->state)
                                                         : std::nullopt;
       if (now == p::State::fault) {
-        const uint16_t faults = v.fault_report ? v.fault_report->faults
-                                               : (v.slow ? v.slow->faults : uint16_t{0});
-        return ClientError{ErrorCode::fault, who + " is in fault (" + fault_names(faults) +
-                                                 "): clear-faults first"};
+        const uint16_t faults =
+            v.fault_report ? v.fault_report->faults : (v.slow ? v.slow->faults : uint16_t{0});
+        return ClientError{ErrorCode::fault,
+                           who + " is in fault (" + fault_names(faults) + "): clear-faults first"};
       }
       return ClientError{ErrorCode::refused,
                          who + " rejected " + std::string(p::to_string(command)) + " (" +
@@ -278,15 +278,14 @@ Status JointClient::state_command(uint8_t node, p::Command command, p::Mode mode
     // Not there within the timeout. (A fault seen earlier may be telemetry from before the
     // command took effect, so only the state at the end counts.)
     if (state && *state == p::State::fault) {
-      const uint16_t faults = v.fault_report ? v.fault_report->faults
-                                             : (v.slow ? v.slow->faults : uint16_t{0});
-      return ClientError{ErrorCode::fault, who + " is in fault (" + fault_names(faults) +
-                                               "): clear-faults first"};
+      const uint16_t faults =
+          v.fault_report ? v.fault_report->faults : (v.slow ? v.slow->faults : uint16_t{0});
+      return ClientError{ErrorCode::fault,
+                         who + " is in fault (" + fault_names(faults) + "): clear-faults first"};
     }
     if (state) {  // it answers but does not go there: the state machine refused the command
       return ClientError{ErrorCode::refused, who + " stays " + std::string(p::to_string(*state)) +
-                                                 " after " +
-                                                 std::string(p::to_string(command))};
+                                                 " after " + std::string(p::to_string(command))};
     }
   }
   return ClientError{ErrorCode::timeout,
@@ -309,7 +308,8 @@ Status JointClient::select_mode(uint8_t node, p::Mode mode) {
   // Any state but fault keeps its state; wait for the mode in whatever state the joint is.
   poll();
   const JointView& v = views_[node];
-  const p::State now = v.fast ? v.fast->state : (v.heartbeat ? v.heartbeat->state : p::State::disabled);
+  const p::State now =
+      v.fast ? v.fast->state : (v.heartbeat ? v.heartbeat->state : p::State::disabled);
   return state_command(node, p::Command::select_mode, mode, now);
 }
 
@@ -330,7 +330,9 @@ Status JointClient::position(uint8_t node, float angle_rad, float velocity_rad_s
   return send(m, node);
 }
 
-Status JointClient::host_heartbeat(uint8_t node) { return send(p::HostHeartbeat{}, node); }
+Status JointClient::host_heartbeat(uint8_t node) {
+  return send(p::HostHeartbeat{}, node);
+}
 
 Result<ParamValue> JointClient::param_request(uint8_t node, uint16_t id,
                                               std::optional<uint32_t> write) {
@@ -345,20 +347,19 @@ Result<ParamValue> JointClient::param_request(uint8_t node, uint16_t id,
     w.type = info->type;
     w.value = *write;
     if (const p::ParamStatus s = p::check_param_write(w); s != p::ParamStatus::ok) {
-      return ClientError{ErrorCode::invalid_argument,
-                         name + ": " + std::string(p::to_string(s))};
+      return ClientError{ErrorCode::invalid_argument, name + ": " + std::string(p::to_string(s))};
     }
   }
   // Storing takes a flash erase and program: on the joint board (F405, 128 KiB bank sectors) the
   // erase alone is typically 1 s and up to 2 s (docs/FIRMWARE.md).
   const bool store = static_cast<p::ParamId>(id) == p::ParamId::store_parameters && write;
-  const uint64_t timeout = store ? std::max<uint64_t>(options_.timeout_us, 3'000'000)
-                                 : options_.timeout_us;
+  const uint64_t timeout =
+      store ? std::max<uint64_t>(options_.timeout_us, 3'000'000) : options_.timeout_us;
   for (int attempt = 0; attempt <= options_.retries; ++attempt) {
     param_answer_.reset();
     param_node_ = node;
-    Status s = write ? send(p::ParamWrite{id, info->type, *write}, node)
-                     : send(p::ParamRead{id}, node);
+    Status s =
+        write ? send(p::ParamWrite{id, info->type, *write}, node) : send(p::ParamRead{id}, node);
     if (!s) return s.error();
     const auto answered = [&] { return param_answer_ && param_answer_->param_id == id; };
     if (!wait_for(bus_.now_us() + timeout, answered)) continue;
@@ -399,8 +400,7 @@ const p::ParamInfo* JointClient::find_param(std::string_view name_or_id) {
 Result<uint32_t> JointClient::parse_param_value(const p::ParamInfo& info, std::string_view text) {
   const std::string name(info.name);
   const auto bad = [&](const char* what) {
-    return ClientError{ErrorCode::invalid_argument,
-                       name + ": '" + std::string(text) + "' " + what};
+    return ClientError{ErrorCode::invalid_argument, name + ": '" + std::string(text) + "' " + what};
   };
   const char* begin = text.data();
   const char* end = begin + text.size();
@@ -475,9 +475,8 @@ Result<LatencyStats> JointClient::latency(uint8_t node, int count, uint64_t inte
   echo_node_ = 0;
   st.received = static_cast<int>(rtt.size());
   if (rtt.empty()) {
-    return ClientError{ErrorCode::timeout,
-                       "node " + std::to_string(node) + " answered none of " +
-                           std::to_string(count) + " echo requests"};
+    return ClientError{ErrorCode::timeout, "node " + std::to_string(node) + " answered none of " +
+                                               std::to_string(count) + " echo requests"};
   }
   std::sort(rtt.begin(), rtt.end());
   const auto at = [&](double q) {

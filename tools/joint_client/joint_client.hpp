@@ -37,7 +37,7 @@ struct ClientError {
 template <class T>
 class Result {
  public:
-  Result(T value) : v_(std::move(value)) {}  // NOLINT(google-explicit-constructor)
+  Result(T value) : v_(std::move(value)) {}    // NOLINT(google-explicit-constructor)
   Result(ClientError e) : v_(std::move(e)) {}  // NOLINT(google-explicit-constructor)
   bool ok() const { return v_.index() == 0; }
   explicit operator bool() const { return ok(); }
@@ -116,8 +116,7 @@ class JointClient {
   // Setpoints: one frame each with the node's next sequence number; no answer is awaited (the
   // telemetry shows the effect). Values outside the spec's ranges are refused here.
   Status torque(uint8_t node, float torque_nm);
-  Status position(uint8_t node, float angle_rad, float velocity_rad_s = 0,
-                  float torque_ff_nm = 0);
+  Status position(uint8_t node, float angle_rad, float velocity_rad_s = 0, float torque_ff_nm = 0);
   Status host_heartbeat(uint8_t node);
 
   Result<ParamValue> get_param(uint8_t node, uint16_t id);

@@ -16,7 +16,9 @@ namespace tjc::sil {
 namespace {
 
 volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) { g_stop = 1; }
+void on_signal(int) {
+  g_stop = 1;
+}
 
 uint64_t realtime_us() {
   timespec t{};
@@ -85,9 +87,8 @@ int run_boards_on_can(const SilConfig& config, control::Compensation compensatio
   timespec next{};
   clock_gettime(CLOCK_MONOTONIC, &next);
   const timespec start = next;
-  const uint64_t ticks = o.duration_s > 0
-                             ? static_cast<uint64_t>(o.duration_s / config.period_s + 0.5)
-                             : UINT64_MAX;
+  const uint64_t ticks =
+      o.duration_s > 0 ? static_cast<uint64_t>(o.duration_s / config.period_s + 0.5) : UINT64_MAX;
   // A board's timer does not make up for lost periods in a burst: more than kMaxCatchUp periods
   // behind (a stalled or starved process, e.g. an overloaded emulator), the schedule restarts
   // from now and the missed periods are counted as skipped. Shorter delays are caught up, so the
@@ -105,7 +106,8 @@ int run_boards_on_can(const SilConfig& config, control::Compensation compensatio
     clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
     timespec now{};
     clock_gettime(CLOCK_MONOTONIC, &now);
-    const int64_t late_ns = (now.tv_sec - next.tv_sec) * 1'000'000'000 + (now.tv_nsec - next.tv_nsec);
+    const int64_t late_ns =
+        (now.tv_sec - next.tv_sec) * 1'000'000'000 + (now.tv_nsec - next.tv_nsec);
     if (late_ns > period_ns) ++overruns;
     if (late_ns > kMaxCatchUp * period_ns) {
       skipped += static_cast<uint64_t>(late_ns / period_ns);

@@ -12,13 +12,13 @@
 #include "can_boards.hpp"
 #endif
 #include "metrics.hpp"
+#include "scenarios.hpp"
+#include "sil_config.hpp"
+#include "sil_runner.hpp"
 #include "tool_common/exit_codes.hpp"
 #include "tool_common/files.hpp"
 #include "tool_common/numbers.hpp"
 #include "tool_common/spawn.hpp"
-#include "scenarios.hpp"
-#include "sil_config.hpp"
-#include "sil_runner.hpp"
 
 namespace {
 
@@ -265,9 +265,9 @@ int main(int argc, char** argv) {
     }
     // The run's length as the runner counts it (whole ticks): it places the metrics window.
     const double run_s = duration > 0 ? duration : scenario.default_duration_s;
-    MetricsAccumulator metrics(scenario, config.period_s,
-                               static_cast<double>(std::llround(run_s / config.period_s)) *
-                                   config.period_s);
+    MetricsAccumulator metrics(
+        scenario, config.period_s,
+        static_cast<double>(std::llround(run_s / config.period_s)) * config.period_s);
     options.keep_samples = false;
     options.on_sample = [&](const Sample& s) {
       metrics.add(s);
@@ -322,13 +322,13 @@ int main(int argc, char** argv) {
     const double run_s = duration > 0 ? duration : scenario.default_duration_s;
     // An argv, no shell: the paths reach the plotter as they are, quotes and $(...) included.
     std::vector<std::string> plot_argv{"/usr/bin/python3",
-                                  TJC_PLOT_SCRIPT,
-                                  "--title",
-                                  scenario.name,
-                                  "--metrics-from",
-                                  std::to_string(metrics_start_s(scenario, run_s)),
-                                  "--out",
-                                  plot};
+                                       TJC_PLOT_SCRIPT,
+                                       "--title",
+                                       scenario.name,
+                                       "--metrics-from",
+                                       std::to_string(metrics_start_s(scenario, run_s)),
+                                       "--out",
+                                       plot};
     for (size_t i = 0; i < csv_paths.size(); ++i) {
       plot_argv.push_back(results[i].first + "=" + csv_paths[i]);
     }

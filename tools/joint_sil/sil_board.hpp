@@ -36,9 +36,9 @@ class SilBoard {
            const app::CanEndpointConfig& endpoint, bool link_locked = false,
            sim::FileFlash* param_store = nullptr)
       : sim_(params(config, endpoint.node, link_locked)),
-        persistence_(param_store != nullptr ? std::optional<Persistence>(std::in_place, *param_store,
-                                                                         kBanks)
-                                            : std::nullopt),
+        persistence_(param_store != nullptr
+                         ? std::optional<Persistence>(std::in_place, *param_store, kBanks)
+                         : std::nullopt),
         boot_(boot(config, compensation, endpoint, persistence_)),
         store_flow_(persistence_ ? std::optional<StoreFlow>(std::in_place, *persistence_,
                                                             no_watchdog_, StoreTiming{})
@@ -84,7 +84,8 @@ class SilBoard {
     app::PersistenceLoad load;
   };
   static Boot boot(const SilConfig& config, control::Compensation compensation,
-                   const app::CanEndpointConfig& endpoint, std::optional<Persistence>& persistence) {
+                   const app::CanEndpointConfig& endpoint,
+                   std::optional<Persistence>& persistence) {
     Boot b{joint_config_for(config, compensation), endpoint, {}};
     b.load.status = app::ParamLoadStatus::no_storage;
     if (persistence) {

@@ -46,7 +46,8 @@ class WallClockPacer {
     }
     const double jitter_us = static_cast<double>(diff_ns(now, next_)) * 1e-3;
     // A histogram in 1 us bins, not a list: constant memory however long the run.
-    const auto bin = static_cast<size_t>(std::clamp(jitter_us, 0.0, static_cast<double>(kBins - 1)));
+    const auto bin =
+        static_cast<size_t>(std::clamp(jitter_us, 0.0, static_cast<double>(kBins - 1)));
     ++histogram_[bin];
     ++count_;
     max_us_ = std::max(max_us_, jitter_us);
@@ -143,7 +144,7 @@ RunResult run_with(const SilConfig& config, const ScenarioInfo& scenario,
     if (!host_silent) joint.submit(setpoint);
     if (pacer) pacer->wait_next();
     const double true_torque = sim.plant().joint_torque_nm();
-    timer.fire();  // the control interrupt: Joint::tick()
+    timer.fire();        // the control interrupt: Joint::tick()
     joint.background();  // the main loop's share of a parameter write
     const app::Telemetry tm = joint.telemetry();
     const Sample sample{t,

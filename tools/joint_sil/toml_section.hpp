@@ -138,6 +138,7 @@ class Section {
     if (n && lines_) (*lines_)[qualified(key)] = static_cast<int>(n->source().begin.line);
     return n;
   }
+
  private:
   std::string qualified(const std::string& key) const {
     return path_.empty() ? key : path_ + "." + key;

@@ -62,8 +62,9 @@ int fail(const client::ClientError& e) {
 class TelemetryCsv {
  public:
   explicit TelemetryCsv(tools::OutputFile& out) : out_(out) {
-    out_.write("time_s,node,state,mode,joint_torque_nm,link_angle_rad,link_velocity_rad_s,"
-            "motor_torque_nm,dob_estimate_nm,seq\n");
+    out_.write(
+        "time_s,node,state,mode,joint_torque_nm,link_angle_rad,link_velocity_rad_s,"
+        "motor_torque_nm,dob_estimate_nm,seq\n");
   }
   void on_frame(const hal::CanFrame& f) {
     if (p::function_of(f.id) != p::TelemetryFast::kFunction || f.extended || f.remote) return;
@@ -73,9 +74,8 @@ class TelemetryCsv {
     std::snprintf(line, sizeof line, "%.6f,%u,%s,%s,%.6g,%.7g,%.6g,%.6g,%.6g,%u\n",
                   static_cast<double>(f.timestamp_us) * 1e-6, p::node_of(f.id),
                   std::string(p::to_string(t.state)).c_str(),
-                  std::string(p::to_string(t.mode)).c_str(),
-                  static_cast<double>(t.joint_torque_nm), static_cast<double>(t.link_angle_rad),
-                  static_cast<double>(t.link_velocity_rad_s),
+                  std::string(p::to_string(t.mode)).c_str(), static_cast<double>(t.joint_torque_nm),
+                  static_cast<double>(t.link_angle_rad), static_cast<double>(t.link_velocity_rad_s),
                   static_cast<double>(t.motor_torque_nm), static_cast<double>(t.dob_estimate_nm),
                   t.seq);
     out_.write(line);
@@ -108,9 +108,10 @@ int report_fault(client::JointClient& c, uint8_t node, uint64_t since_us) {
     c.listen(2'000);
   }
   const client::JointView& v = c.view(node);
-  const uint16_t faults = v.fault_report ? v.fault_report->faults
-                                         : (v.slow ? v.slow->faults : uint16_t{0});
-  std::fprintf(stderr, "jointctl: node %d faulted (%s)\n", node, client::fault_names(faults).c_str());
+  const uint16_t faults =
+      v.fault_report ? v.fault_report->faults : (v.slow ? v.slow->faults : uint16_t{0});
+  std::fprintf(stderr, "jointctl: node %d faulted (%s)\n", node,
+               client::fault_names(faults).c_str());
   return kFault;
 }
 
@@ -161,7 +162,7 @@ int list(client::JointClient& c) {
   for (const client::NodeInfo& n : *nodes) {
     c.poll();
     const client::JointView& v = c.view(n.node);
-    const std::string state = v.fast ? std::string(p::to_string(v.fast->state))
+    const std::string state = v.fast        ? std::string(p::to_string(v.fast->state))
                               : v.heartbeat ? std::string(p::to_string(v.heartbeat->state))
                                             : "?";
     std::printf("%4u  %u.%-6u  0x%08x  %-3s %-4s %s%s\n", n.node, n.protocol_major,
@@ -185,13 +186,15 @@ int main(int argc, char** argv) {
   app.require_subcommand(1, 0);
   Options o;
   auto* can_opt = app.add_option("--can", o.can, "SocketCAN interface (e.g. can0, vcan0)");
-  auto* sil_opt = app.add_option("--sil", o.sil, "simulate N joints (nodes 1..N) in-process instead")
-                      ->check(CLI::Range(1, 63));
+  auto* sil_opt =
+      app.add_option("--sil", o.sil, "simulate N joints (nodes 1..N) in-process instead")
+          ->check(CLI::Range(1, 63));
   can_opt->excludes(sil_opt);
   app.add_option("--sil-config", o.sil_config, "joint_sil TOML configuration for --sil");
   app.add_flag("--fd", o.fd, "CAN FD layouts (the joints must be FD capable)");
   app.add_option("-n,--node", o.node, "joint node id")->check(CLI::Range(1, 63));
-  app.add_option("--timeout", o.timeout_ms, "per-request timeout, ms")->check(tools::finite_range(1.0, 60000.0));
+  app.add_option("--timeout", o.timeout_ms, "per-request timeout, ms")
+      ->check(tools::finite_range(1.0, 60000.0));
   app.add_option("--telemetry", o.telemetry_csv,
                  "write every telemetry_fast frame of the whole run to this CSV");
   app.add_option("--record", o.record_log,
@@ -304,10 +307,11 @@ int main(int argc, char** argv) {
 
   // No output may replace the input (--sil-config); each is checked before it is created.
   const std::vector<std::string> inputs{o.sil_config};
-  for (const auto& [option, path] : {std::pair<const char*, const std::string&>{"--telemetry", o.telemetry_csv},
-                                     {"--record", o.record_log},
-                                     {"stream -o", stream_out},
-                                     {"record -o", record_out}}) {
+  for (const auto& [option, path] :
+       {std::pair<const char*, const std::string&>{"--telemetry", o.telemetry_csv},
+        {"--record", o.record_log},
+        {"stream -o", stream_out},
+        {"record -o", record_out}}) {
     if (std::string e = tools::check_not_an_input(path, inputs, option); !e.empty()) {
       std::fprintf(stderr, "jointctl: %s\n", e.c_str());
       return kOutput;
@@ -430,21 +434,21 @@ int main(int argc, char** argv) {
       if (!t) return fail(t.error());
       c.listen(20'000);  // a telemetry_slow (100 Hz) with the fault bits
       const client::JointView& v = c.view(node);
-      const uint16_t faults = v.fault_report ? v.fault_report->faults
-                                             : (v.slow ? v.slow->faults : uint16_t{0});
+      const uint16_t faults =
+          v.fault_report ? v.fault_report->faults : (v.slow ? v.slow->faults : uint16_t{0});
       const bool latched = v.fast->state == p::State::fault;
       std::printf("node %u: %s, faults: %s\n", node,
                   std::string(p::to_string(v.fast->state)).c_str(),
                   latched ? client::fault_names(faults).c_str() : "none");
       rc = latched ? kFault : kOk;
     } else if (sub == cmd_latency) {
-      const auto st = c.latency(node, latency_count,
-                                static_cast<uint64_t>(latency_interval_ms * 1000));
+      const auto st =
+          c.latency(node, latency_count, static_cast<uint64_t>(latency_interval_ms * 1000));
       if (!st) return fail(st.error());
-      std::printf("echo round trip, %d of %d answered: min %.0f us, median %.0f us, "
-                  "p99 %.0f us, max %.0f us, mean %.1f us\n",
-                  st->received, st->sent, st->min_us, st->median_us, st->p99_us, st->max_us,
-                  st->mean_us);
+      std::printf(
+          "echo round trip, %d of %d answered: min %.0f us, median %.0f us, "
+          "p99 %.0f us, max %.0f us, mean %.1f us\n",
+          st->received, st->sent, st->min_us, st->median_us, st->p99_us, st->max_us, st->mean_us);
     }
     if (!s) return fail(s.error());
     if (rc != kOk) return rc;

@@ -1,5 +1,6 @@
 // jointctl's in-process target: simulated joints on a virtual bus, on a virtual clock that moves
-// while the host waits (so `jointctl --sil N` runs as fast as the machine allows, deterministically).
+// while the host waits (so `jointctl --sil N` runs as fast as the machine allows,
+// deterministically).
 #pragma once
 
 #include <cstdint>

@@ -44,12 +44,13 @@ ConfigError validate(const JointConfig& c) noexcept {
                            "0 (off) or up to 60 s")) {
     return e;
   }
-  for (const auto& [field, r] : {std::pair{"safety.command_timeout_reaction", f.command_timeout_reaction},
-                                 std::pair{"safety.heartbeat_reaction", f.heartbeat_reaction},
-                                 std::pair{"safety.limit_fault_reaction", f.limit_fault_reaction},
-                                 std::pair{"safety.following_error_reaction", f.following_error_reaction},
-                                 std::pair{"safety.dob_fault_reaction", f.dob_fault_reaction},
-                                 std::pair{"safety.bus_off_reaction", f.bus_off_reaction}}) {
+  for (const auto& [field, r] :
+       {std::pair{"safety.command_timeout_reaction", f.command_timeout_reaction},
+        std::pair{"safety.heartbeat_reaction", f.heartbeat_reaction},
+        std::pair{"safety.limit_fault_reaction", f.limit_fault_reaction},
+        std::pair{"safety.following_error_reaction", f.following_error_reaction},
+        std::pair{"safety.dob_fault_reaction", f.dob_fault_reaction},
+        std::pair{"safety.bus_off_reaction", f.bus_off_reaction}}) {
     if (static_cast<unsigned>(r) > static_cast<unsigned>(Reaction::quick_stop)) {
       return {field, "zero_torque (0), damp (1), hold_position (2) or quick_stop (3)",
               static_cast<double>(r)};

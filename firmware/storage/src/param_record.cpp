@@ -91,8 +91,8 @@ RecordError parse_header(std::span<const uint8_t> bank, RecordHeader& out) {
   return RecordError::ok;
 }
 
-RecordError check_record(std::span<const uint8_t> bank, uint16_t max_schema,
-                         uint32_t max_entries, RecordHeader& out) {
+RecordError check_record(std::span<const uint8_t> bank, uint16_t max_schema, uint32_t max_entries,
+                         RecordHeader& out) {
   const RecordError e = parse_header(bank, out);
   if (e != RecordError::ok) return e;
   if (out.schema_version > max_schema) return RecordError::schema_too_new;

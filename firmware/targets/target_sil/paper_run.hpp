@@ -139,8 +139,8 @@ bool run_paper_target_sil(Board& board, control::Compensation compensation, cons
   line.clear();
   line << "tick_instructions: " << run.tick_max << "  (mean "
        << static_cast<uint32_t>((run.tick_sum + steady / 2) / steady) << ", min " << run.tick_min
-       << ", ticks 1.." << static_cast<uint32_t>(kTicks - 1) << "; the max at tick " << run.tick_max_at
-       << "; first tick " << run.tick_first << ")";
+       << ", ticks 1.." << static_cast<uint32_t>(kTicks - 1) << "; the max at tick "
+       << run.tick_max_at << "; first tick " << run.tick_first << ")";
   board.print(line.c_str());
   line.clear();
   line << "simulation_instructions: " << run.sim_max << "  (mean "

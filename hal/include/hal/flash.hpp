@@ -70,8 +70,8 @@ constexpr const char* to_string(FlashStatus s) {
 // program_word(sector, offset, word): program one aligned word (bits can only be cleared).
 // read(sector, offset, out): copy out.size() bytes starting at offset.
 template <class F>
-concept SectorFlash = requires(F& f, const F& cf, uint32_t sector, uint32_t offset,
-                               uint32_t word, std::span<uint8_t> out) {
+concept SectorFlash = requires(F& f, const F& cf, uint32_t sector, uint32_t offset, uint32_t word,
+                               std::span<uint8_t> out) {
   { cf.sector_count() } -> std::same_as<uint32_t>;
   { cf.sector_size(sector) } -> std::same_as<uint32_t>;
   { f.erase_sector(sector) } -> std::same_as<FlashStatus>;

@@ -65,7 +65,9 @@ concept LowWordClock = Clock<T> && requires(T& c) {
 // actuated and taken its snapshot, before the commands it applies at its end. A board's timing
 // probe: a timer's count, a pin for a scope.
 template <class H>
-concept HasTickProbe = requires(H& h) { h.tick_probe.actuated(); };
+concept HasTickProbe = requires(H& h) {
+  h.tick_probe.actuated();
+};
 
 // The bundle the application is instantiated with.
 template <class H>

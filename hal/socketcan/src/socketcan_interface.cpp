@@ -47,8 +47,9 @@ CanControlError CanInterface::fail(const char* what, int error_number) const {
       why = "permission denied: needs CAP_NET_ADMIN (run as root)";
       break;
     case EBUSY:
-      why = "the interface is up: bit timing and restart-ms can only change while it is down "
-            "(stop it first)";
+      why =
+          "the interface is up: bit timing and restart-ms can only change while it is down "
+          "(stop it first)";
       break;
     case EOPNOTSUPP:
       why = "not supported by this device (virtual CAN such as vcan has no bit timing)";
@@ -70,9 +71,9 @@ CanControlError CanInterface::fail(const char* what, int error_number) const {
 }
 
 // libsocketcan returns -1 and (mostly) leaves the netlink error in errno.
-#define TJC_CALL(what, expr)                 \
-  do {                                       \
-    errno = 0;                               \
+#define TJC_CALL(what, expr)                   \
+  do {                                         \
+    errno = 0;                                 \
     if ((expr) != 0) return fail(what, errno); \
   } while (0)
 
@@ -111,8 +112,8 @@ CanControlResult<CanBitTiming> CanInterface::bit_timing() const {
     r.error = {name_ + ": no bit timing (a virtual interface, or not configured yet)", EOPNOTSUPP};
     return r;
   }
-  r.value = CanBitTiming{bt.bitrate, bt.sample_point, bt.tq, bt.prop_seg, bt.phase_seg1,
-                         bt.phase_seg2, bt.sjw, bt.brp};
+  r.value = CanBitTiming{bt.bitrate,    bt.sample_point, bt.tq,  bt.prop_seg,
+                         bt.phase_seg1, bt.phase_seg2,   bt.sjw, bt.brp};
   return r;
 }
 

@@ -7,9 +7,9 @@
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
 #include <linux/errqueue.h>
-#include <net/if_arp.h>
 #include <linux/net_tstamp.h>
 #include <net/if.h>
+#include <net/if_arp.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <time.h>
@@ -25,8 +25,7 @@ namespace tjc::hal {
 namespace {
 
 std::string errno_text(int error_number) {
-  return std::string(std::strerror(error_number)) + " (errno " + std::to_string(error_number) +
-         ")";
+  return std::string(std::strerror(error_number)) + " (errno " + std::to_string(error_number) + ")";
 }
 
 uint64_t to_us(const timespec& ts) {
@@ -82,7 +81,8 @@ class FdCloser {
 
 }  // namespace
 
-// ---- Interface queries ---------------------------------------------------------------------------
+// ---- Interface queries
+// ---------------------------------------------------------------------------
 
 InterfaceQuery query_interface(std::string_view name) {
   InterfaceQuery q;
@@ -98,11 +98,12 @@ InterfaceQuery query_interface(std::string_view name) {
   InterfaceInfo info;
   if (::ioctl(s.get(), SIOCGIFINDEX, &ifr) < 0) {
     const int e = errno;
-    q.error = e == ENODEV ? "no network interface named '" + std::string(name) +
-                                "' ('ip link show' lists them; a virtual bus is created with "
-                                "'ip link add dev " + std::string(name) + " type vcan')"
-                          : "cannot look up interface '" + std::string(name) + "': " +
-                                errno_text(e);
+    q.error = e == ENODEV
+                  ? "no network interface named '" + std::string(name) +
+                        "' ('ip link show' lists them; a virtual bus is created with "
+                        "'ip link add dev " +
+                        std::string(name) + " type vcan')"
+                  : "cannot look up interface '" + std::string(name) + "': " + errno_text(e);
     return q;
   }
   info.index = static_cast<unsigned>(ifr.ifr_ifindex);
@@ -162,7 +163,8 @@ std::string check_can_interface(std::string_view name, bool allow_down) {
   return {};
 }
 
-// ---- Conversions ---------------------------------------------------------------------------------
+// ---- Conversions
+// ---------------------------------------------------------------------------------
 
 std::size_t to_socketcan(const CanFrame& in, canfd_frame& out) {
   std::memset(&out, 0, sizeof out);
@@ -256,8 +258,9 @@ std::size_t decode_error_frame(const can_frame& frame, uint64_t timestamp_us, Ca
   };
   if (state != before || (cls & CAN_ERR_RESTARTED)) add(CanEventKind::state_changed);
 
-  const bool protocol = (cls & (CAN_ERR_PROT | CAN_ERR_ACK | CAN_ERR_BUSERROR | CAN_ERR_TRX |
-                                CAN_ERR_TX_TIMEOUT)) != 0;
+  const bool protocol =
+      (cls & (CAN_ERR_PROT | CAN_ERR_ACK | CAN_ERR_BUSERROR | CAN_ERR_TRX | CAN_ERR_TX_TIMEOUT)) !=
+      0;
   if (protocol) {
     CanErrorType type = CanErrorType::other;
     if (cls & CAN_ERR_PROT) {
@@ -287,7 +290,8 @@ std::size_t decode_error_frame(const can_frame& frame, uint64_t timestamp_us, Ca
   return n;
 }
 
-// ---- The port ------------------------------------------------------------------------------------
+// ---- The port
+// ------------------------------------------------------------------------------------
 
 SocketCanOpenResult SocketCanPort::open(std::string_view interface_name,
                                         const SocketCanOptions& options) {
@@ -363,7 +367,9 @@ SocketCanOpenResult SocketCanPort::open(std::string_view interface_name,
 SocketCanPort::SocketCanPort(int fd, std::string name, bool fd_frames)
     : fd_handle_(fd), name_(std::move(name)), fd_(fd_frames) {}
 
-SocketCanPort::SocketCanPort(SocketCanPort&& other) noexcept { *this = std::move(other); }
+SocketCanPort::SocketCanPort(SocketCanPort&& other) noexcept {
+  *this = std::move(other);
+}
 
 SocketCanPort& SocketCanPort::operator=(SocketCanPort&& other) noexcept {
   if (this != &other) {
@@ -385,7 +391,9 @@ SocketCanPort& SocketCanPort::operator=(SocketCanPort&& other) noexcept {
   return *this;
 }
 
-SocketCanPort::~SocketCanPort() { close(); }
+SocketCanPort::~SocketCanPort() {
+  close();
+}
 
 void SocketCanPort::close() {
   if (fd_handle_ >= 0) ::close(fd_handle_);
@@ -440,8 +448,8 @@ void SocketCanPort::push_event(const CanEvent& event) {
 SocketCanPort::ReadResult SocketCanPort::read_one(CanFrame& frame) {
   canfd_frame raw{};
   iovec iov{&raw, sizeof raw};
-  alignas(cmsghdr) char control[CMSG_SPACE(sizeof(scm_timestamping)) + CMSG_SPACE(sizeof(uint32_t)) +
-                                64];
+  alignas(cmsghdr) char
+      control[CMSG_SPACE(sizeof(scm_timestamping)) + CMSG_SPACE(sizeof(uint32_t)) + 64];
   msghdr msg{};
   msg.msg_iov = &iov;
   msg.msg_iovlen = 1;
@@ -452,7 +460,7 @@ SocketCanPort::ReadResult SocketCanPort::read_one(CanFrame& frame) {
     const int e = errno;
     if (e == EAGAIN || e == EWOULDBLOCK || e == EINTR) return ReadResult::empty;
     last_error_ = e == ENETDOWN ? "CAN interface '" + name_ + "' went down"
-                 : e == ENODEV  ? "CAN interface '" + name_ + "' has gone away"
+                  : e == ENODEV ? "CAN interface '" + name_ + "' has gone away"
                                 : "receiving on '" + name_ + "' failed: " + errno_text(e);
     return ReadResult::error;
   }
@@ -462,7 +470,8 @@ SocketCanPort::ReadResult SocketCanPort::read_one(CanFrame& frame) {
     if (c->cmsg_type == SO_TIMESTAMPING) {
       scm_timestamping ts;
       std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
-      const timespec& chosen = (ts.ts[2].tv_sec != 0 || ts.ts[2].tv_nsec != 0) ? ts.ts[2] : ts.ts[0];
+      const timespec& chosen =
+          (ts.ts[2].tv_sec != 0 || ts.ts[2].tv_nsec != 0) ? ts.ts[2] : ts.ts[0];
       timestamp_us = to_us(chosen);
     } else if (c->cmsg_type == SO_RXQ_OVFL) {
       uint32_t drops = 0;
@@ -559,8 +568,7 @@ bool SocketCanPort::set_filters(std::span<const CanFilter> filters) {
   }
   if (::setsockopt(fd_handle_, SOL_CAN_RAW, CAN_RAW_FILTER, raw.data(),
                    static_cast<socklen_t>(raw.size() * sizeof(can_filter))) < 0) {
-    last_error_ = "cannot install " + std::to_string(raw.size()) + " filters: " +
-                  errno_text(errno);
+    last_error_ = "cannot install " + std::to_string(raw.size()) + " filters: " + errno_text(errno);
     return false;
   }
   return true;

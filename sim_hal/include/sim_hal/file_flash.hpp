@@ -32,7 +32,8 @@ class FileFlash {
     explicit operator bool() const { return flash != nullptr; }
   };
 
-  static OpenResult open(const std::string& path, std::vector<uint32_t> sector_sizes = sil_sectors()) {
+  static OpenResult open(const std::string& path,
+                         std::vector<uint32_t> sector_sizes = sil_sectors()) {
     OpenResult r;
     std::unique_ptr<FileFlash> f(new FileFlash(path, std::move(sector_sizes)));
     uint32_t total = 0;
@@ -57,8 +58,7 @@ class FileFlash {
     if (n != total) {
       r.error = "param store " + path + ": " + (n > total ? "more than " : "") +
                 std::to_string(n > total ? total : n) + " bytes, expected " +
-                std::to_string(total) + " (the image of " +
-                std::to_string(f->sim_.sector_count()) +
+                std::to_string(total) + " (the image of " + std::to_string(f->sim_.sector_count()) +
                 " flash sectors): not a joint_sil parameter file (remove it to start from the "
                 "defaults)";
       return r;
@@ -119,7 +119,8 @@ class FileFlash {
         ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
       }
     } else {
-      const std::span<const uint8_t> bytes = std::as_const(sim_).raw(sector).subspan(offset, length);
+      const std::span<const uint8_t> bytes =
+          std::as_const(sim_).raw(sector).subspan(offset, length);
       ok = std::fseek(f, static_cast<long>(base_of(sector) + offset), SEEK_SET) == 0 &&
            std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
     }

@@ -203,11 +203,11 @@ class FlexibleJointPlant : public detail::PlantBase {
   Mode locked_;
   FastFriction friction_;
   double inv_motor_inertia_;
-  double gravity_remainder_gain_;  // -(m g lc / Jl): multiplies sin(q) - q
+  double gravity_remainder_gain_;     // -(m g lc / Jl): multiplies sin(q) - q
   double external_link_accel_ = 0.0;  // tau_ext / Jl
-  double coarse_min_speed_;        // |th'| above which friction is provably constant
-  double tanh_band_rad_s_;         // |th'| where the smooth sign bends (refinement check)
-  double stribeck_band_rad_s_;     // |th'| where the Stribeck term matters (0: off)
+  double coarse_min_speed_;           // |th'| above which friction is provably constant
+  double tanh_band_rad_s_;            // |th'| where the smooth sign bends (refinement check)
+  double stribeck_band_rad_s_;        // |th'| where the Stribeck term matters (0: off)
   Statistics statistics_;
   // Caches that only make step() faster; they change its result at most in the last bits.
   fast_math::SinRemainderTracker gravity_remainder_;

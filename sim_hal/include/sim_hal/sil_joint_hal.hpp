@@ -48,11 +48,11 @@ class SilJoint {
   // Sensor faults a test injects (hil_bench, the safety tests): what the firmware reads changes,
   // the plant does not. A load on the link is plant().set_external_link_torque().
   struct InjectedFaults {
-    bool torque_sensor_stuck = false;       // the converter repeats its last reading
-    double torque_sensor_offset_nm = 0.0;   // drift: added to the torque the sensor sees
+    bool torque_sensor_stuck = false;           // the converter repeats its last reading
+    double torque_sensor_offset_nm = 0.0;       // drift: added to the torque the sensor sees
     double torque_sensor_extra_noise_nm = 0.0;  // white noise (std dev) on top of the sensor's own
-    int32_t motor_encoder_slip_counts = 0;  // counts lost or gained (slip on the motor shaft)
-    int32_t link_encoder_slip_counts = 0;   // the same on the link encoder
+    int32_t motor_encoder_slip_counts = 0;      // counts lost or gained (slip on the motor shaft)
+    int32_t link_encoder_slip_counts = 0;       // the same on the link encoder
   };
   InjectedFaults& faults() { return faults_; }
 
@@ -69,7 +69,8 @@ class SilJoint {
     uint32_t read_code() {
       const uint32_t code = joint->link_encoder_model_.code(joint->sensed_.link_angle_rad());
       const auto cpr = static_cast<int64_t>(joint->link_encoder_model_.code_count());
-      const int64_t slipped = (static_cast<int64_t>(code) + joint->faults_.link_encoder_slip_counts) % cpr;
+      const int64_t slipped =
+          (static_cast<int64_t>(code) + joint->faults_.link_encoder_slip_counts) % cpr;
       return static_cast<uint32_t>(slipped < 0 ? slipped + cpr : slipped);
     }
     uint32_t counts_per_rev() const { return joint->link_encoder_model_.code_count(); }

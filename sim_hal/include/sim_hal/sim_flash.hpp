@@ -143,7 +143,8 @@ class SimFlash {
 
   hal::FlashStatus read(uint32_t sector, uint32_t offset, std::span<uint8_t> out) const {
     if (!powered_) return hal::FlashStatus::power_lost;
-    if (sector >= sizes_.size() || offset > sizes_[sector] || out.size() > sizes_[sector] - offset) {
+    if (sector >= sizes_.size() || offset > sizes_[sector] ||
+        out.size() > sizes_[sector] - offset) {
       return hal::FlashStatus::out_of_range;
     }
     if (!out.empty()) std::memcpy(out.data(), memory_.data() + bases_[sector] + offset, out.size());

@@ -16,8 +16,10 @@ constexpr std::array<uint8_t, 256> make_hex_table() {
   std::array<uint8_t, 256> t{};
   for (auto& v : t) v = 16;
   for (int c = '0'; c <= '9'; ++c) t[static_cast<std::size_t>(c)] = static_cast<uint8_t>(c - '0');
-  for (int c = 'A'; c <= 'F'; ++c) t[static_cast<std::size_t>(c)] = static_cast<uint8_t>(c - 'A' + 10);
-  for (int c = 'a'; c <= 'f'; ++c) t[static_cast<std::size_t>(c)] = static_cast<uint8_t>(c - 'a' + 10);
+  for (int c = 'A'; c <= 'F'; ++c)
+    t[static_cast<std::size_t>(c)] = static_cast<uint8_t>(c - 'A' + 10);
+  for (int c = 'a'; c <= 'f'; ++c)
+    t[static_cast<std::size_t>(c)] = static_cast<uint8_t>(c - 'a' + 10);
   return t;
 }
 constexpr std::array<uint8_t, 256> kHex = make_hex_table();
@@ -69,7 +71,8 @@ inline uint64_t digits_value(uint64_t w, unsigned k) {
 inline bool hex_bytes4(uint64_t w, uint32_t& out) {
   const uint64_t digit = ~non_digit_bytes(w) & kHigh;
   const uint64_t lower = (w | (kOnes * 0x20)) & ~kHigh;  // 'A'..'F' -> 'a'..'f'
-  const uint64_t letter = (lower + kOnes * (0x80 - 'a')) & ~(lower + kOnes * (0x80 - 'f' - 1)) & ~w & kHigh;
+  const uint64_t letter =
+      (lower + kOnes * (0x80 - 'a')) & ~(lower + kOnes * (0x80 - 'f' - 1)) & ~w & kHigh;
   if ((digit | letter) != kHigh) return false;
   const uint64_t nibbles = (w & (kOnes * 0x0F)) + (letter >> 7) * 9;
   uint64_t b = ((nibbles << 4) | (nibbles >> 8)) & 0x00FF'00FF'00FF'00FFu;  // a byte per pair
@@ -164,7 +167,8 @@ LogFrame from_can_frame(const hal::CanFrame& c, std::string_view iface) {
   f.id = c.id;
   f.extended = c.extended;
   f.fd = c.fd;
-  f.fd_flags = static_cast<uint8_t>((c.fd && c.brs ? kFdFlagBrs : 0) | (c.fd && c.esi ? kFdFlagEsi : 0));
+  f.fd_flags =
+      static_cast<uint8_t>((c.fd && c.brs ? kFdFlagBrs : 0) | (c.fd && c.esi ? kFdFlagEsi : 0));
   f.remote = c.remote && !c.fd;
   f.length = c.length > hal::kCanFdMaxLength ? hal::kCanFdMaxLength : c.length;
   if (!f.remote) std::memcpy(f.data.data(), c.data.data(), f.length);
@@ -238,7 +242,8 @@ ParseResult parse_frame_token(const char* s, std::size_t tok, std::size_t tok_en
     ++id_digits;
     ++p;
   }
-  if (p >= tok_end) return fail(ErrorKind::malformed, "no '#' between identifier and data", tok + 1);
+  if (p >= tok_end)
+    return fail(ErrorKind::malformed, "no '#' between identifier and data", tok + 1);
   // Parse straight into the frame (no temporary, no clearing of the 64 data bytes): only the
   // fields below are set, and the frame is complete only when the whole line parses.
   f.extended = false;
@@ -249,10 +254,12 @@ ParseResult parse_frame_token(const char* s, std::size_t tok, std::size_t tok_en
   f.length = 0;
   f.len8_dlc = 0;
   if (id_digits == 3) {
-    if (raw_id > hal::kCanStdIdMax) return fail(ErrorKind::bad_id, "standard identifier above 7FF", tok + 1);
+    if (raw_id > hal::kCanStdIdMax)
+      return fail(ErrorKind::bad_id, "standard identifier above 7FF", tok + 1);
   } else if (id_digits == 8) {
     if ((raw_id & 0xC000'0000u) != 0) {
-      return fail(ErrorKind::bad_id, "identifier has flag bits 31..30 set (above 1FFFFFFF)", tok + 1);
+      return fail(ErrorKind::bad_id, "identifier has flag bits 31..30 set (above 1FFFFFFF)",
+                  tok + 1);
     }
     if ((raw_id & kCanErrFlag) != 0) {
       f.error = true;
@@ -261,7 +268,8 @@ ParseResult parse_frame_token(const char* s, std::size_t tok, std::size_t tok_en
       f.extended = true;
     }
   } else {
-    return fail(ErrorKind::bad_id, "identifier must be 3 (standard) or 8 (extended) hex digits", tok + 1);
+    return fail(ErrorKind::bad_id, "identifier must be 3 (standard) or 8 (extended) hex digits",
+                tok + 1);
   }
   f.id = raw_id;
   ++p;  // '#'
@@ -269,18 +277,21 @@ ParseResult parse_frame_token(const char* s, std::size_t tok, std::size_t tok_en
   // ---- body ----
   std::size_t max_len = hal::kCanClassicMaxLength;
   if (p < tok_end && (s[p] == 'R' || s[p] == 'r')) {
-    if (f.error) return fail(ErrorKind::malformed, "an error frame cannot be a remote request", p + 1);
+    if (f.error)
+      return fail(ErrorKind::malformed, "an error frame cannot be a remote request", p + 1);
     f.remote = true;
     ++p;
     if (p < tok_end) {
       const uint8_t len = hexval(s[p]);
-      if (len > 15) return fail(ErrorKind::bad_hex, "remote request length is not a hex digit", p + 1);
+      if (len > 15)
+        return fail(ErrorKind::bad_hex, "remote request length is not a hex digit", p + 1);
       if (len > 8) return fail(ErrorKind::bad_length, "remote request length above 8", p + 1);
       f.length = len;
       ++p;
       if (p < tok_end) {
         if (s[p] != '_' || len != 8) {
-          return fail(ErrorKind::malformed, "unexpected text after the remote request length", p + 1);
+          return fail(ErrorKind::malformed, "unexpected text after the remote request length",
+                      p + 1);
         }
         ++p;
         const uint8_t dlc = p < tok_end ? hexval(s[p]) : uint8_t{16};
@@ -293,10 +304,12 @@ ParseResult parse_frame_token(const char* s, std::size_t tok, std::size_t tok_en
     }
   } else {
     if (p < tok_end && s[p] == '#') {
-      if (f.error) return fail(ErrorKind::malformed, "an error frame cannot be a CAN FD frame", p + 1);
+      if (f.error)
+        return fail(ErrorKind::malformed, "an error frame cannot be a CAN FD frame", p + 1);
       f.fd = true;
       ++p;
-      if (p >= tok_end) return fail(ErrorKind::malformed, "CAN FD frame without its flags digit", p + 1);
+      if (p >= tok_end)
+        return fail(ErrorKind::malformed, "CAN FD frame without its flags digit", p + 1);
       const uint8_t flags = hexval(s[p]);
       if (flags > 15) return fail(ErrorKind::bad_hex, "CAN FD flags are not a hex digit", p + 1);
       f.fd_flags = flags;
@@ -307,7 +320,8 @@ ParseResult parse_frame_token(const char* s, std::size_t tok, std::size_t tok_en
     // Plain hex digits first (all of candump's own output), eight at a time and then an even
     // tail of fewer, padded with '0's; the loop below takes over at the first '.', '_', bad digit
     // or odd end and reports exactly what is wrong.
-    for (uint32_t four = 0; tok_end - p >= 8 && max_len - len >= 4 && hex_bytes4(load8(s + p), four); p += 8) {
+    for (uint32_t four = 0;
+         tok_end - p >= 8 && max_len - len >= 4 && hex_bytes4(load8(s + p), four); p += 8) {
       if constexpr (std::endian::native == std::endian::big) four = __builtin_bswap32(four);
       std::memcpy(f.data.data() + len, &four, 4);
       len += 4;
@@ -316,7 +330,8 @@ ParseResult parse_frame_token(const char* s, std::size_t tok, std::size_t tok_en
     if (r != 0 && r < 8 && r % 2 == 0 && max_len - len >= r / 2 && tok_end >= 8) {
       uint32_t four = 0;
       if (hex_bytes4(load_tail(s + tok_end, r) | ((kOnes * '0') << (8 * r)), four)) {
-        for (std::size_t k = 0; k < r / 2; ++k) f.data[len++] = static_cast<uint8_t>(four >> (8 * k));
+        for (std::size_t k = 0; k < r / 2; ++k)
+          f.data[len++] = static_cast<uint8_t>(four >> (8 * k));
         p = tok_end;
       }
     }
@@ -336,19 +351,21 @@ ParseResult parse_frame_token(const char* s, std::size_t tok, std::size_t tok_en
       if (lo > 15) return fail(ErrorKind::bad_hex, "data is not hexadecimal", p + 2);
       if (len >= max_len) {
         return fail(ErrorKind::bad_length,
-                    f.fd ? "more than 64 data bytes" : "more than 8 data bytes in a classic frame", p + 1);
+                    f.fd ? "more than 64 data bytes" : "more than 8 data bytes in a classic frame",
+                    p + 1);
       }
       f.data[len++] = static_cast<uint8_t>((hi << 4) | lo);
       p += 2;
     }
     f.length = static_cast<uint8_t>(len);
     if (f.fd && !hal::valid_fd_length(f.length)) {
-      return fail(ErrorKind::bad_length, "CAN FD length is not a DLC step (0..8, 12, 16, 20, 24, 32, 48, 64)",
-                  tok + 1);
+      return fail(ErrorKind::bad_length,
+                  "CAN FD length is not a DLC step (0..8, 12, 16, 20, 24, 32, 48, 64)", tok + 1);
     }
     if (p < tok_end) {  // '_'
       if (f.fd || f.error || len != 8) {
-        return fail(ErrorKind::bad_dlc, "len8_dlc ('_') only follows 8 bytes of a classic frame", p + 1);
+        return fail(ErrorKind::bad_dlc, "len8_dlc ('_') only follows 8 bytes of a classic frame",
+                    p + 1);
       }
       ++p;
       const uint8_t dlc = p < tok_end ? hexval(s[p]) : uint8_t{16};
@@ -377,7 +394,8 @@ ParseResult parse_line(std::string_view line, LogFrame& out) {
   while (i < n && is_blank(s[i])) ++i;
 
   // ---- (secs.frac) ----
-  if (i >= n || s[i] != '(') return fail(ErrorKind::malformed, "expected '(' and a timestamp", i + 1);
+  if (i >= n || s[i] != '(')
+    return fail(ErrorKind::malformed, "expected '(' and a timestamp", i + 1);
   ++i;
   uint64_t secs = 0;
   std::size_t start = i;
@@ -385,7 +403,8 @@ ParseResult parse_line(std::string_view line, LogFrame& out) {
   if (i == start || i - start > 10) {
     return fail(ErrorKind::bad_timestamp, "timestamp seconds must be 1..10 digits", i + 1);
   }
-  if (i >= n || s[i] != '.') return fail(ErrorKind::bad_timestamp, "expected '.' in the timestamp", i + 1);
+  if (i >= n || s[i] != '.')
+    return fail(ErrorKind::bad_timestamp, "expected '.' in the timestamp", i + 1);
   ++i;
   uint64_t frac = 0;
   start = i;
@@ -394,19 +413,22 @@ ParseResult parse_line(std::string_view line, LogFrame& out) {
     return fail(ErrorKind::bad_timestamp, "timestamp fraction must be 1..9 digits", i + 1);
   }
   frac *= kPow10[9 - (i - start)];
-  if (i >= n || s[i] != ')') return fail(ErrorKind::bad_timestamp, "expected ')' after the timestamp", i + 1);
+  if (i >= n || s[i] != ')')
+    return fail(ErrorKind::bad_timestamp, "expected ')' after the timestamp", i + 1);
   ++i;
   const uint64_t timestamp_ns = secs * 1'000'000'000u + frac;
 
   // ---- interface ----
-  if (i >= n || !is_blank(s[i])) return fail(ErrorKind::malformed, "expected a blank after ')'", i + 1);
+  if (i >= n || !is_blank(s[i]))
+    return fail(ErrorKind::malformed, "expected a blank after ')'", i + 1);
   while (i < n && is_blank(s[i])) ++i;
   const std::size_t iface_start = i;
   i = skip_non_blank(s, i, n);
   const std::size_t iface_len = i - iface_start;
   if (iface_len == 0) return fail(ErrorKind::malformed, "missing interface and frame", i + 1);
   if (iface_len > kMaxIfaceLength) {
-    return fail(ErrorKind::bad_interface, "interface name longer than 31 characters", iface_start + 1);
+    return fail(ErrorKind::bad_interface, "interface name longer than 31 characters",
+                iface_start + 1);
   }
   if (i >= n) return fail(ErrorKind::malformed, "missing frame after the interface", i + 1);
   while (i < n && is_blank(s[i])) ++i;
@@ -421,7 +443,8 @@ ParseResult parse_line(std::string_view line, LogFrame& out) {
   if (!token_last || !parse_frame_token(s, tok, n, out).ok) {
     i = skip_non_blank(s, i, n);
     const std::size_t tok_end = i;
-    if (tok_end == tok) return fail(ErrorKind::malformed, "missing frame after the interface", tok + 1);
+    if (tok_end == tok)
+      return fail(ErrorKind::malformed, "missing frame after the interface", tok + 1);
     while (i < n && is_blank(s[i])) ++i;
     if (i < n) {
       if ((s[i] == 'R' || s[i] == 'T') && (i + 1 == n || is_blank(s[i + 1]))) {
@@ -486,7 +509,8 @@ std::size_t format_line(const LogFrame& f, char* out) {
   }
   *o++ = ' ';
   if (f.error || f.extended) {
-    const uint32_t id = f.error ? (kCanErrFlag | (f.id & hal::kCanExtIdMax)) : (f.id & hal::kCanExtIdMax);
+    const uint32_t id =
+        f.error ? (kCanErrFlag | (f.id & hal::kCanExtIdMax)) : (f.id & hal::kCanExtIdMax);
     for (int d = 7; d >= 0; --d) o[7 - d] = kHexUpper[(id >> (4 * d)) & 0xFu];
     o += 8;
   } else {

@@ -161,8 +161,8 @@ struct RecordedTick {
 // Assembles the node's ticks from reader A; next() gives them in order.
 class TickSource {
  public:
-  TickSource(LogReader& reader, std::optional<uint8_t> node, bool strict, FirmwareReplaySummary& sum,
-             const FirmwareReplayCallbacks& cb)
+  TickSource(LogReader& reader, std::optional<uint8_t> node, bool strict,
+             FirmwareReplaySummary& sum, const FirmwareReplayCallbacks& cb)
       : reader_(reader), node_(node), strict_(strict), sum_(sum), cb_(cb) {}
 
   // The next tick (complete or not); false at the end of the log (or a strict stop).
@@ -266,14 +266,14 @@ class TickSource {
     if (!raw && !part) return true;
     if (node_ ? node != *node_ : !raw) return true;
     Visitor v{this};
-    const protocol::DecodeStatus ds =
-        protocol::decode_frame(frame_.id, std::span<const uint8_t>(frame_.data.data(), frame_.length), v);
+    const protocol::DecodeStatus ds = protocol::decode_frame(
+        frame_.id, std::span<const uint8_t>(frame_.data.data(), frame_.length), v);
     if (ds == protocol::DecodeStatus::ok || ds == protocol::DecodeStatus::ignored) return true;
     const DecodeRejection r = decode_rejection(ds, "not a message of this node");
     const ErrorKind kind = r.kind;
     const char* why = r.why;
-    std::snprintf(message_, sizeof message_, "id 0x%03X, %u bytes: %s", static_cast<unsigned>(frame_.id),
-                  static_cast<unsigned>(frame_.length), why);
+    std::snprintf(message_, sizeof message_, "id 0x%03X, %u bytes: %s",
+                  static_cast<unsigned>(frame_.id), static_cast<unsigned>(frame_.length), why);
     sum_.errors.add(kind);
     if (cb_.on_error) cb_.on_error(LogError{reader_.line_number(), kind, message_, 0, true});
     if (strict_) {
@@ -354,7 +354,8 @@ bool is_inactive(int state) {
 
 }  // namespace
 
-FirmwareReplaySummary run_firmware_replay(const std::string& path, const FirmwareReplayOptions& options,
+FirmwareReplaySummary run_firmware_replay(const std::string& path,
+                                          const FirmwareReplayOptions& options,
                                           const FirmwareReplayCallbacks& cb) {
   FirmwareReplaySummary sum;
   if (options.node) sum.node = *options.node;
@@ -373,7 +374,8 @@ FirmwareReplaySummary run_firmware_replay(const std::string& path, const Firmwar
     if (probe.error) {
       char text[256];
       std::snprintf(text, sizeof text, "the joint refuses the configuration: %s = %g (allowed %s)",
-                    probe.error.field, probe.error.value, probe.error.allowed != nullptr ? probe.error.allowed : "");
+                    probe.error.field, probe.error.value,
+                    probe.error.allowed != nullptr ? probe.error.allowed : "");
       sum.problem = text;
       return sum;
     }
@@ -404,7 +406,9 @@ FirmwareReplaySummary run_firmware_replay(const std::string& path, const Firmwar
     const uint64_t this_index = index++;
     if (!t.complete()) {
       ++sum.gaps;
-      note(t.line, "tick seq %u incomplete (raw_tick_torque or raw_tick_output missing): replay restarts at the next start point",
+      note(t.line,
+           "tick seq %u incomplete (raw_tick_torque or raw_tick_output missing): replay restarts "
+           "at the next start point",
            static_cast<unsigned>(t.seq));
       comparing = false;
       have_prev = false;
@@ -431,8 +435,10 @@ FirmwareReplaySummary run_firmware_replay(const std::string& path, const Firmwar
         uint64_t line = 0;
         while (host.peek(f, line) && line < t.line) host.pop();
         offset = needed;
-        note(t.line, "the log starts mid-run (command_count %u at the first raw tick): commands logged before "
-                     "line %llu are taken as consumed before it",
+        note(t.line,
+             "the log starts mid-run (command_count %u at the first raw tick): commands logged "
+             "before "
+             "line %llu are taken as consumed before it",
              static_cast<unsigned>(t.command_count), static_cast<unsigned long long>(t.line));
       } else if (t.seq == 0) {
         sum.from_reset = true;
@@ -440,8 +446,8 @@ FirmwareReplaySummary run_firmware_replay(const std::string& path, const Firmwar
         ++sum.starts;
         note(t.line, "%s", "starts from the joint's reset (tick 0): compared from the first tick");
       }
-    } else if (!comparing && consecutive && t.command_count == prev.command_count && is_inactive(t.state) &&
-               t.mode >= 0) {
+    } else if (!comparing && consecutive && t.command_count == prev.command_count &&
+               is_inactive(t.state) && t.mode >= 0) {
       // A start point: the joint was disabled or ready before and after a tick without commands,
       // so a freshly configured joint in that state and mode is the recorded one's equal.
       engine = std::make_unique<Engine>(options, sum.node, t.fd);
@@ -468,8 +474,11 @@ FirmwareReplaySummary run_firmware_replay(const std::string& path, const Firmwar
     uint32_t needed = (t.command_count - e.submitted() - offset) & 0xFFu;
     if (needed > kQueueDepth) {
       ++sum.command_mismatches;
-      note(t.line, "tick seq %u: the replay has %u commands more than the recorded command_count %u: realigned",
-           static_cast<unsigned>(t.seq), static_cast<unsigned>(256u - needed), static_cast<unsigned>(t.command_count));
+      note(t.line,
+           "tick seq %u: the replay has %u commands more than the recorded command_count %u: "
+           "realigned",
+           static_cast<unsigned>(t.seq), static_cast<unsigned>(256u - needed),
+           static_cast<unsigned>(t.command_count));
       offset = (offset + needed) & 0xFFu;
       needed = 0;
       comparing = false;
@@ -477,7 +486,8 @@ FirmwareReplaySummary run_firmware_replay(const std::string& path, const Firmwar
     while (needed > 0) {
       if (e.joint.queued_commands() >= kQueueDepth) {
         ++sum.command_mismatches;
-        note(t.line, "tick seq %u: more commands than the joint's queue holds", static_cast<unsigned>(t.seq));
+        note(t.line, "tick seq %u: more commands than the joint's queue holds",
+             static_cast<unsigned>(t.seq));
         break;
       }
       hal::CanFrame f;
@@ -494,7 +504,9 @@ FirmwareReplaySummary run_firmware_replay(const std::string& path, const Firmwar
       needed = (t.command_count - e.submitted() - offset) & 0xFFu;
       if (needed > kQueueDepth) {  // a frame the recorded joint dropped (queue full)
         ++sum.command_mismatches;
-        note(line, "tick seq %u: command frame at line %llu did not count on the recorded joint: realigned",
+        note(line,
+             "tick seq %u: command frame at line %llu did not count on the recorded joint: "
+             "realigned",
              static_cast<unsigned>(t.seq), static_cast<unsigned long long>(line));
         offset = (offset + needed) & 0xFFu;
         needed = 0;
@@ -533,13 +545,15 @@ FirmwareReplaySummary run_firmware_replay(const std::string& path, const Firmwar
     if (a == b) {
       r.diff_nm = 0.0;
     } else {
-      const double d = std::fabs(static_cast<double>(r.recorded_nm) - static_cast<double>(r.replayed_nm));
+      const double d =
+          std::fabs(static_cast<double>(r.recorded_nm) - static_cast<double>(r.replayed_nm));
       r.diff_nm = std::isnan(d) ? std::numeric_limits<double>::infinity() : d;
     }
     const bool state_differs = (t.state >= 0 && t.state != r.replayed_state) ||
                                (t.mode >= 0 && t.mode != static_cast<int>(e.joint.mode()));
     if (state_differs) ++sum.state_mismatches;
-    r.diverged = state_differs || (options.tolerance_nm <= 0.0 ? a != b : !(r.diff_nm <= options.tolerance_nm));
+    r.diverged = state_differs ||
+                 (options.tolerance_nm <= 0.0 ? a != b : !(r.diff_nm <= options.tolerance_nm));
     ++sum.ticks_compared;
     if (std::isfinite(r.diff_nm)) {
       sum_sq += r.diff_nm * r.diff_nm;
@@ -554,19 +568,24 @@ FirmwareReplaySummary run_firmware_replay(const std::string& path, const Firmwar
   if (cb.on_progress) cb.on_progress(ticks_reader);
   sum.lines = ticks_reader.line_number();
   sum.frames = ticks_reader.frames();
-  for (std::size_t k = 0; k < kErrorKindCount; ++k) sum.errors.by_kind[k] += ticks_reader.error_counts().by_kind[k];
-  if (sum.ticks_compared > 0) sum.rms_diff_nm = std::sqrt(sum_sq / static_cast<double>(sum.ticks_compared));
+  for (std::size_t k = 0; k < kErrorKindCount; ++k)
+    sum.errors.by_kind[k] += ticks_reader.error_counts().by_kind[k];
+  if (sum.ticks_compared > 0)
+    sum.rms_diff_nm = std::sqrt(sum_sq / static_cast<double>(sum.ticks_compared));
   if (sum.problem.empty()) {
     if (!source.node()) {
-      sum.problem = "no raw_tick frames in the log: record with the joint's parameter raw_stream = 1";
+      sum.problem =
+          "no raw_tick frames in the log: record with the joint's parameter raw_stream = 1";
     } else if (sum.raw_ticks == 0) {
       char text[160];
-      std::snprintf(text, sizeof text, "no complete raw tick for node %u (record with raw_stream = 1)",
+      std::snprintf(text, sizeof text,
+                    "no complete raw tick for node %u (record with raw_stream = 1)",
                     static_cast<unsigned>(*source.node()));
       sum.problem = text;
     } else if (sum.ticks_compared == 0) {
       sum.problem =
-          "no start point: the log never starts from the joint's reset, nor shows it disabled or ready on a "
+          "no start point: the log never starts from the joint's reset, nor shows it disabled or "
+          "ready on a "
           "tick without commands";
     }
   }

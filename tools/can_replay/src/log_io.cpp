@@ -36,7 +36,8 @@ const char* find_newline(const char* p, std::size_t n) {
 
 }  // namespace
 
-// ---- LogReader ------------------------------------------------------------------------------------
+// ---- LogReader
+// ------------------------------------------------------------------------------------
 
 LogReader::LogReader(const ReaderOptions& options) : options_(options) {
   if (options_.max_line_bytes < 64) options_.max_line_bytes = 64;
@@ -192,7 +193,8 @@ ReadStatus LogReader::next(LogFrame& frame) {
       return ReadStatus::end;
     }
     if (too_long) {
-      return report(ErrorKind::line_too_long, "line longer than the limit (binary data?)", 0, false);
+      return report(ErrorKind::line_too_long, "line longer than the limit (binary data?)", 0,
+                    false);
     }
     if ((line.empty() || line[0] != '(') && is_blank_line(line)) continue;
     const ParseResult r = parse_line(line, frame);
@@ -210,7 +212,8 @@ ReadStatus LogReader::next(LogFrame& frame) {
     ++frames_;
     if (options_.check_monotonic && have_last_time_ && frame.timestamp_ns < last_time_ns_) {
       last_time_ns_ = frame.timestamp_ns;
-      return report(ErrorKind::non_monotonic, "timestamp earlier than the previous frame's", 2, true);
+      return report(ErrorKind::non_monotonic, "timestamp earlier than the previous frame's", 2,
+                    true);
     }
     have_last_time_ = true;
     last_time_ns_ = frame.timestamp_ns;
@@ -218,13 +221,16 @@ ReadStatus LogReader::next(LogFrame& frame) {
   }
 }
 
-// ---- OutputBuffer ---------------------------------------------------------------------------------
+// ---- OutputBuffer
+// ---------------------------------------------------------------------------------
 
 OutputBuffer::OutputBuffer(std::size_t capacity)
     : buffer_(std::make_unique_for_overwrite<char[]>(capacity < 4096 ? 4096 : capacity)),
       capacity_(capacity < 4096 ? 4096 : capacity) {}
 
-OutputBuffer::~OutputBuffer() { close(); }
+OutputBuffer::~OutputBuffer() {
+  close();
+}
 
 bool OutputBuffer::close() {
   flush();

@@ -7,7 +7,8 @@
 //                           [--node N] [--report OUT.csv] [--plot OUT.png]
 // Exit status (the tools' convention, tool_common/exit_codes.hpp): 0 clean, 1 the log had errors
 // (or --strict stopped at one; firmware: diverged beyond the tolerance), 2 usage, 6 SocketCAN,
-// 8 an input file cannot be read or used, 9 an output file cannot be written, 10 the plotter failed.
+// 8 an input file cannot be read or used, 9 an output file cannot be written, 10 the plotter
+// failed.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -50,7 +51,8 @@ bool check_log(const char* command, const std::string& log) {
 }
 
 // An output that would replace an input is refused before anything is truncated.
-bool check_output(const char* command, const std::string& out, const std::vector<std::string>& inputs) {
+bool check_output(const char* command, const std::string& out,
+                  const std::vector<std::string>& inputs) {
   const std::string e = tools::check_not_an_input(out, inputs);
   if (e.empty()) return true;
   std::fprintf(stderr, "can_replay %s: %s\n", command, e.c_str());
@@ -75,7 +77,8 @@ class ErrorPrinter {
                    static_cast<int>(to_string(e.kind).size()), to_string(e.kind).data(),
                    static_cast<int>(e.message.size()), e.message.data());
     } else {
-      std::fprintf(stderr, "%s:%llu: %.*s: %.*s\n", log_.c_str(), static_cast<unsigned long long>(e.line),
+      std::fprintf(stderr, "%s:%llu: %.*s: %.*s\n", log_.c_str(),
+                   static_cast<unsigned long long>(e.line),
                    static_cast<int>(to_string(e.kind).size()), to_string(e.kind).data(),
                    static_cast<int>(e.message.size()), e.message.data());
     }
@@ -99,8 +102,8 @@ void print_error_counts(const ErrorCounts& c) {
   for (std::size_t k = 0; k < kErrorKindCount; ++k) {
     if (c.by_kind[k] == 0) continue;
     const std::string_view name = to_string(static_cast<ErrorKind>(k));
-    std::fprintf(stderr, "%s%.*s %llu", first ? " (" : ", ", static_cast<int>(name.size()), name.data(),
-                 static_cast<unsigned long long>(c.by_kind[k]));
+    std::fprintf(stderr, "%s%.*s %llu", first ? " (" : ", ", static_cast<int>(name.size()),
+                 name.data(), static_cast<unsigned long long>(c.by_kind[k]));
     first = false;
   }
   std::fprintf(stderr, "%s\n", first ? "" : ")");
@@ -133,7 +136,8 @@ int run_decode_command(const DecodeArgs& a) {
   if (!a.message.empty()) {
     opt.message = find_message_by_name(a.message);
     if (opt.message == nullptr) {
-      std::fprintf(stderr, "can_replay decode: no message '%s'; the protocol has:", a.message.c_str());
+      std::fprintf(stderr,
+                   "can_replay decode: no message '%s'; the protocol has:", a.message.c_str());
       for (const auto& m : tjc::protocol::kMessages) {
         std::fprintf(stderr, " %.*s", static_cast<int>(m.name.size()), m.name.data());
       }
@@ -163,7 +167,8 @@ int run_decode_command(const DecodeArgs& a) {
   }
   CsvSink csv(out);
   JsonSink json(out, format == "jsonl");
-  SignalSink& sink = format == "csv" ? static_cast<SignalSink&>(csv) : static_cast<SignalSink&>(json);
+  SignalSink& sink =
+      format == "csv" ? static_cast<SignalSink&>(csv) : static_cast<SignalSink&>(json);
 
   ErrorPrinter printer(a.log, a.show_errors);
   const bool tty = ::isatty(STDERR_FILENO) != 0;
@@ -177,10 +182,11 @@ int run_decode_command(const DecodeArgs& a) {
     last = now;
     const double mb = static_cast<double>(r.bytes_consumed()) / 1e6;
     if (r.size_bytes() > 0) {
-      std::fprintf(stderr, "%sdecode: %.1f / %.1f MB (%.0f %%), %llu lines%s", tty ? "\r" : "", mb,
-                   static_cast<double>(r.size_bytes()) / 1e6,
-                   100.0 * static_cast<double>(r.bytes_consumed()) / static_cast<double>(r.size_bytes()),
-                   static_cast<unsigned long long>(r.line_number()), tty ? "" : "\n");
+      std::fprintf(
+          stderr, "%sdecode: %.1f / %.1f MB (%.0f %%), %llu lines%s", tty ? "\r" : "", mb,
+          static_cast<double>(r.size_bytes()) / 1e6,
+          100.0 * static_cast<double>(r.bytes_consumed()) / static_cast<double>(r.size_bytes()),
+          static_cast<unsigned long long>(r.line_number()), tty ? "" : "\n");
     } else {
       std::fprintf(stderr, "%sdecode: %.1f MB, %llu lines%s", tty ? "\r" : "", mb,
                    static_cast<unsigned long long>(r.line_number()), tty ? "" : "\n");
@@ -189,7 +195,8 @@ int run_decode_command(const DecodeArgs& a) {
   };
   const DecodeSummary sum = run_decode(
       reader, opt, sink, [&](const LogError& e) { printer(e); },
-      progress ? std::function<void(const LogReader&)>(on_progress) : std::function<void(const LogReader&)>());
+      progress ? std::function<void(const LogReader&)>(on_progress)
+               : std::function<void(const LogReader&)>());
   const bool write_ok = out.close();
   if (printed_progress && tty) std::fprintf(stderr, "\n");
   printer.finish();
@@ -198,14 +205,16 @@ int run_decode_command(const DecodeArgs& a) {
     return tools::kOutput;
   }
   if (!a.quiet) {
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::fprintf(stderr,
-                 "summary: %llu lines, %llu frames, %llu selected, %llu decoded, %llu signal values, "
-                 "%llu CAN error frames (%.2f s)\n",
-                 static_cast<unsigned long long>(sum.lines), static_cast<unsigned long long>(sum.frames),
-                 static_cast<unsigned long long>(sum.selected), static_cast<unsigned long long>(sum.decoded),
-                 static_cast<unsigned long long>(sum.signals),
-                 static_cast<unsigned long long>(sum.error_frames), secs);
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::fprintf(
+        stderr,
+        "summary: %llu lines, %llu frames, %llu selected, %llu decoded, %llu signal values, "
+        "%llu CAN error frames (%.2f s)\n",
+        static_cast<unsigned long long>(sum.lines), static_cast<unsigned long long>(sum.frames),
+        static_cast<unsigned long long>(sum.selected), static_cast<unsigned long long>(sum.decoded),
+        static_cast<unsigned long long>(sum.signals),
+        static_cast<unsigned long long>(sum.error_frames), secs);
     for (const auto& m : tjc::protocol::kMessages) {
       const uint64_t n = sum.per_function[m.function];
       if (n != 0) {
@@ -227,7 +236,8 @@ class PrintingPort {
   PrintingPort(OutputBuffer& out, const SteadyClock& clock, std::string iface)
       : writer_(out), clock_(clock), iface_(std::move(iface)) {}
   tjc::hal::CanStatus send(const tjc::hal::CanFrame& f) {
-    if (tjc::hal::validate_frame(f, true) != tjc::hal::CanStatus::ok) return tjc::hal::CanStatus::invalid_frame;
+    if (tjc::hal::validate_frame(f, true) != tjc::hal::CanStatus::ok)
+      return tjc::hal::CanStatus::invalid_frame;
     LogFrame l = from_can_frame(f, iface_);
     l.timestamp_ns = clock_.now_us() * 1000u;
     writer_.write(l);
@@ -285,16 +295,18 @@ template <class Port>
 int play_on(Port& port, const PlayArgs& a, const PlayOptions& opt, LogReader& reader) {
   SteadyClock clock(&g_stop);
   ErrorPrinter printer(a.log, a.show_errors);
-  const PlayStats st = play_log(reader, port, clock, opt, [&](const LogError& e) { printer(e); }, &g_stop);
+  const PlayStats st = play_log(
+      reader, port, clock, opt, [&](const LogError& e) { printer(e); }, &g_stop);
   printer.finish();
-  std::fprintf(stderr,
-               "play: %llu frames sent, %u passes, %llu remapped, %llu error frames skipped, "
-               "%llu refused by the port, %llu dropped (queue full), max lateness %llu us%s\n",
-               static_cast<unsigned long long>(st.sent), st.loops_done,
-               static_cast<unsigned long long>(st.remapped),
-               static_cast<unsigned long long>(st.error_frames_skipped),
-               static_cast<unsigned long long>(st.rejected), static_cast<unsigned long long>(st.dropped),
-               static_cast<unsigned long long>(st.max_lateness_us), st.stopped ? " (interrupted)" : "");
+  std::fprintf(
+      stderr,
+      "play: %llu frames sent, %u passes, %llu remapped, %llu error frames skipped, "
+      "%llu refused by the port, %llu dropped (queue full), max lateness %llu us%s\n",
+      static_cast<unsigned long long>(st.sent), st.loops_done,
+      static_cast<unsigned long long>(st.remapped),
+      static_cast<unsigned long long>(st.error_frames_skipped),
+      static_cast<unsigned long long>(st.rejected), static_cast<unsigned long long>(st.dropped),
+      static_cast<unsigned long long>(st.max_lateness_us), st.stopped ? " (interrupted)" : "");
   print_error_counts(st.read_errors);
   return st.read_errors.total() != 0 || st.rejected != 0 || st.dropped != 0 ? 1 : 0;
 }
@@ -321,7 +333,9 @@ int run_play_command(const PlayArgs& a) {
   for (const std::string& s : a.remap) {
     NodeRemap r;
     if (!parse_remap(s, r)) {
-      std::fprintf(stderr, "can_replay play: --remap-node wants FROM:TO with nodes 0..63, not '%s'\n", s.c_str());
+      std::fprintf(stderr,
+                   "can_replay play: --remap-node wants FROM:TO with nodes 0..63, not '%s'\n",
+                   s.c_str());
       return tools::kUsage;
     }
     opt.remap.push_back(r);
@@ -353,9 +367,10 @@ int run_play_command(const PlayArgs& a) {
 #if defined(TJC_CAN_REPLAY_HAVE_SOCKETCAN)
   return play_on_socketcan(a, opt, reader);
 #else
-  std::fprintf(stderr,
-               "can_replay play: SocketCAN support is not built (hal/socketcan, target tjc::socketcan, was "
-               "not part of this build); --dry-run prints the timed frames instead\n");
+  std::fprintf(
+      stderr,
+      "can_replay play: SocketCAN support is not built (hal/socketcan, target tjc::socketcan, was "
+      "not part of this build); --dry-run prints the timed frames instead\n");
   return tools::kTransport;
 #endif
 }
@@ -397,16 +412,18 @@ int run_firmware_command(const FirmwareArgs& a) {
   tjc::sil::SilConfig config = tjc::sil::default_config();
   if (!a.config.empty()) {
     const std::vector<tjc::sil::ConfigIssue> issues = tjc::sil::load_config_file(a.config, &config);
-    for (const auto& i : issues) std::fprintf(stderr, "can_replay firmware: %s\n", i.to_string().c_str());
+    for (const auto& i : issues)
+      std::fprintf(stderr, "can_replay firmware: %s\n", i.to_string().c_str());
     if (!issues.empty()) return tools::kInput;
   }
   if (!check_log("firmware", a.log)) return tools::kInput;
   for (const std::string* out : {&a.report, &a.plot}) {
     if (!check_output("firmware", *out, {a.log, a.config})) return tools::kOutput;
   }
-  const tjc::control::Compensation compensation = a.controller == "friction" ? tjc::control::Compensation::friction
-                                                  : a.controller == "none"   ? tjc::control::Compensation::none
-                                                                             : tjc::control::Compensation::dob;
+  const tjc::control::Compensation compensation =
+      a.controller == "friction" ? tjc::control::Compensation::friction
+      : a.controller == "none"   ? tjc::control::Compensation::none
+                                 : tjc::control::Compensation::dob;
   FirmwareReplayOptions opt;
   opt.joint = tjc::sil::joint_config_for(config, compensation);
   opt.link_counts_per_rev = tjc::sim::LinkEncoderModel(config.link_encoder).code_count();
@@ -425,7 +442,9 @@ int run_firmware_command(const FirmwareArgs& a) {
       std::fprintf(stderr, "can_replay firmware: %s\n", report.error().c_str());
       return tools::kOutput;
     }
-    report.write("tick,seq,line,time_s,recorded_nm,replayed_nm,diff_nm,recorded_state,replayed_state,diverged\n");
+    report.write(
+        "tick,seq,line,time_s,recorded_nm,replayed_nm,diff_nm,recorded_state,replayed_state,"
+        "diverged\n");
   }
 
   ErrorPrinter printer(a.log, a.show_errors);
@@ -445,11 +464,12 @@ int run_firmware_command(const FirmwareArgs& a) {
   if (!report_path.empty()) {
     cb.on_tick = [&](const ReplayTick& t) {
       char* o = report.reserve(256);
-      const int n = std::snprintf(o, 256, "%llu,%u,%llu,%.6f,%.9g,%.9g,%.9g,%s,%s,%d\n",
-                                  static_cast<unsigned long long>(t.index), static_cast<unsigned>(t.seq),
-                                  static_cast<unsigned long long>(t.line), t.time_s,
-                                  static_cast<double>(t.recorded_nm), static_cast<double>(t.replayed_nm), t.diff_nm,
-                                  state_name(t.recorded_state), state_name(t.replayed_state), t.diverged ? 1 : 0);
+      const int n = std::snprintf(
+          o, 256, "%llu,%u,%llu,%.6f,%.9g,%.9g,%.9g,%s,%s,%d\n",
+          static_cast<unsigned long long>(t.index), static_cast<unsigned>(t.seq),
+          static_cast<unsigned long long>(t.line), t.time_s, static_cast<double>(t.recorded_nm),
+          static_cast<double>(t.replayed_nm), t.diff_nm, state_name(t.recorded_state),
+          state_name(t.replayed_state), t.diverged ? 1 : 0);
       report.commit(n > 0 && n < 256 ? static_cast<std::size_t>(n) : 0u);
     };
   }
@@ -476,33 +496,44 @@ int run_firmware_command(const FirmwareArgs& a) {
     if (temp_report) std::remove(report_path.c_str());
     return tools::kOutput;
   }
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!a.quiet) {
-    std::fprintf(stderr, "summary: %llu lines, %llu frames; node %u, %s raw stream, %s controller%s\n",
-                 static_cast<unsigned long long>(sum.lines), static_cast<unsigned long long>(sum.frames),
-                 static_cast<unsigned>(sum.node), sum.fd ? "CAN FD" : "classic CAN", a.controller.c_str(),
-                 sum.from_reset ? ", from the joint's reset" : "");
+    std::fprintf(
+        stderr, "summary: %llu lines, %llu frames; node %u, %s raw stream, %s controller%s\n",
+        static_cast<unsigned long long>(sum.lines), static_cast<unsigned long long>(sum.frames),
+        static_cast<unsigned>(sum.node), sum.fd ? "CAN FD" : "classic CAN", a.controller.c_str(),
+        sum.from_reset ? ", from the joint's reset" : "");
     std::fprintf(stderr,
-                 "  raw ticks %llu, replayed %llu, compared %llu, warm-up %llu, diverged %llu (state %llu)\n",
-                 static_cast<unsigned long long>(sum.raw_ticks), static_cast<unsigned long long>(sum.ticks_replayed),
-                 static_cast<unsigned long long>(sum.ticks_compared), static_cast<unsigned long long>(sum.ticks_warmup),
+                 "  raw ticks %llu, replayed %llu, compared %llu, warm-up %llu, diverged %llu "
+                 "(state %llu)\n",
+                 static_cast<unsigned long long>(sum.raw_ticks),
+                 static_cast<unsigned long long>(sum.ticks_replayed),
+                 static_cast<unsigned long long>(sum.ticks_compared),
+                 static_cast<unsigned long long>(sum.ticks_warmup),
                  static_cast<unsigned long long>(sum.ticks_diverged),
                  static_cast<unsigned long long>(sum.state_mismatches));
-    std::fprintf(stderr, "  motor torque |recorded - replayed|: max %.9g Nm, RMS %.9g Nm (tolerance %g Nm%s)\n",
-                 sum.max_abs_diff_nm, sum.rms_diff_nm, a.tolerance_nm, a.tolerance_nm <= 0.0 ? ": bit-exact" : "");
-    std::fprintf(stderr, "  start points %llu, gaps %llu, command mismatches %llu, host frames fed %llu (%.2f s)\n",
-                 static_cast<unsigned long long>(sum.starts), static_cast<unsigned long long>(sum.gaps),
-                 static_cast<unsigned long long>(sum.command_mismatches),
-                 static_cast<unsigned long long>(sum.host_frames), secs);
+    std::fprintf(
+        stderr,
+        "  motor torque |recorded - replayed|: max %.9g Nm, RMS %.9g Nm (tolerance %g Nm%s)\n",
+        sum.max_abs_diff_nm, sum.rms_diff_nm, a.tolerance_nm,
+        a.tolerance_nm <= 0.0 ? ": bit-exact" : "");
+    std::fprintf(
+        stderr,
+        "  start points %llu, gaps %llu, command mismatches %llu, host frames fed %llu (%.2f s)\n",
+        static_cast<unsigned long long>(sum.starts), static_cast<unsigned long long>(sum.gaps),
+        static_cast<unsigned long long>(sum.command_mismatches),
+        static_cast<unsigned long long>(sum.host_frames), secs);
     if (sum.first_divergence) {
       const ReplayTick& d = *sum.first_divergence;
       std::fprintf(stderr,
-                   "first divergence: raw tick %llu (seq %u, %s:%llu, t = %.6f s): motor torque recorded %.9g Nm, "
+                   "first divergence: raw tick %llu (seq %u, %s:%llu, t = %.6f s): motor torque "
+                   "recorded %.9g Nm, "
                    "replayed %.9g Nm (diff %.9g Nm), state recorded %s, replayed %s\n",
-                   static_cast<unsigned long long>(d.index), static_cast<unsigned>(d.seq), a.log.c_str(),
-                   static_cast<unsigned long long>(d.line), d.time_s, static_cast<double>(d.recorded_nm),
-                   static_cast<double>(d.replayed_nm), d.diff_nm, state_name(d.recorded_state),
-                   state_name(d.replayed_state));
+                   static_cast<unsigned long long>(d.index), static_cast<unsigned>(d.seq),
+                   a.log.c_str(), static_cast<unsigned long long>(d.line), d.time_s,
+                   static_cast<double>(d.recorded_nm), static_cast<double>(d.replayed_nm),
+                   d.diff_nm, state_name(d.recorded_state), state_name(d.replayed_state));
     }
     print_error_counts(sum.errors);
   }
@@ -522,7 +553,8 @@ int run_firmware_command(const FirmwareArgs& a) {
         {"/usr/bin/python3", TJC_PLOT_REPLAY_SCRIPT, "--report", report_path, "--out", a.plot});
     if (temp_report) std::remove(report_path.c_str());
     if (!error.empty()) {
-      std::fprintf(stderr, "can_replay firmware: plotting %s failed: %s\n", a.plot.c_str(), error.c_str());
+      std::fprintf(stderr, "can_replay firmware: plotting %s failed: %s\n", a.plot.c_str(),
+                   error.c_str());
       return tools::kHelper;
     }
   }
@@ -538,13 +570,15 @@ int run_firmware_command(const FirmwareArgs& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"can_replay: candump logs decoded through the joint protocol, replayed onto a CAN bus"};
+  CLI::App app{
+      "can_replay: candump logs decoded through the joint protocol, replayed onto a CAN bus"};
   app.require_subcommand(1);
 
   DecodeArgs d;
   CLI::App* dec = app.add_subcommand("decode", "Decode every frame into named signals with units");
   dec->add_option("log", d.log, "candump -L log file ('-': standard input)")->required();
-  dec->add_option("-o,--output", d.out, "output file: .csv (default), .json (array) or .jsonl; '-' stdout");
+  dec->add_option("-o,--output", d.out,
+                  "output file: .csv (default), .json (array) or .jsonl; '-' stdout");
   dec->add_option("--format", d.format, "csv, json or jsonl (default: from the output's extension)")
       ->check(CLI::IsMember({"csv", "json", "jsonl"}));
   dec->add_option("--node", d.node, "only frames of this node (0..63)")->check(CLI::Range(0, 63));
@@ -559,19 +593,23 @@ int main(int argc, char** argv) {
   const CLI::Validator error_limit = tools::finite_range(0, 1e12);
   dec->add_option("--show-errors", d.show_errors, "print at most N errors (all are counted)")
       ->check(error_limit);
-  dec->add_option("--threads", d.threads, "1 (default): all on one thread; 2: parse and format on two")
+  dec->add_option("--threads", d.threads,
+                  "1 (default): all on one thread; 2: parse and format on two")
       ->check(CLI::Range(1u, 2u));
 
   PlayArgs p;
   CLI::App* play = app.add_subcommand("play", "Replay a log onto a CAN interface with its timing");
   play->add_option("log", p.log, "candump -L log file")->required();
   play->add_option("--can", p.iface, "SocketCAN interface (e.g. can0, vcan0)");
-  play->add_option("--speed", p.speed, "time scale: 2 plays twice as fast")->check(tools::finite_range(1e-3, 1e6));
+  play->add_option("--speed", p.speed, "time scale: 2 plays twice as fast")
+      ->check(tools::finite_range(1e-3, 1e6));
   play->add_flag("--loop", p.loop, "repeat until interrupted");
   play->add_option("--loops", p.loops, "play the log N times")->check(CLI::Range(1u, 1000000000u));
-  play->add_option("--remap-node", p.remap, "replace node A by B in standard identifiers (A:B, repeatable)");
+  play->add_option("--remap-node", p.remap,
+                   "replace node A by B in standard identifiers (A:B, repeatable)");
   play->add_flag("--strict", p.strict, "stop at the first error in the log");
-  play->add_flag("--dry-run", p.dry_run, "print the frames as a candump log when they would be sent");
+  play->add_flag("--dry-run", p.dry_run,
+                 "print the frames as a candump log when they would be sent");
   play->add_option("--show-errors", p.show_errors, "print at most N errors (all are counted)")
       ->check(error_limit);
 
@@ -579,7 +617,8 @@ int main(int argc, char** argv) {
   std::string synth_out;
   uint64_t synth_frames = 1000;
   int synth_joints = 4;
-  CLI::App* syn = app.add_subcommand("synth", "Write a protocol-valid synthetic log (tests, benchmarks)");
+  CLI::App* syn =
+      app.add_subcommand("synth", "Write a protocol-valid synthetic log (tests, benchmarks)");
   syn->add_option("-o,--output", synth_out, "log file ('-': stdout)")->required();
   syn->add_option("--frames", synth_frames, "number of frames (1..1e9)")
       ->check(tools::finite_range(1, 1e9));
@@ -589,19 +628,24 @@ int main(int argc, char** argv) {
   FirmwareArgs fw;
   CLI::App* fwc = app.add_subcommand(
       "firmware", "Re-run the firmware's application on a log's raw ticks and diff its outputs");
-  fwc->add_option("log", fw.log, "candump -L log recorded with the joint's raw_stream = 1")->required();
-  fwc->add_option("--config", fw.config, "joint_sil TOML configuration of the replayed joint (default: built-in)");
+  fwc->add_option("log", fw.log, "candump -L log recorded with the joint's raw_stream = 1")
+      ->required();
+  fwc->add_option("--config", fw.config,
+                  "joint_sil TOML configuration of the replayed joint (default: built-in)");
   fwc->add_option("--controller", fw.controller, "compensation: dob (default), friction or none")
       ->check(CLI::IsMember({"dob", "friction", "none"}));
-  fwc->add_option("--tolerance", fw.tolerance_nm, "allowed |motor torque difference| in Nm (0: bit-exact)")
+  fwc->add_option("--tolerance", fw.tolerance_nm,
+                  "allowed |motor torque difference| in Nm (0: bit-exact)")
       ->check(tools::finite_range(0, 1e6));
-  fwc->add_option("--node", fw.node, "the joint to replay (default: the first with raw ticks)")->check(CLI::Range(1, 63));
+  fwc->add_option("--node", fw.node, "the joint to replay (default: the first with raw ticks)")
+      ->check(CLI::Range(1, 63));
   fwc->add_option("--report", fw.report, "CSV: every compared tick, recorded vs replayed");
   fwc->add_option("--plot", fw.plot, "PNG: recorded vs replayed motor torque and the difference");
   fwc->add_flag("--strict", fw.strict, "stop at the first error in the log");
   fwc->add_flag("--progress", fw.progress, "progress on stderr even when it is not a terminal");
   fwc->add_flag("-q,--quiet", fw.quiet, "no progress and no summary");
-  fwc->add_option("--show-errors", fw.show_errors, "print at most N errors and notes (all are counted)")
+  fwc->add_option("--show-errors", fw.show_errors,
+                  "print at most N errors and notes (all are counted)")
       ->check(error_limit);
 
   tools::check_stdout_at_exit("can_replay");

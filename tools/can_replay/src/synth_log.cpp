@@ -21,7 +21,8 @@ class Emitter {
   bool emit(const Msg& m, uint8_t node, uint64_t t_ns) {
     if (written_ >= o_.frames) return false;
     p::Frame pf;
-    if (p::encode_frame(m, node, o_.fd, pf) != p::EncodeStatus::ok) return true;  // skip, keep going
+    if (p::encode_frame(m, node, o_.fd, pf) != p::EncodeStatus::ok)
+      return true;  // skip, keep going
     LogFrame f;
     f.timestamp_ns = t_ns;
     f.set_interface(o_.iface);
@@ -47,7 +48,8 @@ class Emitter {
 uint64_t synthesize_log(const SynthOptions& options, LogWriter& writer) {
   Emitter e(options, writer);
   if (options.frames == 0) return 0;
-  const uint8_t joints = options.joints < 1 ? uint8_t{1} : (options.joints > 8 ? uint8_t{8} : options.joints);
+  const uint8_t joints =
+      options.joints < 1 ? uint8_t{1} : (options.joints > 8 ? uint8_t{8} : options.joints);
   const uint8_t slots = options.fd ? uint8_t{8} : uint8_t{4};
   for (uint64_t tick = 0;; ++tick) {
     const uint64_t t = options.start_ns + tick * 1'000'000u;
@@ -75,7 +77,8 @@ uint64_t synthesize_log(const SynthOptions& options, LogWriter& writer) {
     for (uint8_t j = 1; j <= joints; ++j) {
       const double phase = 0.3 * j;
       p::TelemetryFast tf;
-      tf.joint_torque_nm = static_cast<float>(2.0 * std::sin(2.0 * kPi * 0.5 * s + phase) + 0.01 * std::sin(977.0 * s));
+      tf.joint_torque_nm = static_cast<float>(2.0 * std::sin(2.0 * kPi * 0.5 * s + phase) +
+                                              0.01 * std::sin(977.0 * s));
       tf.link_angle_rad = static_cast<float>(0.5 * std::sin(kPi * s + phase));
       tf.link_velocity_rad_s = static_cast<float>(0.5 * kPi * std::cos(kPi * s + phase));
       tf.state = p::State::enabled;

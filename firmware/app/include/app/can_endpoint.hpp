@@ -219,7 +219,8 @@ class CanEndpoint {
   }
 
   // The commands the joint refused since the last publish(): counted, and the last answered with
-  // an error_report unless service_rx() answered a frame this tick (one per tick, docs/PROTOCOL.md).
+  // an error_report unless service_rx() answered a frame this tick (one per tick,
+  // docs/PROTOCOL.md).
   void answer_refusals(const Telemetry& t) noexcept {
     const bool answered = answered_;
     answered_ = false;
@@ -535,8 +536,8 @@ class CanEndpoint {
   uint32_t joint_rejected_ = 0;  // commands the joint refused (answer_refusals)
   uint32_t seen_refusals_ = 0;   // Telemetry::refused_commands as last published
   bool answered_ = false;        // service_rx() sent an error_report since the last publish()
-  uint16_t last_faults_ = 0;  // as last reported
-  uint16_t seen_faults_ = 0;  // as the last telemetry had them
+  uint16_t last_faults_ = 0;     // as last reported
+  uint16_t seen_faults_ = 0;     // as the last telemetry had them
   uint32_t fault_change_tick_ = 0;
   uint32_t bus_off_count_ = 0;
   uint64_t bus_off_since_us_ = 0;  // the episode's start, then the last recovery request

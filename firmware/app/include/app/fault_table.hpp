@@ -70,10 +70,10 @@ struct FaultInfo {
 
 // Faults whose reaction is fixed: a loop on a sensor or a timing that cannot be trusted is no
 // reaction at all, so these cut the torque whatever else is latched.
-inline constexpr uint16_t kZeroTorqueFaults =
-    kFaultInvalidInput | kFaultTorqueSensorRange | kFaultTorqueSensorStuck |
-    kFaultTorqueSensorNoise | kFaultDeflectionMismatch | kFaultEncoderMismatch |
-    kFaultControlOverrun | kFaultWatchdogReset;
+inline constexpr uint16_t kZeroTorqueFaults = kFaultInvalidInput | kFaultTorqueSensorRange |
+                                              kFaultTorqueSensorStuck | kFaultTorqueSensorNoise |
+                                              kFaultDeflectionMismatch | kFaultEncoderMismatch |
+                                              kFaultControlOverrun | kFaultWatchdogReset;
 // Faults detected outside the tick and passed in through the command queue.
 inline constexpr uint16_t kExternalFaults = kFaultCanBusOff | kFaultWatchdogReset;
 
@@ -85,14 +85,14 @@ inline constexpr std::array<FaultInfo, kFaultCount> kFaultTable{{
     {protocol::Fault::over_speed, "over_speed", "tick",
      "\\|filtered link velocity\\| > max_link_velocity_rad_s, or one link increment beyond 1.1 x "
      "that (the raw check is not delayed by the 5 ms velocity filter)",
-     "max_link_velocity_rad_s",
-     ReactionSource::limit_fault_reaction},
+     "max_link_velocity_rad_s", ReactionSource::limit_fault_reaction},
     {protocol::Fault::position_limit, "position_limit", "tick",
      "q outside [min_angle_rad - margin, max_angle_rad + margin], one tick",
      "min_angle_rad, max_angle_rad, angle_margin_rad", ReactionSource::limit_fault_reaction},
     {protocol::Fault::invalid_input, "invalid_input", "tick",
      "a non-finite drive reply (the one float input of the control loop not checked on entry), one "
-     "tick", "-", ReactionSource::fixed_zero_torque},
+     "tick",
+     "-", ReactionSource::fixed_zero_torque},
     {protocol::Fault::torque_sensor_range, "torque_sensor_range", "tick",
      "torque code at or beyond the converter's full scale, one tick", "-",
      ReactionSource::fixed_zero_torque},

@@ -55,7 +55,7 @@ struct JointModel {
 // Thresholds of the detection rules (fault_table.hpp says what each rule is; docs/SAFETY.md why
 // these values). A threshold of 0 turns its rule off. Times are rounded to whole ticks (>= 1).
 struct FaultDetectionConfig {
-  double deflection_mismatch_nm = 2.0;        // |tau_sensor - tau_model|
+  double deflection_mismatch_nm = 2.0;  // |tau_sensor - tau_model|
   double deflection_mismatch_time_s = 0.003;
   double torque_stuck_change_nm = 0.3;        // spring torque change while the code is frozen
   double torque_stuck_time_s = 0.003;         // code unchanged for this long
@@ -63,7 +63,7 @@ struct FaultDetectionConfig {
   double encoder_deflection_limit_nm = 70.0;  // |ks deflection| the encoders may imply
   double following_error_rad = 0.75;          // position mode |q_ref - q|
   double following_error_time_s = 0.003;
-  double dob_fault_limit_nm = 0.15;           // |tau_e - tau / n| (motor side)
+  double dob_fault_limit_nm = 0.15;  // |tau_e - tau / n| (motor side)
   double dob_fault_time_s = 0.002;
 };
 

@@ -164,7 +164,7 @@ constexpr uint32_t to_bits(int32_t v) noexcept {
   return protocol::param_bits(v);
 }
 template <class E>
-  requires std::is_enum_v<E>
+requires std::is_enum_v<E>
 constexpr uint32_t to_bits(E v) noexcept {
   return static_cast<uint32_t>(v);
 }
@@ -176,7 +176,7 @@ constexpr void from_bits(int32_t& field, uint32_t bits) noexcept {
   field = protocol::param_int(bits);
 }
 template <class E>
-  requires std::is_enum_v<E>
+requires std::is_enum_v<E>
 constexpr void from_bits(E& field, uint32_t bits) noexcept {
   field = static_cast<E>(bits);  // the spec range (0..2) was checked before
 }
@@ -191,8 +191,8 @@ constexpr bool is_joint_parameter(uint16_t id) noexcept {
 
 // The wire value of a joint parameter; false if `id` is not one.
 constexpr bool read_joint_parameter(const JointConfig& c, uint16_t id, uint32_t& bits) noexcept {
-  return param_detail::with_joint_field(c, id,
-                                        [&](const auto& field) { bits = param_detail::to_bits(field); });
+  return param_detail::with_joint_field(
+      c, id, [&](const auto& field) { bits = param_detail::to_bits(field); });
 }
 
 // `config` with one parameter changed. The write must already have passed

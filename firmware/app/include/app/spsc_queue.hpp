@@ -61,9 +61,7 @@ class SpscQueue {
     store_release(tail_, i);  // unchanged if nothing was queued: the producer sees the same
     return false;
   }
-  std::size_t size() const noexcept {
-    return load_acquire(head_) - load_acquire(tail_);
-  }
+  std::size_t size() const noexcept { return load_acquire(head_) - load_acquire(tail_); }
 
  private:
   std::array<T, Capacity> slots_{};

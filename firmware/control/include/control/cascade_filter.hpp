@@ -50,7 +50,8 @@ class CascadeFilter {
     const S scaled = Ops::scale_pow2(steady_input, input_shift_);
     [&]<std::size_t... I>(std::index_sequence<I...>) {
       ((state_[I] = scaled), ...);
-    }(std::make_index_sequence<kMaxCascadeOrder>{});
+    }
+    (std::make_index_sequence<kMaxCascadeOrder>{});
   }
   // output() after reset(steady_input), without the sum: the input times the DC gain (the sum of
   // the output weights, 1 up to the design's rounding for a unit-gain filter).
@@ -60,13 +61,20 @@ class CascadeFilter {
   S step(S input) noexcept {
     // The order as a constant in each case: straight-line code, no loop counter or index.
     switch (order_) {
-      case 1: return step_n<1>(input);
-      case 2: return step_n<2>(input);
-      case 3: return step_n<3>(input);
-      case 4: return step_n<4>(input);
-      case 5: return step_n<5>(input);
-      case 6: return step_n<6>(input);
-      default: return S{};  // not configured
+      case 1:
+        return step_n<1>(input);
+      case 2:
+        return step_n<2>(input);
+      case 3:
+        return step_n<3>(input);
+      case 4:
+        return step_n<4>(input);
+      case 5:
+        return step_n<5>(input);
+      case 6:
+        return step_n<6>(input);
+      default:
+        return S{};  // not configured
     }
   }
 

@@ -74,7 +74,8 @@ class DisturbanceObserver {
   // control tick's translation unit (compiled for speed) where configure's may be one compiled
   // for size. One indirect call per tick instead of a dispatch.
   S update(S applied_torque, int32_t counts_delta) noexcept {
-    if (step_ == nullptr) [[unlikely]] step_ = step_for(torque_branch_.order());
+    if (step_ == nullptr) [[unlikely]]
+      step_ = step_for(torque_branch_.order());
     return step_(*this, applied_torque, counts_delta);
   }
 
@@ -91,13 +92,20 @@ class DisturbanceObserver {
   static S not_configured(DisturbanceObserver& d, S, int32_t) noexcept { return d.estimate_; }
   static StepFn step_for(std::size_t order) noexcept {
     switch (order) {
-      case 1: return &step<1>;
-      case 2: return &step<2>;
-      case 3: return &step<3>;
-      case 4: return &step<4>;
-      case 5: return &step<5>;
-      case 6: return &step<6>;
-      default: return &not_configured;
+      case 1:
+        return &step<1>;
+      case 2:
+        return &step<2>;
+      case 3:
+        return &step<3>;
+      case 4:
+        return &step<4>;
+      case 5:
+        return &step<5>;
+      case 6:
+        return &step<6>;
+      default:
+        return &not_configured;
     }
   }
 

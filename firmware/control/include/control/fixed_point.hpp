@@ -79,8 +79,7 @@ constexpr int32_t shift_round_saturate(int64_t v, int shift) noexcept {
     const uint32_t w_lo = lo + bias;
     const int32_t w_hi = hi + static_cast<int32_t>(w_lo < bias);
     const auto up = static_cast<int>(31 - below);  // 32 - shift, 0..31
-    const auto r =
-        static_cast<int32_t>((w_lo >> below >> 1) | (static_cast<uint32_t>(w_hi) << up));
+    const auto r = static_cast<int32_t>((w_lo >> below >> 1) | (static_cast<uint32_t>(w_hi) << up));
     return w_hi == (r >> up) ? r : saturated(w_hi);
   }
   if (shift > 32) {
@@ -274,8 +273,8 @@ template <int F>
     // -1 where the signs differ (C++20 defines >> of a negative value: arithmetic).
     // cppcheck-suppress shiftTooManyBitsSigned
     const int32_t minus_negative = (x.raw ^ c.high_mantissa) >> 31;
-    const int64_t v = fixed_detail::wide_product(x.raw, c.high_mantissa) +
-                      (c.high_half + minus_negative);
+    const int64_t v =
+        fixed_detail::wide_product(x.raw, c.high_mantissa) + (c.high_half + minus_negative);
     return Fixed<F>::from_raw(static_cast<int32_t>(v >> 32) >> c.high_shift);
   }
   return Fixed<F>::from_raw(

@@ -17,8 +17,8 @@ class VelocityEstimator {
 
   // filter_time_constant_s == 0 means no filtering. Precondition: finite, >= 0, period_s > 0.
   void configure(double rad_per_count, double period_s, double filter_time_constant_s) noexcept {
-    const double gain = filter_time_constant_s > 0.0 ? -std::expm1(-period_s / filter_time_constant_s)
-                                                     : 1.0;
+    const double gain =
+        filter_time_constant_s > 0.0 ? -std::expm1(-period_s / filter_time_constant_s) : 1.0;
     rad_s_per_count_ = Ops::coef(rad_per_count / period_s);
     gain_ = Ops::coef(gain);
     keep_ = Ops::coef(1.0 - gain);

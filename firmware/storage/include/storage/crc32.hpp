@@ -14,7 +14,9 @@ namespace tjc::storage {
 // crc32_final() applies the final xor.
 inline constexpr uint32_t kCrc32Init = 0xFFFF'FFFFu;
 uint32_t crc32_update(uint32_t state, std::span<const uint8_t> bytes);
-constexpr uint32_t crc32_final(uint32_t state) { return state ^ 0xFFFF'FFFFu; }
+constexpr uint32_t crc32_final(uint32_t state) {
+  return state ^ 0xFFFF'FFFFu;
+}
 
 inline uint32_t crc32(std::span<const uint8_t> bytes) {
   return crc32_final(crc32_update(kCrc32Init, bytes));

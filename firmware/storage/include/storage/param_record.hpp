@@ -43,7 +43,7 @@ namespace record {
 inline constexpr uint32_t kMagic = 0x5043'4A54u;  // bytes 'T' 'J' 'C' 'P'
 inline constexpr uint32_t kCommitMarker = 0x5AA5'C33Cu;
 inline constexpr uint16_t kLayoutVersion = 1;
-inline constexpr uint32_t kHeaderBytes = 32;   // layout 1
+inline constexpr uint32_t kHeaderBytes = 32;  // layout 1
 inline constexpr uint32_t kEntryBytes = 8;
 inline constexpr uint32_t kMinHeaderBytes = 16;  // magic, version, commit, crc: any layout
 inline constexpr uint32_t kMaxHeaderBytes = 64;
@@ -57,7 +57,9 @@ inline constexpr uint32_t kPayloadCrcOffset = 20;
 inline constexpr uint32_t kReservedOffset = 24;
 inline constexpr uint32_t kHeaderCrcOffset = 28;
 
-constexpr uint32_t record_bytes(uint32_t entries) { return kHeaderBytes + entries * kEntryBytes; }
+constexpr uint32_t record_bytes(uint32_t entries) {
+  return kHeaderBytes + entries * kEntryBytes;
+}
 
 constexpr uint32_t load_u32(std::span<const uint8_t> b, std::size_t offset) {
   return uint32_t{b[offset]} | (uint32_t{b[offset + 1]} << 8) | (uint32_t{b[offset + 2]} << 16) |
@@ -103,8 +105,8 @@ RecordError parse_header(std::span<const uint8_t> bank, RecordHeader& out);
 
 // The whole record: the header as above, then schema_version <= max_schema, entry_count <=
 // max_entries and fitting in `bank`, the payload CRC and the entry order.
-RecordError check_record(std::span<const uint8_t> bank, uint16_t max_schema,
-                         uint32_t max_entries, RecordHeader& out);
+RecordError check_record(std::span<const uint8_t> bank, uint16_t max_schema, uint32_t max_entries,
+                         RecordHeader& out);
 
 // Entry i of a record check_record() accepted.
 ParamEntry entry_at(std::span<const uint8_t> bank, uint32_t index);

@@ -4,10 +4,10 @@
 // Save (the commit protocol): pick the target bank, which is never the one holding the record
 // loaded last (so: the older or invalid bank); encode the record in RAM with a sequence one above
 // the other bank's; erase the target; blank-check it; program the payload words; program the
-// header words except the commit word; program the commit word; read everything back. A record only counts once its
-// commit word reads exactly kCommitMarker and both CRCs match, and the commit word is the last
-// thing programmed, so an interruption at any step leaves the target bank invalid (or holding its
-// own older record) and the other bank's record untouched.
+// header words except the commit word; program the commit word; read everything back. A record only
+// counts once its commit word reads exactly kCommitMarker and both CRCs match, and the commit word
+// is the last thing programmed, so an interruption at any step leaves the target bank invalid (or
+// holding its own older record) and the other bank's record untouched.
 //
 // Load (boot): check both banks; take the valid one with the newest sequence (serial-number order,
 // so the wrap from 2^32-1 to 0 is handled); apply it over the caller's defaults. Parameters the
@@ -57,10 +57,10 @@ struct ParamStoreConfig {
 };
 
 enum class LoadStatus : uint8_t {
-  ok,                   // a record was applied (report.bank says which)
-  no_record,            // both banks erased (first boot): the defaults stay
-  no_valid_record,      // no bank holds a record this firmware can use: the defaults stay
-  bad_config,           // bank sectors missing, equal, or too small
+  ok,               // a record was applied (report.bank says which)
+  no_record,        // both banks erased (first boot): the defaults stay
+  no_valid_record,  // no bank holds a record this firmware can use: the defaults stay
+  bad_config,       // bank sectors missing, equal, or too small
 };
 
 constexpr const char* to_string(LoadStatus s) {
@@ -81,15 +81,15 @@ inline constexpr std::size_t kMaxReportedIds = 8;
 
 struct LoadReport {
   LoadStatus status = LoadStatus::bad_config;
-  Bank bank = Bank::none;         // the bank applied
-  uint32_t sequence = 0;          // its sequence
-  uint16_t record_schema = 0;     // the schema it was written with
-  bool migrated = false;          // record_schema older than the firmware's
+  Bank bank = Bank::none;                // the bank applied
+  uint32_t sequence = 0;                 // its sequence
+  uint16_t record_schema = 0;            // the schema it was written with
+  bool migrated = false;                 // record_schema older than the firmware's
   RecordError bank_a = RecordError::ok;  // what each bank holds (ok: a usable record)
   RecordError bank_b = RecordError::ok;
-  uint16_t applied = 0;           // parameters set from the record
-  uint16_t missing = 0;           // parameters the record lacks: kept their defaults
-  uint16_t unknown = 0;           // record entries not among the parameters (or dropped)
+  uint16_t applied = 0;  // parameters set from the record
+  uint16_t missing = 0;  // parameters the record lacks: kept their defaults
+  uint16_t unknown = 0;  // record entries not among the parameters (or dropped)
   std::array<uint16_t, kMaxReportedIds> unknown_ids{};  // the first min(unknown, 8) of them
   constexpr bool ok() const { return status == LoadStatus::ok; }
 };
@@ -102,7 +102,7 @@ enum class StoreStatus : uint8_t {
   erase_failed,        // StoreResult::flash says why
   blank_check_failed,  // the erased sector does not read 0xFF
   program_failed,
-  verify_failed,       // read back differs from what was programmed
+  verify_failed,  // read back differs from what was programmed
   read_failed,
 };
 
@@ -149,13 +149,13 @@ class ParamStore {
   // value to use coming out. Unchanged unless the result is ok.
   LoadReport load(std::span<ParamEntry> params) {
     LoadReport report;
-    scanned_ = false;  // boot: look at the flash as it is now
+    scanned_ = false;            // boot: look at the flash as it is now
     if (!scan()) return report;  // bad_config
     report.bank_a = banks_[0].error;
     report.bank_b = banks_[1].error;
     if (current_ == Bank::none) {
-      const bool blank = banks_[0].error == RecordError::no_record &&
-                         banks_[1].error == RecordError::no_record;
+      const bool blank =
+          banks_[0].error == RecordError::no_record && banks_[1].error == RecordError::no_record;
       report.status = blank ? LoadStatus::no_record : LoadStatus::no_valid_record;
       return report;
     }
@@ -217,8 +217,8 @@ class ParamStore {
     const BankState& kept = banks_[index(target == Bank::a ? Bank::b : Bank::a)];
     const uint32_t sequence = kept.header_intact ? kept.sequence + 1 : 1;
     uint32_t size = 0;
-    const EncodeStatus enc = encode_record(params, sequence, config_.schema_version,
-                                           std::span<uint8_t>(buffer_), size);
+    const EncodeStatus enc =
+        encode_record(params, sequence, config_.schema_version, std::span<uint8_t>(buffer_), size);
     if (enc != EncodeStatus::ok) {
       result.status = enc == EncodeStatus::too_many_entries ? StoreStatus::too_many_entries
                                                             : StoreStatus::invalid_entries;

@@ -21,15 +21,15 @@ enum class CanControllerState : uint8_t {
   error_warning,
   error_passive,
   bus_off,
-  stopped,   // interface down
+  stopped,  // interface down
   sleeping,
-  unknown,   // no state (e.g. vcan) or a value this build does not know
+  unknown,  // no state (e.g. vcan) or a value this build does not know
 };
 
 const char* to_string(CanControllerState s);
 
 struct CanBitTiming {
-  uint32_t bitrate = 0;           // bit/s
+  uint32_t bitrate = 0;                // bit/s
   uint32_t sample_point_permille = 0;  // 875 = 87.5 %
   uint32_t tq_ns = 0, prop_seg = 0, phase_seg1 = 0, phase_seg2 = 0, sjw = 0, brp = 0;
 };

@@ -36,12 +36,12 @@ struct can_filter;
 namespace tjc::hal {
 
 struct SocketCanOptions {
-  bool fd = true;             // use CAN FD when the interface supports it (MTU 72)
-  bool receive_own = false;   // CAN_RAW_RECV_OWN_MSGS: also receive this socket's own frames
-  bool loopback = true;       // CAN_RAW_LOOPBACK: other sockets on this host see our frames
-  bool error_frames = true;   // subscribe to all error classes (CAN_ERR_MASK)
-  bool timestamps = true;     // kernel receive timestamps (else timestamp_us = 0)
-  bool allow_down = false;    // open an interface that is down (sends fail until it is up)
+  bool fd = true;                // use CAN FD when the interface supports it (MTU 72)
+  bool receive_own = false;      // CAN_RAW_RECV_OWN_MSGS: also receive this socket's own frames
+  bool loopback = true;          // CAN_RAW_LOOPBACK: other sockets on this host see our frames
+  bool error_frames = true;      // subscribe to all error classes (CAN_ERR_MASK)
+  bool timestamps = true;        // kernel receive timestamps (else timestamp_us = 0)
+  bool allow_down = false;       // open an interface that is down (sends fail until it is up)
   int receive_buffer_bytes = 0;  // SO_RCVBUF, 0: the kernel default
   int send_buffer_bytes = 0;     // SO_SNDBUF, 0: the kernel default
 };
@@ -49,9 +49,9 @@ struct SocketCanOptions {
 // Interface facts (ioctl on an ordinary socket: works without CAN support in the kernel).
 struct InterfaceInfo {
   unsigned index = 0;
-  bool up = false;    // IFF_UP
-  bool can = false;   // link type ARPHRD_CAN
-  int mtu = 0;        // 16 classic, 72 CAN FD
+  bool up = false;   // IFF_UP
+  bool can = false;  // link type ARPHRD_CAN
+  int mtu = 0;       // 16 classic, 72 CAN FD
   unsigned short link_type = 0;
 };
 
@@ -92,7 +92,8 @@ std::size_t decode_error_frame(const struct can_frame& frame, uint64_t timestamp
                                CanBusState& state, CanErrorCounters& counters,
                                std::span<CanEvent, kMaxEventsPerErrorFrame> events);
 
-// ---- The port ------------------------------------------------------------------------------------
+// ---- The port
+// ------------------------------------------------------------------------------------
 
 class SocketCanPort;
 

@@ -11,7 +11,8 @@
 //   id     := 3 hex digits (standard, <= 7FF)
 //           | 8 hex digits (extended, <= 1FFFFFFF; or an error frame: CAN_ERR_FLAG 20000000 set,
 //             the error class in the low 29 bits, bits 31..30 clear)
-//   body   := ('R' | 'r') (rlen ('_' dlc)?)?   remote request, requested length 0..8 (one hex digit)
+//   body   := ('R' | 'r') (rlen ('_' dlc)?)?   remote request, requested length 0..8 (one hex
+//   digit)
 //           | '#' flags data                    CAN FD: flags = one hex digit (1 BRS, 2 ESI, 4 FDF)
 //           | data ('_' dlc)?                   classic: '_' + raw DLC 9..F only after 8 bytes
 //   data   := (hexbyte ('.'? hexbyte)*)?        at most 8 bytes (classic) or 64 (FD, a DLC step)
@@ -33,16 +34,16 @@
 
 namespace tjc::can_log {
 
-inline constexpr uint32_t kCanErrFlag = 0x2000'0000;   // CAN_ERR_FLAG in SocketCAN's can_id
-inline constexpr uint32_t kCanErrBusError = 0x80;      // CAN_ERR_BUSERROR error class
+inline constexpr uint32_t kCanErrFlag = 0x2000'0000;  // CAN_ERR_FLAG in SocketCAN's can_id
+inline constexpr uint32_t kCanErrBusError = 0x80;     // CAN_ERR_BUSERROR error class
 inline constexpr std::size_t kMaxIfaceLength = 31;
 inline constexpr uint8_t kFdFlagBrs = 0x1;  // CANFD_BRS
 inline constexpr uint8_t kFdFlagEsi = 0x2;  // CANFD_ESI
 inline constexpr uint8_t kFdFlagFdf = 0x4;  // CANFD_FDF (newer kernels/can-utils set it)
 // The longest line format_line() writes (with 9 fraction digits, a 31-character interface, 64
 // bytes of FD data and a direction), plus the newline.
-inline constexpr std::size_t kMaxFormattedLine = 1 + 10 + 1 + 9 + 1 + 1 + kMaxIfaceLength + 1 +
-                                                 8 + 2 + 1 + 128 + 2 + 2 + 1;
+inline constexpr std::size_t kMaxFormattedLine =
+    1 + 10 + 1 + 9 + 1 + 1 + kMaxIfaceLength + 1 + 8 + 2 + 1 + 128 + 2 + 2 + 1;
 
 enum class Direction : uint8_t { unknown, rx, tx };
 
@@ -54,8 +55,8 @@ struct LogFrame {
   uint32_t id = 0;  // 11/29-bit identifier; for an error frame the error class (no CAN_ERR_FLAG)
   bool extended = false;
   bool fd = false;
-  bool remote = false;  // classic only; `length` is the requested length
-  bool error = false;   // error frame (SocketCAN CAN_ERR_FLAG); data as the kernel reports it
+  bool remote = false;   // classic only; `length` is the requested length
+  bool error = false;    // error frame (SocketCAN CAN_ERR_FLAG); data as the kernel reports it
   uint8_t fd_flags = 0;  // FD only: the flags digit as written (BRS, ESI, FDF, reserved bit 3)
   uint8_t length = 0;    // data bytes (0..8 classic, FD DLC steps up to 64)
   uint8_t len8_dlc = 0;  // classic with 8 bytes only: raw DLC 9..15, 0 when none

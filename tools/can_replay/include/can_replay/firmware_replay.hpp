@@ -32,10 +32,10 @@ struct ReplayTick {
   double time_s = 0;   // the raw_tick's time after the log's first frame
   float recorded_nm = 0;
   float replayed_nm = 0;
-  double diff_nm = 0;        // |recorded - replayed| (infinity when only one is NaN)
-  int recorded_state = -1;   // app::DriveState from the tick's telemetry_fast, -1 without one
+  double diff_nm = 0;       // |recorded - replayed| (infinity when only one is NaN)
+  int recorded_state = -1;  // app::DriveState from the tick's telemetry_fast, -1 without one
   int replayed_state = 0;
-  bool diverged = false;     // beyond the tolerance (or the state differs)
+  bool diverged = false;  // beyond the tolerance (or the state differs)
 };
 
 struct FirmwareReplaySummary {
@@ -48,25 +48,25 @@ struct FirmwareReplaySummary {
   uint64_t ticks_replayed = 0;  // ticks the replayed joint ran (warm-up included)
   uint64_t ticks_compared = 0;
   uint64_t ticks_diverged = 0;
-  uint64_t ticks_warmup = 0;       // replayed before a start point, not compared
-  uint64_t state_mismatches = 0;   // compared ticks whose drive state differs
-  uint64_t starts = 0;             // start points (1, plus one after each gap)
-  uint64_t gaps = 0;               // ticks missing (seq jumped) or incomplete
-  uint64_t command_mismatches = 0; // ticks whose command count the log's frames cannot match
-  uint64_t host_frames = 0;        // host->joint frames fed to the replayed endpoint
+  uint64_t ticks_warmup = 0;        // replayed before a start point, not compared
+  uint64_t state_mismatches = 0;    // compared ticks whose drive state differs
+  uint64_t starts = 0;              // start points (1, plus one after each gap)
+  uint64_t gaps = 0;                // ticks missing (seq jumped) or incomplete
+  uint64_t command_mismatches = 0;  // ticks whose command count the log's frames cannot match
+  uint64_t host_frames = 0;         // host->joint frames fed to the replayed endpoint
   double max_abs_diff_nm = 0;
   double rms_diff_nm = 0;
   std::optional<ReplayTick> first_divergence;
-  ErrorCounts errors;   // read and decode errors by kind
-  bool stopped = false; // --strict stopped at an error
-  std::string problem;  // why nothing could be compared (empty otherwise)
+  ErrorCounts errors;    // read and decode errors by kind
+  bool stopped = false;  // --strict stopped at an error
+  std::string problem;   // why nothing could be compared (empty otherwise)
 };
 
 struct FirmwareReplayCallbacks {
-  std::function<void(const LogError&)> on_error;                       // read/decode errors
-  std::function<void(uint64_t line, std::string_view message)> on_note; // gaps, starts, mismatches
-  std::function<void(const ReplayTick&)> on_tick;                      // every compared tick
-  std::function<void(const LogReader&)> on_progress;                   // every 64k lines
+  std::function<void(const LogError&)> on_error;                         // read/decode errors
+  std::function<void(uint64_t line, std::string_view message)> on_note;  // gaps, starts, mismatches
+  std::function<void(const ReplayTick&)> on_tick;                        // every compared tick
+  std::function<void(const LogReader&)> on_progress;                     // every 64k lines
 };
 
 // Replays the log at `path`. Returns the summary; an unreadable file is `problem`.

@@ -27,10 +27,11 @@ struct LogError {
 };
 
 struct ReaderOptions {
-  // Read buffer (lines must fit in it); 256 KiB keeps it and the output's in L2 (faster than 1 MiB).
+  // Read buffer (lines must fit in it); 256 KiB keeps it and the output's in L2 (faster than 1
+  // MiB).
   std::size_t buffer_bytes = std::size_t{1} << 18;
-  std::size_t max_line_bytes = 4096;                // longer lines are one line_too_long error
-  bool check_monotonic = true;                      // report time going backwards
+  std::size_t max_line_bytes = 4096;  // longer lines are one line_too_long error
+  bool check_monotonic = true;        // report time going backwards
 };
 
 class LogReader {
@@ -113,7 +114,10 @@ class OutputBuffer {
   }
   void commit(std::size_t n) { used_ += n; }
   void write(std::string_view s);
-  void put(char c) { *reserve(1) = c; ++used_; }
+  void put(char c) {
+    *reserve(1) = c;
+    ++used_;
+  }
   // Writes out what is buffered; false (with error(), naming the file) if a write failed (sticky).
   bool flush();
   // Flushes and closes the file; false with error() if a write or close(2) failed. Idempotent.

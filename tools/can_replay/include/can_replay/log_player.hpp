@@ -68,11 +68,11 @@ struct NodeRemap {
 };
 
 struct PlayOptions {
-  double speed = 1.0;   // 2.0: twice as fast; must be > 0
-  uint32_t loops = 1;   // passes over the log; 0: until stopped
-  std::vector<NodeRemap> remap;  // standard ids: node (low 6 bits) `from` becomes `to`
-  bool strict = false;  // stop at the first read error
-  uint32_t retry_interval_us = 100;   // a full transmit queue is retried after this long...
+  double speed = 1.0;                     // 2.0: twice as fast; must be > 0
+  uint32_t loops = 1;                     // passes over the log; 0: until stopped
+  std::vector<NodeRemap> remap;           // standard ids: node (low 6 bits) `from` becomes `to`
+  bool strict = false;                    // stop at the first read error
+  uint32_t retry_interval_us = 100;       // a full transmit queue is retried after this long...
   uint64_t retry_timeout_us = 1'000'000;  // ...until this much time has passed (then dropped)
 };
 
@@ -83,10 +83,10 @@ struct PlayStats {
   uint64_t dropped = 0;               // transmit queue stayed full past retry_timeout_us
   uint64_t remapped = 0;
   uint32_t loops_done = 0;
-  uint64_t max_lateness_us = 0;       // how late a frame went out after its scheduled time
+  uint64_t max_lateness_us = 0;  // how late a frame went out after its scheduled time
   ErrorCounts read_errors;
   bool stopped_by_error = false;
-  bool stopped = false;               // the stop flag was raised
+  bool stopped = false;  // the stop flag was raised
 };
 
 // Applies the remap table to a standard identifier's node bits.

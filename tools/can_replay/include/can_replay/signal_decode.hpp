@@ -58,7 +58,8 @@ class TimeFormatter {
   std::size_t format(uint64_t timestamp_ns, char* out);
 
  private:
-  uint64_t second_ns_ = 0;  // the start of the second text_ holds ("secs."; none while length_ is 0)
+  uint64_t second_ns_ =
+      0;  // the start of the second text_ holds ("secs."; none while length_ is 0)
   std::array<char, 24> text_{};
   std::size_t length_ = 0;
 };
@@ -105,24 +106,24 @@ class JsonSink final : public SignalSink {
 };
 
 struct DecodeOptions {
-  std::optional<uint8_t> node;         // only frames of this node (from the identifier)
+  std::optional<uint8_t> node;                     // only frames of this node (from the identifier)
   const protocol::MessageInfo* message = nullptr;  // only this message
-  std::optional<double> from_s;        // seconds after the first frame of the log
+  std::optional<double> from_s;                    // seconds after the first frame of the log
   std::optional<double> to_s;
-  bool strict = false;                 // stop at the first error
-  unsigned threads = 1;                // 2: parse and decode on this thread, format on another
+  bool strict = false;   // stop at the first error
+  unsigned threads = 1;  // 2: parse and decode on this thread, format on another
 };
 
 struct DecodeSummary {
   uint64_t lines = 0;
-  uint64_t frames = 0;          // frames read (valid lines)
-  uint64_t selected = 0;        // frames that passed the filters
-  uint64_t decoded = 0;         // frames decoded
-  uint64_t signals = 0;         // signal values written
-  uint64_t error_frames = 0;    // CAN error frames in the log (bus errors, not input errors)
+  uint64_t frames = 0;        // frames read (valid lines)
+  uint64_t selected = 0;      // frames that passed the filters
+  uint64_t decoded = 0;       // frames decoded
+  uint64_t signals = 0;       // signal values written
+  uint64_t error_frames = 0;  // CAN error frames in the log (bus errors, not input errors)
   std::array<uint64_t, protocol::kFunctionCount> per_function{};  // decoded, by function code
-  ErrorCounts errors;           // read and decode errors by kind
-  bool stopped = false;         // strict mode stopped at an error
+  ErrorCounts errors;                                             // read and decode errors by kind
+  bool stopped = false;                                           // strict mode stopped at an error
 };
 
 // Reads every frame of `reader`, decodes the selected ones into `sink`, and counts. on_error is
@@ -130,7 +131,6 @@ struct DecodeSummary {
 DecodeSummary run_decode(LogReader& reader, const DecodeOptions& options, SignalSink& sink,
                          const std::function<void(const LogError&)>& on_error,
                          const std::function<void(const LogReader&)>& on_progress = {});
-
 
 // What a rejected frame counts as, and why, for a codec status (`unknown` is the reason used for
 // DecodeStatus::unknown_id and anything else): one wording for decode and firmware replay.

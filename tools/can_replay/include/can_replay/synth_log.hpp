@@ -12,8 +12,8 @@ namespace tjc::can_log {
 
 struct SynthOptions {
   uint64_t frames = 1'000'000;
-  uint8_t joints = 4;            // nodes 1..joints (1..8)
-  bool fd = false;               // FD layouts with BRS, plus the 20-byte raw_tick stream
+  uint8_t joints = 4;  // nodes 1..joints (1..8)
+  bool fd = false;     // FD layouts with BRS, plus the 20-byte raw_tick stream
   uint64_t start_ns = 1'700'000'000'000'000'000ull;
   std::string_view iface = "can0";
 };

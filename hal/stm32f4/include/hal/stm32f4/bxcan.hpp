@@ -33,8 +33,8 @@ struct BxCanTiming {
 
 struct BxCanConfig {
   BxCanTiming timing{};
-  bool loopback = false;           // LBKM: self-test without a bus
-  bool silent = false;             // SILM: listen only
+  bool loopback = false;  // LBKM: self-test without a bus
+  bool silent = false;    // SILM: listen only
   // Polls of MSR.INAK per handshake: 100,000 x ~12 cycles (clock.hpp kPollCycles*) = ~7 ms at
   // 168 MHz; leaving init mode needs 11 recessive bits on the bus (11 us at 1 Mbit/s).
   uint32_t init_budget = 100'000;

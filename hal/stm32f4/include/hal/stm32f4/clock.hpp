@@ -161,11 +161,16 @@ bool clear_css_interrupt(Rcc& rcc) noexcept {
 
 constexpr const char* clock_failure_name(ClockFailure f) noexcept {
   switch (f) {
-    case ClockFailure::none: return "none";
-    case ClockFailure::hse_timeout: return "hse_timeout";
-    case ClockFailure::pll_timeout: return "pll_timeout";
-    case ClockFailure::switch_timeout: return "switch_timeout";
-    case ClockFailure::bad_crystal: return "bad_crystal";
+    case ClockFailure::none:
+      return "none";
+    case ClockFailure::hse_timeout:
+      return "hse_timeout";
+    case ClockFailure::pll_timeout:
+      return "pll_timeout";
+    case ClockFailure::switch_timeout:
+      return "switch_timeout";
+    case ClockFailure::bad_crystal:
+      return "bad_crystal";
   }
   return "unknown";
 }

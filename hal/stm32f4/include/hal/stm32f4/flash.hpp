@@ -242,11 +242,16 @@ OptionStatus program_bor_level3(Flash& fl, uint32_t busy_budget) noexcept {
 }
 constexpr const char* to_string(OptionStatus s) noexcept {
   switch (s) {
-    case OptionStatus::already_set: return "already_set";
-    case OptionStatus::programmed: return "programmed";
-    case OptionStatus::locked: return "locked";
-    case OptionStatus::busy_timeout: return "busy_timeout";
-    case OptionStatus::error: return "error";
+    case OptionStatus::already_set:
+      return "already_set";
+    case OptionStatus::programmed:
+      return "programmed";
+    case OptionStatus::locked:
+      return "locked";
+    case OptionStatus::busy_timeout:
+      return "busy_timeout";
+    case OptionStatus::error:
+      return "error";
   }
   return "unknown";
 }

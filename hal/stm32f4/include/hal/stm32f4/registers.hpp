@@ -152,7 +152,7 @@ struct GpioBlock {
 namespace gpio {
 enum class Mode : uint32_t { input = 0, output = 1, alternate = 2, analog = 3 };
 enum class Pull : uint32_t { none = 0, up = 1, down = 2 };  // PUPDR
-}
+}  // namespace gpio
 
 // ---- Timers TIM1..TIM5, TIM8 (RM0090 17.4, 18.4) ------------------------------------------------
 template <class R>
@@ -181,9 +181,9 @@ struct TimBlock {
 namespace tim {
 inline constexpr uint32_t kCr1Cen = 1u << 0, kCr1Udis = 1u << 1, kCr1Urs = 1u << 2,
                           kCr1Dir = 1u << 4, kCr1CmsCenter1 = 1u << 5, kCr1Arpe = 1u << 7;
-inline constexpr uint32_t kCr2MmsUpdate = 0x2u << 4;  // TRGO on update
+inline constexpr uint32_t kCr2MmsUpdate = 0x2u << 4;        // TRGO on update
 inline constexpr uint32_t kCr2MmsComparePulse = 0x3u << 4;  // TRGO pulse on each CC1 match
-inline constexpr uint32_t kSmcrSmsEncoder3 = 0x3u;    // count on TI1 and TI2 edges (x4)
+inline constexpr uint32_t kSmcrSmsEncoder3 = 0x3u;          // count on TI1 and TI2 edges (x4)
 inline constexpr uint32_t kDierUie = 1u << 0;
 inline constexpr uint32_t kSrUif = 1u << 0;
 inline constexpr uint32_t kEgrUg = 1u << 0;

@@ -221,7 +221,8 @@ class PwmTorqueDrive {
         en_(enable_port),
         enable_(1u << enable_pin),           // BSRR BS: line high
         disable_(1u << (enable_pin + 16u)),  // BSRR BR: line low
-        max_nm_(std::isfinite(max_torque_nm) && max_torque_nm > 0.0f ? max_torque_nm : 0.0f) {}  // finite: kReplyAlwaysFinite
+        max_nm_(std::isfinite(max_torque_nm) && max_torque_nm > 0.0f ? max_torque_nm : 0.0f) {
+  }  // finite: kReplyAlwaysFinite
 
   // Edge-aligned PWM on CH1 at pwm.pwm_hz from the timer clock (TIM1: ClockResult::tim_apb2_hz),
   // the prescaler the smallest that fits the period in 16 bits, preloaded, main output enabled

@@ -31,8 +31,8 @@ class Watchdog {
 
   // Nominal timeout in ms at 32 kHz.
   static constexpr uint32_t nominal_timeout_ms(uint32_t prescaler_code, uint32_t reload) noexcept {
-    return static_cast<uint32_t>((uint64_t{4} << (prescaler_code & 0x7u)) * ((reload & 0xFFFu) + 1u) /
-                                 32u);
+    return static_cast<uint32_t>((uint64_t{4} << (prescaler_code & 0x7u)) *
+                                 ((reload & 0xFFFu) + 1u) / 32u);
   }
 
  private:
