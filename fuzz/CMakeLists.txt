@@ -51,7 +51,8 @@ target_link_libraries(fuzz_param_store_seed_corpus PRIVATE tjc_storage tjc_warni
 # The SIL's TOML configuration parser on arbitrary text. sil_config.cpp is compiled into the
 # target (not linked from tjc_sil) so libFuzzer's coverage instrumentation sees it and toml++.
 find_package(tomlplusplus REQUIRED)
-tjc_add_fuzzer(sil_config sil_config_fuzz.cpp 4096 tjc_app tjc_sim_hal tomlplusplus::tomlplusplus)
+tjc_add_fuzzer(sil_config sil_config_fuzz.cpp 4096 tjc_app tjc_sim_hal tjc_tool_common
+               tomlplusplus::tomlplusplus)
 target_sources(fuzz_sil_config PRIVATE ${PROJECT_SOURCE_DIR}/tools/joint_sil/sil_config.cpp)
 target_include_directories(fuzz_sil_config PRIVATE ${PROJECT_SOURCE_DIR}/tools/joint_sil)
 

@@ -12,8 +12,13 @@ set(tjc_cli_bin_dirs "")
 foreach(tool IN LISTS tjc_cli_tools)
   list(APPEND tjc_cli_bin_dirs --bin-dir $<TARGET_FILE_DIR:${tool}>)
 endforeach()
+set(tjc_cli_sanitized "")
+if(TJC_SANITIZE)
+  set(tjc_cli_sanitized --sanitized)  # ASan cannot start under an address-space limit
+endif()
 add_test(NAME cli.hostile_arguments
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hostile_cli.py ${tjc_cli_bin_dirs}
+          ${tjc_cli_sanitized}
           --scenario ${PROJECT_SOURCE_DIR}/tests/bus_tools/bench_smoke.toml
           --config ${PROJECT_SOURCE_DIR}/tools/joint_sil/configs/default.toml)
 set_tests_properties(cli.hostile_arguments PROPERTIES LABELS "cli;tools" TIMEOUT 600)

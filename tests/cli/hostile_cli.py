@@ -30,6 +30,7 @@ import time
 
 TIMEOUT_S = 30  # generous for a loaded 2-core machine: the cases themselves take < 1 s
 MEMORY_LIMIT = 4 << 30  # address space per tool: a runaway read fails, not the machine
+SANITIZED = False  # --sanitized: the tools are built with ASan (limit_memory)
 
 
 def sha256(path):
@@ -42,7 +43,10 @@ def sha256(path):
 
 
 def limit_memory():
-    resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
+    # AddressSanitizer reserves terabytes of shadow address space at start, so under it the
+    # bound is its own RSS limit (set in the environment by main) rather than RLIMIT_AS.
+    if not SANITIZED:
+        resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
 
 
 class Case:
@@ -327,7 +331,16 @@ def main():
     ap.add_argument("--work", help="scratch folder (default: a new temporary one)")
     ap.add_argument("-k", help="only cases whose name contains this")
     ap.add_argument("-v", action="store_true", help="show every case's command and output")
+    ap.add_argument("--sanitized", action="store_true",
+                    help="the tools are built with AddressSanitizer: bound their memory by its "
+                         "hard_rss_limit_mb instead of the address-space limit")
     a = ap.parse_args()
+    if a.sanitized:
+        global SANITIZED
+        SANITIZED = True
+        options = os.environ.get("ASAN_OPTIONS", "")
+        os.environ["ASAN_OPTIONS"] = (options + ":" if options else "") + \
+            f"hard_rss_limit_mb={MEMORY_LIMIT >> 20}"
 
     tools = {}
     for name in ["joint_sil", "jointctl", "can_replay", "hil_bench", "busload", "canif"]:

@@ -20,7 +20,6 @@ namespace {
 using test::kPiRef;
 
 constexpr double kNan = std::numeric_limits<double>::quiet_NaN();
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 ControllerConfig base_config(Compensation c) {
   ControllerConfig cfg;
