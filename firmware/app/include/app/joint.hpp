@@ -18,6 +18,7 @@
 #include "app/fault_table.hpp"
 #include "app/joint_behaviour.hpp"
 #include "app/joint_config.hpp"
+#include "app/joint_fault_checks.hpp"
 #include "app/joint_parameters.hpp"
 #include "app/joint_tuning.hpp"
 #include "app/joint_types.hpp"
@@ -46,9 +47,7 @@ class Joint {
     install(prepared_);
     mailbox_.store(Mailbox::idle, std::memory_order_relaxed);  // a write waiting is prepared again
     run_.store(Run::first_tick, std::memory_order_relaxed);
-    signals_ = Signals{};
-    // No streak before the next tick (the "in a row" checks count it as their first).
-    mismatch_clear_tick_ = following_clear_tick_ = dob_clear_tick_ = tick_count_ - 1u;
+    checks_.restart(tick_count_);
     faults_ = 0;
     enter_state(DriveState::disabled);
     return {};
@@ -155,7 +154,8 @@ class Joint {
   // Under the sequence count, as telemetry(): the tick keeps these as its references.
   RawInputs raw_inputs() const noexcept {
     return read_consistent(sequence_, [this] {
-      return RawInputs{last_motor_counts_, last_link_code_, last_torque_code_, applied_reply_};
+      return RawInputs{last_motor_counts_, last_link_code_, checks_.last_torque_code(),
+                       applied_reply_};
     });
   }
   DriveState state() const noexcept { return state_; }
@@ -180,17 +180,7 @@ class Joint {
     run_.compare_exchange_strong(expected, Run::running, std::memory_order_relaxed);
   }
   // The fault checks' signals of the last tick (read in the ticking context, or see telemetry()).
-  FaultMonitor monitor() const noexcept {
-    FaultMonitor m;
-    m.residual_nm = Ops::to_float(signals_.residual);
-    m.spring_torque_nm = Ops::to_float(signals_.spring);
-    m.noise_nm = Ops::to_float(noise_level_);
-    m.following_error_rad = Ops::to_float(signals_.following_error);
-    m.dob_excess_nm = Ops::to_float(signals_.dob_excess);
-    m.motor_step_counts = magnitude(signals_.motor_change);
-    m.link_step_counts = magnitude(signals_.link_delta);
-    return m;
-  }
+  FaultMonitor monitor() const noexcept { return checks_.monitor(); }
   const CommandCounters& command_counters() const noexcept { return counters_; }
   // Commands submitted and not yet taken by a tick (tools/can_replay aligns a log's commands).
   std::size_t queued_commands() const noexcept { return queue_.size(); }
@@ -200,6 +190,7 @@ class Joint {
   using Behaviour = behaviour::Behaviour;
   using Tuning = JointTuning<S>;
   using Gate = SetpointGate<S>;
+  using Checks = FaultChecks<S>;
   using QueuedCommand = app::QueuedCommand<S>;
   struct Prepared;
 
@@ -224,7 +215,7 @@ class Joint {
     tuning_ = p.tuning;
     gate_.publish(tuning_);
     update_accept_key();
-    model_zeroed_ = false;
+    checks_.rezero();
   }
 
   enum class Run : uint8_t { unconfigured, first_tick, running, timing_suspended };
@@ -280,7 +271,7 @@ class Joint {
 
     // 5. Limits and faults.
     uint32_t new_faults = 0;  // 32 bits while collecting: no narrowing after each bit
-    if (abs(in.joint_torque_nm) > tuning_.max_torque) new_faults |= kFaultOverTorque;
+    if (Checks::abs(in.joint_torque_nm) > tuning_.max_torque) new_faults |= kFaultOverTorque;
     // Range checks on integers as one unsigned compare: x outside [lo, hi] <=> x - lo > hi - lo.
     if (static_cast<uint32_t>(torque_code) + tuning_.torque_code_bias > tuning_.torque_code_span) {
       new_faults |= kFaultTorqueSensorRange;  // at or beyond full scale, either sign
@@ -289,22 +280,26 @@ class Joint {
     // (the filter's lag alone would take ~5 ms). An increment beyond twice the limit is one no
     // motion makes in a tick: the link encoder slipped or glitched (check_sensors' encoder
     // mismatch; tested only here, as tuning_.link_jump_counts >= tuning_.overspeed_counts).
-    if (abs(out.link_velocity_rad_s) > tuning_.max_velocity) new_faults |= kFaultOverSpeed;
-    if (beyond(link_delta, tuning_.overspeed_counts)) [[unlikely]] {
+    if (Checks::abs(out.link_velocity_rad_s) > tuning_.max_velocity) new_faults |= kFaultOverSpeed;
+    if (Checks::beyond(link_delta, tuning_.overspeed_counts)) [[unlikely]] {
       new_faults |= kFaultOverSpeed;
-      if (beyond(link_delta, tuning_.link_jump_counts)) new_faults |= kFaultEncoderMismatch;
+      if (Checks::beyond(link_delta, tuning_.link_jump_counts)) new_faults |= kFaultEncoderMismatch;
     }
     // The angle limits plus margin, in link counts (the angle is counts times a constant).
     if (static_cast<uint32_t>(link_counts_) - tuning_.min_link_counts > tuning_.link_counts_span) {
       new_faults |= kFaultPositionLimit;
     }
-    new_faults |= check_sensors(in, torque_code, motor_delta, link_delta);
-    new_faults |= check_control(b.active(), in);
+    new_faults |= checks_.check_sensors(tuning_, tick_count_, in, motor_counts_rel_, link_counts_,
+                                        torque_code, motor_delta, link_delta);
+    new_faults |= checks_.check_control(
+        tuning_, tick_count_, state_ == DriveState::enabled && mode_ == ControlMode::position,
+        b.active(), in, controller_);
     if (overrun) new_faults |= kFaultControlOverrun;
     if ((new_faults & ~uint32_t{faults_}) != 0)
       raise_fault(static_cast<uint16_t>(new_faults),
                   in.link_angle_rad);  // latched ones change nothing
-    if (behaviour_.ramping() && abs(out.link_velocity_rad_s) < tuning_.hold_velocity) [[unlikely]] {
+    if (behaviour_.ramping() && Checks::abs(out.link_velocity_rad_s) < tuning_.hold_velocity)
+        [[unlikely]] {
       end_ramp(in.link_angle_rad);  // slow enough: hold where it is
     }
 
@@ -343,7 +338,7 @@ class Joint {
     t.link_angle_rad = Ops::to_float(link_angle());
     t.link_velocity_rad_s = Ops::to_float(link_velocity_);
     t.motor_angle_rad = static_cast<float>(motor_counts_rel_) * tuning_.motor_rad_per_count_f;
-    t.joint_torque_nm = Ops::to_float(joint_torque(last_torque_code_));
+    t.joint_torque_nm = Ops::to_float(joint_torque(checks_.last_torque_code()));
     t.torque_ref_nm = behaviour_.active() ? Ops::to_float(snapshot_.torque_ref) : 0.0f;
     t.motor_torque_nm = Ops::to_float(snapshot_.motor_torque);
     t.applied_motor_torque_nm = Ops::to_float(applied_);
@@ -373,116 +368,6 @@ class Joint {
         (controller_.dob_saturated() ? kStatusDobSaturated : 0));
   }
 
-  // The sensor consistency checks (fault_table.hpp): torque sensor against the spring deflection
-  // the two encoders see, stuck and noise, encoder slip and disagreement. Per tick: two
-  // integer-times-coefficient products, one multiply-add and a few comparisons.
-  uint32_t check_sensors(const control::ControlInput<S>& in, int32_t torque_code,
-                         int32_t motor_delta, int32_t link_delta) noexcept {
-    uint32_t f = 0;
-    const S spring_raw = Ops::scale_int(motor_counts_rel_, tuning_.ks_per_motor_count) -
-                         Ops::scale_int(link_counts_, tuning_.ks_per_link_count);
-    if (!model_zeroed_) {  // boot or new model: the deflection now is what the sensor reads
-      spring_zero_ = spring_raw - in.joint_torque_nm;
-      last_spring_ = spring_raw - spring_zero_;
-      last_residual_ = S{};
-      noise_level_ = S{};
-      spring_at_code_change_ = last_spring_;
-      last_torque_code_ = torque_code;
-      code_change_tick_ = tick_count_;
-      mismatch_clear_tick_ = tick_count_ - 1u;  // this tick is the first that counts
-      last_motor_delta_ = motor_delta;
-      model_zeroed_ = true;
-    }
-    const S spring = spring_raw - spring_zero_;
-    const S model = spring + (spring - last_spring_) * tuning_.kd_over_ks_period;
-    last_spring_ = spring;
-    const S residual = in.joint_torque_nm - model;
-    // Deflection mismatch: the sensor against the spring model, for tuning_.mismatch_ticks in a
-    // row.
-    if (tuning_.mismatch_nm < abs(residual)) {
-      if (tick_count_ - mismatch_clear_tick_ >= tuning_.mismatch_ticks)
-        f |= kFaultDeflectionMismatch;
-    } else {
-      mismatch_clear_tick_ = tick_count_;
-    }
-    // Noise: the mean tick-to-tick change of the residual (the model follows the real torque, so
-    // what is left is the sensor's own noise).
-    // Each step counts at most 2x the limit: one outlier (an impact, a glitch) moves the level by
-    // at most half the limit, sustained noise beyond the limit gets there in three ticks.
-    const S step = abs(residual - last_residual_);
-    last_residual_ = residual;
-    noise_level_ = noise_level_ +
-                   ((tuning_.noise_clip_nm < step ? tuning_.noise_clip_nm : step) - noise_level_) *
-                       tuning_.noise_alpha;
-    if (tuning_.noise_limit_nm < noise_level_) f |= kFaultTorqueSensorNoise;
-    // Stuck: the code frozen while the modelled joint torque moved.
-    // The code's age is the tick count since it changed (wraps after 49 days at 1 kHz: a code
-    // frozen that long while the model moved latched the fault long before).
-    if (torque_code == last_torque_code_) {
-      if (tick_count_ - code_change_tick_ >= tuning_.stuck_ticks &&
-          tuning_.stuck_change_nm < abs(model - spring_at_code_change_)) {
-        f |= kFaultTorqueSensorStuck;
-      }
-    } else {
-      code_change_tick_ = tick_count_;
-      spring_at_code_change_ = model;
-      last_torque_code_ = torque_code;
-    }
-    // Encoders: an increment no motion can make in one tick (slip, a glitch), or a deflection
-    // beyond the spring's range (the two encoders disagree).
-    // Motor: the change of the increment (an acceleration) beyond what the drive's largest torque
-    // and the joint's largest reaction can give the motor's inertia. Link: an increment beyond
-    // twice the over-speed limit (tested with the raw over-speed in tick_body).
-    const int32_t motor_change = motor_delta - last_motor_delta_;
-    last_motor_delta_ = motor_delta;
-    if (beyond(motor_change, tuning_.motor_jump_counts) ||
-        tuning_.encoder_spring_limit_nm < abs(spring)) {
-      f |= kFaultEncoderMismatch;
-    }
-    signals_.residual = residual;
-    signals_.spring = spring;
-    signals_.motor_change = motor_change;  // monitor() shows the magnitudes
-    signals_.link_delta = link_delta;
-    return f;
-  }
-
-  // Following error (position mode) and the DOB bound (drive on), each for N ticks in a row.
-  uint32_t check_control(bool drive_on, const control::ControlInput<S>& in) noexcept {
-    uint32_t f = 0;
-    S error{};
-    if (state_ == DriveState::enabled && mode_ == ControlMode::position) {
-      error = abs(in.angle_ref_rad - in.link_angle_rad);
-      if (tuning_.following_error_rad < error) {
-        if (tick_count_ - following_clear_tick_ >= tuning_.following_ticks)
-          f |= kFaultFollowingError;
-      } else {
-        following_clear_tick_ = tick_count_;
-      }
-    } else {
-      following_clear_tick_ = tick_count_;
-    }
-    signals_.following_error = error;
-    if (drive_on) {
-      // tau_e estimates everything on the motor beyond its inertia, the joint torque's reaction
-      // tau / n included: what is left after that (measured) part, within the observer's own
-      // bound, is the load nobody commanded.
-      bool beyond = false;  // the observer's bound caps the part it can explain
-      const S reaction = control::clamp_symmetric(in.joint_torque_nm * tuning_.inv_gear_ratio,
-                                                  tuning_.dob_estimate_limit, beyond);
-      const S estimate = abs(controller_.dob_estimate() - reaction);
-      signals_.dob_excess = estimate;
-      if (tuning_.dob_limit_nm < estimate) {
-        if (tick_count_ - dob_clear_tick_ >= tuning_.dob_ticks) f |= kFaultDobBound;
-      } else {
-        dob_clear_tick_ = tick_count_;
-      }
-    } else {
-      dob_clear_tick_ = tick_count_;
-      signals_.dob_excess = S{};
-    }
-    return f;
-  }
-
   // behaviour_ from the rules: after every change of state_, mode_, fault_reaction_ or
   // quick_stop_holding_. The drive coming on restarts the torque loop bumplessly from what was
   // applied: 0, as the drive was off (the tick holds applied_ at 0 then); the estimators, the
@@ -497,27 +382,10 @@ class Joint {
     behaviour_ = next;
   }
 
-  static S abs(S v) noexcept {
-    if constexpr (Ops::kIsFloatingPoint) {
-      return std::fabs(v);
-    } else {
-      return v < S{} ? -v : v;
-    }
-  }
-
-  // |x| > limit (limit < 2^31), as one unsigned compare: x + limit wraps above 2 limit when
-  // x < -limit. Kept for the fault tick's budget (the plain two-sided test measured more there).
-  static bool beyond(int32_t x, uint32_t limit) noexcept {
-    return static_cast<uint32_t>(x) + limit > 2u * limit;
-  }
-  static int32_t magnitude(int32_t x) noexcept {
-    return x < 0 ? static_cast<int32_t>(0u - static_cast<uint32_t>(x)) : x;
-  }
-
   int32_t wrap_link_delta(uint32_t code) const noexcept {
     const auto d = static_cast<int32_t>(code - last_link_code_);  // codes < 2^31: no overflow
     // Beyond half a turn either way: the code wrapped (one compare for both sides).
-    if (beyond(d, static_cast<uint32_t>(tuning_.link_half_cpr))) [[unlikely]] {
+    if (Checks::beyond(d, static_cast<uint32_t>(tuning_.link_half_cpr))) [[unlikely]] {
       return d > 0 ? d - tuning_.link_cpr : d + tuning_.link_cpr;
     }
     return d;
@@ -904,24 +772,11 @@ class Joint {
     bool keep_observer = false;  // the observer's design is unchanged: the running one stays
   };
 
-  S spring_zero_{}, last_spring_{}, last_residual_{}, noise_level_{}, spring_at_code_change_{};
   // The motor's multi-turn count: the spring model's input and the telemetry's motor angle. int32
   // wraps after 131072 turns at 16384 counts per turn; the float telemetry lost whole counts at
   // 2^24 (a joint within its angle limits stays far from both).
   int32_t motor_counts_rel_ = 0;
-  int32_t last_motor_delta_ = 0;
-  int32_t last_torque_code_ = 0;
-  uint32_t code_change_tick_ = 0;  // tick_count_ when the torque code last changed
-  // "For N ticks in a row": the last tick the condition did not hold (tick_count_, which counts
-  // the ticks before this one); the streak is tick_count_ minus it. One store per tick while the
-  // condition does not hold, no counter to saturate.
-  uint32_t mismatch_clear_tick_ = 0, following_clear_tick_ = 0, dob_clear_tick_ = 0;
-  bool model_zeroed_ = false;
-  struct Signals {  // FaultMonitor's, in S
-    S residual{}, spring{}, following_error{}, dob_excess{};
-    int32_t motor_change = 0, link_delta = 0;
-  };
-  Signals signals_{};
+  FaultChecks<S> checks_{};
   // Timing.
   uint32_t last_tick_us_ = 0;
   TickTiming timing_{};
