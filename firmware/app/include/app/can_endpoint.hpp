@@ -15,10 +15,10 @@
 
 #include <cstdint>
 #include <span>
-#include <string_view>
 
 #include "app/endpoint_parameters.hpp"
 #include "app/joint.hpp"
+#include "app/telemetry_frames.hpp"
 #include "hal/can_port.hpp"
 #include "protocol/protocol.hpp"
 
@@ -31,34 +31,6 @@ namespace tjc::app {
 inline constexpr uint32_t kFirmwareVersion = TJC_FIRMWARE_VERSION;
 
 namespace endpoint_detail {
-
-// The physical range of a signal, from the spec's signal table (telemetry is clamped into it:
-// the codec refuses, never clips, and a saturated reading is better than a missing frame).
-struct Range {
-  float min, max;
-};
-constexpr Range signal_range(std::string_view message, std::string_view signal) {
-  for (const protocol::SignalInfo& s : protocol::kSignals) {
-    if (s.message == message && s.name == signal) {
-      return {static_cast<float>(s.min), static_cast<float>(s.max)};
-    }
-  }
-  return {0.0f, 0.0f};  // a name the spec does not have: caught by the static_asserts below
-}
-constexpr float clamp_to(float v, Range r) {
-  return v < r.min ? r.min : (v > r.max ? r.max : v);
-}
-
-inline constexpr Range kTorque = signal_range("telemetry_fast", "joint_torque_nm");
-inline constexpr Range kAngle = signal_range("telemetry_fast", "link_angle_rad");
-inline constexpr Range kVelocity = signal_range("telemetry_fast", "link_velocity_rad_s");
-inline constexpr Range kMotorTorque = signal_range("telemetry_fast", "motor_torque_nm");
-inline constexpr Range kDob = signal_range("telemetry_fast", "dob_estimate_nm");
-inline constexpr Range kMotorAngle = signal_range("telemetry_slow", "motor_angle_rad");
-inline constexpr Range kTorqueRef = signal_range("telemetry_slow", "torque_ref_nm");
-static_assert(kTorque.max > 0 && kAngle.max > 0 && kVelocity.max > 0 && kMotorTorque.max > 0 &&
-                  kDob.max > 0 && kMotorAngle.max > 0 && kTorqueRef.max > 0,
-              "telemetry signal names must match the protocol spec");
 
 constexpr Command::Kind to_kind(protocol::Command c) {
   switch (c) {
@@ -260,44 +232,11 @@ class CanEndpoint {
   }
 
   void publish_telemetry(const Telemetry& t) noexcept {
-    using namespace endpoint_detail;
-    protocol::TelemetryFast fast;
-    fast.joint_torque_nm = clamp_to(t.joint_torque_nm, kTorque);
-    fast.link_angle_rad = clamp_to(t.link_angle_rad, kAngle);
-    fast.link_velocity_rad_s = clamp_to(t.link_velocity_rad_s, kVelocity);
-    fast.state = static_cast<protocol::State>(t.state);
-    fast.mode = static_cast<protocol::Mode>(t.mode);
-    fast.seq = static_cast<uint8_t>(t.tick & 0x0F);
-    fast.motor_torque_nm = clamp_to(t.motor_torque_nm, kMotorTorque);
-    fast.dob_estimate_nm = clamp_to(t.dob_estimate_nm, kDob);
-    fast.output_saturated = t.status & kStatusOutputSaturated;
-    fast.torque_ref_limited = t.status & kStatusTorqueRefLimited;
-    fast.dob_saturated = t.status & kStatusDobSaturated;
+    const protocol::TelemetryFast fast = telemetry_fast_of(t);
     if (divides(config_.telemetry_fast_divider, t.tick)) send(fast);
-    if (divides(config_.telemetry_slow_divider, t.tick)) {
-      protocol::TelemetrySlow slow;
-      slow.motor_angle_rad = clamp_to(t.motor_angle_rad, kMotorAngle);
-      slow.motor_torque_nm = fast.motor_torque_nm;
-      slow.dob_estimate_nm = fast.dob_estimate_nm;
-      slow.faults = static_cast<uint8_t>(t.faults & 0xFF);
-      slow.torque_ref_nm = clamp_to(t.torque_ref_nm, kTorqueRef);
-      slow.status = t.status;
-      slow.last_sequence = t.last_sequence;
-      send(slow);
-    }
-    if (t.faults != seen_faults_) {  // a fault report on every change of the latched bits
-      seen_faults_ = t.faults;
-      fault_change_tick_ = t.tick;
-    }
-    if (seen_faults_ != last_faults_) {
-      protocol::FaultReport report;
-      report.faults = seen_faults_;
-      report.new_faults = static_cast<uint16_t>(seen_faults_ & ~last_faults_);
-      report.tick = fault_change_tick_;
-      // Not sent (bus-off, queue full): tried again next tick, with the tick of the change and
-      // the bits new since the last report that went out.
-      if (send(report)) last_faults_ = seen_faults_;
-    }
+    if (divides(config_.telemetry_slow_divider, t.tick)) send(telemetry_slow_of(t, fast));
+    protocol::FaultReport report;
+    if (fault_reports_.due(t, report) && send(report)) fault_reports_.sent();
     if (divides(config_.heartbeat_divider, t.tick)) {
       protocol::Heartbeat hb;
       hb.state = fast.state;
@@ -536,9 +475,7 @@ class CanEndpoint {
   uint32_t joint_rejected_ = 0;  // commands the joint refused (answer_refusals)
   uint32_t seen_refusals_ = 0;   // Telemetry::refused_commands as last published
   bool answered_ = false;        // service_rx() sent an error_report since the last publish()
-  uint16_t last_faults_ = 0;     // as last reported
-  uint16_t seen_faults_ = 0;     // as the last telemetry had them
-  uint32_t fault_change_tick_ = 0;
+  FaultReports fault_reports_{};
   uint32_t bus_off_count_ = 0;
   uint64_t bus_off_since_us_ = 0;  // the episode's start, then the last recovery request
   hal::CanBusState bus_state_ = hal::CanBusState::error_active;
