@@ -145,10 +145,4 @@ constexpr EndpointWrite write_endpoint_parameter(CanEndpointConfig& c, uint32_t 
   return EndpointWrite::ok;
 }
 
-// The tick period in whole microseconds (at least 1), as the endpoint and the persistence use it.
-constexpr uint32_t period_us_of(double period_s) noexcept {
-  const double us = period_s * 1e6;
-  return us >= 1.0 ? static_cast<uint32_t>(us + 0.5) : 1u;
-}
-
 }  // namespace tjc::app

@@ -78,4 +78,11 @@ struct JointConfig {
 
 control::ConfigError validate(const JointConfig& config) noexcept;
 
+// The tick period in whole microseconds (at least 1): the one derivation the tick's timing
+// checks, the endpoint's millisecond parameters and the persistence all use.
+constexpr uint32_t period_us_of(double period_s) noexcept {
+  const double us = period_s * 1e6;
+  return us >= 1.0 ? static_cast<uint32_t>(us + 0.5) : 1u;
+}
+
 }  // namespace tjc::app

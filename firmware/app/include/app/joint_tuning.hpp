@@ -83,7 +83,7 @@ void fault_checks(const JointConfig& config, JointTuning<S>& t) noexcept {
   const double period = config.control.period_s;
   const JointModel& m = config.model;
   const FaultDetectionConfig& d = config.detection;
-  t.period_us = static_cast<uint32_t>(period * 1e6 + 0.5);
+  t.period_us = period_us_of(period);
   t.overrun_us = t.period_us + t.period_us / 2;
   t.ks_per_motor_count = Ops::coef(m.stiffness_nm_per_rad * two_pi /
                                    (config.control.motor_counts_per_rev * m.gear_ratio));
