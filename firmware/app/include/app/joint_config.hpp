@@ -82,6 +82,9 @@ control::ConfigError validate(const JointConfig& config) noexcept;
 // checks, the endpoint's millisecond parameters and the persistence all use.
 constexpr uint32_t period_us_of(double period_s) noexcept {
   const double us = period_s * 1e6;
+  // us >= 1 and far below 2^52: adding 0.5 rounds to nearest exactly (and stays constexpr,
+  // which std::lround is not in C++20).
+  // NOLINTNEXTLINE(bugprone-incorrect-roundings)
   return us >= 1.0 ? static_cast<uint32_t>(us + 0.5) : 1u;
 }
 
