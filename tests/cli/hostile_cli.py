@@ -115,6 +115,23 @@ def run_case(case, tools, work, verbose):
     return not problems
 
 
+def wait_until_sleeping_with_handler(pid, signum, timeout_s):
+    """True once `pid` catches `signum` (SigCgt in /proc) and is asleep (state S)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            with open(f"/proc/{pid}/status") as f:
+                fields = dict(l.split(":", 1) for l in f if ":" in l)
+            caught = int(fields["SigCgt"].strip(), 16) & (1 << (signum - 1))
+            if caught and fields["State"].strip().startswith("S"):
+                time.sleep(0.2)  # asleep after the handler: the first frame went out before
+                return True
+        except (OSError, KeyError, ValueError):
+            return False
+        time.sleep(0.02)
+    return False
+
+
 def play_interrupt_case(tools, work, verbose):
     """SIGINT inside a 1000 s gap stops `can_replay play` at once, sending nothing more."""
     exe = tools.get("can_replay")
@@ -124,7 +141,10 @@ def play_interrupt_case(tools, work, verbose):
     p = subprocess.Popen([exe, "play", log, "--dry-run"], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, preexec_fn=limit_memory)
     problems = []
-    time.sleep(0.5)  # the first frame is out, the second waits 1000 s
+    # The first frame is out and the second waits 1000 s once play has its SIGINT handler and
+    # sleeps; a fixed delay is not enough on a loaded machine (ASan start-up can take seconds).
+    if not wait_until_sleeping_with_handler(p.pid, signal.SIGINT, timeout_s=60):
+        problems.append("never caught SIGINT and slept within 60 s")
     sent = time.monotonic()
     p.send_signal(signal.SIGINT)
     try:
