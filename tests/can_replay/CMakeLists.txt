@@ -38,10 +38,9 @@ add_test(NAME can_replay.interop
     --work ${CMAKE_CURRENT_BINARY_DIR}/interop)
 set_tests_properties(can_replay.interop PROPERTIES LABELS can_replay TIMEOUT 120 SKIP_RETURN_CODE 77)
 
-# can_replay firmware: sessions recorded from JointClient over the SIL bus (tools/jointctl's
+# can_replay firmware: sessions recorded from JointClient over the SIL bus (tools/joint_client's
 # SilTransport), replayed through the firmware's application; also runs the command line.
 add_executable(test_can_firmware_replay firmware_replay_test.cpp)
-target_include_directories(test_can_firmware_replay PRIVATE ${PROJECT_SOURCE_DIR}/tools/jointctl)
 target_link_libraries(test_can_firmware_replay PRIVATE tjc_can_firmware_replay tjc_joint_client tjc_sil
                       tjc_warnings GTest::gtest GTest::gtest_main)
 target_compile_definitions(test_can_firmware_replay PRIVATE TJC_CAN_REPLAY_EXE="$<TARGET_FILE:can_replay>")

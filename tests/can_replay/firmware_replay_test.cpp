@@ -71,7 +71,7 @@ std::string record_session(const std::string& name, bool fd) {
   const std::array<uint8_t, 1> nodes{1};
   sil::SilBusOptions options;
   options.fd = fd;
-  jointctl::SilTransport sil(config, nodes, options);
+  client::SilTransport sil(config, nodes, options);
   RecordingBus bus(sil, writer);
   client::JointClient c(bus);
   c.on_frame = [&](const hal::CanFrame& f) { bus.record(f); };

@@ -1,4 +1,3 @@
 add_executable(test_joint_client joint_client_test.cpp)
-target_include_directories(test_joint_client PRIVATE ${PROJECT_SOURCE_DIR}/tools/jointctl)
 target_link_libraries(test_joint_client PRIVATE tjc_joint_client tjc_sil GTest::gtest_main tjc_warnings)
 gtest_discover_tests(test_joint_client TEST_PREFIX "joint_client." PROPERTIES LABELS "tools;sil")

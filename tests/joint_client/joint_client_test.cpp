@@ -20,7 +20,7 @@ class JointClientTest : public ::testing::Test {
       : transport(sil::default_config(), nodes, {}), client(transport) {}
   sil::SilBus& world() { return transport.world(); }
 
-  jointctl::SilTransport transport;
+  client::SilTransport transport;
   client::JointClient client;
 };
 

@@ -2,13 +2,9 @@
 # (docs/HIL_BENCH.md). The library holds the scenario parser, runner, checks and reports for tests.
 find_package(CLI11 REQUIRED)
 add_library(tjc_hil_bench STATIC scenario.cpp runner.cpp checks.cpp report.cpp)
-target_include_directories(tjc_hil_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}
-                                               ${PROJECT_SOURCE_DIR}/tools/jointctl)
-target_link_libraries(tjc_hil_bench PUBLIC tjc_joint_client tjc_sil PRIVATE tjc_warnings)
-if(TARGET tjc::socketcan)
-  target_compile_definitions(tjc_hil_bench PUBLIC TJC_HAVE_SOCKETCAN=1)
-  target_link_libraries(tjc_hil_bench PUBLIC tjc::socketcan)
-endif()
+target_include_directories(tjc_hil_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# tjc_joint_transports: the transports, and TJC_HAVE_SOCKETCAN where SocketCAN is built.
+target_link_libraries(tjc_hil_bench PUBLIC tjc_joint_transports PRIVATE tjc_warnings)
 
 add_executable(hil_bench main.cpp)
 target_link_libraries(hil_bench PRIVATE tjc_hil_bench tjc_can_log CLI11::CLI11 tjc_warnings)

@@ -74,13 +74,13 @@ class SilTarget : public Target {
     o.link_locked = s.link_locked;
     return o;
   }
-  jointctl::SilTransport transport_;
+  client::SilTransport transport_;
 };
 
 #ifdef TJC_HAVE_SOCKETCAN
 class CanTarget : public Target {
  public:
-  CanTarget(std::unique_ptr<jointctl::SocketCanTransport> transport, std::string iface,
+  CanTarget(std::unique_ptr<client::SocketCanTransport> transport, std::string iface,
             uint8_t node)
       : transport_(std::move(transport)), iface_(std::move(iface)), node_(node) {}
   client::HostBus& bus() override { return *transport_; }
@@ -92,7 +92,7 @@ class CanTarget : public Target {
   bool inject(Injection, double) override { return false; }
 
  private:
-  std::unique_ptr<jointctl::SocketCanTransport> transport_;
+  std::unique_ptr<client::SocketCanTransport> transport_;
   std::string iface_;
   uint8_t node_;
 };

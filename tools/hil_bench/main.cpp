@@ -117,7 +117,7 @@ int main(int argc, char** argv) {
   }
   // The candump log of the run, written as jointctl --record writes it (sent frames marked T
   // and kept in time order with the kernel-stamped received ones).
-  jointctl::FrameLog log;
+  client::FrameLog log;
   const std::string log_iface = target_name == "can" ? iface : "sil0";
   if (!log_path.empty() && !log.open(log_path, log_iface)) return output_error(log.error());
   // Opened (and truncated) before the run: a path that cannot be written fails now, not after.
@@ -129,7 +129,7 @@ int main(int argc, char** argv) {
   std::unique_ptr<bench::Target> can_target;
   if (target_name == "can") {
 #ifdef TJC_HAVE_SOCKETCAN
-    auto opened = jointctl::SocketCanTransport::open(iface, false);
+    auto opened = client::SocketCanTransport::open(iface, false);
     if (!opened) {
       std::fprintf(stderr, "hil_bench: %s\n", opened.error().c_str());
       return tools::kNoAnswer;

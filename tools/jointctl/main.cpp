@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "cmd_params_toml.hpp"
 #include "joint_client.hpp"
 #include "recording_bus.hpp"
 #include "sil_config.hpp"
@@ -253,6 +254,8 @@ int main(int argc, char** argv) {
   cmd_param->add_option("name", param_name, "parameter name or id (see `params`)")->required();
   cmd_param->add_option("value", param_value, "new value (in the parameter's unit)");
   auto* cmd_params = app.add_subcommand("params", "read every parameter");
+  jointctl::ParamsToml params_toml;
+  jointctl::add_params_toml(app, *cmd_params, params_toml);
   auto* cmd_store = app.add_subcommand("store", "store the parameters in non-volatile memory");
   auto* cmd_faults = app.add_subcommand("faults", "state and latched faults (exit 5 if any)");
   auto* cmd_latency = app.add_subcommand("latency", "round-trip time of echo requests");
@@ -290,10 +293,10 @@ int main(int argc, char** argv) {
     sil::SilBusOptions options;
     options.fd = o.fd;
     if (o.fd) options.bus.data_bitrate = 5'000'000;
-    bus = std::make_unique<jointctl::SilTransport>(config, nodes, options);
+    bus = std::make_unique<client::SilTransport>(config, nodes, options);
   } else {
 #ifdef TJC_HAVE_SOCKETCAN
-    auto opened = jointctl::SocketCanTransport::open(o.can, o.fd);
+    auto opened = client::SocketCanTransport::open(o.can, o.fd);
     if (!opened) {
       std::fprintf(stderr, "jointctl: %s\n", opened.error().c_str());
       return kTransport;
@@ -306,7 +309,7 @@ int main(int argc, char** argv) {
   }
 
   // No output may replace the input (--sil-config); each is checked before it is created.
-  const std::vector<std::string> inputs{o.sil_config};
+  const std::vector<std::string> inputs{o.sil_config, params_toml.file};
   for (const auto& [option, path] :
        {std::pair<const char*, const std::string&>{"--telemetry", o.telemetry_csv},
         {"--record", o.record_log},
@@ -322,8 +325,8 @@ int main(int argc, char** argv) {
   copts.timeout_us = static_cast<uint64_t>(o.timeout_ms * 1000);
   // Every frame passes the recorder: --record's log for the whole run, `record`'s while it runs.
   const std::string log_iface = o.sil > 0 ? "sil" : o.can;
-  jointctl::FrameLog run_log;
-  jointctl::RecordingBus recorder(*bus);
+  client::FrameLog run_log;
+  client::RecordingBus recorder(*bus);
   if (!o.record_log.empty()) {
     if (!run_log.open(o.record_log, log_iface)) {
       std::fprintf(stderr, "jointctl: --record: %s\n", run_log.error().c_str());
@@ -387,7 +390,7 @@ int main(int argc, char** argv) {
         rc = kNoAnswer;
       }
     } else if (sub == cmd_record) {
-      jointctl::FrameLog log;
+      client::FrameLog log;
       if (!log.open(record_out, log_iface)) {
         std::fprintf(stderr, "jointctl: record: %s\n", log.error().c_str());
         return kOutput;
@@ -419,6 +422,10 @@ int main(int argc, char** argv) {
         const auto v = c.set_param(node, info->id, *bits);
         rc = v ? show_param(*v) : fail(v.error());
       }
+    } else if (sub == cmd_params && params_toml.format == "toml") {
+      s = jointctl::print_params_toml(c, node);
+    } else if (sub == params_toml.load) {
+      rc = jointctl::run_load(c, node, params_toml, &s);
     } else if (sub == cmd_params) {
       for (const p::ParamInfo& info : p::kParameters) {
         const auto v = c.get_param(node, info.id);

@@ -12,9 +12,9 @@
 #include "hal/socketcan_port.hpp"
 #include "host_bus.hpp"
 
-namespace tjc::jointctl {
+namespace tjc::client {
 
-class SocketCanTransport : public client::HostBus {
+class SocketCanTransport : public HostBus {
  public:
   struct Opened {
     std::unique_ptr<SocketCanTransport> transport;
@@ -73,4 +73,4 @@ class SocketCanTransport : public client::HostBus {
   hal::SocketCanPort port_;
 };
 
-}  // namespace tjc::jointctl
+}  // namespace tjc::client

@@ -20,7 +20,7 @@
 #include "can_replay/log_io.hpp"
 #include "host_bus.hpp"
 
-namespace tjc::jointctl {
+namespace tjc::client {
 
 class FrameLog {
  public:
@@ -99,9 +99,9 @@ class FrameLog {
 
 // A HostBus that passes everything through and copies each frame into the attached logs (the
 // whole run's --record log and a `record` subcommand's log).
-class RecordingBus : public client::HostBus {
+class RecordingBus : public HostBus {
  public:
-  explicit RecordingBus(client::HostBus& inner) : inner_(inner) {}
+  explicit RecordingBus(HostBus& inner) : inner_(inner) {}
 
   void attach(FrameLog* log) {
     for (FrameLog*& l : logs_) {
@@ -148,8 +148,8 @@ class RecordingBus : public client::HostBus {
   std::string last_error() const override { return inner_.last_error(); }
 
  private:
-  client::HostBus& inner_;
+  HostBus& inner_;
   FrameLog* logs_[2] = {nullptr, nullptr};
 };
 
-}  // namespace tjc::jointctl
+}  // namespace tjc::client

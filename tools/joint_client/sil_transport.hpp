@@ -9,9 +9,9 @@
 #include "host_bus.hpp"
 #include "sil_bus.hpp"
 
-namespace tjc::jointctl {
+namespace tjc::client {
 
-class SilTransport : public client::HostBus {
+class SilTransport : public HostBus {
  public:
   SilTransport(const sil::SilConfig& config, std::span<const uint8_t> nodes,
                const sil::SilBusOptions& options)
@@ -40,4 +40,4 @@ class SilTransport : public client::HostBus {
   sil::SilBus world_;
 };
 
-}  // namespace tjc::jointctl
+}  // namespace tjc::client
