@@ -9,6 +9,7 @@ packages=(
   libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev  # libraries
   libcli11-dev libtomlplusplus-dev                         # host tools: CLI and config
   python3-matplotlib python3-numpy                         # plots (Debian's /usr/bin/python3)
+  pybind11-dev python3-pybind11 python3-dev python3-pytest  # the tjc Python package and its tests
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib  # MCU cross build
   qemu-system-arm                                          # the firmware image under QEMU
   qemu-system-x86 qemu-system-data busybox-static          # the SocketCAN VM (kernel: tests/vm)
