@@ -261,7 +261,21 @@ class Bus {
     return v.fault_report ? v.fault_report->faults : (v.slow ? v.slow->faults : uint16_t{0});
   }
 
-  // Runs f() without the GIL; raises its error (with the node's faults for a fault).
+  // The latched faults once the joint's fault_report is in (the telemetry showing the fault
+  // state can arrive first; a report is sent on every change of the bits, so the latest counts).
+  uint16_t wait_faults(uint8_t n) {
+    py::gil_scoped_release release;
+    std::lock_guard lock(mutex_);
+    const client::JointView& v = client_->view(n);
+    const uint64_t deadline = client_->bus().now_us() + client_->options().timeout_us;
+    while ((!v.fault_report || v.fault_report->faults == 0) &&
+           client_->bus().now_us() < deadline) {
+      client_->listen(2'000);
+    }
+    return latched_faults(v);
+  }
+
+  // Runs f() without the GIL; raises its error (a fault with the node's faults).
   template <class F>
   auto call(F f, int node = 0) {
     std::optional<decltype(f())> r;
@@ -272,8 +286,9 @@ class Bus {
     }
     if (!*r) {
       std::optional<uint16_t> faults;
-      if (node >= 1 && node <= 63)
-        faults = latched_faults(client_->view(static_cast<uint8_t>(node)));
+      if (r->error().code == client::ErrorCode::fault && node >= 1 && node <= 63) {
+        faults = wait_faults(static_cast<uint8_t>(node));
+      }
       raise(r->error(), faults);
     }
     return std::move(*r);
@@ -296,7 +311,7 @@ class Bus {
     if (!s) raise(s.error(), std::nullopt);
     const client::JointView& v = client_->view(n);
     if (v.fast && v.fast->state == p::State::fault) {
-      const uint16_t faults = latched_faults(v);
+      const uint16_t faults = wait_faults(n);
       raise(errors.fault,
             "node " + std::to_string(n) + " is in fault (" + client::fault_names(faults) + ")",
             faults);
@@ -437,7 +452,7 @@ class Bus {
     const client::JointView& v = client_->view(n);
     const bool latched = v.fast && v.fast->state == p::State::fault;
     return py::make_tuple(std::string(p::to_string(v.fast->state)),
-                          latched ? fault_list(latched_faults(v)) : std::vector<std::string>{});
+                          latched ? fault_list(wait_faults(n)) : std::vector<std::string>{});
   }
 
   py::dict latency(int node, int count, double interval_s) {

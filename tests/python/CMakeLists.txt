@@ -1,0 +1,19 @@
+# pytest (Debian's python3-pytest) on the tjc package against the SIL, through ctest (label
+# python): the API, its exceptions and with-block, backup/restore with jointctl and joint_sil's
+# keys, and the examples (examples/python/, their PNGs in this build directory).
+if(NOT TARGET tjc_python_core)
+  return()  # no pybind11, or a sanitizer build (tools/python/CMakeLists.txt says why)
+endif()
+set(tjc_pytest_env
+  PYTHONPATH=${TJC_PYTHON_BUILD_DIR}
+  TJC_JOINTCTL=$<TARGET_FILE:jointctl>
+  TJC_JOINT_SIL=$<TARGET_FILE:joint_sil>
+  TJC_EXAMPLES=${PROJECT_SOURCE_DIR}/examples/python
+  TJC_OUTPUT_DIR=${CMAKE_CURRENT_BINARY_DIR})
+foreach(part api config examples)
+  add_test(NAME python.${part}
+    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+            ${CMAKE_CURRENT_SOURCE_DIR}/test_${part}.py)
+  set_tests_properties(python.${part} PROPERTIES LABELS python TIMEOUT 300
+                       ENVIRONMENT "${tjc_pytest_env}")
+endforeach()
