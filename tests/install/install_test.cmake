@@ -1,0 +1,33 @@
+# Installs BUILD_DIR into PREFIX (emptied first) and runs what was installed.
+file(REMOVE_RECURSE ${PREFIX})
+file(MAKE_DIRECTORY ${PREFIX})
+function(run)
+  execute_process(COMMAND ${ARGN} WORKING_DIRECTORY ${PREFIX} RESULT_VARIABLE rc
+                  OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "${ARGN}: exit ${rc}\n${out}\n${err}")
+  endif()
+  set(out "${out}" PARENT_SCOPE)
+endfunction()
+run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${PREFIX})
+foreach(f bin/jointctl bin/joint_sil share/tjc/dbc/joint_protocol.dbc
+          share/tjc/dbc/joint_protocol_fd.dbc share/doc/tjc/README.md share/doc/tjc/JOINTCTL.md)
+  if(NOT EXISTS ${PREFIX}/${f})
+    message(FATAL_ERROR "not installed: ${f}")
+  endif()
+endforeach()
+run(${PREFIX}/bin/jointctl --help)
+if(NOT out MATCHES "load")
+  message(FATAL_ERROR "installed jointctl --help does not list load:\n${out}")
+endif()
+if(WITH_PYTHON)
+  set(ENV{PYTHONPATH} ${PREFIX}/lib/python3/dist-packages)
+  # (No ';' in the program: CMake would split the argument there.)
+  run(/usr/bin/python3 -c "import tjc
+assert tjc.__file__.startswith('${PREFIX}/'), tjc.__file__
+print([n['node'] for n in tjc.Bus.sil(nodes=[3]).discover()])")
+  if(NOT out MATCHES "\\[3\\]")
+    message(FATAL_ERROR "the installed tjc did not find its SIL joint: ${out}")
+  endif()
+endif()
+message(STATUS "installed and ran from ${PREFIX}")
