@@ -140,8 +140,9 @@ class Stream:
 
     After the block: ``data`` holds NumPy arrays (time_s, node, state, mode, seq,
     joint_torque_nm, link_angle_rad, link_velocity_rad_s, motor_torque_nm, dob_estimate_nm),
-    ``lost`` the samples missing from each joint's sequence; ``dataframe()`` the same as a pandas
-    DataFrame where pandas is installed. Frames are collected while the bus is waited on (any
+    ``lost`` the gaps in each joint's 4-bit telemetry sequence (a gap of 16 frames or more does
+    not show there: compare the sample count with the duration too); ``dataframe()`` the same as
+    a pandas DataFrame where pandas is installed. Frames are collected while the bus is waited on (any
     call that waits, ``Bus.sleep``, ``Joint.hold_torque``...).
     """
 
