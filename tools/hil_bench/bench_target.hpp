@@ -80,8 +80,7 @@ class SilTarget : public Target {
 #ifdef TJC_HAVE_SOCKETCAN
 class CanTarget : public Target {
  public:
-  CanTarget(std::unique_ptr<client::SocketCanTransport> transport, std::string iface,
-            uint8_t node)
+  CanTarget(std::unique_ptr<client::SocketCanTransport> transport, std::string iface, uint8_t node)
       : transport_(std::move(transport)), iface_(std::move(iface)), node_(node) {}
   client::HostBus& bus() override { return *transport_; }
   uint8_t node() const override { return node_; }

@@ -268,8 +268,7 @@ class Bus {
     std::lock_guard lock(mutex_);
     const client::JointView& v = client_->view(n);
     const uint64_t deadline = client_->bus().now_us() + client_->options().timeout_us;
-    while ((!v.fault_report || v.fault_report->faults == 0) &&
-           client_->bus().now_us() < deadline) {
+    while ((!v.fault_report || v.fault_report->faults == 0) && client_->bus().now_us() < deadline) {
       client_->listen(2'000);
     }
     return latched_faults(v);
