@@ -33,7 +33,7 @@ def stream_six(fd: bool, seconds: float = 10.0) -> None:
                 j.torque(0.5)
             if i % 20 == 0:
                 for j in joints:
-                    bus._c.heartbeat(j.node)
+                    j.heartbeat()
             bus.sleep(0.001)
             if i % 1000 == 999:
                 print(f"  streamed {(i + 1) / 1000:.0f} of {seconds:.0f} s", file=sys.stderr)

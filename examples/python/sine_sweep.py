@@ -27,7 +27,7 @@ def response(j: tjc.Joint, f_hz: float, amplitude: float, rate_hz: float = 1000.
         for i in range(n):
             j.torque(amplitude * np.sin(2 * np.pi * f_hz * i / rate_hz))
             if i % 20 == 0:
-                j.bus._c.heartbeat(j.node)
+                j.heartbeat()
             j.bus.sleep(1.0 / rate_hz)
     t = s.data["time_s"] - t0
     y = s.data["joint_torque_nm"]

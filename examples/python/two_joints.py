@@ -39,7 +39,7 @@ def main() -> None:
                 for j, target in zip(joints, targets):
                     j.position(target * shape)
                     if i % 10 == 0:
-                        bus._c.heartbeat(j.node)
+                        j.heartbeat()
                 bus.sleep(1.0 / rate)
     finally:
         for j in joints:

@@ -239,6 +239,10 @@ class Joint:
         feed-forward (Nm)."""
         self.bus._c.position(self.node, float(angle_rad), float(velocity), float(torque_ff))
 
+    def heartbeat(self) -> None:
+        """Send one host heartbeat (the joint's heartbeat_timeout_s watches them)."""
+        self.bus._c.heartbeat(self.node)
+
     def hold_torque(self, torque_nm: float, seconds: float, rate_hz: float = 1000.0) -> None:
         """Send the torque setpoint at rate_hz for `seconds` (with host heartbeats)."""
         self._hold(lambda: self.torque(torque_nm), seconds, rate_hz)
@@ -254,7 +258,7 @@ class Joint:
         for i in range(steps):
             send()
             if i % max(1, int(rate_hz / 50)) == 0:
-                self.bus._c.heartbeat(self.node)
+                self.heartbeat()
             self.bus._c.sleep(1.0 / rate_hz)
 
     # -- telemetry ------------------------------------------------------------------------------
