@@ -58,3 +58,10 @@ target_include_directories(fuzz_sil_config PRIVATE ${PROJECT_SOURCE_DIR}/tools/j
 
 # candump log lines (tools/can_replay): parse -> write -> parse is the identity; the reader never crashes.
 tjc_add_fuzzer(candump_line candump_line_fuzz.cpp 4096 tjc_can_log)
+
+# The parameter file parser (jointctl load, tjc load_config) on arbitrary text; param_toml.cpp
+# compiled into the target so the coverage instrumentation sees it.
+tjc_add_fuzzer(param_toml param_toml_fuzz.cpp 4096 tjc_protocol tjc_app tomlplusplus::tomlplusplus)
+target_sources(fuzz_param_toml PRIVATE ${PROJECT_SOURCE_DIR}/tools/joint_client/param_toml.cpp
+                                       ${PROJECT_SOURCE_DIR}/tools/joint_client/joint_client.cpp)
+target_include_directories(fuzz_param_toml PRIVATE ${PROJECT_SOURCE_DIR}/tools/joint_client)

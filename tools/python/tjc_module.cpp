@@ -187,11 +187,11 @@ struct Collector {
     state.push_back(static_cast<uint8_t>(t.state));
     mode.push_back(static_cast<uint8_t>(t.mode));
     seq.push_back(t.seq);
-    torque.push_back(t.joint_torque_nm);
-    angle.push_back(t.link_angle_rad);
-    velocity.push_back(t.link_velocity_rad_s);
-    motor_torque.push_back(t.motor_torque_nm);
-    dob.push_back(t.dob_estimate_nm);
+    torque.push_back(static_cast<double>(t.joint_torque_nm));
+    angle.push_back(static_cast<double>(t.link_angle_rad));
+    velocity.push_back(static_cast<double>(t.link_velocity_rad_s));
+    motor_torque.push_back(static_cast<double>(t.motor_torque_nm));
+    dob.push_back(static_cast<double>(t.dob_estimate_nm));
   }
 };
 
