@@ -5,7 +5,7 @@
    period, every telemetry_fast frame collected; counts the samples and the ones lost.
 2. Echo round trips from Python and from jointctl in the same run: the round trip on the bus
    (virtual time, the same protocol exchange) and the host's wall time per request, from the
-   difference of a long and a short run (which takes out jointctl's start-up).
+   difference of a long and a short run (which takes out jointctl's start-up), interleaved, the best of seven each.
 
     PYTHONPATH=build/host/python /usr/bin/python3 bench/python_bench.py build/host/tools/jointctl/jointctl
 """
@@ -68,15 +68,14 @@ def main() -> None:
     stream_six(fd=False)
     stream_six(fd=True)
     short, long_ = 2000, 20000
-    rows = []
-    for name, f in (("python", lambda n: python_echo(n)),
-                    ("jointctl", lambda n: jointctl_echo(jointctl, n))):
-        best = None
-        for _ in range(3):  # the best of three: the machine is shared
-            (ws, ms), (wl, ml) = f(short), f(long_)
-            per = (wl - ws) / (long_ - short) * 1e6
-            best = per if best is None else min(best, per)
-        rows.append((name, ml, best))
+    tools = (("python", python_echo), ("jointctl", lambda n: jointctl_echo(jointctl, n)))
+    best = {name: float("inf") for name, _ in tools}
+    median = {}
+    for _ in range(7):  # interleaved, the best of seven each: the machine is shared
+        for name, f in tools:
+            (ws, _), (wl, median[name]) = f(short), f(long_)
+            best[name] = min(best[name], (wl - ws) / (long_ - short) * 1e6)
+    rows = [(name, median[name], best[name]) for name, _ in tools]
     for name, median, per in rows:
         print(f"echo {name:8s}: round trip on the bus (median) {median:.0f} us, "
               f"host wall time per request {per:.2f} us")
