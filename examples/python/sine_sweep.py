@@ -54,6 +54,7 @@ def main() -> None:
         j.mode = "torque"
         j.enable()
         gains, phases = zip(*(response(j, f, a.amplitude) for f in freqs))
+    phases = np.degrees(np.unwrap(np.radians(phases)))  # continuous across -180 deg
     fig, (g, ph) = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
     g.semilogx(freqs, 20 * np.log10(gains), "o-")
     g.set_ylabel("gain [dB]")
