@@ -8,6 +8,8 @@ packages=(
   python3                                                  # protocol generator (tomllib)
   libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev  # libraries
   libcli11-dev libtomlplusplus-dev                         # host tools: CLI and config
+  libcpp-httplib-dev libjs-chart.js                        # jointctl dashboard: HTTP/SSE, plots
+  chromium chromium-driver python3-selenium                # the dashboard's browser test
   python3-matplotlib python3-numpy                         # plots (Debian's /usr/bin/python3)
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib  # MCU cross build
   qemu-system-arm                                          # the firmware image under QEMU

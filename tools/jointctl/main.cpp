@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "cmd_dashboard.hpp"
 #include "joint_client.hpp"
 #include "recording_bus.hpp"
 #include "sil_config.hpp"
@@ -262,6 +263,9 @@ int main(int argc, char** argv) {
   cmd_latency->add_option("--interval", latency_interval_ms, "ms between requests")
       ->check(tools::finite_range(0.0, 10000.0));
 
+  jointctl::DashboardArgs dashboard_args;
+  auto* cmd_dashboard = jointctl::add_dashboard_command(app, dashboard_args);
+
   tools::check_stdout_at_exit("jointctl");
   try {
     app.parse(argc, argv);
@@ -441,6 +445,8 @@ int main(int argc, char** argv) {
                   std::string(p::to_string(v.fast->state)).c_str(),
                   latched ? client::fault_names(faults).c_str() : "none");
       rc = latched ? kFault : kOk;
+    } else if (sub == cmd_dashboard) {
+      rc = jointctl::run_dashboard(c, recorder, *bus, log_iface, dashboard_args);
     } else if (sub == cmd_latency) {
       const auto st =
           c.latency(node, latency_count, static_cast<uint64_t>(latency_interval_ms * 1000));

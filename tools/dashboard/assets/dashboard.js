@@ -1,0 +1,361 @@
+// jointctl dashboard page: telemetry over server-sent events (every sample, kept for 30 s),
+// drawn decimated with Chart.js once per animation frame; commands as POST requests.
+'use strict';
+
+const token = new URLSearchParams(location.search).get('token');
+const withToken = (path) =>
+  token ? path + (path.includes('?') ? '&' : '?') + 'token=' + encodeURIComponent(token) : path;
+const $ = (id) => document.getElementById(id);
+
+// What tests and benchmarks read (tests/dashboard, bench/dashboard).
+const dash = window.dash = {
+  frames: 0, ticks: 0, drawMs: 0, fps: 0, samples: {}, batches: 0, server: null, restarted: false, info: null,
+  status: null, last: {},
+};
+
+const kCapacity = 32768;  // > 30 s at 1 kHz
+const kSeries = ['t', 'tq', 'q', 'v', 'mt', 'dob', 'qr', 'sp'];
+const kSlow = ['st', 'tr'];
+class Ring {
+  constructor(names) {
+    this.n = 0; this.head = 0;
+    this.cols = {};
+    for (const k of names) this.cols[k] = new Float64Array(kCapacity);
+  }
+  push(batch, names) {
+    const len = batch[names[0]].length;
+    for (let i = 0; i < len; ++i) {
+      const at = (this.head + i) % kCapacity;
+      for (const k of names) {
+        const v = batch[k][i];
+        this.cols[k][at] = v === null ? NaN : v;
+      }
+    }
+    this.head = (this.head + len) % kCapacity;
+    this.n = Math.min(kCapacity, this.n + len);
+  }
+  // Points {x, y} of column `k` for t in [t0, t1], at most `max` of them (every step-th sample;
+  // a gap where the value is NaN).
+  points(tk, k, t0, t1, max) {
+    const out = [];
+    const T = this.cols[tk], Y = this.cols[k];
+    let first = this.n;
+    // The newest samples are at the end: walk back to t0.
+    for (let i = this.n - 1; i >= 0; --i) {
+      const at = (this.head - this.n + i + kCapacity) % kCapacity;
+      if (T[at] < t0) break;
+      first = i;
+    }
+    const count = this.n - first;
+    const step = Math.max(1, Math.ceil(count / max));
+    for (let i = first; i < this.n; i += step) {
+      const at = (this.head - this.n + i + kCapacity) % kCapacity;
+      if (T[at] > t1) break;
+      out.push({x: T[at], y: Number.isNaN(Y[at]) ? null : Y[at]});
+    }
+    return out;
+  }
+  last(k) { return this.n ? this.cols[k][(this.head - 1 + kCapacity) % kCapacity] : NaN; }
+}
+
+const joints = {};  // node -> {fast: Ring, slow: Ring, charts: [...], el}
+let paused = false;
+let windowS = 5;
+let dirty = false;
+
+const kPlots = [
+  {title: 'joint torque, Nm', lines: [['tq', 'measured', '#1565c0'], ['sp', 'setpoint', '#ef6c00'],
+    ['tr', 'reference', '#2e7d32', true]]},
+  {title: 'link angle, rad', lines: [['q', 'measured', '#1565c0'], ['qr', 'reference', '#ef6c00']]},
+  {title: 'link velocity, rad/s', lines: [['v', 'velocity', '#1565c0']]},
+  {title: 'motor side, Nm (FD layout)', lines: [['mt', 'motor torque', '#1565c0'],
+    ['dob', 'DOB estimate', '#c62828']]},
+];
+
+function makeChart(canvas, plot) {
+  return new Chart(canvas, {
+    type: 'line',
+    data: {datasets: plot.lines.map(([, label, color]) => ({
+      label, data: [], borderColor: color, borderWidth: 1.2, pointRadius: 0, spanGaps: false,
+    }))},
+    options: {
+      animation: false, parsing: false, normalized: true, responsive: true,
+      maintainAspectRatio: false, events: [],
+      plugins: {title: {display: true, text: plot.title}, legend: {labels: {boxWidth: 10}}},
+      scales: {x: {type: 'linear', ticks: {maxTicksLimit: 6}}, y: {ticks: {maxTicksLimit: 6}}},
+    },
+  });
+}
+
+function button(text, onclick, id) {
+  const b = document.createElement('button');
+  b.textContent = text; b.id = id; b.onclick = onclick;
+  return b;
+}
+
+function addJoint(node) {
+  const el = document.createElement('div');
+  el.className = 'joint'; el.id = 'joint-' + node;
+  el.innerHTML = `<div class="head"><b>joint ${node}</b>
+    <span>state <span class="state" id="state-${node}">?</span></span>
+    <span>mode <span id="mode-${node}">?</span></span>
+    <span>faults <span class="faults" id="faults-${node}">?</span></span>
+    <span id="online-${node}"></span><span id="driven-${node}"></span>
+    <span class="controls" id="controls-${node}"></span></div>
+    <div class="msg" id="msg-${node}"></div><div class="plots" id="plots-${node}"></div>`;
+  $('joints').appendChild(el);
+  const c = $('controls-' + node);
+  for (const [op, text] of [['enable', 'Enable'], ['disable', 'Disable'],
+    ['quick_stop', 'Quick stop'], ['clear_faults', 'Clear faults']]) {
+    c.appendChild(button(text, () => post('/api/state', {node, op}, node), `btn-${op}-${node}`));
+  }
+  const mode = document.createElement('select');
+  mode.id = 'mode-select-' + node;
+  mode.innerHTML = '<option>torque</option><option>position</option>';
+  mode.onchange = () => post('/api/mode', {node, mode: mode.value}, node);
+  c.appendChild(mode);
+  const sp = document.createElement('input');
+  sp.type = 'number'; sp.step = '0.01'; sp.id = 'sp-' + node; sp.value = '0'; sp.size = 7;
+  c.appendChild(sp);
+  c.appendChild(button('Set', () => post('/api/setpoint', {node, value: sp.value}, node),
+    'sp-send-' + node));
+  const limits = document.createElement('span');
+  limits.id = 'limits-' + node;
+  c.appendChild(limits);
+  const plots = $('plots-' + node);
+  const charts = kPlots.map((plot) => {
+    const holder = document.createElement('div');
+    const canvas = document.createElement('canvas');
+    holder.appendChild(canvas); plots.appendChild(holder);
+    return makeChart(canvas, plot);
+  });
+  joints[node] = {fast: new Ring(kSeries), slow: new Ring(kSlow), charts, el};
+  dash.samples[node] = 0;
+  const opt = document.createElement('option');
+  opt.textContent = node;
+  $('param-node').appendChild(opt);
+}
+
+async function post(path, args, node) {
+  const body = new URLSearchParams(args);
+  let answer;
+  try {
+    const r = await fetch(withToken(path), {method: 'POST', body});
+    answer = await r.json();
+  } catch (e) {
+    answer = {ok: false, error: 'no answer from the dashboard server: ' + e};
+  }
+  if (node !== undefined) $('msg-' + node).textContent = answer.ok ? '' : answer.error;
+  dash.last[path] = answer;
+  return answer;
+}
+
+// ---- the event stream ----------------------------------------------------------------------
+
+let lastEvent = performance.now();
+function setConn(state, text) {
+  $('conn').dataset.state = state;
+  $('conn').textContent = text;
+}
+
+function onHello(info) {
+  if (dash.server && dash.server !== info.server) {
+    dash.restarted = true;
+    setConn('restarted', 'the dashboard server restarted: it disabled what it drove; ' +
+      'the state below is the new server\'s');
+  } else {
+    setConn('live', 'live');
+  }
+  dash.server = info.server;
+  dash.info = info;
+  $('label').textContent = info.label + (info.fd ? ' (CAN FD)' : ' (classic CAN)');
+  $('sil-group').hidden = !info.sil;
+  $('record-group').hidden = !info.recording;
+  for (const node of info.nodes) if (!joints[node]) addJoint(node);
+  buildParamRows();
+}
+
+function onBatch(batch) {
+  ++dash.batches;
+  for (const [node, cols] of Object.entries(batch.j)) {
+    const j = joints[node];
+    if (!j) continue;
+    if (cols.t.length) { j.fast.push(cols, kSeries); dash.samples[node] += cols.t.length; }
+    if (cols.st.length) j.slow.push(cols, kSlow);
+  }
+  if (!paused) dirty = true;
+}
+
+function onStatus(s) {
+  dash.status = s;
+  $('pages').textContent = s.pages + (s.pages === 1 ? ' page' : ' pages') + ' open';
+  $('bus').textContent = s.bus_cut ? 'simulated bus CUT' : (s.bus ? 'bus: ' + s.bus : '');
+  $('cut-bus').textContent = s.bus_cut ? 'Restore the simulated bus' : 'Cut the simulated bus';
+  $('record').textContent = s.recording ? 'Stop recording' : 'Start recording';
+  $('record-state').textContent = s.recording ? `${s.recorded} frames to ${s.recording}` : '';
+  for (const j of s.joints) {
+    const st = $('state-' + j.node);
+    if (!st) continue;
+    st.textContent = j.state || '?';
+    st.className = 'state ' + (j.state || '');
+    $('mode-' + j.node).textContent = j.mode || '?';
+    const f = $('faults-' + j.node);
+    f.textContent = j.faults;
+    f.className = 'faults' + (j.faults !== 'none' ? ' latched' : '');
+    $('online-' + j.node).textContent = j.online ? '' :
+      (j.age_ms === null ? 'OFFLINE: no telemetry yet' :
+        `OFFLINE: no telemetry for ${(j.age_ms / 1000).toFixed(1)} s (bus lost or joint off)`);
+    joints[j.node].el.classList.toggle('offline', !j.online);
+    $('driven-' + j.node).textContent = j.driven ? `driven by the dashboard (${j.kind})` : '';
+    const sp = $('sp-' + j.node);
+    if (j.kind === 'torque') { sp.min = -j.max_torque; sp.max = j.max_torque; } else {
+      sp.min = j.min_angle; sp.max = j.max_angle;
+    }
+    $('limits-' + j.node).textContent = j.kind === 'torque' ?
+      `|τ| ≤ ${j.max_torque} Nm` : `${j.min_angle} … ${j.max_angle} rad`;
+    const msg = $('msg-' + j.node);
+    if (j.message && !msg.textContent) msg.textContent = j.message;
+    if (j.joint_error && j.error_age_ms < 1000) msg.textContent = 'joint: ' + j.joint_error;
+  }
+}
+
+function connect() {
+  const es = new EventSource(withToken('/events'));
+  es.addEventListener('hello', (e) => { lastEvent = performance.now(); onHello(JSON.parse(e.data)); });
+  es.addEventListener('t', (e) => { lastEvent = performance.now(); onBatch(JSON.parse(e.data)); });
+  es.addEventListener('s', (e) => { lastEvent = performance.now(); onStatus(JSON.parse(e.data)); });
+  es.onmessage = () => { lastEvent = performance.now(); };
+  es.onerror = () => {
+    setConn('lost', 'connection to the dashboard server lost, retrying… (the joints\' command ' +
+      'timeout stops what the dashboard drove)');
+  };
+}
+setInterval(() => {
+  if (performance.now() - lastEvent > 1500 && $('conn').dataset.state === 'live') {
+    setConn('lost', 'the dashboard server stopped sending (1.5 s)');
+  }
+}, 500);
+
+// ---- drawing --------------------------------------------------------------------------------
+
+let fpsCount = 0, fpsStart = performance.now();
+function draw() {
+  requestAnimationFrame(draw);
+  const now = performance.now();
+  if (now - fpsStart >= 1000) {
+    dash.fps = fpsCount * 1000 / (now - fpsStart);
+    fpsCount = 0; fpsStart = now;
+    $('fps').textContent = dash.fps.toFixed(0) + ' frames/s';
+  }
+  ++dash.ticks;
+  if (!dirty) return;
+  dirty = false;
+  const started = performance.now();
+  for (const j of Object.values(joints)) {
+    // Paused: the window stays where it was (the window size still zooms it).
+    const t1 = paused ? j.frozen : j.fast.last('t');
+    if (Number.isNaN(t1)) continue;
+    const t0 = t1 - windowS;
+    j.charts.forEach((chart, i) => {
+      kPlots[i].lines.forEach(([k, , , slow], d) => {
+        chart.data.datasets[d].data = slow ? j.slow.points('st', k, t0, t1, 400) :
+          j.fast.points('t', k, t0, t1, 600);
+      });
+      chart.options.scales.x.min = t0;
+      chart.options.scales.x.max = t1;
+      chart.update('none');
+    });
+  }
+  ++dash.frames;
+  ++fpsCount;
+  dash.drawMs += performance.now() - started;
+}
+
+// ---- parameters -----------------------------------------------------------------------------
+
+function paramNode() { return $('param-node').value; }
+
+function buildParamRows() {
+  const rows = $('param-rows');
+  rows.innerHTML = '';
+  for (const p of dash.info.params) {
+    const tr = document.createElement('tr');
+    tr.id = 'param-' + p.name;
+    const range = p.enum.length ? p.enum.map((n, i) => `${i} ${n}`).join(', ') :
+      `${p.min} … ${p.max}`;
+    tr.innerHTML = `<td>${p.name}</td><td id="pv-${p.name}"></td><td>${p.unit}</td>
+      <td>${range}</td><td></td><td></td><td class="answer" id="pr-${p.name}"></td>`;
+    if (p.writable) {
+      const input = p.enum.length ? document.createElement('select') : document.createElement('input');
+      input.id = 'pin-' + p.name;
+      if (p.enum.length) input.innerHTML = p.enum.map((n) => `<option>${n}</option>`).join('');
+      else input.size = 10;
+      tr.children[4].appendChild(input);
+      tr.children[5].appendChild(button('Set', () => writeParam(p.name, input.value), 'pset-' + p.name));
+    }
+    rows.appendChild(tr);
+  }
+}
+
+function showParam(name, answer) {
+  const info = dash.info.params.find((p) => p.name === name);
+  if (answer.ok) {
+    const e = info && info.enum.length && info.enum[answer.value];
+    $('pv-' + name).textContent = answer.text + (e ? ` (${e})` : '');
+  }
+  const r = $('pr-' + name);
+  r.textContent = answer.ok ? 'ok' : answer.error;
+  r.className = 'answer' + (answer.ok ? '' : ' error');
+}
+
+async function writeParam(name, value) {
+  const answer = await post('/api/param', {node: paramNode(), name, value});
+  showParam(name, answer);
+}
+
+async function readParams() {
+  $('param-result').textContent = 'reading…';
+  const r = await fetch(withToken('/api/params?node=' + paramNode()));
+  const answer = await r.json();
+  for (const p of answer.params || []) showParam(p.name, p);
+  $('param-result').textContent = answer.ok ? 'read' : answer.error;
+}
+
+$('param-read').onclick = readParams;
+$('param-node').onchange = readParams;
+$('param-store').onclick = async () => {
+  const a = await post('/api/store', {node: paramNode()});
+  $('param-result').textContent = a.ok ? 'stored' : a.error;
+};
+$('param-backup').onclick = () => { location.href = withToken('/api/backup?node=' + paramNode()); };
+$('param-restore').onchange = async (e) => {
+  const file = e.target.files[0];
+  if (!file) return;
+  const r = await fetch(withToken('/api/restore?node=' + paramNode()),
+    {method: 'POST', body: await file.text()});
+  const a = await r.json();
+  $('param-result').textContent = a.ok ? `restored ${a.applied} parameters` :
+    `${a.error}: ${(a.errors || []).join('; ')}`;
+  readParams();
+};
+
+// ---- toolbar --------------------------------------------------------------------------------
+
+$('pause').onclick = () => {
+  paused = !paused;
+  for (const j of Object.values(joints)) j.frozen = j.fast.last('t');
+  $('pause').textContent = paused ? 'Resume' : 'Pause';
+  dirty = true;
+};
+$('window').onchange = () => { windowS = Number($('window').value); dirty = true; };
+$('record').onclick = async () => {
+  const recording = dash.status && dash.status.recording;
+  const a = await post('/api/record', recording ? {op: 'stop'} : {op: 'start', path: $('record-path').value});
+  $('record-state').textContent = a.ok ? (a.path ? `${a.frames} frames in ${a.path}` : '') : a.error;
+};
+$('cut-bus').onclick = () => post('/api/sil/bus', {lost: dash.status && dash.status.bus_cut ? 0 : 1});
+
+connect();
+requestAnimationFrame(draw);
+// Parameters once the joints are known.
+const waitInfo = setInterval(() => { if (dash.info) { clearInterval(waitInfo); readParams(); } }, 100);

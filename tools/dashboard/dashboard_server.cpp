@@ -1,0 +1,953 @@
+#include "dashboard_server.hpp"
+
+#include <httplib.h>
+
+#include <toml++/toml.h>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <cstring>
+#include <deque>
+#include <fstream>
+#include <future>
+#include <limits>
+#include <mutex>
+#include <optional>
+#include <random>
+#include <sstream>
+#include <thread>
+
+namespace tjc::dashboard {
+namespace {
+
+namespace p = tjc::protocol;
+using Clock = std::chrono::steady_clock;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// ---- JSON text (the page's only input format; nothing here parses JSON) -------------------------
+
+void json_string(std::string& out, std::string_view s) {
+  out += '"';
+  for (const char ch : s) {
+    switch (ch) {
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      default:
+        if (static_cast<unsigned char>(ch) < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", ch);
+          out += buf;
+        } else {
+          out += ch;
+        }
+    }
+  }
+  out += '"';
+}
+std::string jstr(std::string_view s) {
+  std::string out;
+  json_string(out, s);
+  return out;
+}
+void json_number(std::string& out, double v, const char* format = "%.6g") {
+  if (!std::isfinite(v)) {
+    out += "null";
+    return;
+  }
+  char buf[32];
+  std::snprintf(buf, sizeof buf, format, v);
+  out += buf;
+}
+std::string error_json(const std::string& message) {
+  return "{\"ok\":false,\"error\":" + jstr(message) + "}";
+}
+
+// A column of samples for one batch: "name":[v,v,...].
+struct Column {
+  std::string text;
+  void add(double v, const char* format = "%.6g") {
+    text += text.empty() ? '[' : ',';
+    json_number(text, v, format);
+  }
+  void emit(std::string& out, const char* name) const {
+    out += '"';
+    out += name;
+    out += "\":";
+    out += text.empty() ? "[]" : text + "]";
+  }
+  void clear() { text.clear(); }
+};
+
+// The enum names of a parameter's values, where the spec has them (the *_reaction parameters take
+// enum reaction's values; booleans are off/on).
+std::vector<std::string_view> enum_names(const p::ParamInfo& info) {
+  std::vector<std::string_view> names;
+  const std::string_view name = info.name;
+  if (name.size() > 9 && name.substr(name.size() - 9) == "_reaction") {
+    for (const p::EnumValueInfo& v : p::kEnumValues) {
+      if (v.enum_name == "reaction") names.push_back(v.name);
+    }
+  }
+  return names;
+}
+
+// Parameters a backup leaves out: the node id (a restore onto another joint must not move it) and
+// the store command.
+bool in_backup(const p::ParamInfo& info) {
+  const auto id = static_cast<p::ParamId>(info.id);
+  return info.writable && id != p::ParamId::node_id && id != p::ParamId::store_parameters;
+}
+
+bool is_loopback(const std::string& host) {
+  return host == "127.0.0.1" || host == "localhost" || host == "::1";
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return {};
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+std::string make_token() {
+  std::random_device rd;
+  std::string t;
+  for (int i = 0; i < 4; ++i) {
+    char buf[9];
+    std::snprintf(buf, sizeof buf, "%08x", static_cast<unsigned>(rd()));
+    t += buf;
+  }
+  return t;
+}
+
+// One open page: the text waiting to be sent to it on its event stream.
+struct Page {
+  std::mutex m;
+  std::condition_variable cv;
+  std::deque<std::string> queue;
+  bool closed = false;
+  uint64_t dropped = 0;  // batches a page too slow to take them lost (drawing only)
+};
+
+struct Dashboard::Impl {
+  // What the dashboard knows and does about one joint (owner thread only).
+  struct Joint {
+    uint8_t node = 0;
+    bool driven = false;  // enabled by the dashboard: setpoints re-sent, disabled at the end
+    p::Mode kind = p::Mode::torque;
+    float torque_nm = 0, angle_rad = 0;
+    double max_torque_nm = kNaN, min_angle_rad = kNaN, max_angle_rad = kNaN,
+           command_timeout_s = kNaN;
+    std::string message;  // the last thing that went wrong, for the page
+    uint64_t samples = 0, gaps = 0;
+    int last_seq = -1;
+    Column t, tq, q, v, mt, dob, qr, sp, slow_t, tr;
+  };
+
+  Impl(client::JointClient& c, DashboardOptions o, DashboardHooks h)
+      : client(c), options(std::move(o)), hooks(std::move(h)) {
+    server_id = make_token().substr(0, 12);
+    for (const uint8_t n : options.nodes) {
+      Joint j;
+      j.node = n;
+      joints.push_back(std::move(j));
+    }
+  }
+
+  client::JointClient& client;
+  DashboardOptions options;
+  DashboardHooks hooks;
+  std::string server_id;
+  std::string info_json;
+  httplib::Server http;
+  std::thread http_thread;
+  std::vector<Joint> joints;
+
+  std::mutex queue_m;
+  std::deque<std::packaged_task<std::string()>> queue;
+
+  std::mutex pages_m;
+  std::vector<std::shared_ptr<Page>> pages;
+  std::atomic<int> page_count{0};
+  int pages_seen = 0;  // owner: the count at the last look
+
+  bool recording = false;
+  std::string recording_path, bus_message;
+  bool bus_lost_sim = false;
+  uint64_t next_heartbeat_us = 0, next_setpoint_us = 0;
+  static constexpr uint64_t kHeartbeatUs = 20'000;
+  // Well inside the default command timeout (50 ms) and any sane one.
+  static constexpr uint64_t kSetpointUs = 10'000;
+  static constexpr uint64_t kOfflineUs = 300'000;
+
+  Joint* joint(uint8_t node) {
+    for (Joint& j : joints) {
+      if (j.node == node) return &j;
+    }
+    return nullptr;
+  }
+
+  // ---- HTTP side ------------------------------------------------------------------------------
+
+  // Runs `fn` on the owner thread; its JSON answer, or an error if the owner does not get to it.
+  std::string on_owner(std::function<std::string()> fn) {
+    std::packaged_task<std::string()> task(std::move(fn));
+    std::future<std::string> answer = task.get_future();
+    {
+      std::lock_guard l(queue_m);
+      queue.push_back(std::move(task));
+    }
+    if (answer.wait_for(std::chrono::seconds(10)) != std::future_status::ready) {
+      return error_json("the dashboard's bus thread did not answer in 10 s");
+    }
+    return answer.get();
+  }
+
+  void broadcast(const std::string& event) {
+    std::lock_guard l(pages_m);
+    for (const auto& page : pages) {
+      std::lock_guard pl(page->m);
+      // About 10 s of batches: a page that takes none for that long loses the oldest (drawing
+      // only; the recording has every frame).
+      if (page->queue.size() > 300) {
+        page->queue.pop_front();
+        ++page->dropped;
+      }
+      page->queue.push_back(event);
+      page->cv.notify_one();
+    }
+  }
+
+  void open_events(const httplib::Request&, httplib::Response& res) {
+    auto page = std::make_shared<Page>();
+    page->queue.push_back("event: hello\ndata: " + info_json + "\n\n");
+    {
+      std::lock_guard l(pages_m);
+      pages.push_back(page);
+      page_count.store(static_cast<int>(pages.size()));
+    }
+    res.set_header("Cache-Control", "no-store");
+    res.set_chunked_content_provider(
+        "text/event-stream",
+        [page](size_t, httplib::DataSink& sink) {
+          std::deque<std::string> out;
+          {
+            std::unique_lock l(page->m);
+            page->cv.wait_for(l, std::chrono::milliseconds(250),
+                              [&] { return !page->queue.empty() || page->closed; });
+            if (page->closed) return false;
+            out.swap(page->queue);
+          }
+          // A comment line keeps the connection (and the page's liveness check) busy when idle;
+          // a failed write is how a closed page is noticed.
+          if (out.empty()) out.emplace_back(": idle\n\n");
+          for (const std::string& s : out) {
+            if (!sink.write(s.data(), s.size())) return false;
+          }
+          return true;
+        },
+        [this, page](bool) {
+          std::lock_guard l(pages_m);
+          std::erase(pages, page);
+          page_count.store(static_cast<int>(pages.size()));
+        });
+  }
+
+  bool authorised(const httplib::Request& req) const {
+    if (options.token.empty()) {
+      // Loopback only: refuse pages of other sites reaching it through a renamed host (DNS
+      // rebinding) by the Host header.
+      const std::string host = req.get_header_value("Host");
+      const std::string port = ":" + std::to_string(bound_port);
+      return host == "127.0.0.1" + port || host == "localhost" + port || host == "[::1]" + port;
+    }
+    return req.get_param_value("token") == options.token ||
+           req.get_header_value("X-Tjc-Token") == options.token;
+  }
+
+  int bound_port = 0;
+
+  static int node_param(const httplib::Request& req) {
+    const std::string s = req.get_param_value("node");
+    int n = 0;
+    for (const char ch : s) {
+      if (ch < '0' || ch > '9' || n > 63) return -1;
+      n = n * 10 + (ch - '0');
+    }
+    return s.empty() ? -1 : n;
+  }
+
+  void route() {
+    http.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
+      if (authorised(req)) return httplib::Server::HandlerResponse::Unhandled;
+      res.status = 403;
+      res.set_content("access token missing or wrong (see the URL jointctl printed)\n",
+                      "text/plain");
+      return httplib::Server::HandlerResponse::Handled;
+    });
+    const auto asset = [this](const std::string& path, const char* type) {
+      return [this, path, type](const httplib::Request&, httplib::Response& res) {
+        const std::string body = read_file(path);
+        if (body.empty()) {
+          res.status = 404;
+          res.set_content("missing " + path + "\n", "text/plain");
+          return;
+        }
+        res.set_header("Cache-Control", "no-store");
+        res.set_content(body, type);
+      };
+    };
+    const std::string& a = options.assets_dir;
+    http.Get("/", asset(a + "/index.html", "text/html; charset=utf-8"));
+    http.Get("/dashboard.js", asset(a + "/dashboard.js", "text/javascript"));
+    http.Get("/dashboard.css", asset(a + "/dashboard.css", "text/css"));
+    http.Get("/chart.js", asset(options.chart_js, "text/javascript"));
+    http.Get("/events",
+             [this](const httplib::Request& q, httplib::Response& r) { open_events(q, r); });
+
+    // Commands: POST, answered with {"ok":true,...} or {"ok":false,"error":"..."}.
+    const auto json = [](httplib::Response& res, const std::string& body) {
+      res.set_header("Cache-Control", "no-store");
+      res.set_content(body, "application/json");
+    };
+    const auto per_node = [this, json](auto fn) {
+      return [this, json, fn](const httplib::Request& req, httplib::Response& res) {
+        const int n = node_param(req);
+        if (n < 0 || joint(static_cast<uint8_t>(n)) == nullptr) {
+          res.status = 400;
+          json(res, error_json("no joint '" + req.get_param_value("node") + "' on this dashboard"));
+          return;
+        }
+        json(res, fn(static_cast<uint8_t>(n), req));
+      };
+    };
+    http.Post("/api/state", per_node([this](uint8_t n, const httplib::Request& req) {
+                const std::string op = req.get_param_value("op");
+                return on_owner([this, n, op] { return state_command(n, op); });
+              }));
+    http.Post("/api/mode", per_node([this](uint8_t n, const httplib::Request& req) {
+                const std::string m = req.get_param_value("mode");
+                return on_owner([this, n, m] { return select_mode(n, m); });
+              }));
+    http.Post("/api/setpoint", per_node([this](uint8_t n, const httplib::Request& req) {
+                const std::string v = req.get_param_value("value");
+                return on_owner([this, n, v] { return setpoint(n, v); });
+              }));
+    http.Get("/api/params", per_node([this](uint8_t n, const httplib::Request&) {
+               // One parameter per turn of the owner, so setpoints and heartbeats go on between.
+               std::string out = "{\"ok\":true,\"params\":[";
+               bool first = true;
+               for (const p::ParamInfo& info : p::kParameters) {
+                 if (!first) out += ',';
+                 first = false;
+                 out += on_owner([this, n, &info] { return read_param(n, info); });
+               }
+               return out + "]}";
+             }));
+    http.Post("/api/param", per_node([this](uint8_t n, const httplib::Request& req) {
+                const std::string name = req.get_param_value("name");
+                const std::string value = req.get_param_value("value");
+                return on_owner([this, n, name, value] { return write_param(n, name, value); });
+              }));
+    http.Post("/api/store", per_node([this](uint8_t n, const httplib::Request&) {
+                return on_owner([this, n] {
+                  const auto v =
+                      client.set_param(n, static_cast<uint16_t>(p::ParamId::store_parameters), 1);
+                  return v ? std::string("{\"ok\":true}") : error_json(v.error().message);
+                });
+              }));
+    http.Get("/api/backup", [this](const httplib::Request& req, httplib::Response& res) {
+      const int n = node_param(req);
+      if (n < 0 || joint(static_cast<uint8_t>(n)) == nullptr) {
+        res.status = 400;
+        res.set_content("no such joint\n", "text/plain");
+        return;
+      }
+      std::string toml = "# Parameters of joint " + std::to_string(n) +
+                         ", saved by jointctl dashboard. Restore with the dashboard's Restore.\n"
+                         "[parameters]\n";
+      for (const p::ParamInfo& info : p::kParameters) {
+        if (!in_backup(info)) continue;
+        const std::string line = on_owner([this, n, &info]() -> std::string {
+          const auto v = client.get_param(static_cast<uint8_t>(n), info.id);
+          if (!v) return "";
+          char buf[64];
+          if (info.type == p::ParamType::float32) {
+            std::snprintf(buf, sizeof buf, "%.9g", v->as_double());
+            // TOML floats need a point or exponent.
+            if (std::string_view(buf).find_first_of(".e") == std::string_view::npos) {
+              std::strncat(buf, ".0", sizeof buf - std::strlen(buf) - 1);
+            }
+          } else if (info.type == p::ParamType::boolean) {
+            std::snprintf(buf, sizeof buf, "%s", v->bits != 0 ? "true" : "false");
+          } else {
+            std::snprintf(buf, sizeof buf, "%.0f", v->as_double());
+          }
+          std::string l = std::string(info.name) + " = " + buf;
+          if (!info.unit.empty()) l += "  # " + std::string(info.unit);
+          return l + "\n";
+        });
+        if (line.empty() || line.front() == '{') {
+          res.status = 502;
+          res.set_content(
+              "joint " + std::to_string(n) + " did not answer for " + std::string(info.name) + "\n",
+              "text/plain");
+          return;
+        }
+        toml += line;
+      }
+      res.set_header("Content-Disposition",
+                     "attachment; filename=\"joint" + std::to_string(n) + ".toml\"");
+      res.set_content(toml, "application/toml");
+    });
+    http.Post("/api/restore", per_node([this](uint8_t n, const httplib::Request& req) {
+                return restore(n, req.body);
+              }));
+    http.Post("/api/record", [this, json](const httplib::Request& req, httplib::Response& res) {
+      const std::string op = req.get_param_value("op");
+      const std::string path = req.get_param_value("path");
+      json(res, on_owner([this, op, path] { return record(op, path); }));
+    });
+    http.Post("/api/sil/bus", [this, json](const httplib::Request& req, httplib::Response& res) {
+      const bool lost = req.get_param_value("lost") == "1";
+      json(res, on_owner([this, lost] {
+             if (!hooks.set_bus_lost) return error_json("only the simulated bus can be cut");
+             hooks.set_bus_lost(lost);
+             bus_lost_sim = lost;
+             return std::string("{\"ok\":true}");
+           }));
+    });
+  }
+
+  // ---- Owner side: everything that touches the JointClient ------------------------------------
+
+  std::string status_of(const client::Status& s) {
+    return s ? std::string("{\"ok\":true}") : error_json(s.error().message);
+  }
+
+  std::string state_command(uint8_t n, const std::string& op) {
+    Joint& j = *joint(n);
+    client::Status s = client::Done{};
+    if (op == "enable") {
+      if (page_count.load() == 0) return error_json("no page is open to keep the joint covered");
+      const client::JointView& v = client.view(n);
+      if (!v.fast) return error_json("node " + std::to_string(n) + " sends no telemetry");
+      // Start from where the joint is: zero torque, or hold the present angle.
+      j.kind = v.fast->mode;
+      j.torque_nm = 0;
+      j.angle_rad = v.fast->link_angle_rad;
+      s = client.enable(n);
+      if (s) {
+        j.driven = true;
+        send_setpoint(j);
+      }
+    } else if (op == "disable") {
+      j.driven = false;
+      s = client.disable(n);
+    } else if (op == "quick_stop") {
+      j.driven = false;
+      s = client.quick_stop(n);
+    } else if (op == "clear_faults") {
+      s = client.clear_faults(n);
+    } else {
+      return error_json("no state command '" + op + "'");
+    }
+    if (!s) j.message = s.error().message;
+    return status_of(s);
+  }
+
+  std::string select_mode(uint8_t n, const std::string& m) {
+    if (m != "torque" && m != "position") return error_json("no mode '" + m + "'");
+    Joint& j = *joint(n);
+    const p::Mode mode = m == "torque" ? p::Mode::torque : p::Mode::position;
+    const client::JointView& v = client.view(n);
+    j.torque_nm = 0;
+    if (v.fast) j.angle_rad = v.fast->link_angle_rad;
+    j.kind = mode;
+    const client::Status s = client.select_mode(n, mode);
+    if (!s) j.message = s.error().message;
+    return status_of(s);
+  }
+
+  std::string setpoint(uint8_t n, const std::string& text) {
+    Joint& j = *joint(n);
+    char* end = nullptr;
+    const double value = std::strtod(text.c_str(), &end);
+    if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(value)) {
+      return error_json("setpoint '" + text + "' is not a number");
+    }
+    char buf[160];
+    if (j.kind == p::Mode::torque) {
+      if (!(std::fabs(value) <= j.max_torque_nm)) {
+        std::snprintf(buf, sizeof buf, "%g Nm is beyond the joint's max_joint_torque_nm (%g Nm)",
+                      value, j.max_torque_nm);
+        return error_json(buf);
+      }
+      j.torque_nm = static_cast<float>(value);
+    } else {
+      if (!(value >= j.min_angle_rad && value <= j.max_angle_rad)) {
+        std::snprintf(buf, sizeof buf, "%g rad is outside the joint's angle limits [%g, %g] rad",
+                      value, j.min_angle_rad, j.max_angle_rad);
+        return error_json(buf);
+      }
+      j.angle_rad = static_cast<float>(value);
+    }
+    if (!j.driven) return error_json("the dashboard has not enabled this joint");
+    send_setpoint(j);
+    return "{\"ok\":true}";
+  }
+
+  void send_setpoint(Joint& j) {
+    const client::Status s = j.kind == p::Mode::torque ? client.torque(j.node, j.torque_nm)
+                                                       : client.position(j.node, j.angle_rad);
+    if (!s) {
+      bus_message = s.error().message;
+      j.message = s.error().message;
+    }
+  }
+
+  std::string param_json(const client::ParamValue& v) {
+    std::string out = "{\"ok\":true,\"name\":" + jstr(v.info->name) + ",\"value\":";
+    json_number(out, v.as_double(), "%.9g");
+    out += ",\"text\":" + jstr(v.to_string()) + "}";
+    return out;
+  }
+
+  std::string read_param(uint8_t n, const p::ParamInfo& info) {
+    const auto v = client.get_param(n, info.id);
+    if (!v) {
+      return "{\"ok\":false,\"name\":" + jstr(info.name) + ",\"error\":" + jstr(v.error().message) +
+             "}";
+    }
+    note_limit(*joint(n), info, v->as_double());
+    return param_json(*v);
+  }
+
+  void note_limit(Joint& j, const p::ParamInfo& info, double value) {
+    switch (static_cast<p::ParamId>(info.id)) {
+      case p::ParamId::max_joint_torque_nm:
+        j.max_torque_nm = value;
+        break;
+      case p::ParamId::min_angle_rad:
+        j.min_angle_rad = value;
+        break;
+      case p::ParamId::max_angle_rad:
+        j.max_angle_rad = value;
+        break;
+      case p::ParamId::command_timeout_s:
+        j.command_timeout_s = value;
+        break;
+      default:
+        break;
+    }
+  }
+
+  void read_limits(Joint& j) {
+    for (const p::ParamId id : {p::ParamId::max_joint_torque_nm, p::ParamId::min_angle_rad,
+                                p::ParamId::max_angle_rad, p::ParamId::command_timeout_s}) {
+      const auto v = client.get_param(j.node, static_cast<uint16_t>(id));
+      if (v) {
+        note_limit(j, *v->info, v->as_double());
+      } else {
+        j.message = v.error().message;
+      }
+    }
+  }
+
+  std::string write_param(uint8_t n, const std::string& name, const std::string& text) {
+    const p::ParamInfo* info = client::JointClient::find_param(name);
+    if (info == nullptr) return error_json("no parameter '" + name + "'");
+    // Enum values by name as well as by number.
+    std::string value = text;
+    const auto names = enum_names(*info);
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (names[i] == text) value = std::to_string(i);
+    }
+    const auto bits = client::JointClient::parse_param_value(*info, value);
+    if (!bits) return error_json(bits.error().message);
+    const auto v = client.set_param(n, info->id, *bits);
+    if (!v) return error_json(v.error().message);
+    note_limit(*joint(n), *info, v->as_double());
+    return param_json(*v);
+  }
+
+  std::string restore(uint8_t n, const std::string& body) {
+    toml::table table;
+    try {
+      table = toml::parse(std::string_view(body), std::string_view("restore"));
+    } catch (const toml::parse_error& e) {
+      std::ostringstream s;
+      s << "not a TOML file: " << e.description() << " (line " << e.source().begin.line << ")";
+      return error_json(s.str());
+    }
+    const toml::table* params = table["parameters"].as_table();
+    if (params == nullptr) return error_json("the file has no [parameters] table");
+    std::string errors;
+    int applied = 0;
+    const auto add_error = [&](const std::string& e) {
+      errors += errors.empty() ? "" : ",";
+      json_string(errors, e);
+    };
+    for (const auto& [key, node] : *params) {
+      const std::string name(key.str());
+      const p::ParamInfo* info = client::JointClient::find_param(name);
+      if (info == nullptr || !in_backup(*info)) {
+        add_error(name + ": not a parameter a backup restores");
+        continue;
+      }
+      std::string text;
+      if (const auto* b = node.as_boolean()) {
+        text = b->get() ? "1" : "0";
+      } else if (const auto* i = node.as_integer()) {
+        text = std::to_string(i->get());
+      } else if (const auto* f = node.as_floating_point()) {
+        char buf[40];
+        std::snprintf(buf, sizeof buf, "%.9g", f->get());
+        text = buf;
+      } else {
+        add_error(name + ": not a number");
+        continue;
+      }
+      const std::string answer = on_owner_inline(n, name, text);
+      if (answer.empty()) {
+        ++applied;
+      } else {
+        add_error(answer);
+      }
+    }
+    return "{\"ok\":" + std::string(errors.empty() ? "true" : "false") +
+           ",\"applied\":" + std::to_string(applied) + ",\"errors\":[" + errors + "]" +
+           (errors.empty() ? "" : ",\"error\":\"some parameters were not restored\"") + "}";
+  }
+  // One write of a restore, on the owner thread; "" when it was taken.
+  std::string on_owner_inline(uint8_t n, const std::string& name, const std::string& text) {
+    const std::string r = on_owner([&] { return write_param(n, name, text); });
+    if (r.rfind("{\"ok\":true", 0) == 0) return "";
+    const auto at = r.find("\"error\":");
+    return at == std::string::npos ? r : r.substr(at + 9, r.size() - at - 11);
+  }
+
+  std::string record(const std::string& op, const std::string& path) {
+    if (!hooks.start_recording) return error_json("recording is not available here");
+    if (op == "start") {
+      if (recording) return error_json("already recording to " + recording_path);
+      // A file name in the working directory: a page must not pick paths elsewhere.
+      if (path.empty() || path.find('/') != std::string::npos || path.front() == '.' ||
+          path.size() < 5 || path.substr(path.size() - 4) != ".log") {
+        return error_json("record to a file name ending in .log (no directories)");
+      }
+      const std::string e = hooks.start_recording(path);
+      if (!e.empty()) return error_json(e);
+      recording = true;
+      recording_path = path;
+      return "{\"ok\":true}";
+    }
+    if (op == "stop") {
+      if (!recording) return error_json("not recording");
+      const uint64_t frames = hooks.recorded_frames ? hooks.recorded_frames() : 0;
+      recording = false;
+      const std::string e = hooks.stop_recording();
+      if (!e.empty()) return error_json(recording_path + ": " + e);
+      return "{\"ok\":true,\"path\":" + jstr(recording_path) +
+             ",\"frames\":" + std::to_string(frames) + "}";
+    }
+    return error_json("no recording operation '" + op + "'");
+  }
+
+  // Telemetry into the joints' batch columns (the JointClient's on_frame).
+  void on_frame(const hal::CanFrame& f) {
+    if (f.extended || f.remote) return;
+    Joint* jp = joint(p::node_of(f.id));
+    if (jp == nullptr) return;
+    Joint& j = *jp;
+    const double t = static_cast<double>(f.timestamp_us) * 1e-6;
+    if (p::function_of(f.id) == p::TelemetryFast::kFunction) {
+      p::TelemetryFast m;
+      if (p::decode(f.payload(), &m) != p::DecodeStatus::ok) return;
+      if (j.last_seq >= 0 && m.seq != ((j.last_seq + 1) & 15)) ++j.gaps;
+      j.last_seq = m.seq;
+      ++j.samples;
+      j.t.add(t, "%.6f");
+      j.tq.add(m.joint_torque_nm);
+      j.q.add(m.link_angle_rad);
+      j.v.add(m.link_velocity_rad_s);
+      if (f.fd) {
+        j.mt.add(m.motor_torque_nm);
+        j.dob.add(m.dob_estimate_nm);
+      } else {
+        j.mt.add(kNaN);  // the classic layout does not carry them
+        j.dob.add(kNaN);
+      }
+      const bool driving = j.driven && m.state == p::State::enabled;
+      j.qr.add(driving && j.kind == p::Mode::position ? static_cast<double>(j.angle_rad) : kNaN);
+      j.sp.add(driving && j.kind == p::Mode::torque ? static_cast<double>(j.torque_nm) : kNaN);
+    } else if (p::function_of(f.id) == p::TelemetrySlow::kFunction) {
+      p::TelemetrySlow m;
+      if (p::decode(f.payload(), &m) != p::DecodeStatus::ok) return;
+      j.slow_t.add(t, "%.6f");
+      j.tr.add(m.torque_ref_nm);
+    }
+  }
+
+  void flush_batch() {
+    std::string out = "event: t\ndata: {\"j\":{";
+    bool first = true;
+    for (Joint& j : joints) {
+      if (!first) out += ',';
+      first = false;
+      out += '"' + std::to_string(j.node) + "\":{";
+      j.t.emit(out, "t");
+      const std::pair<Column*, const char*> cols[] = {
+          {&j.tq, "tq"}, {&j.q, "q"},   {&j.v, "v"},       {&j.mt, "mt"}, {&j.dob, "dob"},
+          {&j.qr, "qr"}, {&j.sp, "sp"}, {&j.slow_t, "st"}, {&j.tr, "tr"}};
+      for (const auto& [col, name] : cols) {
+        out += ',';
+        col->emit(out, name);
+        col->clear();
+      }
+      j.t.clear();
+      out += '}';
+    }
+    out += "}}\n\n";
+    broadcast(out);
+  }
+
+  void flush_status() {
+    const uint64_t now = client.bus().now_us();
+    std::string out =
+        "event: s\ndata: {\"pages\":" + std::to_string(page_count.load()) +
+        ",\"bus\":" + jstr(bus_message) + ",\"bus_cut\":" + (bus_lost_sim ? "true" : "false") +
+        ",\"recording\":" + (recording ? jstr(recording_path) : "null") + ",\"recorded\":" +
+        std::to_string(recording && hooks.recorded_frames ? hooks.recorded_frames() : 0) +
+        ",\"joints\":[";
+    bool first = true;
+    for (const Joint& j : joints) {
+      const client::JointView& v = client.view(j.node);
+      if (!first) out += ',';
+      first = false;
+      const bool online = v.fast && now - v.fast_time_us < kOfflineUs;
+      out += "{\"node\":" + std::to_string(j.node) + ",\"online\":" + (online ? "true" : "false");
+      out += ",\"age_ms\":";
+      json_number(out, v.fast ? static_cast<double>(now - v.fast_time_us) * 1e-3 : kNaN, "%.0f");
+      if (v.fast) {
+        out += ",\"state\":" + jstr(p::to_string(v.fast->state)) +
+               ",\"mode\":" + jstr(p::to_string(v.fast->mode));
+      }
+      const uint16_t faults =
+          v.fault_report ? v.fault_report->faults : (v.slow ? v.slow->faults : uint16_t{0});
+      const bool latched = v.fast && v.fast->state == p::State::fault;
+      out += ",\"faults\":" + jstr(latched ? client::fault_names(faults) : "none");
+      out += ",\"driven\":" + std::string(j.driven ? "true" : "false");
+      out += ",\"kind\":" + jstr(p::to_string(j.kind)) + ",\"setpoint\":";
+      json_number(out, j.kind == p::Mode::torque ? j.torque_nm : j.angle_rad);
+      out += ",\"max_torque\":";
+      json_number(out, j.max_torque_nm);
+      out += ",\"min_angle\":";
+      json_number(out, j.min_angle_rad);
+      out += ",\"max_angle\":";
+      json_number(out, j.max_angle_rad);
+      out += ",\"command_timeout\":";
+      json_number(out, j.command_timeout_s);
+      out += ",\"samples\":" + std::to_string(j.samples) + ",\"gaps\":" + std::to_string(j.gaps);
+      out += ",\"message\":" + jstr(j.message);
+      if (v.error_report) {
+        out += ",\"joint_error\":" + jstr(client::describe(*v.error_report)) + ",\"error_age_ms\":";
+        json_number(out, static_cast<double>(now - v.error_time_us) * 1e-3, "%.0f");
+      }
+      out += '}';
+    }
+    out += "]}\n\n";
+    broadcast(out);
+  }
+
+  // Heartbeats and setpoints while a page is open; the joints the dashboard drove disabled when
+  // the last one closes.
+  void keep_covered() {
+    const int pages_now = page_count.load();
+    if (pages_now == 0 && pages_seen > 0) {
+      for (Joint& j : joints) {
+        if (!j.driven) continue;
+        j.driven = false;
+        const client::Status s = client.disable(j.node);
+        j.message = s ? "disabled: the last dashboard page closed" : s.error().message;
+        std::fprintf(stderr, "jointctl dashboard: node %u %s\n", j.node, j.message.c_str());
+      }
+    }
+    pages_seen = pages_now;
+    if (pages_now == 0) return;
+    const uint64_t now = client.bus().now_us();
+    if (now >= next_heartbeat_us) {
+      next_heartbeat_us = now + kHeartbeatUs;
+      for (const Joint& j : joints) {
+        if (const client::Status s = client.host_heartbeat(j.node); !s) {
+          bus_message = s.error().message;
+        }
+      }
+    }
+    if (now >= next_setpoint_us) {
+      next_setpoint_us = now + kSetpointUs;
+      for (Joint& j : joints) {
+        if (!j.driven) continue;
+        const client::JointView& v = client.view(j.node);
+        if (!v.fast || now - v.fast_time_us > kOfflineUs) {
+          // No telemetry: the joint's own timeouts stop it; do not take it up again silently.
+          j.driven = false;
+          j.message = "no telemetry for 0.3 s: the dashboard stopped driving this joint";
+          continue;
+        }
+        if (v.fast->state != p::State::enabled) {
+          j.driven = false;
+          j.message = "left the enabled state (" + std::string(p::to_string(v.fast->state)) +
+                      "): the dashboard stopped driving it";
+          continue;
+        }
+        send_setpoint(j);
+      }
+    }
+  }
+
+  void make_info() {
+    std::string out = "{\"server\":" + jstr(server_id) + ",\"label\":" + jstr(options.label) +
+                      ",\"fd\":" + (client.bus().fd() ? "true" : "false") +
+                      ",\"sil\":" + (hooks.set_bus_lost ? "true" : "false") +
+                      ",\"recording\":" + (hooks.start_recording ? "true" : "false") +
+                      ",\"nodes\":[";
+    for (std::size_t i = 0; i < joints.size(); ++i) {
+      out += (i ? "," : "") + std::to_string(joints[i].node);
+    }
+    out += "],\"params\":[";
+    bool first = true;
+    for (const p::ParamInfo& info : p::kParameters) {
+      if (!first) out += ',';
+      first = false;
+      out += "{\"id\":" + std::to_string(info.id) + ",\"name\":" + jstr(info.name) +
+             ",\"type\":" + jstr(p::to_string(info.type)) +
+             ",\"writable\":" + (info.writable ? "true" : "false") + ",\"min\":";
+      json_number(out, info.min, "%.10g");
+      out += ",\"max\":";
+      json_number(out, info.max, "%.10g");
+      out += ",\"unit\":" + jstr(info.unit) + ",\"enum\":[";
+      const auto names = enum_names(info);
+      for (std::size_t i = 0; i < names.size(); ++i) out += (i ? "," : "") + jstr(names[i]);
+      out += "]}";
+    }
+    out += "]}";
+    info_json = out;
+  }
+
+  void run(const std::atomic<bool>& stop) {
+    client.on_frame = [this](const hal::CanFrame& f) { on_frame(f); };
+    for (Joint& j : joints) read_limits(j);
+    const auto wall0 = Clock::now();
+    const uint64_t bus0 = client.bus().now_us();
+    auto next_batch = wall0, next_status = wall0;
+    const auto batch_period = std::chrono::duration<double>(options.batch_period_s);
+    const auto status_period = std::chrono::duration<double>(options.status_period_s);
+    while (!stop.load()) {
+      keep_covered();
+      // The HTTP threads' commands, one per turn so the bus keeps being served between them.
+      std::optional<std::packaged_task<std::string()>> task;
+      {
+        std::lock_guard l(queue_m);
+        if (!queue.empty()) {
+          task.emplace(std::move(queue.front()));
+          queue.pop_front();
+        }
+      }
+      if (task) (*task)();
+      // Keep the bus's clock with the wall clock: on SocketCAN they are the same and listen()
+      // waits for frames; the simulated joints run as far as the wall clock has come.
+      const auto wall = Clock::now();
+      const auto elapsed =
+          std::chrono::duration_cast<std::chrono::microseconds>(wall - wall0).count();
+      const uint64_t target = bus0 + static_cast<uint64_t>(elapsed);
+      const uint64_t now = client.bus().now_us();
+      if (now < target + 2000) {
+        client.listen(std::clamp<uint64_t>(target > now ? target - now : 0, 500, 2000));
+      } else {
+        std::this_thread::sleep_for(std::chrono::microseconds(500));
+      }
+      if (wall >= next_batch) {
+        flush_batch();
+        next_batch += std::chrono::duration_cast<Clock::duration>(batch_period);
+        if (next_batch < wall) next_batch = wall;
+      }
+      if (wall >= next_status) {
+        flush_status();
+        next_status = wall + std::chrono::duration_cast<Clock::duration>(status_period);
+      }
+    }
+    // Leave nothing driven behind.
+    for (Joint& j : joints) {
+      if (j.driven) client.disable(j.node);
+      j.driven = false;
+    }
+    client.on_frame = nullptr;
+  }
+};
+
+Dashboard::Dashboard(client::JointClient& client, DashboardOptions options, DashboardHooks hooks)
+    : impl_(std::make_unique<Impl>(client, std::move(options), std::move(hooks))) {}
+
+Dashboard::~Dashboard() {
+  if (impl_->http_thread.joinable()) {
+    impl_->http.stop();
+    {
+      std::lock_guard l(impl_->pages_m);
+      for (const auto& page : impl_->pages) {
+        std::lock_guard pl(page->m);
+        page->closed = true;
+        page->cv.notify_one();
+      }
+    }
+    impl_->http_thread.join();
+  }
+}
+
+bool Dashboard::start() {
+  Impl& d = *impl_;
+  if (!is_loopback(d.options.host) && !d.options.allow_remote) {
+    error_ = d.options.host + " is not a loopback address: pass --remote to serve other hosts";
+    return false;
+  }
+  if (d.options.allow_remote && d.options.token.empty()) d.options.token = make_token();
+  d.make_info();
+  d.route();
+  // One thread per open page's event stream plus the requests: more than the default 8.
+  d.http.new_task_queue = [] { return new httplib::ThreadPool(24); };
+  if (d.options.port == 0) {
+    bound_port_ = d.http.bind_to_any_port(d.options.host);
+  } else {
+    bound_port_ = d.http.bind_to_port(d.options.host, d.options.port) ? d.options.port : -1;
+  }
+  if (bound_port_ <= 0) {
+    error_ = "cannot listen on " + d.options.host + ":" + std::to_string(d.options.port) +
+             " (in use, or not an address of this host)";
+    return false;
+  }
+  d.bound_port = bound_port_;
+  d.http_thread = std::thread([&d] { d.http.listen_after_bind(); });
+  return true;
+}
+
+void Dashboard::run(const std::atomic<bool>& stop) {
+  impl_->run(stop);
+}
+
+const std::string& Dashboard::token() const {
+  return impl_->options.token;
+}
+
+}  // namespace tjc::dashboard
