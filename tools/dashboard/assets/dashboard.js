@@ -59,6 +59,11 @@ class Ring {
 }
 
 const joints = {};  // node -> {fast: Ring, slow: Ring, charts: [...], el}
+// The newest sample of a telemetry column (tests read the joint's motion with it).
+dash.value = (node, key) => joints[node].fast.last(key);
+// Points in the charts of a joint now (what was drawn).
+dash.drawn = (node) => joints[node].charts.reduce(
+  (n, c) => n + c.data.datasets.reduce((m, d) => m + d.data.length, 0), 0);
 let paused = false;
 let windowS = 5;
 let dirty = false;
@@ -75,8 +80,10 @@ const kPlots = [
 function makeChart(canvas, plot) {
   return new Chart(canvas, {
     type: 'line',
-    data: {datasets: plot.lines.map(([, label, color]) => ({
-      label, data: [], borderColor: color, borderWidth: 1.2, pointRadius: 0, spanGaps: false,
+    // The measurement (first) under the references drawn over it.
+    data: {datasets: plot.lines.map(([, label, color], i) => ({
+      label, data: [], borderColor: color, borderWidth: i ? 1.6 : 1, pointRadius: 0,
+      spanGaps: false, order: i ? 0 : 1,
     }))},
     options: {
       animation: false, parsing: false, normalized: true, responsive: true,
@@ -258,8 +265,8 @@ function draw() {
     const t0 = t1 - windowS;
     j.charts.forEach((chart, i) => {
       kPlots[i].lines.forEach(([k, , , slow], d) => {
-        chart.data.datasets[d].data = slow ? j.slow.points('st', k, t0, t1, 400) :
-          j.fast.points('t', k, t0, t1, 600);
+        chart.data.datasets[d].data = slow ? j.slow.points('st', k, t0, t1, 300) :
+          j.fast.points('t', k, t0, t1, 400);
       });
       chart.options.scales.x.min = t0;
       chart.options.scales.x.max = t1;

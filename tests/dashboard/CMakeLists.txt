@@ -1,0 +1,11 @@
+# jointctl dashboard in headless Chromium (tests/dashboard/browser_test.py): Debian's python3 has
+# Selenium; the test skips (77) when Chromium, chromedriver or Selenium is missing.
+find_program(TJC_DEBIAN_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(TJC_DEBIAN_PYTHON)
+  add_test(NAME dashboard.browser
+    COMMAND ${TJC_DEBIAN_PYTHON} -B ${CMAKE_CURRENT_SOURCE_DIR}/browser_test.py
+      --jointctl $<TARGET_FILE:jointctl> --screenshot ${CMAKE_CURRENT_BINARY_DIR}/dashboard.png
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(dashboard.browser PROPERTIES LABELS browser TIMEOUT 120
+                       SKIP_RETURN_CODE 77)
+endif()

@@ -1,0 +1,100 @@
+"""The dashboard in a real browser (headless Chromium) on a simulated joint: the page loads and
+its plots receive live telemetry; enable + a torque setpoint moves the joint; an out-of-range
+parameter write and a write the joint refuses show their errors; closing the page disables the
+joint. Saves a screenshot (--screenshot).
+"""
+import argparse
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import dashboard_harness as h  # noqa: E402
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--jointctl", required=True)
+    ap.add_argument("--screenshot", required=True, help="PNG to write")
+    a = ap.parse_args()
+    h.need_browser()
+    server = h.Server(a.jointctl, joints=1)
+    driver = None
+    try:
+        driver = h.browser()
+        driver.get(server.url)
+        h.wait("the page is live", lambda: h.text(driver, "conn") == "live")
+        # Live data: samples arrive at the telemetry rate and the plots draw them.
+        s0 = h.wait("telemetry reaches the page", lambda: h.js(driver, "dash.samples[1]"))
+        time.sleep(1.0)
+        s1 = h.js(driver, "dash.samples[1]")
+        if s1 - s0 < 300:  # 1 kHz telemetry: ~1000 in a second, however slowly the page draws
+            h.fail(f"{s1 - s0} samples in 1 s: not the telemetry's full rate")
+        h.wait("the plots draw the telemetry", lambda: h.js(driver, "dash.drawn(1)") > 100)
+        if h.text(driver, "state-1") != "disabled":
+            h.fail("the simulated joint starts " + h.text(driver, "state-1"))
+
+        # Parameter table: read, then a value outside the spec's range, shown as refused.
+        h.wait("the parameter table is read", lambda: h.text(driver, "pv-pi_kp") != "")
+        kp_before = h.text(driver, "pv-pi_kp")
+        h.act(driver, "pin-pi_kp", "1000")
+        h.act(driver, "pset-pi_kp")
+        answer = h.wait("the out-of-range write is answered", lambda: h.text(driver, "pr-pi_kp")
+                        if h.text(driver, "pr-pi_kp") not in ("", "ok") else None)
+        if "outside 0..100" not in answer:
+            h.fail("out-of-range pi_kp answered: " + answer)
+        if h.text(driver, "pv-pi_kp") != kp_before:
+            h.fail("the refused write changed the shown value")
+
+        # Enable and a torque setpoint: the joint moves (in its telemetry).
+        q0 = h.js(driver, "dash.value(1, 'q')")
+        h.act(driver, "btn-enable-1")
+        h.wait("the joint is enabled", lambda: h.text(driver, "state-1") == "enabled")
+        h.act(driver, "sp-1", "0.5")
+        h.act(driver, "sp-send-1")
+        h.wait("the measured torque follows the setpoint",
+               lambda: abs(h.js(driver, "dash.value(1, 'tq')") - 0.5) < 0.15, timeout=5)
+        h.wait("the link moves", lambda: abs(h.js(driver, "dash.value(1, 'q')") - q0) > 0.01,
+               timeout=5)
+        # Still enabled after several command timeouts (50 ms): the dashboard keeps it covered.
+        time.sleep(0.5)
+        if h.text(driver, "state-1") != "enabled":
+            h.fail("the joint left enabled while the page was open: " + h.text(driver, "faults-1"))
+        # A setpoint beyond the joint's max_joint_torque_nm is not sent.
+        h.act(driver, "sp-1", "500")
+        h.act(driver, "sp-send-1")
+        h.wait("the setpoint beyond the limit is refused",
+               lambda: "max_joint_torque_nm" in h.text(driver, "msg-1"))
+        # The joint refuses parameter writes while enabled: its answer is shown.
+        h.act(driver, "pin-pi_kp", "0.02")
+        h.act(driver, "pset-pi_kp")
+        answer = h.wait("the write while enabled is answered", lambda: h.text(driver, "pr-pi_kp")
+                        if "outside" not in h.text(driver, "pr-pi_kp") else None)
+        if "refused" not in answer:
+            h.fail("pi_kp written while enabled answered: " + answer)
+        time.sleep(0.5)  # a plot window with the step in it
+        driver.save_screenshot(a.screenshot)
+        print("screenshot:", a.screenshot)
+
+        # Closing the (only) page disables the joint: not a command-timeout fault.
+        driver.quit()
+        driver = None
+        time.sleep(1.0)
+        status = h.first_status(server.url)
+        j = status["joints"][0]
+        if j["state"] != "disabled" or "last dashboard page closed" not in j["message"]:
+            h.fail(f"after the page closed the joint is {j['state']} ({j['faults']}): "
+                   f"{j['message']!r}")
+    finally:
+        if driver is not None:
+            driver.quit()
+        err = server.stop()
+    if "node 1 disabled: the last dashboard page closed" not in err:
+        h.fail("jointctl did not report disabling the joint: " + err)
+    if server.proc.returncode != 0:
+        h.fail(f"jointctl dashboard exited {server.proc.returncode}: {err}")
+    print("ok")
+
+
+if __name__ == "__main__":
+    main()
