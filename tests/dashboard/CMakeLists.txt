@@ -6,6 +6,11 @@ if(TJC_DEBIAN_PYTHON)
     COMMAND ${TJC_DEBIAN_PYTHON} -B ${CMAKE_CURRENT_SOURCE_DIR}/browser_test.py
       --jointctl $<TARGET_FILE:jointctl> --screenshot ${CMAKE_CURRENT_BINARY_DIR}/dashboard.png
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-  set_tests_properties(dashboard.browser PROPERTIES LABELS browser TIMEOUT 120
-                       SKIP_RETURN_CODE 77)
+  # Two pages, a lost (simulated) bus, the server restarted under an open page.
+  add_test(NAME dashboard.resilience
+    COMMAND ${TJC_DEBIAN_PYTHON} -B ${CMAKE_CURRENT_SOURCE_DIR}/resilience_test.py
+      --jointctl $<TARGET_FILE:jointctl>
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(dashboard.browser dashboard.resilience PROPERTIES LABELS browser
+                       TIMEOUT 180 SKIP_RETURN_CODE 77)
 endif()

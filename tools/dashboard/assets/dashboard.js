@@ -226,20 +226,25 @@ function onStatus(s) {
   }
 }
 
+// Events again after a pause on the same connection (a new one starts with hello).
+function alive() {
+  lastEvent = performance.now();
+  if ($('conn').dataset.state === 'stalled') setConn('live', 'live');
+}
+
 function connect() {
   const es = new EventSource(withToken('/events'));
   es.addEventListener('hello', (e) => { lastEvent = performance.now(); onHello(JSON.parse(e.data)); });
-  es.addEventListener('t', (e) => { lastEvent = performance.now(); onBatch(JSON.parse(e.data)); });
-  es.addEventListener('s', (e) => { lastEvent = performance.now(); onStatus(JSON.parse(e.data)); });
-  es.onmessage = () => { lastEvent = performance.now(); };
+  es.addEventListener('t', (e) => { alive(); onBatch(JSON.parse(e.data)); });
+  es.addEventListener('s', (e) => { alive(); onStatus(JSON.parse(e.data)); });
   es.onerror = () => {
     setConn('lost', 'connection to the dashboard server lost, retrying… (the joints\' command ' +
       'timeout stops what the dashboard drove)');
   };
 }
 setInterval(() => {
-  if (performance.now() - lastEvent > 1500 && $('conn').dataset.state === 'live') {
-    setConn('lost', 'the dashboard server stopped sending (1.5 s)');
+  if (performance.now() - lastEvent > 3000 && $('conn').dataset.state === 'live') {
+    setConn('stalled', 'the dashboard server sent nothing for 3 s');
   }
 }, 500);
 
