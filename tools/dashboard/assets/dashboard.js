@@ -14,6 +14,8 @@ const dash = window.dash = {
 };
 
 const kCapacity = 32768;  // > 30 s at 1 kHz
+// Points drawn per line: about one per pixel of a plot a quarter of a screen wide.
+const kMaxPoints = 250;
 const kSeries = ['t', 'tq', 'q', 'v', 'mt', 'dob', 'qr', 'sp'];
 const kSlow = ['st', 'tr'];
 class Ring {
@@ -86,9 +88,10 @@ function makeChart(canvas, plot) {
       spanGaps: false, order: i ? 0 : 1,
     }))},
     options: {
-      animation: false, parsing: false, normalized: true, responsive: true,
+      animation: false, parsing: false, normalized: true, responsive: true, devicePixelRatio: 1,
       maintainAspectRatio: false, events: [],
-      plugins: {title: {display: true, text: plot.title}, legend: {labels: {boxWidth: 10}}},
+      // Title and legend are HTML above the canvas: Chart.js would lay them out on every frame.
+      plugins: {title: {display: false}, legend: {display: false}, tooltip: {enabled: false}},
       scales: {x: {type: 'linear', ticks: {maxTicksLimit: 6}}, y: {ticks: {maxTicksLimit: 6}}},
     },
   });
@@ -131,9 +134,16 @@ function addJoint(node) {
   c.appendChild(limits);
   const plots = $('plots-' + node);
   const charts = kPlots.map((plot) => {
+    const cell = document.createElement('section');
+    const head = document.createElement('div');
+    head.className = 'plot-head';
+    head.innerHTML = `<b>${plot.title}</b> ` + plot.lines.map(([, label, color]) =>
+      `<span style="color:${color}">&#9644; ${label}</span>`).join(' ');
     const holder = document.createElement('div');
+    holder.className = 'plot';
     const canvas = document.createElement('canvas');
-    holder.appendChild(canvas); plots.appendChild(holder);
+    holder.appendChild(canvas); cell.appendChild(head); cell.appendChild(holder);
+    plots.appendChild(cell);
     return makeChart(canvas, plot);
   });
   joints[node] = {fast: new Ring(kSeries), slow: new Ring(kSlow), charts, el};
@@ -270,8 +280,8 @@ function draw() {
     const t0 = t1 - windowS;
     j.charts.forEach((chart, i) => {
       kPlots[i].lines.forEach(([k, , , slow], d) => {
-        chart.data.datasets[d].data = slow ? j.slow.points('st', k, t0, t1, 300) :
-          j.fast.points('t', k, t0, t1, 400);
+        chart.data.datasets[d].data = slow ? j.slow.points('st', k, t0, t1, kMaxPoints) :
+          j.fast.points('t', k, t0, t1, kMaxPoints);
       });
       chart.options.scales.x.min = t0;
       chart.options.scales.x.max = t1;

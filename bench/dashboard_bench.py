@@ -1,0 +1,162 @@
+#!/usr/bin/env python3
+"""Benchmark: `jointctl dashboard` with 4 simulated joints at 1 kHz streamed to one page.
+
+Runs `jointctl --sil 4 --fd dashboard` for --duration seconds (default 60) with one headless
+Chromium page open and the dashboard recording every frame to a candump log, and reports:
+  - the server's CPU (user + sys of the jointctl process, % of one core), which includes
+    simulating the four joints;
+  - the page's drawn frames per second (the page's own count, dash.frames), its main-thread
+    time spent drawing, and the CPU of all the browser's processes per frame drawn (on a shared
+    machine the frame rate measures the scheduler; CPU per frame says what a free core draws);
+  - telemetry samples that reached the page against those in the recording;
+  - gaps in the recording: per joint, telemetry_fast frames more than 1.5 ms apart (on the
+    simulated clock) or a break in the 4-bit tick counter.
+Targets: >= 30 frames/s drawn, no telemetry gap in the recording. Exit status 1 when missed.
+Progress every 10 s. Numbers: docs/PERFORMANCE.md.
+
+    /usr/bin/python3 bench/dashboard_bench.py --jointctl build/host/tools/jointctl/jointctl
+"""
+import argparse
+import os
+import sys
+import tempfile
+import time
+import urllib.parse
+import urllib.request
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests",
+                                "dashboard"))
+import dashboard_harness as h  # noqa: E402
+
+TELEMETRY_FAST = 6  # function code (firmware/protocol/spec/joint_protocol.toml)
+
+
+def cpu_seconds(pid):
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def tree_cpu_seconds(root):
+    """CPU seconds of every process under `root` (the browser's processes under chromedriver)."""
+    children = {}
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            with open(f"/proc/{d}/stat") as f:
+                ppid = int(f.read().rsplit(")", 1)[1].split()[1])
+        except OSError:
+            continue
+        children.setdefault(ppid, []).append(int(d))
+    total, todo = 0.0, list(children.get(root, []))
+    while todo:
+        pid = todo.pop()
+        try:
+            total += cpu_seconds(pid)
+        except OSError:
+            continue
+        todo.extend(children.get(pid, []))
+    return total
+
+
+def post(url, **args):
+    opener = urllib.request.build_opener(urllib.request.ProxyHandler({}))
+    body = urllib.parse.urlencode(args).encode()
+    with opener.open(url, data=body, timeout=10) as r:
+        return r.read().decode()
+
+
+def recording_gaps(path):
+    """{node: (frames, gaps)} of telemetry_fast in a candump -L log."""
+    last = {}
+    out = {}
+    with open(path) as f:
+        for line in f:
+            parts = line.split()
+            if len(parts) < 3:
+                continue
+            t = float(parts[0].strip("()"))
+            ident, _, data = parts[2].partition("#")
+            can_id = int(ident, 16)
+            if can_id >> 6 != TELEMETRY_FAST:
+                continue
+            node = can_id & 0x3F
+            payload = bytes.fromhex(data[2:] if data.startswith("#") else data)
+            seq = payload[6] >> 4  # signal seq: bits 52..55
+            frames, gaps = out.get(node, (0, 0))
+            if node in last:
+                t0, s0 = last[node]
+                if t - t0 > 0.0015 or seq != (s0 + 1) % 16:
+                    gaps += 1
+            last[node] = (t, seq)
+            out[node] = (frames + 1, gaps)
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--jointctl", required=True)
+    ap.add_argument("--duration", type=float, default=60.0)
+    ap.add_argument("--joints", type=int, default=4)
+    a = ap.parse_args()
+    if not (1 <= a.joints <= 8) or not (5 <= a.duration <= 3600):
+        sys.exit("dashboard_bench: --joints 1..8, --duration 5..3600 s")
+    h.need_browser()
+    work = tempfile.mkdtemp(prefix="dashboard_bench.")
+    server = h.Server(os.path.abspath(a.jointctl), joints=a.joints, cwd=work)
+    driver = h.browser(1400, 300 + 210 * a.joints)
+    try:
+        driver.get(server.url)
+        h.wait("the page is live", lambda: h.text(driver, "conn") == "live", timeout=60)
+        h.wait("telemetry on the page", lambda: h.js(driver, "dash.samples[1]"), timeout=30)
+        answer = post(server.url + "api/record", op="start", path="bench.log")
+        if '"ok":true' not in answer:
+            h.fail("cannot start recording: " + answer)
+        start = time.monotonic()
+        cpu0 = cpu_seconds(server.proc.pid)
+        browser_pid = driver.service.process.pid
+        browser0 = tree_cpu_seconds(browser_pid)
+        page0 = h.js(driver, "[dash.frames, dash.drawMs, Object.values(dash.samples)]")
+        load0 = os.getloadavg()[0]
+        next_report = start + 10
+        while time.monotonic() - start < a.duration:
+            time.sleep(0.5)
+            if time.monotonic() >= next_report:
+                next_report += 10
+                print(f"{time.monotonic() - start:5.0f} s  {h.js(driver, 'dash.fps'):.1f} frames/s",
+                      flush=True)
+        elapsed = time.monotonic() - start
+        cpu = cpu_seconds(server.proc.pid) - cpu0
+        browser_cpu = tree_cpu_seconds(browser_pid) - browser0
+        page1 = h.js(driver, "[dash.frames, dash.drawMs, Object.values(dash.samples)]")
+        answer = post(server.url + "api/record", op="stop")
+        if '"ok":true' not in answer:
+            h.fail("cannot stop recording: " + answer)
+        load1 = os.getloadavg()[0]
+    finally:
+        driver.quit()
+        server.stop()
+    frames = page1[0] - page0[0]
+    draw_ms = page1[1] - page0[1]
+    samples = sum(page1[2]) - sum(page0[2])
+    fps = frames / elapsed
+    gaps = recording_gaps(os.path.join(work, "bench.log"))
+    recorded = sum(f for f, _ in gaps.values())
+    total_gaps = sum(g for _, g in gaps.values())
+    print(f"{a.joints} joints, {elapsed:.1f} s, load average {load0:.1f} -> {load1:.1f}")
+    print(f"server CPU: {100 * cpu / elapsed:.1f} % of one core (simulation included)")
+    print(f"page: {fps:.1f} frames/s drawn, {draw_ms / max(frames, 1):.1f} ms (wall) per frame "
+          f"drawing; the browser's processes: {100 * browser_cpu / elapsed:.0f} % of one core, "
+          f"{1000 * browser_cpu / max(frames, 1):.1f} ms CPU per frame drawn")
+    print(f"telemetry: {samples} samples reached the page, {recorded} recorded "
+          f"({recorded / elapsed / a.joints:.0f} per joint per s), gaps in the recording: "
+          f"{total_gaps} " + " ".join(f"node {n}: {g}" for n, (_, g) in sorted(gaps.items())))
+    print("recording:", os.path.join(work, "bench.log"))
+    ok = fps >= 30 and total_gaps == 0 and len(gaps) == a.joints
+    print("targets (>= 30 frames/s, no gap):", "met" if ok else "NOT met")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
