@@ -74,6 +74,7 @@ std::string error_json(const std::string& message) {
 // A column of samples for one batch: "name":[v,v,...].
 struct Column {
   std::string text;
+  void add(float v) { add(static_cast<double>(v)); }
   void add(double v, const char* format = "%.6g") {
     text += text.empty() ? '[' : ',';
     json_number(text, v, format);
@@ -297,8 +298,8 @@ struct Dashboard::Impl {
                       "text/plain");
       return httplib::Server::HandlerResponse::Handled;
     });
-    const auto asset = [this](const std::string& path, const char* type) {
-      return [this, path, type](const httplib::Request&, httplib::Response& res) {
+    const auto asset = [](const std::string& path, const char* type) {
+      return [path, type](const httplib::Request&, httplib::Response& res) {
         const std::string body = read_file(path);
         if (body.empty()) {
           res.status = 404;
@@ -751,7 +752,7 @@ struct Dashboard::Impl {
       out += ",\"faults\":" + jstr(latched ? client::fault_names(faults) : "none");
       out += ",\"driven\":" + std::string(j.driven ? "true" : "false");
       out += ",\"kind\":" + jstr(p::to_string(j.kind)) + ",\"setpoint\":";
-      json_number(out, j.kind == p::Mode::torque ? j.torque_nm : j.angle_rad);
+      json_number(out, static_cast<double>(j.kind == p::Mode::torque ? j.torque_nm : j.angle_rad));
       out += ",\"max_torque\":";
       json_number(out, j.max_torque_nm);
       out += ",\"min_angle\":";
