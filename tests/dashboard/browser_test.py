@@ -72,6 +72,14 @@ def main():
                         if "outside" not in h.text(driver, "pr-pi_kp") else None)
         if "refused" not in answer:
             h.fail("pi_kp written while enabled answered: " + answer)
+        # A 1 Nm step test from the setpoint: its metrics come from the measured response.
+        h.act(driver, "step-amp-1", "1")
+        h.act(driver, "step-run-1")
+        step = h.wait("the step test's result", lambda: h.js(driver, "dash.step"), timeout=10)
+        if not step["ok"] or not (0 < step["rise_s"] < 0.2) or abs(step["final_error_nm"]) > 0.2:
+            h.fail(f"step result: {step}")
+        if "rise (10-90 %)" not in h.text(driver, "step-metrics-1"):
+            h.fail("the step metrics are not shown: " + h.text(driver, "step-metrics-1"))
         time.sleep(0.5)  # a plot window with the step in it
         driver.save_screenshot(a.screenshot)
         print("screenshot:", a.screenshot)

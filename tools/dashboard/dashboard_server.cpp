@@ -157,6 +157,18 @@ struct Dashboard::Impl {
     Column t, tq, q, v, mt, dob, qr, sp, slow_t, tr;
   };
 
+  // A torque step on one driven joint: 0.2 s at the present setpoint, `amplitude` more for
+  // kStepHoldUs, then back; the measured torque is kept and its step metrics sent to the pages.
+  struct StepTest {
+    uint8_t node = 0;
+    float base_nm = 0, amplitude_nm = 0;
+    uint64_t start_us = 0, step_us = 0, back_us = 0;
+    bool stepped = false;
+    std::vector<std::pair<double, double>> samples;  // s after the step, measured Nm
+  };
+  std::optional<StepTest> step_test;
+  static constexpr uint64_t kStepLeadUs = 200'000, kStepHoldUs = 800'000;
+
   Impl(client::JointClient& c, DashboardOptions o, DashboardHooks h)
       : client(c), options(std::move(o)), hooks(std::move(h)) {
     server_id = make_token().substr(0, 12);
@@ -421,6 +433,10 @@ struct Dashboard::Impl {
       const std::string path = req.get_param_value("path");
       json(res, on_owner([this, op, path] { return record(op, path); }));
     });
+    http.Post("/api/step", per_node([this](uint8_t n, const httplib::Request& req) {
+                const std::string amp = req.get_param_value("amplitude");
+                return on_owner([this, n, amp] { return start_step(n, amp); });
+              }));
     http.Post("/api/sil/bus", [this, json](const httplib::Request& req, httplib::Response& res) {
       const bool lost = req.get_param_value("lost") == "1";
       json(res, on_owner([this, lost] {
@@ -682,6 +698,11 @@ struct Dashboard::Impl {
       ++j.samples;
       j.t.add(t, "%.6f");
       j.tq.add(m.joint_torque_nm);
+      if (step_test && step_test->node == j.node && f.timestamp_us >= step_test->start_us) {
+        step_test->samples.emplace_back(
+            (static_cast<double>(f.timestamp_us) - static_cast<double>(step_test->step_us)) * 1e-6,
+            static_cast<double>(m.joint_torque_nm));
+      }
       j.q.add(m.link_angle_rad);
       j.v.add(m.link_velocity_rad_s);
       if (f.fd) {
@@ -775,7 +796,113 @@ struct Dashboard::Impl {
 
   // Heartbeats and setpoints while a page is open; the joints the dashboard drove disabled when
   // the last one closes.
+  std::string start_step(uint8_t n, const std::string& text) {
+    Joint& j = *joint(n);
+    char* end = nullptr;
+    const double amplitude = std::strtod(text.c_str(), &end);
+    if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(amplitude) ||
+        amplitude == 0) {
+      return error_json("step amplitude '" + text + "' is not a non-zero number");
+    }
+    if (step_test) return error_json("a step test is running");
+    if (!j.driven || j.kind != p::Mode::torque) {
+      return error_json("enable the joint in torque mode from the dashboard first");
+    }
+    if (!(std::fabs(static_cast<double>(j.torque_nm) + amplitude) <= j.max_torque_nm)) {
+      return error_json("the step would go beyond max_joint_torque_nm");
+    }
+    StepTest t;
+    t.node = n;
+    t.base_nm = j.torque_nm;
+    t.amplitude_nm = static_cast<float>(amplitude);
+    t.start_us = client.bus().now_us();
+    t.step_us = t.start_us + kStepLeadUs;
+    t.back_us = t.step_us + kStepHoldUs;
+    step_test = std::move(t);
+    return "{\"ok\":true}";
+  }
+
+  // Step metrics of the measured torque, smoothed over 10 samples (10 ms at 1 kHz) against the
+  // sensor's noise: rise 10 -> 90 %, overshoot, settling into a 5 % band, final error.
+  void run_step() {
+    if (!step_test) return;
+    StepTest& t = *step_test;
+    Joint& j = *joint(t.node);
+    const uint64_t now = client.bus().now_us();
+    if (!j.driven) {
+      step_test.reset();
+      broadcast("event: step\ndata: " + error_json("the joint stopped being driven") + "\n\n");
+      return;
+    }
+    if (!t.stepped && now >= t.step_us) {
+      t.stepped = true;
+      t.step_us = now;
+      j.torque_nm = t.base_nm + t.amplitude_nm;
+      send_setpoint(j);
+    }
+    if (now < t.back_us) return;
+    j.torque_nm = t.base_nm;
+    send_setpoint(j);
+    std::vector<std::pair<double, double>> y;
+    double sum = 0;
+    for (std::size_t i = 0; i < t.samples.size(); ++i) {
+      sum += t.samples[i].second;
+      if (i >= 10) sum -= t.samples[i - 10].second;
+      if (i >= 9) y.emplace_back(t.samples[i].first, sum / 10);
+    }
+    const double a = t.amplitude_nm;
+    double y0 = 0, yend = 0;
+    int n0 = 0, nend = 0;
+    for (const auto& [ts, v] : y) {
+      if (ts < 0) {
+        y0 += v;
+        ++n0;
+      }
+      if (ts > static_cast<double>(kStepHoldUs) * 1e-6 - 0.2) {
+        yend += v;
+        ++nend;
+      }
+    }
+    y0 = n0 ? y0 / n0 : static_cast<double>(t.base_nm);
+    yend = nend ? yend / nend : kNaN;
+    const double target = static_cast<double>(t.base_nm) + a;
+    double t10 = kNaN, t90 = kNaN, peak = 0, settle = 0;
+    for (const auto& [ts, v] : y) {
+      if (ts < 0) continue;
+      const double frac = (v - y0) / a;
+      if (std::isnan(t10) && frac >= 0.1) t10 = ts;
+      if (std::isnan(t90) && frac >= 0.9) t90 = ts;
+      peak = std::max(peak, frac);
+      if (std::fabs(v - target) > 0.05 * std::fabs(a)) settle = ts;
+    }
+    std::string out =
+        "event: step\ndata: {\"ok\":true,\"node\":" + std::to_string(t.node) + ",\"amplitude\":";
+    json_number(out, a);
+    out += ",\"rise_s\":";
+    json_number(out, t90 - t10);
+    out += ",\"overshoot_pct\":";
+    json_number(out, 100 * std::max(0.0, peak - 1));
+    out += ",\"settling_s\":";
+    json_number(out, settle);
+    out += ",\"final_error_nm\":";
+    json_number(out, target - yend);
+    Column ct, cy;
+    const std::size_t stride = std::max<std::size_t>(1, y.size() / 500);
+    for (std::size_t i = 0; i < y.size(); i += stride) {
+      ct.add(y[i].first, "%.4f");
+      cy.add(y[i].second);
+    }
+    out += ',';
+    ct.emit(out, "t");
+    out += ',';
+    cy.emit(out, "y");
+    out += "}\n\n";
+    broadcast(out);
+    step_test.reset();
+  }
+
   void keep_covered() {
+    run_step();
     const int pages_now = page_count.load();
     if (pages_now == 0 && pages_seen > 0) {
       for (Joint& j : joints) {

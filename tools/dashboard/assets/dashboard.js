@@ -112,7 +112,9 @@ function addJoint(node) {
     <span>faults <span class="faults" id="faults-${node}">?</span></span>
     <span id="online-${node}"></span><span id="driven-${node}"></span>
     <span class="controls" id="controls-${node}"></span></div>
-    <div class="msg" id="msg-${node}"></div><div class="plots" id="plots-${node}"></div>`;
+    <div class="msg" id="msg-${node}"></div><div class="plots" id="plots-${node}"></div>
+    <div class="step" id="step-${node}" hidden><div id="step-metrics-${node}"></div>
+    <div class="plot"><canvas id="step-canvas-${node}"></canvas></div></div>`;
   $('joints').appendChild(el);
   const c = $('controls-' + node);
   for (const [op, text] of [['enable', 'Enable'], ['disable', 'Disable'],
@@ -132,6 +134,12 @@ function addJoint(node) {
   const limits = document.createElement('span');
   limits.id = 'limits-' + node;
   c.appendChild(limits);
+  const step = document.createElement('input');
+  step.type = 'number'; step.step = '0.1'; step.id = 'step-amp-' + node; step.value = '1';
+  step.size = 5; step.title = 'torque step, Nm';
+  c.appendChild(step);
+  c.appendChild(button('Step test', () => post('/api/step', {node, amplitude: step.value}, node),
+    'step-run-' + node));
   const plots = $('plots-' + node);
   const charts = kPlots.map((plot) => {
     const cell = document.createElement('section');
@@ -242,11 +250,32 @@ function alive() {
   if ($('conn').dataset.state === 'stalled') setConn('live', 'live');
 }
 
+// A step test's result: its metrics and the measured (smoothed) response.
+function onStep(r) {
+  if (!r.ok) { dash.step = r; return; }
+  dash.step = r;
+  const fmt = (v, d, unit) => (v === null ? '—' : v.toFixed(d) + unit);
+  $('step-' + r.node).hidden = false;
+  $('step-metrics-' + r.node).textContent = `step ${r.amplitude} Nm: rise (10-90 %) ` +
+    `${fmt(r.rise_s * 1000, 1, ' ms')}, overshoot ${fmt(r.overshoot_pct, 1, ' %')}, settling ` +
+    `(5 %) ${fmt(r.settling_s * 1000, 0, ' ms')}, final error ${fmt(r.final_error_nm, 3, ' Nm')}`;
+  const j = joints[r.node];
+  if (!j.stepChart) {
+    j.stepChart = makeChart($('step-canvas-' + r.node), {title: 'step response',
+      lines: [['y', 'measured torque (10 ms mean)', '#1565c0']]});
+  }
+  j.stepChart.data.datasets[0].data = r.t.map((t, i) => ({x: t, y: r.y[i]}));
+  j.stepChart.options.scales.x.min = r.t[0];
+  j.stepChart.options.scales.x.max = r.t[r.t.length - 1];
+  j.stepChart.update('none');
+}
+
 function connect() {
   const es = new EventSource(withToken('/events'));
   es.addEventListener('hello', (e) => { lastEvent = performance.now(); onHello(JSON.parse(e.data)); });
   es.addEventListener('t', (e) => { alive(); onBatch(JSON.parse(e.data)); });
   es.addEventListener('s', (e) => { alive(); onStatus(JSON.parse(e.data)); });
+  es.addEventListener('step', (e) => { alive(); onStep(JSON.parse(e.data)); });
   es.onerror = () => {
     setConn('lost', 'connection to the dashboard server lost, retrying… (the joints\' command ' +
       'timeout stops what the dashboard drove)');
