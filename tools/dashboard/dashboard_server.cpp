@@ -850,7 +850,7 @@ struct Dashboard::Impl {
       if (i >= 10) sum -= t.samples[i - 10].second;
       if (i >= 9) y.emplace_back(t.samples[i].first, sum / 10);
     }
-    const double a = t.amplitude_nm;
+    const auto a = static_cast<double>(t.amplitude_nm);
     double y0 = 0, yend = 0;
     int n0 = 0, nend = 0;
     for (const auto& [ts, v] : y) {
