@@ -46,6 +46,21 @@ def main():
         if h.text(driver, "pv-pi_kp") != kp_before:
             h.fail("the refused write changed the shown value")
 
+        # Backup as TOML, restored with one value changed: the table shows the new value.
+        fetch = ("const done = arguments[arguments.length - 1];"
+                 "fetch(arguments[0], arguments[1]).then((r) => r.text()).then(done);")
+        backup = driver.execute_async_script(fetch, "api/backup?node=1", {})
+        if "\npi_ki = " not in backup:
+            h.fail("the backup has no pi_ki: " + backup[:200])
+        lines = [ln for ln in backup.splitlines() if " = " in ln]
+        changed = "\n".join("pi_ki = 2.5" if ln.startswith("pi_ki = ") else ln for ln in lines)
+        answer = driver.execute_async_script(fetch, "api/restore?node=1",
+                                             {"method": "POST", "body": "[parameters]\n" + changed})
+        if f'"ok":true,"applied":{len(lines)}' not in answer:
+            h.fail("restore answered " + answer)
+        h.act(driver, "param-read")
+        h.wait("the restored value is shown", lambda: h.text(driver, "pv-pi_ki") == "2.5 1/s")
+
         # Enable and a torque setpoint: the joint moves (in its telemetry).
         q0 = h.js(driver, "dash.value(1, 'q')")
         h.act(driver, "btn-enable-1")
