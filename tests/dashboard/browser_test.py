@@ -95,6 +95,18 @@ def main():
             h.fail(f"step result: {step}")
         if "rise (10-90 %)" not in h.text(driver, "step-metrics-1"):
             h.fail("the step metrics are not shown: " + h.text(driver, "step-metrics-1"))
+        # A sweep (the page's button, 10 frequencies 1..50 Hz): the Bode plot of the torque loop.
+        h.act(driver, "step-amp-1", "0.5")
+        h.act(driver, "sweep-run-1")
+        sweep = h.wait("the sweep's result", lambda: h.js(driver, "dash.sweep"), timeout=30)
+        if not sweep["ok"] or len(sweep["hz"]) != 10:
+            h.fail(f"sweep result: {sweep}")
+        # Tracks at 1 Hz; lags at 50 Hz.
+        if abs(sweep["gain_db"][0]) > 3 or abs(sweep["phase_deg"][0]) > 20 or \
+                sweep["phase_deg"][-1] > -45:
+            h.fail(f"sweep: gain {sweep['gain_db']} dB, phase {sweep['phase_deg']} deg")
+        if h.js(driver, "document.getElementById('sweep-1').hidden"):
+            h.fail("the Bode plot is not shown")
         time.sleep(0.5)  # a plot window with the step in it
         driver.save_screenshot(a.screenshot)
         print("screenshot:", a.screenshot)

@@ -25,6 +25,7 @@ namespace {
 namespace p = tjc::protocol;
 using Clock = std::chrono::steady_clock;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kPi = 3.14159265358979323846;
 
 // ---- JSON text (the page's only input format; nothing here parses JSON) -------------------------
 
@@ -167,6 +168,21 @@ struct Dashboard::Impl {
     std::vector<std::pair<double, double>> samples;  // s after the step, measured Nm
   };
   std::optional<StepTest> step_test;
+
+  // A sine sweep on one driven joint: the torque setpoint base + amplitude sin(2 pi f t) at each
+  // frequency in turn (one cycle to settle, then whole cycles measured). The fundamental of the
+  // measured torque against that of the setpoint at the same instants gives the gain and phase
+  // of the closed torque loop (the Bode plot).
+  struct Sweep {
+    uint8_t node = 0;
+    float base_nm = 0, amplitude_nm = 0;
+    std::vector<double> hz;
+    std::size_t index = 0;
+    uint64_t start_us = 0, measure_us = 0, end_us = 0, sent_us = 0;
+    double ys = 0, yc = 0, us = 0, uc = 0;  // correlations with sin and cos
+    std::string gain_db, phase_deg, done_hz;
+  };
+  std::optional<Sweep> sweep;
   static constexpr uint64_t kStepLeadUs = 200'000, kStepHoldUs = 800'000;
 
   Impl(client::JointClient& c, DashboardOptions o, DashboardHooks h)
@@ -437,6 +453,9 @@ struct Dashboard::Impl {
                 const std::string amp = req.get_param_value("amplitude");
                 return on_owner([this, n, amp] { return start_step(n, amp); });
               }));
+    http.Post("/api/sweep", per_node([this](uint8_t n, const httplib::Request& req) {
+                return on_owner([this, n, q = req.params] { return start_sweep(n, q); });
+              }));
     http.Post("/api/sil/bus", [this, json](const httplib::Request& req, httplib::Response& res) {
       const bool lost = req.get_param_value("lost") == "1";
       json(res, on_owner([this, lost] {
@@ -650,7 +669,8 @@ struct Dashboard::Impl {
   }
   // One write of a restore, on the owner thread; "" when it was taken.
   std::string on_owner_inline(uint8_t n, const std::string& name, const std::string& text) {
-    const std::string r = on_owner([&] { return write_param(n, name, text); });
+    // By value: a write the owner reaches after on_owner gave up must not see dead locals.
+    const std::string r = on_owner([this, n, name, text] { return write_param(n, name, text); });
     if (r.rfind("{\"ok\":true", 0) == 0) return "";
     const auto at = r.find("\"error\":");
     return at == std::string::npos ? r : r.substr(at + 9, r.size() - at - 11);
@@ -698,6 +718,18 @@ struct Dashboard::Impl {
       ++j.samples;
       j.t.add(t, "%.6f");
       j.tq.add(m.joint_torque_nm);
+      if (sweep && sweep->node == j.node && f.timestamp_us >= sweep->measure_us &&
+          f.timestamp_us < sweep->end_us) {
+        Sweep& w = *sweep;
+        const double ph =
+            2 * kPi * w.hz[w.index] * (static_cast<double>(f.timestamp_us - w.start_us) * 1e-6);
+        const auto y = static_cast<double>(m.joint_torque_nm);
+        const auto u = static_cast<double>(j.torque_nm);
+        w.ys += y * std::sin(ph);
+        w.yc += y * std::cos(ph);
+        w.us += u * std::sin(ph);
+        w.uc += u * std::cos(ph);
+      }
       if (step_test && step_test->node == j.node && f.timestamp_us >= step_test->start_us) {
         step_test->samples.emplace_back(
             (static_cast<double>(f.timestamp_us) - static_cast<double>(step_test->step_us)) * 1e-6,
@@ -804,7 +836,7 @@ struct Dashboard::Impl {
         amplitude == 0) {
       return error_json("step amplitude '" + text + "' is not a non-zero number");
     }
-    if (step_test) return error_json("a step test is running");
+    if (step_test || sweep) return error_json("a step test or sweep is running");
     if (!j.driven || j.kind != p::Mode::torque) {
       return error_json("enable the joint in torque mode from the dashboard first");
     }
@@ -901,8 +933,96 @@ struct Dashboard::Impl {
     step_test.reset();
   }
 
+  std::string start_sweep(uint8_t n, const httplib::Params& params) {
+    Joint& j = *joint(n);
+    const auto number = [&](const char* key, double fallback) {
+      const auto it = params.find(key);
+      if (it == params.end() || it->second.empty()) return fallback;
+      const std::string& text = it->second;
+      char* end = nullptr;
+      const double v = std::strtod(text.c_str(), &end);
+      return end == text.c_str() + text.size() && std::isfinite(v) ? v : kNaN;
+    };
+    const double amplitude = number("amplitude", 0.5), lo = number("fmin", 1),
+                 hi = number("fmax", 50), points = number("points", 10);
+    if (!(amplitude != 0 && lo >= 0.1 && hi <= 200 && lo < hi && points >= 2 && points <= 40)) {
+      return error_json("sweep: amplitude non-zero Nm, 0.1 <= fmin < fmax <= 200 Hz, 2..40 points");
+    }
+    if (step_test || sweep) return error_json("a step test or sweep is running");
+    if (!j.driven || j.kind != p::Mode::torque) {
+      return error_json("enable the joint in torque mode from the dashboard first");
+    }
+    if (!(std::fabs(static_cast<double>(j.torque_nm)) + std::fabs(amplitude) <= j.max_torque_nm)) {
+      return error_json("the sweep would go beyond max_joint_torque_nm");
+    }
+    Sweep w;
+    w.node = n;
+    w.base_nm = j.torque_nm;
+    w.amplitude_nm = static_cast<float>(amplitude);
+    const auto count = static_cast<int>(points);
+    for (int i = 0; i < count; ++i) w.hz.push_back(lo * std::pow(hi / lo, i / (count - 1.0)));
+    sweep = std::move(w);
+    begin_segment(client.bus().now_us());
+    return "{\"ok\":true}";
+  }
+
+  // The next frequency: one cycle (at least 0.1 s) to settle, then whole cycles for 0.5 s or two.
+  void begin_segment(uint64_t now) {
+    Sweep& w = *sweep;
+    const double f = w.hz[w.index];
+    const double cycles = std::max(2.0, std::ceil(0.5 * f));
+    w.start_us = now;
+    w.measure_us = now + static_cast<uint64_t>(std::max(1 / f, 0.1) * 1e6);
+    w.end_us = w.measure_us + static_cast<uint64_t>(cycles / f * 1e6);
+    w.ys = w.yc = w.us = w.uc = 0;
+  }
+
+  void run_sweep() {
+    if (!sweep) return;
+    Sweep& w = *sweep;
+    Joint& j = *joint(w.node);
+    if (!j.driven) {
+      sweep.reset();
+      broadcast("event: sweep\ndata: " + error_json("the joint stopped being driven") + "\n\n");
+      return;
+    }
+    const uint64_t now = client.bus().now_us();
+    if (now >= w.end_us) {
+      const double f = w.hz[w.index];
+      const double gain = std::hypot(w.ys, w.yc) / std::hypot(w.us, w.uc);
+      double phase = (std::atan2(w.yc, w.ys) - std::atan2(w.uc, w.us)) * 180 / kPi;
+      while (phase > 180) phase -= 360;
+      while (phase <= -180) phase += 360;
+      const auto add = [](std::string& list, double v) {
+        list += list.empty() ? "" : ",";
+        json_number(list, v, "%.5g");
+      };
+      add(w.done_hz, f);
+      add(w.gain_db, 20 * std::log10(gain));
+      add(w.phase_deg, phase);
+      if (++w.index == w.hz.size()) {
+        j.torque_nm = w.base_nm;
+        send_setpoint(j);
+        broadcast("event: sweep\ndata: {\"ok\":true,\"node\":" + std::to_string(w.node) +
+                  ",\"hz\":[" + w.done_hz + "],\"gain_db\":[" + w.gain_db + "],\"phase_deg\":[" +
+                  w.phase_deg + "]}\n\n");
+        sweep.reset();
+        return;
+      }
+      begin_segment(now);
+    }
+    // Setpoints at up to 1 kHz while sweeping (the owner turns at least every millisecond).
+    if (now - w.sent_us >= 1000) {
+      w.sent_us = now;
+      const double ph = 2 * kPi * w.hz[w.index] * (static_cast<double>(now - w.start_us) * 1e-6);
+      j.torque_nm = w.base_nm + w.amplitude_nm * static_cast<float>(std::sin(ph));
+      send_setpoint(j);
+    }
+  }
+
   void keep_covered() {
     run_step();
+    run_sweep();
     const int pages_now = page_count.load();
     if (pages_now == 0 && pages_seen > 0) {
       for (Joint& j : joints) {
@@ -1003,7 +1123,9 @@ struct Dashboard::Impl {
       const uint64_t target = bus0 + static_cast<uint64_t>(elapsed);
       const uint64_t now = client.bus().now_us();
       if (now < target + 2000) {
-        client.listen(std::clamp<uint64_t>(target > now ? target - now : 0, 500, 2000));
+        // Shorter turns while a sweep sends setpoints at 1 kHz.
+        const uint64_t turn = sweep ? 1000 : 2000;
+        client.listen(std::clamp<uint64_t>(target > now ? target - now : 0, 500, turn));
       } else {
         std::this_thread::sleep_for(std::chrono::microseconds(500));
       }

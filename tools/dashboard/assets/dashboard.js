@@ -114,7 +114,10 @@ function addJoint(node) {
     <span class="controls" id="controls-${node}"></span></div>
     <div class="msg" id="msg-${node}"></div><div class="plots" id="plots-${node}"></div>
     <div class="step" id="step-${node}" hidden><div id="step-metrics-${node}"></div>
-    <div class="plot"><canvas id="step-canvas-${node}"></canvas></div></div>`;
+    <div class="plot"><canvas id="step-canvas-${node}"></canvas></div></div>
+    <div class="sweep" id="sweep-${node}" hidden><b>closed torque loop, measured (Bode)</b>
+    <div class="bode"><div class="plot"><canvas id="gain-canvas-${node}"></canvas></div>
+    <div class="plot"><canvas id="phase-canvas-${node}"></canvas></div></div></div>`;
   $('joints').appendChild(el);
   const c = $('controls-' + node);
   for (const [op, text] of [['enable', 'Enable'], ['disable', 'Disable'],
@@ -140,6 +143,8 @@ function addJoint(node) {
   c.appendChild(step);
   c.appendChild(button('Step test', () => post('/api/step', {node, amplitude: step.value}, node),
     'step-run-' + node));
+  c.appendChild(button('Sweep 1-50 Hz', () => post('/api/sweep', {node, amplitude: step.value}, node),
+    'sweep-run-' + node));
   const plots = $('plots-' + node);
   const charts = kPlots.map((plot) => {
     const cell = document.createElement('section');
@@ -270,12 +275,33 @@ function onStep(r) {
   j.stepChart.update('none');
 }
 
+// A sweep's result: gain and phase of the measured torque against the setpoint per frequency.
+function onSweep(r) {
+  dash.sweep = r;
+  if (!r.ok) return;
+  $('sweep-' + r.node).hidden = false;
+  const j = joints[r.node];
+  const bode = (id, title, values) => {
+    const chart = makeChart($(id), {title, lines: [['y', title, '#1565c0']]});
+    chart.options.scales.x = {type: 'logarithmic', title: {display: true, text: 'Hz'}};
+    chart.options.scales.y.title = {display: true, text: title};
+    chart.data.datasets[0].data = r.hz.map((f, i) => ({x: f, y: values[i]}));
+    chart.data.datasets[0].pointRadius = 2;
+    chart.update('none');
+    return chart;
+  };
+  if (j.bode) j.bode.forEach((c) => c.destroy());
+  j.bode = [bode('gain-canvas-' + r.node, 'gain, dB', r.gain_db),
+    bode('phase-canvas-' + r.node, 'phase, deg', r.phase_deg)];
+}
+
 function connect() {
   const es = new EventSource(withToken('/events'));
   es.addEventListener('hello', (e) => { lastEvent = performance.now(); onHello(JSON.parse(e.data)); });
   es.addEventListener('t', (e) => { alive(); onBatch(JSON.parse(e.data)); });
   es.addEventListener('s', (e) => { alive(); onStatus(JSON.parse(e.data)); });
   es.addEventListener('step', (e) => { alive(); onStep(JSON.parse(e.data)); });
+  es.addEventListener('sweep', (e) => { alive(); onSweep(JSON.parse(e.data)); });
   es.onerror = () => {
     setConn('lost', 'connection to the dashboard server lost, retrying… (the joints\' command ' +
       'timeout stops what the dashboard drove)');
