@@ -13,4 +13,9 @@ if(TJC_DEBIAN_PYTHON)
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(dashboard.browser dashboard.resilience PROPERTIES LABELS browser
                        TIMEOUT 180 SKIP_RETURN_CODE 77)
+  # Access rules and request checks over plain HTTP (no browser: about a second).
+  add_test(NAME dashboard.access
+    COMMAND ${TJC_DEBIAN_PYTHON} -B ${CMAKE_CURRENT_SOURCE_DIR}/access_test.py
+      --jointctl $<TARGET_FILE:jointctl>)
+  set_tests_properties(dashboard.access PROPERTIES LABELS dashboard TIMEOUT 60)
 endif()
