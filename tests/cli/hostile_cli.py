@@ -209,6 +209,7 @@ def cases(work, config, scenario):
     numbers("jointctl", "jointctl", sil + ["position", "0.1"], "--velocity", ["nan", "inf"])
     numbers("jointctl", "jointctl", sil + ["list"], "--timeout", ["nan", "inf", "-1"])
     numbers("jointctl", "jointctl", sil + ["latency", "-c", "3"], "--interval", ["nan", "-1"])
+    numbers("jointctl.dashboard", "jointctl", sil + ["dashboard"], "--port", ["nan", "-1", "70000", "1e300"])
     c.append(Case("jointctl.torque_value_nan", "jointctl", sil + ["torque", "nan"], "torque_nm"))
     c.append(Case("jointctl.torque_value_inf", "jointctl", sil + ["torque", "--", "-inf"],
                   "torque_nm"))
