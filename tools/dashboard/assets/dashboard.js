@@ -236,7 +236,9 @@ function onStatus(s) {
       (j.age_ms === null ? 'OFFLINE: no telemetry yet' :
         `OFFLINE: no telemetry for ${(j.age_ms / 1000).toFixed(1)} s (bus lost or joint off)`);
     joints[j.node].el.classList.toggle('offline', !j.online);
-    $('driven-' + j.node).textContent = j.driven ? `driven by the dashboard (${j.kind})` : '';
+    $('driven-' + j.node).textContent = (j.driven ? `driven by the dashboard (${j.kind})` : '') +
+      (j.command_timeout === 0 ? ' WARNING: command_timeout_s is 0: nothing stops the joint if ' +
+        'the dashboard stops' : '');
     const sp = $('sp-' + j.node);
     if (j.kind === 'torque') { sp.min = -j.max_torque; sp.max = j.max_torque; } else {
       sp.min = j.min_angle; sp.max = j.max_angle;
