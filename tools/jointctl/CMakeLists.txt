@@ -1,7 +1,8 @@
 # jointctl: the host library's command-line face (docs/JOINTCTL.md).
 find_package(CLI11 REQUIRED)
-add_executable(jointctl main.cpp cmd_params_toml.cpp)
+add_executable(jointctl main.cpp cmd_params_toml.cpp cmd_dashboard.cpp)
 target_include_directories(jointctl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # tjc_joint_transports: the SIL and SocketCAN transports and the candump-format recorder of
 # `record` and `--record`.
-target_link_libraries(jointctl PRIVATE tjc_joint_transports CLI11::CLI11 tjc_warnings)
+target_link_libraries(jointctl PRIVATE tjc_joint_transports tjc_dashboard CLI11::CLI11
+                      tjc_warnings)
