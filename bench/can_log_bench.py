@@ -9,6 +9,8 @@ telemetry, heartbeats for a few joints, every payload encoded by the protocol co
   - can_replay decode LOG --threads 2 -o /dev/null   (the same, parse | format on two threads)
   - can_replay decode LOG -o LOG.csv        (the same, written to a file; the file of the
                                              previous run is removed first)
+  - can_replay decode LOG --wide -o LOG.wide.csv   (one row per frame, a column per signal, to a
+                                             fresh file)
   - can_replay decode LOG --message host_heartbeat -o /dev/null   (every line read and parsed,
                                              almost nothing decoded: the parser's share)
   - python-can: every message of CanutilsLogReader(LOG) iterated (no decoding at all)
@@ -17,8 +19,9 @@ and prints the ratios of wall time and of CPU time (user + sys; steadier on a sh
 the floor of decoding to the file: the parse plus the kernel's copy of the CSV into the file.
 The tools' runs are interleaved round by round (python-can's spread over the rounds), so a burst
 of load from another process on a shared machine falls on all of them alike.
-Targets: decoding to the CSV file >= 20x python-can, faster than log2asc, in CPU time (wall time
-on a shared machine measures the scheduler). Exit status 1 when a target is missed.
+Targets: decoding to the wide CSV file >= 20x python-can, faster than log2asc, in CPU time (wall
+time on a shared machine measures the scheduler); the long CSV's ratios are printed beside.
+Exit status 1 when a target is missed.
 
     python3 bench/can_log_bench.py --build build/host [--frames 1000000] [--joints 4] [--fd]
 """
@@ -112,25 +115,32 @@ def main():
           f"{size_mb:.1f} MB ({log})")
 
     csv_path = os.path.join(work, "bench.csv")
-    (ours, summary), (ours_2, _), (ours_csv, _), (parse, _), (l2a, _), (pyc, _) = timed([
-        ([can_replay, "decode", log, "-o", "/dev/null"], args.repeat, None),
-        ([can_replay, "decode", log, "--threads", "2", "-o", "/dev/null"], args.repeat, None),
-        ([can_replay, "decode", log, "-o", csv_path], args.repeat, csv_path),
-        # Every line read and parsed, almost none decoded: what the reader and parser cost.
-        ([can_replay, "decode", log, "--message", "host_heartbeat", "-o", "/dev/null"],
-         args.repeat, None),
-        (["log2asc", "-I", log, "-O", "/dev/null", "can0"], args.repeat, None),
-        ([pycan, "-c", PYCAN_READ, log, str(args.frames)], args.pycan_repeat, None),
-    ])
-    if f"{args.frames} decoded" not in summary:
-        sys.exit(f"can_replay did not decode every frame:\n{summary}")
+    wide_path = os.path.join(work, "bench.wide.csv")
+    (ours, summary), (ours_2, _), (ours_csv, _), (ours_wide, wide_summary), (parse, _), (l2a, _), \
+        (pyc, _) = timed([
+            ([can_replay, "decode", log, "-o", "/dev/null"], args.repeat, None),
+            ([can_replay, "decode", log, "--threads", "2", "-o", "/dev/null"], args.repeat, None),
+            ([can_replay, "decode", log, "-o", csv_path], args.repeat, csv_path),
+            ([can_replay, "decode", log, "--wide", "-o", wide_path], args.repeat, wide_path),
+            # Every line read and parsed, almost none decoded: what the reader and parser cost.
+            ([can_replay, "decode", log, "--message", "host_heartbeat", "-o", "/dev/null"],
+             args.repeat, None),
+            (["log2asc", "-I", log, "-O", "/dev/null", "can0"], args.repeat, None),
+            ([pycan, "-c", PYCAN_READ, log, str(args.frames)], args.pycan_repeat, None),
+        ])
+    for s in (summary, wide_summary):
+        if f"{args.frames} decoded" not in s:
+            sys.exit(f"can_replay did not decode every frame:\n{s}")
     csv_mb = os.path.getsize(csv_path) / 1e6
+    wide_mb = os.path.getsize(wide_path) / 1e6
     os.remove(csv_path)
+    os.remove(wide_path)
 
     rows = [
         ("can_replay decode -o /dev/null", ours),
         ("can_replay decode --threads 2 -o /dev/null", ours_2),
         (f"can_replay decode -o bench.csv ({csv_mb:.0f} MB)", ours_csv),
+        (f"can_replay decode --wide -o bench.wide.csv ({wide_mb:.0f} MB)", ours_wide),
         ("can_replay decode --message host_heartbeat", parse),
         ("log2asc -O /dev/null", l2a),
         ("python-can CanutilsLogReader (iterate)", pyc),
@@ -148,13 +158,17 @@ def main():
     print(f"floor of the CSV file (parse + the file's extra CPU time): {floor:.3f} s CPU, "
           f"{pyc[1] / floor:.1f}x python-can at most")
     for label, i in (("wall", 0), ("CPU", 1)):
-        print(f"{label:4s} ratio python-can / can_replay decode to the CSV file: "
-              f"{pyc[i] / ours_csv[i]:6.1f}x (target >= 20x); log2asc / the same: "
-              f"{l2a[i] / ours_csv[i]:5.1f}x (target > 1x); to /dev/null: {pyc[i] / ours[i]:.1f}x "
+        print(f"{label:4s} ratio python-can / can_replay decode --wide to the CSV file: "
+              f"{pyc[i] / ours_wide[i]:6.1f}x (target >= 20x); log2asc / the same: "
+              f"{l2a[i] / ours_wide[i]:5.1f}x (target > 1x)")
+    for label, i in (("wall", 0), ("CPU", 1)):
+        print(f"{label:4s} ratio python-can / can_replay decode to the long CSV file: "
+              f"{pyc[i] / ours_csv[i]:6.1f}x; log2asc / the same: "
+              f"{l2a[i] / ours_csv[i]:5.1f}x; to /dev/null: {pyc[i] / ours[i]:.1f}x "
               f"and {l2a[i] / ours[i]:.1f}x; two threads to /dev/null: {pyc[i] / ours_2[i]:.1f}x")
     if not args.work:
         shutil.rmtree(work)
-    ok = pyc[1] / ours_csv[1] >= 20 and l2a[1] / ours_csv[1] > 1
+    ok = pyc[1] / ours_wide[1] >= 20 and l2a[1] / ours_wide[1] > 1
     return 0 if ok else 1
 
 

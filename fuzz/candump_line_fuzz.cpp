@@ -3,14 +3,19 @@
 // same text again (write(parse(x)) is a fixed point), fit kMaxFormattedLine, and keep every
 // field inside its range. The whole input also goes through the streaming LogReader (small
 // buffer, so refills and over-long lines happen), which must never crash or loop and whose
-// counts must add up. A violation traps, which libFuzzer reports as a crash.
+// counts must add up. A line that decodes through the protocol must give one wide CSV row
+// (decode --wide) with exactly the header's number of fields. A violation traps, which libFuzzer
+// reports as a crash.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
+#include <memory>
+#include <string>
 #include <string_view>
 
 #include "can_replay/candump_format.hpp"
 #include "can_replay/log_io.hpp"
+#include "can_replay/signal_decode.hpp"
 
 namespace {
 
@@ -18,6 +23,40 @@ using namespace tjc::can_log;
 
 [[noreturn]] void violated() {
   __builtin_trap();
+}
+
+// The fields of a CSV row (commas outside quotes, plus one) and whether it ends the line.
+std::size_t csv_fields(std::string_view row) {
+  std::size_t fields = 1;
+  bool quoted = false;
+  for (const char c : row) {
+    if (c == '"') quoted = !quoted;
+    if (c == ',' && !quoted) ++fields;
+  }
+  return fields;
+}
+
+void check_wide_row(const LogFrame& f) {
+  DecodedFrame d;
+  if (decode_signals(f, d) != tjc::protocol::DecodeStatus::ok) return;
+  // One sink for many frames (its caches of interface and id texts carry over, as in a log),
+  // renewed every 4096 rows so the collected text stays small; the row is what this frame added.
+  struct Wide {
+    OutputBuffer out;
+    WideCsvSink sink{out, nullptr};
+    uint32_t rows = 0;
+    Wide() { out.open_string(); }
+  };
+  static std::unique_ptr<Wide> w;
+  if (!w || ++w->rows == 4096) w = std::make_unique<Wide>();
+  const std::size_t before = w->out.str().size();
+  w->sink.frame(f, d);
+  w->out.flush();
+  const std::string row = w->out.str().substr(before);
+  const WideCsvSink& sink = w->sink;
+  if (row.empty() || row.back() != '\n' || row.find('\n') != row.size() - 1) violated();
+  if (csv_fields(std::string_view(row).substr(0, row.size() - 1)) != 6 + sink.columns().size())
+    violated();
 }
 
 void check_line(std::string_view line) {
@@ -39,6 +78,7 @@ void check_line(std::string_view line) {
   char again[kMaxFormattedLine];
   const std::size_t m = format_line(g, again);
   if (m != n || std::memcmp(out, again, n) != 0) violated();
+  check_wide_row(f);
 }
 
 }  // namespace

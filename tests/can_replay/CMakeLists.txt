@@ -6,7 +6,8 @@ add_executable(test_can_replay
   log_io_test.cpp
   log_player_test.cpp
   signal_decode_test.cpp)
-target_link_libraries(test_can_replay PRIVATE tjc_can_log tjc::virtual_can tjc_warnings
+# tjc_app: the wide CSV's bit names are checked against the firmware's fault and status bits.
+target_link_libraries(test_can_replay PRIVATE tjc_can_log tjc_app tjc::virtual_can tjc_warnings
                       GTest::gtest GTest::gtest_main)
 gtest_discover_tests(test_can_replay
   TEST_PREFIX "can_replay."
@@ -50,3 +51,10 @@ gtest_discover_tests(test_can_firmware_replay
   TEST_PREFIX "can_replay."
   DISCOVERY_TIMEOUT 60
   PROPERTIES LABELS can_replay TIMEOUT 300)
+
+# decode --wide against the long format, both read back with python-can and the csv module.
+add_test(NAME can_replay.wide_csv
+  COMMAND ${tjc_can_python} -B ${CMAKE_CURRENT_SOURCE_DIR}/wide_csv_test.py
+    --can-replay $<TARGET_FILE:can_replay> --work ${CMAKE_CURRENT_BINARY_DIR}/wide_csv)
+set_tests_properties(can_replay.wide_csv PROPERTIES LABELS can_replay TIMEOUT 120
+                     SKIP_RETURN_CODE 77)

@@ -1,5 +1,5 @@
 // Decoding through the protocol spec: values equal what the codec encoded, exact decimal
-// formatting, CSV/JSON shape, filters, error kinds at decode, strict mode.
+// formatting, CSV (long and wide)/JSON shape, filters, error kinds at decode, strict mode.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "app/joint_types.hpp"
 #include "can_replay/signal_decode.hpp"
 #include "can_replay/synth_log.hpp"
 
@@ -370,3 +371,125 @@ TEST(RunDecode, TwoThreadsWriteTheSameOutput) {
 }
 
 }  // namespace
+
+// ---- the wide CSV ----
+
+namespace wide {
+
+std::string wide_csv(const std::vector<LogFrame>& frames, const p::MessageInfo* only) {
+  OutputBuffer out;
+  out.open_string();
+  WideCsvSink sink(out, only);
+  sink.begin();
+  for (const LogFrame& f : frames) {
+    DecodedFrame d;
+    EXPECT_EQ(decode_signals(f, d), p::DecodeStatus::ok);
+    sink.frame(f, d);
+  }
+  sink.end();
+  out.flush();
+  return out.str();
+}
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> v;
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t e = s.find(sep, start);
+    v.push_back(s.substr(start, e - start));
+    if (e == std::string::npos) return v;
+    start = e + 1;
+  }
+}
+
+// Row r's (0: the header) cells.
+std::vector<std::string> row(const std::string& csv, std::size_t r) {
+  return split(split(csv, '\n').at(r), ',');
+}
+
+}  // namespace wide
+
+// One message: its signals as bare names, the enum's name beside its value, FD-only signals
+// empty on a classic frame (never 0), the direction where the log has it.
+TEST(WideCsv, OneMessageClassicAndFd) {
+  p::TelemetryFast m;
+  m.joint_torque_nm = 1.234f;
+  m.state = p::State::quick_stop;
+  m.mode = p::Mode::position;
+  m.seq = 9;
+  m.motor_torque_nm = 0.0123f;
+  m.dob_saturated = true;
+  LogFrame classic = encoded(m, 5, false, 1'700'000'000'000'001'000ull);
+  classic.direction = Direction::rx;
+  LogFrame fd = encoded(m, 5, true, 1'700'000'000'000'002'000ull);
+  const std::string csv = wide::wide_csv({classic, fd}, find_message_by_name("telemetry_fast"));
+  EXPECT_EQ(wide::split(csv, '\n').at(0),
+            "time,dir,iface,id,node,message,joint_torque_nm,link_angle_rad,link_velocity_rad_s,"
+            "state,state_name,mode,mode_name,seq,motor_torque_nm,dob_estimate_nm,output_saturated,"
+            "torque_ref_limited,dob_saturated");
+  EXPECT_EQ(wide::split(csv, '\n').at(1),
+            "1700000000.000001,R,can0,0x185,5,telemetry_fast,1.234,0,0,3,quick_stop,1,position,9,"
+            ",,,,");
+  EXPECT_EQ(wide::split(csv, '\n').at(2),
+            "1700000000.000002,,can0,0x185,5,telemetry_fast,1.234,0,0,3,quick_stop,1,position,9,"
+            "0.0123,0,0,0,1");
+  EXPECT_EQ(wide::split(csv, '\n').size(), 4u);  // and the final newline
+}
+
+// Fault and status bit words: the set bits' names, joined by '|', beside the raw value; every
+// message's columns in one table, each row filling its message's and leaving the rest empty.
+TEST(WideCsv, BitWordsAsNamesAndAllMessages) {
+  p::FaultReport r;
+  r.faults = (1u << 0) | (1u << 12) | (1u << 15);
+  r.new_faults = 1u << 12;
+  r.tick = 77;
+  p::TelemetrySlow s;
+  s.faults = (1u << 5) | (1u << 6);
+  s.status = 0x5;  // output saturated, DOB saturated
+  LogFrame fr = encoded(r, 2, false);
+  fr.direction = Direction::tx;
+  const std::string csv = wide::wide_csv({fr, encoded(s, 2, false)}, nullptr);
+  const std::vector<std::string> head = wide::row(csv, 0);
+  auto cell = [&](std::size_t rw, const std::string& column) {
+    const auto it = std::find(head.begin(), head.end(), column);
+    EXPECT_NE(it, head.end()) << column;
+    const std::vector<std::string> cells = wide::row(csv, rw);
+    EXPECT_EQ(cells.size(), head.size());
+    return it == head.end() ? std::string("?")
+                            : cells.at(static_cast<std::size_t>(it - head.begin()));
+  };
+  EXPECT_EQ(cell(1, "dir"), "T");
+  EXPECT_EQ(cell(1, "message"), "fault_report");
+  EXPECT_EQ(cell(1, "fault_report.faults"), std::to_string(r.faults));
+  EXPECT_EQ(cell(1, "fault_report.faults_names"), "over_torque|dob_bound|watchdog_reset");
+  EXPECT_EQ(cell(1, "fault_report.new_faults_names"), "dob_bound");
+  EXPECT_EQ(cell(1, "fault_report.tick"), "77");
+  EXPECT_EQ(cell(1, "telemetry_slow.faults"), "");
+  EXPECT_EQ(cell(2, "dir"), "");
+  EXPECT_EQ(cell(2, "fault_report.faults"), "");
+  EXPECT_EQ(cell(2, "telemetry_slow.faults_names"), "command_timeout|heartbeat_loss");
+  EXPECT_EQ(cell(2, "telemetry_slow.status"), "5");
+  EXPECT_EQ(cell(2, "telemetry_slow.status_names"), "output_saturated|dob_saturated");
+  EXPECT_EQ(cell(2, "telemetry_slow.motor_torque_nm"), "");  // FD-only, classic frame
+  // Every spec signal is a column, and only the enums and bit words have names beside them.
+  std::size_t names = 0;
+  for (const std::string& h : head) names += h.ends_with("_name") || h.ends_with("_names");
+  std::size_t expected = 0;
+  for (const p::SignalInfo& si : p::kSignals)
+    expected += si.type == p::SignalType::enumeration || is_fault_word(si) || is_status_word(si);
+  EXPECT_EQ(head.size(), 6 + p::kSignals.size() + names);
+  EXPECT_EQ(names, expected);
+  EXPECT_EQ(expected, 10u + 4u);  // 10 enum signals; fault_report's two words, telemetry_slow's two
+}
+
+// The bit names are the firmware's: the fault enum's (the fault table's bits) and app::StatusBit.
+TEST(WideCsv, BitNamesAreTheFirmwares) {
+  EXPECT_EQ(fault_bit_names(tjc::app::kFaultDobBound), "dob_bound");
+  EXPECT_EQ(fault_bit_names(tjc::app::kFaultOverTorque | tjc::app::kFaultCanBusOff),
+            "over_torque|can_bus_off");
+  EXPECT_EQ(status_bit_names(tjc::app::kStatusOutputSaturated), "output_saturated");
+  EXPECT_EQ(status_bit_names(tjc::app::kStatusTorqueRefLimited), "torque_ref_limited");
+  EXPECT_EQ(status_bit_names(tjc::app::kStatusDobSaturated), "dob_saturated");
+  EXPECT_EQ(status_bit_names(0x80), "bit7");  // no name: the bit's number
+  EXPECT_EQ(fault_bit_names(0), "");
+}

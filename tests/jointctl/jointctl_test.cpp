@@ -145,6 +145,38 @@ Outcome decode(const std::filesystem::path& log) {
   return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, out};
 }
 
+std::vector<std::string> csv_cells(const std::string& row) {
+  std::vector<std::string> cells(1);
+  for (const char c : row) {
+    if (c == ',') {
+      cells.emplace_back();
+    } else {
+      cells.back().push_back(c);
+    }
+  }
+  return cells;
+}
+
+// With CAN FD the telemetry CSV has the FD-only columns filled.
+TEST(Jointctl, TelemetryCsvHasTheFdOnlySignalsOnlyWithFd) {
+  const auto csv = scratch("telemetry_fd.csv");
+  const Outcome r = jointctl("--sil 1 --fd --telemetry " + csv.string() + " record -d 0.02 -o " +
+                             scratch("telemetry_fd.log").string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  std::ifstream in(csv);
+  std::string row;
+  std::getline(in, row);
+  int rows = 0;
+  while (std::getline(in, row)) {
+    ++rows;
+    const std::vector<std::string> cells = csv_cells(row);
+    ASSERT_EQ(cells.size(), 10u) << row;
+    EXPECT_NE(cells[7], "") << row;
+    EXPECT_NE(cells[8], "") << row;
+  }
+  EXPECT_GT(rows, 10);
+}
+
 TEST(Jointctl, RecordWritesEveryFrameSentAndReceivedAsACandumpLog) {
   const auto log = scratch("record.log");
   const auto csv = scratch("record.csv");
@@ -178,10 +210,17 @@ TEST(Jointctl, RecordWritesEveryFrameSentAndReceivedAsACandumpLog) {
   EXPECT_EQ(received + sent, static_cast<int>(lines.size()));
 
   // The --telemetry CSV saw exactly the telemetry_fast frames the log holds.
+  // On classic CAN the FD-only motor torque and DOB estimate are empty cells, never 0.
   std::ifstream in(csv);
   std::string row;
   int rows = -1;  // the header
-  while (std::getline(in, row)) ++rows;
+  while (std::getline(in, row)) {
+    if (++rows == 0) continue;
+    const std::vector<std::string> cells = csv_cells(row);
+    ASSERT_EQ(cells.size(), 10u) << row;
+    EXPECT_EQ(cells[7], "") << row;  // motor_torque_nm
+    EXPECT_EQ(cells[8], "") << row;  // dob_estimate_nm
+  }
   EXPECT_EQ(rows, fast_rx);
 
   // can_replay reads it without a single error (time order, grammar, every frame decodes) and

@@ -70,14 +70,20 @@ class TelemetryCsv {
     if (p::function_of(f.id) != p::TelemetryFast::kFunction || f.extended || f.remote) return;
     p::TelemetryFast t;
     if (p::decode(f.payload(), &t) != p::DecodeStatus::ok) return;
+    // motor_torque_nm and dob_estimate_nm exist only in the FD layout: empty, never 0, on a
+    // classic frame.
+    char fd_only[64] = ",";
+    if (t.fd) {
+      std::snprintf(fd_only, sizeof fd_only, "%.6g,%.6g", static_cast<double>(t.motor_torque_nm),
+                    static_cast<double>(t.dob_estimate_nm));
+    }
     char line[256];
-    std::snprintf(line, sizeof line, "%.6f,%u,%s,%s,%.6g,%.7g,%.6g,%.6g,%.6g,%u\n",
+    std::snprintf(line, sizeof line, "%.6f,%u,%s,%s,%.6g,%.7g,%.6g,%s,%u\n",
                   static_cast<double>(f.timestamp_us) * 1e-6, p::node_of(f.id),
                   std::string(p::to_string(t.state)).c_str(),
                   std::string(p::to_string(t.mode)).c_str(), static_cast<double>(t.joint_torque_nm),
                   static_cast<double>(t.link_angle_rad), static_cast<double>(t.link_velocity_rad_s),
-                  static_cast<double>(t.motor_torque_nm), static_cast<double>(t.dob_estimate_nm),
-                  t.seq);
+                  fd_only, t.seq);
     out_.write(line);
     ++rows_;
   }

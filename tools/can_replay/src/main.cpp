@@ -1,5 +1,6 @@
 // can_replay: candump logs decoded through the protocol spec, and replayed onto a CAN bus.
-//   can_replay decode LOG [-o OUT.csv|OUT.json|OUT.jsonl] [--node N] [--message NAME] [--from T]
+//   can_replay decode LOG [-o OUT.csv|OUT.json|OUT.jsonl] [--wide] [--node N] [--message NAME]
+//   [--from T]
 //                         [--to T] [--strict] [--progress]
 //   can_replay play LOG --can IFACE [--speed X] [--loop | --loops N] [--remap-node A:B]...
 //   can_replay synth -o LOG [--frames N] [--joints J] [--fd]      (test and benchmark logs)
@@ -119,6 +120,7 @@ struct DecodeArgs {
   std::string message;
   std::optional<double> from_s;
   std::optional<double> to_s;
+  bool wide = false;
   bool strict = false;
   bool progress = false;
   bool quiet = false;
@@ -152,6 +154,10 @@ int run_decode_command(const DecodeArgs& a) {
     };
     format = ends(".jsonl") ? "jsonl" : ends(".json") ? "json" : "csv";
   }
+  if (a.wide && format != "csv") {
+    std::fprintf(stderr, "can_replay decode: --wide is a CSV layout, not %s\n", format.c_str());
+    return tools::kUsage;
+  }
 
   if (!check_log("decode", a.log)) return tools::kInput;
   if (!check_output("decode", a.out, {a.log})) return tools::kOutput;
@@ -166,9 +172,11 @@ int run_decode_command(const DecodeArgs& a) {
     return tools::kOutput;
   }
   CsvSink csv(out);
+  WideCsvSink wide(out, opt.message);
   JsonSink json(out, format == "jsonl");
-  SignalSink& sink =
-      format == "csv" ? static_cast<SignalSink&>(csv) : static_cast<SignalSink&>(json);
+  SignalSink& sink = format != "csv" ? static_cast<SignalSink&>(json)
+                     : a.wide        ? static_cast<SignalSink&>(wide)
+                                     : static_cast<SignalSink&>(csv);
 
   ErrorPrinter printer(a.log, a.show_errors);
   const bool tty = ::isatty(STDERR_FILENO) != 0;
@@ -581,6 +589,9 @@ int main(int argc, char** argv) {
                   "output file: .csv (default), .json (array) or .jsonl; '-' stdout");
   dec->add_option("--format", d.format, "csv, json or jsonl (default: from the output's extension)")
       ->check(CLI::IsMember({"csv", "json", "jsonl"}));
+  dec->add_flag("--wide", d.wide,
+                "CSV with one row per frame and a column per signal (names beside enums and "
+                "fault/status bits)");
   dec->add_option("--node", d.node, "only frames of this node (0..63)")->check(CLI::Range(0, 63));
   dec->add_option("--message", d.message, "only this message (e.g. telemetry_fast)");
   dec->add_option("--from", d.from_s, "only frames at least T seconds after the log's first frame")

@@ -1,8 +1,13 @@
-// The sinks of decoded frames: CSV (one row per signal) and JSON (one object per frame), written
+// The sinks of decoded frames: CSV (one row per signal, or one per frame: wide) and JSON (one
+// object per frame), written
 // into the output buffer through the formatter (signal_format.hpp).
+#include <algorithm>
+#include <array>
 #include <cstddef>
+#include <cstring>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "can_replay/signal_decode.hpp"
 #include "signal_format.hpp"
@@ -117,6 +122,212 @@ void JsonSink::frame(const LogFrame& f, const DecodedFrame& d) {
 
 void JsonSink::end() {
   if (!lines_) out_.write(first_ ? "]\n" : "\n]\n");
+}
+
+}  // namespace tjc::can_log
+
+// ---- wide CSV ----
+
+namespace tjc::can_log {
+
+namespace {
+
+// A tick's status bits (app::StatusBit, firmware/app/include/app/joint_types.hpp: bit 0, 1, 2).
+constexpr std::array<std::string_view, 3> kStatusBitNames = {"output_saturated",
+                                                             "torque_ref_limited", "dob_saturated"};
+
+// The fault enum's name of each bit (empty where the enum has none).
+const std::array<std::string_view, 64>& fault_names_by_bit() {
+  static const std::array<std::string_view, 64> names = [] {
+    std::array<std::string_view, 64> n{};
+    for (const protocol::EnumValueInfo& v : protocol::kEnumValues) {
+      if (v.enum_name == "fault" && v.value < n.size()) n[v.value] = v.name;
+    }
+    return n;
+  }();
+  return names;
+}
+
+// The longest "bitK" of an undefined bit, and the '|' before it.
+constexpr std::size_t kUndefinedBitText = 6;
+
+template <class NameOf>
+void put_bits(text::Appender& o, uint64_t bits, NameOf name_of) {
+  bool first = true;
+  for (unsigned b = 0; bits != 0 && b < 64; ++b, bits >>= 1) {
+    if ((bits & 1u) == 0) continue;
+    if (!first) o.put('|');
+    first = false;
+    const std::string_view n = name_of(b);
+    if (n.empty()) {
+      o.put("bit");
+      o.put_unsigned(b);
+    } else {
+      o.put(n);
+    }
+  }
+}
+
+std::string_view status_name(unsigned b) {
+  return b < kStatusBitNames.size() ? kStatusBitNames[b] : std::string_view{};
+}
+std::string_view fault_name(unsigned b) {
+  return fault_names_by_bit()[b];
+}
+
+template <class NameOf>
+std::string bit_names(uint64_t bits, NameOf name_of) {
+  std::string s(64 * (32 + kUndefinedBitText), '\0');
+  text::Appender o(s.data(), s.data() + s.size());
+  put_bits(o, bits, name_of);
+  s.resize(static_cast<std::size_t>(o.pos() - s.data()));
+  return s;
+}
+
+}  // namespace
+
+std::string fault_bit_names(uint64_t bits) {
+  return bit_names(bits, fault_name);
+}
+std::string status_bit_names(uint64_t bits) {
+  return bit_names(bits, status_name);
+}
+
+bool is_fault_word(const protocol::SignalInfo& s) {
+  return s.type == protocol::SignalType::integer && (s.name == "faults" || s.name == "new_faults");
+}
+bool is_status_word(const protocol::SignalInfo& s) {
+  return s.type == protocol::SignalType::integer && s.message == "telemetry_slow" &&
+         s.name == "status";
+}
+
+WideCsvSink::WideCsvSink(OutputBuffer& out, const protocol::MessageInfo* only)
+    : out_(out),
+      column_of_(protocol::kSignals.size(), -1),
+      names_of_(protocol::kSignals.size(), Names::none),
+      small_of_(protocol::kSignals.size(), -1) {
+  for (const protocol::MessageInfo& m : protocol::kMessages) {
+    if (only != nullptr && &m != only && m.function != only->function) continue;
+    for (std::size_t i = m.first_signal; i < m.first_signal + m.signal_count; ++i) {
+      const protocol::SignalInfo& s = protocol::kSignals[i];
+      std::string name =
+          only != nullptr ? std::string(s.name) : std::string(m.name).append(".").append(s.name);
+      column_of_[i] = static_cast<int>(columns_.size());
+      columns_.push_back(name);
+      std::size_t longest = 0;
+      if (s.type == protocol::SignalType::enumeration) {
+        names_of_[i] = Names::enumeration;
+        columns_.push_back(name + "_name");
+        for (const std::string_view l : text::tables().labels[i])
+          longest = std::max(longest, l.size());
+      } else if (is_fault_word(s) || is_status_word(s)) {
+        names_of_[i] = is_fault_word(s) ? Names::fault_bits : Names::status_bits;
+        columns_.push_back(name + "_names");
+        for (unsigned b = 0; b < s.length; ++b) {
+          const std::string_view n = is_fault_word(s) ? fault_name(b) : status_name(b);
+          longest += 1 + (n.empty() ? kUndefinedBitText : n.size());
+        }
+      }
+      longest_names_ = std::max(longest_names_, longest);
+      const bool is_bool = s.type == protocol::SignalType::boolean;
+      if (is_bool || s.type == protocol::SignalType::enumeration) {
+        small_of_[i] = static_cast<int>(small_text_.size());
+        auto& texts = small_text_.emplace_back();
+        auto& lengths = small_length_.emplace_back();
+        lengths.fill(0);
+        for (unsigned v = 0; v < (is_bool ? 2u : 32u); ++v) {
+          std::string cell(",");
+          cell.append(std::to_string(v));
+          if (!is_bool) cell.append(",").append(text::tables().labels[i][v]);
+          if (cell.size() > texts[v].size()) continue;  // written the long way
+          texts[v].fill('\0');
+          std::memcpy(texts[v].data(), cell.data(), cell.size());
+          lengths[v] = static_cast<uint8_t>(cell.size());
+        }
+      }
+    }
+  }
+  commas_.assign(columns_.size() + text::Appender::kBlock, ',');
+  id_text_.resize(std::size_t{1} << 11);
+  id_length_.assign(std::size_t{1} << 11, 0);
+}
+
+void WideCsvSink::begin() {
+  std::string header = "time,dir,iface,id,node,message";
+  for (const std::string& c : columns_) header.append(",").append(c);
+  header.push_back('\n');
+  out_.write(header);
+}
+
+void WideCsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
+  const text::Tables& t = text::tables();
+  const std::size_t room = kFrameColumnsRoom + d.message->name.size() + commas_.size() + 1 +
+                           d.count * (text::kMaxValueText + longest_names_ + 2);
+  char* const start = out_.reserve(room);
+  text::Appender o(start, start + room);
+  o.put_number_text(time_.format(f.timestamp_ns, o.pos()));
+  o.put(f.direction == Direction::rx ? ",R," : f.direction == Direction::tx ? ",T," : ",,");
+  const std::string_view iface = f.interface_name();
+  if (iface != iface_name_) {  // the interface's CSV field, kept while it repeats
+    iface_name_.assign(iface);
+    text::Appender a(iface_field_.data(), iface_field_.data() + iface_field_.size());
+    text::put_csv_interface(a, iface);
+    iface_field_length_ = static_cast<std::size_t>(a.pos() - iface_field_.data());
+  }
+  o.put_head(iface_field_, iface_field_length_);
+  // The frame's id, node and message: decoded frames have standard ids.
+  const std::size_t id = f.id & 0x7FFu;
+  if (id_length_[id] == 0) {
+    std::array<char, 64>& slot = id_text_[id];
+    slot.fill('\0');
+    text::Appender a(slot.data(), slot.data() + slot.size());
+    a.put(',');
+    text::put_hex_id(a, f);
+    a.put(',');
+    a.put_unsigned(d.node);
+    a.put(',');
+    a.put(d.message->name.substr(0, 40));  // the spec's names are short; 64 bytes in all
+    id_length_[id] = static_cast<uint8_t>(a.pos() - slot.data());
+  }
+  o.put_head(id_text_[id], id_length_[id]);
+  // Each column is a comma and its text; the columns of other messages and the signals this
+  // frame's layout lacks are their commas only.
+  std::size_t column = 0;
+  for (const DecodedSignal& sig : d.view()) {
+    const int c = column_of_[sig.index];
+    if (c < 0) continue;
+    const int small = small_of_[sig.index];
+    const Names names = names_of_[sig.index];
+    if (small >= 0 && sig.value >= 0.0 && sig.value < 32.0) {
+      const auto v = static_cast<unsigned>(sig.value);
+      const uint8_t n = small_length_[static_cast<std::size_t>(small)][v];
+      if (n != 0) {
+        o.put_block(commas_.data(), static_cast<std::size_t>(c) - column);
+        o.put_head(small_text_[static_cast<std::size_t>(small)][v], n);
+        column = static_cast<std::size_t>(c) + (names == Names::none ? 1 : 2);
+        continue;
+      }
+    }
+    o.put_block(commas_.data(), static_cast<std::size_t>(c) - column + 1);
+    text::put_value(o, t, sig.index, sig.value);
+    column = static_cast<std::size_t>(c) + 1;
+    if (names == Names::none) continue;
+    o.put(',');
+    ++column;
+    if (names == Names::enumeration) {
+      o.put(t.labels[sig.index][text::Tables::label_slot(sig.value)]);
+    } else {
+      const auto bits = static_cast<uint64_t>(sig.value);
+      if (names == Names::fault_bits) {
+        put_bits(o, bits, fault_name);
+      } else {
+        put_bits(o, bits, status_name);
+      }
+    }
+  }
+  o.put_block(commas_.data(), columns_.size() - column);
+  o.put('\n');
+  out_.commit(static_cast<std::size_t>(o.pos() - start));
 }
 
 }  // namespace tjc::can_log

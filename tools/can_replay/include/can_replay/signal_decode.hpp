@@ -11,6 +11,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "can_replay/candump_format.hpp"
 #include "can_replay/log_io.hpp"
@@ -87,6 +88,54 @@ class CsvSink final : public SignalSink {
   std::array<char, 2 + 2 * kMaxIfaceLength> iface_field_{};  // and its CSV field (quoted at most)
   std::size_t iface_field_length_ = 0;
 };
+
+// The wide CSV: one row per frame, a column per signal (what pandas, PlotJuggler's CSV loader and
+// spreadsheets read):
+//   time,dir,iface,id,node,message,<signal>,<signal>_name,...
+// `only` (a --message filter) gives that message's signals as bare names; without it every
+// message's signals are columns, named message.signal, in the spec's order, and a row fills its
+// message's. An enum signal has a column of its value's name beside the raw value (<signal>_name),
+// a fault or status bit word one of the set bits' names joined by '|' (<signal>_names). dir is R
+// or T where the log has it, else empty; a signal the frame's layout lacks (FD-only on a classic
+// frame) is an empty cell, never 0.
+class WideCsvSink final : public SignalSink {
+ public:
+  WideCsvSink(OutputBuffer& out, const protocol::MessageInfo* only);
+  void begin() override;
+  void frame(const LogFrame& f, const DecodedFrame& d) override;
+  // The header's column names (tests).
+  const std::vector<std::string>& columns() const { return columns_; }
+
+ private:
+  enum class Names : uint8_t { none, enumeration, fault_bits, status_bits };
+  OutputBuffer& out_;
+  TimeFormatter time_;
+  std::vector<std::string> columns_;  // after time,dir,iface,id,node,message
+  std::vector<int> column_of_;        // per spec signal: its value's column (-1: not a column)
+  std::vector<Names> names_of_;       // per spec signal: the column of names beside it
+  // Per spec signal with few values (enums, bools): ",value,name" of each value, zero-padded to
+  // a 32-byte slot when it fits (one copy instead of a number's and a name's text).
+  std::vector<std::array<std::array<char, 32>, 33>> small_text_;
+  std::vector<std::array<uint8_t, 33>> small_length_;  // 0: no text (a value past the table)
+  std::vector<int> small_of_;  // per spec signal: its row in small_text_ (-1: none)
+  // Per 11-bit identifier: ",0x181,1,telemetry_fast" (built on its first frame), padded to a
+  // 64-byte block.
+  std::vector<std::array<char, 64>> id_text_;
+  std::vector<uint8_t> id_length_;  // 0: not built yet
+  std::string commas_;              // enough commas for a whole row and a block copy
+  std::size_t longest_names_ = 0;   // the longest text of a names column
+  std::string iface_name_;
+  std::array<char, 2 + 2 * kMaxIfaceLength> iface_field_{};
+  std::size_t iface_field_length_ = 0;
+};
+
+// Names of the bits set in a fault word (enum fault) or a tick's status bits (app::StatusBit),
+// joined by '|' ("" for none; an undefined bit as bitK).
+std::string fault_bit_names(uint64_t bits);
+std::string status_bit_names(uint64_t bits);
+// Whether a spec signal is a fault or status bit word the wide CSV names.
+bool is_fault_word(const protocol::SignalInfo& s);
+bool is_status_word(const protocol::SignalInfo& s);
 
 // JSON: an array of frame objects (lines = false) or one object per line (JSON lines).
 // {"t":..., "iface":..., "id":..., "node":..., "message":..., "fd":...,
