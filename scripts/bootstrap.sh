@@ -1,7 +1,18 @@
 #!/usr/bin/env bash
 # Installs, with apt-get, exactly the Debian packages the build, the tests and the demo need
 # that are not yet installed. Idempotent; prints nothing when everything is present.
+#   scripts/bootstrap.sh           the build, the tests and the demo
+#   scripts/bootstrap.sh --bench   also the flash tools for a real board (openocd, st-flash)
 set -euo pipefail
+
+bench=0
+for arg in "$@"; do
+  case "$arg" in
+    --bench) bench=1 ;;
+    -h|--help) sed -n '2,5p' "$0"; exit 0 ;;
+    *) echo "bootstrap: unknown option '$arg' (--bench)" >&2; exit 2 ;;
+  esac
+done
 
 packages=(
   cmake ninja-build g++ clang libclang-rt-14-dev clang-tidy clang-format  # host, sanitizers, fuzzing
@@ -13,8 +24,11 @@ packages=(
   qemu-system-arm                                          # the firmware image under QEMU
   qemu-system-x86 qemu-system-data busybox-static          # the SocketCAN VM (kernel: tests/vm)
   libsocketcan-dev can-utils python3-can                   # SocketCAN driver, interop peers
+  python3-canmatrix                                        # canconvert of the shipped DBCs (test)
   cppcheck                                                 # static analysis
 )
+# The flash target (firmware/targets/stm32f405: `flash`) uses whichever it finds when it runs.
+[[ $bench -eq 1 ]] && packages+=(openocd stlink-tools)
 
 missing=()
 for p in "${packages[@]}"; do
