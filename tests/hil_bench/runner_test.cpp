@@ -6,6 +6,7 @@
 
 #include "checks.hpp"
 #include "report.hpp"
+#include "sil_config.hpp"
 
 namespace {
 
@@ -178,3 +179,41 @@ TEST(Report, JunitNamesEveryScenarioAndItsFailures) {
 }
 
 }  // namespace
+
+// The shipped locked-link chirp: with the paper's Table 2 DOB gains (joint_sil's defaults) the
+// torque loop resonates and resonance_peak fails it, though the bandwidth check alone passes;
+// with the tuned gains it names (tools/joint_sil/configs/tuned.toml) both pass.
+TEST(Runner, ResonancePeakFailsTheTable2ChirpAndPassesTheTunedOne) {
+  Scenario sc;
+  const std::string file = std::string(TJC_SCENARIOS) + "/torque-chirp-locked.toml";
+  const auto issues = load_scenario(file, &sc);
+  ASSERT_TRUE(issues.empty()) << issues[0].to_string();
+  ASSERT_EQ(sc.sil.config, "../../joint_sil/configs/tuned.toml");
+  sil::SilConfig tuned = sil::default_config();
+  const auto config_issues =
+      sil::load_config_file(std::string(TJC_SCENARIOS) + "/" + sc.sil.config, &tuned);
+  ASSERT_TRUE(config_issues.empty()) << config_issues[0].to_string();
+  for (const auto& [config, name] :
+       {std::pair{sil::default_config(), "Table 2"}, std::pair{tuned, "tuned"}}) {
+    SilTarget target(config, sc.sil);
+    const ScenarioResult res = evaluate(sc, run_scenario(sc, target, {}));
+    const CheckResult* peak = nullptr;
+    const CheckResult* bandwidth = nullptr;
+    for (const CheckResult& c : res.checks) {
+      if (c.name.rfind("resonance_peak", 0) == 0) peak = &c;
+      if (c.name.rfind("bandwidth", 0) == 0) bandwidth = &c;
+    }
+    ASSERT_NE(peak, nullptr);
+    ASSERT_NE(bandwidth, nullptr);
+    EXPECT_TRUE(bandwidth->passed) << name << ": " << bandwidth->message;
+    const bool table2 = std::string(name) == "Table 2";
+    EXPECT_EQ(peak->passed, !table2) << name << ": " << peak->message;
+    EXPECT_EQ(res.passed, !table2) << name;
+    if (table2) {
+      EXPECT_GT(peak->measured, 3.0) << "a resonance several times the command";
+    } else {
+      EXPECT_LT(peak->measured, 1.41);
+      EXPECT_GT(peak->measured, 0.8) << "the gain curve was measured";
+    }
+  }
+}

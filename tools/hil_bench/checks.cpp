@@ -150,6 +150,18 @@ class Evaluator {
                           : format("%.3g Hz, at least %.3g Hz", res.measured, c.limit);
         return res;
       }
+      case CheckKind::resonance_peak: {
+        const auto [ratio, at_hz] = resonance_peak(w);
+        res.measured = ratio;
+        res.passed = !std::isnan(ratio) && ratio <= c.limit;
+        res.message = std::isnan(ratio)
+                          ? "could not be measured (not a chirp step, or too few samples)"
+                          : format(
+                                "peak %.3gx the low-frequency gain (%+.1f dB) at %.3g Hz, at "
+                                "most %.3gx",
+                                ratio, 20.0 * std::log10(ratio), at_hz, c.limit);
+        return res;
+      }
       case CheckKind::reaction_time: {
         for (const Sample& s : r_.fast) {
           if (w.contains(s.t_s) && state_name(s.state) == c.name) {
@@ -283,14 +295,14 @@ class Evaluator {
     return step_response(t, v, initial, target, band);
   }
 
-  // -3 dB of joint torque / reference over a chirp: least-squares amplitudes over windows of
-  // two whole cycles of the sweep (so sin and cos are orthogonal in each); the low-frequency
-  // gain is the first window's (the sweep must start well below the bandwidth).
-  double bandwidth(const Window& w) const {
+  // Joint torque / reference over a chirp: least-squares amplitudes over windows of two whole
+  // cycles of the sweep (so sin and cos are orthogonal in each), with each window's frequency.
+  // False when the step is no chirp or too few windows were recorded.
+  bool gain_curve(const Window& w, std::vector<double>& freq, std::vector<double>& gain) const {
     const Step& s = *w.step;
-    if (s.action != Action::torque_chirp || s.amplitude <= 0) return kNaN;
+    if (s.action != Action::torque_chirp || s.amplitude <= 0) return false;
     constexpr double kCyclesPerWindow = 2.0;
-    std::vector<double> freq, gain, phase, y;
+    std::vector<double> phase, y;
     long current = -1;
     double t_sum = 0;
     const auto close_window = [&] {
@@ -316,7 +328,26 @@ class Evaluator {
       t_sum += t;
     }
     close_window();
-    if (gain.size() < 6) return kNaN;
+    return gain.size() >= 6;
+  }
+
+  // The largest gain of the chirp relative to the first window's (the low-frequency gain), and
+  // the frequency where it is; NaN when it cannot be measured.
+  std::pair<double, double> resonance_peak(const Window& w) const {
+    std::vector<double> freq, gain;
+    if (!gain_curve(w, freq, gain) || !(gain[0] > 0)) return {kNaN, kNaN};
+    size_t peak = 0;
+    for (size_t i = 1; i < gain.size(); ++i) {
+      if (gain[i] > gain[peak]) peak = i;
+    }
+    return {gain[peak] / gain[0], freq[peak]};
+  }
+
+  // -3 dB of the gain curve; the low-frequency gain is the first window's (the sweep must start
+  // well below the bandwidth).
+  double bandwidth(const Window& w) const {
+    std::vector<double> freq, gain;
+    if (!gain_curve(w, freq, gain)) return kNaN;
     const double g0 = gain[0];
     const double threshold = g0 / std::sqrt(2.0);
     for (size_t i = 1; i < gain.size(); ++i) {

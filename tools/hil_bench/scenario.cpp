@@ -29,7 +29,7 @@ constexpr const char* kInjections[] = {"none",
 constexpr const char* kChecks[] = {
     "rms_torque_error", "max_torque_error", "rms_position_error", "max_position_error", "overshoot",
     "rise_time",        "settling_time",    "bandwidth",          "reaction_time",      "fault",
-    "no_fault",         "final_state",      "max_joint_torque"};
+    "no_fault",         "final_state",      "max_joint_torque",   "resonance_peak"};
 constexpr const char* kStates[] = {"disabled", "ready", "enabled", "quick_stop", "fault"};
 
 template <size_t N>
@@ -235,6 +235,9 @@ void parse_check(sil::Section& t, int index, Check& c, std::vector<sil::ConfigIs
     case CheckKind::bandwidth:
       limit("min_hz", 0.0, 1e4);
       break;
+    case CheckKind::resonance_peak:
+      limit("max_ratio", 0.0, 1e6);
+      break;
     case CheckKind::reaction_time:
       limit("max_s", 0.0, 3600.0);
       [[fallthrough]];
@@ -258,7 +261,8 @@ void parse_check(sil::Section& t, int index, Check& c, std::vector<sil::ConfigIs
   }
   if ((c.kind == CheckKind::overshoot || c.kind == CheckKind::rise_time ||
        c.kind == CheckKind::settling_time || c.kind == CheckKind::bandwidth ||
-       c.kind == CheckKind::reaction_time || c.kind == CheckKind::fault) &&
+       c.kind == CheckKind::resonance_peak || c.kind == CheckKind::reaction_time ||
+       c.kind == CheckKind::fault) &&
       c.step.empty()) {
     issues.push_back({file, c.line,
                       "check '" + kind +

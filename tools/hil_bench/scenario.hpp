@@ -71,6 +71,8 @@ enum class CheckKind {
   no_fault,            // no fault state in the window
   final_state,         // state at the end of the window
   max_joint_torque,    // max_nm: |measured torque| stays below throughout the window
+  resonance_peak,      // max_ratio: peak of joint torque / reference over a chirp step, relative
+                       // to its low-frequency gain
 };
 const char* to_string(CheckKind k);
 
@@ -80,7 +82,7 @@ struct Check {
   std::string step;           // label of the step whose time span is the window; "" = all
   double from_s = 0.0;        // window start, relative to the step's start (or the run's)
   double to_s = -1.0;         // window end relative to the step's start; < 0: the step's end
-  double limit = 0.0;         // max_* / min_hz / max_percent / max_s
+  double limit = 0.0;         // max_* / min_hz / max_percent / max_s / max_ratio
   double band_percent = 2.0;  // settling_time
   std::string name;           // fault: its name; final_state / reaction_time: the state
   std::string description() const;
