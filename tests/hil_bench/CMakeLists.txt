@@ -10,3 +10,11 @@ add_test(NAME hil_bench.shipped_suite_sil
   COMMAND hil_bench --target sil --quiet --junit ${CMAKE_CURRENT_BINARY_DIR}/suite.xml
           --report ${CMAKE_CURRENT_BINARY_DIR}/suite ${shipped_scenarios})
 set_tests_properties(hil_bench.shipped_suite_sil PROPERTIES LABELS "tools;sil" TIMEOUT 300)
+
+# The command line and the reports as a CI keeps them: JUnit on an unreachable target, -q's one
+# line, what a report records (tests/hil_bench/cli_test.py).
+add_test(NAME hil_bench.cli_reports
+  COMMAND ${Python3_EXECUTABLE} -B ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.py
+    --hil-bench $<TARGET_FILE:hil_bench> --scenarios ${PROJECT_SOURCE_DIR}/tools/hil_bench/scenarios
+    --work ${CMAKE_CURRENT_BINARY_DIR}/cli)
+set_tests_properties(hil_bench.cli_reports PROPERTIES LABELS "tools;sil" TIMEOUT 180)

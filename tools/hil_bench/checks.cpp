@@ -396,6 +396,10 @@ ScenarioResult evaluate(const Scenario& sc, const RunRecord& r) {
   out.scenario = sc.name;
   out.file = sc.file;
   out.duration_s = r.end_s;
+  out.protocol_version = r.protocol_version;
+  out.spec_hash = r.spec_hash;
+  out.firmware_version = r.firmware_version;
+  out.parameters = r.parameters;
   if (!r.setup_error.empty()) {
     out.error = r.setup_error;
     return out;

@@ -2,7 +2,9 @@
 // no unexpected fault, every step did what it expected, no safety limit hit.
 #pragma once
 
+#include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "runner.hpp"
@@ -26,7 +28,13 @@ struct ScenarioResult {
   bool skipped = false;  // the target cannot run it (e.g. an injection without the SIL)
   std::string error;     // setup error: the target did not answer
   std::vector<CheckResult> checks;
-  double duration_s = 0;
+  double duration_s = 0;  // the target's time: simulated seconds on the SIL
+  // What the joint reported (RunRecord's): protocol version, spec hash, firmware version and its
+  // readable parameters.
+  std::string protocol_version;
+  uint32_t spec_hash = 0;
+  std::string firmware_version;
+  std::vector<std::pair<std::string, std::string>> parameters;
 };
 
 ScenarioResult evaluate(const Scenario& scenario, const RunRecord& record);

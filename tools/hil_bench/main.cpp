@@ -14,6 +14,7 @@
 
 #include "bench_target.hpp"
 #include "checks.hpp"
+#include "hil_bench_build_info.hpp"
 #include "recording_bus.hpp"
 #include "report.hpp"
 #include "runner.hpp"
@@ -126,19 +127,58 @@ int main(int argc, char** argv) {
     return output_error("--junit " + junit_file.error());
 
   // One CAN target for the whole run (the same joint); a fresh SIL joint per scenario.
+  bench::RunInfo info;
+  info.commit = TJC_GIT_COMMIT;
+  info.simulated = target_name == "sil";
+  info.target = target_name == "sil" ? "sil (in-process)"
+                                     : "can (" + iface + ", node " + std::to_string(node) + ")";
+  // The reports, whatever happened: JUnit paths relative to its folder, the report's to its own.
+  const auto write_reports = [&](const std::vector<bench::ScenarioResult>& results,
+                                 const std::vector<std::string>& plots) -> int {
+    if (junit_file.is_open()) {
+      bench::RunInfo j = info;
+      j.base_dir = fs::path(junit).parent_path().string();
+      if (j.base_dir.empty()) j.base_dir = ".";
+      junit_file.write(bench::junit_xml(results, j));
+      if (!junit_file.close()) return output_error("--junit " + junit_file.error());
+    }
+    if (!report_dir.empty()) {
+      bench::RunInfo m = info;
+      m.base_dir = report_dir;
+      const std::string e = tools::write_text_file((fs::path(report_dir) / "report.md").string(),
+                                                   bench::markdown_report(results, m, plots));
+      if (!e.empty()) return output_error(e);
+    }
+    return tools::kOk;
+  };
+  // A target that cannot be reached: every scenario an error in the reports (a CI sees failed
+  // tests, not a missing file), one line on stderr.
+  const auto unreachable = [&](const std::string& why, int status) -> int {
+    std::fprintf(stderr, "hil_bench: %s\n", why.c_str());
+    std::vector<bench::ScenarioResult> results;
+    for (const bench::Scenario& sc : scenarios) {
+      bench::ScenarioResult r;
+      r.scenario = sc.name;
+      r.file = sc.file;
+      r.error = "target not reachable: " + why;
+      results.push_back(r);
+    }
+    log.close();
+    if (const int rc = write_reports(results, {}); rc != tools::kOk) return rc;
+    std::fprintf(stderr, "hil_bench: %zu scenario(s) not run: the target cannot be reached\n",
+                 results.size());
+    return status;
+  };
+
   std::unique_ptr<bench::Target> can_target;
   if (target_name == "can") {
 #ifdef TJC_HAVE_SOCKETCAN
     auto opened = jointctl::SocketCanTransport::open(iface, false);
-    if (!opened) {
-      std::fprintf(stderr, "hil_bench: %s\n", opened.error().c_str());
-      return tools::kNoAnswer;
-    }
+    if (!opened) return unreachable(opened.error(), tools::kNoAnswer);
     can_target =
         std::make_unique<bench::CanTarget>(std::move(*opened), iface, static_cast<uint8_t>(node));
 #else
-    std::fprintf(stderr, "hil_bench: built without SocketCAN support (hal/socketcan)\n");
-    return tools::kTransport;
+    return unreachable("built without SocketCAN support (hal/socketcan)", tools::kTransport);
 #endif
   }
   // The log's time: the target's clock (kernel time on SocketCAN, the virtual clock in the SIL,
@@ -168,8 +208,13 @@ int main(int argc, char** argv) {
   std::vector<bench::ScenarioResult> results;
   std::vector<std::string> plots;
   std::vector<std::string> plot_errors;
-  std::string target_description;
+  // The plots are made at the end, all by one plotter process (starting Python and matplotlib
+  // once instead of once per scenario): CSV, PNG, title and events of each.
+  std::vector<std::string> plot_argv = {TJC_PYTHON, TJC_PLOT_SCRIPT};
+  if (info.simulated) plot_argv.emplace_back("--simulated");
+  std::vector<std::pair<size_t, fs::path>> plot_jobs;  // scenario index, PNG
   bool target_silent = false;
+  const char* time_unit = info.simulated ? "s simulated" : "s";
   for (size_t i = 0; i < scenarios.size(); ++i) {
     const bench::Scenario& sc = scenarios[i];
     std::unique_ptr<bench::Target> sil_target;
@@ -181,7 +226,7 @@ int main(int argc, char** argv) {
       target = sil_target.get();
       log_offset_us = log_last_us + 1000;
     }
-    target_description = target_name == "sil" ? "sil (in-process)" : target->describe();
+    if (target_name != "sil") info.target = target->describe();
     bench::ScenarioResult result;
     bench::RunRecord record;
     if (sc.needs_sil() && !target->can_inject()) {
@@ -199,51 +244,61 @@ int main(int argc, char** argv) {
                           : result.passed       ? "pass "
                                                 : "FAIL ";
     if (!quiet) {
-      std::fprintf(stderr, "%s%s %s (%.2f s)\n", tty ? "\r\033[K" : "", verdict, sc.name.c_str(),
-                   result.duration_s);
+      std::fprintf(stderr, "%s%s %s (%.2f %s)\n", tty ? "\r\033[K" : "", verdict, sc.name.c_str(),
+                   result.duration_s, time_unit);
       if (!result.error.empty()) std::fprintf(stderr, "      %s\n", result.error.c_str());
       for (const auto& c : result.checks) {
         if (!c.passed) std::fprintf(stderr, "      %s: %s\n", c.name.c_str(), c.message.c_str());
       }
     }
-    std::string plot;
+    plots.emplace_back();
     if (!report_dir.empty() && !record.fast.empty()) {
       const std::string base = bench::slug(sc.name);
       const fs::path csv = fs::path(report_dir) / (base + ".csv");
       if (std::string e = bench::write_samples_csv(csv.string(), record); !e.empty()) {
         return output_error(e);
       }
-      const fs::path png = fs::path(report_dir) / (base + ".png");
-      // An argv, no shell: a scenario name or folder with quotes is passed as it is.
-      const std::string e = tools::run_helper(
-          {TJC_PYTHON, TJC_PLOT_SCRIPT, csv.string(), png.string(), "--title", sc.name},
-          tools::SpawnOptions{.quiet = true});
-      if (e.empty()) {
-        plot = base + ".png";
-      } else {
-        plot_errors.push_back(png.string() + ": " + e);
+      const fs::path events = fs::path(report_dir) / (base + ".events.csv");
+      if (std::string e = bench::write_events_csv(events.string(), sc, record); !e.empty()) {
+        return output_error(e);
       }
+      const fs::path png = fs::path(report_dir) / (base + ".png");
+      std::error_code ec;
+      fs::remove(png, ec);  // made again below: a PNG left from an earlier run is no plot of this
+      plot_argv.insert(plot_argv.end(),
+                       {"--job", csv.string(), png.string(), sc.name, events.string()});
+      plot_jobs.emplace_back(i, png);
     }
-    plots.push_back(plot);
     results.push_back(std::move(result));
   }
   if (!log.close()) return output_error(log_path + ": " + log.error());
+  if (!plot_jobs.empty()) {
+    // An argv, no shell: a scenario name or folder with quotes is passed as it is.
+    const std::string e = tools::run_helper(plot_argv, tools::SpawnOptions{.quiet = true});
+    for (const auto& [index, png] : plot_jobs) {
+      std::error_code ec;
+      if (fs::is_regular_file(png, ec)) {
+        plots[index] = png.filename().string();
+      } else {
+        plot_errors.push_back(png.string() + ": " + (e.empty() ? "not written" : e));
+      }
+    }
+  }
 
-  if (junit_file.is_open()) {
-    junit_file.write(bench::junit_xml(results, target_description));
-    if (!junit_file.close()) return output_error("--junit " + junit_file.error());
-  }
-  if (!report_dir.empty()) {
-    const std::string e =
-        tools::write_text_file((fs::path(report_dir) / "report.md").string(),
-                               bench::markdown_report(results, target_description, plots));
-    if (!e.empty()) return output_error(e);
-  }
+  if (const int rc = write_reports(results, plots); rc != tools::kOk) return rc;
   int failed = 0;
   for (const auto& r : results) failed += (!r.skipped && (!r.passed || !r.error.empty())) ? 1 : 0;
-  if (!quiet) {
-    std::fprintf(stderr, "%zu scenario(s), %d failed\n", results.size(), failed);
+  int skipped = 0;
+  double total_s = 0;
+  for (const auto& r : results) {
+    skipped += r.skipped ? 1 : 0;
+    total_s += r.duration_s;
   }
+  // The one line also -q prints.
+  std::fprintf(stderr,
+               "hil_bench: %zu scenario(s), %zu passed, %d failed, %d skipped (%.2f %s, %s)\n",
+               results.size(), results.size() - static_cast<size_t>(failed + skipped), failed,
+               skipped, total_s, time_unit, info.target.c_str());
   if (target_silent) return tools::kNoAnswer;
   if (failed > 0) return tools::kNegative;
   for (const std::string& e : plot_errors) std::fprintf(stderr, "hil_bench: plot %s\n", e.c_str());

@@ -4,8 +4,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
+
+#include "joint_client.hpp"
 
 namespace tjc::bench {
 
@@ -60,7 +63,44 @@ std::string slug(const std::string& name) {
   return s.empty() ? "scenario" : s;
 }
 
+std::string relative_to(const std::string& path, const std::string& base) {
+  namespace fs = std::filesystem;
+  if (base.empty() || path.empty()) return path;
+  std::error_code ec;
+  const fs::path a = fs::absolute(path, ec);
+  if (ec) return path;
+  const fs::path b = fs::absolute(base, ec);
+  if (ec) return path;
+  const fs::path r = a.lexically_normal().lexically_relative(b.lexically_normal());
+  return r.empty() ? path : r.generic_string();
+}
+
+namespace {
+
+std::string hex32(uint32_t v) {
+  char s[16];
+  std::snprintf(s, sizeof s, "0x%08X", static_cast<unsigned>(v));
+  return s;
+}
+
+// The joint's versions, as the first scenario that reached it saw them.
+const ScenarioResult* first_reached(const std::vector<ScenarioResult>& results) {
+  for (const ScenarioResult& r : results) {
+    if (!r.protocol_version.empty()) return &r;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
 std::string junit_xml(const std::vector<ScenarioResult>& results, const std::string& target) {
+  RunInfo info;
+  info.target = target;
+  return junit_xml(results, info);
+}
+
+std::string junit_xml(const std::vector<ScenarioResult>& results, const RunInfo& info) {
+  const std::string& target = info.target;
   int failures = 0, errors = 0, skipped = 0;
   double time = 0;
   for (const ScenarioResult& r : results) {
@@ -78,11 +118,30 @@ std::string junit_xml(const std::vector<ScenarioResult>& results, const std::str
   o << "<testsuites>\n";
   o << "  <testsuite name=\"hil_bench\" tests=\"" << results.size() << "\" failures=\"" << failures
     << "\" errors=\"" << errors << "\" skipped=\"" << skipped << "\" time=\"" << time << "\">\n";
-  o << "    <properties><property name=\"target\" value=\"" << xml_escape(target)
-    << "\"/></properties>\n";
+  const auto property = [&](const char* name, const std::string& value) {
+    o << "      <property name=\"" << name << "\" value=\"" << xml_escape(value) << "\"/>\n";
+  };
+  o << "    <properties>\n";
+  property("target", target);
+  property("commit", info.commit);
+  property("time", info.simulated ? "simulated seconds (SIL)" : "seconds");
+  if (const ScenarioResult* f = first_reached(results)) {
+    property("firmware_version", f->firmware_version);
+    property("protocol_version", f->protocol_version);
+    property("spec_hash", hex32(f->spec_hash));
+  }
+  o << "    </properties>\n";
   for (const ScenarioResult& r : results) {
     o << "    <testcase classname=\"hil_bench\" name=\"" << xml_escape(r.scenario) << "\" file=\""
-      << xml_escape(r.file) << "\" time=\"" << r.duration_s << "\">\n";
+      << xml_escape(relative_to(r.file, info.base_dir)) << "\" time=\"" << r.duration_s << "\">\n";
+    if (!r.parameters.empty()) {
+      o << "      <properties>\n";
+      for (const auto& [name, value] : r.parameters) {
+        o << "        <property name=\"" << xml_escape(name) << "\" value=\"" << xml_escape(value)
+          << "\"/>\n";
+      }
+      o << "      </properties>\n";
+    }
     if (!r.error.empty()) {
       o << "      <error message=\"" << xml_escape(r.error) << "\"/>\n";
     } else if (r.skipped) {
@@ -131,7 +190,40 @@ std::string write_samples_csv(const std::string& path, const RunRecord& r) {
   return out.error();
 }
 
-std::string markdown_report(const std::vector<ScenarioResult>& results, const std::string& target,
+std::string write_events_csv(const std::string& path, const Scenario& sc, const RunRecord& r) {
+  tools::OutputFile out;
+  if (!out.open(path)) return out.error();
+  out.write("t_s,kind,label\n");
+  const auto row = [&](double t, const char* kind, const std::string& label) {
+    char line[64];
+    std::snprintf(line, sizeof line, "%.6f,%s,", t, kind);
+    std::string text = line;
+    for (const char c : label) text += (c == ',' || c == '\n' || c == '"') ? ' ' : c;
+    out.write(text + "\n");
+  };
+  for (size_t i = 0; i < sc.steps.size() && i < r.spans.size(); ++i) {
+    const Step& st = sc.steps[i];
+    if (!r.spans[i].ran) continue;
+    if (st.action == Action::inject) {
+      char value[32];
+      std::snprintf(value, sizeof value, " %g", st.value);
+      row(r.spans[i].start_s, "inject",
+          std::string(to_string(st.injection)) + (st.value == 0.0 ? "" : value));
+    } else {
+      row(r.spans[i].start_s, "step", st.label + " (" + to_string(st.action) + ")");
+    }
+  }
+  uint16_t before = 0;
+  for (const auto& [t, bits] : r.fault_reports) {
+    const auto fresh = static_cast<uint16_t>(bits & ~before);
+    if (fresh != 0) row(t, "fault", client::fault_names(fresh));
+    before = bits;
+  }
+  out.close();
+  return out.error();
+}
+
+std::string markdown_report(const std::vector<ScenarioResult>& results, const RunInfo& info,
                             const std::vector<std::string>& plots) {
   std::ostringstream o;
   int passed = 0, failed = 0, skipped = 0;
@@ -144,10 +236,20 @@ std::string markdown_report(const std::vector<ScenarioResult>& results, const st
       ++failed;
     }
   }
+  const char* unit = info.simulated ? "simulated s" : "s";
   o << "# hil_bench report\n\n";
-  o << "Target: " << target << ". " << passed << " passed, " << failed << " failed, " << skipped
-    << " skipped.\n\n";
-  o << "| scenario | result | time (s) |\n|---|---|---|\n";
+  o << "Target: " << info.target << ". " << passed << " passed, " << failed << " failed, "
+    << skipped << " skipped.\n\n";
+  o << "- hil_bench built from commit `" << info.commit << "`\n";
+  if (const ScenarioResult* f = first_reached(results)) {
+    o << "- joint: firmware version " << f->firmware_version << ", protocol " << f->protocol_version
+      << ", spec hash " << hex32(f->spec_hash) << "\n";
+  } else {
+    o << "- joint: not reached\n";
+  }
+  o << "- times: " << (info.simulated ? "simulated seconds (the SIL's virtual clock)" : "seconds")
+    << "; the candump log of the run: `run.log`\n\n";
+  o << "| scenario | result | time (" << unit << ") |\n|---|---|---|\n";
   for (const ScenarioResult& r : results) {
     const char* verdict = !r.error.empty() ? "ERROR"
                           : r.skipped      ? "skipped"
@@ -157,7 +259,7 @@ std::string markdown_report(const std::vector<ScenarioResult>& results, const st
   }
   for (size_t i = 0; i < results.size(); ++i) {
     const ScenarioResult& r = results[i];
-    o << "\n## " << r.scenario << "\n\n`" << r.file << "`\n\n";
+    o << "\n## " << r.scenario << "\n\n`" << relative_to(r.file, info.base_dir) << "`\n\n";
     if (!r.error.empty()) {
       o << "Error: " << r.error << "\n";
       continue;
@@ -176,6 +278,14 @@ std::string markdown_report(const std::vector<ScenarioResult>& results, const st
     }
     if (i < plots.size() && !plots[i].empty())
       o << "\n![" << r.scenario << "](" << plots[i] << ")\n";
+    if (!r.parameters.empty()) {
+      o << "\n<details><summary>Parameters the joint ran with (" << r.parameters.size()
+        << ")</summary>\n\n| parameter | value |\n|---|---|\n";
+      for (const auto& [name, value] : r.parameters) {
+        o << "| " << md_escape(name) << " | " << md_escape(value) << " |\n";
+      }
+      o << "\n</details>\n";
+    }
   }
   return o.str();
 }

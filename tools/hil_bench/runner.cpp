@@ -4,6 +4,8 @@
 #include <limits>
 #include <optional>
 
+#include <cstdio>
+
 #include "joint_client.hpp"
 
 namespace tjc::bench {
@@ -137,6 +139,9 @@ class Run {
       record_.setup_error = v.error().message;
       return false;
     }
+    record_.protocol_version =
+        std::to_string(v->protocol_major) + "." + std::to_string(v->protocol_minor);
+    record_.spec_hash = v->spec_hash;
     if (!v->compatible()) {
       record_.setup_error = "node " + std::to_string(node_) + " speaks another protocol version";
       return false;
@@ -173,10 +178,28 @@ class Run {
     }
     if (target_.can_inject()) target_.inject(Injection::none, 0);
     record_.end_s = now_s();
+    if (record_.setup_error.empty()) read_parameters();
+  }
+
+  // The joint's firmware version and readable parameters for the report, after the run (the
+  // scenario's writes restored): what it ran with. Not recorded as samples.
+  void read_parameters() {
+    recording_ = false;
+    for (const p::ParamInfo& info : p::kParameters) {
+      const auto v = client_.get_param(node_, info.id);
+      if (!v) continue;  // not readable (write-only commands): not a setting
+      if (info.id == static_cast<uint16_t>(p::ParamId::firmware_version)) {
+        char hex[16];
+        std::snprintf(hex, sizeof hex, "0x%08X", static_cast<unsigned>(v->bits));
+        record_.firmware_version = hex;
+      }
+      record_.parameters.emplace_back(std::string(info.name), v->to_string());
+    }
   }
 
   void on_frame(const hal::CanFrame& f) {
     if (options_.on_frame) options_.on_frame(f, false);
+    if (!recording_) return;
     if (f.extended || f.remote || p::node_of(f.id) != node_) return;
     const double t = static_cast<double>(f.timestamp_us - t0_us_) * 1e-6;
     const uint8_t function = p::function_of(f.id);
@@ -370,6 +393,7 @@ class Run {
   Rng rng_;
   RunRecord record_;
   uint64_t t0_us_ = 0;
+  bool recording_ = true;  // telemetry goes into the record (not while reading parameters)
   int step_ = -1;
   double torque_cmd_ = kNaN;
   double angle_cmd_ = kNaN;

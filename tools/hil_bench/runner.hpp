@@ -51,6 +51,13 @@ struct RunRecord {
   std::string setup_error;  // the target did not answer or could not be prepared
   double end_s = 0;
   uint64_t setpoints_sent = 0, setpoints_dropped = 0;
+  // What was tested, as the joint reports it: its protocol version and spec hash (version
+  // request), its firmware version and every readable parameter (name, value with unit) as they
+  // were at the start (read after the run, once the scenario's writes were restored).
+  std::string protocol_version;  // "1.0"
+  uint32_t spec_hash = 0;
+  std::string firmware_version;  // "0x00010000" ("" when unread)
+  std::vector<std::pair<std::string, std::string>> parameters;
 };
 
 struct RunnerOptions {
