@@ -58,3 +58,10 @@ add_test(NAME can_replay.wide_csv
     --can-replay $<TARGET_FILE:can_replay> --work ${CMAKE_CURRENT_BINARY_DIR}/wide_csv)
 set_tests_properties(can_replay.wide_csv PROPERTIES LABELS can_replay TIMEOUT 120
                      SKIP_RETURN_CODE 77)
+
+# play's filters (--only-sent, --node, --message) and its SIL target, on the shipped sample log.
+add_test(NAME can_replay.play_filters_and_sil
+  COMMAND ${tjc_can_python} -B ${CMAKE_CURRENT_SOURCE_DIR}/play_test.py
+    --can-replay $<TARGET_FILE:can_replay> --log ${PROJECT_SOURCE_DIR}/samples/sil_torque_step.log
+    --work ${CMAKE_CURRENT_BINARY_DIR}/play)
+set_tests_properties(can_replay.play_filters_and_sil PROPERTIES LABELS can_replay TIMEOUT 120)

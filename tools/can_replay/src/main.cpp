@@ -3,6 +3,7 @@
 //   [--from T]
 //                         [--to T] [--strict] [--progress]
 //   can_replay play LOG --can IFACE [--speed X] [--loop | --loops N] [--remap-node A:B]...
+//                       [--only-sent] [--node N] [--message NAME]... | --sil -o OUT.log
 //   can_replay synth -o LOG [--frames N] [--joints J] [--fd]      (test and benchmark logs)
 //   can_replay firmware LOG [--config FILE] [--controller dob|friction|none] [--tolerance NM]
 //                           [--node N] [--report OUT.csv] [--plot OUT.png]
@@ -13,6 +14,8 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -28,6 +31,7 @@
 #include "can_replay/log_player.hpp"
 #include "can_replay/signal_decode.hpp"
 #include "can_replay/synth_log.hpp"
+#include "sil_bus.hpp"
 #include "sil_config.hpp"
 #include "sim_hal/sensor_models.hpp"
 #include "tool_common/exit_codes.hpp"
@@ -271,6 +275,13 @@ static_assert(tjc::hal::CanPort<PrintingPort>);
 struct PlayArgs {
   std::string log;
   std::string iface;
+  bool only_sent = false;
+  std::optional<int> node;
+  std::vector<std::string> messages;
+  bool sil = false;
+  bool sil_fd = false;
+  std::string sil_config;
+  std::string out;  // --sil: the session's candump log
   double speed = 1.0;
   bool loop = false;
   uint32_t loops = 1;
@@ -308,10 +319,10 @@ int play_on(Port& port, const PlayArgs& a, const PlayOptions& opt, LogReader& re
   printer.finish();
   std::fprintf(
       stderr,
-      "play: %llu frames sent, %u passes, %llu remapped, %llu error frames skipped, "
-      "%llu refused by the port, %llu dropped (queue full), max lateness %llu us%s\n",
+      "play: %llu frames sent, %u passes, %llu remapped, %llu filtered out, %llu error frames "
+      "skipped, %llu refused by the port, %llu dropped (queue full), max lateness %llu us%s\n",
       static_cast<unsigned long long>(st.sent), st.loops_done,
-      static_cast<unsigned long long>(st.remapped),
+      static_cast<unsigned long long>(st.remapped), static_cast<unsigned long long>(st.filtered),
       static_cast<unsigned long long>(st.error_frames_skipped),
       static_cast<unsigned long long>(st.rejected), static_cast<unsigned long long>(st.dropped),
       static_cast<unsigned long long>(st.max_lateness_us), st.stopped ? " (interrupted)" : "");
@@ -333,11 +344,140 @@ int play_on_socketcan(const PlayArgs& a, const PlayOptions& opt, LogReader& read
 }
 #endif
 
+// --sil: in-process SIL joints (joint_sil's, on the virtual bus) that the log's host commands
+// are played into, on the SIL's virtual clock. The port is the host's port on that bus; every
+// frame played and every frame a joint sends goes to the session log (T and R).
+class SilPlayPort {
+ public:
+  SilPlayPort(tjc::sil::SilBus& world, LogWriter& log) : world_(world), log_(log) {}
+  tjc::hal::CanStatus send(const tjc::hal::CanFrame& f) {
+    const tjc::hal::CanStatus st = world_.host_port().send(f);
+    if (st == tjc::hal::CanStatus::ok) record(f, Direction::tx);
+    return st;
+  }
+  tjc::hal::CanStatus receive(tjc::hal::CanFrame& f) { return world_.host_port().receive(f); }
+  bool set_filters(std::span<const tjc::hal::CanFilter>) { return true; }
+  tjc::hal::CanBusState state() const { return tjc::hal::CanBusState::error_active; }
+  tjc::hal::CanErrorCounters error_counters() const { return {}; }
+  bool poll_event(tjc::hal::CanEvent&) { return false; }
+  tjc::hal::CanPortStats stats() const { return world_.host_port().stats(); }
+  bool fd_enabled() const { return world_.host_port_fd(); }
+
+  // Runs the joints to `t_us`, taking what they send as it comes (the host's receive queue is
+  // finite) into the session log.
+  void run_until(uint64_t t_us) {
+    while (world_.now_us() < t_us) {
+      world_.advance_to(std::min(t_us, world_.now_us() + 50));
+      tjc::hal::CanFrame f;
+      while (world_.host_port().receive(f) == tjc::hal::CanStatus::ok) {
+        record(f, Direction::rx);
+        ++received_;
+      }
+    }
+  }
+  uint64_t received() const { return received_; }
+
+ private:
+  void record(const tjc::hal::CanFrame& f, Direction d) {
+    LogFrame l = from_can_frame(f, "sil");
+    l.timestamp_ns = world_.now_us() * 1000u;
+    l.direction = d;
+    log_.write(l);
+  }
+  tjc::sil::SilBus& world_;
+  LogWriter& log_;
+  uint64_t received_ = 0;
+};
+static_assert(tjc::hal::CanPort<SilPlayPort>);
+
+// The SIL's virtual clock: a wait runs the joints.
+class SilPlayClock {
+ public:
+  SilPlayClock(tjc::sil::SilBus& world, SilPlayPort& port) : world_(world), port_(port) {}
+  uint64_t now_us() const { return world_.now_us(); }
+  void sleep_until_us(uint64_t t) { port_.run_until(t); }
+
+ private:
+  tjc::sil::SilBus& world_;
+  SilPlayPort& port_;
+};
+
+int play_into_sil(const PlayArgs& a, PlayOptions opt, LogReader& reader) {
+  tjc::sil::SilConfig config = tjc::sil::default_config();
+  if (!a.sil_config.empty()) {
+    const auto issues = tjc::sil::load_config_file(a.sil_config, &config);
+    for (const auto& i : issues)
+      std::fprintf(stderr, "can_replay play: %s\n", i.to_string().c_str());
+    if (!issues.empty()) return tools::kInput;
+  }
+  // Only the host's commands: the messages the spec sends host -> joint (of those --message
+  // names, if any).
+  std::vector<uint8_t> host_functions;
+  for (const auto& m : tjc::protocol::kMessages) {
+    if (m.direction != tjc::protocol::Direction::host_to_joint) continue;
+    if (opt.functions.empty() ||
+        std::find(opt.functions.begin(), opt.functions.end(), m.function) != opt.functions.end()) {
+      host_functions.push_back(m.function);
+    }
+  }
+  if (host_functions.empty()) {
+    std::fprintf(stderr,
+                 "can_replay play: --sil plays host->joint messages; --message names none\n");
+    return tools::kUsage;
+  }
+  opt.functions = host_functions;
+  const std::array<uint8_t, 1> nodes{static_cast<uint8_t>(a.node.value_or(1))};
+  tjc::sil::SilBusOptions so;
+  so.fd = a.sil_fd;
+  tjc::sil::SilBus world(config, nodes, so);
+  OutputBuffer out;
+  if (!out.open_file(a.out)) {
+    std::fprintf(stderr, "can_replay play: %s\n", out.error().c_str());
+    return tools::kOutput;
+  }
+  LogWriter writer(out);
+  SilPlayPort port(world, writer);
+  SilPlayClock clock(world, port);
+  ErrorPrinter printer(a.log, a.show_errors);
+  const PlayStats st = play_log(
+      reader, port, clock, opt, [&](const LogError& e) { printer(e); }, &g_stop);
+  port.run_until(world.now_us() + 100'000);  // the joint's answers to the last commands
+  printer.finish();
+  const bool ok = out.close();
+  std::fprintf(stderr,
+               "play --sil: %llu host frames played into SIL joint node %u, %llu filtered out, "
+               "%llu frames from the joint, %.3f s simulated%s\n",
+               static_cast<unsigned long long>(st.sent), static_cast<unsigned>(nodes[0]),
+               static_cast<unsigned long long>(st.filtered),
+               static_cast<unsigned long long>(port.received()),
+               static_cast<double>(world.now_us()) * 1e-6, st.stopped ? " (interrupted)" : "");
+  print_error_counts(st.read_errors);
+  if (!ok) {
+    std::fprintf(stderr, "can_replay play: %s\n", out.error().c_str());
+    return tools::kOutput;
+  }
+  return st.read_errors.total() != 0 || st.rejected != 0 || st.dropped != 0 ? 1 : 0;
+}
+
 int run_play_command(const PlayArgs& a) {
   PlayOptions opt;
   opt.speed = a.speed;
   opt.loops = a.loop ? 0u : a.loops;
   opt.strict = a.strict;
+  opt.only_sent = a.only_sent;
+  if (a.node) opt.node = static_cast<uint8_t>(*a.node);
+  for (const std::string& name : a.messages) {
+    const tjc::protocol::MessageInfo* m = find_message_by_name(name);
+    if (m == nullptr) {
+      std::fprintf(stderr, "can_replay play: no message '%s'; the protocol has:", name.c_str());
+      for (const auto& msg : tjc::protocol::kMessages) {
+        std::fprintf(stderr, " %.*s", static_cast<int>(msg.name.size()), msg.name.data());
+      }
+      std::fprintf(stderr, "\n");
+      return tools::kUsage;
+    }
+    opt.functions.push_back(m->function);
+  }
   for (const std::string& s : a.remap) {
     NodeRemap r;
     if (!parse_remap(s, r)) {
@@ -360,6 +500,10 @@ int run_play_command(const PlayArgs& a) {
   }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
+  if (a.sil) {
+    if (!check_output("play", a.out, {a.log, a.sil_config})) return tools::kOutput;
+    return play_into_sil(a, opt, reader);
+  }
   if (a.dry_run) {
     OutputBuffer out(1 << 12);
     if (!out.open_file("-")) return tools::kOutput;
@@ -623,6 +767,17 @@ int main(int argc, char** argv) {
                  "print the frames as a candump log when they would be sent");
   play->add_option("--show-errors", p.show_errors, "print at most N errors (all are counted)")
       ->check(error_limit);
+  play->add_flag("--only-sent", p.only_sent,
+                 "only the frames the recording host sent (marked T in the log)");
+  play->add_option("--node", p.node, "only frames of this node (0..63; with --sil: its joint)")
+      ->check(CLI::Range(0, 63));
+  play->add_option("--message", p.messages, "only this message (repeatable)");
+  play->add_flag("--sil", p.sil,
+                 "play the log's host->joint commands into an in-process SIL joint (virtual "
+                 "clock) and write the session to -o");
+  play->add_option("--sil-config", p.sil_config, "joint_sil TOML of the SIL joint (--sil)");
+  play->add_flag("--sil-fd", p.sil_fd, "--sil: the bus and the joint in CAN FD (an FD log)");
+  play->add_option("-o,--output", p.out, "--sil: candump log of the session ('-': stdout)");
 
   SynthOptions s;
   std::string synth_out;
@@ -671,8 +826,16 @@ int main(int argc, char** argv) {
 
   if (dec->parsed()) return run_decode_command(d);
   if (play->parsed()) {
-    if (p.iface.empty() && !p.dry_run) {
-      std::fprintf(stderr, "can_replay play: --can IFACE is required (or --dry-run)\n");
+    if (p.iface.empty() && !p.dry_run && !p.sil) {
+      std::fprintf(stderr, "can_replay play: --can IFACE is required (or --dry-run, --sil)\n");
+      return tools::kUsage;
+    }
+    if (p.sil && (p.out.empty() || !p.iface.empty() || p.dry_run)) {
+      std::fprintf(stderr, "can_replay play: --sil needs -o OUT.log, and no --can or --dry-run\n");
+      return tools::kUsage;
+    }
+    if (p.sil && p.node && *p.node == 0) {
+      std::fprintf(stderr, "can_replay play: --sil --node wants the joint's node, 1..63\n");
       return tools::kUsage;
     }
     return run_play_command(p);

@@ -3,11 +3,13 @@
 // virtual bus and its virtual clock; `can_replay play` runs it on SocketCAN and the wall clock.
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <concepts>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -68,10 +70,16 @@ struct NodeRemap {
 };
 
 struct PlayOptions {
-  double speed = 1.0;                     // 2.0: twice as fast; must be > 0
-  uint32_t loops = 1;                     // passes over the log; 0: until stopped
-  std::vector<NodeRemap> remap;           // standard ids: node (low 6 bits) `from` becomes `to`
-  bool strict = false;                    // stop at the first read error
+  double speed = 1.0;            // 2.0: twice as fast; must be > 0
+  uint32_t loops = 1;            // passes over the log; 0: until stopped
+  std::vector<NodeRemap> remap;  // standard ids: node (low 6 bits) `from` becomes `to`
+  bool strict = false;           // stop at the first read error
+  // Which frames are played (the others are counted in PlayStats::filtered): only those the
+  // recording host sent (direction T), of one node, of some messages (function codes); the
+  // node and message filters match standard identifiers only.
+  bool only_sent = false;
+  std::optional<uint8_t> node;
+  std::vector<uint8_t> functions;         // empty: every message
   uint32_t retry_interval_us = 100;       // a full transmit queue is retried after this long...
   uint64_t retry_timeout_us = 1'000'000;  // ...until this much time has passed (then dropped)
 };
@@ -82,12 +90,25 @@ struct PlayStats {
   uint64_t rejected = 0;              // the port refused (invalid for it, bus-off, closed)
   uint64_t dropped = 0;               // transmit queue stayed full past retry_timeout_us
   uint64_t remapped = 0;
+  uint64_t filtered = 0;  // not selected by only_sent / node / functions
   uint32_t loops_done = 0;
   uint64_t max_lateness_us = 0;  // how late a frame went out after its scheduled time
   ErrorCounts read_errors;
   bool stopped_by_error = false;
   bool stopped = false;  // the stop flag was raised
 };
+
+// Whether the options select the frame for playing.
+inline bool selected(const LogFrame& f, const PlayOptions& o) {
+  if (o.only_sent && f.direction != Direction::tx) return false;
+  if (o.node && (f.extended || (f.id & 0x3Fu) != *o.node)) return false;
+  if (!o.functions.empty() &&
+      (f.extended || std::find(o.functions.begin(), o.functions.end(),
+                               static_cast<uint8_t>(f.id >> 6)) == o.functions.end())) {
+    return false;
+  }
+  return true;
+}
 
 // Applies the remap table to a standard identifier's node bits.
 inline uint32_t remap_id(uint32_t id, bool extended, const std::vector<NodeRemap>& remap,
@@ -140,6 +161,10 @@ PlayStats play_log(Source& source, Port& port, Clock& clock, const PlayOptions& 
       }
       if (f.error) {
         ++stats.error_frames_skipped;
+        continue;
+      }
+      if (!selected(f, options)) {
+        ++stats.filtered;
         continue;
       }
       if (!have_base || f.timestamp_ns < last_log_ns) {
