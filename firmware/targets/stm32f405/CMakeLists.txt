@@ -47,37 +47,22 @@ endforeach()
 set_source_files_properties(image.cpp PROPERTIES COMPILE_OPTIONS "${tick_options}")
 
 # `cmake --build <dir> --target flash`: writes the real image with openocd (default) or st-flash.
-# Probe and interface are cache variables; a missing tool is reported when the target runs, not at
-# configure time (the tools are only needed on a bench: Debian packages openocd, stlink-tools).
+# Probe and interface are cache variables; the tool is looked up when the target runs, not at
+# configure time (only a bench needs it: scripts/bootstrap.sh --bench installs openocd and
+# stlink-tools).
 set(TJC_FLASH_TOOL openocd CACHE STRING "Flash programmer: openocd or st-flash")
 set_property(CACHE TJC_FLASH_TOOL PROPERTY STRINGS openocd st-flash)
 set(TJC_OPENOCD_INTERFACE interface/stlink.cfg CACHE STRING "openocd interface (probe) config")
 set(TJC_OPENOCD_TARGET target/stm32f4x.cfg CACHE STRING "openocd target config")
 set(TJC_OPENOCD_EXTRA "" CACHE STRING "extra openocd arguments, e.g. -c \"adapter serial XYZ\"")
 set(TJC_STFLASH_EXTRA "" CACHE STRING "extra st-flash arguments, e.g. --serial XYZ")
-find_program(TJC_OPENOCD openocd)
-find_program(TJC_STFLASH st-flash)
 set(flash_elf $<TARGET_FILE:tjc_joint_stm32f405>)
 set(flash_bin $<TARGET_FILE_DIR:tjc_joint_stm32f405>/tjc_joint_stm32f405.bin)
-if(TJC_FLASH_TOOL STREQUAL "st-flash")
-  if(TJC_STFLASH)
-    separate_arguments(stflash_extra UNIX_COMMAND "${TJC_STFLASH_EXTRA}")
-    set(flash_cmd ${TJC_STFLASH} ${stflash_extra} --reset write ${flash_bin} 0x08000000)
-  else()
-    set(flash_cmd ${CMAKE_COMMAND} -E echo
-        "flash: st-flash not found (apt-get install stlink-tools), or set TJC_FLASH_TOOL=openocd"
-        COMMAND ${CMAKE_COMMAND} -E false)
-  endif()
-else()
-  if(TJC_OPENOCD)
-    separate_arguments(openocd_extra UNIX_COMMAND "${TJC_OPENOCD_EXTRA}")
-    set(flash_cmd ${TJC_OPENOCD} -f ${TJC_OPENOCD_INTERFACE} -f ${TJC_OPENOCD_TARGET}
-        ${openocd_extra} -c "program ${flash_elf} verify reset exit")
-  else()
-    set(flash_cmd ${CMAKE_COMMAND} -E echo
-        "flash: openocd not found (apt-get install openocd), or set TJC_FLASH_TOOL=st-flash"
-        COMMAND ${CMAKE_COMMAND} -E false)
-  endif()
-endif()
+# flash.cmake finds the programmer when the target runs and explains a probe that is absent,
+# unpowered or not permitted; tests/bringup runs it against fake programmers.
+set(flash_cmd ${CMAKE_COMMAND} -DTOOL=${TJC_FLASH_TOOL} -DELF=${flash_elf} -DBIN=${flash_bin}
+    -DOPENOCD_INTERFACE=${TJC_OPENOCD_INTERFACE} -DOPENOCD_TARGET=${TJC_OPENOCD_TARGET}
+    -DOPENOCD_EXTRA=${TJC_OPENOCD_EXTRA} -DSTFLASH_EXTRA=${TJC_STFLASH_EXTRA}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/flash.cmake)
 add_custom_target(flash COMMAND ${flash_cmd} DEPENDS tjc_joint_stm32f405 USES_TERMINAL VERBATIM
   COMMENT "Flashing tjc_joint_stm32f405 with ${TJC_FLASH_TOOL}")
