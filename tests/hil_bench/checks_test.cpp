@@ -130,3 +130,48 @@ TEST(Checks, TorqueErrorFaultsAndTheImplicitChecks) {
 }
 
 }  // namespace
+
+namespace {
+
+// A record of a second-order torque response (natural frequency fn, damping z: a resonance peak
+// of 1 / (2 z sqrt(1 - z^2)) over the static gain) to the scenario's chirp, by semi-implicit
+// Euler at 100 kHz sampled at 1 kHz.
+RunRecord second_order_chirp(const Scenario& sc, double fn, double z) {
+  const Step& s = sc.steps[0];
+  RunRecord r;
+  r.spans = {{0.0, s.duration_s, true, false, ""}};
+  const double w = 2 * kPi * fn, h = 1e-5;
+  double y = 0, v = 0;
+  const double k = std::log(s.f1_hz / s.f0_hz);
+  for (int i = 0; i < static_cast<int>(s.duration_s * 1e5); ++i) {
+    const double t = i * h;
+    const double u = s.amplitude * std::sin(2 * kPi * s.f0_hz * s.duration_s *
+                                            (std::exp(k * t / s.duration_s) - 1) / k);
+    v += h * (w * w * (u - y) - 2 * z * w * v);
+    y += h * v;
+    if (i % 100 == 0) r.fast.push_back({t, static_cast<float>(y), 0, 0, 0, 0, 2, 0, u, kNaN, 0});
+  }
+  r.end_s = s.duration_s;
+  return r;
+}
+
+}  // namespace
+
+TEST(Checks, ResonancePeakOfAKnownSecondOrderSystem) {
+  Scenario sc = chirp_scenario(0.0);
+  sc.checks[0].kind = CheckKind::resonance_peak;
+  for (const double z : {0.1, 0.2, 0.4}) {
+    sc.checks[0].limit = 1.41;
+    const ScenarioResult res = evaluate(sc, second_order_chirp(sc, 15.0, z));
+    ASSERT_FALSE(res.checks.empty());
+    const double expected = 1.0 / (2 * z * std::sqrt(1 - z * z));
+    // Windows of two cycles average the gain over a band: the sharp peaks read a little low.
+    EXPECT_NEAR(res.checks[0].measured, expected, 0.15 * expected) << z;
+    EXPECT_EQ(res.checks[0].passed, expected <= 1.41) << z << ": " << res.checks[0].message;
+    EXPECT_NE(res.checks[0].message.find("at 1"), std::string::npos) << res.checks[0].message;
+  }
+  // A first-order lag has no peak: the largest gain is the low-frequency one.
+  const ScenarioResult lag = evaluate(sc, first_order_chirp(sc, 10.0));
+  EXPECT_NEAR(lag.checks[0].measured, 1.0, 0.05);
+  EXPECT_TRUE(lag.checks[0].passed);
+}
