@@ -6,7 +6,8 @@
 // SPSC queue: the tick takes the streamed setpoints and heartbeats at the head of the queue before
 // its control step, and every other command after the actuation, in order. A parameter write is
 // prepared off the interrupt by background() and installed by the tick after. Nothing here
-// allocates, blocks, throws or calls through a vtable.
+// allocates, blocks, throws or calls through a vtable. The command path's members are defined in
+// joint_commands.hpp, the parameters' in joint_param_write.hpp (both included at the end).
 #pragma once
 
 #include <atomic>
@@ -22,6 +23,7 @@
 #include "app/joint_parameters.hpp"
 #include "app/joint_tuning.hpp"
 #include "app/joint_types.hpp"
+#include "app/param_write_mailbox.hpp"
 #include "app/seqlock.hpp"
 #include "app/setpoint_gate.hpp"
 #include "app/spsc_queue.hpp"
@@ -43,9 +45,9 @@ class Joint {
   // Validates and applies a configuration; the joint is disabled afterwards with its faults
   // cleared. On error nothing changes and the joint stays as it was.
   control::ConfigError configure(const JointConfig& config) noexcept {
-    if (const control::ConfigError e = prepare(config, nullptr, prepared_)) return e;
-    install(prepared_);
-    mailbox_.store(Mailbox::idle, std::memory_order_relaxed);  // a write waiting is prepared again
+    if (const control::ConfigError e = prepare(config, nullptr, writes_.prepared())) return e;
+    install(writes_.prepared());
+    writes_.clear();  // a write waiting is prepared again
     run_.store(Run::first_tick, std::memory_order_relaxed);
     checks_.restart(tick_count_);
     faults_ = 0;
@@ -67,11 +69,7 @@ class Joint {
   // checked and its configuration prepared here; the next tick installs it, answers it and goes
   // on with the queue. Call it between ticks from the context that submits (the main loop); it
   // returns at once when nothing waits. A runner that never calls it never finishes a write.
-  void background() noexcept {
-    if (load_acquire(mailbox_) != Mailbox::requested) return;
-    prepare_write(write_);
-    store_release(mailbox_, Mailbox::prepared);
-  }
+  void background() noexcept;
 
   // Consumer side of the parameter answers (the context that publishes telemetry).
   bool take_param_result(ParamResult& result) noexcept { return results_.pop(result); }
@@ -399,257 +397,25 @@ class Joint {
   S link_angle() const noexcept { return Ops::scale_int(link_counts_, tuning_.link_rad_per_count); }
 
   enum class Outcome : uint8_t { accepted, rejected, stale };
-  // A command from the bus refused or stale: counted, and the last one kept for the endpoint's
-  // error_report (telemetry() hands both over). Parameter commands have their own answer.
-  [[gnu::noinline, gnu::cold]] Outcome refuse(const QueuedCommand& c, Outcome o) noexcept {
-    if (c.frame_id == Command::kNotFromBus) return o;
-    ++refusals_.count;
-    refusals_.id = c.frame_id;
-    refusals_.length = c.frame_length;
-    refusals_.reason =
-        o == Outcome::stale ? protocol::ErrorReason::stale : protocol::ErrorReason::refused;
-    return o;
-  }
-  void count(Outcome o) noexcept {
-    switch (o) {
-      case Outcome::accepted:
-        ++counters_.accepted;
-        break;
-      case Outcome::rejected:
-        ++counters_.rejected;
-        break;
-      case Outcome::stale:
-        ++counters_.stale;
-        break;
-    }
-  }
+  // The command path (app/joint_commands.hpp): the setpoints and heartbeats before the control
+  // step, everything else after the actuation; refusals counted and kept for the error_report.
+  [[gnu::noinline, gnu::cold]] Outcome refuse(const QueuedCommand& c, Outcome o) noexcept;
+  void count(Outcome o) noexcept;
+  void take_streamed_commands() noexcept;
+  [[gnu::noinline]] void apply_waiting_commands() noexcept;
+  static constexpr bool streamed(Command::Kind k) noexcept;
+  Outcome apply_streamed(const QueuedCommand& c) noexcept;
+  Outcome apply_command(const QueuedCommand& c) noexcept;
+  bool setpoint_valid(const QueuedCommand& c) const noexcept;
+  bool setpoint_taken_now(Command::Kind kind) const noexcept;
+  void update_accept_key() noexcept;
 
-  // Before the control step: the setpoints and heartbeats at the head of the queue. Another
-  // command stops it: that one waits, with what follows, for the end of the tick.
-  void take_streamed_commands() noexcept {
-    const bool stopped = queue_.consume_while([this](const QueuedCommand& c) {
-      if (!streamed(c.kind)) return false;
-      count(apply_streamed(c));
-      return true;
-    });
-    if (stopped) [[unlikely]]
-      commands_waiting_ = true;
-  }
-
-  // After the actuation: everything queued, in order. A drive that this turns off (a disable, a
-  // fault's zero-torque reaction) goes off now rather than at the next tick's actuation.
-  [[gnu::noinline]] void apply_waiting_commands() noexcept {
-    commands_waiting_ = false;
-    const bool was_active = behaviour_.active();
-    queue_.consume_while([this](const QueuedCommand& c) {
-      if (c.kind == Command::Kind::write_parameter) [[unlikely]]
-        return take_write(c);
-      count(apply_command(c));
-      return true;
-    });
-    if (was_active && !behaviour_.active()) {
-      hal_.drive.disable();
-      applied_ = S{};  // the next tick's observer input: nothing is applied from now on
-    }
-  }
-
-  static constexpr bool streamed(Command::Kind k) noexcept {
-    using K = Command::Kind;
-    return k == K::torque_setpoint || k == K::position_setpoint || k == K::heartbeat;
-  }
-
-  // The commands a host streams: they change references and ages, never the state.
-  Outcome apply_streamed(const QueuedCommand& c) noexcept {
-    using K = Command::Kind;
-    switch (c.kind) {
-      case K::heartbeat:
-        heartbeat_age_ticks_ = 0;
-        return Outcome::accepted;
-      // Checked in S after the conversion (saturating: a huge value stays out of range).
-      case K::torque_setpoint: {
-        if (!setpoint_valid(c)) return refuse(c, Outcome::rejected);
-        if (stale(c.sequence)) return refuse(c, Outcome::stale);
-        torque_ref_ = c.torque_or_angle;
-        fresh_setpoint(c.sequence);
-        return Outcome::accepted;
-      }
-      default: {  // position_setpoint (the only other streamed kind: no range check here)
-        if (!setpoint_valid(c)) return refuse(c, Outcome::rejected);
-        if (stale(c.sequence)) return refuse(c, Outcome::stale);
-        angle_ref_ = c.torque_or_angle;
-        velocity_ref_ = c.velocity;
-        torque_ff_ = c.torque_ff;
-        fresh_setpoint(c.sequence);
-        return Outcome::accepted;
-      }
-    }
-  }
-
-  Outcome apply_command(const QueuedCommand& c) noexcept {
-    using K = Command::Kind;
-    const bool faulted = state_ == DriveState::fault;
-    switch (c.kind) {
-      case K::heartbeat:
-      case K::torque_setpoint:
-      case K::position_setpoint:
-        return apply_streamed(c);  // queued behind a command that waited for the tick's end
-      case K::raise_fault: {
-        const auto bits = static_cast<uint16_t>(c.param_bits & kExternalFaults);
-        if (bits == 0) return Outcome::rejected;  // never from the bus
-        raise_fault(bits);
-        update_accept_key();  // for the setpoints queued behind it
-        return Outcome::accepted;
-      }
-      case K::read_parameter: {
-        const ParamResult r = read_parameter(c.param_id);
-        results_.push(r);  // lost only if the publisher stopped draining (the host times out)
-        return r.status == protocol::ParamStatus::ok ? Outcome::accepted : Outcome::rejected;
-      }
-      case K::write_parameter:
-        return Outcome::rejected;  // take_write() takes them
-      case K::clear_faults:
-        if (!faulted) return Outcome::accepted;  // nothing latched: harmless
-        faults_ = 0;
-        enter_state(DriveState::disabled);
-        return Outcome::accepted;
-      case K::ready:
-        if (state_ != DriveState::disabled && state_ != DriveState::ready)
-          return refuse(c, Outcome::rejected);
-        enter_state(DriveState::ready);
-        return Outcome::accepted;
-      case K::enable:
-        if (faulted) return refuse(c, Outcome::rejected);
-        if (state_ != DriveState::enabled) enter_state(DriveState::enabled);
-        return Outcome::accepted;
-      case K::disable:
-        if (faulted)
-          return refuse(c, Outcome::rejected);  // only clear_faults leaves the fault state
-        enter_state(DriveState::disabled);
-        return Outcome::accepted;
-      case K::quick_stop:
-        if (state_ != DriveState::enabled) return refuse(c, Outcome::rejected);
-        enter_state(DriveState::quick_stop);
-        return Outcome::accepted;
-      case K::select_mode:
-        if (faulted) return refuse(c, Outcome::rejected);
-        if (c.mode != ControlMode::torque && c.mode != ControlMode::position) {
-          return refuse(c, Outcome::rejected);
-        }
-        if (c.mode != mode_) change_mode(c.mode);
-        return Outcome::accepted;
-    }
-    return refuse(c, Outcome::rejected);
-  }
-
-  // Setpoints are checked where they are submitted (the producer's context, off the tick). The
-  // limits can change in between, by a parameter write the tick applies: the gate's version counts
-  // those changes. A setpoint found valid under the current version, of the kind the state and
-  // mode take (accept_key_), is valid; any other (checked under an older version, found invalid,
-  // or not taken now) is checked again here (the rare case).
-  bool setpoint_valid(const QueuedCommand& c) const noexcept {
-    if (c.valid_under == accept_key_) [[likely]]
-      return true;
-    return setpoint_taken_now(c.kind) && gate_.within_limits(c);
-  }
-  // Setpoints drive the enabled state's loop: torque setpoints in torque mode, position setpoints
-  // in position mode. Anywhere else they would be dropped unseen (an enable starts from a hold).
-  bool setpoint_taken_now(Command::Kind kind) const noexcept {
-    if (state_ != DriveState::enabled) return false;
-    return (kind == Command::Kind::position_setpoint) == (mode_ == ControlMode::position);
-  }
-  void update_accept_key() noexcept {
-    const uint32_t version = gate_.version();
-    accept_key_ = state_ != DriveState::enabled ? Gate::kAcceptNothing
-                  : mode_ == ControlMode::position
-                      ? Gate::key_of(version, Command::Kind::position_setpoint)
-                      : Gate::key_of(version, Command::Kind::torque_setpoint);
-  }
-
-  ParamResult read_parameter(uint16_t id) const noexcept {
-    ParamResult r{id};
-    const protocol::ParamInfo* info = protocol::find_parameter(id);
-    if (info == nullptr) return r;
-    r.type = info->type;
-    r.status = protocol::ParamStatus::ok;
-    if (read_joint_parameter(config_, id, r.bits)) return r;
-    switch (static_cast<protocol::ParamId>(id)) {
-      case protocol::ParamId::commands_stale_count:
-        r.bits = counters_.stale;
-        return r;
-      case protocol::ParamId::commands_dropped_count:
-        r.bits = counters_.dropped;
-        return r;
-      case protocol::ParamId::control_jitter_max_us:
-        r.bits = timing_.jitter_max_us;
-        return r;
-      case protocol::ParamId::control_jitter_last_us:
-        r.bits = timing_.jitter_last_us;
-        return r;
-      case protocol::ParamId::control_overrun_count:
-        r.bits = timing_.overruns;
-        return r;
-      case protocol::ParamId::command_age_ms: {
-        const uint64_t us = uint64_t{command_age_ticks_} * tuning_.period_us;
-        r.bits = us / 1000u > 0xFFFF'FFFFu ? 0xFFFF'FFFFu : static_cast<uint32_t>(us / 1000u);
-        return r;
-      }
-      default:
-        break;
-    }
-    r.status = protocol::ParamStatus::unknown_param;  // not the joint's (the endpoint's)
-    return r;
-  }
-
-  // A parameter write, checked in the spec's order (id, access, type, range), then for consistency
-  // with the rest of the configuration (here, off the tick: background()), then for the drive
-  // state at the tick that installs it (finish_write): gains change only with the drive off, so a
-  // write never bumps a running loop. Nothing changes unless the answer is ok.
-  void prepare_write(const QueuedCommand& c) noexcept {
-    protocol::ParamWrite w;
-    w.param_id = c.param_id;
-    w.type = c.param_type;
-    w.value = c.param_bits;
-    write_status_ = protocol::check_param_write(w);
-    if (write_status_ != protocol::ParamStatus::ok) return;
-    JointConfig next = config_;  // the tick changes config_ only in finish_write()
-    if (!write_joint_parameter(next, c.param_id, c.param_bits)) {
-      write_status_ = protocol::ParamStatus::unknown_param;
-    } else if (prepare(next, &config_, prepared_)) {
-      write_status_ = protocol::ParamStatus::refused;
-    }
-  }
-
-  // The write at the head of the queue, in the tick: handed to background() (it stays queued, and
-  // the commands behind it wait: their order is kept), then, once prepared, answered and
-  // installed. True when it is done (off the queue).
-  bool take_write(const QueuedCommand& c) noexcept {
-    switch (load_acquire(mailbox_)) {
-      case Mailbox::idle:
-        write_ = c;
-        store_release(mailbox_, Mailbox::requested);
-        return false;
-      case Mailbox::requested:
-        return false;  // background() has not run yet
-      case Mailbox::prepared:
-        break;
-    }
-    count(finish_write(c));
-    mailbox_.store(Mailbox::idle, std::memory_order_relaxed);
-    return true;
-  }
-  [[gnu::noinline]] Outcome finish_write(const QueuedCommand& c) noexcept {
-    ParamResult r = read_parameter(c.param_id);  // its type, and its value unless it changes
-    r.status = write_status_;
-    if (r.status == protocol::ParamStatus::ok && behaviour_.active()) {
-      r.status = protocol::ParamStatus::refused;
-    }
-    if (r.status == protocol::ParamStatus::ok) {
-      install(prepared_);
-      read_joint_parameter(config_, c.param_id, r.bits);
-    }
-    results_.push(r);  // lost only if the publisher stopped draining (the host times out)
-    return r.status == protocol::ParamStatus::ok ? Outcome::accepted : Outcome::rejected;
-  }
+  // Parameters (app/joint_param_write.hpp): reads answered in the tick, writes prepared by
+  // background() and installed by the tick.
+  ParamResult read_parameter(uint16_t id) const noexcept;
+  protocol::ParamStatus prepare_write(const QueuedCommand& c, Prepared& p) noexcept;
+  bool take_write(const QueuedCommand& c) noexcept;
+  [[gnu::noinline]] Outcome finish_write(const QueuedCommand& c) noexcept;
 
   // A setpoint repeating the last accepted sequence number is a stale repeat (a host stuck
   // resending): it neither changes the reference nor feeds the command timeout.
@@ -815,13 +581,11 @@ class Joint {
   Refusals refusals_{};
   JointConfig config_{};
   SpscQueue<ParamResult, kCommandQueueDepth> results_{};
-  // A parameter write between the tick and background() (take_write): the tick writes write_ and
-  // then requests; background() writes prepared_ and write_status_ and then answers.
-  enum class Mailbox : uint8_t { idle, requested, prepared };
-  std::atomic<Mailbox> mailbox_{Mailbox::idle};
-  QueuedCommand write_{};
-  protocol::ParamStatus write_status_ = protocol::ParamStatus::ok;
-  Prepared prepared_{};
+  // A parameter write between the tick and background() (take_write).
+  ParamWriteMailbox<QueuedCommand, Prepared> writes_{};
 };
 
 }  // namespace tjc::app
+
+#include "app/joint_commands.hpp"
+#include "app/joint_param_write.hpp"
