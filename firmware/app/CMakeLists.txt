@@ -10,3 +10,10 @@ math(EXPR tjc_firmware_version
      "(${PROJECT_VERSION_MAJOR} << 16) | (${PROJECT_VERSION_MINOR} << 8) | ${PROJECT_VERSION_PATCH}"
      OUTPUT_FORMAT HEXADECIMAL)
 target_compile_definitions(tjc_app PUBLIC TJC_FIRMWARE_VERSION=${tjc_firmware_version}u)
+
+# Host only: every member of the templates above instantiated once (lint/instances.cpp), so the
+# host build compiles these headers with the project's warnings and scripts/lint.sh reads them.
+if(NOT CMAKE_CROSSCOMPILING)
+  add_library(tjc_app_instances OBJECT lint/instances.cpp)
+  target_link_libraries(tjc_app_instances PRIVATE tjc_app tjc_warnings)
+endif()

@@ -101,12 +101,7 @@ class Joint {
     std::atomic_signal_fence(std::memory_order_seq_cst);
     // 0. Timing: the interval since the last tick, by the HAL clock (a late interrupt is a fault
     // raised in step 5). The low 32 bits of the microseconds: only differences are used.
-    uint32_t now_us;
-    if constexpr (hal::LowWordClock<decltype(hal_.clock)>) {
-      now_us = hal_.clock.now_us32();
-    } else {
-      now_us = static_cast<uint32_t>(hal_.clock.now_us());
-    }
+    const uint32_t now_us = low_word_us(hal_.clock);
     // 1. Read sensors.
     const int32_t motor_counts = hal_.motor_encoder.read_counts();
     const uint32_t link_code = hal_.link_encoder.read_code();
@@ -217,6 +212,16 @@ class Joint {
   }
 
   enum class Run : uint8_t { unconfigured, first_tick, running, timing_suspended };
+
+  // A clock that has them reads the low 32 bits itself (hal::LowWordClock).
+  template <class Clock>
+  static uint32_t low_word_us(Clock& clock) noexcept {
+    if constexpr (hal::LowWordClock<Clock>) {
+      return clock.now_us32();
+    } else {
+      return static_cast<uint32_t>(clock.now_us());
+    }
+  }
 
   // The first tick after configure(): the encoders' references (zero increments) and an on-time
   // previous tick (no jitter). A tick while the timing checks are suspended: on time.

@@ -77,8 +77,10 @@ constexpr std::size_t rule_index(DriveState state, ControlMode mode, bool holdin
          static_cast<std::size_t>(reaction);
 }
 // behaviour_of() for every combination (Joint::update_behaviour()).
-inline constexpr std::array<Behaviour, 5 * 2 * 2 * 4> kRules = [] {
-  std::array<Behaviour, 5 * 2 * 2 * 4> rules{};
+inline constexpr std::size_t kRuleCount =
+    std::size_t{5} * 2 * 2 * 4;  // state, mode, hold, reaction
+inline constexpr std::array<Behaviour, kRuleCount> kRules = [] {
+  std::array<Behaviour, kRuleCount> rules{};
   for (unsigned s = 0; s < 5; ++s) {
     for (unsigned m = 0; m < 2; ++m) {
       for (unsigned h = 0; h < 2; ++h) {

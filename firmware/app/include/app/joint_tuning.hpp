@@ -48,8 +48,14 @@ struct JointTuning {
 
 namespace tuning_detail {
 
+// To the nearest tick, halves up. Truncate, then compare the exact remainder with one half (x + 0.5
+// would round 0.49999999999999994 up).
 inline uint32_t ticks_for(double seconds, double period_s) noexcept {
-  return seconds > 0.0 ? static_cast<uint32_t>(seconds / period_s + 0.5) : 0u;
+  if (!(seconds > 0.0)) return 0u;
+  const double ticks = seconds / period_s;
+  auto whole = static_cast<uint32_t>(ticks);
+  if (ticks - static_cast<double>(whole) >= 0.5) ++whole;
+  return whole;
 }
 
 // 0 s disables the timeout: an age no tick count exceeds.

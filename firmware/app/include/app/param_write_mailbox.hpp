@@ -40,10 +40,11 @@ class ParamWriteMailbox {
   }
 
  private:
-  std::atomic<State> state_{State::idle};
+  // The large members first: no holes after the one-byte ones.
   Request request_{};
-  protocol::ParamStatus status_ = protocol::ParamStatus::ok;
   Prepared prepared_{};
+  std::atomic<State> state_{State::idle};
+  protocol::ParamStatus status_ = protocol::ParamStatus::ok;
 };
 
 }  // namespace tjc::app
