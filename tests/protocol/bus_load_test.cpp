@@ -24,17 +24,6 @@ double fd_frame_time_us(std::size_t payload_bytes, uint32_t arbitration_bps, uin
       data_bps);
 }
 
-TEST(ProtocolFdLengths, PaddedToTheNextFdLength) {
-  for (std::size_t n = 0; n <= 64; ++n) {
-    const std::size_t p = fd_padded_length(n);
-    EXPECT_GE(p, n);
-    EXPECT_TRUE(is_fd_length(p)) << n;
-    EXPECT_EQ(is_fd_length(n), p == n) << n;
-  }
-  EXPECT_EQ(fd_padded_length(29), 32u);
-  EXPECT_EQ(fd_padded_length(65), 0u);
-}
-
 double percent_per_period(double us) {
   return 100.0 * us * kBusLoadTargets.rate_hz / 1e6;
 }

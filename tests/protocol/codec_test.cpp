@@ -9,6 +9,7 @@
 #include <limits>
 #include <type_traits>
 
+#include "hal/can_port.hpp"
 #include "protocol_test_support.hpp"
 
 namespace {
@@ -376,7 +377,7 @@ TEST(SignalTable, IsConsistentWithTheMessages) {
     EXPECT_EQ(m.first_signal, next) << m.name;
     next += m.signal_count;
     EXPECT_EQ(find_message(m.function), &m);
-    EXPECT_TRUE(is_fd_length(m.fd_length)) << m.name;
+    EXPECT_TRUE(tjc::hal::valid_fd_length(m.fd_length)) << m.name;
     EXPECT_LE(m.classic_length, 8) << m.name;
     for (std::size_t i = m.first_signal; i < m.first_signal + m.signal_count; ++i) {
       const SignalInfo& s = kSignals[i];

@@ -12,9 +12,8 @@ static_assert(TelemetryFast::can_id(5) == ((6u << 6) | 5u));
 static_assert(function_of(TelemetryFast::can_id(63)) == TelemetryFast::kFunction);
 static_assert(node_of(TelemetryFast::can_id(63)) == 63);
 
-// Telemetry stays within a classic frame; FD lengths are real FD lengths.
+// Telemetry stays within a classic frame (that FD lengths are DLC steps: app/can_endpoint.hpp).
 static_assert(TelemetryFast::kClassicLength <= 8 && TelemetrySlow::kClassicLength <= 8);
-static_assert(is_fd_length(TorqueGroup::kFdLength) && is_fd_length(RawTick::kFdLength));
 
 // The error reasons 1..3 are the DecodeStatus values (tools print either).
 static_assert(static_cast<uint8_t>(ErrorReason::wrong_length) ==

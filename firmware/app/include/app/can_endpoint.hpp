@@ -52,6 +52,15 @@ constexpr Command::Kind to_kind(protocol::Command c) {
 
 }  // namespace endpoint_detail
 
+// Every FD layout of the spec has a length an FD frame can carry (the generator checks the spec
+// too; the DLC steps are the HAL's, hal/can_port.hpp, the one table of them).
+static_assert([] {
+  for (const protocol::MessageInfo& m : protocol::kMessages) {
+    if (!hal::valid_fd_length(m.fd_length)) return false;
+  }
+  return true;
+}());
+
 template <hal::CanPort Port, class JointT>
 class CanEndpoint {
  public:

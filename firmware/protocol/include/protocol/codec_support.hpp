@@ -102,20 +102,6 @@ constexpr bool node_in_scope(NodeScope scope, uint8_t node) noexcept {
   return false;
 }
 
-// CAN FD payload lengths: 0..8, 12, 16, 20, 24, 32, 48, 64.
-constexpr bool is_fd_length(std::size_t n) noexcept {
-  return n <= 8 || n == 12 || n == 16 || n == 20 || n == 24 || n == 32 || n == 48 || n == 64;
-}
-// The FD frame length that carries n bytes (n padded up to the next DLC step); 0 if n > 64.
-constexpr std::size_t fd_padded_length(std::size_t n) noexcept {
-  constexpr std::size_t kSteps[] = {12, 16, 20, 24, 32, 48, 64};
-  if (n <= 8) return n;
-  for (const std::size_t s : kSteps) {
-    if (n <= s) return s;
-  }
-  return 0;
-}
-
 // A frame as a CAN driver sees it (encode_frame fills one); the same fields as hal::CanFrame,
 // which the protocol does not include (it depends on nothing). Standard identifiers only:
 // receivers pass extended (29-bit) and remote frames to neither decode_frame nor decode.
