@@ -27,6 +27,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import types
 
 TIMEOUT_S = 30  # generous for a loaded 2-core machine: the cases themselves take < 1 s
 MEMORY_LIMIT = 4 << 30  # address space per tool: a runaway read fails, not the machine
@@ -51,7 +52,7 @@ def limit_memory():
 
 class Case:
     def __init__(self, name, tool, args, needle=None, expect="fail", inputs=(), absent=(),
-                 present=(), stdout_path=None, ok_codes=(0,)):
+                 present=(), stdout_path=None, ok_codes=(0,), fail_codes=None, needs=None):
         self.name, self.tool, self.args = name, tool, list(args)
         self.needle = needle  # must appear in stdout+stderr (the option or the file)
         self.expect = expect  # "fail": non-zero exit; "ok": an exit in ok_codes
@@ -60,11 +61,13 @@ class Case:
         self.present = list(present)  # must exist afterwards (the literal output path)
         self.stdout_path = stdout_path
         self.ok_codes = ok_codes
+        self.fail_codes = fail_codes  # with expect "fail": the exit status must be one of these
+        self.needs = needs  # another tool that must be built (canif: SocketCAN support)
 
 
 def run_case(case, tools, work, verbose):
     exe = tools.get(case.tool)
-    if exe is None:
+    if exe is None or (case.needs and case.needs not in tools):
         return None  # tool not built (canif without SocketCAN)
     before = {p: sha256(p) for p in case.inputs}
     for p in case.absent + case.present:
@@ -91,6 +94,8 @@ def run_case(case, tools, work, verbose):
             problems.append(f"crashed with signal {-rc}")
         elif case.expect == "fail" and rc == 0:
             problems.append("exit status 0 (silent failure)")
+        elif case.expect == "fail" and case.fail_codes and rc not in case.fail_codes:
+            problems.append(f"exit status {rc}, wanted one of {case.fail_codes}")
         elif case.expect == "ok" and rc not in case.ok_codes:
             problems.append(f"exit status {rc}, wanted one of {case.ok_codes}")
         if case.needle and case.needle not in text:
@@ -151,35 +156,43 @@ def play_interrupt_case(tools, work, verbose):
     return not problems
 
 
-def cases(work, config, scenario):
-    d = os.path.join(work, "a_directory")
-    fifo = os.path.join(work, "a_fifo")
-    missing = os.path.join(work, "no_such_folder", "out.csv")
-    cfg = os.path.join(work, "config.toml")
-    log = os.path.join(work, "session.log")
-    raw = os.path.join(work, "raw.log")
-    sc = os.path.join(work, "scenario.toml")
-    injected = os.path.join(work, "INJECTED")
-    # The tools run in `work`, so an injected `touch INJECTED` would create `injected`.
-    quoted = os.path.join(work, "b'$(touch INJECTED)'")
-    dollar_dir = os.path.join(work, "r$(touch INJECTED)")
+def numbers(c, prefix, tool, base, option, values, needle=None):
+    """A case per value of a number option: each must be refused, naming the option."""
+    for v in values:
+        tag = {"nan": "nan", "inf": "inf", "-inf": "minus_inf"}.get(v, v.replace("-", "minus_"))
+        c.append(Case(f"{prefix}.{option.strip('-')}_{tag}", tool, base + [option, v],
+                      needle or option))
+
+
+BAD = ["nan", "inf", "-1", "1e300"]
+
+
+def paths(work):
+    """The scratch files the cases use (main() creates them in `work`)."""
+    return types.SimpleNamespace(
+        work=work, d=os.path.join(work, "a_directory"), fifo=os.path.join(work, "a_fifo"),
+        missing=os.path.join(work, "no_such_folder", "out.csv"),
+        cfg=os.path.join(work, "config.toml"), log=os.path.join(work, "session.log"),
+        raw=os.path.join(work, "raw.log"), sc=os.path.join(work, "scenario.toml"),
+        injected=os.path.join(work, "INJECTED"),
+        # The tools run in `work`, so an injected `touch INJECTED` would create `injected`.
+        quoted=os.path.join(work, "b'$(touch INJECTED)'"),
+        dollar_dir=os.path.join(work, "r$(touch INJECTED)"),
+        short_store=os.path.join(work, "short_store.bin"))
+
+def joint_sil_cases(p):
+    """joint_sil: numbers, outputs, configurations and parameter stores."""
+    work, d, fifo, missing = p.work, p.d, p.fifo, p.missing
+    cfg, injected, quoted, short_store = p.cfg, p.injected, p.quoted, p.short_store
     c = []
-
-    def numbers(prefix, tool, base, option, values, needle=None):
-        for v in values:
-            tag = {"nan": "nan", "inf": "inf", "-inf": "minus_inf"}.get(v, v.replace("-", "minus_"))
-            c.append(Case(f"{prefix}.{option.strip('-')}_{tag}", tool, base + [option, v],
-                          needle or option))
-
-    bad = ["nan", "inf", "-1", "1e300"]
-    # ---- joint_sil
     js = ["--quiet", "--duration", "0.05"]
-    numbers("joint_sil", "joint_sil", ["--quiet"], "--duration", bad + ["-inf"])
-    numbers("joint_sil", "joint_sil", js, "--seed", ["-3", "1e30"])
+    numbers(c, "joint_sil", "joint_sil", ["--quiet"], "--duration", BAD + ["-inf"])
+    numbers(c, "joint_sil", "joint_sil", js, "--seed", ["-3", "1e30"])
     for name, path in [("dev_full", "/dev/full"), ("proc", "/proc/x.csv"), ("directory", d),
                        ("missing_folder", missing)]:
         c.append(Case(f"joint_sil.csv_{name}", "joint_sil", js + ["--csv", path], path))
-        c.append(Case(f"joint_sil.summary_{name}", "joint_sil", js + ["--summary-json", path], path))
+        c.append(Case(f"joint_sil.summary_{name}", "joint_sil", js + ["--summary-json", path],
+                      path))
     c.append(Case("joint_sil.summary_nonexistent", "joint_sil",
                   js + ["--summary-json", "/nonexistent/m.json"], "/nonexistent/m.json"))
     for name, path in [("directory", d), ("dev_zero", "/dev/zero"), ("fifo", fifo)]:
@@ -193,22 +206,35 @@ def cases(work, config, scenario):
                   expect="ok", absent=[injected], present=[quoted + ".png"]))
     c.append(Case("joint_sil.stdout_dev_full", "joint_sil", ["--duration", "0.05"],
                   "standard output", stdout_path="/dev/full"))
+    # A parameter store that is no flash image: refused as an input (8) before any socket opens,
+    # so no CAN interface is needed (but joint_sil must be built with SocketCAN: canif is then).
+    for name, path in [("directory", d), ("dev_zero", "/dev/zero"), ("fifo", fifo),
+                       ("wrong_size", short_store)]:
+        c.append(Case(f"joint_sil.param_store_{name}", "joint_sil",
+                      js + ["--can", "vcan_none", "--node", "1", "--param-store", path], path,
+                      inputs=[short_store], fail_codes=(8,), needs="canif"))
+    return c
 
-    # ---- jointctl (simulated joints)
+
+def jointctl_cases(p):
+    """jointctl on simulated joints: numbers, outputs and configurations."""
+    work, d, fifo, missing = p.work, p.d, p.fifo, p.missing
+    cfg = p.cfg
+    c = []
     sil = ["--sil", "1"]
-    numbers("jointctl", "jointctl", sil + ["record", "-o", os.path.join(work, "r.log")], "-d",
-            bad, "duration")
-    numbers("jointctl", "jointctl", sil + ["stream", "-o", os.path.join(work, "t.csv")],
+    numbers(c, "jointctl", "jointctl", sil + ["record", "-o", os.path.join(work, "r.log")], "-d",
+            BAD, "duration")
+    numbers(c, "jointctl", "jointctl", sil + ["stream", "-o", os.path.join(work, "t.csv")],
             "--duration", ["nan", "inf"])
-    numbers("jointctl", "jointctl", sil + ["mode", "torque", "enable", "torque", "1"], "--hold",
-            bad)
-    numbers("jointctl", "jointctl", sil + ["torque", "1", "--hold", "0.05"], "--rate",
+    numbers(c, "jointctl", "jointctl", sil + ["mode", "torque", "enable", "torque", "1"], "--hold",
+            BAD)
+    numbers(c, "jointctl", "jointctl", sil + ["torque", "1", "--hold", "0.05"], "--rate",
             ["nan", "inf", "-5", "1e300"])
-    numbers("jointctl", "jointctl", sil + ["position", "0.1", "--hold", "0.05"], "--rate",
+    numbers(c, "jointctl", "jointctl", sil + ["position", "0.1", "--hold", "0.05"], "--rate",
             ["nan"])
-    numbers("jointctl", "jointctl", sil + ["position", "0.1"], "--velocity", ["nan", "inf"])
-    numbers("jointctl", "jointctl", sil + ["list"], "--timeout", ["nan", "inf", "-1"])
-    numbers("jointctl", "jointctl", sil + ["latency", "-c", "3"], "--interval", ["nan", "-1"])
+    numbers(c, "jointctl", "jointctl", sil + ["position", "0.1"], "--velocity", ["nan", "inf"])
+    numbers(c, "jointctl", "jointctl", sil + ["list"], "--timeout", ["nan", "inf", "-1"])
+    numbers(c, "jointctl", "jointctl", sil + ["latency", "-c", "3"], "--interval", ["nan", "-1"])
     c.append(Case("jointctl.torque_value_nan", "jointctl", sil + ["torque", "nan"], "torque_nm"))
     c.append(Case("jointctl.torque_value_inf", "jointctl", sil + ["torque", "--", "-inf"],
                   "torque_nm"))
@@ -233,8 +259,15 @@ def cases(work, config, scenario):
                   inputs=[cfg]))
     c.append(Case("jointctl.stdout_dev_full", "jointctl", sil + ["list"], "standard output",
                   stdout_path="/dev/full"))
+    return c
 
-    # ---- can_replay
+
+def can_replay_cases(p):
+    """can_replay: outputs that are inputs, unreadable logs, numbers."""
+    work, d, fifo, missing = p.work, p.d, p.fifo, p.missing
+    cfg, log, raw, injected = p.cfg, p.log, p.raw, p.injected
+    quoted = p.quoted
+    c = []
     c.append(Case("can_replay.decode_output_is_the_input", "can_replay",
                   ["decode", log, "-o", log], log, inputs=[log]))
     c.append(Case("can_replay.decode_output_is_the_input_spelled_otherwise", "can_replay",
@@ -263,25 +296,31 @@ def cases(work, config, scenario):
     c.append(Case("can_replay.firmware_plot_path_with_quotes", "can_replay",
                   ["firmware", raw, "-q", "--plot", quoted + "-fw.png"], expect="ok",
                   ok_codes=(0, 1), inputs=[raw], absent=[injected], present=[quoted + "-fw.png"]))
-    numbers("can_replay", "can_replay", ["decode", log, "-q", "-o", "/dev/null"], "--from",
+    numbers(c, "can_replay", "can_replay", ["decode", log, "-q", "-o", "/dev/null"], "--from",
             ["nan", "inf", "-1"])
-    numbers("can_replay", "can_replay", ["decode", log, "-q", "-o", "/dev/null"], "--to",
+    numbers(c, "can_replay", "can_replay", ["decode", log, "-q", "-o", "/dev/null"], "--to",
             ["nan", "-inf"])
-    numbers("can_replay", "can_replay", ["decode", log, "-q", "-o", "/dev/null"],
+    numbers(c, "can_replay", "can_replay", ["decode", log, "-q", "-o", "/dev/null"],
             "--show-errors", ["-1", "nan"])
-    numbers("can_replay", "can_replay", ["play", log, "--dry-run"], "--speed",
+    numbers(c, "can_replay", "can_replay", ["play", log, "--dry-run"], "--speed",
             ["nan", "inf", "-1", "0", "1e300"])
-    numbers("can_replay", "can_replay", ["firmware", raw, "-q"], "--tolerance",
+    numbers(c, "can_replay", "can_replay", ["firmware", raw, "-q"], "--tolerance",
             ["nan", "inf", "-1"])
-    numbers("can_replay", "can_replay", ["synth", "-o", os.path.join(work, "synth.log")],
+    numbers(c, "can_replay", "can_replay", ["synth", "-o", os.path.join(work, "synth.log")],
             "--frames", ["-1", "1e30", "nan"])
     c.append(Case("can_replay.decode_stdout_dev_full", "can_replay", ["decode", log, "-q"],
                   "standard output", stdout_path="/dev/full", inputs=[log]))
     c.append(Case("can_replay.play_stdout_dev_full", "can_replay",
                   ["play", log, "--dry-run", "--speed", "1000"], "standard output",
                   stdout_path="/dev/full", inputs=[log]))
+    return c
 
-    # ---- hil_bench
+
+def hil_bench_cases(p):
+    """hil_bench: outputs, scenarios and configurations."""
+    d, fifo, missing, cfg = p.d, p.fifo, p.missing, p.cfg
+    sc, injected, dollar_dir = p.sc, p.injected, p.dollar_dir
+    c = []
     hb = ["--quiet"]
     for name, path in [("dev_full", "/dev/full"), ("proc", "/proc/x.xml"), ("directory", d),
                        ("missing_folder", missing)]:
@@ -299,28 +338,43 @@ def cases(work, config, scenario):
         c.append(Case(f"hil_bench.scenario_{name}", "hil_bench", hb + [path], path))
         c.append(Case(f"hil_bench.sil_config_{name}", "hil_bench", hb + ["--sil-config", path, sc],
                       path, inputs=[sc]))
-    numbers("hil_bench", "hil_bench", hb + [sc], "--node", ["nan", "-1", "1e30"])
+    numbers(c, "hil_bench", "hil_bench", hb + [sc], "--node", ["nan", "-1", "1e30"])
     c.append(Case("hil_bench.report_folder_with_dollar", "hil_bench",
                   hb + ["--report", dollar_dir, sc], expect="ok", inputs=[sc], absent=[injected],
                   present=[os.path.join(dollar_dir, "report.md")]))
+    return c
 
-    # ---- busload
-    numbers("busload", "busload", [], "--bitrate", bad + ["-inf"])
-    numbers("busload", "busload", ["--fd"], "--data-bitrate", ["nan", "inf", "-1"])
-    numbers("busload", "busload", [], "--joints", ["-1", "0", "1e30", "nan"])
+
+def busload_cases(p):
+    """busload: numbers and standard output."""
+    c = []
+    numbers(c, "busload", "busload", [], "--bitrate", BAD + ["-inf"])
+    numbers(c, "busload", "busload", ["--fd"], "--data-bitrate", ["nan", "inf", "-1"])
+    numbers(c, "busload", "busload", [], "--joints", ["-1", "0", "1e30", "nan"])
     c.append(Case("busload.rate_nan", "busload", ["--rate", "telemetry_fast=nan"],
                   "telemetry_fast=nan"))
     c.append(Case("busload.rate_inf", "busload", ["--rate", "telemetry_fast=inf"],
                   "telemetry_fast=inf"))
     c.append(Case("busload.stdout_dev_full", "busload", ["--json"], "standard output",
                   stdout_path="/dev/full"))
-
-    # ---- canif (numbers are checked before the interface is looked at)
-    numbers("canif", "canif", ["tjc-no-such-can", "--bitrate", "500000"], "--sample-point",
-            ["nan", "inf", "-1", "2"])
-    numbers("canif", "canif", ["tjc-no-such-can"], "--bitrate", ["nan", "-1", "1e30"])
-    numbers("canif", "canif", ["tjc-no-such-can"], "--restart-ms", ["nan", "-1", "1e30"])
     return c
+
+
+def canif_cases(p):
+    """canif: numbers are checked before the interface is looked at."""
+    c = []
+    numbers(c, "canif", "canif", ["tjc-no-such-can", "--bitrate", "500000"], "--sample-point",
+            ["nan", "inf", "-1", "2"])
+    numbers(c, "canif", "canif", ["tjc-no-such-can"], "--bitrate", ["nan", "-1", "1e30"])
+    numbers(c, "canif", "canif", ["tjc-no-such-can"], "--restart-ms", ["nan", "-1", "1e30"])
+    return c
+
+
+def cases(work):
+    p = paths(work)
+    tools = (joint_sil_cases, jointctl_cases, can_replay_cases, hil_bench_cases, busload_cases,
+             canif_cases)
+    return [case for f in tools for case in f(p)]
 
 
 def main():
@@ -359,6 +413,8 @@ def main():
     fifo = os.path.join(work, "a_fifo")
     if not os.path.exists(fifo):
         os.mkfifo(fifo)
+    with open(os.path.join(work, "short_store.bin"), "wb") as f:
+        f.write(bytes(100))  # not the 32 KiB of two 16 KiB sectors
     shutil.copy(a.config, os.path.join(work, "config.toml"))
     shutil.copy(a.scenario, os.path.join(work, "scenario.toml"))
     cr = tools["can_replay"]
@@ -375,7 +431,7 @@ def main():
         shutil.copy(os.path.join(work, f), pristine)
 
     passed = failed = 0
-    for case in cases(work, a.config, a.scenario):
+    for case in cases(work):
         if a.k and a.k not in case.name:
             continue
         for f in inputs:

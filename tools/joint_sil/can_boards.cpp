@@ -7,9 +7,12 @@
 #include <cstdio>
 #include <memory>
 #include <optional>
+#include <string>
 
 #include "hal/socketcan_port.hpp"
 #include "sil_board.hpp"
+#include "tool_common/exit_codes.hpp"
+#include "tool_common/files.hpp"
 
 namespace tjc::sil {
 
@@ -39,10 +42,16 @@ int run_boards_on_can(const SilConfig& config, control::Compensation compensatio
     const uint8_t node = o.nodes[i];
     sim::FileFlash* store = nullptr;
     if (!o.param_stores.empty()) {
-      sim::FileFlash::OpenResult f = sim::FileFlash::open(o.param_stores.at(i));
+      // A directory, a FIFO (whose open would wait for a writer) or a device is no flash image.
+      const std::string& path = o.param_stores.at(i);
+      if (const std::string e = tools::check_regular_or_missing(path); !e.empty()) {
+        std::fprintf(stderr, "joint_sil: --param-store %s\n", e.c_str());
+        return tools::kInput;
+      }
+      sim::FileFlash::OpenResult f = sim::FileFlash::open(path);
       if (!f) {
         std::fprintf(stderr, "joint_sil: %s\n", f.error.c_str());
-        return 2;
+        return tools::kInput;
       }
       stores.push_back(std::move(f.flash));
       store = stores.back().get();

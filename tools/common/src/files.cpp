@@ -74,6 +74,16 @@ std::string check_stream_input(const std::string& path) {
   return path + ": " + kind_of(st.st_mode);
 }
 
+std::string check_regular_or_missing(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    if (errno == ENOENT) return {};
+    return path + ": cannot open: " + std::strerror(errno);
+  }
+  if (S_ISREG(st.st_mode)) return {};
+  return path + ": " + kind_of(st.st_mode);
+}
+
 bool same_file(const std::string& a, const std::string& b) {
   if (a == "-" || b == "-") return false;
   struct stat sa {

@@ -22,6 +22,10 @@ std::string read_regular_file(const std::string& path, std::size_t max_bytes, st
 // refused: directories and devices (/dev/zero would be an endless read). Empty when acceptable.
 std::string check_stream_input(const std::string& path);
 
+// For a file a tool reads if it is there and creates if not (joint_sil --param-store): empty when
+// it is missing or a regular file; else a message naming it ("PATH: is a directory", ...).
+std::string check_regular_or_missing(const std::string& path);
+
 // True when both paths name the same existing file (device and inode, not the spelling).
 bool same_file(const std::string& a, const std::string& b);
 
