@@ -13,6 +13,7 @@
 // between, enables are refused (store_pending). Bus-off recovery: watch_bus_state().
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
 
@@ -52,14 +53,10 @@ constexpr Command::Kind to_kind(protocol::Command c) {
 
 }  // namespace endpoint_detail
 
-// Every FD layout of the spec has a length an FD frame can carry (the generator checks the spec
-// too; the DLC steps are the HAL's, hal/can_port.hpp, the one table of them).
-static_assert([] {
-  for (const protocol::MessageInfo& m : protocol::kMessages) {
-    if (!hal::valid_fd_length(m.fd_length)) return false;
-  }
-  return true;
-}());
+// Every FD layout of the spec has a length an FD frame carries (the DLC steps: hal/can_port.hpp).
+static_assert(std::ranges::all_of(protocol::kMessages, [](const protocol::MessageInfo& m) {
+  return hal::valid_fd_length(m.fd_length);
+}));
 
 template <hal::CanPort Port, class JointT>
 class CanEndpoint {
