@@ -86,7 +86,26 @@ def reachable(graph, root):
     return seen
 
 
-def main():
+def source_frames(elf, prefix, pcs):
+    """{pc: [(function, file:line), ...]}, innermost inlined frame first (addr2line -i)."""
+    a2l = subprocess.run([tool(prefix, "addr2line"), "-e", elf, "-f", "-C", "-i", "-a"]
+                         + [f"0x{pc:x}" for pc in pcs], check=True, capture_output=True,
+                         text=True).stdout.splitlines()
+    # addr2line -a -i: the address line, then (function, file:line) pairs, innermost first.
+    where = {}
+    i = 0
+    while i < len(a2l):
+        pc = int(a2l[i], 16)
+        i += 1
+        frames = []
+        while i + 1 < len(a2l) and not re.match(r"^0x[0-9a-f]+$", a2l[i]):
+            frames.append((a2l[i], a2l[i + 1]))
+            i += 2
+        where[pc] = frames
+    return where
+
+
+def parse_args():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--elf", required=True)
     ap.add_argument("--machine", required=True)
@@ -109,7 +128,11 @@ def main():
     ap.add_argument("--per-call", help="write each profiled call's instruction count, one per line "
                                        "(call number, count), to this file")
     ap.add_argument("--timeout", type=float, default=300)
-    a = ap.parse_args()
+    return ap.parse_args()
+
+
+def main():
+    a = parse_args()
 
     funcs = functions(a.elf, a.prefix)
     matches = [f for f in funcs if a.function in f[2]]
@@ -191,20 +214,7 @@ def main():
         sys.exit(f"profile_tick: the function was called {calls} times")
 
     pcs = sorted(counts)
-    a2l = subprocess.run([tool(a.prefix, "addr2line"), "-e", a.elf, "-f", "-C", "-i", "-a"]
-                         + [f"0x{pc:x}" for pc in pcs], check=True, capture_output=True,
-                         text=True).stdout.splitlines()
-    # addr2line -a -i: the address line, then (function, file:line) pairs, innermost first.
-    where = {}
-    i = 0
-    while i < len(a2l):
-        pc = int(a2l[i], 16)
-        i += 1
-        frames = []
-        while i + 1 < len(a2l) and not re.match(r"^0x[0-9a-f]+$", a2l[i]):
-            frames.append((a2l[i], a2l[i + 1]))
-            i += 2
-        where[pc] = frames
+    where = source_frames(a.elf, a.prefix, pcs)
     root_dir = os.path.commonpath([os.path.abspath(a.elf), os.getcwd()])
     by_line = collections.Counter()
     by_func = collections.Counter()

@@ -17,8 +17,8 @@ double factorial(int n) {
   return r;
 }
 
-// x^k for the small whole k here (k <= 2 kMaxCascadeOrder): products, not std::pow, whose
-// double version is 3 KiB of the MCU image's flash and ~300 soft-float instructions a call.
+// x^k for the small whole k here (k <= 2 kMaxCascadeOrder): products, not std::pow, whose double
+// version is large and slow in the MCU image (docs/FIRMWARE.md, "Code generation, as measured").
 double int_pow(double x, int k) {
   double r = 1.0;
   for (int i = 0; i < k; ++i) r *= x;

@@ -42,9 +42,9 @@ bool run_paper_target_sil(Board& board, control::Compensation compensation, cons
   }
 
   // Everything of one period runs in the timer interrupt, in the host SIL's order: the plant's
-  // soft-float double arithmetic takes 35k instructions per period on average but up to ~2 M at
-  // hard friction reversals (refined substeps), more than the 1 M instructions of a 1 ms period
-  // under -icount shift=0. In the interrupt a long period only delays the next interrupt (it stays
+  // soft-float double arithmetic can take longer than a period at hard friction reversals (refined
+  // substeps; docs/FIRMWARE.md, "Code generation, as measured", has the counts). In the interrupt
+  // a long period only delays the next interrupt (it stays
   // pending), so tick k+1 always follows plant step k; a main-loop plant would be overtaken by
   // the next tick. Such late periods are counted and printed, not hidden.
   struct Run {

@@ -94,8 +94,8 @@ class SilBundle {
   };
 
   // Before a tick: sample the sensors from the plant's state, each as old as its delay_ticks
-  // (sim_hal's SilJoint, the same rule). Not inlined, nor advance(): in the interrupt handler
-  // they made gcc 12 emit a branch out of range under -fno-reorder-blocks (the build stops).
+  // (sim_hal's SilJoint, the same rule). Not inlined, nor advance(): inlined into the interrupt
+  // handler they stop the build under -fno-reorder-blocks (docs/FIRMWARE.md, "Code generation").
   [[gnu::noinline]] void sample_sensors() {
     motor_counts_ = motor_model_.counts(sensed_.motor_angle_rad());
     link_code_ = link_model_.code(sensed_.link_angle_rad());

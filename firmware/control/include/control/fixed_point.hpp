@@ -14,9 +14,9 @@ inline constexpr int32_t kMax32 = std::numeric_limits<int32_t>::max();
 inline constexpr int32_t kMin32 = std::numeric_limits<int32_t>::min();
 inline constexpr int64_t kMax64 = std::numeric_limits<int64_t>::max();
 
-// The limit with the sign of `sign_word`. A select on the sign, not kMax32 ^ (x >> 31): a rare path
-// with a condition of its own cannot become an IT block, so GCC branches around it and the common
-// path costs one branch (predicated instructions count even when their condition fails).
+// The limit with the sign of `sign_word`: a select on the sign rather than kMax32 ^ (x >> 31), so
+// that the rare path stays off the common one (what the compiler made of both: docs/FIRMWARE.md,
+// "Code generation, as measured").
 constexpr int32_t saturated(int32_t sign_word) noexcept {
   return sign_word < 0 ? kMin32 : kMax32;
 }
@@ -91,11 +91,10 @@ constexpr int32_t shift_round_saturate(int64_t v, int shift) noexcept {
   return saturate32(v);
 }
 
-// a b as int64, with both factors hidden from the optimiser (no instruction). A factor merged from
-// branches (a saturation's constants, a select of 0, one of two filters' coefficients) is otherwise
-// widened before the merge by GCC (partial redundancy elimination), and a product of merged 64-bit
-// values no longer reads as 32 x 32 -> 64 bits: three multiplies and an add on the M3 instead of
-// one smull or smlal.
+// a b as int64, with both factors hidden from the optimiser (an empty asm), so that a factor merged
+// from branches (a saturation's constants, a select of 0, one of two filters' coefficients) still
+// makes a 32 x 32 -> 64-bit product rather than one of widened values (docs/FIRMWARE.md, "Code
+// generation, as measured").
 constexpr int64_t wide_product(int32_t a, int32_t b) noexcept {
   if (!std::is_constant_evaluated()) asm("" : "+r"(a), "+r"(b));
   return int64_t{a} * b;
