@@ -155,6 +155,9 @@ std::int32_t MotorEncoderModel::difference(std::int32_t newer, std::int32_t olde
 ParamErrors validate(const LinkEncoderParams& p) {
   ParamErrors errors;
   if (p.bits < 1 || p.bits > 31) errors.push_back({"bits", static_cast<double>(p.bits), "1 .. 31"});
+  if (!std::isfinite(p.zero_offset_rad)) {
+    errors.push_back({"zero_offset_rad", p.zero_offset_rad, "finite"});
+  }
   check_delay(p.delay_ticks, errors);
   return errors;
 }
@@ -226,7 +229,8 @@ std::int32_t TorqueSensorModel::quantise(double value_nm) const {
 std::int32_t TorqueSensorModel::sample(double true_torque_nm) {
   // Always draw, even with zero noise, so changing noise_std_nm does not shift the stream.
   const double noise_nm = params_.noise_std_nm * rng_.gaussian();
-  return quantise(true_torque_nm * (1.0 + params_.gain_error) + params_.offset_nm + noise_nm);
+  const double torque = params_.inverted ? -true_torque_nm : true_torque_nm;
+  return quantise(torque * (1.0 + params_.gain_error) + params_.offset_nm + noise_nm);
 }
 
 // ---------------------------------------------------------------------------------- drive

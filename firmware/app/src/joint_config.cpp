@@ -64,6 +64,10 @@ ConfigError validate(const JointConfig& c) noexcept {
                            f.quick_stop_hold_velocity_rad_s, 1e-4, 10.0, "1e-4..10 rad/s")) {
     return e;
   }
+  if (auto e =
+          check_range("link.zero_offset_rad", c.link.zero_offset_rad, -3.2, 3.2, "-3.2..3.2 rad")) {
+    return e;
+  }
   const JointModel& m = c.model;
   if (auto e = check_range("model.stiffness_nm_per_rad", m.stiffness_nm_per_rad, 1e-3, 1e6,
                            "1e-3..1e6 Nm/rad")) {

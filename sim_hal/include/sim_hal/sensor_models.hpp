@@ -69,6 +69,8 @@ struct MotorEncoderParams {
   // Ticks between the sample and the tick that reads it. The board: 0 (the tick reads TIM8's
   // counter itself).
   int delay_ticks = 0;
+  // Mounted the other way: counts down as the motor turns forwards (SilJoint applies it).
+  bool inverted = false;
 };
 ParamErrors validate(const MotorEncoderParams& params);
 
@@ -95,6 +97,10 @@ class MotorEncoderModel {
 struct LinkEncoderParams {
   int bits = 19;
   int delay_ticks = 0;  // the board: 0 (the tick clocks the code out over SPI itself)
+  // How it is mounted (SilJoint applies both): counting down as the link turns forwards, and the
+  // angle it reads at the link's zero.
+  bool inverted = false;
+  double zero_offset_rad = 0.0;
 };
 // 1 <= bits <= 31, 0 <= delay_ticks <= kMaxSampleDelayTicks
 ParamErrors validate(const LinkEncoderParams& params);
@@ -123,6 +129,7 @@ struct TorqueSensorParams {
   double noise_std_nm = 0.05;
   double offset_nm = 0.0;
   double gain_error = 0.0;  // relative: 0.01 reads 1 % high
+  bool inverted = false;    // wired the other way: the reading falls as the torque rises
   // Ticks between the sample and the tick that reads it. The board: 0 (the control timer
   // triggers the conversion 10 us before the tick, docs/FIRMWARE.md); 1 was the board before
   // that (the tick took the conversion it had started one period earlier).

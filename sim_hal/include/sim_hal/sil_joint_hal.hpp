@@ -38,6 +38,9 @@ class SilJoint {
         fault_rng_(p.seed ^ 0x5AFE'F417'0000'0009u),
         drive_model_(p.drive),
         max_drive_torque_nm_(p.drive.max_torque_nm),
+        motor_sign_(p.motor_encoder.inverted ? -1.0 : 1.0),
+        link_sign_(p.link_encoder.inverted ? -1.0 : 1.0),
+        link_zero_offset_rad_(p.link_encoder.zero_offset_rad),
         sensed_(plant_, p.motor_encoder, p.link_encoder, p.torque_sensor),
         hal{MotorEncoderPort{this}, LinkEncoderPort{this}, TorqueSensorPort{this}, DrivePort{this},
             ClockPort{this}} {}
@@ -59,7 +62,8 @@ class SilJoint {
   struct MotorEncoderPort {
     SilJoint* joint;
     int32_t read_counts() {
-      const int32_t counts = joint->motor_encoder_model_.counts(joint->sensed_.motor_angle_rad());
+      const int32_t counts =
+          joint->motor_encoder_model_.counts(joint->motor_sign_ * joint->sensed_.motor_angle_rad());
       return static_cast<int32_t>(static_cast<uint32_t>(counts) +
                                   static_cast<uint32_t>(joint->faults_.motor_encoder_slip_counts));
     }
@@ -67,7 +71,8 @@ class SilJoint {
   struct LinkEncoderPort {
     SilJoint* joint;
     uint32_t read_code() {
-      const uint32_t code = joint->link_encoder_model_.code(joint->sensed_.link_angle_rad());
+      const uint32_t code = joint->link_encoder_model_.code(
+          joint->link_sign_ * joint->sensed_.link_angle_rad() + joint->link_zero_offset_rad_);
       const auto cpr = static_cast<int64_t>(joint->link_encoder_model_.code_count());
       const int64_t slipped =
           (static_cast<int64_t>(code) + joint->faults_.link_encoder_slip_counts) % cpr;
@@ -126,6 +131,7 @@ class SilJoint {
   Rng fault_rng_;  // injected noise only: the sensor's own stream is unchanged by injection
   DriveModel drive_model_;
   double max_drive_torque_nm_;
+  double motor_sign_, link_sign_, link_zero_offset_rad_;  // how the encoders are mounted
   double held_torque_nm_ = 0.0;  // what the motor produces over the coming period
   SensedPlant sensed_;           // after plant_: it reads it
   InjectedFaults faults_{};

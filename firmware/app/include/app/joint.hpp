@@ -212,6 +212,7 @@ class Joint {
   void install(const Prepared& p) noexcept {
     config_ = p.config;
     controller_.install(p.controller, p.keep_observer);
+    link_counts_ += tuning_.link_zero_counts - p.tuning.link_zero_counts;  // a new link zero
     tuning_ = p.tuning;
     gate_.publish(tuning_);
     update_accept_key();
@@ -230,6 +231,7 @@ class Joint {
     last_link_code_ = link_code;
     link_counts_ = static_cast<int32_t>(link_code);
     if (link_counts_ > tuning_.link_half_cpr) link_counts_ -= tuning_.link_cpr;
+    link_counts_ -= tuning_.link_zero_counts;
     run_.store(Run::running, std::memory_order_relaxed);
   }
 

@@ -8,9 +8,20 @@
 
 namespace tjc::app {
 
+// What calibration (jointctl calibrate) measures on the joint: the torque sensor's zero and
+// sign, the link's zero. The encoders' directions are the controller's (ControllerConfig): it
+// turns their increments into velocities. All of it is folded into the tick's coefficients and
+// counts at configuration time (joint_tuning.hpp): no work per tick.
 struct TorqueSensorCalibration {
   double nm_per_code = 50.0 / 32768.0;  // converter code to joint Nm
   int32_t offset_code = 0;              // code at zero torque
+  bool inverted = false;                // the code falls as the joint torque rises
+};
+
+struct LinkCalibration {
+  // The link encoder's angle (its direction applied) at the link's zero: q = angle - offset.
+  // Rounded to whole link counts.
+  double zero_offset_rad = 0.0;
 };
 
 // Limits that fault the joint (the controller's own limits shape the command; these protect).
@@ -46,6 +57,9 @@ struct SafetyConfig {
 
 // The elastic joint as the consistency checks model it: joint torque = ks (theta_m / n - q) +
 // kd (theta_m' / n - q'). Defaults: sim_hal's plant (PlantParams, the paper's Table 1 at n = 100).
+// The one copy of ks, kd and n in the firmware: the fault checks and the DOB bound's reaction
+// tau / n read these (the motor-side model Jm^, bm^ and friction is the controller's, control.dob
+// and control.friction).
 struct JointModel {
   double stiffness_nm_per_rad = 52.846;  // ks
   double damping_nm_s_per_rad = 1.312;   // kd
@@ -70,6 +84,7 @@ struct FaultDetectionConfig {
 struct JointConfig {
   control::ControllerConfig control{};
   TorqueSensorCalibration torque_sensor{};
+  LinkCalibration link{};
   JointLimits limits{};
   SafetyConfig safety{};
   JointModel model{};

@@ -110,6 +110,27 @@ constexpr bool with_joint_field(Config& c, uint16_t id, F&& f) noexcept {
     case ParamId::gear_ratio:
       f(c.model.gear_ratio);
       return true;
+    case ParamId::friction_coulomb_nm:
+      f(c.control.friction.coulomb_nm);
+      return true;
+    case ParamId::friction_viscous_nm_s_per_rad:
+      f(c.control.friction.viscous_nm_s_per_rad);
+      return true;
+    case ParamId::friction_tanh_sharpness_s_per_rad:
+      f(c.control.friction.tanh_sharpness_s_per_rad);
+      return true;
+    case ParamId::motor_encoder_inverted:
+      f(c.control.motor_encoder_inverted);
+      return true;
+    case ParamId::link_encoder_inverted:
+      f(c.control.link_encoder_inverted);
+      return true;
+    case ParamId::torque_sensor_inverted:
+      f(c.torque_sensor.inverted);
+      return true;
+    case ParamId::link_zero_offset_rad:
+      f(c.link.zero_offset_rad);
+      return true;
     case ParamId::following_error_reaction:
       f(c.safety.following_error_reaction);
       return true;
@@ -163,6 +184,9 @@ constexpr uint32_t to_bits(double v) noexcept {
 constexpr uint32_t to_bits(int32_t v) noexcept {
   return protocol::param_bits(v);
 }
+constexpr uint32_t to_bits(bool v) noexcept {
+  return v ? 1u : 0u;
+}
 template <class E>
 requires std::is_enum_v<E>
 constexpr uint32_t to_bits(E v) noexcept {
@@ -174,6 +198,9 @@ constexpr void from_bits(double& field, uint32_t bits) noexcept {
 }
 constexpr void from_bits(int32_t& field, uint32_t bits) noexcept {
   field = protocol::param_int(bits);
+}
+constexpr void from_bits(bool& field, uint32_t bits) noexcept {
+  field = bits != 0;  // the spec range (0..1) was checked before
 }
 template <class E>
 requires std::is_enum_v<E>

@@ -27,6 +27,9 @@ struct JointTuning {
   S max_torque{}, max_velocity{}, hold_velocity{};
   // Integer ranges (integer_ranges).
   int32_t link_cpr = 1, link_half_cpr = 0;
+  // The link zero in the tick's link counts (LinkCalibration): subtracted from the absolute
+  // reading once, when the tick takes its reference (Joint::start) or the zero changes.
+  int32_t link_zero_counts = 0;
   uint32_t torque_code_bias = 0, torque_code_span = 0;
   uint32_t min_link_counts = 0, link_counts_span = 0;
   uint32_t command_timeout_ticks = UINT32_MAX;
@@ -47,6 +50,18 @@ struct JointTuning {
 };
 
 namespace tuning_detail {
+
+// The encoders' and the sensor's directions, as the signs of their scale factors: the tick
+// multiplies by these anyway, so a direction costs it nothing.
+inline double motor_sign(const JointConfig& c) noexcept {
+  return c.control.motor_encoder_inverted ? -1.0 : 1.0;
+}
+inline double link_sign(const JointConfig& c) noexcept {
+  return c.control.link_encoder_inverted ? -1.0 : 1.0;
+}
+inline double torque_sign(const JointConfig& c) noexcept {
+  return c.torque_sensor.inverted ? -1.0 : 1.0;
+}
 
 inline uint32_t ticks_for(double seconds, double period_s) noexcept {
   return seconds > 0.0 ? static_cast<uint32_t>(seconds / period_s + 0.5) : 0u;
@@ -85,10 +100,10 @@ void fault_checks(const JointConfig& config, JointTuning<S>& t) noexcept {
   const FaultDetectionConfig& d = config.detection;
   t.period_us = period_us_of(period);
   t.overrun_us = t.period_us + t.period_us / 2;
-  t.ks_per_motor_count = Ops::coef(m.stiffness_nm_per_rad * two_pi /
+  t.ks_per_motor_count = Ops::coef(motor_sign(config) * m.stiffness_nm_per_rad * two_pi /
                                    (config.control.motor_counts_per_rev * m.gear_ratio));
-  t.ks_per_link_count =
-      Ops::coef(m.stiffness_nm_per_rad * two_pi / config.control.link_counts_per_rev);
+  t.ks_per_link_count = Ops::coef(link_sign(config) * m.stiffness_nm_per_rad * two_pi /
+                                  config.control.link_counts_per_rev);
   t.kd_over_ks_period = Ops::coef(m.damping_nm_s_per_rad / (m.stiffness_nm_per_rad * period));
   t.noise_alpha = Ops::coef(0.25);
   // A threshold of 0 disables its check: it becomes one no value exceeds, so that the tick
@@ -150,17 +165,22 @@ void integer_ranges(const JointConfig& config, int32_t link_cpr, int32_t torque_
   t.torque_code_bias = valid_max;
   t.torque_code_span = 2u * valid_max;
   // The angle limits with their margin, rounded inwards to whole counts (at least one count).
+  // An inverted link encoder counts the other way: the limits swap ends.
   const double rad_per_count = 2.0 * control::kPi / config.control.link_counts_per_rev;
   const auto to_counts = [](double c) {
     return c < -2147483648.0 ? INT32_MIN : (c > 2147483647.0 ? INT32_MAX : static_cast<int32_t>(c));
   };
-  const int32_t lo = to_counts(
-      std::ceil((config.limits.min_angle_rad - config.limits.angle_margin_rad) / rad_per_count));
-  int32_t hi = to_counts(
-      std::floor((config.limits.max_angle_rad + config.limits.angle_margin_rad) / rad_per_count));
+  const double sign = link_sign(config);
+  const double low_rad = config.limits.min_angle_rad - config.limits.angle_margin_rad;
+  const double high_rad = config.limits.max_angle_rad + config.limits.angle_margin_rad;
+  const int32_t lo = to_counts(std::ceil((sign > 0 ? low_rad : -high_rad) / rad_per_count));
+  int32_t hi = to_counts(std::floor((sign > 0 ? high_rad : -low_rad) / rad_per_count));
   if (hi < lo) hi = lo;
   t.min_link_counts = static_cast<uint32_t>(lo);
   t.link_counts_span = static_cast<uint32_t>(hi) - static_cast<uint32_t>(lo);
+  // q = sign rad_per_count (raw counts - sign zero counts); |offset| <= 2 pi (validate()).
+  t.link_zero_counts =
+      static_cast<int32_t>(sign * std::nearbyint(config.link.zero_offset_rad / rad_per_count));
 }
 
 }  // namespace tuning_detail
@@ -171,9 +191,11 @@ void compute_tuning(const JointConfig& config, int32_t link_cpr, int32_t torque_
                     JointTuning<S>& t) noexcept {
   using Ops = control::ScalarOps<S>;
   const double two_pi = 2.0 * control::kPi;
-  t.link_rad_per_count = Ops::coef(two_pi / config.control.link_counts_per_rev);
-  t.motor_rad_per_count_f = static_cast<float>(two_pi / config.control.motor_counts_per_rev);
-  t.nm_per_code = Ops::coef(config.torque_sensor.nm_per_code);
+  using tuning_detail::link_sign, tuning_detail::motor_sign, tuning_detail::torque_sign;
+  t.link_rad_per_count = Ops::coef(link_sign(config) * two_pi / config.control.link_counts_per_rev);
+  t.motor_rad_per_count_f =
+      static_cast<float>(motor_sign(config) * two_pi / config.control.motor_counts_per_rev);
+  t.nm_per_code = Ops::coef(torque_sign(config) * config.torque_sensor.nm_per_code);
   t.max_torque = Ops::from_double(config.limits.max_joint_torque_nm);
   t.max_velocity = Ops::from_double(config.limits.max_link_velocity_rad_s);
   tuning_detail::integer_ranges(config, link_cpr, torque_full_scale, t);

@@ -25,6 +25,10 @@ struct ControllerConfig {
   Compensation compensation = Compensation::dob;
   double motor_counts_per_rev = 16384;  // quadrature counts per motor revolution
   double link_counts_per_rev = 524288;  // absolute link encoder, 19 bit
+  // Encoder directions: counts falling as a positive drive torque turns the motor (and the link
+  // with it). Folded into the counts' scale factors here and in app::JointTuning.
+  bool motor_encoder_inverted = false;
+  bool link_encoder_inverted = false;
   double max_motor_velocity_rad_s = 900;
   double motor_velocity_filter_s = 0.002;  // for the friction compensator
   double link_velocity_filter_s = 0.005;   // for the PD loop
@@ -73,8 +77,9 @@ class JointController {
     if (const ConfigError e = validate(config)) return e;
     compensation_ = config.compensation;
     torque_ref_limit_ = Ops::from_double(config.torque_ref_limit_nm);
-    const double motor_rad_per_count = 2.0 * kPi / config.motor_counts_per_rev;
-    const double link_rad_per_count = 2.0 * kPi / config.link_counts_per_rev;
+    const double motor_rad_per_count = motor_sign(config) * 2.0 * kPi / config.motor_counts_per_rev;
+    const double link_rad_per_count =
+        (config.link_encoder_inverted ? -1.0 : 1.0) * 2.0 * kPi / config.link_counts_per_rev;
     pi_.configure(config.pi, config.period_s);
     pd_.configure(config.pd);
     friction_.configure(config.friction);
@@ -193,14 +198,18 @@ class JointController {
   }
 
  private:
+  static double motor_sign(const ControllerConfig& config) noexcept {
+    return config.motor_encoder_inverted ? -1.0 : 1.0;
+  }
   static DobSignals dob_signals(const ControllerConfig& config) noexcept {
     DobSignals signals;
     signals.period_s = config.period_s;
-    signals.motor_rad_per_count = 2.0 * kPi / config.motor_counts_per_rev;
+    // A signed scale: the observer's velocity branch is linear in it.
+    signals.motor_rad_per_count = motor_sign(config) * 2.0 * kPi / config.motor_counts_per_rev;
     signals.max_motor_torque_nm =
         std::fmax(std::fabs(config.pi.output_min_nm), std::fabs(config.pi.output_max_nm));
     signals.max_counts_per_period =
-        config.max_motor_velocity_rad_s * config.period_s / signals.motor_rad_per_count;
+        config.max_motor_velocity_rad_s * config.period_s / std::fabs(signals.motor_rad_per_count);
     return signals;
   }
 
