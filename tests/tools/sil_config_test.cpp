@@ -61,6 +61,73 @@ TEST(SilConfig, AbsentKeysKeepTheirDefaults) {
   EXPECT_DOUBLE_EQ(c.plant.link_mass_kg, default_config().plant.link_mass_kg);
 }
 
+TEST(SilConfig, ModelAndCalibrationSectionsSetTheFirmwareSide) {
+  SilConfig c;
+  ASSERT_TRUE(parse("[model]\njoint_stiffness_nm_per_rad = 40\ngear_ratio = 80\n"
+                    "[calibration]\ntorque_sensor_offset_code = -12\ntorque_sensor_gain = 1.05\n"
+                    "link_encoder_inverted = true\nlink_zero_offset_rad = 0.3\n",
+                    &c)
+                  .empty());
+  const tjc::app::JointConfig j = joint_config_for(c, tjc::control::Compensation::dob);
+  EXPECT_DOUBLE_EQ(j.model.stiffness_nm_per_rad, 40.0);
+  EXPECT_DOUBLE_EQ(j.model.gear_ratio, 80.0);
+  EXPECT_EQ(j.torque_sensor.offset_code, -12);
+  EXPECT_DOUBLE_EQ(j.torque_sensor.nm_per_code, 1.05 * 50.0 / 32768.0);
+  EXPECT_TRUE(j.control.link_encoder_inverted);
+  EXPECT_FALSE(j.control.motor_encoder_inverted);
+  EXPECT_DOUBLE_EQ(j.link.zero_offset_rad, 0.3);
+  // The simulated joint is the config's own: its plant did not change.
+  EXPECT_DOUBLE_EQ(simulated_plant(c).plant.gear_ratio, 100.0);
+}
+
+TEST(SilPlant, APlantFileChangesOnlyTheSimulatedJoint) {
+  SilConfig c = default_config();
+  c.torque_sensor.noise_std_nm = 0.01;  // the config's plant is the base of the plant file
+  TruePlant p;
+  const auto issues = parse_plant(
+      "[plant]\njoint_stiffness_nm_per_rad = 37\n[link_encoder]\ninverted = true\n"
+      "zero_offset_rad = -0.2\n[torque_sensor]\noffset_nm = 0.5\n",
+      "plant.toml", c, &p);
+  ASSERT_TRUE(issues.empty()) << issues.front().to_string();
+  EXPECT_DOUBLE_EQ(p.plant.joint_stiffness_nm_per_rad, 37.0);
+  EXPECT_DOUBLE_EQ(p.plant.gear_ratio, 100.0);
+  EXPECT_TRUE(p.link_encoder.inverted);
+  EXPECT_DOUBLE_EQ(p.link_encoder.zero_offset_rad, -0.2);
+  EXPECT_DOUBLE_EQ(p.torque_sensor.offset_nm, 0.5);
+  EXPECT_DOUBLE_EQ(p.torque_sensor.noise_std_nm, 0.01);
+  c.true_plant = p;
+  EXPECT_DOUBLE_EQ(simulated_plant(c).plant.joint_stiffness_nm_per_rad, 37.0);
+  // The firmware keeps what the config told it.
+  EXPECT_DOUBLE_EQ(joint_config_for(c, tjc::control::Compensation::dob).model.stiffness_nm_per_rad,
+                   default_config().joint.model.stiffness_nm_per_rad);
+  // Printed, it reads back to the same.
+  TruePlant back;
+  ASSERT_TRUE(parse_plant(to_toml(p), "printed.toml", default_config(), &back).empty());
+  EXPECT_EQ(to_toml(back), to_toml(p));
+}
+
+TEST(SilPlant, FirmwareSectionsAndBadValuesAreRejectedWithFileAndLine) {
+  const SilConfig c = default_config();
+  TruePlant p;
+  p.plant.gear_ratio = 7.0;  // untouched on error
+  auto issues = parse_plant("[plant]\ngear_ratio = 80\n\n[controller]\ntorque_ref_limit_nm = 3\n",
+                            "plant.toml", c, &p);
+  ASSERT_EQ(issues.size(), 1u);
+  EXPECT_EQ(issues[0].to_string().rfind("plant.toml:4: unknown key 'controller'", 0), 0u)
+      << issues[0].to_string();
+  issues = parse_plant("[drive]\ntorque_constant_nm_per_a = 0.02\n", "plant.toml", c, &p);
+  ASSERT_EQ(issues.size(), 1u);
+  EXPECT_EQ(issues[0].line, 2);
+  issues = parse_plant("[plant]\ngear_ratio = 0.5\n", "plant.toml", c, &p);
+  ASSERT_EQ(issues.size(), 1u);
+  EXPECT_EQ(issues[0].to_string(),
+            "plant.toml:2: plant.gear_ratio: 0.5 is out of range (allowed 1 .. 10000)");
+  issues = parse_plant("[plant\n", "plant.toml", c, &p);
+  ASSERT_EQ(issues.size(), 1u);
+  EXPECT_EQ(issues[0].line, 1);
+  EXPECT_DOUBLE_EQ(p.plant.gear_ratio, 7.0);
+}
+
 struct BadCase {
   const char* text;
   int line;

@@ -34,13 +34,19 @@ int output_error(const std::string& message) {
 }
 
 // The SIL configuration for a scenario: --sil-config, or the scenario's own [sil] config (a path
-// relative to the scenario file), then its seed.
-bool sil_config_for(const bench::Scenario& sc, const std::string& cli_config, sil::SilConfig& out) {
+// relative to the scenario file), then --plant over the joint that describes, then its seed.
+bool sil_config_for(const bench::Scenario& sc, const std::string& cli_config,
+                    const std::string& plant, sil::SilConfig& out) {
   out = sil::default_config();
   std::string path = cli_config;
   if (!sc.sil.config.empty()) path = (fs::path(sc.file).parent_path() / sc.sil.config).string();
   if (!path.empty()) {
     const auto issues = sil::load_config_file(path, &out);
+    for (const auto& i : issues) std::fprintf(stderr, "hil_bench: %s\n", i.to_string().c_str());
+    if (!issues.empty()) return false;
+  }
+  if (!plant.empty()) {
+    const auto issues = sil::load_plant_file(plant, &out);
     for (const auto& i : issues) std::fprintf(stderr, "hil_bench: %s\n", i.to_string().c_str());
     if (!issues.empty()) return false;
   }
@@ -52,7 +58,7 @@ bool sil_config_for(const bench::Scenario& sc, const std::string& cli_config, si
 
 int main(int argc, char** argv) {
   CLI::App app{"hil_bench: bench scenarios against the SIL or a joint on a CAN bus"};
-  std::string target_name = "sil", iface, junit, report_dir, sil_config, log_path;
+  std::string target_name = "sil", iface, junit, report_dir, sil_config, sil_plant, log_path;
   int node = 1;
   bool quiet = false;
   std::vector<std::string> files;
@@ -66,6 +72,9 @@ int main(int argc, char** argv) {
                  "folder for report.md, a PNG and CSV per scenario, run.log");
   app.add_option("--log", log_path, "candump log of the whole run (default: REPORT/run.log)");
   app.add_option("--sil-config", sil_config, "joint_sil TOML for --target sil");
+  app.add_option("--plant", sil_plant,
+                 "joint_sil plant TOML for --target sil: the simulated joint apart from what the "
+                 "configuration tells the firmware");
   app.add_flag("-q,--quiet", quiet, "no progress");
   app.add_option("scenarios", files, "scenario files")->required()->check(CLI::ExistingFile);
   tools::check_stdout_at_exit("hil_bench");
@@ -81,6 +90,7 @@ int main(int argc, char** argv) {
   // No output may replace an input (a scenario or the SIL configuration).
   std::vector<std::string> inputs = files;
   inputs.push_back(sil_config);
+  inputs.push_back(sil_plant);
   for (const auto& [option, path] : {std::pair<const char*, const std::string&>{"--junit", junit},
                                      {"--log", log_path},
                                      {"--report", report_dir}}) {
@@ -91,6 +101,12 @@ int main(int argc, char** argv) {
   if (!sil_config.empty()) {  // checked once up front, not after the first scenario ran
     sil::SilConfig probe;
     const auto issues = sil::load_config_file(sil_config, &probe);
+    for (const auto& i : issues) std::fprintf(stderr, "hil_bench: %s\n", i.to_string().c_str());
+    if (!issues.empty()) return tools::kInput;
+  }
+  if (!sil_plant.empty()) {
+    sil::SilConfig probe = sil::default_config();
+    const auto issues = sil::load_plant_file(sil_plant, &probe);
     for (const auto& i : issues) std::fprintf(stderr, "hil_bench: %s\n", i.to_string().c_str());
     if (!issues.empty()) return tools::kInput;
   }
@@ -176,7 +192,7 @@ int main(int argc, char** argv) {
     bench::Target* target = can_target.get();
     if (!target) {
       sil::SilConfig config;
-      if (!sil_config_for(sc, sil_config, config)) return tools::kInput;
+      if (!sil_config_for(sc, sil_config, sil_plant, config)) return tools::kInput;
       sil_target = std::make_unique<bench::SilTarget>(config, sc.sil);
       target = sil_target.get();
       log_offset_us = log_last_us + 1000;

@@ -75,6 +75,11 @@ int main(int argc, char** argv) {
   cli.add_option("--config", config_path,
                  "TOML configuration (default: the built-in defaults, "
                  "documented in tools/joint_sil/configs/default.toml)");
+  std::string plant_path;
+  cli.add_option("--plant", plant_path,
+                 "TOML of the simulated joint ([plant], [motor_encoder], [link_encoder], "
+                 "[torque_sensor], [drive]) apart from what --config tells the firmware "
+                 "(default: the joint --config describes)");
   std::vector<std::string> names;
   for (const auto& sc : scenarios()) names.push_back(sc.name);
   cli.add_option("--scenario", scenario_name, "what the joint is asked to do")
@@ -137,9 +142,17 @@ int main(int argc, char** argv) {
       return tools::kInput;
     }
   }
+  if (!plant_path.empty()) {
+    const auto issues = load_plant_file(plant_path, &config);
+    if (!issues.empty()) {
+      for (const auto& i : issues) std::cerr << "error: " << i.to_string() << "\n";
+      return tools::kInput;
+    }
+  }
   // Nothing written may replace what is read.
   std::vector<std::string> inputs = param_stores;
   inputs.push_back(config_path);
+  inputs.push_back(plant_path);
   for (const std::string* out : {&csv, &summary, &plot}) {
     if (std::string e = tools::check_not_an_input(*out, inputs, "--csv/--summary-json/--plot");
         !e.empty()) {
@@ -149,6 +162,7 @@ int main(int argc, char** argv) {
   if (seed >= 0) config.seed = static_cast<uint64_t>(seed);
   if (print_config) {
     std::cout << to_toml(config);
+    if (config.true_plant) std::cout << "\n# --plant\n" << to_toml(*config.true_plant);
     return tools::kOk;
   }
 

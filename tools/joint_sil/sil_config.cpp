@@ -29,13 +29,10 @@ void visit_gains(Visitor& v, GainSet& g) {
   v.number("position_kd", g.position_kd, 0.0, 1e3);
 }
 
+// The simulated joint's sections. `torque_constant` (the firmware's, for the gains) only in the
+// whole configuration: a plant file has none.
 template <class Visitor>
-void visit_fields(Visitor& top, SilConfig& c) {
-  top.section("simulation", [&](auto& s) {
-    s.number("period_s", c.period_s, 1e-5, 0.1);
-    s.integer("substeps", c.substeps, 1, 1000);
-    s.integer("seed", c.seed, 0, INT64_MAX);
-  });
+void visit_plant(Visitor& top, TruePlant& c, double* torque_constant) {
   top.section("plant", [&](auto& s) {
     sim::PlantParams& p = c.plant;
     s.number("motor_inertia_kg_m2", p.motor_inertia_kg_m2, 1e-10, 1.0);
@@ -70,10 +67,13 @@ void visit_fields(Visitor& top, SilConfig& c) {
   top.section("motor_encoder", [&](auto& s) {
     s.integer("counts_per_rev", c.motor_encoder.counts_per_rev, 4, 1 << 24);
     s.integer("delay_ticks", c.motor_encoder.delay_ticks, 0, kMaxDelay);
+    s.boolean("inverted", c.motor_encoder.inverted);
   });
   top.section("link_encoder", [&](auto& s) {
     s.integer("bits", c.link_encoder.bits, 8, 24);
     s.integer("delay_ticks", c.link_encoder.delay_ticks, 0, kMaxDelay);
+    s.boolean("inverted", c.link_encoder.inverted);
+    s.number("zero_offset_rad", c.link_encoder.zero_offset_rad, -3.2, 3.2);
   });
   top.section("torque_sensor", [&](auto& s) {
     sim::TorqueSensorParams& t = c.torque_sensor;
@@ -83,11 +83,46 @@ void visit_fields(Visitor& top, SilConfig& c) {
     s.number("offset_nm", t.offset_nm, -1e3, 1e3);
     s.number("gain_error", t.gain_error, -0.5, 0.5);
     s.integer("delay_ticks", t.delay_ticks, 0, kMaxDelay);
+    s.boolean("inverted", t.inverted);
   });
   top.section("drive", [&](auto& s) {
     s.number("max_torque_nm", c.drive.max_torque_nm, 1e-4, 100.0);
     s.integer("delay_ticks", c.drive.delay_ticks, 0, kMaxDelay);
-    s.number("torque_constant_nm_per_a", c.torque_constant_nm_per_a, 1e-5, 10.0);
+    if (torque_constant != nullptr) {
+      s.number("torque_constant_nm_per_a", *torque_constant, 1e-5, 10.0);
+    }
+  });
+}
+
+template <class Visitor>
+void visit_fields(Visitor& top, SilConfig& c) {
+  top.section("simulation", [&](auto& s) {
+    s.number("period_s", c.period_s, 1e-5, 0.1);
+    s.integer("substeps", c.substeps, 1, 1000);
+    s.integer("seed", c.seed, 0, INT64_MAX);
+  });
+  TruePlant own{c.plant, c.motor_encoder, c.link_encoder, c.torque_sensor, c.drive};
+  visit_plant(top, own, &c.torque_constant_nm_per_a);
+  c.plant = own.plant;
+  c.motor_encoder = own.motor_encoder;
+  c.link_encoder = own.link_encoder;
+  c.torque_sensor = own.torque_sensor;
+  c.drive = own.drive;
+  // The firmware's model and calibration (what commissioning measures: jointctl calibrate,
+  // identify): the joint parameters of the same names.
+  top.section("model", [&](auto& s) {
+    app::JointModel& m = c.joint.model;
+    s.number("joint_stiffness_nm_per_rad", m.stiffness_nm_per_rad, 1e-3, 1e6);
+    s.number("joint_damping_nm_s_per_rad", m.damping_nm_s_per_rad, 0.0, 1e4);
+    s.number("gear_ratio", m.gear_ratio, 1e-3, 1e4);
+  });
+  top.section("calibration", [&](auto& s) {
+    s.integer("torque_sensor_offset_code", c.joint.torque_sensor.offset_code, -8388608, 8388607);
+    s.number("torque_sensor_gain", c.torque_sensor_gain, 0.5, 2.0);
+    s.boolean("torque_sensor_inverted", c.joint.torque_sensor.inverted);
+    s.boolean("motor_encoder_inverted", c.joint.control.motor_encoder_inverted);
+    s.boolean("link_encoder_inverted", c.joint.control.link_encoder_inverted);
+    s.number("link_zero_offset_rad", c.joint.link.zero_offset_rad, -3.2, 3.2);
   });
   top.section("controller", [&](auto& s) {
     control::ControllerConfig& k = c.joint.control;
@@ -219,6 +254,9 @@ app::JointConfig joint_config_for(const SilConfig& c, control::Compensation comp
                                       c.torque_sensor.bits};
   app::JointConfig j = app::joint_config_with(c.joint, compensation, g, sensors,
                                               c.joint.control.pi.output_max_nm, c.period_s);
+  // joint_config_with leaves the sensor as built (nominal scale, no offset): [calibration]'s.
+  j.torque_sensor.offset_code = c.joint.torque_sensor.offset_code;
+  j.torque_sensor.nm_per_code *= c.torque_sensor_gain;
   j.control.pd.gravity_torque_nm =
       c.gravity_feedforward ? c.plant.link_mass_kg * c.plant.gravity_m_s2 * c.plant.link_com_m
                             : 0.0;
@@ -255,9 +293,8 @@ std::string config_path_of(const std::string& field, control::Compensation varia
   return "controller." + field;
 }
 
-std::vector<ConfigIssue> validate_with_lines(const SilConfig& c, const std::string& file,
-                                             const std::map<std::string, int>& lines) {
-  std::vector<ConfigIssue> issues;
+void validate_plant(const TruePlant& p, const std::string& file,
+                    const std::map<std::string, int>& lines, std::vector<ConfigIssue>& issues) {
   auto add_param_errors = [&](const sim::ParamErrors& errors, const std::string& prefix) {
     for (const sim::ParamError& e : errors) {
       const std::string path = prefix + e.field;
@@ -266,11 +303,18 @@ std::vector<ConfigIssue> validate_with_lines(const SilConfig& c, const std::stri
       issues.push_back({file, line_of(lines, path), m.str()});
     }
   };
-  add_param_errors(sim::validate(c.plant), "plant.");
-  add_param_errors(sim::validate(c.motor_encoder), "motor_encoder.");
-  add_param_errors(sim::validate(c.link_encoder), "link_encoder.");
-  add_param_errors(sim::validate(c.torque_sensor), "torque_sensor.");
-  add_param_errors(sim::validate(c.drive), "drive.");
+  add_param_errors(sim::validate(p.plant), "plant.");
+  add_param_errors(sim::validate(p.motor_encoder), "motor_encoder.");
+  add_param_errors(sim::validate(p.link_encoder), "link_encoder.");
+  add_param_errors(sim::validate(p.torque_sensor), "torque_sensor.");
+  add_param_errors(sim::validate(p.drive), "drive.");
+}
+
+std::vector<ConfigIssue> validate_with_lines(const SilConfig& c, const std::string& file,
+                                             const std::map<std::string, int>& lines) {
+  std::vector<ConfigIssue> issues;
+  validate_plant({c.plant, c.motor_encoder, c.link_encoder, c.torque_sensor, c.drive}, file, lines,
+                 issues);
   for (const auto variant :
        {control::Compensation::dob, control::Compensation::friction, control::Compensation::none}) {
     const control::ConfigError e = app::validate(joint_config_for(c, variant));
@@ -319,6 +363,57 @@ std::string to_toml(const SilConfig& config) {
   SilConfig copy = config;
   Writer w(&out);
   visit_fields(w, copy);
+  return out.str();
+}
+
+TruePlant simulated_plant(const SilConfig& c) {
+  if (c.true_plant) return *c.true_plant;
+  return {c.plant, c.motor_encoder, c.link_encoder, c.torque_sensor, c.drive};
+}
+
+std::vector<ConfigIssue> parse_plant(const std::string& text, const std::string& file,
+                                     const SilConfig& config, TruePlant* out) {
+  std::vector<ConfigIssue> issues;
+  toml::table root;
+  try {
+    root = toml::parse(text, file);
+  } catch (const toml::parse_error& e) {
+    issues.push_back({file, static_cast<int>(e.source().begin.line), std::string(e.description())});
+    return issues;
+  }
+  TruePlant p = simulated_plant(config);
+  std::map<std::string, int> lines;
+  {
+    // A firmware section ([controller], [model], ...) is an unknown key here: it belongs in
+    // --config.
+    Section top(&root, "", file, &issues, &lines);
+    visit_plant(top, p, nullptr);
+  }
+  std::stable_sort(issues.begin(), issues.end(),
+                   [](const ConfigIssue& a, const ConfigIssue& b) { return a.line < b.line; });
+  if (!issues.empty()) return issues;
+  validate_plant(p, file, lines, issues);
+  if (issues.empty()) *out = p;
+  return issues;
+}
+
+std::vector<ConfigIssue> load_plant_file(const std::string& path, SilConfig* config) {
+  std::string text;
+  if (std::string e = tools::read_regular_file(path, tools::kMaxConfigBytes, &text); !e.empty()) {
+    return {{path, 0, e.substr(path.size() + 2)}};
+  }
+  TruePlant p;
+  auto issues = parse_plant(text, path, *config, &p);
+  if (issues.empty()) config->true_plant = p;
+  return issues;
+}
+
+std::string to_toml(const TruePlant& plant) {
+  std::ostringstream out;
+  out << "# joint_sil plant (--plant: the simulated joint, every field)\n";
+  TruePlant copy = plant;
+  Writer w(&out);
+  visit_plant(w, copy, nullptr);
   return out.str();
 }
 

@@ -176,12 +176,13 @@ RunResult run_with(const SilConfig& config, const ScenarioInfo& scenario,
 
 sim::SilJointParams sil_joint_params(const SilConfig& c, bool link_locked) {
   sim::SilJointParams p;
-  p.plant = c.plant;
+  const TruePlant truth = simulated_plant(c);
+  p.plant = truth.plant;
   if (link_locked) p.plant.link_locked = true;
-  p.motor_encoder = c.motor_encoder;
-  p.link_encoder = c.link_encoder;
-  p.torque_sensor = c.torque_sensor;
-  p.drive = c.drive;
+  p.motor_encoder = truth.motor_encoder;
+  p.link_encoder = truth.link_encoder;
+  p.torque_sensor = truth.torque_sensor;
+  p.drive = truth.drive;
   p.period_s = c.period_s;
   p.substeps = c.substeps;
   p.seed = c.seed;
