@@ -1,6 +1,7 @@
 # Host tools. Each folder is one program (and its library, where tests need its parts). Libraries
 # other tools use come first; then every other subfolder with a CMakeLists.txt.
 set(tools_first common joint_sil joint_client)
+include(commission/calibration.cmake)
 file(GLOB tool_dirs LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}
      CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*)
 list(SORT tool_dirs)

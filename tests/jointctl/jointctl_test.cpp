@@ -249,4 +249,89 @@ TEST(Jointctl, InputAndOutputFileErrorsHaveTheirOwnExitCodes) {
   EXPECT_EQ(jointctl("--sil 1 record -d nan -o /dev/null").status, 2);
 }
 
+// --plant: the simulated joint apart from what its firmware is told. One invocation keeps one
+// simulated joint through its subcommands: the parameter written first is what the torque step
+// after it runs with.
+TEST(Jointctl, APlantUnlikeTheFirmwaresModelTripsUntilTheModelIsWritten) {
+  const auto plant = scratch("soft.toml");
+  {
+    std::ofstream f(plant);
+    f << "# 30 % softer than the defaults\n[plant]\njoint_stiffness_nm_per_rad = 36.99\n";
+  }
+  Outcome r =
+      jointctl("--sil 1 --plant " + plant.string() + " mode torque enable torque 8 --hold 0.5");
+  EXPECT_EQ(r.status, 5) << r.out;
+  EXPECT_NE(r.out.find("faulted (deflection_mismatch)"), std::string::npos) << r.out;
+  r = jointctl("--sil 1 --plant " + plant.string() +
+               " param joint_stiffness_nm_per_rad 36.99 mode torque enable torque 8 --hold 0.5");
+  EXPECT_EQ(r.status, 0) << r.out;
+  // Without --plant the firmware's defaults are the joint's: no trip.
+  EXPECT_EQ(jointctl("--sil 1 mode torque enable torque 8 --hold 0.5").status, 0);
+  {
+    std::ofstream f(plant);
+    f << "[plant]\njoint_stiffness_nm_per_rad = 36.99\n\n[gains.dob]\ntorque_kp = 1\n";
+  }
+  r = jointctl("--sil 1 --plant " + plant.string() + " list");
+  EXPECT_EQ(r.status, 8) << r.out;
+  EXPECT_NE(r.out.find(plant.string() + ":4: unknown key 'gains'"), std::string::npos) << r.out;
+  EXPECT_EQ(jointctl("--can vcan0 --plant " + plant.string() + " list").status, 2)
+      << "--plant needs --sil";
+  std::filesystem::remove(plant);
+}
+
+// calibrate against a simulated joint whose sensors differ from what its firmware believes.
+TEST(Jointctl, CalibrateMeasuresTheOffsetAndTheLinkZeroAndWritesThem) {
+  const auto plant = scratch("offset.toml");
+  {
+    std::ofstream f(plant);
+    f << "[torque_sensor]\noffset_nm = 0.5\n[link_encoder]\nzero_offset_rad = 0.1\n";
+  }
+  const std::string sil = "--sil 1 --plant " + plant.string();
+  // Written: the torque at rest then reads 0 (0.5 Nm = 327.7 codes of 50/32768 Nm).
+  Outcome r = jointctl(sil + " calibrate --no-store params stream -d 0.1 -o -");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("written (not stored)"), std::string::npos) << r.out;
+  const auto at = r.out.find("torque_sensor_offset_code ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  EXPECT_NEAR(std::stoi(r.out.substr(at + 26)), 328, 2) << r.out;
+  EXPECT_NE(r.out.find("link_zero_offset_rad               0.1"), std::string::npos) << r.out;
+  // The joint is left disabled.
+  EXPECT_NE(r.out.find(",1,disabled,"), std::string::npos) << r.out;
+  // A dry run measures the same and writes nothing.
+  r = jointctl(sil + " calibrate --dry-run param torque_sensor_offset_code");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("dry run: nothing written"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("torque_sensor_offset_code          0 code"), std::string::npos) << r.out;
+  // Stored only where the joint can: the SIL's cannot, and calibrate says so.
+  r = jointctl(sil + " calibrate");
+  EXPECT_EQ(r.status, 4) << r.out;
+  EXPECT_NE(r.out.find("written but not stored"), std::string::npos) << r.out;
+  std::filesystem::remove(plant);
+}
+
+TEST(Jointctl, CalibrateRefusesSensorsThatDisagreeAndAnEnabledDrive) {
+  const auto plant = scratch("flipped.toml");
+  {
+    std::ofstream f(plant);
+    f << "[link_encoder]\ninverted = true\n";
+  }
+  const std::string sil = "--sil 1 --plant " + plant.string();
+  Outcome r = jointctl(sil + " calibrate --no-store");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("the link encoder runs against the drive's torque: set "
+                       "link_encoder_inverted = true; nothing written"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("motor encoder runs"), std::string::npos) << r.out;
+  // Told, calibrate agrees, and the pulse's temporary settings are back.
+  r = jointctl(sil + " param link_encoder_inverted 1 calibrate --no-store params");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("pi_output_min_nm                   -0.3"), std::string::npos) << r.out;
+
+  r = jointctl("--sil 1 mode torque enable calibrate");
+  EXPECT_EQ(r.status, 4) << r.out;
+  EXPECT_NE(r.out.find("drive enabled: disable it first"), std::string::npos) << r.out;
+  std::filesystem::remove(plant);
+}
+
 }  // namespace

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "cmd_calibrate.hpp"
 #include "joint_client.hpp"
 #include "recording_bus.hpp"
 #include "sil_config.hpp"
@@ -92,6 +93,7 @@ struct Options {
   std::string can;
   int sil = 0;
   std::string sil_config;
+  std::string sil_plant;
   bool fd = false;
   int node = 1;
   double timeout_ms = 100;
@@ -191,6 +193,10 @@ int main(int argc, char** argv) {
           ->check(CLI::Range(1, 63));
   can_opt->excludes(sil_opt);
   app.add_option("--sil-config", o.sil_config, "joint_sil TOML configuration for --sil");
+  app.add_option("--plant", o.sil_plant,
+                 "with --sil: joint_sil plant TOML, the simulated joints apart from what "
+                 "--sil-config tells their firmware")
+      ->needs(sil_opt);
   app.add_flag("--fd", o.fd, "CAN FD layouts (the joints must be FD capable)");
   app.add_option("-n,--node", o.node, "joint node id")->check(CLI::Range(1, 63));
   app.add_option("--timeout", o.timeout_ms, "per-request timeout, ms")
@@ -262,6 +268,9 @@ int main(int argc, char** argv) {
   cmd_latency->add_option("--interval", latency_interval_ms, "ms between requests")
       ->check(tools::finite_range(0.0, 10000.0));
 
+  jointctl::CalibrateOptions calibrate_options;
+  auto* cmd_calibrate = jointctl::add_calibrate_command(app, calibrate_options);
+
   tools::check_stdout_at_exit("jointctl");
   try {
     app.parse(argc, argv);
@@ -280,6 +289,13 @@ int main(int argc, char** argv) {
     sil::SilConfig config = sil::default_config();
     if (!o.sil_config.empty()) {
       const auto issues = sil::load_config_file(o.sil_config, &config);
+      if (!issues.empty()) {
+        for (const auto& i : issues) std::fprintf(stderr, "jointctl: %s\n", i.to_string().c_str());
+        return kInput;
+      }
+    }
+    if (!o.sil_plant.empty()) {
+      const auto issues = sil::load_plant_file(o.sil_plant, &config);
       if (!issues.empty()) {
         for (const auto& i : issues) std::fprintf(stderr, "jointctl: %s\n", i.to_string().c_str());
         return kInput;
@@ -306,7 +322,7 @@ int main(int argc, char** argv) {
   }
 
   // No output may replace the input (--sil-config); each is checked before it is created.
-  const std::vector<std::string> inputs{o.sil_config};
+  const std::vector<std::string> inputs{o.sil_config, o.sil_plant};
   for (const auto& [option, path] :
        {std::pair<const char*, const std::string&>{"--telemetry", o.telemetry_csv},
         {"--record", o.record_log},
@@ -441,6 +457,8 @@ int main(int argc, char** argv) {
                   std::string(p::to_string(v.fast->state)).c_str(),
                   latched ? client::fault_names(faults).c_str() : "none");
       rc = latched ? kFault : kOk;
+    } else if (sub == cmd_calibrate) {
+      rc = jointctl::run_calibrate(c, node, calibrate_options);
     } else if (sub == cmd_latency) {
       const auto st =
           c.latency(node, latency_count, static_cast<uint64_t>(latency_interval_ms * 1000));

@@ -1,0 +1,325 @@
+#include "cmd_calibrate.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "calibration.hpp"
+#include "tool_common/exit_codes.hpp"
+#include "tool_common/numbers.hpp"
+
+namespace tjc::jointctl {
+
+namespace {
+
+namespace p = tjc::protocol;
+using client::JointClient;
+
+int say_error(const client::ClientError& e) {
+  std::fprintf(stderr, "jointctl: calibrate: %s\n", e.message.c_str());
+  switch (e.code) {
+    case client::ErrorCode::timeout:
+      return tools::kNoAnswer;
+    case client::ErrorCode::refused:
+      return tools::kRefused;
+    case client::ErrorCode::fault:
+      return tools::kFault;
+    case client::ErrorCode::transport:
+      return tools::kTransport;
+    case client::ErrorCode::invalid_argument:
+      return tools::kUsage;
+    case client::ErrorCode::mismatch:
+      return tools::kMismatch;
+  }
+  return tools::kNegative;
+}
+
+uint16_t id_of(const char* name) {
+  const p::ParamInfo* info = JointClient::find_param(name);
+  return info != nullptr ? info->id : uint16_t{0};
+}
+
+// What the joint sends while calibrate listens, as the firmware reports it.
+struct Record {
+  std::vector<double> torque, link, velocity;  // telemetry_fast
+  std::vector<double> motor;                   // telemetry_slow
+  void clear() { *this = Record{}; }
+};
+
+double mean_tail(const std::vector<double>& v, std::size_t n) {
+  if (v.empty()) return NAN;
+  n = std::min(n, v.size());
+  double s = 0;
+  for (std::size_t i = v.size() - n; i < v.size(); ++i) s += v[i];
+  return s / static_cast<double>(n);
+}
+double mean_all(const std::vector<double>& v) {
+  return mean_tail(v, v.size());
+}
+
+// Parameters calibrate changes for the pulse, and changes back whatever happens after.
+class Temporary {
+ public:
+  Temporary(JointClient& c, uint8_t node) : c_(c), node_(node) {}
+  Temporary(const Temporary&) = delete;
+  Temporary& operator=(const Temporary&) = delete;
+  ~Temporary() { restore(); }
+
+  client::Status set(const char* name, uint32_t bits) {
+    const uint16_t id = id_of(name);
+    const auto old = c_.get_param(node_, id);
+    if (!old) return old.error();
+    saved_.emplace_back(id, old->bits);
+    const auto v = c_.set_param(node_, id, bits);
+    if (!v) return v.error();
+    return client::Done{};
+  }
+  // The drive off first (a write is refused while it is on), then the saved values, last first.
+  bool restore() {
+    if (saved_.empty()) return true;
+    // In fault the drive is off already and a disable is refused: the writes say what matters.
+    (void)c_.disable(node_);
+    bool ok = true;
+    for (auto it = saved_.rbegin(); it != saved_.rend(); ++it) {
+      if (!c_.set_param(node_, it->first, it->second)) {
+        ok = false;
+        std::fprintf(stderr, "jointctl: calibrate: could not restore parameter %u\n", it->first);
+      }
+    }
+    saved_.clear();
+    return ok;
+  }
+
+ private:
+  JointClient& c_;
+  uint8_t node_;
+  std::vector<std::pair<uint16_t, uint32_t>> saved_;
+};
+
+}  // namespace
+
+CLI::App* add_calibrate_command(CLI::App& app, CalibrateOptions& o) {
+  CLI::App* cmd = app.add_subcommand(
+      "calibrate",
+      "torque-sensor offset and link zero at rest (drive off), encoder and sensor directions "
+      "from a small motor-torque pulse; writes and stores them");
+  cmd->add_option("--rest", o.rest_s, "seconds at rest to average over")
+      ->check(tools::finite_range(0.2, 60.0))
+      ->capture_default_str();
+  cmd->add_option("--pulse", o.pulse_nm, "motor torque of the direction pulse, Nm (motor side)")
+      ->check(tools::finite_range(0.001, 0.1))
+      ->capture_default_str();
+  cmd->add_option("--pulse-time", o.pulse_s, "length of the pulse, s")
+      ->check(tools::finite_range(0.02, 0.5))
+      ->capture_default_str();
+  cmd->add_option("--max-noise", o.max_noise_nm, "largest torque noise at rest (std dev), Nm")
+      ->check(tools::finite_range(1e-4, 10.0))
+      ->capture_default_str();
+  cmd->add_option("--max-drift", o.max_drift_nm, "largest drift of the torque at rest, Nm")
+      ->check(tools::finite_range(1e-4, 10.0))
+      ->capture_default_str();
+  cmd->add_flag("--keep-link-zero", o.keep_link_zero,
+                "the link is not at its zero now: leave link_zero_offset_rad as it is");
+  cmd->add_flag("--dry-run", o.dry_run, "measure and report; write and store nothing");
+  cmd->add_flag("--no-store", o.no_store, "write the parameters but do not store them");
+  return cmd;
+}
+
+int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
+  // 1. Only a joint with its drive off.
+  const auto first = c.next_telemetry(node);
+  if (!first) return say_error(first.error());
+  if (first->state == p::State::enabled || first->state == p::State::quick_stop) {
+    std::fprintf(stderr,
+                 "jointctl: calibrate: node %u has its drive enabled: disable it first (the "
+                 "offset needs the drive off)\n",
+                 node);
+    return tools::kRefused;
+  }
+  if (first->state == p::State::fault) {
+    std::fprintf(stderr, "jointctl: calibrate: node %u is in fault: clear the faults first\n",
+                 node);
+    return tools::kFault;
+  }
+  commission::SensorCalibration now;
+  bool motor_inverted = false, link_inverted = false;
+  double torque_ref_limit = 0;
+  for (const auto& [name, apply] :
+       std::vector<std::pair<const char*, std::function<void(const client::ParamValue&)>>>{
+           {"torque_sensor_offset_code",
+            [&](const client::ParamValue& v) { now.offset_code = p::param_int(v.bits); }},
+           {"torque_sensor_nm_per_code",
+            [&](const client::ParamValue& v) { now.nm_per_code = v.as_double(); }},
+           {"torque_sensor_inverted",
+            [&](const client::ParamValue& v) { now.torque_inverted = v.bits != 0; }},
+           {"link_zero_offset_rad",
+            [&](const client::ParamValue& v) { now.link_zero_offset_rad = v.as_double(); }},
+           {"motor_encoder_inverted",
+            [&](const client::ParamValue& v) { motor_inverted = v.bits != 0; }},
+           {"link_encoder_inverted",
+            [&](const client::ParamValue& v) { link_inverted = v.bits != 0; }},
+           {"torque_ref_limit_nm",
+            [&](const client::ParamValue& v) { torque_ref_limit = v.as_double(); }}}) {
+    const auto v = c.get_param(node, id_of(name));
+    if (!v) return say_error(v.error());
+    apply(*v);
+  }
+
+  // Everything the joint reports from now on, next to whatever else listens.
+  Record rec;
+  const auto previous = c.on_frame;
+  c.on_frame = [&](const hal::CanFrame& f) {
+    if (previous) previous(f);
+    if (f.extended || f.remote || p::node_of(f.id) != node) return;
+    const uint8_t function = p::function_of(f.id);
+    if (function == p::TelemetryFast::kFunction) {
+      p::TelemetryFast t;
+      if (p::decode(f.payload(), &t) != p::DecodeStatus::ok) return;
+      rec.torque.push_back(t.joint_torque_nm);
+      rec.link.push_back(t.link_angle_rad);
+      rec.velocity.push_back(t.link_velocity_rad_s);
+    } else if (function == p::TelemetrySlow::kFunction) {
+      p::TelemetrySlow t;
+      if (p::decode(f.payload(), &t) == p::DecodeStatus::ok) rec.motor.push_back(t.motor_angle_rad);
+    }
+  };
+  struct Unhook {
+    JointClient& c;
+    std::function<void(const hal::CanFrame&)> previous;
+    ~Unhook() { c.on_frame = previous; }
+  } unhook{c, previous};
+
+  // 2. At rest: the offset, the link zero, and whether the sensor can be trusted for them.
+  std::printf("calibrate: node %u at rest, drive off, for %.2g s\n", node, o.rest_s);
+  c.listen(static_cast<uint64_t>(o.rest_s * 1e6));
+  commission::RestLimits rest_limits;
+  rest_limits.max_noise_nm = o.max_noise_nm;
+  rest_limits.max_drift_nm = o.max_drift_nm;
+  rest_limits.min_samples = std::max<std::size_t>(20, static_cast<std::size_t>(o.rest_s * 100));
+  const commission::RestResult rest =
+      commission::judge_rest({rec.torque, rec.link, rec.velocity}, rest_limits);
+  if (!rest.error.empty()) {
+    std::fprintf(stderr, "jointctl: calibrate: %s; nothing written\n", rest.error.c_str());
+    return tools::kNegative;
+  }
+  const commission::ZeroResult zeros = commission::zeros_from_rest(rest, now, !o.keep_link_zero);
+  if (!zeros.error.empty()) {
+    std::fprintf(stderr, "jointctl: calibrate: %s; nothing written\n", zeros.error.c_str());
+    return tools::kNegative;
+  }
+  std::printf(
+      "  torque at rest: %.4f Nm (std %.3f Nm, drift %.4f Nm over %zu samples): offset code %d "
+      "-> %d\n",
+      rest.torque_mean_nm, rest.torque_std_nm, rest.torque_drift_nm, rest.samples, now.offset_code,
+      zeros.offset_code);
+  if (!o.keep_link_zero) {
+    std::printf("  link at rest: %.5f rad: link_zero_offset_rad %.5f -> %.5f\n", rest.link_mean_rad,
+                now.link_zero_offset_rad, zeros.link_zero_offset_rad);
+  }
+
+  // 3. The direction pulse: a positive motor torque of at most pulse_nm, whatever the sensors
+  // say. The torque loop's output is bounded to [0, pulse] and asked for far more than it can
+  // give, the compensation is off, and so are the checks that compare the sensors with each
+  // other (a wrong direction is what this step looks for); the limits stay on.
+  const double rest_motor = mean_all(rec.motor);
+  const double rest_link = rest.link_mean_rad, rest_torque = rest.torque_mean_nm;
+  commission::PulseDeltas d;
+  {
+    Temporary temp(c, node);
+    for (const auto& [name, bits] : std::vector<std::pair<const char*, uint32_t>>{
+             {"compensation", 0u},
+             {"deflection_mismatch_nm", p::param_bits(0.0f)},
+             {"encoder_deflection_limit_nm", p::param_bits(0.0f)},
+             {"torque_stuck_change_nm", p::param_bits(0.0f)},
+             {"torque_noise_limit_nm", p::param_bits(0.0f)},
+             {"dob_fault_limit_nm", p::param_bits(0.0f)},
+             {"pi_output_min_nm", p::param_bits(0.0f)},
+             {"pi_output_max_nm", p::param_bits(static_cast<float>(o.pulse_nm))}}) {
+      if (client::Status s = temp.set(name, bits); !s) return say_error(s.error());
+    }
+    if (client::Status s = c.select_mode(node, p::Mode::torque); !s) return say_error(s.error());
+    if (client::Status s = c.enable(node); !s) return say_error(s.error());
+    rec.clear();
+    const auto ask = static_cast<float>(std::min(20.0, torque_ref_limit));
+    const uint64_t start = c.bus().now_us();
+    const uint64_t end = start + static_cast<uint64_t>(o.pulse_s * 1e6);
+    uint64_t next_heartbeat = start;
+    bool faulted = false;
+    while (c.bus().now_us() < end) {
+      if (client::Status s = c.torque(node, ask); !s) return say_error(s.error());
+      if (c.bus().now_us() >= next_heartbeat) {
+        if (client::Status s = c.host_heartbeat(node); !s) return say_error(s.error());
+        next_heartbeat = c.bus().now_us() + 20'000;
+      }
+      c.listen(2'000);
+      const client::JointView& v = c.view(node);
+      if (v.fast && v.fast->state == p::State::fault) {
+        faulted = true;
+        break;
+      }
+    }
+    if (!temp.restore()) {
+      std::fprintf(stderr,
+                   "jointctl: calibrate: node %u: the pulse's settings could not all be "
+                   "restored (see above)\n",
+                   node);
+      return tools::kNegative;
+    }
+    if (faulted) {
+      const client::JointView& v = c.view(node);
+      std::fprintf(stderr,
+                   "jointctl: calibrate: node %u faulted during the pulse (%s); nothing "
+                   "written\n",
+                   node, client::fault_names(v.fault_report ? v.fault_report->faults : 0).c_str());
+      return tools::kFault;
+    }
+    d.joint_torque_nm = mean_tail(rec.torque, 10) - rest_torque;
+    d.link_angle_rad = mean_tail(rec.link, 10) - rest_link;
+    d.motor_angle_rad = mean_tail(rec.motor, 1) - rest_motor;
+  }
+  std::printf("  pulse %.3g Nm for %.3g s: motor %+.4f rad, link %+.5f rad, torque %+.4f Nm\n",
+              o.pulse_nm, o.pulse_s, d.motor_angle_rad, d.link_angle_rad, d.joint_torque_nm);
+  const commission::DirectionResult dirs =
+      commission::judge_directions(d, motor_inverted, link_inverted, now.torque_inverted);
+  if (!dirs.error.empty()) {
+    std::fprintf(stderr, "jointctl: calibrate: %s; nothing written\n", dirs.error.c_str());
+    return tools::kNegative;
+  }
+  std::printf("  directions: motor encoder, link encoder and torque sensor agree with the drive\n");
+
+  // 4. Write and store.
+  if (o.dry_run) {
+    std::printf("calibrate: dry run: nothing written\n");
+    return tools::kOk;
+  }
+  const auto write = [&](const char* name, uint32_t bits) -> int {
+    const auto v = c.set_param(node, id_of(name), bits);
+    return v ? tools::kOk : say_error(v.error());
+  };
+  if (int rc = write("torque_sensor_offset_code", p::param_bits(zeros.offset_code)); rc != 0) {
+    return rc;
+  }
+  if (!o.keep_link_zero) {
+    if (int rc = write("link_zero_offset_rad",
+                       p::param_bits(static_cast<float>(zeros.link_zero_offset_rad)));
+        rc != 0) {
+      return rc;
+    }
+  }
+  if (o.no_store) {
+    std::printf("calibrate: written (not stored)\n");
+    return tools::kOk;
+  }
+  if (int rc = write("store_parameters", 1u); rc != 0) {
+    std::fprintf(stderr, "jointctl: calibrate: written but not stored\n");
+    return rc;
+  }
+  std::printf("calibrate: written and stored\n");
+  return tools::kOk;
+}
+
+}  // namespace tjc::jointctl
