@@ -9,6 +9,7 @@
 #include <string>
 
 #include "app/fault_table.hpp"
+#include "safety_harness.hpp"
 #include "scenarios.hpp"
 #include "sil_config.hpp"
 #include "sil_runner.hpp"
@@ -118,6 +119,46 @@ TEST(ModelParameters, TheLinkZeroShiftsTheAngleTheFirmwareReports) {
   const sil::RunResult told = sil::run_scenario(c, sc, control::Compensation::dob, o);
   EXPECT_NEAR(untold.samples.back().q_rad, 0.25, 2e-5);
   EXPECT_NEAR(told.samples.back().q_rad, 0.0, 2e-5);
+}
+
+// After calibration, a drift of the torque sensor shows within 1 s of motion: its offset by
+// 0.5 Nm (the mean residual), its gain by 5 % (the residual's slope against the spring torque).
+TEST(CalibrationDrift, AnOffsetDriftOfHalfANewtonMetreFaultsWithinASecond) {
+  safety_test::Rig rig;
+  rig.enable(protocol::Mode::torque);
+  int tick = 0;
+  const auto move = [&] {
+    rig.torque(static_cast<float>(3.0 * std::sin(2.0 * M_PI * 2.0 * tick++ * 1e-3)));
+    rig.step();
+  };
+  for (int i = 0; i < 1500; ++i) move();
+  ASSERT_EQ(rig.joint().faults(), 0) << "healthy";
+  rig.board.sim().faults().torque_sensor_offset_nm = 0.5;
+  int latency = -1;
+  for (int i = 0; i < 1000 && latency < 0; ++i) {
+    move();
+    if (rig.joint().faults() != 0) latency = i;
+  }
+  ASSERT_GE(latency, 0) << "not detected in 1 s";
+  EXPECT_EQ(rig.joint().faults(), app::kFaultDeflectionMismatch);
+  EXPECT_GT(latency, 20) << "the slow rule, not the 2 Nm one";
+}
+
+TEST(CalibrationDrift, AFivePercentGainErrorFaultsWithinASecondOfMotion) {
+  sil::SilConfig c = sil::default_config();
+  sil::TruePlant p = sil::simulated_plant(c);
+  p.torque_sensor.gain_error = 0.05;
+  c.true_plant = p;
+  sil::RunOptions o;
+  o.duration_s = 1.0;
+  const sil::RunResult r =
+      sil::run_scenario(c, scenario("torque-sine"), control::Compensation::dob, o);
+  uint16_t faults = 0;
+  for (const sil::Sample& s : r.samples) faults |= s.fault;
+  EXPECT_EQ(faults, app::kFaultDeflectionMismatch);
+  // Off, it goes unnoticed: the rule is what finds it.
+  c.joint.detection.torque_gain_drift = 0.0;
+  EXPECT_EQ(faults_of(c, "torque-sine"), 0);
 }
 
 }  // namespace

@@ -86,6 +86,8 @@ ConfigError validate(const JointConfig& c) noexcept {
         std::tuple{"detection.encoder_deflection_limit_nm", d.encoder_deflection_limit_nm, 1e5},
         std::tuple{"detection.following_error_rad", d.following_error_rad, 10.0},
         std::tuple{"detection.dob_fault_limit_nm", d.dob_fault_limit_nm, 100.0},
+        std::tuple{"detection.deflection_drift_nm", d.deflection_drift_nm, 1e3},
+        std::tuple{"detection.torque_gain_drift", d.torque_gain_drift, 1.0},
         std::tuple{"detection.deflection_mismatch_time_s", d.deflection_mismatch_time_s, 1.0},
         std::tuple{"detection.torque_stuck_time_s", d.torque_stuck_time_s, 1.0},
         std::tuple{"detection.following_error_time_s", d.following_error_time_s, 1.0},

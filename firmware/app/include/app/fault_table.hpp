@@ -74,8 +74,10 @@ inline constexpr uint16_t kZeroTorqueFaults = kFaultInvalidInput | kFaultTorqueS
                                               kFaultTorqueSensorStuck | kFaultTorqueSensorNoise |
                                               kFaultDeflectionMismatch | kFaultEncoderMismatch |
                                               kFaultControlOverrun | kFaultWatchdogReset;
-// Faults detected outside the tick and passed in through the command queue.
-inline constexpr uint16_t kExternalFaults = kFaultCanBusOff | kFaultWatchdogReset;
+// Faults detected outside the tick and passed in through the command queue (deflection_mismatch:
+// its slow rule, Joint::background()).
+inline constexpr uint16_t kExternalFaults =
+    kFaultCanBusOff | kFaultWatchdogReset | kFaultDeflectionMismatch;
 
 // In code order (index = code = bit number).
 inline constexpr std::array<FaultInfo, kFaultCount> kFaultTable{{
@@ -113,9 +115,12 @@ inline constexpr std::array<FaultInfo, kFaultCount> kFaultTable{{
      "torque_noise_limit_nm", ReactionSource::fixed_zero_torque},
     {protocol::Fault::deflection_mismatch, "deflection_mismatch", "tick",
      "\\|sensor - (ks (theta_m/n - q) + kd d/dt(theta_m/n - q))\\| > deflection_mismatch_nm for "
-     "deflection_mismatch_time_s (drift, encoder slip, backlash growth)",
-     "deflection_mismatch_nm, deflection_mismatch_time_s, joint_stiffness_nm_per_rad, "
-     "joint_damping_nm_s_per_rad, gear_ratio",
+     "deflection_mismatch_time_s (drift, encoder slip, backlash growth); or, in the main loop, "
+     "over a 0.5 s window of both low-passed (30 ms): \\|mean of that residual\\| > "
+     "deflection_drift_nm (an offset drift), or its slope against the spring torque > "
+     "torque_gain_drift while that varies by more than 1.4 Nm standard deviation (a gain error)",
+     "deflection_mismatch_nm, deflection_mismatch_time_s, deflection_drift_nm, torque_gain_drift, "
+     "joint_stiffness_nm_per_rad, joint_damping_nm_s_per_rad, gear_ratio",
      ReactionSource::fixed_zero_torque},
     {protocol::Fault::encoder_mismatch, "encoder_mismatch", "tick",
      "an encoder step no motion can make (slip): the motor increment changing by more than 2 x "

@@ -68,6 +68,7 @@ class Joint {
   // on with the queue. Call it between ticks from the context that submits (the main loop); it
   // returns at once when nothing waits. A runner that never calls it never finishes a write.
   void background() noexcept {
+    check_calibration_drift();
     if (load_acquire(mailbox_) != Mailbox::requested) return;
     prepare_write(write_);
     store_release(mailbox_, Mailbox::prepared);
@@ -824,6 +825,21 @@ class Joint {
   QueuedCommand write_{};
   protocol::ParamStatus write_status_ = protocol::ParamStatus::ok;
   Prepared prepared_{};
+  CalibrationDrift drift_{};  // background()'s
+
+  // deflection_mismatch's slow rule (CalibrationDrift), off the tick: the fault reaches the tick
+  // through the command queue, as the endpoint's do.
+  void check_calibration_drift() noexcept {
+    const CalibrationDrift::Sample s = read_consistent(sequence_, [this] {
+      return CalibrationDrift::Sample{
+          tick_count_,      checks_.zero_count(), checks_.residual_f(), checks_.spring_f(),
+          tuning_.drift_nm, tuning_.gain_drift,   tuning_.drift_alpha,  tuning_.drift_filter_alpha};
+    });
+    if (drift_.update(s) == 0 || (faults_ & kFaultDeflectionMismatch) != 0) return;
+    Command c{Command::Kind::raise_fault};
+    c.param_bits = kFaultDeflectionMismatch;
+    submit(c);
+  }
 };
 
 }  // namespace tjc::app

@@ -79,6 +79,10 @@ struct FaultDetectionConfig {
   double following_error_time_s = 0.003;
   double dob_fault_limit_nm = 0.15;  // |tau_e - tau / n| (motor side)
   double dob_fault_time_s = 0.002;
+  // The torque sensor's calibration drifting (checked off the tick, CalibrationDrift): the mean
+  // residual, and its slope against the spring torque while the joint moves (a gain error).
+  double deflection_drift_nm = 0.25;
+  double torque_gain_drift = 0.03;
 };
 
 struct JointConfig {

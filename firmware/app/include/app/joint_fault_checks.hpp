@@ -33,6 +33,10 @@ class FaultChecks {
   // A new spring model (a parameter write): zeroed against the sensor at the next tick.
   void rezero() noexcept { model_zeroed_ = false; }
   int32_t last_torque_code() const noexcept { return last_torque_code_; }
+  // What CalibrationDrift reads (under the Joint's sequence count, off the tick).
+  float residual_f() const noexcept { return Ops::to_float(signals_.residual); }
+  float spring_f() const noexcept { return Ops::to_float(signals_.spring); }
+  uint32_t zero_count() const noexcept { return zero_count_; }
 
   FaultMonitor monitor() const noexcept {
     FaultMonitor m;
@@ -67,6 +71,7 @@ class FaultChecks {
       mismatch_clear_tick_ = tick - 1u;  // this tick is the first that counts
       last_motor_delta_ = motor_delta;
       model_zeroed_ = true;
+      ++zero_count_;
     }
     const S spring = spring_raw - spring_zero_;
     const S model = spring + (spring - last_spring_) * tuning.kd_over_ks_period;
@@ -185,12 +190,68 @@ class FaultChecks {
   // counts the ticks before this one); the streak is the tick count minus it. One store per tick
   // while the condition does not hold, no counter to saturate.
   uint32_t mismatch_clear_tick_ = 0, following_clear_tick_ = 0, dob_clear_tick_ = 0;
+  uint32_t zero_count_ = 0;  // spring zeroings so far: CalibrationDrift starts over at each
   bool model_zeroed_ = false;
   struct Signals {  // FaultMonitor's, in S
     S residual{}, spring{}, following_error{}, dob_excess{};
     int32_t motor_change = 0, link_delta = 0;
   };
   Signals signals_{};
+};
+
+// The slow rule of deflection_mismatch (fault_table.hpp): the torque sensor's calibration drifting
+// after the spring model was zeroed against it. Over an exponential window (0.5 s) it keeps the
+// mean residual r (sensor - spring model) and the regression of r on the spring torque s, both
+// low-passed (30 ms) first: an offset drift moves the mean, a gain error shows as a slope once
+// the joint moves (s's standard deviation above 1.4 Nm: below it the model's own high-frequency
+// error shows as slopes of ~0.03 in a chirp; above it, under 0.004 in every scenario). Too small
+// for the fast rule (2 Nm), too slow to need the tick: it runs in the main loop
+// (Joint::background), once per tick, in float, and costs the tick nothing.
+class CalibrationDrift {
+ public:
+  struct Sample {
+    uint32_t tick = 0, zero_count = 0;
+    float residual = 0, spring = 0;
+    float drift_nm = 0, gain_drift = 0, alpha = 0, filter_alpha = 0;  // JointTuning's
+  };
+  // kFaultDeflectionMismatch when a limit is exceeded, else 0. A sample of the tick already seen
+  // changes nothing; a new spring zero starts the window over.
+  uint16_t update(const Sample& s) noexcept {
+    if (s.tick == last_tick_) return 0;
+    last_tick_ = s.tick;
+    if (s.zero_count != zero_count_ || count_ == 0) {
+      zero_count_ = s.zero_count;
+      mean_r_ = mean_s_ = mean_ss_ = mean_rs_ = 0.0f;
+      r_ = s.residual;
+      s_ = s.spring;
+      count_ = 1;  // the window fills from here: weights 1, 1/2, 1/3 ... down to alpha
+    }
+    const float w =
+        1.0f / static_cast<float>(count_) > s.alpha ? 1.0f / static_cast<float>(count_) : s.alpha;
+    if (count_ < 0xFFFF) ++count_;
+    r_ += (s.residual - r_) * s.filter_alpha;
+    s_ += (s.spring - s_) * s.filter_alpha;
+    mean_r_ += (r_ - mean_r_) * w;
+    mean_s_ += (s_ - mean_s_) * w;
+    mean_ss_ += (s_ * s_ - mean_ss_) * w;
+    mean_rs_ += (r_ * s_ - mean_rs_) * w;
+    // A full window before judging: the first samples are too few to average the noise.
+    if (static_cast<float>(count_) * s.alpha < 1.0f) return 0;
+    const float mean_r = mean_r_ < 0.0f ? -mean_r_ : mean_r_;
+    if (s.drift_nm > 0.0f && mean_r > s.drift_nm) return kFaultDeflectionMismatch;
+    const float var_s = mean_ss_ - mean_s_ * mean_s_;
+    if (s.gain_drift > 0.0f && var_s > kMinSpringVariance) {
+      const float slope = (mean_rs_ - mean_r_ * mean_s_) / var_s;
+      if ((slope < 0.0f ? -slope : slope) > s.gain_drift) return kFaultDeflectionMismatch;
+    }
+    return 0;
+  }
+
+ private:
+  static constexpr float kMinSpringVariance = 2.0f;  // (1.4 Nm)^2: the joint moves
+  float r_ = 0, s_ = 0;                              // low-passed
+  float mean_r_ = 0, mean_s_ = 0, mean_ss_ = 0, mean_rs_ = 0;
+  uint32_t last_tick_ = UINT32_MAX, zero_count_ = 0, count_ = 0;
 };
 
 }  // namespace tjc::app

@@ -170,6 +170,12 @@ constexpr bool with_joint_field(Config& c, uint16_t id, F&& f) noexcept {
     case ParamId::dob_fault_time_s:
       f(c.detection.dob_fault_time_s);
       return true;
+    case ParamId::deflection_drift_nm:
+      f(c.detection.deflection_drift_nm);
+      return true;
+    case ParamId::torque_gain_drift:
+      f(c.detection.torque_gain_drift);
+      return true;
     default:
       break;
   }

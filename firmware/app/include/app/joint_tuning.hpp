@@ -46,8 +46,17 @@ struct JointTuning {
   uint32_t motor_jump_counts = 1, link_jump_counts = 1;
   uint32_t overspeed_counts = 1;
   uint32_t period_us = 1000, overrun_us = 1500;
+  // CalibrationDrift's (off the tick, in float whatever S): limits (0 = off) and its window.
+  float drift_nm = 0, gain_drift = 0, drift_alpha = 0, drift_filter_alpha = 0;
   S setpoint_torque{}, setpoint_min_angle{}, setpoint_max_angle{}, setpoint_velocity{};
 };
+
+// The calibration-drift check's exponential window: long against the sensor's noise, short
+// against the 1 s in which a drift must show.
+inline constexpr double kCalibrationDriftWindowS = 0.5;
+// Both signals low-passed first (a filter keeps r = g s + a): what the spring model misses at
+// high frequencies (its damping term's half-tick lag in a chirp) is no gain error.
+inline constexpr double kCalibrationDriftFilterS = 0.03;
 
 namespace tuning_detail {
 
@@ -106,6 +115,10 @@ void fault_checks(const JointConfig& config, JointTuning<S>& t) noexcept {
                                   config.control.link_counts_per_rev);
   t.kd_over_ks_period = Ops::coef(m.damping_nm_s_per_rad / (m.stiffness_nm_per_rad * period));
   t.noise_alpha = Ops::coef(0.25);
+  t.drift_nm = static_cast<float>(d.deflection_drift_nm);
+  t.gain_drift = static_cast<float>(d.torque_gain_drift);
+  t.drift_alpha = static_cast<float>(period / kCalibrationDriftWindowS);
+  t.drift_filter_alpha = static_cast<float>(period / kCalibrationDriftFilterS);
   // A threshold of 0 disables its check: it becomes one no value exceeds, so that the tick
   // compares once.
   t.mismatch_nm = threshold<S>(d.deflection_mismatch_nm);
