@@ -10,3 +10,17 @@ add_test(NAME hil_bench.shipped_suite_sil
   COMMAND hil_bench --target sil --quiet --junit ${CMAKE_CURRENT_BINARY_DIR}/suite.xml
           --report ${CMAKE_CURRENT_BINARY_DIR}/suite ${shipped_scenarios})
 set_tests_properties(hil_bench.shipped_suite_sil PROPERTIES LABELS "tools;sil" TIMEOUT 300)
+
+# --plant: a joint softer than the firmware's model trips deflection_mismatch; told its stiffness
+# (--sil-config's [model]), the same scenario passes.
+set(soft_data ${CMAKE_CURRENT_SOURCE_DIR}/data)
+set(locked_step ${PROJECT_SOURCE_DIR}/tools/hil_bench/scenarios/torque-step-locked.toml)
+add_test(NAME hil_bench.plant_apart_trips_the_default_model
+  COMMAND hil_bench --target sil --plant ${soft_data}/soft_plant.toml ${locked_step})
+set_tests_properties(hil_bench.plant_apart_trips_the_default_model PROPERTIES LABELS "tools;sil"
+  PASS_REGULAR_EXPRESSION "unexpected fault: deflection_mismatch" TIMEOUT 120)
+add_test(NAME hil_bench.plant_apart_passes_with_its_model
+  COMMAND hil_bench --target sil --quiet --plant ${soft_data}/soft_plant.toml
+          --sil-config ${soft_data}/soft_model.toml ${locked_step})
+set_tests_properties(hil_bench.plant_apart_passes_with_its_model PROPERTIES LABELS "tools;sil"
+  TIMEOUT 120)
