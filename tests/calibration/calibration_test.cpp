@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -57,7 +58,7 @@ TEST(CalibrationRest, NoiseDriftMotionAndTooFewSamplesAreRefusedAndNamed) {
   EXPECT_NE(Rest(10).judge().error.find("too little telemetry"), std::string::npos);
 
   Rest broken(1000);
-  broken.torque[3] = NAN;
+  broken.torque[3] = std::numeric_limits<double>::quiet_NaN();
   EXPECT_NE(broken.judge().error.find("non-finite"), std::string::npos);
 }
 

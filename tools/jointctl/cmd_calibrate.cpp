@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -51,7 +52,7 @@ struct Record {
 };
 
 double mean_tail(const std::vector<double>& v, std::size_t n) {
-  if (v.empty()) return NAN;
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
   n = std::min(n, v.size());
   double s = 0;
   for (std::size_t i = v.size() - n; i < v.size(); ++i) s += v[i];
@@ -179,12 +180,13 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
     if (function == p::TelemetryFast::kFunction) {
       p::TelemetryFast t;
       if (p::decode(f.payload(), &t) != p::DecodeStatus::ok) return;
-      rec.torque.push_back(t.joint_torque_nm);
-      rec.link.push_back(t.link_angle_rad);
-      rec.velocity.push_back(t.link_velocity_rad_s);
+      rec.torque.push_back(static_cast<double>(t.joint_torque_nm));
+      rec.link.push_back(static_cast<double>(t.link_angle_rad));
+      rec.velocity.push_back(static_cast<double>(t.link_velocity_rad_s));
     } else if (function == p::TelemetrySlow::kFunction) {
       p::TelemetrySlow t;
-      if (p::decode(f.payload(), &t) == p::DecodeStatus::ok) rec.motor.push_back(t.motor_angle_rad);
+      if (p::decode(f.payload(), &t) == p::DecodeStatus::ok)
+        rec.motor.push_back(static_cast<double>(t.motor_angle_rad));
     }
   };
   struct Unhook {
