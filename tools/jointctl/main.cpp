@@ -16,6 +16,7 @@
 
 #include "cmd_params_toml.hpp"
 #include "cmd_dashboard.hpp"
+#include "cmd_calibrate.hpp"
 #include "joint_client.hpp"
 #include "recording_bus.hpp"
 #include "sil_config.hpp"
@@ -100,6 +101,7 @@ struct Options {
   std::string can;
   int sil = 0;
   std::string sil_config;
+  std::string sil_plant;
   bool fd = false;
   int node = 1;
   double timeout_ms = 100;
@@ -199,6 +201,10 @@ int main(int argc, char** argv) {
           ->check(CLI::Range(1, 63));
   can_opt->excludes(sil_opt);
   app.add_option("--sil-config", o.sil_config, "joint_sil TOML configuration for --sil");
+  app.add_option("--plant", o.sil_plant,
+                 "with --sil: joint_sil plant TOML, the simulated joints apart from what "
+                 "--sil-config tells their firmware")
+      ->needs(sil_opt);
   app.add_flag("--fd", o.fd, "CAN FD layouts (the joints must be FD capable)");
   app.add_option("-n,--node", o.node, "joint node id")->check(CLI::Range(1, 63));
   app.add_option("--timeout", o.timeout_ms, "per-request timeout, ms")
@@ -274,6 +280,8 @@ int main(int argc, char** argv) {
 
   jointctl::DashboardArgs dashboard_args;
   auto* cmd_dashboard = jointctl::add_dashboard_command(app, dashboard_args);
+  jointctl::CalibrateOptions calibrate_options;
+  auto* cmd_calibrate = jointctl::add_calibrate_command(app, calibrate_options);
 
   tools::check_stdout_at_exit("jointctl");
   try {
@@ -293,6 +301,13 @@ int main(int argc, char** argv) {
     sil::SilConfig config = sil::default_config();
     if (!o.sil_config.empty()) {
       const auto issues = sil::load_config_file(o.sil_config, &config);
+      if (!issues.empty()) {
+        for (const auto& i : issues) std::fprintf(stderr, "jointctl: %s\n", i.to_string().c_str());
+        return kInput;
+      }
+    }
+    if (!o.sil_plant.empty()) {
+      const auto issues = sil::load_plant_file(o.sil_plant, &config);
       if (!issues.empty()) {
         for (const auto& i : issues) std::fprintf(stderr, "jointctl: %s\n", i.to_string().c_str());
         return kInput;
@@ -319,7 +334,7 @@ int main(int argc, char** argv) {
   }
 
   // No output may replace the input (--sil-config); each is checked before it is created.
-  const std::vector<std::string> inputs{o.sil_config, params_toml.file};
+  const std::vector<std::string> inputs{o.sil_config, o.sil_plant, params_toml.file};
   for (const auto& [option, path] :
        {std::pair<const char*, const std::string&>{"--telemetry", o.telemetry_csv},
         {"--record", o.record_log},
@@ -460,6 +475,8 @@ int main(int argc, char** argv) {
       rc = latched ? kFault : kOk;
     } else if (sub == cmd_dashboard) {
       rc = jointctl::run_dashboard(c, recorder, *bus, log_iface, dashboard_args);
+    } else if (sub == cmd_calibrate) {
+      rc = jointctl::run_calibrate(c, node, calibrate_options);
     } else if (sub == cmd_latency) {
       const auto st =
           c.latency(node, latency_count, static_cast<uint64_t>(latency_interval_ms * 1000));

@@ -64,6 +64,10 @@ ConfigError validate(const JointConfig& c) noexcept {
                            f.quick_stop_hold_velocity_rad_s, 1e-4, 10.0, "1e-4..10 rad/s")) {
     return e;
   }
+  if (auto e =
+          check_range("link.zero_offset_rad", c.link.zero_offset_rad, -3.2, 3.2, "-3.2..3.2 rad")) {
+    return e;
+  }
   const JointModel& m = c.model;
   if (auto e = check_range("model.stiffness_nm_per_rad", m.stiffness_nm_per_rad, 1e-3, 1e6,
                            "1e-3..1e6 Nm/rad")) {
@@ -82,6 +86,8 @@ ConfigError validate(const JointConfig& c) noexcept {
         std::tuple{"detection.encoder_deflection_limit_nm", d.encoder_deflection_limit_nm, 1e5},
         std::tuple{"detection.following_error_rad", d.following_error_rad, 10.0},
         std::tuple{"detection.dob_fault_limit_nm", d.dob_fault_limit_nm, 100.0},
+        std::tuple{"detection.deflection_drift_nm", d.deflection_drift_nm, 1e3},
+        std::tuple{"detection.torque_gain_drift", d.torque_gain_drift, 1.0},
         std::tuple{"detection.deflection_mismatch_time_s", d.deflection_mismatch_time_s, 1.0},
         std::tuple{"detection.torque_stuck_time_s", d.torque_stuck_time_s, 1.0},
         std::tuple{"detection.following_error_time_s", d.following_error_time_s, 1.0},

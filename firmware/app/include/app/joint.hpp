@@ -205,6 +205,7 @@ class Joint {
   void install(const Prepared& p) noexcept {
     config_ = p.config;
     controller_.install(p.controller, p.keep_observer);
+    link_counts_ += tuning_.link_zero_counts - p.tuning.link_zero_counts;  // a new link zero
     tuning_ = p.tuning;
     gate_.publish(tuning_);
     update_accept_key();
@@ -233,6 +234,7 @@ class Joint {
     last_link_code_ = link_code;
     link_counts_ = static_cast<int32_t>(link_code);
     if (link_counts_ > tuning_.link_half_cpr) link_counts_ -= tuning_.link_cpr;
+    link_counts_ -= tuning_.link_zero_counts;
     run_.store(Run::running, std::memory_order_relaxed);
   }
 
@@ -588,6 +590,11 @@ class Joint {
   SpscQueue<ParamResult, kCommandQueueDepth> results_{};
   // A parameter write between the tick and background() (take_write).
   ParamWriteMailbox<QueuedCommand, Prepared> writes_{};
+  CalibrationDrift drift_{};  // background()'s
+
+  // deflection_mismatch's slow rule (CalibrationDrift), off the tick, from background(): the
+  // fault reaches the tick through the command queue, as the endpoint's do.
+  void check_calibration_drift() noexcept;
 };
 
 }  // namespace tjc::app

@@ -183,4 +183,17 @@ inline void Joint<Hal, S>::update_accept_key() noexcept {
                     : Gate::key_of(version, Command::Kind::torque_setpoint);
 }
 
+template <hal::JointHal Hal, typename S>
+inline void Joint<Hal, S>::check_calibration_drift() noexcept {
+  const CalibrationDrift::Sample s = read_consistent(sequence_, [this] {
+    return CalibrationDrift::Sample{
+        tick_count_,      checks_.zero_count(), checks_.residual_f(), checks_.spring_f(),
+        tuning_.drift_nm, tuning_.gain_drift,   tuning_.drift_alpha,  tuning_.drift_filter_alpha};
+  });
+  if (drift_.update(s) == 0 || (faults_ & kFaultDeflectionMismatch) != 0) return;
+  Command c{Command::Kind::raise_fault};
+  c.param_bits = kFaultDeflectionMismatch;
+  submit(c);
+}
+
 }  // namespace tjc::app

@@ -15,6 +15,7 @@ namespace tjc::app {
 // returns at once when nothing waits. A runner that never calls it never finishes a write.
 template <hal::JointHal Hal, typename S>
 inline void Joint<Hal, S>::background() noexcept {
+  check_calibration_drift();
   writes_.serve([this](const QueuedCommand& c, Prepared& p) { return prepare_write(c, p); });
 }
 
