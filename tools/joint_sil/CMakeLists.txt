@@ -4,7 +4,7 @@ find_package(tomlplusplus REQUIRED)
 # The SIL's configuration, scenarios, runner and metrics: a library so tests can use them.
 add_library(tjc_sil STATIC sil_config.cpp scenarios.cpp sil_runner.cpp metrics.cpp)
 target_include_directories(tjc_sil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tjc_sil PUBLIC tjc_app tjc_storage tjc_sim_hal tjc_virtual_can tomlplusplus::tomlplusplus
+target_link_libraries(tjc_sil PUBLIC tjc_app tjc_storage tjc_boot tjc_sim_hal tjc_virtual_can tomlplusplus::tomlplusplus
                       tjc_tool_common
                       PRIVATE tjc_warnings)
 

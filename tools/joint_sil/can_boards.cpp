@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 
+#include "booted_board.hpp"
 #include "hal/socketcan_port.hpp"
 #include "sil_board.hpp"
 
@@ -31,10 +32,13 @@ uint64_t realtime_us() {
 int run_boards_on_can(const SilConfig& config, control::Compensation compensation,
                       const CanBoardsOptions& o) {
   using Board = SilBoard<hal::SocketCanPort>;
+  using Booted = BootedSilBoard<hal::SocketCanPort, sim::FileFlash>;
   // One socket per board, as separate boards have separate controllers.
   std::vector<std::unique_ptr<hal::SocketCanPort>> ports;
   std::vector<std::unique_ptr<sim::FileFlash>> stores;  // outlive the boards
   std::vector<std::unique_ptr<Board>> boards;
+  std::vector<std::unique_ptr<sim::FileFlash>> boot_flashes;  // outlive the booted boards
+  std::vector<std::unique_ptr<Booted>> booted;
   for (std::size_t i = 0; i < o.nodes.size(); ++i) {
     const uint8_t node = o.nodes[i];
     sim::FileFlash* store = nullptr;
@@ -62,6 +66,26 @@ int run_boards_on_can(const SilConfig& config, control::Compensation compensatio
     app::CanEndpointConfig ep;
     ep.node = node;
     ep.fd = o.fd;
+    if (!o.boot_flashes.empty()) {
+      sim::FileFlash::OpenResult f = sim::FileFlash::open(o.boot_flashes.at(i), sil_boot_sectors());
+      if (!f) {
+        std::fprintf(stderr, "joint_sil: %s\n", f.error.c_str());
+        return 2;
+      }
+      boot_flashes.push_back(std::move(f.flash));
+      booted.push_back(std::make_unique<Booted>(config, compensation, *ports.back(), ep,
+                                                o.link_locked, store, *boot_flashes.back()));
+      booted.back()->start(realtime_us());
+      const boot::BootDecision& d = booted.back()->decision();
+      std::fprintf(stderr, "joint_sil: node %u: boot: %s (%s)\n", node,
+                   d.jump ? "application" : "bootloader",
+                   std::string(protocol::to_string(d.reason)).c_str());
+      if (const control::ConfigError e = booted.back()->configure_error()) {
+        std::fprintf(stderr, "joint_sil: configuration: %s\n", e.field);
+        return 2;
+      }
+      continue;
+    }
     boards.push_back(
         std::make_unique<Board>(config, compensation, *ports.back(), ep, o.link_locked, store));
     if (const control::ConfigError e = boards.back()->configure_error()) {
@@ -77,7 +101,7 @@ int run_boards_on_can(const SilConfig& config, control::Compensation compensatio
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   if (!o.quiet) {
-    std::fprintf(stderr, "joint_sil: %zu joint(s) on %s (%s), nodes", boards.size(),
+    std::fprintf(stderr, "joint_sil: %zu joint(s) on %s (%s), nodes", boards.size() + booted.size(),
                  o.interface.c_str(), o.fd ? "CAN FD" : "classic CAN");
     for (const uint8_t n : o.nodes) std::fprintf(stderr, " %u", n);
     std::fprintf(stderr, "; Ctrl-C stops\n");
@@ -116,6 +140,7 @@ int run_boards_on_can(const SilConfig& config, control::Compensation compensatio
     // The endpoint's clock is the wall clock, so echo replies line up with the host's.
     const uint64_t t_us = realtime_us();
     for (auto& b : boards) b->step(t_us);
+    for (auto& b : booted) b->step(t_us);
     if (!o.quiet && isatty(STDERR_FILENO) && k % 1000 == 999) {
       std::fprintf(stderr, "\r%8.1f s  state", static_cast<double>(k + 1) * config.period_s);
       for (auto& b : boards) {
@@ -134,6 +159,10 @@ int run_boards_on_can(const SilConfig& config, control::Compensation compensatio
                  isatty(STDERR_FILENO) ? "\n" : "", static_cast<unsigned long long>(k), elapsed_s,
                  static_cast<unsigned long long>(overruns),
                  static_cast<unsigned long long>(skipped));
+    for (std::size_t i = 0; i < booted.size(); ++i) {  // one per node when --boot-flash
+      std::fprintf(stderr, "  node %u: %s after %u start(s)\n", o.nodes.at(i),
+                   booted[i]->in_application() ? "application" : "bootloader", booted[i]->starts());
+    }
     for (auto& b : boards) {
       const auto& rx = b->endpoint().rx_counters();
       std::fprintf(stderr, "  node %u: rx accepted %u, rejected %u, tx failures %u\n",

@@ -18,6 +18,9 @@ struct CanBoardsOptions {
   bool quiet = false;
   bool link_locked = false;
   std::vector<std::string> param_stores;  // empty, or one parameter flash file per node
+  // Empty, or one boot flash file per node: the joint then has a bootloader and an application
+  // slot in that file (booted_board.hpp) and takes firmware updates (jointctl update).
+  std::vector<std::string> boot_flashes;
 };
 
 // Returns the process exit status (0; 2 for a bad configuration or parameter file; 6 when the

@@ -122,6 +122,13 @@ int main(int argc, char** argv) {
                  "no record, defaults)")
       ->delimiter(',')
       ->needs(can_opt);
+  std::vector<std::string> boot_flashes;
+  cli.add_option("--boot-flash", boot_flashes,
+                 "with --can: a file per --node holding that joint's bootloader flash (application "
+                 "slot); the joint then boots through the bootloader and takes jointctl update "
+                 "(missing file: erased, no image: the bootloader stays)")
+      ->delimiter(',')
+      ->needs(can_opt);
   tools::check_stdout_at_exit("joint_sil");
   try {
     cli.parse(argc, argv);
@@ -139,6 +146,7 @@ int main(int argc, char** argv) {
   }
   // Nothing written may replace what is read.
   std::vector<std::string> inputs = param_stores;
+  inputs.insert(inputs.end(), boot_flashes.begin(), boot_flashes.end());
   inputs.push_back(config_path);
   for (const std::string* out : {&csv, &summary, &plot}) {
     if (std::string e = tools::check_not_an_input(*out, inputs, "--csv/--summary-json/--plot");
@@ -177,7 +185,13 @@ int main(int argc, char** argv) {
                 << " node(s), " << param_stores.size() << " file(s))\n";
       return tools::kUsage;
     }
+    if (!boot_flashes.empty() && boot_flashes.size() != can_nodes.size()) {
+      std::cerr << "error: --boot-flash needs one file per --node (" << can_nodes.size()
+                << " node(s), " << boot_flashes.size() << " file(s))\n";
+      return tools::kUsage;
+    }
     bo.param_stores = param_stores;
+    bo.boot_flashes = boot_flashes;
     bo.fd = can_fd;
     bo.duration_s = duration;
     bo.quiet = quiet;

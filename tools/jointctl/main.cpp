@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "cmd_update.hpp"
 #include "joint_client.hpp"
 #include "recording_bus.hpp"
 #include "sil_config.hpp"
@@ -262,6 +263,8 @@ int main(int argc, char** argv) {
   cmd_latency->add_option("--interval", latency_interval_ms, "ms between requests")
       ->check(tools::finite_range(0.0, 10000.0));
 
+  const auto cmd_update = jointctl::add_update_command(app);
+
   tools::check_stdout_at_exit("jointctl");
   try {
     app.parse(argc, argv);
@@ -269,6 +272,8 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? kOk : kUsage;
   }
+  if (jointctl::update_inspect_only(app, *cmd_update))
+    return jointctl::run_update_inspect(*cmd_update);
   if (o.can.empty() && o.sil == 0) {
     std::fprintf(stderr, "jointctl: say where the joints are: --can IFACE or --sil N\n");
     return kUsage;
@@ -353,6 +358,8 @@ int main(int argc, char** argv) {
     client::Status s = client::Done{};
     if (sub == cmd_list) {
       rc = list(c);
+    } else if (sub == cmd_update->app) {
+      rc = jointctl::run_update(*cmd_update, recorder, o.fd, o.node);
     } else if (sub == cmd_enable) {
       s = c.enable(node);
     } else if (sub == cmd_disable) {

@@ -10,7 +10,10 @@
 // publish() sends their answers; the configuration ones are bound once in endpoint_parameters.hpp.
 // store_parameters is slow work: the main loop's app::ParamStoreFlow takes the request
 // (take_store_request) and reports the outcome (complete_store), which answers the host; in
-// between, enables are refused (store_pending). Bus-off recovery: watch_bus_state().
+// between, enables are refused (store_pending). Bus-off recovery: watch_bus_state(). Restarts:
+// update_command reset / enter_bootloader with the drive off is accepted and answered here, and
+// the main loop restarts (take_restart_request); the bootloader does the rest of an update
+// (firmware/boot, docs/FIRMWARE.md).
 #pragma once
 
 #include <cstdint>
@@ -51,6 +54,9 @@ constexpr Command::Kind to_kind(protocol::Command c) {
 }
 
 }  // namespace endpoint_detail
+
+// What a host asked the board to restart into (update_command reset / enter_bootloader).
+enum class RestartRequest : uint8_t { none, reset, bootloader };
 
 template <hal::CanPort Port, class JointT>
 class CanEndpoint {
@@ -123,6 +129,20 @@ class CanEndpoint {
     send_param_response(static_cast<uint16_t>(protocol::ParamId::store_parameters),
                         protocol::ParamType::boolean, 0, status);
   }
+
+  // The main loop's side of update_command reset / enter_bootloader: once per accepted request,
+  // after its answer was queued (the board restarts once it is on the bus).
+  RestartRequest take_restart_request() noexcept {
+    const RestartRequest r = restart_;
+    restart_ = RestartRequest::none;
+    return r;
+  }
+  // The running image's version (firmware_version, update_status): the build's by default; a
+  // target whose image header says otherwise (joint_sil's simulated slot) sets it at boot.
+  void set_firmware_version(uint32_t version) noexcept { firmware_version_ = version; }
+  uint32_t firmware_version() const noexcept { return firmware_version_; }
+  // update_status.value answering op status: the board id the bootloader checks images against.
+  void set_board_id(uint32_t id) noexcept { board_id_ = id; }
 
   const CanEndpointConfig& config() const noexcept { return config_; }
   // The value of a parameter the endpoint owns (what param_read answers); false for the joint's.
@@ -279,7 +299,7 @@ class CanEndpoint {
         bits = 0;
         return true;
       case ParamId::firmware_version:
-        bits = kFirmwareVersion;
+        bits = firmware_version_;
         return true;
       case ParamId::uptime_ms:
         bits = static_cast<uint32_t>(now_us_ / 1000u);
@@ -435,6 +455,40 @@ class CanEndpoint {
       r.joint_time_us = static_cast<uint32_t>(self->now_us_);
       self->send(r);
     }
+    // The application takes status, reset and enter_bootloader (drive off only: a restart stops
+    // the drive wherever it is); the rest of an update is the bootloader's.
+    void on(const protocol::UpdateCommand& m, uint8_t) {
+      protocol::UpdateStatus r;
+      r.state = protocol::BootState::application;
+      r.result = protocol::UpdateResult::ok;
+      r.value = self->board_id_;
+      switch (m.op) {
+        case protocol::UpdateOp::status:
+          break;
+        case protocol::UpdateOp::reset:
+        case protocol::UpdateOp::enter_bootloader: {
+          const DriveState s = self->joint_.state();
+          if (s != DriveState::disabled && s != DriveState::ready) {
+            r.result = protocol::UpdateResult::drive_enabled;
+            break;
+          }
+          self->restart_ = m.op == protocol::UpdateOp::reset ? RestartRequest::reset
+                                                             : RestartRequest::bootloader;
+          break;
+        }
+        default:
+          r.result = protocol::UpdateResult::not_bootloader;
+          break;
+      }
+      self->send(r);
+    }
+    void on(const protocol::UpdateData&, uint8_t) {
+      protocol::UpdateStatus r;
+      r.state = protocol::BootState::application;
+      r.result = protocol::UpdateResult::not_bootloader;
+      r.value = self->board_id_;
+      self->send(r);
+    }
     void on(const protocol::VersionRequest&, uint8_t) {
       protocol::VersionResponse r;
       r.protocol_major = protocol::kProtocolVersionMajor;
@@ -488,6 +542,9 @@ class CanEndpoint {
   uint8_t pending_node_ = config_.node;
   bool store_requested_ = false;
   bool store_pending_ = false;
+  RestartRequest restart_ = RestartRequest::none;
+  uint32_t firmware_version_ = kFirmwareVersion;
+  uint32_t board_id_ = 0;
   uint32_t refused_ = 0;  // valid frames refused (an enable during a store)
 };
 

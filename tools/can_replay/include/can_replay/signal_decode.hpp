@@ -18,7 +18,8 @@
 
 namespace tjc::can_log {
 
-inline constexpr std::size_t kMaxSignalsPerMessage = 32;
+// update_data has the most: its offset and 61 data bytes.
+inline constexpr std::size_t kMaxSignalsPerMessage = 64;
 
 struct DecodedSignal {
   uint16_t index = 0;  // in protocol::kSignals
