@@ -18,3 +18,26 @@ add_test(NAME boot.make_image_and_inspect
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_make_image.py
           ${PROJECT_SOURCE_DIR}/firmware/boot/make_image.py $<TARGET_FILE:jointctl>)
 set_tests_properties(boot.make_image_and_inspect PROPERTIES LABELS boot TIMEOUT 60)
+
+# VM: jointctl update over vcan0 to joint_sil --boot-flash, classic and FD, one run interrupted by
+# a power cut (tests/boot/vm_update.sh). Three 64 KiB images for the SIL board.
+if(TARGET tjc::socketcan AND TARGET joint_sil AND TARGET jointctl)
+  set(vm_images "")
+  foreach(v 1 2 3)
+    set(img ${CMAKE_CURRENT_BINARY_DIR}/vm_v${v}.bin)
+    add_custom_command(OUTPUT ${img}
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/make_test_image.py
+              --make-image ${PROJECT_SOURCE_DIR}/firmware/boot/make_image.py
+              --spec-header ${TJC_PROTOCOL_HEADER} --bytes 65536 --seed ${v}
+              --version 0x01000${v} --out ${img}
+      DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/make_test_image.py
+              ${PROJECT_SOURCE_DIR}/firmware/boot/make_image.py ${TJC_PROTOCOL_HEADER}
+      VERBATIM)
+    list(APPEND vm_images ${img}=/test/v${v}.bin)
+  endforeach()
+  tjc_add_vm_test(NAME update_vcan SCRIPT vm_update.sh PROGRAMS joint_sil jointctl
+                  FILES ${vm_images}
+                        ${PROJECT_SOURCE_DIR}/tests/bus_tools/bus_lib.sh=/test/bus_lib.sh
+                        ${PROJECT_SOURCE_DIR}/tests/bus_tools/vm_joint.toml=/test/vm_joint.toml
+                  TIMEOUT 400)
+endif()
