@@ -58,3 +58,7 @@ target_include_directories(fuzz_sil_config PRIVATE ${PROJECT_SOURCE_DIR}/tools/j
 
 # candump log lines (tools/can_replay): parse -> write -> parse is the identity; the reader never crashes.
 tjc_add_fuzzer(candump_line candump_line_fuzz.cpp 4096 tjc_can_log)
+
+# The bootloader's update session on arbitrary requests: it never commits an image the boot
+# decision would start unless the image checks out, and never writes outside the slot.
+tjc_add_fuzzer(boot_update boot_update_fuzz.cpp 4096 tjc_boot tjc_sim_hal)
