@@ -108,5 +108,26 @@ TEST(SilUpdate, PowerCutInTheMiddleThenCompleted) {
   EXPECT_EQ(rig.board.board()->endpoint().firmware_version(), 0x000300u);
 }
 
+TEST(SilUpdate, AJointWithoutABootloaderRefusesToRestart) {
+  hal::VirtualCanBus bus;
+  hal::VirtualCanPort& host_port = bus.create_port({.rx_queue_capacity = 256});
+  hal::VirtualCanPort& joint_port = bus.create_port({});
+  boot::test::TestHostBus host(bus, host_port);
+  SilBoard<hal::VirtualCanPort> plain(default_config(), control::Compensation::dob, joint_port,
+                                      SilRig::endpoint_config());
+  uint64_t next_tick_us = 0;
+  host.devices.push_back([&](uint64_t t) {
+    if (t < next_tick_us) return;
+    next_tick_us = t + 1000;
+    plain.step(t);
+  });
+  const update::Outcome out =
+      update::Updater(host, {.force = true})
+          .update(1, make_image(1000, 0x000200u, 9, boot::kBoardSilJoint), nullptr);
+  EXPECT_FALSE(out.ok);
+  EXPECT_EQ(out.code, client::ErrorCode::refused);
+  EXPECT_NE(out.message.find("cannot restart into a bootloader"), std::string::npos) << out.message;
+}
+
 }  // namespace
 }  // namespace tjc::sil

@@ -51,6 +51,7 @@ class BootedSilBoard {
       board_.emplace(config_, compensation_, port_, endpoint_, link_locked_, param_store_);
       board_->endpoint().set_firmware_version(decision_.header.firmware_version);
       board_->endpoint().set_board_id(kSilSlot.board_id);
+      board_->endpoint().enable_restart();
       started_us_ = now_us;
       confirmed_ = decision_.trial == 0;
     } else {

@@ -215,8 +215,12 @@ Outcome Updater::update(uint8_t node, std::span<const uint8_t> file, const Progr
       return s.state == p::BootState::application && s.result == p::UpdateResult::ok;
     };
     const auto refused = [](const p::UpdateStatus& s) -> const char* {
-      return s.result == p::UpdateResult::drive_enabled ? "the drive is enabled (disable it first)"
-                                                        : nullptr;
+      if (s.result == p::UpdateResult::drive_enabled) {
+        return "the drive is enabled (disable it first)";
+      }
+      return s.result == p::UpdateResult::wrong_state
+                 ? "this joint cannot restart into a bootloader (its firmware has none)"
+                 : nullptr;
     };
     if (!command(node, p::UpdateOp::enter_bootloader, 0, 0, accepted, refused, nullptr, out)) {
       return out;

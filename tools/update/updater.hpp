@@ -58,7 +58,6 @@ class Updater {
   Outcome update(uint8_t node, std::span<const uint8_t> file, const ProgressFn& progress);
 
  private:
-  struct Wait;
   // Sends update_command (op, value) until an update_status of `node` satisfies `done` (or
   // `fail`, whose message ends the wait), again every answer_timeout_us: retries + 1 times, and
   // for at least timeout_us (an erase answers only when it is done).

@@ -143,6 +143,9 @@ class CanEndpoint {
   uint32_t firmware_version() const noexcept { return firmware_version_; }
   // update_status.value answering op status: the board id the bootloader checks images against.
   void set_board_id(uint32_t id) noexcept { board_id_ = id; }
+  // A target whose main loop acts on take_restart_request() says so; until then reset and
+  // enter_bootloader are answered wrong_state (no restart, no bootloader on this target).
+  void enable_restart() noexcept { restart_supported_ = true; }
 
   const CanEndpointConfig& config() const noexcept { return config_; }
   // The value of a parameter the endpoint owns (what param_read answers); false for the joint's.
@@ -468,6 +471,10 @@ class CanEndpoint {
         case protocol::UpdateOp::reset:
         case protocol::UpdateOp::enter_bootloader: {
           const DriveState s = self->joint_.state();
+          if (!self->restart_supported_) {
+            r.result = protocol::UpdateResult::wrong_state;
+            break;
+          }
           if (s != DriveState::disabled && s != DriveState::ready) {
             r.result = protocol::UpdateResult::drive_enabled;
             break;
@@ -543,6 +550,7 @@ class CanEndpoint {
   bool store_requested_ = false;
   bool store_pending_ = false;
   RestartRequest restart_ = RestartRequest::none;
+  bool restart_supported_ = false;
   uint32_t firmware_version_ = kFirmwareVersion;
   uint32_t board_id_ = 0;
   uint32_t refused_ = 0;  // valid frames refused (an enable during a store)
