@@ -459,7 +459,9 @@ class CanEndpoint {
       self->send(r);
     }
     // The application takes status, reset and enter_bootloader (drive off only: a restart stops
-    // the drive wherever it is); the rest of an update is the bootloader's.
+    // the drive wherever it is); the rest of an update is the bootloader's. update_data has no
+    // handler here: the application ignores it (decoding its 61 bytes would cost the real image
+    // ~1.3 KiB of flash).
     void on(const protocol::UpdateCommand& m, uint8_t) {
       protocol::UpdateStatus r;
       r.state = protocol::BootState::application;
@@ -487,13 +489,6 @@ class CanEndpoint {
           r.result = protocol::UpdateResult::not_bootloader;
           break;
       }
-      self->send(r);
-    }
-    void on(const protocol::UpdateData&, uint8_t) {
-      protocol::UpdateStatus r;
-      r.state = protocol::BootState::application;
-      r.result = protocol::UpdateResult::not_bootloader;
-      r.value = self->board_id_;
       self->send(r);
     }
     void on(const protocol::VersionRequest&, uint8_t) {
