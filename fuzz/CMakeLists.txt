@@ -65,3 +65,6 @@ tjc_add_fuzzer(param_toml param_toml_fuzz.cpp 4096 tjc_protocol tjc_app tomlplus
 target_sources(fuzz_param_toml PRIVATE ${PROJECT_SOURCE_DIR}/tools/joint_client/param_toml.cpp
                                        ${PROJECT_SOURCE_DIR}/tools/joint_client/joint_client.cpp)
 target_include_directories(fuzz_param_toml PRIVATE ${PROJECT_SOURCE_DIR}/tools/joint_client)
+# The bootloader's update session on arbitrary requests: it never commits an image the boot
+# decision would start unless the image checks out, and never writes outside the slot.
+tjc_add_fuzzer(boot_update boot_update_fuzz.cpp 4096 tjc_boot tjc_sim_hal)

@@ -17,6 +17,7 @@
 #include "cmd_params_toml.hpp"
 #include "cmd_dashboard.hpp"
 #include "cmd_calibrate.hpp"
+#include "cmd_update.hpp"
 #include "joint_client.hpp"
 #include "recording_bus.hpp"
 #include "sil_config.hpp"
@@ -282,6 +283,7 @@ int main(int argc, char** argv) {
   auto* cmd_dashboard = jointctl::add_dashboard_command(app, dashboard_args);
   jointctl::CalibrateOptions calibrate_options;
   auto* cmd_calibrate = jointctl::add_calibrate_command(app, calibrate_options);
+  const auto cmd_update = jointctl::add_update_command(app);
 
   tools::check_stdout_at_exit("jointctl");
   try {
@@ -290,6 +292,8 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? kOk : kUsage;
   }
+  if (jointctl::update_inspect_only(app, *cmd_update))
+    return jointctl::run_update_inspect(*cmd_update);
   if (o.can.empty() && o.sil == 0) {
     std::fprintf(stderr, "jointctl: say where the joints are: --can IFACE or --sil N\n");
     return kUsage;
@@ -381,6 +385,8 @@ int main(int argc, char** argv) {
     client::Status s = client::Done{};
     if (sub == cmd_list) {
       rc = list(c);
+    } else if (sub == cmd_update->app) {
+      rc = jointctl::run_update(*cmd_update, recorder, o.fd, o.node);
     } else if (sub == cmd_enable) {
       s = c.enable(node);
     } else if (sub == cmd_disable) {
