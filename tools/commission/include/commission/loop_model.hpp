@@ -1,0 +1,66 @@
+// The torque loop as the firmware runs it, linearised: the locked joint sampled with the drive's
+// zero-order hold and delay, the PI exactly as control/pi_controller.hpp sums it, and the DOB's
+// two branches with the coefficients control/cascade_design.hpp gives the firmware. Built as one
+// discrete state space (by probing a linear tick), so stability is the eigenvalues and every
+// response (loop gain, sensitivity, closed loop, step) comes from the same matrices.
+#pragma once
+
+#include <complex>
+#include <vector>
+
+#include "control/cascade_design.hpp"
+
+namespace tjc::commission {
+
+struct LoopPlant {
+  double motor_inertia_kg_m2 = 33.3e-7;
+  double motor_damping_nm_s_per_rad = 3.14e-5;  // bm + viscous friction
+  double stiffness_nm_per_rad = 52.846;
+  double damping_nm_s_per_rad = 1.312;
+  double gear_ratio = 100;
+  int drive_delay_ticks = 1;  // whole ticks between the command and the hold
+  double period_s = 1e-3;
+  double motor_rad_per_count = 2 * 3.14159265358979323846 / 16384;
+};
+
+struct LoopController {
+  double kp = 0.0109;
+  double ki = 1.04;
+  bool dob = true;
+  double nominal_inertia_kg_m2 = 33.3e-7;
+  double nominal_damping_nm_s_per_rad = 1.14e-5;
+  double filter_time_constant_s = 0.003;
+  control::BinomialQShape q_shape{};
+};
+
+struct LoopAnalysis {
+  bool stable = false;
+  double spectral_radius = 0;
+  double phase_margin_deg = 0;  // the smallest over the gain crossings (180 with none)
+  double gain_margin_db = 0;    // the smallest over the phase crossings (inf with none)
+  double sensitivity_peak_db = 0;
+  double closed_loop_peak_db = 0;  // max |T| (tau / tau_ref)
+  double bandwidth_hz = 0;         // first frequency where |T| < -3 dB
+  double overshoot_pct = 0;        // linear step response
+};
+
+LoopAnalysis analyse(const LoopPlant& plant, const LoopController& controller);
+
+// The closed loop tau / tau_ref and the loop gain L (broken at the motor command) at f_hz.
+struct LoopPoint {
+  double f_hz;
+  std::complex<double> closed_loop, loop_gain;
+};
+std::vector<LoopPoint> loop_response(const LoopPlant& plant, const LoopController& controller,
+                                     const std::vector<double>& f_hz);
+
+// The locked plant's tau / u (motor torque to joint torque) in continuous time, at f_hz.
+std::complex<double> plant_response(const LoopPlant& plant, double f_hz);
+
+// The highest frequency at which the drive's torque limit still lets the joint torque reach
+// `amplitude_nm` / sqrt(2) (the -3 dB point of a sine of that amplitude): the bandwidth no
+// controller can exceed at that amplitude.
+double torque_limited_bandwidth_hz(const LoopPlant& plant, double amplitude_nm,
+                                   double max_motor_torque_nm);
+
+}  // namespace tjc::commission
