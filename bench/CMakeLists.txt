@@ -13,3 +13,8 @@ endif()
 if(TARGET tjc_sil)
   tjc_add_benchmark(bench_sil tjc_sil)
 endif()
+if(TARGET tjc_commission)
+  # A plain program, not a Google Benchmark: it prints the commissioning table.
+  add_executable(commission_set commission_set.cpp)
+  target_link_libraries(commission_set PRIVATE tjc_commission tjc_warnings)
+endif()

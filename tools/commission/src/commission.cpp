@@ -1,0 +1,279 @@
+#include "commission/commission.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <cstdio>
+
+#include "scenarios.hpp"
+
+namespace tjc::commission {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+std::string fmt(const char* f, double a, double b = 0) {
+  char buf[200];
+  std::snprintf(buf, sizeof buf, f, a, b);
+  return buf;
+}
+}  // namespace
+
+SensorScales scales_of(const sil::SilConfig& c) {
+  SensorScales s;
+  s.period_s = c.period_s;
+  s.motor_counts_per_rev = c.motor_encoder.counts_per_rev;
+  s.link_counts_per_rev = 1u << c.link_encoder.bits;
+  s.torque_nm_per_code = c.torque_sensor.range_nm / std::ldexp(1.0, c.torque_sensor.bits - 1);
+  s.max_motor_torque_nm = c.joint.control.pi.output_max_nm;
+  return s;
+}
+
+app::JointConfig identification_config(const app::JointConfig& base) {
+  app::JointConfig j = base;
+  j.control.compensation = control::Compensation::none;
+  j.control.pi.kp = 0.04;
+  j.control.pi.ki = 0.5;
+  j.detection.deflection_mismatch_nm = 0;
+  j.detection.dob_fault_limit_nm = 0;
+  return j;
+}
+
+IdentifyRun identify_on_sil(const sil::SilConfig& truth, const app::JointConfig& firmware,
+                            const SensorScales& scales, bool free_link) {
+  IdentifyRun run;
+  const app::JointConfig fw = identification_config(firmware);
+  Experiment rest;
+  rest.drive_on = false;
+  rest.duration_s = 1.0;
+  const ExperimentResult rr = run_experiment(truth, fw, rest);
+  RestFit rf = fit_rest(to_signals(rr.ticks, scales));
+  if (rr.aborted) rf.problem = rr.problem;
+  run.log.push_back(fmt("rest: 1 s, drive off: offset %.4f Nm, noise %.4f Nm", rf.offset_nm.value,
+                        rf.noise_nm));
+  // Locked: 3-100 Hz, halving the amplitude while the drive saturates or the joint faults.
+  LockedFit lf;
+  for (double peak = 4.0; peak >= 0.49; peak /= 2) {
+    const Multisine ms = make_multisine(3, 100, 30, 1.0, peak);
+    Experiment x;
+    x.duration_s = 4.0;
+    x.reference = [&](double t) { return ms(t); };
+    x.seed_offset = 1;
+    const ExperimentResult r = run_experiment(truth, fw, x);
+    lf = fit_locked(to_signals(r.ticks, scales), rf.offset_nm.value, ms);
+    if (r.aborted) lf.problem = r.problem;
+    run.log.push_back(fmt("locked multisine 3-100 Hz, peak %.2f Nm, 4 s: ", peak) +
+                      (lf.problem.empty() ? "fitted" : lf.problem));
+    if (lf.problem.find("saturated") == std::string::npos && !r.aborted) break;
+  }
+  FreeFit ff;
+  if (free_link) {
+    for (double peak = 0.8; peak >= 0.19; peak /= 2) {
+      const Multisine ms = make_multisine(2, 20, 12, 1.0, peak);
+      Experiment x;
+      x.link_locked = false;
+      x.duration_s = 4.0;
+      x.angle_window_rad = 0.5;
+      x.velocity_limit_rad_s = 3.0;
+      x.reference = [&](double t) { return ms(t); };
+      x.seed_offset = 2;
+      const ExperimentResult r = run_experiment(truth, fw, x);
+      ff = fit_free(to_signals(r.ticks, scales), rf.offset_nm.value);
+      if (r.aborted) ff.problem = r.problem;
+      run.log.push_back(fmt("free multisine 2-20 Hz, peak %.2f Nm, 4 s: ", peak) +
+                        (ff.problem.empty() ? "fitted" : ff.problem));
+      if (!r.aborted) break;
+    }
+  }
+  run.id = combine(rf, lf, free_link ? &ff : nullptr, scales);
+  return run;
+}
+
+double step_overshoot_pct(const sil::SilConfig& truth, const app::JointConfig& fw, double step) {
+  Experiment x;
+  x.duration_s = 0.6;
+  x.reference = [step](double t) { return t >= 0.1 ? step : 0.0; };
+  x.seed_offset = 10;
+  const ExperimentResult r = run_experiment(truth, fw, x);
+  if (r.aborted) return std::numeric_limits<double>::infinity();
+  double peak = -1e300;
+  for (const RawTick& t : r.ticks) {
+    if (t.t_s >= 0.1) peak = std::max(peak, t.tau_true_nm);
+  }
+  return std::max(0.0, 100.0 * (peak - step) / step);
+}
+
+double sine_gain(const sil::SilConfig& truth, const app::JointConfig& fw, double a, double f) {
+  Experiment x;
+  const double settle = std::max(0.2, 3.0 / f);
+  const double periods = std::ceil(std::max(0.2, 5.0 / f) * f);
+  x.duration_s = settle + periods / f;
+  x.reference = [a, f](double t) { return a * std::sin(2 * kPi * f * t); };
+  x.seed_offset = 11;
+  const ExperimentResult r = run_experiment(truth, fw, x);
+  if (r.aborted) return std::numeric_limits<double>::infinity();
+  std::complex<double> acc;
+  size_t n = 0;
+  for (const RawTick& t : r.ticks) {
+    if (t.t_s < settle) continue;
+    acc += t.tau_true_nm * std::polar(1.0, -2 * kPi * f * t.t_s);
+    ++n;
+  }
+  return n > 0 ? std::abs(acc) * 2.0 / static_cast<double>(n) / a : 0.0;
+}
+
+namespace {
+
+// The -3 dB frequency at an amplitude, and the peak gain on the way.
+double bandwidth_at(const sil::SilConfig& truth, const app::JointConfig& fw, double a,
+                    double* peak_db) {
+  double prev_f = 0, prev_g = 1;
+  for (double f = 5; f < 300; f *= 1.06) {
+    const double g = sine_gain(truth, fw, a, f);
+    if (!std::isfinite(g)) return 0;
+    *peak_db = std::max(*peak_db, 20 * std::log10(g));
+    if (g < std::sqrt(0.5)) {
+      if (prev_f == 0) return f;
+      // Interpolate the crossing in log frequency.
+      const double s = (prev_g - std::sqrt(0.5)) / (prev_g - g);
+      return prev_f * std::pow(f / prev_f, s);
+    }
+    prev_f = f;
+    prev_g = g;
+  }
+  return 300;
+}
+
+}  // namespace
+
+Verification verify(const sil::SilConfig& truth, const app::JointConfig& fw,
+                    const VerifyOptions& o) {
+  Verification v;
+  const double steps[3] = {0.2, 2.0, 5.0};
+  for (int i = 0; i < 3; ++i) v.overshoot_pct[i] = step_overshoot_pct(truth, fw, steps[i]);
+  if (o.bandwidth) {
+    const double amps[3] = {0.5, 0.2, 2.0};
+    v.peak_db = -100;
+    for (int i = 0; i < 3; ++i) v.bandwidth_hz[i] = bandwidth_at(truth, fw, amps[i], &v.peak_db);
+  }
+  // The paper's experiment: position mode, free link.
+  {
+    Experiment x;
+    x.mode = app::ControlMode::position;
+    x.link_locked = false;
+    x.duration_s = 10.0;
+    x.reference = [](double t) { return 0.5 * std::sin(kPi * t); };
+    x.velocity_reference = [](double t) { return 0.5 * kPi * std::cos(kPi * t); };
+    x.seed_offset = 12;
+    const ExperimentResult r = run_experiment(truth, fw, x);
+    double sq = 0;
+    size_t n = 0;
+    for (const RawTick& t : r.ticks) {
+      if (t.t_s < 1.0) continue;
+      sq += (t.tau_ref_nm - t.tau_true_nm) * (t.tau_ref_nm - t.tau_true_nm);
+      ++n;
+    }
+    v.paper_rms_nm = r.aborted ? std::numeric_limits<double>::infinity()
+                               : std::sqrt(sq / static_cast<double>(std::max<size_t>(1, n)));
+  }
+  if (o.scenarios) {
+    for (const sil::ScenarioInfo& s : sil::scenarios()) {
+      sil::SilConfig t = truth;
+      const sil::PlantOverrides po = sil::plant_overrides(s);
+      if (po.set_disturbance_step) {
+        t.plant.disturbance.step_nm = po.disturbance_step_nm;
+        t.plant.disturbance.step_time_s = po.disturbance_step_time_s;
+      }
+      Experiment x;
+      x.mode = s.mode;
+      x.link_locked = false;
+      x.duration_s = s.default_duration_s;
+      const double d = s.default_duration_s;
+      const bool pos = s.mode == app::ControlMode::position;
+      x.reference = [s, d, pos](double tt) {
+        const sil::Reference r = sil::reference_at(s, tt, d);
+        return pos ? r.angle_rad : r.torque_nm;
+      };
+      x.velocity_reference = [s, d](double tt) { return sil::reference_at(s, tt, d).velocity_rad_s; };
+      x.seed_offset = 13;
+      const ExperimentResult r = run_experiment(t, fw, x);
+      if (r.faults != 0) {
+        ++v.scenario_faults;
+        v.faulted += (v.faulted.empty() ? "" : ", ") + s.name;
+      }
+    }
+  }
+  if (o.robustness) {
+    for (int i = 0; i < 4; ++i) {
+      sil::SilConfig t = truth;
+      if (i < 2) t.plant.motor_inertia_kg_m2 *= i == 0 ? 0.7 : 1.3;
+      else t.plant.joint_stiffness_nm_per_rad *= i == 2 ? 0.7 : 1.3;
+      const double os = step_overshoot_pct(t, fw, 2.0);
+      if (!std::isfinite(os)) v.robust_stable = false;
+      // Still ringing at the end: not settled, count as unstable.
+      v.robust_overshoot_pct = std::max(v.robust_overshoot_pct, os);
+    }
+  }
+  return v;
+}
+
+sil::SilConfig identified_joint(const sil::SilConfig& like, const IdentifiedModel& m) {
+  sil::SilConfig c = like;
+  sim::PlantParams& p = c.plant;
+  p.motor_inertia_kg_m2 = m.motor_inertia_kg_m2.value;
+  p.motor_damping_nm_s_per_rad = std::max(1e-9, m.motor_damping_nm_s_per_rad.value);
+  p.joint_stiffness_nm_per_rad = m.joint_stiffness_nm_per_rad.value;
+  p.joint_damping_nm_s_per_rad = m.joint_damping_nm_s_per_rad.value;
+  p.gear_ratio = m.gear_ratio.value;
+  p.friction.coulomb_nm = std::max(0.0, m.coulomb_nm.value);
+  p.friction.viscous_nm_s_per_rad = 0;  // in the motor damping
+  p.friction.stribeck_nm = 0;           // not identified
+  c.torque_sensor.offset_nm = m.torque_offset_nm.value;
+  c.torque_sensor.gain_error = m.torque_gain.value - 1.0;
+  c.torque_sensor.noise_std_nm = m.torque_noise_nm;
+  c.drive.delay_ticks = std::max(0, static_cast<int>(std::lround(m.delay_s.value / m.period_s - 1.5)) + 1);
+  return c;
+}
+
+CommissionResult commission_on_sil(const sil::SilConfig& truth, const app::JointConfig& firmware,
+                                   const TuneOptions& tune_options,
+                                   const VerifyOptions& verify_options) {
+  CommissionResult c;
+  const SensorScales scales = scales_of(truth);
+  c.identify = identify_on_sil(truth, firmware, scales, true);
+  if (!c.identify.id.ok()) {
+    c.problems = c.identify.id.problems;
+    return c;
+  }
+  c.tune = tune(c.identify.id.model, scales, tune_options);
+  if (!c.tune.ok) {
+    c.problems.push_back("tune: " + c.tune.failure);
+    return c;
+  }
+  // The linear model knows no friction: check the best designs' steps in the SIL on the
+  // identified joint (its Coulomb friction included) and take the first that does not overshoot.
+  const sil::SilConfig identified = identified_joint(truth, c.identify.id.model);
+  double best_os = 1e300;
+  const size_t tries = std::min<size_t>(c.tune.feasible.size(), 40);
+  for (size_t i = 0; i < tries; ++i) {
+    const app::JointConfig fw =
+        tuned_joint_config(firmware, c.identify.id.model, scales, c.tune.feasible[i]);
+    double os = 0;
+    for (double step : {0.2, 2.0, 5.0}) os = std::max(os, step_overshoot_pct(identified, fw, step));
+    if (os < best_os) {
+      best_os = os;
+      c.tune.design = c.tune.feasible[i];
+    }
+    if (os <= 15) break;
+  }
+  c.tune.sil_overshoot_pct = best_os;
+  c.tuned = tuned_joint_config(firmware, c.identify.id.model, scales, c.tune.design);
+  if (const control::ConfigError e = app::validate(c.tuned)) {
+    c.problems.push_back(std::string("tune: the design is not a valid configuration: ") + e.field);
+    return c;
+  }
+  c.verification = verify(truth, c.tuned, verify_options);
+  return c;
+}
+
+}  // namespace tjc::commission

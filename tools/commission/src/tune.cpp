@@ -1,0 +1,179 @@
+#include "commission/tune.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace tjc::commission {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+struct Bounds {
+  bool ok;
+  double slack;  // the smallest normalised distance to a bound (negative: violated)
+  std::string failing;
+};
+
+Bounds check(const Design& d, const TuneOptions& o) {
+  Bounds b{true, 1e9, ""};
+  const auto bound = [&](double value, double limit, bool upper, const char* what) {
+    const double s = upper ? (limit - value) / std::fabs(limit) : (value - limit) / std::fabs(limit);
+    if (s < b.slack) {
+      b.slack = s;
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%s %.3g (bound %.3g)", what, value, limit);
+      b.failing = buf;
+    }
+    if (s < 0) b.ok = false;
+  };
+  if (!d.nominal.stable || !d.worst.stable) {
+    b.ok = false;
+    b.slack = -1;
+    b.failing = d.nominal.stable ? "unstable at a corner of the robust range"
+                                 : "unstable on the identified model";
+    return b;
+  }
+  bound(d.worst.phase_margin_deg, o.min_phase_margin_deg, false, "phase margin (deg)");
+  bound(d.worst.gain_margin_db, o.min_gain_margin_db, false, "gain margin (dB)");
+  bound(d.worst.sensitivity_peak_db, o.max_sensitivity_db, true, "sensitivity peak (dB)");
+  bound(d.nominal.closed_loop_peak_db, o.max_closed_loop_peak_db, true, "closed-loop peak (dB)");
+  bound(d.nominal.overshoot_pct, o.max_overshoot_pct, true, "step overshoot (%)");
+  return b;
+}
+
+}  // namespace
+
+LoopPlant loop_plant_of(const IdentifiedModel& m, const SensorScales& scales) {
+  LoopPlant p;
+  p.motor_inertia_kg_m2 = m.motor_inertia_kg_m2.value;
+  p.motor_damping_nm_s_per_rad = m.motor_damping_nm_s_per_rad.value;
+  p.stiffness_nm_per_rad = m.joint_stiffness_nm_per_rad.value;
+  p.damping_nm_s_per_rad = m.joint_damping_nm_s_per_rad.value;
+  p.gear_ratio = m.gear_ratio.value;
+  p.period_s = m.period_s;
+  // The identified delay includes the hold's half tick.
+  p.drive_delay_ticks = std::max(0, static_cast<int>(std::lround(m.delay_s.value / m.period_s - 0.5)));
+  p.motor_rad_per_count = 2 * kPi / scales.motor_counts_per_rev;
+  return p;
+}
+
+TuneResult tune(const IdentifiedModel& model, const SensorScales& scales, const TuneOptions& o) {
+  TuneResult r;
+  const LoopPlant nominal = loop_plant_of(model, scales);
+  std::vector<LoopPlant> corners;
+  for (double jm : {1 - o.inertia_range, 1.0, 1 + o.inertia_range}) {
+    for (double ks : {1 - o.stiffness_range, 1.0, 1 + o.stiffness_range}) {
+      if (jm == 1.0 && ks == 1.0) continue;
+      LoopPlant p = nominal;
+      p.motor_inertia_kg_m2 *= jm;
+      p.stiffness_nm_per_rad *= ks;
+      corners.push_back(p);
+    }
+  }
+  // Above the joint's damping corner the locked loop is an integrator of gain
+  // kp kd / (n Jm): kp in units of the gain that puts that crossover at 40 Hz.
+  const double kp40 = 2 * kPi * 40 * nominal.gear_ratio * nominal.motor_inertia_kg_m2 /
+                      nominal.damping_nm_s_per_rad;
+  std::vector<std::pair<double, Design>> scored;
+  bool have = false;
+  double best_score = -1e300;
+  Bounds closest{false, -1e300, "no design evaluated"};
+  for (const control::BinomialQShape q : {control::BinomialQShape{3, 1}, control::BinomialQShape{4, 1}}) {
+    for (double fc : {0.001, 0.0015, 0.002, 0.0025, 0.003, 0.004, 0.006}) {
+    for (double jn : {0.7, 1.0}) {
+      for (int i = 0; i < 14; ++i) {
+        const double kp = kp40 * 0.3 * std::pow(10.0 / 0.3, i / 13.0);
+        for (double zero_rad_s : {3.0, 10.0, 30.0, 60.0}) {
+          Design d;
+          d.controller.kp = kp;
+          d.controller.ki = kp * zero_rad_s;
+          d.controller.dob = true;
+          d.controller.nominal_inertia_kg_m2 = jn * nominal.motor_inertia_kg_m2;
+          d.controller.nominal_damping_nm_s_per_rad = nominal.motor_damping_nm_s_per_rad;
+          d.controller.filter_time_constant_s = fc;
+          d.controller.q_shape = q;
+          d.nominal = analyse(nominal, d.controller);
+          ++r.evaluated;
+          d.worst = d.nominal;
+          Bounds b = check(d, o);
+          if (b.ok) {
+            for (const LoopPlant& c : corners) {
+              const LoopAnalysis a = analyse(c, d.controller);
+              ++r.evaluated;
+              d.worst.stable = d.worst.stable && a.stable;
+              d.worst.phase_margin_deg = std::min(d.worst.phase_margin_deg, a.phase_margin_deg);
+              d.worst.gain_margin_db = std::min(d.worst.gain_margin_db, a.gain_margin_db);
+              d.worst.sensitivity_peak_db =
+                  std::max(d.worst.sensitivity_peak_db, a.sensitivity_peak_db);
+              d.worst.overshoot_pct = std::max(d.worst.overshoot_pct, a.overshoot_pct);
+              if (!d.worst.stable) break;
+            }
+            b = check(d, o);
+          }
+          if (!b.ok) {
+            if (b.slack > closest.slack) closest = b;
+            continue;
+          }
+          const double bw = d.nominal.bandwidth_hz;
+          // Default: the highest bandwidth; with a target: the most robust design reaching it
+          // (or, if none does, the highest bandwidth).
+          double score = bw;
+          if (o.bandwidth_hz > 0) score = bw >= o.bandwidth_hz ? 1e6 + b.slack : bw;
+          scored.emplace_back(score, d);
+          if (!have || score > best_score) {
+            have = true;
+            best_score = score;
+            r.design = d;
+          }
+        }
+      }
+    }
+    }
+  }
+  if (!have) {
+    r.failure = "no design meets every bound; the closest fails on " + closest.failing;
+    return r;
+  }
+  r.ok = true;
+  std::stable_sort(scored.begin(), scored.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  for (const auto& [score, d] : scored) r.feasible.push_back(d);
+  if (o.bandwidth_hz > 0 && r.design.nominal.bandwidth_hz < o.bandwidth_hz) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "the target %.3g Hz is not reachable within the bounds: %.3g Hz",
+                  o.bandwidth_hz, r.design.nominal.bandwidth_hz);
+    r.note = buf;
+  }
+  return r;
+}
+
+app::JointConfig tuned_joint_config(const app::JointConfig& base, const IdentifiedModel& m,
+                                    const SensorScales& scales, const Design& d) {
+  app::JointConfig j = base;
+  control::ControllerConfig& k = j.control;
+  k.compensation = control::Compensation::dob;
+  k.pi.kp = d.controller.kp;
+  k.pi.ki = d.controller.ki;
+  k.dob.nominal_inertia_kg_m2 = d.controller.nominal_inertia_kg_m2;
+  k.dob.nominal_damping_nm_s_per_rad = d.controller.nominal_damping_nm_s_per_rad;
+  k.dob.filter_time_constant_s = d.controller.filter_time_constant_s;
+  k.dob.q_shape = d.controller.q_shape;
+  // The sensor reads g tau + offset: the firmware's scale and zero undo both.
+  j.torque_sensor.nm_per_code = scales.torque_nm_per_code / m.torque_gain.value;
+  j.torque_sensor.offset_code =
+      static_cast<int32_t>(std::lround(m.torque_offset_nm.value / scales.torque_nm_per_code));
+  j.model.stiffness_nm_per_rad = m.joint_stiffness_nm_per_rad.value;
+  j.model.damping_nm_s_per_rad = m.joint_damping_nm_s_per_rad.value;
+  j.model.gear_ratio = m.gear_ratio.value;
+  // Thresholds from the measured noise: the mean |tick-to-tick change| of white noise is
+  // 1.13 sigma; allow three times that (and never below the defaults).
+  j.detection.torque_noise_limit_nm =
+      std::max(base.detection.torque_noise_limit_nm, 3.0 * 1.13 * m.torque_noise_nm);
+  j.detection.deflection_mismatch_nm =
+      std::max(base.detection.deflection_mismatch_nm, 10.0 * m.torque_noise_nm);
+  return j;
+}
+
+}  // namespace tjc::commission
