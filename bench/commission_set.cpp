@@ -30,10 +30,12 @@ int main(int argc, char** argv) {
   sim::Rng rng(seed);
   const auto uni = [&](double lo, double hi) { return lo + (hi - lo) * rng.uniform(); };
   const double ratios[5] = {50, 80, 100, 120, 160};
-  std::printf("| # | n | Jm | ks | kd | fric | off Nm | gain | err Jm %% | err ks %% | err n %% | err "
-              "Fc %% | err off Nm | os 0.2/2/5 Nm %% | peak dB | bw 0.5/0.2/2 Nm Hz (2 Nm bound) | "
-              "paper RMS Nm | faults | robust os %% | pass |\n");
-  std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| # | n | Jm | ks | kd | fric | off Nm | gain | err Jm %% | err ks %% | err n %% | err "
+      "Fc %% | err off Nm | os 0.2/2/5 Nm %% | peak dB | bw 0.5/0.2/2 Nm Hz (2 Nm bound) | "
+      "paper RMS Nm | faults | robust os %% | pass |\n");
+  std::printf(
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   int passed = 0;
   std::vector<double> rms;
   for (int j = 0; j < joints; ++j) {
@@ -64,7 +66,8 @@ int main(int argc, char** argv) {
     }
     const auto& m = c.identify.id.model;
     const double e_jm = 100 * (m.motor_inertia_kg_m2.value / p.motor_inertia_kg_m2 - 1);
-    const double e_ks = 100 * (m.joint_stiffness_nm_per_rad.value / p.joint_stiffness_nm_per_rad - 1);
+    const double e_ks =
+        100 * (m.joint_stiffness_nm_per_rad.value / p.joint_stiffness_nm_per_rad - 1);
     const double e_n = 100 * (m.gear_ratio.value / p.gear_ratio - 1);
     const double e_fc = 100 * (m.coulomb_nm.value / p.friction.coulomb_nm - 1);
     const double e_off = m.torque_offset_nm.value - truth.torque_sensor.offset_nm;
@@ -73,20 +76,20 @@ int main(int argc, char** argv) {
     const double bound = commission::torque_limited_bandwidth_hz(lp, 2.0, 0.3);
     const bool id_ok = std::fabs(e_jm) <= 5 && std::fabs(e_ks) <= 5 && std::fabs(e_n) <= 5 &&
                        std::fabs(e_fc) <= 20 && std::fabs(e_off) <= 0.02;
-    const bool ctl_ok = v.overshoot_pct[0] <= 20 && v.overshoot_pct[1] <= 20 &&
-                        v.overshoot_pct[2] <= 20 && v.peak_db <= 3 && v.bandwidth_hz[0] >= 40 &&
-                        v.bandwidth_hz[1] >= 35 &&
-                        v.bandwidth_hz[2] >= std::min(40.0, 0.9 * bound) && v.paper_rms_nm <= 0.03 &&
-                        v.scenario_faults == 0 && v.robust_stable && v.robust_overshoot_pct <= 30;
+    const bool ctl_ok =
+        v.overshoot_pct[0] <= 20 && v.overshoot_pct[1] <= 20 && v.overshoot_pct[2] <= 20 &&
+        v.peak_db <= 3 && v.bandwidth_hz[0] >= 40 && v.bandwidth_hz[1] >= 35 &&
+        v.bandwidth_hz[2] >= std::min(40.0, 0.9 * bound) && v.paper_rms_nm <= 0.03 &&
+        v.scenario_faults == 0 && v.robust_stable && v.robust_overshoot_pct <= 30;
     passed += id_ok && ctl_ok;
     rms.push_back(v.paper_rms_nm);
-    std::printf(" %+.1f | %+.1f | %+.1f | %+.0f | %+.3f | %.0f/%.0f/%.0f | %.1f | %.0f/%.0f/%.0f (%.0f) | "
-                "%.4f | %d%s%s | %.0f%s | %s |\n",
-                e_jm, e_ks, e_n, e_fc, e_off, v.overshoot_pct[0], v.overshoot_pct[1],
-                v.overshoot_pct[2], v.peak_db, v.bandwidth_hz[0], v.bandwidth_hz[1],
-                v.bandwidth_hz[2], bound, v.paper_rms_nm, v.scenario_faults,
-                v.faulted.empty() ? "" : " ", v.faulted.c_str(), v.robust_overshoot_pct,
-                v.robust_stable ? "" : " unstable", id_ok && ctl_ok ? "yes" : "no");
+    std::printf(
+        " %+.1f | %+.1f | %+.1f | %+.0f | %+.3f | %.0f/%.0f/%.0f | %.1f | %.0f/%.0f/%.0f (%.0f) | "
+        "%.4f | %d%s%s | %.0f%s | %s |\n",
+        e_jm, e_ks, e_n, e_fc, e_off, v.overshoot_pct[0], v.overshoot_pct[1], v.overshoot_pct[2],
+        v.peak_db, v.bandwidth_hz[0], v.bandwidth_hz[1], v.bandwidth_hz[2], bound, v.paper_rms_nm,
+        v.scenario_faults, v.faulted.empty() ? "" : " ", v.faulted.c_str(), v.robust_overshoot_pct,
+        v.robust_stable ? "" : " unstable", id_ok && ctl_ok ? "yes" : "no");
     std::fflush(stdout);
   }
   std::sort(rms.begin(), rms.end());

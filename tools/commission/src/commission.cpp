@@ -49,8 +49,8 @@ IdentifyRun identify_on_sil(const sil::SilConfig& truth, const app::JointConfig&
   const ExperimentResult rr = run_experiment(truth, fw, rest);
   RestFit rf = fit_rest(to_signals(rr.ticks, scales));
   if (rr.aborted) rf.problem = rr.problem;
-  run.log.push_back(fmt("rest: 1 s, drive off: offset %.4f Nm, noise %.4f Nm", rf.offset_nm.value,
-                        rf.noise_nm));
+  run.log.push_back(
+      fmt("rest: 1 s, drive off: offset %.4f Nm, noise %.4f Nm", rf.offset_nm.value, rf.noise_nm));
   // Locked: 3-100 Hz, halving the amplitude while the drive saturates or the joint faults.
   LockedFit lf;
   for (double peak = 4.0; peak >= 0.49; peak /= 2) {
@@ -194,7 +194,9 @@ Verification verify(const sil::SilConfig& truth, const app::JointConfig& fw,
         const sil::Reference r = sil::reference_at(s, tt, d);
         return pos ? r.angle_rad : r.torque_nm;
       };
-      x.velocity_reference = [s, d](double tt) { return sil::reference_at(s, tt, d).velocity_rad_s; };
+      x.velocity_reference = [s, d](double tt) {
+        return sil::reference_at(s, tt, d).velocity_rad_s;
+      };
       x.seed_offset = 13;
       const ExperimentResult r = run_experiment(t, fw, x);
       if (r.faults != 0) {
@@ -206,8 +208,10 @@ Verification verify(const sil::SilConfig& truth, const app::JointConfig& fw,
   if (o.robustness) {
     for (int i = 0; i < 4; ++i) {
       sil::SilConfig t = truth;
-      if (i < 2) t.plant.motor_inertia_kg_m2 *= i == 0 ? 0.7 : 1.3;
-      else t.plant.joint_stiffness_nm_per_rad *= i == 2 ? 0.7 : 1.3;
+      if (i < 2)
+        t.plant.motor_inertia_kg_m2 *= i == 0 ? 0.7 : 1.3;
+      else
+        t.plant.joint_stiffness_nm_per_rad *= i == 2 ? 0.7 : 1.3;
       const double os = step_overshoot_pct(t, fw, 2.0);
       if (!std::isfinite(os)) v.robust_stable = false;
       // Still ringing at the end: not settled, count as unstable.
@@ -231,7 +235,8 @@ sil::SilConfig identified_joint(const sil::SilConfig& like, const IdentifiedMode
   c.torque_sensor.offset_nm = m.torque_offset_nm.value;
   c.torque_sensor.gain_error = m.torque_gain.value - 1.0;
   c.torque_sensor.noise_std_nm = m.torque_noise_nm;
-  c.drive.delay_ticks = std::max(0, static_cast<int>(std::lround(m.delay_s.value / m.period_s - 1.5)) + 1);
+  c.drive.delay_ticks =
+      std::max(0, static_cast<int>(std::lround(m.delay_s.value / m.period_s - 1.5)) + 1);
   return c;
 }
 
@@ -250,21 +255,28 @@ CommissionResult commission_on_sil(const sil::SilConfig& truth, const app::Joint
     c.problems.push_back("tune: " + c.tune.failure);
     return c;
   }
-  // The linear model knows no friction: check the best designs' steps in the SIL on the
-  // identified joint (its Coulomb friction included) and take the first that does not overshoot.
+  // The linear model knows no friction: check the best designs of each compensation in the SIL
+  // on the identified joint (its Coulomb friction included): steps of 0.2, 2 and 5 Nm and the
+  // small-amplitude gains at 40 and 35 Hz. The best score wins: the smaller of those gains,
+  // less the overshoot beyond 15 %.
   const sil::SilConfig identified = identified_joint(truth, c.identify.id.model);
-  double best_os = 1e300;
-  const size_t tries = std::min<size_t>(c.tune.feasible.size(), 40);
-  for (size_t i = 0; i < tries; ++i) {
-    const app::JointConfig fw =
-        tuned_joint_config(firmware, c.identify.id.model, scales, c.tune.feasible[i]);
+  double best_score = -1e300, best_os = 1e300;
+  int tried_dob = 0, tried_friction = 0;
+  for (const Design& d : c.tune.feasible) {
+    int& tried = d.controller.dob ? tried_dob : tried_friction;
+    if (tried >= 20) continue;
+    ++tried;
+    const app::JointConfig fw = tuned_joint_config(firmware, c.identify.id.model, scales, d);
     double os = 0;
     for (double step : {0.2, 2.0, 5.0}) os = std::max(os, step_overshoot_pct(identified, fw, step));
-    if (os < best_os) {
+    const double g =
+        std::min(sine_gain(identified, fw, 0.5, 40), sine_gain(identified, fw, 0.2, 35));
+    const double score = std::min(g, 1.0) - std::max(0.0, os - 15.0) / 100.0;
+    if (score > best_score) {
+      best_score = score;
       best_os = os;
-      c.tune.design = c.tune.feasible[i];
+      c.tune.design = d;
     }
-    if (os <= 15) break;
   }
   c.tune.sil_overshoot_pct = best_os;
   c.tuned = tuned_joint_config(firmware, c.identify.id.model, scales, c.tune.design);

@@ -2,8 +2,8 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <complex>
 #include <cmath>
+#include <complex>
 #include <cstdio>
 #include <numeric>
 
@@ -55,11 +55,14 @@ Estimate est(const Lsq& l, int i) {
   return {l.beta(i), std::sqrt(std::max(0.0, l.cov(i, i)))};
 }
 
-double inflation_for(double period_s) { return std::max(1.0, 1.0 / (2.0 * kFilterHz * period_s)); }
+double inflation_for(double period_s) {
+  return std::max(1.0, 1.0 / (2.0 * kFilterHz * period_s));
+}
 
 double range_of(const std::vector<double>& v, size_t a, size_t b) {
   if (a >= b) return 0;
-  const auto [lo, hi] = std::minmax_element(v.begin() + static_cast<long>(a), v.begin() + static_cast<long>(b));
+  const auto [lo, hi] =
+      std::minmax_element(v.begin() + static_cast<long>(a), v.begin() + static_cast<long>(b));
   return *hi - *lo;
 }
 
@@ -125,11 +128,13 @@ RestFit fit_rest(const Signals& s) {
   r.offset_nm = {mean, r.noise_nm / std::sqrt(static_cast<double>(n))};
   const size_t quarter = n / 4;
   const auto avg = [&](size_t a, size_t b) {
-    return std::accumulate(s.tau.begin() + static_cast<long>(a), s.tau.begin() + static_cast<long>(b), 0.0) /
+    return std::accumulate(s.tau.begin() + static_cast<long>(a),
+                           s.tau.begin() + static_cast<long>(b), 0.0) /
            static_cast<double>(b - a);
   };
   r.drift_nm = std::fabs(avg(n - quarter, n) - avg(0, quarter));
-  const double drift_allowed = std::max(0.01, 6.0 * r.noise_nm / std::sqrt(static_cast<double>(quarter)));
+  const double drift_allowed =
+      std::max(0.01, 6.0 * r.noise_nm / std::sqrt(static_cast<double>(quarter)));
   if (range_of(s.theta, 0, n) > 0.05 || range_of(s.q, 0, n) > 0.01) {
     r.problem = fmt("the joint moved during the rest record (motor %.3g rad): it must be at rest",
                     range_of(s.theta, 0, n));
@@ -154,8 +159,10 @@ LockedFit fit_locked(const Signals& s, double offset_nm, const Multisine& excita
     return f;
   }
   if (static_cast<double>(s.saturated) > 0.02 * static_cast<double>(on)) {
-    f.problem = fmt("the drive saturated on %.1f %% of the ticks (allowed 2 %%): lower the "
-                    "excitation", 100.0 * static_cast<double>(s.saturated) / static_cast<double>(on));
+    f.problem =
+        fmt("the drive saturated on %.1f %% of the ticks (allowed 2 %%): lower the "
+            "excitation",
+            100.0 * static_cast<double>(s.saturated) / static_cast<double>(on));
     return f;
   }
   const double link_range = range_of(s.q, 0, n);
@@ -171,8 +178,10 @@ LockedFit fit_locked(const Signals& s, double offset_nm, const Multisine& excita
   for (size_t k = first; k < first + count; ++k) w2 += w[k] * w[k];
   const double w_rms = std::sqrt(w2 / static_cast<double>(count));
   if (w_rms < 1.0) {
-    f.problem = fmt("the joint is not moving (motor speed %.3g rad/s RMS, need >= 1): is the "
-                    "drive on, the excitation large enough?", w_rms);
+    f.problem =
+        fmt("the joint is not moving (motor speed %.3g rad/s RMS, need >= 1): is the "
+            "drive on, the excitation large enough?",
+            w_rms);
     return f;
   }
   // The spectra at the excited lines: exact derivatives (j w), no filter.
@@ -270,8 +279,10 @@ LockedFit fit_locked(const Signals& s, double offset_nm, const Multisine& excita
   f.tau = tq;
   f.u = u;
   if (l.r2 < 0.95) {
-    f.problem = fmt("too much noise: the motor model explains only %.1f %% of the torque "
-                    "(need 95 %%)", 100.0 * l.r2);
+    f.problem =
+        fmt("too much noise: the motor model explains only %.1f %% of the torque "
+            "(need 95 %%)",
+            100.0 * l.r2);
   } else if (f.inertia.value <= 0 || f.inertia.relative() > 0.05) {
     f.problem = fmt("the motor inertia is not determined (%.3g +- %.3g kg m^2)", f.inertia.value,
                     f.inertia.sigma);
@@ -297,8 +308,8 @@ FreeFit fit_free(const Signals& s, double offset_nm) {
   }
   f.link_range_rad = range_of(s.q, 0, n);
   if (f.link_range_rad < 5e-3) {
-    f.problem = fmt("the link moved only %.3g rad during the free record: is it locked?",
-                    f.link_range_rad);
+    f.problem =
+        fmt("the link moved only %.3g rad during the free record: is it locked?", f.link_range_rad);
     return f;
   }
   const double T = s.period_s;
@@ -329,8 +340,8 @@ FreeFit fit_free(const Signals& s, double offset_nm) {
   f.stiffness = est(l, 2);
   f.damping = est(l, 3);
   const double nr = C / A;
-  const double var = nr * nr * (l.cov(2, 2) / (C * C) + l.cov(0, 0) / (A * A) -
-                                2.0 * l.cov(0, 2) / (A * C));
+  const double var =
+      nr * nr * (l.cov(2, 2) / (C * C) + l.cov(0, 0) / (A * A) - 2.0 * l.cov(0, 2) / (A * C));
   f.gear_ratio = {nr, std::sqrt(std::max(0.0, var))};
   if (A <= 0 || C <= 0) {
     f.problem = "the free fit gives a non-positive stiffness: check the encoder directions";
@@ -369,11 +380,13 @@ Identification combine(const RestFit& rest, const LockedFit& locked, const FreeF
   const double ks = locked.spring.value * nr / g;
   m.joint_stiffness_nm_per_rad = {ks, ks * std::hypot(locked.spring.relative(), g_rel, n_rel)};
   const double kd = locked.spring_damping.value * nr / g;
-  m.joint_damping_nm_s_per_rad = {kd, std::fabs(kd) * std::hypot(locked.spring_damping.relative(), g_rel, n_rel)};
+  m.joint_damping_nm_s_per_rad = {
+      kd, std::fabs(kd) * std::hypot(locked.spring_damping.relative(), g_rel, n_rel)};
   m.motor_inertia_kg_m2 = locked.inertia;
   m.motor_damping_nm_s_per_rad = locked.damping;
   m.coulomb_nm = locked.coulomb;
-  m.delay_s = {locked.delay_ticks.value * scales.period_s, locked.delay_ticks.sigma * scales.period_s};
+  m.delay_s = {locked.delay_ticks.value * scales.period_s,
+               locked.delay_ticks.sigma * scales.period_s};
   m.torque_offset_nm = rest.offset_nm;
   m.torque_noise_nm = rest.noise_nm;
   if (kd <= 0) id.problems.push_back("the joint damping came out non-positive");
@@ -383,7 +396,8 @@ Identification combine(const RestFit& rest, const LockedFit& locked, const FreeF
 
 double Multisine::operator()(double t) const {
   double v = 0;
-  for (size_t i = 0; i < freq_hz.size(); ++i) v += std::sin(2 * kPi * freq_hz[i] * t + phase_rad[i]);
+  for (size_t i = 0; i < freq_hz.size(); ++i)
+    v += std::sin(2 * kPi * freq_hz[i] * t + phase_rad[i]);
   return scale * v;
 }
 
@@ -393,7 +407,8 @@ Multisine make_multisine(double f_lo, double f_hi, int lines, double period_s, d
   const double f0 = 1.0 / period_s;
   std::vector<long> harmonics;
   for (int i = 0; i < lines; ++i) {
-    const double f = lines > 1 ? f_lo * std::pow(f_hi / f_lo, static_cast<double>(i) / (lines - 1)) : f_lo;
+    const double f =
+        lines > 1 ? f_lo * std::pow(f_hi / f_lo, static_cast<double>(i) / (lines - 1)) : f_lo;
     const long h = std::max(1L, std::lround(f / f0));
     if (harmonics.empty() || harmonics.back() != h) harmonics.push_back(h);
   }

@@ -29,9 +29,9 @@ struct Layout {
 
 struct Discrete {
   Layout layout;
-  Eigen::MatrixXd a;   // closed loop
-  Eigen::VectorXd b;   // from tau_ref
-  Eigen::RowVectorXd c;  // to tau
+  Eigen::MatrixXd a;       // closed loop
+  Eigen::VectorXd b;       // from tau_ref
+  Eigen::RowVectorXd c;    // to tau
   Eigen::MatrixXd a_open;  // the loop broken at the command: input v replaces u downstream
   Eigen::VectorXd b_open;
   Eigen::RowVectorXd c_open;  // the command computed
@@ -43,8 +43,8 @@ Discrete discretise(const LoopPlant& p, const LoopController& k) {
   Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
   m(0, 1) = 1;
   m(1, 0) = -p.stiffness_nm_per_rad / (n * n) / p.motor_inertia_kg_m2;
-  m(1, 1) = -(p.motor_damping_nm_s_per_rad + p.damping_nm_s_per_rad / (n * n)) /
-            p.motor_inertia_kg_m2;
+  m(1, 1) =
+      -(p.motor_damping_nm_s_per_rad + p.damping_nm_s_per_rad / (n * n)) / p.motor_inertia_kg_m2;
   m(1, 2) = 1.0 / p.motor_inertia_kg_m2;
   const Eigen::Matrix3d e = (m * T).exp();
   const Eigen::Matrix2d ad = e.topLeftCorner<2, 2>();
@@ -107,8 +107,13 @@ Discrete discretise(const LoopPlant& p, const LoopController& k) {
     *tau_out = tau;
     *u_out = u;
   };
-  Discrete d{L, Eigen::MatrixXd(N, N), Eigen::VectorXd(N), Eigen::RowVectorXd(N),
-             Eigen::MatrixXd(N, N), Eigen::VectorXd(N), Eigen::RowVectorXd(N)};
+  Discrete d{L,
+             Eigen::MatrixXd(N, N),
+             Eigen::VectorXd(N),
+             Eigen::RowVectorXd(N),
+             Eigen::MatrixXd(N, N),
+             Eigen::VectorXd(N),
+             Eigen::RowVectorXd(N)};
   Eigen::VectorXd next(N);
   double tau = 0, u = 0;
   for (int j = 0; j < N; ++j) {
@@ -128,8 +133,7 @@ Discrete discretise(const LoopPlant& p, const LoopController& k) {
   return d;
 }
 
-C transfer(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, const Eigen::RowVectorXd& c,
-           C z) {
+C transfer(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, const Eigen::RowVectorXd& c, C z) {
   const auto n = a.rows();
   const Eigen::MatrixXcd m = z * Eigen::MatrixXcd::Identity(n, n) - a.cast<C>();
   const Eigen::VectorXcd x = m.partialPivLu().solve(b.cast<C>());
@@ -139,7 +143,7 @@ C transfer(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, const Eigen::RowV
 std::vector<double> grid(double period_s) {
   std::vector<double> f;
   const double lo = 0.5, hi = 0.49 / period_s;
-  constexpr int kPoints = 160;
+  constexpr int kPoints = 100;
   for (int i = 0; i < kPoints; ++i) f.push_back(lo * std::pow(hi / lo, i / (kPoints - 1.0)));
   return f;
 }

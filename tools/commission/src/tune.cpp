@@ -19,18 +19,20 @@ struct Bounds {
 Bounds check(const Design& d, const TuneOptions& o) {
   Bounds b{true, 1e9, ""};
   const auto bound = [&](double value, double limit, bool upper, const char* what) {
-    const double s = upper ? (limit - value) / std::fabs(limit) : (value - limit) / std::fabs(limit);
-    if (s < b.slack) {
-      b.slack = s;
+    const double s =
+        upper ? (limit - value) / std::fabs(limit) : (value - limit) / std::fabs(limit);
+    b.slack = std::min(b.slack, s);
+    if (s < 0) {
+      b.ok = false;
       char buf[160];
-      std::snprintf(buf, sizeof buf, "%s %.3g (bound %.3g)", what, value, limit);
-      b.failing = buf;
+      std::snprintf(buf, sizeof buf, "%s%s %.3g (bound %.3g)", b.failing.empty() ? "" : "; ", what,
+                    value, limit);
+      b.failing += buf;
     }
-    if (s < 0) b.ok = false;
   };
   if (!d.nominal.stable || !d.worst.stable) {
     b.ok = false;
-    b.slack = -1;
+    b.slack = -1e6;  // any stable design is closer
     b.failing = d.nominal.stable ? "unstable at a corner of the robust range"
                                  : "unstable on the identified model";
     return b;
@@ -54,7 +56,8 @@ LoopPlant loop_plant_of(const IdentifiedModel& m, const SensorScales& scales) {
   p.gear_ratio = m.gear_ratio.value;
   p.period_s = m.period_s;
   // The identified delay includes the hold's half tick.
-  p.drive_delay_ticks = std::max(0, static_cast<int>(std::lround(m.delay_s.value / m.period_s - 0.5)));
+  p.drive_delay_ticks =
+      std::max(0, static_cast<int>(std::lround(m.delay_s.value / m.period_s - 0.5)));
   p.motor_rad_per_count = 2 * kPi / scales.motor_counts_per_rev;
   return p;
 }
@@ -80,56 +83,68 @@ TuneResult tune(const IdentifiedModel& model, const SensorScales& scales, const 
   bool have = false;
   double best_score = -1e300;
   Bounds closest{false, -1e300, "no design evaluated"};
-  for (const control::BinomialQShape q : {control::BinomialQShape{3, 1}, control::BinomialQShape{4, 1}}) {
+  // The DOB designs, then (dob false: one pass) the friction compensator's.
+  struct Variant {
+    bool dob;
+    control::BinomialQShape q;
+    double fc, jn;
+  };
+  std::vector<Variant> variants;
+  for (const control::BinomialQShape q :
+       {control::BinomialQShape{3, 1}, control::BinomialQShape{4, 1}}) {
     for (double fc : {0.001, 0.0015, 0.002, 0.0025, 0.003, 0.004, 0.006}) {
-    for (double jn : {0.7, 1.0}) {
-      for (int i = 0; i < 14; ++i) {
-        const double kp = kp40 * 0.3 * std::pow(10.0 / 0.3, i / 13.0);
-        for (double zero_rad_s : {3.0, 10.0, 30.0, 60.0}) {
-          Design d;
-          d.controller.kp = kp;
-          d.controller.ki = kp * zero_rad_s;
-          d.controller.dob = true;
-          d.controller.nominal_inertia_kg_m2 = jn * nominal.motor_inertia_kg_m2;
-          d.controller.nominal_damping_nm_s_per_rad = nominal.motor_damping_nm_s_per_rad;
-          d.controller.filter_time_constant_s = fc;
-          d.controller.q_shape = q;
-          d.nominal = analyse(nominal, d.controller);
-          ++r.evaluated;
-          d.worst = d.nominal;
-          Bounds b = check(d, o);
-          if (b.ok) {
-            for (const LoopPlant& c : corners) {
-              const LoopAnalysis a = analyse(c, d.controller);
-              ++r.evaluated;
-              d.worst.stable = d.worst.stable && a.stable;
-              d.worst.phase_margin_deg = std::min(d.worst.phase_margin_deg, a.phase_margin_deg);
-              d.worst.gain_margin_db = std::min(d.worst.gain_margin_db, a.gain_margin_db);
-              d.worst.sensitivity_peak_db =
-                  std::max(d.worst.sensitivity_peak_db, a.sensitivity_peak_db);
-              d.worst.overshoot_pct = std::max(d.worst.overshoot_pct, a.overshoot_pct);
-              if (!d.worst.stable) break;
-            }
-            b = check(d, o);
+      for (double jn : {0.7, 1.0}) variants.push_back({true, q, fc, jn});
+    }
+  }
+  variants.push_back({false, {}, 0.003, 1.0});
+  for (const Variant& var : variants) {
+    const control::BinomialQShape q = var.q;
+    const double fc = var.fc, jn = var.jn;
+    for (int i = 0; i < 10; ++i) {
+      const double kp = kp40 * 0.3 * std::pow(10.0 / 0.3, i / 9.0);
+      for (double zero_rad_s : {3.0, 10.0, 30.0, 60.0}) {
+        Design d;
+        d.controller.kp = kp;
+        d.controller.ki = kp * zero_rad_s;
+        d.controller.dob = var.dob;
+        d.controller.nominal_inertia_kg_m2 = jn * nominal.motor_inertia_kg_m2;
+        d.controller.nominal_damping_nm_s_per_rad = nominal.motor_damping_nm_s_per_rad;
+        d.controller.filter_time_constant_s = fc;
+        d.controller.q_shape = q;
+        d.nominal = analyse(nominal, d.controller);
+        ++r.evaluated;
+        d.worst = d.nominal;
+        Bounds b = check(d, o);
+        if (b.ok) {
+          for (const LoopPlant& c : corners) {
+            const LoopAnalysis a = analyse(c, d.controller);
+            ++r.evaluated;
+            d.worst.stable = d.worst.stable && a.stable;
+            d.worst.phase_margin_deg = std::min(d.worst.phase_margin_deg, a.phase_margin_deg);
+            d.worst.gain_margin_db = std::min(d.worst.gain_margin_db, a.gain_margin_db);
+            d.worst.sensitivity_peak_db =
+                std::max(d.worst.sensitivity_peak_db, a.sensitivity_peak_db);
+            d.worst.overshoot_pct = std::max(d.worst.overshoot_pct, a.overshoot_pct);
+            if (!d.worst.stable) break;
           }
-          if (!b.ok) {
-            if (b.slack > closest.slack) closest = b;
-            continue;
-          }
-          const double bw = d.nominal.bandwidth_hz;
-          // Default: the highest bandwidth; with a target: the most robust design reaching it
-          // (or, if none does, the highest bandwidth).
-          double score = bw;
-          if (o.bandwidth_hz > 0) score = bw >= o.bandwidth_hz ? 1e6 + b.slack : bw;
-          scored.emplace_back(score, d);
-          if (!have || score > best_score) {
-            have = true;
-            best_score = score;
-            r.design = d;
-          }
+          b = check(d, o);
+        }
+        if (!b.ok) {
+          if (b.slack > closest.slack) closest = b;
+          continue;
+        }
+        const double bw = d.nominal.bandwidth_hz;
+        // Default: the highest bandwidth; with a target: the most robust design reaching it
+        // (or, if none does, the highest bandwidth).
+        double score = bw;
+        if (o.bandwidth_hz > 0) score = bw >= o.bandwidth_hz ? 1e6 + b.slack : bw;
+        scored.emplace_back(score, d);
+        if (!have || score > best_score) {
+          have = true;
+          best_score = score;
+          r.design = d;
         }
       }
-    }
     }
   }
   if (!have) {
@@ -153,7 +168,13 @@ app::JointConfig tuned_joint_config(const app::JointConfig& base, const Identifi
                                     const SensorScales& scales, const Design& d) {
   app::JointConfig j = base;
   control::ControllerConfig& k = j.control;
-  k.compensation = control::Compensation::dob;
+  // Without the DOB: the friction compensator with the identified Coulomb friction (a little
+  // less: over-compensation chatters), the viscous part left to the PI.
+  k.compensation = d.controller.dob ? control::Compensation::dob : control::Compensation::friction;
+  if (!d.controller.dob) {
+    k.friction.coulomb_nm = 0.8 * std::max(0.0, m.coulomb_nm.value);
+    k.friction.viscous_nm_s_per_rad = 0.0;
+  }
   k.pi.kp = d.controller.kp;
   k.pi.ki = d.controller.ki;
   k.dob.nominal_inertia_kg_m2 = d.controller.nominal_inertia_kg_m2;

@@ -56,7 +56,8 @@ struct CommissionResult {
 };
 // `firmware`: the joint's configuration before commissioning (the paper defaults).
 CommissionResult commission_on_sil(const sil::SilConfig& truth, const app::JointConfig& firmware,
-                                   const TuneOptions& tune_options, const VerifyOptions& verify_options);
+                                   const TuneOptions& tune_options,
+                                   const VerifyOptions& verify_options);
 
 SensorScales scales_of(const sil::SilConfig& c);
 

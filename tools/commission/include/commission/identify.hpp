@@ -57,12 +57,12 @@ struct RestFit {
 RestFit fit_rest(const Signals& s);
 
 struct LockedFit {
-  Estimate inertia;        // Jm (kg m^2)
-  Estimate damping;        // b = bm + viscous friction (Nm s/rad)
-  Estimate inv_gain_gear;  // 1 / (g n)
-  Estimate coulomb;        // Fc (Nm)
-  Estimate delay_ticks;    // d: effective delay of the motor torque (ticks, ZOH included)
-  Estimate spring;         // g ks / n (Nm/rad motor)
+  Estimate inertia;         // Jm (kg m^2)
+  Estimate damping;         // b = bm + viscous friction (Nm s/rad)
+  Estimate inv_gain_gear;   // 1 / (g n)
+  Estimate coulomb;         // Fc (Nm)
+  Estimate delay_ticks;     // d: effective delay of the motor torque (ticks, ZOH included)
+  Estimate spring;          // g ks / n (Nm/rad motor)
   Estimate spring_damping;  // g kd / n
   double motor_residual_rms_nm = 0;
   double motor_fit_r2 = 0;

@@ -18,9 +18,9 @@ struct TuneOptions {
   double min_gain_margin_db = 6;
   double max_sensitivity_db = 6;
   double max_closed_loop_peak_db = 2.5;  // nominal
-  double max_overshoot_pct = 15;       // nominal, linear step
-  double inertia_range = 0.5;          // robust over Jm (1 +- this)
-  double stiffness_range = 0.3;        // and ks (1 +- this)
+  double max_overshoot_pct = 15;         // nominal, linear step
+  double inertia_range = 0.5;            // robust over Jm (1 +- this)
+  double stiffness_range = 0.3;          // and ks (1 +- this)
 };
 
 struct Design {
@@ -35,7 +35,7 @@ struct TuneResult {
   std::string failure;  // which bound no design meets (empty when ok)
   std::string note;     // e.g. the target bandwidth was not reached
   int evaluated = 0;
-  std::vector<Design> feasible;  // every design meeting the bounds, the best (by score) first
+  std::vector<Design> feasible;   // every design meeting the bounds, the best (by score) first
   double sil_overshoot_pct = -1;  // the chosen design's worst step on the identified SIL joint
 };
 

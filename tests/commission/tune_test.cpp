@@ -1,0 +1,86 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "commission/report.hpp"
+#include "commission/tune.hpp"
+
+namespace tjc::commission {
+namespace {
+
+IdentifiedModel paper_model() {
+  IdentifiedModel m;
+  m.motor_inertia_kg_m2 = {33.3e-7, 1e-8};
+  m.motor_damping_nm_s_per_rad = {3.14e-5, 1e-6};
+  m.joint_stiffness_nm_per_rad = {52.846, 0.1};
+  m.joint_damping_nm_s_per_rad = {1.312, 0.01};
+  m.gear_ratio = {100, 0.1};
+  m.coulomb_nm = {4e-3, 1e-4};
+  m.delay_s = {1.5e-3, 1e-5};
+  m.torque_offset_nm = {0.1, 0.002};
+  m.torque_gain = {1.02, 0.002};
+  m.torque_noise_nm = 0.05;
+  return m;
+}
+
+// The chosen design, analysed again independently at every corner of the robust range, meets
+// every bound tune was given.
+TEST(Tune, DesignMeetsTheBoundsOverTheRobustRange) {
+  const IdentifiedModel m = paper_model();
+  const TuneOptions o;
+  const TuneResult r = tune(m, SensorScales{}, o);
+  ASSERT_TRUE(r.ok) << r.failure;
+  ASSERT_FALSE(r.feasible.empty());
+  const LoopPlant nominal = loop_plant_of(m, SensorScales{});
+  EXPECT_EQ(nominal.drive_delay_ticks, 1);
+  for (double jm : {0.5, 1.0, 1.5}) {
+    for (double ks : {0.7, 1.0, 1.3}) {
+      LoopPlant p = nominal;
+      p.motor_inertia_kg_m2 *= jm;
+      p.stiffness_nm_per_rad *= ks;
+      const LoopAnalysis a = analyse(p, r.design.controller);
+      EXPECT_TRUE(a.stable) << jm << " " << ks;
+      EXPECT_GE(a.phase_margin_deg, o.min_phase_margin_deg) << jm << " " << ks;
+      EXPECT_GE(a.gain_margin_db, o.min_gain_margin_db) << jm << " " << ks;
+      EXPECT_LE(a.sensitivity_peak_db, o.max_sensitivity_db) << jm << " " << ks;
+    }
+  }
+  // Better than Table 2's loop (+16 dB, 66 % overshoot) by construction.
+  EXPECT_LE(r.design.nominal.closed_loop_peak_db, o.max_closed_loop_peak_db);
+  EXPECT_LE(r.design.nominal.overshoot_pct, o.max_overshoot_pct);
+  // The firmware side carries the design and the calibration.
+  const app::JointConfig base{};
+  const app::JointConfig j = tuned_joint_config(base, m, SensorScales{}, r.design);
+  EXPECT_FALSE(app::validate(j));
+  EXPECT_DOUBLE_EQ(j.control.pi.kp, r.design.controller.kp);
+  EXPECT_NEAR(j.torque_sensor.nm_per_code * 1.02, 50.0 / 32768.0, 1e-12);
+  EXPECT_EQ(j.torque_sensor.offset_code, std::lround(0.1 / (50.0 / 32768.0)));
+}
+
+// Bounds no design can meet: nothing is chosen and the failure names the bound.
+TEST(Tune, SaysWhichBoundFails) {
+  TuneOptions o;
+  o.max_sensitivity_db = 0.1;  // Bode's sensitivity integral: no loop with gain stays below 0 dB
+  const TuneResult r = tune(paper_model(), SensorScales{}, o);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.failure.find("sensitivity peak"), std::string::npos) << r.failure;
+  EXPECT_TRUE(r.feasible.empty());
+}
+
+TEST(ModelToml, RoundTripsAndRejectsBadValues) {
+  const IdentifiedModel m = paper_model();
+  IdentifiedModel back;
+  ASSERT_EQ(model_from_toml(model_to_toml(m), "m.toml", &back), "");
+  EXPECT_DOUBLE_EQ(back.joint_stiffness_nm_per_rad.value, 52.846);
+  EXPECT_DOUBLE_EQ(back.delay_s.sigma, 1e-5);
+  std::string bad = model_to_toml(m);
+  const auto at = bad.find("[model.gear_ratio]\nvalue = 100");
+  ASSERT_NE(at, std::string::npos);
+  bad.replace(at, 30, "[model.gear_ratio]\nvalue = nan");
+  const std::string e = model_from_toml(bad, "m.toml", &back);
+  EXPECT_NE(e.find("gear_ratio.value"), std::string::npos) << e;
+  EXPECT_NE(model_from_toml("[x]\n", "m.toml", &back).find("no [model]"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace tjc::commission
