@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "cmd_commission.hpp"
 #include "joint_client.hpp"
 #include "recording_bus.hpp"
 #include "sil_config.hpp"
@@ -262,12 +263,19 @@ int main(int argc, char** argv) {
   cmd_latency->add_option("--interval", latency_interval_ms, "ms between requests")
       ->check(tools::finite_range(0.0, 10000.0));
 
+  jointctl::CommissionArgs commission_args;
+  jointctl::add_commission_commands(app, commission_args);
+
   tools::check_stdout_at_exit("jointctl");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
     return rc == 0 ? kOk : kUsage;
+  }
+  if (const auto rc =
+          jointctl::run_commission_commands(commission_args, o.sil, o.sil_config, o.node)) {
+    return *rc;
   }
   if (o.can.empty() && o.sil == 0) {
     std::fprintf(stderr, "jointctl: say where the joints are: --can IFACE or --sil N\n");

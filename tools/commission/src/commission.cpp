@@ -240,6 +240,33 @@ sil::SilConfig identified_joint(const sil::SilConfig& like, const IdentifiedMode
   return c;
 }
 
+void choose_on_sil(const sil::SilConfig& identified, const app::JointConfig& firmware,
+                   const IdentifiedModel& model, const SensorScales& scales, TuneResult* t) {
+  // The linear model knows no friction: check the best designs of each compensation in the SIL
+  // on the identified joint (its Coulomb friction included): steps of 0.2, 2 and 5 Nm and the
+  // small-amplitude gains at 40 and 35 Hz. The best score wins: the smaller of those gains,
+  // less the overshoot beyond 15 %.
+  double best_score = -1e300, best_os = 1e300;
+  int tried_dob = 0, tried_friction = 0;
+  for (const Design& d : t->feasible) {
+    int& tried = d.controller.dob ? tried_dob : tried_friction;
+    if (tried >= 20) continue;
+    ++tried;
+    const app::JointConfig fw = tuned_joint_config(firmware, model, scales, d);
+    double os = 0;
+    for (double step : {0.2, 2.0, 5.0}) os = std::max(os, step_overshoot_pct(identified, fw, step));
+    const double g =
+        std::min(sine_gain(identified, fw, 0.5, 40), sine_gain(identified, fw, 0.2, 35));
+    const double score = std::min(g, 1.0) - std::max(0.0, os - 15.0) / 100.0;
+    if (score > best_score) {
+      best_score = score;
+      best_os = os;
+      t->design = d;
+    }
+  }
+  t->sil_overshoot_pct = best_os;
+}
+
 CommissionResult commission_on_sil(const sil::SilConfig& truth, const app::JointConfig& firmware,
                                    const TuneOptions& tune_options,
                                    const VerifyOptions& verify_options) {
@@ -255,30 +282,8 @@ CommissionResult commission_on_sil(const sil::SilConfig& truth, const app::Joint
     c.problems.push_back("tune: " + c.tune.failure);
     return c;
   }
-  // The linear model knows no friction: check the best designs of each compensation in the SIL
-  // on the identified joint (its Coulomb friction included): steps of 0.2, 2 and 5 Nm and the
-  // small-amplitude gains at 40 and 35 Hz. The best score wins: the smaller of those gains,
-  // less the overshoot beyond 15 %.
-  const sil::SilConfig identified = identified_joint(truth, c.identify.id.model);
-  double best_score = -1e300, best_os = 1e300;
-  int tried_dob = 0, tried_friction = 0;
-  for (const Design& d : c.tune.feasible) {
-    int& tried = d.controller.dob ? tried_dob : tried_friction;
-    if (tried >= 20) continue;
-    ++tried;
-    const app::JointConfig fw = tuned_joint_config(firmware, c.identify.id.model, scales, d);
-    double os = 0;
-    for (double step : {0.2, 2.0, 5.0}) os = std::max(os, step_overshoot_pct(identified, fw, step));
-    const double g =
-        std::min(sine_gain(identified, fw, 0.5, 40), sine_gain(identified, fw, 0.2, 35));
-    const double score = std::min(g, 1.0) - std::max(0.0, os - 15.0) / 100.0;
-    if (score > best_score) {
-      best_score = score;
-      best_os = os;
-      c.tune.design = d;
-    }
-  }
-  c.tune.sil_overshoot_pct = best_os;
+  choose_on_sil(identified_joint(truth, c.identify.id.model), firmware, c.identify.id.model, scales,
+                &c.tune);
   c.tuned = tuned_joint_config(firmware, c.identify.id.model, scales, c.tune.design);
   if (const control::ConfigError e = app::validate(c.tuned)) {
     c.problems.push_back(std::string("tune: the design is not a valid configuration: ") + e.field);

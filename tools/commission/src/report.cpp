@@ -1,6 +1,7 @@
 #include "commission/report.hpp"
 
 #include <toml++/toml.h>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -113,15 +114,24 @@ std::string tuned_to_toml(const sil::SilConfig& like, const IdentifiedModel& m, 
   c.joint.control.dob.nominal_damping_nm_s_per_rad = d.controller.nominal_damping_nm_s_per_rad;
   c.joint.control.dob.filter_time_constant_s = d.controller.filter_time_constant_s;
   c.joint.control.dob.q_shape = d.controller.q_shape;
-  c.dob_gains.torque_kp = d.controller.kp;
-  c.dob_gains.torque_ki = d.controller.ki;
+  // The firmware's view: the sensor calibrated (joint_sil's configuration has no calibration
+  // fields; the joint's parameters carry it, see report.md).
+  c.torque_sensor.offset_nm = 0;
+  c.torque_sensor.gain_error = 0;
+  sil::GainSet& g = d.controller.dob ? c.dob_gains : c.friction_gains;
+  g.torque_kp = d.controller.kp;
+  g.torque_ki = d.controller.ki;
+  if (!d.controller.dob) {
+    c.joint.control.friction.coulomb_nm = 0.8 * std::max(0.0, m.coulomb_nm.value);
+    c.joint.control.friction.viscous_nm_s_per_rad = 0.0;
+  }
   c.joint.model.stiffness_nm_per_rad = m.joint_stiffness_nm_per_rad.value;
   c.joint.model.damping_nm_s_per_rad = m.joint_damping_nm_s_per_rad.value;
   c.joint.model.gear_ratio = m.gear_ratio.value;
-  return "# Tuned by jointctl commission. The plant is the identified joint; the torque sensor's\n"
-         "# offset and gain are the identified ones (the firmware's calibration lives in the\n"
-         "# joint's parameters, see report.md).\n" +
-         sil::to_toml(c);
+  return std::string(
+             "# Tuned by jointctl commission. The plant is the identified joint as the\n"
+             "# calibrated firmware sees it. Run it with joint_sil --controller ") +
+         (d.controller.dob ? "dob" : "friction") + ".\n" + sil::to_toml(c);
 }
 
 std::string report_markdown(const CommissionResult& c) {

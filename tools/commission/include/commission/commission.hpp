@@ -61,6 +61,12 @@ CommissionResult commission_on_sil(const sil::SilConfig& truth, const app::Joint
 
 SensorScales scales_of(const sil::SilConfig& c);
 
+// The linear model knows no friction: among t's feasible designs (the best of each compensation)
+// choose the one whose steps and small-amplitude gains are best in the SIL on `identified` (the
+// identified joint). Sets t->design and t->sil_overshoot_pct.
+void choose_on_sil(const sil::SilConfig& identified, const app::JointConfig& firmware,
+                   const IdentifiedModel& model, const SensorScales& scales, TuneResult* t);
+
 // The SIL joint the identified model describes (the other fields from `like`): what tune checks
 // its designs on, and what the report's predictions come from.
 sil::SilConfig identified_joint(const sil::SilConfig& like, const IdentifiedModel& m);
