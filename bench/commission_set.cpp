@@ -22,10 +22,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "commission_set: JOINTS must be 1..1000\n");
     return 2;
   }
-  sil::SilConfig base = sil::default_config();
-  base.dob_gains.position_kp = 60.0;  // tuned.toml's PD (the paper's is too soft on gravity)
-  base.dob_gains.position_kd = 6.0;
-  base.gravity_feedforward = true;
+  // The firmware starts at the paper's defaults (Table 2 gains, its PD included); commissioning
+  // tunes the torque loop.
+  const sil::SilConfig base = sil::default_config();
   const app::JointConfig paper = sil::joint_config_for(base, control::Compensation::dob);
   sim::Rng rng(seed);
   const auto uni = [&](double lo, double hi) { return lo + (hi - lo) * rng.uniform(); };
@@ -36,7 +35,7 @@ int main(int argc, char** argv) {
       "paper RMS Nm | faults | robust os %% | pass |\n");
   std::printf(
       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-  int passed = 0;
+  int passed = 0, identified = 0, tuned = 0;
   std::vector<double> rms;
   for (int j = 0; j < joints; ++j) {
     sil::SilConfig truth = base;
@@ -82,6 +81,8 @@ int main(int argc, char** argv) {
         v.bandwidth_hz[2] >= std::min(40.0, 0.9 * bound) && v.paper_rms_nm <= 0.03 &&
         v.scenario_faults == 0 && v.robust_stable && v.robust_overshoot_pct <= 30;
     passed += id_ok && ctl_ok;
+    identified += id_ok;
+    ++tuned;
     rms.push_back(v.paper_rms_nm);
     std::printf(
         " %+.1f | %+.1f | %+.1f | %+.0f | %+.3f | %.0f/%.0f/%.0f | %.1f | %.0f/%.0f/%.0f (%.0f) | "
@@ -94,7 +95,9 @@ int main(int argc, char** argv) {
   }
   std::sort(rms.begin(), rms.end());
   const double median = rms.empty() ? std::nan("") : rms[rms.size() / 2];
-  std::printf("\n%d of %d joints meet every bound; median paper-sine RMS %.4f Nm.\n", passed,
-              joints, median);
+  std::printf(
+      "\n%d of %d joints meet every bound; %d identified within the tolerances (Jm, ks, n 5 %%, "
+      "Fc 20 %%, offset 0.02 Nm); %d tuned; median paper-sine RMS %.4f Nm.\n",
+      passed, joints, identified, tuned, median);
   return 0;
 }

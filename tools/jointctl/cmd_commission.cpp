@@ -104,12 +104,9 @@ std::optional<int> run_commission_commands(const CommissionArgs& a, int sil,
   topts.bandwidth_hz = a.bandwidth_hz;
   sil::SilConfig truth;
   if (const int rc = load_sil(sil_config, &truth); rc != tools::kOk) return rc;
-  // The firmware as shipped: the paper's defaults, whatever the simulated joint really is.
-  sil::SilConfig shipped = sil::default_config();
-  shipped.dob_gains.position_kp = 60.0;
-  shipped.dob_gains.position_kd = 6.0;
-  shipped.gravity_feedforward = true;
-  const app::JointConfig firmware = sil::joint_config_for(shipped, control::Compensation::dob);
+  // The firmware as shipped: the paper's defaults (Table 2), whatever the simulated joint is.
+  const app::JointConfig firmware =
+      sil::joint_config_for(sil::default_config(), control::Compensation::dob);
 
   if (identify) {
     std::fprintf(stderr, "identify: rest, locked and free experiments ...\n");

@@ -146,6 +146,27 @@ double bandwidth_at(const sil::SilConfig& truth, const app::JointConfig& fw, dou
 
 }  // namespace
 
+double paper_rms_nm(const sil::SilConfig& truth, const app::JointConfig& fw) {
+  // The paper's experiment: position mode, free link, metrics from t = 1 s.
+  Experiment x;
+  x.mode = app::ControlMode::position;
+  x.link_locked = false;
+  x.duration_s = 10.0;
+  x.reference = [](double t) { return 0.5 * std::sin(kPi * t); };
+  x.velocity_reference = [](double t) { return 0.5 * kPi * std::cos(kPi * t); };
+  x.seed_offset = 12;
+  const ExperimentResult r = run_experiment(truth, fw, x);
+  double sq = 0;
+  size_t n = 0;
+  for (const RawTick& t : r.ticks) {
+    if (t.t_s < 1.0) continue;
+    sq += (t.tau_ref_nm - t.tau_true_nm) * (t.tau_ref_nm - t.tau_true_nm);
+    ++n;
+  }
+  return r.aborted ? std::numeric_limits<double>::infinity()
+                   : std::sqrt(sq / static_cast<double>(std::max<size_t>(1, n)));
+}
+
 Verification verify(const sil::SilConfig& truth, const app::JointConfig& fw,
                     const VerifyOptions& o) {
   Verification v;
@@ -156,26 +177,7 @@ Verification verify(const sil::SilConfig& truth, const app::JointConfig& fw,
     v.peak_db = -100;
     for (int i = 0; i < 3; ++i) v.bandwidth_hz[i] = bandwidth_at(truth, fw, amps[i], &v.peak_db);
   }
-  // The paper's experiment: position mode, free link.
-  {
-    Experiment x;
-    x.mode = app::ControlMode::position;
-    x.link_locked = false;
-    x.duration_s = 10.0;
-    x.reference = [](double t) { return 0.5 * std::sin(kPi * t); };
-    x.velocity_reference = [](double t) { return 0.5 * kPi * std::cos(kPi * t); };
-    x.seed_offset = 12;
-    const ExperimentResult r = run_experiment(truth, fw, x);
-    double sq = 0;
-    size_t n = 0;
-    for (const RawTick& t : r.ticks) {
-      if (t.t_s < 1.0) continue;
-      sq += (t.tau_ref_nm - t.tau_true_nm) * (t.tau_ref_nm - t.tau_true_nm);
-      ++n;
-    }
-    v.paper_rms_nm = r.aborted ? std::numeric_limits<double>::infinity()
-                               : std::sqrt(sq / static_cast<double>(std::max<size_t>(1, n)));
-  }
+  v.paper_rms_nm = paper_rms_nm(truth, fw);
   if (o.scenarios) {
     for (const sil::ScenarioInfo& s : sil::scenarios()) {
       sil::SilConfig t = truth;
@@ -244,8 +246,8 @@ void choose_on_sil(const sil::SilConfig& identified, const app::JointConfig& fir
                    const IdentifiedModel& model, const SensorScales& scales, TuneResult* t) {
   // The linear model knows no friction: check the best designs of each compensation in the SIL
   // on the identified joint (its Coulomb friction included): steps of 0.2, 2 and 5 Nm and the
-  // small-amplitude gains at 40 and 35 Hz. The best score wins: the smaller of those gains,
-  // less the overshoot beyond 15 %.
+  // small-amplitude gains at 40 and 35 Hz, the paper's sine. The best score wins: the smaller of
+  // those gains, less the overshoot beyond 15 % and the paper-sine RMS beyond 0.025 Nm.
   double best_score = -1e300, best_os = 1e300;
   int tried_dob = 0, tried_friction = 0;
   for (const Design& d : t->feasible) {
@@ -257,7 +259,9 @@ void choose_on_sil(const sil::SilConfig& identified, const app::JointConfig& fir
     for (double step : {0.2, 2.0, 5.0}) os = std::max(os, step_overshoot_pct(identified, fw, step));
     const double g =
         std::min(sine_gain(identified, fw, 0.5, 40), sine_gain(identified, fw, 0.2, 35));
-    const double score = std::min(g, 1.0) - std::max(0.0, os - 15.0) / 100.0;
+    const double rms = paper_rms_nm(identified, fw);
+    const double score =
+        std::min(g, 1.0) - std::max(0.0, os - 15.0) / 100.0 - 10.0 * std::max(0.0, rms - 0.025);
     if (score > best_score) {
       best_score = score;
       best_os = os;

@@ -43,6 +43,8 @@ Verification verify(const sil::SilConfig& truth, const app::JointConfig& firmwar
                     const VerifyOptions& options = {});
 // One locked torque step's overshoot (% of the step) and one sine's gain (tau_true / reference).
 double step_overshoot_pct(const sil::SilConfig& truth, const app::JointConfig& fw, double step_nm);
+// The paper's experiment (position mode, free link): RMS of tau_ref - tau_true from t = 1 s.
+double paper_rms_nm(const sil::SilConfig& truth, const app::JointConfig& fw);
 double sine_gain(const sil::SilConfig& truth, const app::JointConfig& fw, double amplitude_nm,
                  double f_hz);
 
