@@ -75,7 +75,7 @@ ExperimentResult run_experiment(const sil::SilConfig& truth, const app::JointCon
     r.faults = tm.faults;
     r.state = static_cast<uint8_t>(tm.state);
     r.tau_true_nm = true_torque;
-    r.tau_ref_nm = tm.torque_ref_nm;
+    r.tau_ref_nm = static_cast<double>(tm.torque_ref_nm);
     result.ticks.push_back(r);
     sim.advance();
     if (stopping) continue;
