@@ -47,10 +47,11 @@ bool is_directory(const std::string& p) {
   return stat(p.c_str(), &st) == 0 && S_ISDIR(st.st_mode);
 }
 
-int load_sil(const std::string& path, sil::SilConfig* c) {
+int load_sil(const std::string& path, const std::string& plant, sil::SilConfig* c) {
   *c = sil::default_config();
-  if (path.empty()) return tools::kOk;
-  const auto issues = sil::load_config_file(path, c);
+  std::vector<sil::ConfigIssue> issues;
+  if (!path.empty()) issues = sil::load_config_file(path, c);
+  if (issues.empty() && !plant.empty()) issues = sil::load_plant_file(plant, c);
   for (const auto& i : issues) std::fprintf(stderr, "jointctl: %s\n", i.to_string().c_str());
   return issues.empty() ? tools::kOk : tools::kInput;
 }
@@ -77,7 +78,8 @@ void add_commission_commands(CLI::App& app, CommissionArgs& a) {
 }
 
 std::optional<int> run_commission_commands(const CommissionArgs& a, int sil,
-                                           const std::string& sil_config, int node) {
+                                           const std::string& sil_config, const std::string& plant,
+                                           int node) {
   const bool identify = a.identify->parsed(), tune = a.tune->parsed(),
              commission = a.commission->parsed();
   if (!identify && !tune && !commission) return std::nullopt;
@@ -103,10 +105,10 @@ std::optional<int> run_commission_commands(const CommissionArgs& a, int sil,
   commission::TuneOptions topts;
   topts.bandwidth_hz = a.bandwidth_hz;
   sil::SilConfig truth;
-  if (const int rc = load_sil(sil_config, &truth); rc != tools::kOk) return rc;
-  // The firmware as shipped: the paper's defaults (Table 2), whatever the simulated joint is.
-  const app::JointConfig firmware =
-      sil::joint_config_for(sil::default_config(), control::Compensation::dob);
+  if (const int rc = load_sil(sil_config, plant, &truth); rc != tools::kOk) return rc;
+  // The firmware as configured (--sil-config; the paper's defaults without one), whatever the
+  // simulated joint (--plant) is.
+  const app::JointConfig firmware = sil::joint_config_for(truth, control::Compensation::dob);
 
   if (identify) {
     std::fprintf(stderr, "identify: rest, locked and free experiments ...\n");
@@ -168,7 +170,8 @@ std::optional<int> run_commission_commands(const CommissionArgs& a, int sil,
     const app::JointConfig fw = commission::tuned_joint_config(firmware, m, scales, t.design);
     print_verification(commission::verify(identified, fw, {true, false, false}));
     if (a.dry_run || a.tuned_out.empty()) return tools::kOk;
-    if (std::string e = tools::check_not_an_input(a.tuned_out, {a.model_path, sil_config}, "-o");
+    if (std::string e =
+            tools::check_not_an_input(a.tuned_out, {a.model_path, sil_config, plant}, "-o");
         !e.empty()) {
       std::fprintf(stderr, "jointctl: %s\n", e.c_str());
       return tools::kOutput;

@@ -24,8 +24,10 @@ struct CommissionArgs {
 void add_commission_commands(CLI::App& app, CommissionArgs& args);
 
 // Runs the one of them that was given (std::nullopt: none was). `sil`: --sil N (0 without);
-// `sil_config`: its --sil-config (empty: the defaults).
+// `sil_config`: its --sil-config (empty: the defaults): the firmware's side.
+// `plant`: --plant (empty: the simulated joint is --sil-config's).
 std::optional<int> run_commission_commands(const CommissionArgs& args, int sil,
-                                           const std::string& sil_config, int node);
+                                           const std::string& sil_config, const std::string& plant,
+                                           int node);
 
 }  // namespace tjc::jointctl

@@ -225,6 +225,7 @@ Verification verify(const sil::SilConfig& truth, const app::JointConfig& fw,
 
 sil::SilConfig identified_joint(const sil::SilConfig& like, const IdentifiedModel& m) {
   sil::SilConfig c = like;
+  c.true_plant.reset();  // the identified joint is the one simulated
   sim::PlantParams& p = c.plant;
   p.motor_inertia_kg_m2 = m.motor_inertia_kg_m2.value;
   p.motor_damping_nm_s_per_rad = std::max(1e-9, m.motor_damping_nm_s_per_rad.value);

@@ -114,10 +114,13 @@ std::string tuned_to_toml(const sil::SilConfig& like, const IdentifiedModel& m, 
   c.joint.control.dob.nominal_damping_nm_s_per_rad = d.controller.nominal_damping_nm_s_per_rad;
   c.joint.control.dob.filter_time_constant_s = d.controller.filter_time_constant_s;
   c.joint.control.dob.q_shape = d.controller.q_shape;
-  // The firmware's view: the sensor calibrated (joint_sil's configuration has no calibration
-  // fields; the joint's parameters carry it, see report.md).
-  c.torque_sensor.offset_nm = 0;
-  c.torque_sensor.gain_error = 0;
+  // The firmware's calibration undoes the sensor's identified offset and gain.
+  c.joint.torque_sensor.offset_code = static_cast<int32_t>(
+      std::lround(m.torque_offset_nm.value /
+                  (c.torque_sensor.range_nm / std::ldexp(1.0, c.torque_sensor.bits - 1))));
+  c.torque_sensor_gain = 1.0 / m.torque_gain.value;
+  c.joint.detection.torque_noise_limit_nm =
+      std::max(c.joint.detection.torque_noise_limit_nm, 3.0 * 1.13 * m.torque_noise_nm);
   sil::GainSet& g = d.controller.dob ? c.dob_gains : c.friction_gains;
   g.torque_kp = d.controller.kp;
   g.torque_ki = d.controller.ki;
