@@ -97,8 +97,8 @@ Signals to_signals(const std::vector<RawTick>& ticks, const SensorScales& sc) {
     s.theta[i] = static_cast<double>(motor) * motor_rad;
     s.q[i] = static_cast<double>(link) * link_rad;
     s.tau[i] = static_cast<double>(r.torque_code) * sc.torque_nm_per_code;
-    s.u[i] = r.applied_nm;
-    s.command[i] = r.command_nm;
+    s.u[i] = static_cast<double>(r.applied_nm);
+    s.command[i] = static_cast<double>(r.command_nm);
     const bool on = r.state == static_cast<uint8_t>(app::DriveState::enabled);
     if (!on) ++s.disabled;
     const auto applied = static_cast<double>(r.applied_nm);
