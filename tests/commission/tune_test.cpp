@@ -27,7 +27,8 @@ IdentifiedModel paper_model() {
 // every bound tune was given.
 TEST(Tune, DesignMeetsTheBoundsOverTheRobustRange) {
   const IdentifiedModel m = paper_model();
-  const TuneOptions o;
+  TuneOptions o;
+  o.coarse = true;
   const TuneResult r = tune(m, SensorScales{}, o);
   ASSERT_TRUE(r.ok) << r.failure;
   ASSERT_FALSE(r.feasible.empty());
@@ -60,6 +61,7 @@ TEST(Tune, DesignMeetsTheBoundsOverTheRobustRange) {
 // Bounds no design can meet: nothing is chosen and the failure names the bound.
 TEST(Tune, SaysWhichBoundFails) {
   TuneOptions o;
+  o.coarse = true;
   o.max_sensitivity_db = 0.1;  // Bode's sensitivity integral: no loop with gain stays below 0 dB
   const TuneResult r = tune(paper_model(), SensorScales{}, o);
   EXPECT_FALSE(r.ok);

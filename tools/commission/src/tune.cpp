@@ -93,7 +93,10 @@ TuneResult tune(const IdentifiedModel& model, const SensorScales& scales, const 
   for (const control::BinomialQShape q :
        {control::BinomialQShape{3, 1}, control::BinomialQShape{4, 1}}) {
     for (double fc : {0.001, 0.0015, 0.002, 0.0025, 0.003, 0.004, 0.006}) {
-      for (double jn : {0.7, 1.0}) variants.push_back({true, q, fc, jn});
+      for (double jn : {0.7, 1.0}) {
+        if (o.coarse && (jn != 1.0 || q.order != 3 || (fc != 0.002 && fc != 0.004))) continue;
+        variants.push_back({true, q, fc, jn});
+      }
     }
   }
   variants.push_back({false, {}, 0.003, 1.0});

@@ -21,6 +21,7 @@ struct TuneOptions {
   double max_overshoot_pct = 15;         // nominal, linear step
   double inertia_range = 0.5;            // robust over Jm (1 +- this)
   double stiffness_range = 0.3;          // and ks (1 +- this)
+  bool coarse = false;  // a grid ~30x smaller (the tests, under the sanitizers too)
 };
 
 struct Design {
