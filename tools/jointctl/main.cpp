@@ -18,6 +18,7 @@
 #include "cmd_dashboard.hpp"
 #include "cmd_calibrate.hpp"
 #include "cmd_update.hpp"
+#include "cmd_commission.hpp"
 #include "joint_client.hpp"
 #include "recording_bus.hpp"
 #include "sil_config.hpp"
@@ -284,6 +285,8 @@ int main(int argc, char** argv) {
   jointctl::CalibrateOptions calibrate_options;
   auto* cmd_calibrate = jointctl::add_calibrate_command(app, calibrate_options);
   const auto cmd_update = jointctl::add_update_command(app);
+  jointctl::CommissionArgs commission_args;
+  jointctl::add_commission_commands(app, commission_args);
 
   tools::check_stdout_at_exit("jointctl");
   try {
@@ -294,6 +297,10 @@ int main(int argc, char** argv) {
   }
   if (jointctl::update_inspect_only(app, *cmd_update))
     return jointctl::run_update_inspect(*cmd_update);
+  if (const auto rc = jointctl::run_commission_commands(commission_args, o.sil, o.sil_config,
+                                                        o.sil_plant, o.node)) {
+    return *rc;
+  }
   if (o.can.empty() && o.sil == 0) {
     std::fprintf(stderr, "jointctl: say where the joints are: --can IFACE or --sil N\n");
     return kUsage;
