@@ -98,7 +98,10 @@ awk -v joints=$joints -v ticks="$ticks" -v tick_hz="$tick_hz" '
     if (tb < sb * 0.995 || tb > sb * 1.005) { print "FAIL: total bits differ from the calculator"; bad = 1 }
     mean = wl / nw / 1e6 * 100; at = pct * tick_hz / 1000
     printf "mean load of %d full windows: %.2f %%; calculator %.2f %% at 1 kHz, %.2f %% at the %.1f ticks/s reached (tolerance 15 %%)\n", nw, mean, pct, at, tick_hz
-    if (mean < at * 0.85 || mean > at * 1.15) { print "FAIL: the running load differs from the calculator"; bad = 1 }
+    # Behind real time (a loaded host under TCG) joint_sil runs in bursts and a 1 s window sees
+    # any share of them: the load per window then says nothing. The bit counts above still hold.
+    if (tick_hz < 900) print "running load not compared: joint_sil reached only " tick_hz " ticks/s"
+    else if (mean < at * 0.85 || mean > at * 1.15) { print "FAIL: the running load differs from the calculator"; bad = 1 }
     exit bad }' /tmp/streams.txt /tmp/full.txt /tmp/windows.txt \
   || fail "canbusload disagrees with the bus-load calculator"
 step "done"

@@ -15,6 +15,9 @@ app::JointConfig id_config(const sil::SilConfig& c) {
   j.control.pi.ki = 0.5;
   j.detection.deflection_mismatch_nm = 0;
   j.detection.dob_fault_limit_nm = 0;
+  // The calibration is what is being measured: its drift rule is off too.
+  j.detection.deflection_drift_nm = 0;
+  j.detection.torque_gain_drift = 0;
   return j;
 }
 

@@ -36,6 +36,9 @@ app::JointConfig identification_config(const app::JointConfig& base) {
   j.control.pi.ki = 0.5;
   j.detection.deflection_mismatch_nm = 0;
   j.detection.dob_fault_limit_nm = 0;
+  // The calibration is what is being measured: its drift rule is off too.
+  j.detection.deflection_drift_nm = 0;
+  j.detection.torque_gain_drift = 0;
   return j;
 }
 
