@@ -479,7 +479,7 @@ TEST(WideCsv, BitWordsAsNamesAndAllMessages) {
     expected += si.type == p::SignalType::enumeration || is_fault_word(si) || is_status_word(si);
   EXPECT_EQ(head.size(), 6 + p::kSignals.size() + names);
   EXPECT_EQ(names, expected);
-  // 13 enum signals (the update messages carry three); fault_report's two words, telemetry_slow's two
+  // 13 enums (three in the update messages); fault_report's two words, telemetry_slow's two
   EXPECT_EQ(expected, 13u + 4u);
 }
 

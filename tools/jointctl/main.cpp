@@ -14,11 +14,11 @@
 #include <string>
 #include <vector>
 
-#include "cmd_params_toml.hpp"
-#include "cmd_dashboard.hpp"
 #include "cmd_calibrate.hpp"
-#include "cmd_update.hpp"
 #include "cmd_commission.hpp"
+#include "cmd_dashboard.hpp"
+#include "cmd_params_toml.hpp"
+#include "cmd_update.hpp"
 #include "joint_client.hpp"
 #include "recording_bus.hpp"
 #include "sil_config.hpp"
