@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "calibration.hpp"
+#include "exit_status.hpp"
 #include "tool_common/exit_codes.hpp"
 #include "tool_common/numbers.hpp"
 
@@ -22,21 +23,7 @@ using client::JointClient;
 
 int say_error(const client::ClientError& e) {
   std::fprintf(stderr, "jointctl: calibrate: %s\n", e.message.c_str());
-  switch (e.code) {
-    case client::ErrorCode::timeout:
-      return tools::kNoAnswer;
-    case client::ErrorCode::refused:
-      return tools::kRefused;
-    case client::ErrorCode::fault:
-      return tools::kFault;
-    case client::ErrorCode::transport:
-      return tools::kTransport;
-    case client::ErrorCode::invalid_argument:
-      return tools::kUsage;
-    case client::ErrorCode::mismatch:
-      return tools::kMismatch;
-  }
-  return tools::kNegative;
+  return exit_code(e.code);
 }
 
 uint16_t id_of(const char* name) {

@@ -4,6 +4,7 @@
 #include <span>
 
 #include "boot/image_header.hpp"
+#include "exit_status.hpp"
 #include "protocol/protocol.hpp"
 #include "storage/crc32.hpp"
 #include "tool_common/exit_codes.hpp"
@@ -16,22 +17,9 @@ namespace {
 // Larger than any slot, so an oversized file is read and named as such.
 constexpr std::size_t kMaxFileBytes = std::size_t{1} << 20;
 
-int exit_code(client::ErrorCode c) {
-  switch (c) {
-    case client::ErrorCode::timeout:
-      return tools::kNoAnswer;
-    case client::ErrorCode::refused:
-      return tools::kRefused;
-    case client::ErrorCode::fault:
-      return tools::kFault;
-    case client::ErrorCode::transport:
-      return tools::kTransport;
-    case client::ErrorCode::invalid_argument:
-      return tools::kInput;
-    case client::ErrorCode::mismatch:
-      return tools::kMismatch;
-  }
-  return tools::kNegative;
+// An image the bootloader refuses is a bad input file (8), not a usage error.
+int update_exit_code(client::ErrorCode c) {
+  return c == client::ErrorCode::invalid_argument ? tools::kInput : exit_code(c);
 }
 
 const char* board_name(uint32_t id) {
@@ -140,7 +128,7 @@ int run_update(const UpdateCommand& u, client::HostBus& bus, bool fd, int defaul
     const update::Outcome out = updater.update(static_cast<uint8_t>(node), bytes, progress);
     if (!out.ok) {
       std::fprintf(stderr, "jointctl: update node %d: %s\n", node, out.message.c_str());
-      return exit_code(out.code);
+      return update_exit_code(out.code);
     }
     const double s = static_cast<double>(out.elapsed_us) * 1e-6;
     std::printf(

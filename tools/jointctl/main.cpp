@@ -19,6 +19,7 @@
 #include "cmd_dashboard.hpp"
 #include "cmd_params_toml.hpp"
 #include "cmd_update.hpp"
+#include "exit_status.hpp"
 #include "joint_client.hpp"
 #include "recording_bus.hpp"
 #include "sil_config.hpp"
@@ -33,34 +34,14 @@
 namespace {
 
 using namespace tjc;
-using client::ErrorCode;
 namespace p = tjc::protocol;
 
 using tools::kFault, tools::kInput, tools::kMismatch, tools::kNoAnswer, tools::kOk, tools::kOutput,
     tools::kRefused, tools::kTransport, tools::kUsage;
-constexpr int kFailure = tools::kNegative;
-
-int exit_code(ErrorCode c) {
-  switch (c) {
-    case ErrorCode::timeout:
-      return kNoAnswer;
-    case ErrorCode::refused:
-      return kRefused;
-    case ErrorCode::fault:
-      return kFault;
-    case ErrorCode::transport:
-      return kTransport;
-    case ErrorCode::invalid_argument:
-      return kUsage;
-    case ErrorCode::mismatch:
-      return kMismatch;
-  }
-  return kFailure;
-}
 
 int fail(const client::ClientError& e) {
   std::fprintf(stderr, "jointctl: %s\n", e.message.c_str());
-  return exit_code(e.code);
+  return jointctl::exit_code(e.code);
 }
 
 // Telemetry as CSV, one row per telemetry_fast frame (the --telemetry file and `stream`).
