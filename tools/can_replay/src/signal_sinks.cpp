@@ -201,27 +201,24 @@ bool is_status_word(const protocol::SignalInfo& s) {
          s.name == "status";
 }
 
-WideCsvSink::WideCsvSink(OutputBuffer& out, const protocol::MessageInfo* only)
-    : out_(out),
-      column_of_(protocol::kSignals.size(), -1),
-      names_of_(protocol::kSignals.size(), Names::none),
-      small_of_(protocol::kSignals.size(), -1) {
+WideCsvSink::WideCsvSink(OutputBuffer& out, const protocol::MessageInfo* only) : out_(out) {
   for (const protocol::MessageInfo& m : protocol::kMessages) {
     if (only != nullptr && &m != only && m.function != only->function) continue;
     for (std::size_t i = m.first_signal; i < m.first_signal + m.signal_count; ++i) {
       const protocol::SignalInfo& s = protocol::kSignals[i];
+      Column& col = signal_column_[i];
       std::string name =
           only != nullptr ? std::string(s.name) : std::string(m.name).append(".").append(s.name);
-      column_of_[i] = static_cast<int>(columns_.size());
+      col.column = static_cast<int32_t>(columns_.size());
       columns_.push_back(name);
       std::size_t longest = 0;
       if (s.type == protocol::SignalType::enumeration) {
-        names_of_[i] = Names::enumeration;
+        col.names = Names::enumeration;
         columns_.push_back(name + "_name");
         for (const std::string_view l : text::tables().labels[i])
           longest = std::max(longest, l.size());
       } else if (is_fault_word(s) || is_status_word(s)) {
-        names_of_[i] = is_fault_word(s) ? Names::fault_bits : Names::status_bits;
+        col.names = is_fault_word(s) ? Names::fault_bits : Names::status_bits;
         columns_.push_back(name + "_names");
         for (unsigned b = 0; b < s.length; ++b) {
           const std::string_view n = is_fault_word(s) ? fault_name(b) : status_name(b);
@@ -231,18 +228,17 @@ WideCsvSink::WideCsvSink(OutputBuffer& out, const protocol::MessageInfo* only)
       longest_names_ = std::max(longest_names_, longest);
       const bool is_bool = s.type == protocol::SignalType::boolean;
       if (is_bool || s.type == protocol::SignalType::enumeration) {
-        small_of_[i] = static_cast<int>(small_text_.size());
-        auto& texts = small_text_.emplace_back();
-        auto& lengths = small_length_.emplace_back();
-        lengths.fill(0);
+        col.small = static_cast<int32_t>(small_.size());
+        SmallTexts& texts = small_.emplace_back();
+        texts.length.fill(0);
         for (unsigned v = 0; v < (is_bool ? 2u : 32u); ++v) {
           std::string cell(",");
           cell.append(std::to_string(v));
           if (!is_bool) cell.append(",").append(text::tables().labels[i][v]);
-          if (cell.size() > texts[v].size()) continue;  // written the long way
-          texts[v].fill('\0');
-          std::memcpy(texts[v].data(), cell.data(), cell.size());
-          lengths[v] = static_cast<uint8_t>(cell.size());
+          if (cell.size() > texts.text[v].size()) continue;  // written the long way
+          texts.text[v].fill('\0');
+          std::memcpy(texts.text[v].data(), cell.data(), cell.size());
+          texts.length[v] = static_cast<uint8_t>(cell.size());
         }
       }
     }
@@ -291,41 +287,45 @@ void WideCsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
   }
   o.put_head(id_text_[id], id_length_[id]);
   // Each column is a comma and its text; the columns of other messages and the signals this
-  // frame's layout lacks are their commas only.
+  // frame's layout lacks are their commas only. The tables in locals: the appender's stores
+  // could alias the members, which the compiler would otherwise load again after each.
+  const char* const commas = commas_.data();
+  const Column* const columns = signal_column_.data();
+  const SmallTexts* const small_texts = small_.data();
   std::size_t column = 0;
   for (const DecodedSignal& sig : d.view()) {
-    const int c = column_of_[sig.index];
-    if (c < 0) continue;
-    const int small = small_of_[sig.index];
-    const Names names = names_of_[sig.index];
-    if (small >= 0 && sig.value >= 0.0 && sig.value < 32.0) {
+    const Column col = columns[sig.index];
+    if (col.column < 0) continue;
+    const auto c = static_cast<std::size_t>(col.column);
+    if (col.small >= 0 && sig.value >= 0.0 && sig.value < 32.0) {
+      const SmallTexts& small = small_texts[col.small];
       const auto v = static_cast<unsigned>(sig.value);
-      const uint8_t n = small_length_[static_cast<std::size_t>(small)][v];
+      const uint8_t n = small.length[v];
       if (n != 0) {
-        o.put_block(commas_.data(), static_cast<std::size_t>(c) - column);
-        o.put_head(small_text_[static_cast<std::size_t>(small)][v], n);
-        column = static_cast<std::size_t>(c) + (names == Names::none ? 1 : 2);
+        o.put_block(commas, c - column);
+        o.put_head(small.text[v], n);
+        column = c + (col.names == Names::none ? 1 : 2);
         continue;
       }
     }
-    o.put_block(commas_.data(), static_cast<std::size_t>(c) - column + 1);
+    o.put_block(commas, c - column + 1);
     text::put_value(o, t, sig.index, sig.value);
-    column = static_cast<std::size_t>(c) + 1;
-    if (names == Names::none) continue;
+    column = c + 1;
+    if (col.names == Names::none) continue;
     o.put(',');
     ++column;
-    if (names == Names::enumeration) {
+    if (col.names == Names::enumeration) {
       o.put(t.labels[sig.index][text::Tables::label_slot(sig.value)]);
     } else {
       const auto bits = static_cast<uint64_t>(sig.value);
-      if (names == Names::fault_bits) {
+      if (col.names == Names::fault_bits) {
         put_bits(o, bits, fault_name);
       } else {
         put_bits(o, bits, status_name);
       }
     }
   }
-  o.put_block(commas_.data(), columns_.size() - column);
+  o.put_block(commas, columns_.size() - column);
   o.put('\n');
   out_.commit(static_cast<std::size_t>(o.pos() - start));
 }

@@ -109,16 +109,23 @@ class WideCsvSink final : public SignalSink {
 
  private:
   enum class Names : uint8_t { none, enumeration, fault_bits, status_bits };
+  // Per spec signal, what the row loop needs, in one place (one load a signal).
+  struct Column {
+    int32_t column = -1;        // its value's column (-1: not a column)
+    int32_t small = -1;         // its entry in small_ (-1: none)
+    Names names = Names::none;  // the column of names beside it
+  };
   OutputBuffer& out_;
   TimeFormatter time_;
   std::vector<std::string> columns_;  // after time,dir,iface,id,node,message
-  std::vector<int> column_of_;        // per spec signal: its value's column (-1: not a column)
-  std::vector<Names> names_of_;       // per spec signal: the column of names beside it
+  std::array<Column, protocol::kSignals.size()> signal_column_{};
   // Per spec signal with few values (enums, bools): ",value,name" of each value, zero-padded to
   // a 32-byte slot when it fits (one copy instead of a number's and a name's text).
-  std::vector<std::array<std::array<char, 32>, 33>> small_text_;
-  std::vector<std::array<uint8_t, 33>> small_length_;  // 0: no text (a value past the table)
-  std::vector<int> small_of_;  // per spec signal: its row in small_text_ (-1: none)
+  struct SmallTexts {
+    std::array<std::array<char, 32>, 33> text;
+    std::array<uint8_t, 33> length;  // 0: no text (a value past the table)
+  };
+  std::vector<SmallTexts> small_;
   // Per 11-bit identifier: ",0x181,1,telemetry_fast" (built on its first frame), padded to a
   // 64-byte block.
   std::vector<std::array<char, 64>> id_text_;
