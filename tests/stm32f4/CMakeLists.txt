@@ -7,9 +7,11 @@ add_executable(test_stm32f4
   adc_trigger_test.cpp
   bxcan_flash_test.cpp
   flash_sector_test.cpp
-  store_watchdog_test.cpp)
+  store_watchdog_test.cpp
+  console_names_test.cpp)
 target_link_libraries(test_stm32f4 PRIVATE tjc_hal_stm32f4 tjc_storage tjc_app GTest::gtest_main
                       tjc_warnings)
-# store_watchdog.hpp: the board's store supervision, constexpr over the driver.
+# store_watchdog.hpp (the board's store supervision, constexpr over the driver) and
+# console_names.hpp (the console's state and fault names).
 target_include_directories(test_stm32f4 PRIVATE ${PROJECT_SOURCE_DIR}/firmware/targets/stm32f405)
 gtest_discover_tests(test_stm32f4 TEST_PREFIX "stm32f4." PROPERTIES LABELS stm32f4)

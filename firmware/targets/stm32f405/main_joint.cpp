@@ -24,6 +24,7 @@
 #include "app/param_store_flow.hpp"
 #include "board.hpp"
 #include "board_variant.hpp"
+#include "console_names.hpp"
 #include "cortex_m.hpp"
 #include "hal/stm32f4/flash.hpp"
 #include "image.hpp"
@@ -352,6 +353,7 @@ extern "C" int tjc_board_main() {
   say(t);
 
   uint32_t seen = 0;
+  tjc::board::StatusLine status_line;  // state, mode and faults by name when they change
   for (;;) {
     board::wait_for_interrupt();
     const uint32_t now = g_ticks;
@@ -377,6 +379,10 @@ extern "C" int tjc_board_main() {
       if (store_flow.service(endpoint, g_joint)) say_store(t, store_flow.last());
     }
     g_joint.background();  // a parameter write's preparation, off the interrupt
+    if (const tjc::app::Telemetry tm = g_joint.telemetry(); status_line.changed(tm)) {
+      t << "joint: ";
+      say(tjc::board::put_joint_status(t, tm));
+    }
     board::selftest::after_tick(selftest, now);
   }
 }

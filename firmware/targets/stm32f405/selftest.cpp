@@ -15,6 +15,7 @@
 #include <cstdint>
 
 #include "app/param_store_flow.hpp"
+#include "console_names.hpp"
 #include "cortex_m.hpp"
 #include "image.hpp"
 #include "selftest.hpp"
@@ -103,10 +104,8 @@ void play_commands(const Board& b, uint32_t now) {
       break;
     case 36: {
       const app::Telemetry tm = g_joint.telemetry();
-      b.text << "selftest: after the mode changes, quick stop, disable and enable: state="
-             << static_cast<uint32_t>(tm.state) << " mode=" << static_cast<uint32_t>(tm.mode)
-             << " faults=" << static_cast<uint32_t>(tm.faults);
-      b.say(b.text);
+      b.text << "selftest: after the mode changes, quick stop, disable and enable: ";
+      b.say(put_joint_status(b.text, tm));
       const app::TickTiming& timing = g_joint.timing();
       b.text << "selftest: tick timing (TIM5): jitter max " << timing.jitter_max_us << " us, last "
              << timing.jitter_last_us << " us, overruns " << timing.overruns;
@@ -143,9 +142,8 @@ void play_stalls(const Board& b, uint32_t now) {
 void report_costs(const Board& b, uint32_t now) {
   Text& t = b.text;
   const app::Telemetry tm = g_joint.telemetry();
-  t << "ticks: " << now << " state=" << static_cast<uint32_t>(tm.state)
-    << " mode=" << static_cast<uint32_t>(tm.mode) << " faults=" << static_cast<uint32_t>(tm.faults);
-  b.say(t);
+  t << "ticks: " << now << ' ';
+  b.say(put_joint_status(t, tm));
   const TickCosts& c = g_tick_costs;
   t << "tick_instructions: " << c.control.max << "  (" << c.control.ticks
     << " control ticks: state, mode and faults unchanged; last " << c.last << ")";
