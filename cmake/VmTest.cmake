@@ -10,6 +10,10 @@
 #                                             canplayer; busybox gives ip, timeout, ...)
 #                   [FILES src=dst...]        other files (dst is a guest path)
 #                   [KVASER]                  two emulated SJA1000 controllers: can0, can1
+#                   [HOST_FS]                 the host's /usr, /etc/alternatives and this
+#                                             project's source and build folders, read-only,
+#                                             in a root at /host:
+#                                             `chroot /host python3 ...` (host programs)
 #                   [TIMEOUT seconds]         hard limit of one run, default 60: "VM hung"
 #                   [LABELS label...])        more ctest labels besides vm
 #   -> ctest vm.<name>, built by the target vm_<name> (in ALL); run it alone with
@@ -62,6 +66,9 @@ macro(_tjc_vm_forward out)
   if(VM_KVASER)
     list(APPEND ${out} KVASER)
   endif()
+  if(VM_HOST_FS)
+    list(APPEND ${out} HOST_FS)
+  endif()
   if(VM_TIMEOUT)
     list(APPEND ${out} TIMEOUT ${VM_TIMEOUT})
   endif()
@@ -74,7 +81,7 @@ endmacro()
 
 # The initramfs of one VM image; sets ${out_var} to its path.
 function(_tjc_vm_image name out_var)
-  cmake_parse_arguments(PARSE_ARGV 2 VM "KVASER" "SCRIPT;TIMEOUT" "PROGRAMS;TOOLS;FILES;LABELS")
+  cmake_parse_arguments(PARSE_ARGV 2 VM "KVASER;HOST_FS" "SCRIPT;TIMEOUT" "PROGRAMS;TOOLS;FILES;LABELS")
   if(NOT VM_SCRIPT)
     message(FATAL_ERROR "tjc_add_vm_test(${name}): SCRIPT is required")
   endif()
@@ -91,6 +98,9 @@ function(_tjc_vm_image name out_var)
   foreach(tool IN LISTS TJC_VM_DEFAULT_TOOLS VM_TOOLS)
     list(APPEND args --tool ${tool})
   endforeach()
+  if(VM_HOST_FS)  # the host's library paths for the dynamic loader in the chroot
+    list(APPEND VM_FILES /etc/ld.so.cache=/host/etc/ld.so.cache)
+  endif()
   foreach(file IN LISTS VM_FILES)
     string(REPLACE "=" ";" pair "${file}")
     list(GET pair 0 src)
@@ -114,7 +124,7 @@ function(_tjc_vm_image name out_var)
 endfunction()
 
 function(_tjc_vm_command name initrd out_var)
-  cmake_parse_arguments(PARSE_ARGV 3 VM "KVASER" "SCRIPT;TIMEOUT" "PROGRAMS;TOOLS;FILES;LABELS")
+  cmake_parse_arguments(PARSE_ARGV 3 VM "KVASER;HOST_FS" "SCRIPT;TIMEOUT" "PROGRAMS;TOOLS;FILES;LABELS")
   if(NOT VM_TIMEOUT)
     set(VM_TIMEOUT 60)
   endif()
@@ -123,11 +133,19 @@ function(_tjc_vm_command name initrd out_var)
   if(VM_KVASER)
     list(APPEND cmd --kvaser)
   endif()
+  if(VM_HOST_FS)
+    # /etc/alternatives: the symlinks some libraries are found through (numpy's libblas.so.3).
+    list(APPEND cmd --share /usr --share /etc/alternatives --share ${PROJECT_SOURCE_DIR})
+    string(FIND "${PROJECT_BINARY_DIR}/" "${PROJECT_SOURCE_DIR}/" at)
+    if(NOT at EQUAL 0)
+      list(APPEND cmd --share ${PROJECT_BINARY_DIR})
+    endif()
+  endif()
   set(${out_var} ${cmd} PARENT_SCOPE)
 endfunction()
 
 function(tjc_add_vm_test)
-  cmake_parse_arguments(PARSE_ARGV 0 VM "KVASER" "NAME;SCRIPT;TIMEOUT" "PROGRAMS;TOOLS;FILES;LABELS")
+  cmake_parse_arguments(PARSE_ARGV 0 VM "KVASER;HOST_FS" "NAME;SCRIPT;TIMEOUT" "PROGRAMS;TOOLS;FILES;LABELS")
   if(NOT TJC_VM_TESTS)
     return()
   endif()
@@ -150,7 +168,7 @@ function(tjc_add_vm_test)
 endfunction()
 
 function(tjc_add_vm_run)
-  cmake_parse_arguments(PARSE_ARGV 0 VM "KVASER" "NAME;SCRIPT;TIMEOUT" "PROGRAMS;TOOLS;FILES;LABELS")
+  cmake_parse_arguments(PARSE_ARGV 0 VM "KVASER;HOST_FS" "NAME;SCRIPT;TIMEOUT" "PROGRAMS;TOOLS;FILES;LABELS")
   if(NOT TJC_VM_TESTS)
     return()
   endif()

@@ -17,3 +17,17 @@ foreach(part api config examples)
   set_tests_properties(python.${part} PROPERTIES LABELS python TIMEOUT 300
                        ENVIRONMENT "${tjc_pytest_env}")
 endforeach()
+
+# The same package over the Linux CAN stack, in the SocketCAN VM (label vm): pytest in the
+# host's python3 (the host's /usr and this build, read-only: HOST_FS) against joint_sil --can.
+if(TARGET tjc::socketcan AND TARGET joint_sil)
+  file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/vm_python.env CONTENT
+       "TJC_PYTHONPATH=${TJC_PYTHON_BUILD_DIR}\nTJC_VCAN_TEST=${CMAKE_CURRENT_SOURCE_DIR}/test_vcan.py\n")
+  tjc_add_vm_test(NAME python_vcan SCRIPT vm_python.sh PROGRAMS joint_sil HOST_FS
+                  FILES ${CMAKE_CURRENT_BINARY_DIR}/vm_python.env=/test/python.env
+                        ${PROJECT_SOURCE_DIR}/tests/bus_tools/vm_joint.toml=/test/vm_joint.toml
+                  LABELS python TIMEOUT 240)
+  if(TEST vm.python_vcan)
+    add_dependencies(vm_python_vcan tjc_python)  # the module the guest imports
+  endif()
+endif()

@@ -22,7 +22,9 @@ if [[ -z "$pkg" ]]; then
   echo "vm kernel: cannot resolve linux-image-amd64 (run 'apt-get update' as root)" >&2
   exit 1
 fi
-if [[ -f "$out/kernel.version" && "$(cat "$out/kernel.version")" == "$pkg" && -f "$out/vmlinux" ]]; then
+# 9p.ko: the last module added (a folder unpacked before it is unpacked again).
+if [[ -f "$out/kernel.version" && "$(cat "$out/kernel.version")" == "$pkg" && -f "$out/vmlinux" &&
+      -f "$out/modules/9p.ko" ]]; then
   exit 0  # already unpacked
 fi
 
@@ -39,10 +41,16 @@ rm -rf "$root" "$out/modules"
 mkdir -p "$root" "$out/modules"
 dpkg-deb --fsys-tarfile "$deb" |
   tar -x -C "$root" --wildcards './boot/vmlinuz-*' './lib/modules/*/kernel/net/can/*' \
-      './lib/modules/*/kernel/drivers/net/can/*'
+      './lib/modules/*/kernel/drivers/net/can/*' './lib/modules/*/kernel/drivers/virtio/*' \
+      './lib/modules/*/kernel/net/9p/*' './lib/modules/*/kernel/fs/9p/*' \
+      './lib/modules/*/kernel/fs/netfs/*' './lib/modules/*/kernel/fs/fscache/*'
+# The CAN modules, and virtio-pci with 9p for tests that read host folders (HOST_FS).
 for m in net/can/can.ko net/can/can-raw.ko drivers/net/can/dev/can-dev.ko \
          drivers/net/can/vcan.ko drivers/net/can/sja1000/sja1000.ko \
-         drivers/net/can/sja1000/kvaser_pci.ko; do
+         drivers/net/can/sja1000/kvaser_pci.ko drivers/virtio/virtio_ring.ko \
+         drivers/virtio/virtio.ko drivers/virtio/virtio_pci_modern_dev.ko \
+         drivers/virtio/virtio_pci_legacy_dev.ko drivers/virtio/virtio_pci.ko net/9p/9pnet.ko \
+         net/9p/9pnet_virtio.ko fs/netfs/netfs.ko fs/fscache/fscache.ko fs/9p/9p.ko; do
   f=$(ls "$root"/lib/modules/*/kernel/$m 2>/dev/null | head -n1 || true)
   if [[ -z "$f" ]]; then
     echo "vm kernel: $pkg has no $m" >&2

@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Boots one SocketCAN test VM and reports its result:
 #   run_vm.sh --name NAME --kernel VMLINUX --initrd INITRD --log LOG --timeout SECONDS [--kvaser]
+#             [--share DIR]...
 # Plain TCG emulation (no KVM), PVH boot of the uncompressed vmlinux with qboot (about 3 s).
 # --kvaser adds two emulated Kvaser PCI cards (SJA1000) on one qemu CAN bus: can0 and can1.
+# --share DIR gives the guest the host folder DIR read-only (virtio 9p): init.sh mounts each at
+# its own path under /host, beside the host's /usr, for `chroot /host` (host programs: python3).
 # Pass: qemu exits 3 (isa-debug-exit byte 1) and the log has "TJC_VM_RESULT: PASS". A guest that
 # does not finish within --timeout is killed and reported as "VM hung". The guest log is printed
 # either way (ctest shows it on failure, -V shows it always).
@@ -12,6 +15,7 @@
 # to keep real time.
 set -uo pipefail
 name=vm kernel="" initrd="" log="" timeout_s=60 kvaser=0 qemu=${TJC_QEMU:-qemu-system-x86_64}
+shares=()
 while [[ $# -gt 0 ]]; do
   case $1 in
     --name) name=$2; shift 2 ;;
@@ -20,6 +24,7 @@ while [[ $# -gt 0 ]]; do
     --log) log=$2; shift 2 ;;
     --timeout) timeout_s=$2; shift 2 ;;
     --kvaser) kvaser=1; shift ;;
+    --share) shares+=("$2"); shift 2 ;;
     *) echo "run_vm.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -44,6 +49,18 @@ if [[ $kvaser -eq 1 ]]; then
   append+=" tjc.kvaser=1"
   devices+=(-object can-bus,id=canbus0 -device kvaser_pci,canbus=canbus0
             -device kvaser_pci,canbus=canbus0)
+fi
+if [[ ${#shares[@]} -gt 0 ]]; then
+  list=""
+  for i in "${!shares[@]}"; do
+    d=${shares[$i]}
+    [[ -d $d && $d == /* && $d != *[,\ ]* ]] ||
+      { echo "run_vm.sh: --share $d: expected an absolute folder path without ',' or blanks" >&2
+        exit 2; }
+    devices+=(-virtfs "local,path=$d,mount_tag=host$i,security_model=none,readonly=on,multidevs=remap")
+    list+="${list:+,}$d"
+  done
+  append+=" tjc.share=$list"
 fi
 : > "$log"
 start=$(date +%s.%N)

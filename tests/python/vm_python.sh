@@ -1,0 +1,26 @@
+# VM test: pytest (tests/python/test_vcan.py) in the host's python3 with this build's tjc module,
+# over vcan0 against joint_sil (node 1) on the guest's kernel. The host's /usr and this project's
+# folders are mounted read-only at /host (HOST_FS); /test/python.env names the paths.
+. /test/lib.sh
+. /test/python.env
+echo 8388608 > /proc/sys/net/core/rmem_max
+echo 8388608 > /proc/sys/net/core/rmem_default
+
+step "joint_sil: node 1 on vcan0"
+joint_sil --config /test/vm_joint.toml --can vcan0 --node 1 > /tmp/sil.txt 2>&1 &
+sil=$!
+trap 'kill $sil 2>/dev/null || true' EXIT
+n=0
+until timeout 5 candump -n 1 vcan0,181:7FF > /dev/null 2>&1; do
+  n=$((n + 1))
+  [ $n -le 6 ] || { cat /tmp/sil.txt; fail "no telemetry_fast of node 1 within 30 s"; }
+done
+
+step "the host's python3 imports this build's tjc in the chroot"
+chroot /host /usr/bin/env PYTHONPATH="$TJC_PYTHONPATH" /usr/bin/python3 -c \
+  "import tjc; print('tjc from', tjc.__file__)" || fail "import tjc in the chroot"
+
+step "pytest over vcan0"
+chroot /host /usr/bin/env PYTHONPATH="$TJC_PYTHONPATH" TJC_VCAN=vcan0 HOME=/tmp \
+  timeout 150 /usr/bin/python3 -m pytest -q --color=no -p no:cacheprovider "$TJC_VCAN_TEST" ||
+  { cat /tmp/sil.txt; fail "pytest over vcan0"; }
