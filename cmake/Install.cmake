@@ -8,11 +8,20 @@ foreach(tool IN ITEMS jointctl joint_sil hil_bench can_replay busload canif)
     install(TARGETS ${tool} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT tools)
   endif()
 endforeach()
+# The plot scripts of joint_sil --plot, hil_bench and can_replay firmware --plot: an installed
+# tool finds them in share/tjc/plot from its bin folder (tool_common/shipped_files.hpp).
+install(FILES tools/plot/plot_sil.py tools/hil_bench/plot_run.py tools/can_replay/plot_replay.py
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/tjc/plot COMPONENT tools)
 install(FILES ${TJC_PROTOCOL_DBC} ${TJC_PROTOCOL_DBC_FD}
         DESTINATION ${CMAKE_INSTALL_DATADIR}/tjc/dbc COMPONENT tools)
 install(DIRECTORY tools/joint_sil/configs/ DESTINATION ${CMAKE_INSTALL_DATADIR}/tjc/joint_sil
         COMPONENT tools)
 install(FILES README.md LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR} COMPONENT tools)
+# Debian policy 12.5: each package's copyright in /usr/share/doc/<package>/.
+install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/tjc-tools RENAME copyright
+        COMPONENT tools)
+install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/python3-tjc RENAME copyright
+        COMPONENT python)
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} COMPONENT tools)
 install(DIRECTORY examples/python/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples/python
         COMPONENT python)
@@ -27,9 +36,12 @@ set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_DEB_COMPONENT_INSTALL ON)
 set(CPACK_COMPONENTS_ALL tools python)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_STRIP_FILES ON)  # the packages without the build's debug info (181 MB -> a few)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)  # the libraries' packages from the binaries (dpkg-dev)
 set(CPACK_DEBIAN_TOOLS_PACKAGE_NAME tjc-tools)
 set(CPACK_DEBIAN_TOOLS_PACKAGE_SECTION electronics)
+# The --plot options run /usr/bin/python3 with matplotlib; everything else works without.
+set(CPACK_DEBIAN_TOOLS_PACKAGE_RECOMMENDS "python3, python3-matplotlib")
 set(CPACK_DEBIAN_PYTHON_PACKAGE_NAME python3-tjc)
 set(CPACK_DEBIAN_PYTHON_PACKAGE_SECTION python)
 set(CPACK_DEBIAN_PYTHON_PACKAGE_DEPENDS "python3 (>= 3.11), python3 (<< 3.12), python3-numpy")

@@ -10,7 +10,7 @@ function(run)
   set(out "${out}" PARENT_SCOPE)
 endfunction()
 run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${PREFIX})
-foreach(f bin/jointctl bin/joint_sil share/tjc/dbc/joint_protocol.dbc
+foreach(f bin/jointctl bin/joint_sil share/tjc/plot/plot_sil.py share/tjc/dbc/joint_protocol.dbc
           share/tjc/dbc/joint_protocol_fd.dbc share/doc/tjc/README.md share/doc/tjc/JOINTCTL.md)
   if(NOT EXISTS ${PREFIX}/${f})
     message(FATAL_ERROR "not installed: ${f}")
@@ -19,6 +19,19 @@ endforeach()
 run(${PREFIX}/bin/jointctl --help)
 if(NOT out MATCHES "load")
   message(FATAL_ERROR "installed jointctl --help does not list load:\n${out}")
+endif()
+# The installed joint_sil --plot runs the installed plot script (not the source tree's): the
+# prefix's copy, marked, leaves a file when it runs.
+file(APPEND ${PREFIX}/share/tjc/plot/plot_sil.py
+     "\n__import__('pathlib').Path(__import__('os').environ['TJC_PLOT_MARK']).touch()\n")
+set(ENV{TJC_PLOT_MARK} ${PREFIX}/plot_script_ran)
+run(${PREFIX}/bin/joint_sil --scenario torque-step --duration 0.2 --quiet --plot ${PREFIX}/sil.png)
+if(NOT EXISTS ${PREFIX}/plot_script_ran)
+  message(FATAL_ERROR "installed joint_sil --plot: ${PREFIX}/share/tjc/plot/plot_sil.py did not run")
+endif()
+file(READ ${PREFIX}/sil.png png_head LIMIT 8 HEX)
+if(NOT png_head STREQUAL "89504e470d0a1a0a")
+  message(FATAL_ERROR "the installed joint_sil --plot wrote no PNG (${png_head})")
 endif()
 if(WITH_PYTHON)
   set(ENV{PYTHONPATH} ${PREFIX}/lib/python3/dist-packages)

@@ -22,7 +22,9 @@ endforeach()
 # host's python3 (the host's /usr and this build, read-only: HOST_FS) against joint_sil --can.
 if(TARGET tjc::socketcan AND TARGET joint_sil)
   file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/vm_python.env CONTENT
-       "TJC_PYTHONPATH=${TJC_PYTHON_BUILD_DIR}\nTJC_VCAN_TEST=${CMAKE_CURRENT_SOURCE_DIR}/test_vcan.py\n")
+       "TJC_PYTHONPATH=${TJC_PYTHON_BUILD_DIR}
+TJC_VCAN_TEST=${CMAKE_CURRENT_SOURCE_DIR}/test_vcan.py
+")
   tjc_add_vm_test(NAME python_vcan SCRIPT vm_python.sh PROGRAMS joint_sil HOST_FS
                   FILES ${CMAKE_CURRENT_BINARY_DIR}/vm_python.env=/test/python.env
                         ${PROJECT_SOURCE_DIR}/tests/bus_tools/vm_joint.toml=/test/vm_joint.toml

@@ -57,7 +57,8 @@ if [[ ${#shares[@]} -gt 0 ]]; then
     [[ -d $d && $d == /* && $d != *[,\ ]* ]] ||
       { echo "run_vm.sh: --share $d: expected an absolute folder path without ',' or blanks" >&2
         exit 2; }
-    devices+=(-virtfs "local,path=$d,mount_tag=host$i,security_model=none,readonly=on,multidevs=remap")
+    fs="local,path=$d,mount_tag=host$i,security_model=none,readonly=on,multidevs=remap"
+    devices+=(-virtfs "$fs")
     list+="${list:+,}$d"
   done
   append+=" tjc.share=$list"

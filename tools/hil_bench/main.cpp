@@ -22,6 +22,7 @@
 #include "sil_config.hpp"
 #include "tool_common/exit_codes.hpp"
 #include "tool_common/files.hpp"
+#include "tool_common/shipped_files.hpp"
 #include "tool_common/spawn.hpp"
 
 namespace {
@@ -226,7 +227,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> plot_errors;
   // The plots are made at the end, all by one plotter process (starting Python and matplotlib
   // once instead of once per scenario): CSV, PNG, title and events of each.
-  std::vector<std::string> plot_argv = {TJC_PYTHON, TJC_PLOT_SCRIPT};
+  std::vector<std::string> plot_argv = {TJC_PYTHON,
+                                        tools::shipped_plot_script("plot_run.py", TJC_PLOT_SCRIPT)};
   if (info.simulated) plot_argv.emplace_back("--simulated");
   std::vector<std::pair<size_t, fs::path>> plot_jobs;  // scenario index, PNG
   bool target_silent = false;

@@ -18,6 +18,7 @@
 #include "tool_common/exit_codes.hpp"
 #include "tool_common/files.hpp"
 #include "tool_common/numbers.hpp"
+#include "tool_common/shipped_files.hpp"
 #include "tool_common/spawn.hpp"
 
 namespace {
@@ -350,7 +351,7 @@ int main(int argc, char** argv) {
     const double run_s = duration > 0 ? duration : scenario.default_duration_s;
     // An argv, no shell: the paths reach the plotter as they are, quotes and $(...) included.
     std::vector<std::string> plot_argv{"/usr/bin/python3",
-                                       TJC_PLOT_SCRIPT,
+                                       tools::shipped_plot_script("plot_sil.py", TJC_PLOT_SCRIPT),
                                        "--title",
                                        scenario.name,
                                        "--metrics-from",

@@ -37,6 +37,7 @@
 #include "tool_common/exit_codes.hpp"
 #include "tool_common/files.hpp"
 #include "tool_common/numbers.hpp"
+#include "tool_common/shipped_files.hpp"
 #include "tool_common/spawn.hpp"
 #if defined(TJC_CAN_REPLAY_HAVE_SOCKETCAN)
 #include "hal/socketcan_port.hpp"
@@ -702,7 +703,8 @@ int run_firmware_command(const FirmwareArgs& a) {
   if (!a.plot.empty()) {
     // An argv, no shell: the paths reach the plotter as they are written.
     const std::string error = tools::run_helper(
-        {"/usr/bin/python3", TJC_PLOT_REPLAY_SCRIPT, "--report", report_path, "--out", a.plot});
+        {"/usr/bin/python3", tools::shipped_plot_script("plot_replay.py", TJC_PLOT_REPLAY_SCRIPT),
+         "--report", report_path, "--out", a.plot});
     if (temp_report) std::remove(report_path.c_str());
     if (!error.empty()) {
       std::fprintf(stderr, "can_replay firmware: plotting %s failed: %s\n", a.plot.c_str(),
