@@ -28,7 +28,7 @@ TJC_VCAN_TEST=${CMAKE_CURRENT_SOURCE_DIR}/test_vcan.py
   tjc_add_vm_test(NAME python_vcan SCRIPT vm_python.sh PROGRAMS joint_sil HOST_FS
                   FILES ${CMAKE_CURRENT_BINARY_DIR}/vm_python.env=/test/python.env
                         ${PROJECT_SOURCE_DIR}/tests/bus_tools/vm_joint.toml=/test/vm_joint.toml
-                  LABELS python TIMEOUT 240)
+                  LABELS python TIMEOUT 480)  # a run: 30-45 s, 240 s at TJC_VM_SLOWDOWN=5
   if(TEST vm.python_vcan)
     add_dependencies(vm_python_vcan tjc_python)  # the module the guest imports
   endif()

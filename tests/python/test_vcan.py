@@ -18,6 +18,10 @@ def bus():
     return tjc.Bus.socketcan(IFACE)
 
 
+def test_tjc_is_this_builds():
+    assert tjc.__file__.startswith(os.environ["PYTHONPATH"] + "/"), tjc.__file__
+
+
 def test_the_bus_is_the_kernels(bus):
     assert bus.iface == IFACE
     assert not bus.is_sil

@@ -16,11 +16,9 @@ until timeout 5 candump -n 1 vcan0,181:7FF > /dev/null 2>&1; do
   [ $n -le 6 ] || { cat /tmp/sil.txt; fail "no telemetry_fast of node 1 within 30 s"; }
 done
 
-step "the host's python3 imports this build's tjc in the chroot"
-chroot /host /usr/bin/env PYTHONPATH="$TJC_PYTHONPATH" /usr/bin/python3 -c \
-  "import tjc; print('tjc from', tjc.__file__)" || fail "import tjc in the chroot"
-
-step "pytest over vcan0"
+# One Python start only: importing numpy over 9p is most of the run (8 s idle, 60-80 s at
+# TJC_VM_SLOWDOWN=5); test_vcan.py checks that the tjc it imported is this build's.
+step "pytest over vcan0, the host's python3 in the chroot"
 chroot /host /usr/bin/env PYTHONPATH="$TJC_PYTHONPATH" TJC_VCAN=vcan0 HOME=/tmp \
-  timeout 150 /usr/bin/python3 -m pytest -q --color=no -p no:cacheprovider "$TJC_VCAN_TEST" ||
+  timeout 240 /usr/bin/python3 -m pytest -q --color=no -p no:cacheprovider "$TJC_VCAN_TEST" ||
   { cat /tmp/sil.txt; fail "pytest over vcan0"; }
