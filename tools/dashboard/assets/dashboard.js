@@ -9,9 +9,14 @@ const $ = (id) => document.getElementById(id);
 
 // What tests and benchmarks read (tests/dashboard, bench/dashboard).
 const dash = window.dash = {
-  frames: 0, ticks: 0, drawMs: 0, fps: 0, samples: {}, batches: 0, server: null, restarted: false, info: null,
+  frames: 0, ticks: 0, drawMs: 0, eventMs: 0, fps: 0, samples: {}, batches: 0, server: null, restarted: false, info: null,
   status: null, last: {},
 };
+
+// Titles, legends and tooltips are HTML or not wanted: plugins that would still run on every
+// update (the legend builds its labels even when hidden).
+Chart.unregister(Chart.Legend, Chart.Title, Chart.SubTitle, Chart.Tooltip, Chart.Filler,
+  Chart.Decimation);
 
 const kCapacity = 32768;  // > 30 s at 1 kHz
 // Points drawn per line: about one per pixel of a plot a quarter of a screen wide.
@@ -20,10 +25,11 @@ const kSeries = ['t', 'tq', 'q', 'v', 'mt', 'dob', 'qr', 'sp'];
 const kSlow = ['st', 'tr'];
 class Ring {
   constructor(names) {
-    this.n = 0; this.head = 0;
     this.cols = {};
     for (const k of names) this.cols[k] = new Float64Array(kCapacity);
+    this.clear();
   }
+  clear() { this.n = 0; this.head = 0; this.total = 0; }
   push(batch, names) {
     const len = batch[names[0]].length;
     for (let i = 0; i < len; ++i) {
@@ -35,26 +41,57 @@ class Ring {
     }
     this.head = (this.head + len) % kCapacity;
     this.n = Math.min(kCapacity, this.n + len);
+    this.total += len;
   }
-  // Points {x, y} of column `k` for t in [t0, t1], at most `max` of them (every step-th sample;
-  // a gap where the value is NaN).
-  points(tk, k, t0, t1, max) {
-    const out = [];
+  slot(i) { return (this.head - this.n + i + kCapacity) % kCapacity; }
+  // The samples [first, end) (0 the oldest kept) with t0 <= t <= t1 of time column `tk`.
+  range(tk, t0, t1) {
+    const T = this.cols[tk];
+    const lower = (below) => {
+      let lo = 0, hi = this.n;
+      while (lo < hi) {
+        const mid = (lo + hi) >> 1;
+        if (below(T[this.slot(mid)])) lo = mid + 1; else hi = mid;
+      }
+      return lo;
+    };
+    return [lower((t) => t < t0), lower((t) => t <= t1)];
+  }
+  // Column `k` of the samples [first, end) as points {x, y} in `out` (its objects reused: no
+  // garbage per frame), x from column `tk`. More than `max` samples: the minimum and maximum of
+  // each bucket of samples, the buckets aligned to the sample count so that they do not move
+  // as the window scrolls (no flicker, and a one-sample spike still shows). NaN: a gap (null).
+  points(tk, k, [first, end], max, out) {
     const T = this.cols[tk], Y = this.cols[k];
-    let first = this.n;
-    // The newest samples are at the end: walk back to t0.
-    for (let i = this.n - 1; i >= 0; --i) {
-      const at = (this.head - this.n + i + kCapacity) % kCapacity;
-      if (T[at] < t0) break;
-      first = i;
+    let used = 0, values = 0;
+    const put = (at, y) => {
+      if (used === out.length) out.push({x: 0, y: 0});
+      const p = out[used++];
+      p.x = T[at]; p.y = y;
+    };
+    const step = Math.max(1, Math.ceil((end - first) / Math.max(1, max >> 1)));
+    const base = this.total - this.n;  // the count of the sample at index 0
+    for (let i = first; i < end;) {
+      const stop = Math.min(end, i + step - ((base + i) % step));
+      let lo = -1, hi = -1;
+      for (let m = i; m < stop; ++m) {
+        const y = Y[this.slot(m)];
+        if (Number.isNaN(y)) continue;
+        if (lo < 0 || y < Y[this.slot(lo)]) lo = m;
+        if (hi < 0 || y > Y[this.slot(hi)]) hi = m;
+      }
+      if (Number.isNaN(Y[this.slot(i)])) put(this.slot(i), null);
+      if (lo >= 0) {
+        const [a, b] = lo <= hi ? [lo, hi] : [hi, lo];
+        put(this.slot(a), Y[this.slot(a)]);
+        if (b !== a) put(this.slot(b), Y[this.slot(b)]);
+        values += 1;
+        if (stop - 1 > i && Number.isNaN(Y[this.slot(stop - 1)])) put(this.slot(stop - 1), null);
+      }
+      i = stop;
     }
-    const count = this.n - first;
-    const step = Math.max(1, Math.ceil(count / max));
-    for (let i = first; i < this.n; i += step) {
-      const at = (this.head - this.n + i + kCapacity) % kCapacity;
-      if (T[at] > t1) break;
-      out.push({x: T[at], y: Number.isNaN(Y[at]) ? null : Y[at]});
-    }
+    // A line with no value in the window (a reference while not driving) draws nothing.
+    out.length = values ? used : 0;
     return out;
   }
   last(k) { return this.n ? this.cols[k][(this.head - 1 + kCapacity) % kCapacity] : NaN; }
@@ -79,7 +116,18 @@ const kPlots = [
     ['dob', 'DOB estimate', '#c62828']]},
 ];
 
+// Charts drawn only while on screen (a page of many joints scrolls).
+const onScreen = new IntersectionObserver((entries) => {
+  for (const e of entries) {
+    const chart = Chart.getChart(e.target);
+    if (!chart) continue;
+    chart.$visible = e.isIntersecting;
+    if (e.isIntersecting) dirty = true;
+  }
+});
+
 function makeChart(canvas, plot) {
+  onScreen.observe(canvas);
   return new Chart(canvas, {
     type: 'line',
     // The measurement (first) under the references drawn over it.
@@ -92,7 +140,9 @@ function makeChart(canvas, plot) {
       maintainAspectRatio: false, events: [],
       // Title and legend are HTML above the canvas: Chart.js would lay them out on every frame.
       plugins: {title: {display: false}, legend: {display: false}, tooltip: {enabled: false}},
-      scales: {x: {type: 'linear', ticks: {maxTicksLimit: 6}}, y: {ticks: {maxTicksLimit: 6}}},
+      // A fixed rotation saves fitting the labels on every frame.
+      scales: {x: {type: 'linear', ticks: {maxTicksLimit: 6, maxRotation: 0, minRotation: 0}},
+        y: {ticks: {maxTicksLimit: 6}}},
     },
   });
 }
@@ -166,7 +216,16 @@ function addJoint(node) {
   $('param-node').appendChild(opt);
 }
 
-async function post(path, args, node) {
+// Commands reach the server in the order they were given: each waits for the previous one's
+// answer (two requests in flight travel on two connections, and Set could overtake Enable).
+let commands = Promise.resolve();
+function post(path, args, node) {
+  const answer = commands.then(() => send(path, args, node));
+  commands = answer;
+  return answer;
+}
+
+async function send(path, args, node) {
   const body = new URLSearchParams(args);
   let answer;
   try {
@@ -191,6 +250,11 @@ function setConn(state, text) {
 function onHello(info) {
   if (dash.server && dash.server !== info.server) {
     dash.restarted = true;
+    // The new server's clock starts again: the old telemetry is another timeline.
+    for (const j of Object.values(joints)) {
+      j.fast.clear(); j.slow.clear();
+      j.edge = undefined;
+    }
     setConn('restarted', 'the dashboard server restarted: it disabled what it drove; ' +
       'the state below is the new server\'s');
   } else {
@@ -210,10 +274,13 @@ function onBatch(batch) {
   for (const [node, cols] of Object.entries(batch.j)) {
     const j = joints[node];
     if (!j) continue;
-    if (cols.t.length) { j.fast.push(cols, kSeries); dash.samples[node] += cols.t.length; }
+    if (cols.t.length) {
+      j.fast.push(cols, kSeries);
+      j.arrived = performance.now();
+      dash.samples[node] += cols.t.length;
+    }
     if (cols.st.length) j.slow.push(cols, kSlow);
   }
-  if (!paused) dirty = true;
 }
 
 function onStatus(s) {
@@ -300,7 +367,12 @@ function onSweep(r) {
 function connect() {
   const es = new EventSource(withToken('/events'));
   es.addEventListener('hello', (e) => { lastEvent = performance.now(); onHello(JSON.parse(e.data)); });
-  es.addEventListener('t', (e) => { alive(); onBatch(JSON.parse(e.data)); });
+  es.addEventListener('t', (e) => {
+    const started = performance.now();
+    alive();
+    onBatch(JSON.parse(e.data));
+    dash.eventMs += performance.now() - started;
+  });
   es.addEventListener('s', (e) => { alive(); onStatus(JSON.parse(e.data)); });
   es.addEventListener('step', (e) => { alive(); onStep(JSON.parse(e.data)); });
   es.addEventListener('sweep', (e) => { alive(); onSweep(JSON.parse(e.data)); });
@@ -317,34 +389,63 @@ setInterval(() => {
 
 // ---- drawing --------------------------------------------------------------------------------
 
-let fpsCount = 0, fpsStart = performance.now();
-function draw() {
+// At most kMaxFps frames a second, paced by the display (requestAnimationFrame). Between two
+// batches the time axis follows the page's clock, kLagS behind the newest sample, so the plots
+// scroll smoothly rather than jumping with every batch; a frame is drawn only when something
+// moved. Only the plots on screen are drawn.
+const kMaxFps = 40;
+const kLagS = 0.05;  // more than a batch period (33 ms): the edge rarely waits for data
+let fpsCount = 0, fpsStart = performance.now(), nextFrame = 0;
+
+// The time at the plots' right edge for joint j now (ms: performance.now()).
+function edge(j, now) {
+  if (paused) return j.frozen;
+  const newest = j.fast.last('t');
+  if (Number.isNaN(newest)) return NaN;
+  const follow = newest - kLagS + (now - j.arrived) / 1000;
+  j.edge = Math.min(newest, Math.max(j.edge || -Infinity, follow));
+  return j.edge;
+}
+
+// Every joint's visible plots for the window ending at edge(); false when nothing changed.
+function drawFrame(now) {
+  let drew = false;
+  for (const j of Object.values(joints)) {
+    const t1 = edge(j, now);
+    if (Number.isNaN(t1) || (t1 === j.drawnEdge && !dirty)) continue;
+    j.drawnEdge = t1;
+    const t0 = t1 - windowS;
+    const fast = j.fast.range('t', t0, t1), slow = j.slow.range('st', t0, t1);
+    j.charts.forEach((chart, i) => {
+      if (!chart.$visible) return;
+      kPlots[i].lines.forEach(([k, , , isSlow], d) => {
+        const data = chart.data.datasets[d].data;
+        if (isSlow) j.slow.points('st', k, slow, kMaxPoints, data);
+        else j.fast.points('t', k, fast, kMaxPoints, data);
+      });
+      chart.options.scales.x.min = t0;
+      chart.options.scales.x.max = t1;
+      chart.update('none');
+      drew = true;
+    });
+  }
+  dirty = false;
+  return drew;
+}
+
+function draw(now) {
   requestAnimationFrame(draw);
-  const now = performance.now();
   if (now - fpsStart >= 1000) {
     dash.fps = fpsCount * 1000 / (now - fpsStart);
     fpsCount = 0; fpsStart = now;
     $('fps').textContent = dash.fps.toFixed(0) + ' frames/s';
   }
   ++dash.ticks;
-  if (!dirty) return;
-  dirty = false;
+  // 2 ms early is on time: display frames do not fall on the pacing grid exactly.
+  if (now < nextFrame - 2 || document.hidden) return;
+  nextFrame = Math.max(nextFrame, now - 1000 / kMaxFps) + 1000 / kMaxFps;
   const started = performance.now();
-  for (const j of Object.values(joints)) {
-    // Paused: the window stays where it was (the window size still zooms it).
-    const t1 = paused ? j.frozen : j.fast.last('t');
-    if (Number.isNaN(t1)) continue;
-    const t0 = t1 - windowS;
-    j.charts.forEach((chart, i) => {
-      kPlots[i].lines.forEach(([k, , , slow], d) => {
-        chart.data.datasets[d].data = slow ? j.slow.points('st', k, t0, t1, kMaxPoints) :
-          j.fast.points('t', k, t0, t1, kMaxPoints);
-      });
-      chart.options.scales.x.min = t0;
-      chart.options.scales.x.max = t1;
-      chart.update('none');
-    });
-  }
+  if (!drawFrame(now)) return;
   ++dash.frames;
   ++fpsCount;
   dash.drawMs += performance.now() - started;
@@ -422,7 +523,7 @@ $('param-restore').onchange = async (e) => {
 
 $('pause').onclick = () => {
   paused = !paused;
-  for (const j of Object.values(joints)) j.frozen = j.fast.last('t');
+  for (const j of Object.values(joints)) j.frozen = j.edge === undefined ? j.fast.last('t') : j.edge;
   $('pause').textContent = paused ? 'Resume' : 'Pause';
   dirty = true;
 };
