@@ -8,6 +8,9 @@ Chromium page open and the dashboard recording every frame to a candump log, and
   - the page's drawn frames per second (the page's own count, dash.frames), its main-thread
     time spent drawing, and the CPU of all the browser's processes per frame drawn (on a shared
     machine the frame rate measures the scheduler; CPU per frame says what a free core draws);
+  - the page's time handling the event stream (JSON parsing), and the CPU of the renderer's
+    main thread per frame when drawing every plot back to back (CPU time: what one frame costs,
+    which a loaded machine does not inflate);
   - telemetry samples that reached the page against those in the recording;
   - gaps in the recording: per joint, telemetry_fast frames more than 1.5 ms apart (on the
     simulated clock) or a break in the 4-bit tick counter.
@@ -58,6 +61,66 @@ def tree_cpu_seconds(root):
             continue
         todo.extend(children.get(pid, []))
     return total
+
+
+def renderer_main_threads(root):
+    """pids of the renderer processes under `root` (their main thread has the process's id)."""
+    out = []
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            with open(f"/proc/{d}/cmdline") as f:
+                if "--type=renderer" in f.read().replace("\0", " "):
+                    out.append(int(d))
+        except OSError:
+            continue
+    return [pid for pid in out if is_under(pid, root)]
+
+
+def is_under(pid, root):
+    while pid > 1:
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                pid = int(f.read().rsplit(")", 1)[1].split()[1])
+        except OSError:
+            return False
+        if pid == root:
+            return True
+    return False
+
+
+def thread_cpu_seconds(pid):
+    with open(f"/proc/{pid}/task/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+# Draws `n` frames of every plot back to back (the window moved 33 ms each, the canvases
+# flushed), the page's own drawing paused meanwhile.
+FORCED_FRAMES = """
+paused = true;
+for (const j of Object.values(joints)) j.frozen = j.fast.last('t') - 10;
+const canvases = [...document.querySelectorAll('.plots canvas')];
+for (let i = 0; i < arguments[0]; ++i) {
+  for (const j of Object.values(joints)) j.frozen += 0.033;
+  dirty = true;
+  drawFrame(performance.now());
+  for (const c of canvases) c.getContext('2d').getImageData(0, 0, 1, 1);
+}
+paused = false;
+return canvases.length;
+"""
+
+
+def forced_frame_cpu_ms(driver, browser_pid, n=200):
+    """CPU ms of the renderer's main thread per frame drawn back to back: the cost of a frame in
+    CPU time, which a loaded machine does not inflate the way it does wall time."""
+    pids = renderer_main_threads(browser_pid)
+    before = {pid: thread_cpu_seconds(pid) for pid in pids}
+    plots = driver.execute_script(FORCED_FRAMES, n)
+    used = max(thread_cpu_seconds(pid) - before[pid] for pid in pids)
+    return 1000 * used / n, plots
 
 
 def post(url, **args):
@@ -117,7 +180,8 @@ def main():
         cpu0 = cpu_seconds(server.proc.pid)
         browser_pid = driver.service.process.pid
         browser0 = tree_cpu_seconds(browser_pid)
-        page0 = h.js(driver, "[dash.frames, dash.drawMs, Object.values(dash.samples)]")
+        page0 = h.js(driver, "[dash.frames, dash.drawMs, Object.values(dash.samples), "
+                     "dash.eventMs]")
         load0 = os.getloadavg()[0]
         next_report = start + 10
         while time.monotonic() - start < a.duration:
@@ -129,16 +193,19 @@ def main():
         elapsed = time.monotonic() - start
         cpu = cpu_seconds(server.proc.pid) - cpu0
         browser_cpu = tree_cpu_seconds(browser_pid) - browser0
-        page1 = h.js(driver, "[dash.frames, dash.drawMs, Object.values(dash.samples)]")
+        page1 = h.js(driver, "[dash.frames, dash.drawMs, Object.values(dash.samples), "
+                     "dash.eventMs]")
         answer = post(server.url + "api/record", op="stop")
         if '"ok":true' not in answer:
             h.fail("cannot stop recording: " + answer)
         load1 = os.getloadavg()[0]
+        forced_ms, plots = forced_frame_cpu_ms(driver, browser_pid)
     finally:
         driver.quit()
         server.stop()
     frames = page1[0] - page0[0]
     draw_ms = page1[1] - page0[1]
+    event_ms = page1[3] - page0[3]
     samples = sum(page1[2]) - sum(page0[2])
     fps = frames / elapsed
     gaps = recording_gaps(os.path.join(work, "bench.log"))
@@ -149,6 +216,9 @@ def main():
     print(f"page: {fps:.1f} frames/s drawn, {draw_ms / max(frames, 1):.1f} ms (wall) per frame "
           f"drawing; the browser's processes: {100 * browser_cpu / elapsed:.0f} % of one core, "
           f"{1000 * browser_cpu / max(frames, 1):.1f} ms CPU per frame drawn")
+    print(f"page: the event stream (JSON parsing into the sample buffers) {event_ms / elapsed:.0f} "
+          f"ms per s; {plots} plots drawn back to back: {forced_ms:.1f} ms CPU per frame on the "
+          f"renderer's main thread")
     print(f"telemetry: {samples} samples reached the page, {recorded} recorded "
           f"({recorded / elapsed / a.joints:.0f} per joint per s), gaps in the recording: "
           f"{total_gaps} " + " ".join(f"node {n}: {g}" for n, (_, g) in sorted(gaps.items())))

@@ -61,12 +61,33 @@ def main():
         h.act(driver, "param-read")
         h.wait("the restored value is shown", lambda: h.text(driver, "pv-pi_ki") == "2.5 1/s")
 
-        # Enable and a torque setpoint: the joint moves (in its telemetry).
+        # Enable and Set given at once reach the server in that order (two requests in flight
+        # could arrive the other way round: the setpoint refused as not enabled). Six times.
+        refused = driver.execute_async_script("""
+            const done = arguments[arguments.length - 1];
+            (async () => {
+              const refused = [];
+              for (let i = 0; i < 6; ++i) {
+                const answers = [post('/api/state', {node: 1, op: 'enable'}, 1),
+                  post('/api/setpoint', {node: 1, value: '0.2'}, 1),
+                  post('/api/state', {node: 1, op: 'disable'}, 1)];
+                for (const a of await Promise.all(answers)) if (!a.ok) refused.push(a.error);
+              }
+              return refused;
+            })().then(done);""")
+        if refused:
+            h.fail(f"commands given at once were refused: {refused}")
+
+        # Enable and a torque setpoint (clicked without waiting): the joint moves.
         q0 = h.js(driver, "dash.value(1, 'q')")
+        h.js(driver, "delete dash.last['/api/setpoint']")
         h.act(driver, "btn-enable-1")
-        h.wait("the joint is enabled", lambda: h.text(driver, "state-1") == "enabled")
         h.act(driver, "sp-1", "0.5")
         h.act(driver, "sp-send-1")
+        h.wait("the joint is enabled", lambda: h.text(driver, "state-1") == "enabled")
+        h.wait("the setpoint is taken", lambda: h.js(driver, "dash.last['/api/setpoint']"))
+        if not h.js(driver, "dash.last['/api/setpoint'].ok"):
+            h.fail("the setpoint after Enable: " + str(h.js(driver, "dash.last['/api/setpoint']")))
         h.wait("the measured torque follows the setpoint",
                lambda: abs(h.js(driver, "dash.value(1, 'tq')") - 0.5) < 0.15, timeout=5)
         h.wait("the link moves", lambda: abs(h.js(driver, "dash.value(1, 'q')") - q0) > 0.01,
@@ -107,14 +128,16 @@ def main():
             h.fail(f"sweep: gain {sweep['gain_db']} dB, phase {sweep['phase_deg']} deg")
         if h.js(driver, "document.getElementById('sweep-1').hidden"):
             h.fail("the Bode plot is not shown")
-        time.sleep(0.5)  # a plot window with the step in it
+        frames = h.js(driver, "dash.frames")
+        h.wait("a frame with the Bode plot", lambda: h.js(driver, "dash.frames") > frames + 2)
         driver.save_screenshot(a.screenshot)
         print("screenshot:", a.screenshot)
 
         # Closing the (only) page disables the joint: not a command-timeout fault.
         driver.quit()
         driver = None
-        time.sleep(1.0)
+        h.wait("jointctl disables the joint",
+               lambda: "node 1 disabled: the last dashboard page closed" in server.err())
         status = h.first_status(server.url)
         j = status["joints"][0]
         if j["state"] != "disabled" or "last dashboard page closed" not in j["message"]:

@@ -8,6 +8,7 @@ import re
 import shutil
 import subprocess
 import sys
+import threading
 import time
 import urllib.request
 
@@ -42,6 +43,15 @@ class Server:
             raise SystemExit(f"FAIL: jointctl dashboard did not start: {line!r} {err!r}")
         self.port = int(m.group(1))
         self.url = f"http://127.0.0.1:{self.port}/"
+        # stderr as it comes (what the dashboard reports doing, e.g. disabling a joint).
+        self._err = []
+        self._reader = threading.Thread(target=lambda: self._err.extend(self.proc.stderr),
+                                        daemon=True)
+        self._reader.start()
+
+    def err(self):
+        """What it wrote on stderr so far."""
+        return "".join(self._err)
 
     def stop(self):
         """SIGTERM, then what it wrote on stderr."""
@@ -52,7 +62,8 @@ class Server:
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait()
-        return self.proc.stderr.read()
+        self._reader.join(timeout=10)
+        return self.err()
 
 
 def first_status(url, timeout=5.0):
@@ -74,8 +85,12 @@ def browser(width=1400, height=1000):
     from selenium.webdriver.chrome.options import Options
     from selenium.webdriver.chrome.service import Service
     o = Options()
+    # Nothing in the background beyond the page: a loaded 2-core machine starts it faster.
     for a in ("--headless=new", "--no-sandbox", "--disable-gpu", "--no-proxy-server",
-              "--disable-dev-shm-usage", f"--window-size={width},{height}"):
+              "--disable-dev-shm-usage", f"--window-size={width},{height}", "--no-first-run",
+              "--disable-extensions", "--disable-background-networking",
+              "--disable-component-update", "--disable-default-apps", "--disable-sync",
+              "--mute-audio"):
         o.add_argument(a)
     o.binary_location = shutil.which("chromium")
     return webdriver.Chrome(service=Service(shutil.which("chromedriver")), options=o)
@@ -111,7 +126,9 @@ def act(driver, element_id, value=None):
 
 
 def text(driver, element_id):
-    return driver.find_element("id", element_id).text
+    """The element's text as shown (one round trip to the page, not two)."""
+    return driver.execute_script(
+        "return document.getElementById(arguments[0]).innerText.trim()", element_id)
 
 
 def js(driver, script):

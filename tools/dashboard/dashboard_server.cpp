@@ -261,7 +261,8 @@ struct Dashboard::Impl {
 
   void open_events(const httplib::Request&, httplib::Response& res) {
     auto page = std::make_shared<Page>();
-    page->queue.push_back("event: hello\ndata: " + info_json + "\n\n");
+    // retry: a page whose stream broke (the server restarted) reconnects after 1 s, not 3.
+    page->queue.push_back("retry: 1000\nevent: hello\ndata: " + info_json + "\n\n");
     {
       std::lock_guard l(pages_m);
       pages.push_back(page);

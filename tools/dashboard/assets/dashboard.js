@@ -283,35 +283,39 @@ function onBatch(batch) {
   }
 }
 
+// Written only when changed: ten statuses a second would otherwise re-lay out the page.
+function setText(el, text) { if (el.textContent !== text) el.textContent = text; }
+function setClass(el, name) { if (el.className !== name) el.className = name; }
+
 function onStatus(s) {
   dash.status = s;
-  $('pages').textContent = s.pages + (s.pages === 1 ? ' page' : ' pages') + ' open';
-  $('bus').textContent = s.bus_cut ? 'simulated bus CUT' : (s.bus ? 'bus: ' + s.bus : '');
-  $('cut-bus').textContent = s.bus_cut ? 'Restore the simulated bus' : 'Cut the simulated bus';
-  $('record').textContent = s.recording ? 'Stop recording' : 'Start recording';
-  $('record-state').textContent = s.recording ? `${s.recorded} frames to ${s.recording}` : '';
+  setText($('pages'), s.pages + (s.pages === 1 ? ' page' : ' pages') + ' open');
+  setText($('bus'), s.bus_cut ? 'simulated bus CUT' : (s.bus ? 'bus: ' + s.bus : ''));
+  setText($('cut-bus'), s.bus_cut ? 'Restore the simulated bus' : 'Cut the simulated bus');
+  setText($('record'), s.recording ? 'Stop recording' : 'Start recording');
+  setText($('record-state'), s.recording ? `${s.recorded} frames to ${s.recording}` : '');
   for (const j of s.joints) {
     const st = $('state-' + j.node);
     if (!st) continue;
-    st.textContent = j.state || '?';
-    st.className = 'state ' + (j.state || '');
-    $('mode-' + j.node).textContent = j.mode || '?';
+    setText(st, j.state || '?');
+    setClass(st, 'state ' + (j.state || ''));
+    setText($('mode-' + j.node), j.mode || '?');
     const f = $('faults-' + j.node);
-    f.textContent = j.faults;
-    f.className = 'faults' + (j.faults !== 'none' ? ' latched' : '');
-    $('online-' + j.node).textContent = j.online ? '' :
+    setText(f, j.faults);
+    setClass(f, 'faults' + (j.faults !== 'none' ? ' latched' : ''));
+    setText($('online-' + j.node), j.online ? '' :
       (j.age_ms === null ? 'OFFLINE: no telemetry yet' :
-        `OFFLINE: no telemetry for ${(j.age_ms / 1000).toFixed(1)} s (bus lost or joint off)`);
+        `OFFLINE: no telemetry for ${(j.age_ms / 1000).toFixed(1)} s (bus lost or joint off)`));
     joints[j.node].el.classList.toggle('offline', !j.online);
-    $('driven-' + j.node).textContent = (j.driven ? `driven by the dashboard (${j.kind})` : '') +
+    setText($('driven-' + j.node), (j.driven ? `driven by the dashboard (${j.kind})` : '') +
       (j.command_timeout === 0 ? ' WARNING: command_timeout_s is 0: nothing stops the joint if ' +
-        'the dashboard stops' : '');
+        'the dashboard stops' : ''));
     const sp = $('sp-' + j.node);
     if (j.kind === 'torque') { sp.min = -j.max_torque; sp.max = j.max_torque; } else {
       sp.min = j.min_angle; sp.max = j.max_angle;
     }
-    $('limits-' + j.node).textContent = j.kind === 'torque' ?
-      `|τ| ≤ ${j.max_torque} Nm` : `${j.min_angle} … ${j.max_angle} rad`;
+    setText($('limits-' + j.node), j.kind === 'torque' ?
+      `|τ| ≤ ${j.max_torque} Nm` : `${j.min_angle} … ${j.max_angle} rad`);
     const msg = $('msg-' + j.node);
     if (j.message && !msg.textContent) msg.textContent = j.message;
     if (j.joint_error && j.error_age_ms < 1000) msg.textContent = 'joint: ' + j.joint_error;
