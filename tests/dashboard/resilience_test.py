@@ -1,10 +1,11 @@
-"""The dashboard when things go away: two pages (windows of one headless Chromium: a second
-browser process would double the test's time) on one server (the joint stays driven while
-either is open), a lost bus (the simulated bus cut: the page shows the joint offline, then the
-fault its command timeout latched), and the server restarted under an open page (the page shows
-the lost connection, then the new server's session).
+"""The dashboard when things go away: two browsers (two headless Chromium processes) on one
+server (the joint stays driven while either is open, and when one of them quits), a lost bus
+(the simulated bus cut: the page shows the joint offline, then the fault its command timeout
+latched), and the server restarted under an open page (the page shows the lost connection, then
+the new server's session).
 """
 import argparse
+import concurrent.futures
 import os
 import socket
 import sys
@@ -27,32 +28,27 @@ def main():
     h.need_browser()
     port = free_port()
     server = h.Server(a.jointctl, joints=1, port=port)
-    driver = None
+    driver = other = None
     try:
-        driver = h.browser(1000, 700)
-        driver.get(server.url)
-        one = driver.current_window_handle
-        driver.switch_to.new_window("window")
-        driver.get(server.url)
-        two = driver.current_window_handle
-        for w in (one, two):
-            driver.switch_to.window(w)
-            h.wait("both pages are live", lambda: h.text(driver, "conn") == "live")
+        # Two browsers (two Chromium processes, started side by side), each with the page.
+        with concurrent.futures.ThreadPoolExecutor(2) as pool:
+            other, driver = pool.map(lambda _: h.browser(1000, 700), range(2))
+        for d in (other, driver):
+            d.get(server.url)
+        for d in (other, driver):
+            h.wait("both pages are live", lambda: h.text(d, "conn") == "live")
         h.wait("the server counts two pages", lambda: h.js(driver, "dash.status.pages") == 2)
 
-        # Driven from one page, seen on the other; closing that page leaves it driven.
-        driver.switch_to.window(one)
-        h.act(driver, "btn-enable-1")
-        h.act(driver, "sp-1", "0.3")
-        h.act(driver, "sp-send-1")
-        driver.switch_to.window(two)
-        h.wait("the other page sees the joint enabled",
+        # Driven from one browser, seen in the other; that browser going away leaves it driven.
+        h.act(other, "btn-enable-1")
+        h.act(other, "sp-1", "0.3")
+        h.act(other, "sp-send-1")
+        h.wait("the other browser sees the joint enabled",
                lambda: h.text(driver, "state-1") == "enabled")
-        h.wait("the other page sees the setpoint",
+        h.wait("the other browser sees the setpoint",
                lambda: abs(h.js(driver, "dash.value(1, 'sp')") - 0.3) < 1e-6)
-        driver.switch_to.window(one)
-        driver.close()
-        driver.switch_to.window(two)
+        other.quit()
+        other = None
         h.wait("the server counts one page", lambda: h.js(driver, "dash.status.pages") == 1)
         time.sleep(0.5)  # ten command timeouts
         if h.text(driver, "state-1") != "enabled":
@@ -87,8 +83,9 @@ def main():
         if "restarted" not in h.text(driver, "conn"):
             h.fail("the banner does not say the server restarted: " + h.text(driver, "conn"))
     finally:
-        if driver is not None:
-            driver.quit()
+        for d in (other, driver):
+            if d is not None:
+                d.quit()
         err = server.stop()
     if server.proc.returncode != 0:
         h.fail(f"jointctl dashboard exited {server.proc.returncode}: {err}")

@@ -9,7 +9,8 @@ const $ = (id) => document.getElementById(id);
 
 // What tests and benchmarks read (tests/dashboard, bench/dashboard).
 const dash = window.dash = {
-  frames: 0, ticks: 0, drawMs: 0, eventMs: 0, fps: 0, samples: {}, batches: 0, server: null, restarted: false, info: null,
+  frames: 0, ticks: 0, drawMs: 0, eventMs: 0, fps: 0, samples: {}, batches: 0, server: null,
+  restarted: false, info: null,
   status: null, last: {},
 };
 
@@ -527,7 +528,9 @@ $('param-restore').onchange = async (e) => {
 
 $('pause').onclick = () => {
   paused = !paused;
-  for (const j of Object.values(joints)) j.frozen = j.edge === undefined ? j.fast.last('t') : j.edge;
+  for (const j of Object.values(joints)) {
+    j.frozen = j.edge === undefined ? j.fast.last('t') : j.edge;
+  }
   $('pause').textContent = paused ? 'Resume' : 'Pause';
   dirty = true;
 };
