@@ -219,6 +219,8 @@ function addJoint(node) {
 
 // Commands reach the server in the order they were given: each waits for the previous one's
 // answer (two requests in flight travel on two connections, and Set could overtake Enable).
+// A request unanswered for 12 s (the server answers within 10 s, or says why not) is given up,
+// so that a hung one does not hold back the commands after it.
 let commands = Promise.resolve();
 function post(path, args, node) {
   const answer = commands.then(() => send(path, args, node));
@@ -230,7 +232,8 @@ async function send(path, args, node) {
   const body = new URLSearchParams(args);
   let answer;
   try {
-    const r = await fetch(withToken(path), {method: 'POST', body});
+    const r = await fetch(withToken(path), {method: 'POST', body,
+      signal: AbortSignal.timeout(12000)});
     answer = await r.json();
   } catch (e) {
     answer = {ok: false, error: 'no answer from the dashboard server: ' + e};
