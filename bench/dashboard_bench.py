@@ -168,7 +168,7 @@ def main():
     h.need_browser()
     work = tempfile.mkdtemp(prefix="dashboard_bench.")
     server = h.Server(os.path.abspath(a.jointctl), joints=a.joints, cwd=work)
-    driver = h.browser(1400, 300 + 210 * a.joints)
+    driver = h.browser(1400, 300 + 440 * a.joints)
     try:
         driver.get(server.url)
         h.wait("the page is live", lambda: h.text(driver, "conn") == "live", timeout=60)

@@ -30,7 +30,8 @@ def main():
         s1 = h.js(driver, "dash.samples[1]")
         if s1 - s0 < 300:  # 1 kHz telemetry: ~1000 in a second, however slowly the page draws
             h.fail(f"{s1 - s0} samples in 1 s: not the telemetry's full rate")
-        h.wait("the plots draw the telemetry", lambda: h.js(driver, "dash.drawn(1)") > 100)
+        h.wait("each plot draws the telemetry",
+               lambda: min(h.js(driver, "dash.drawnPlots(1)")) > 100)
         if h.text(driver, "state-1") != "disabled":
             h.fail("the simulated joint starts " + h.text(driver, "state-1"))
 

@@ -104,10 +104,16 @@ dash.value = (node, key) => joints[node].fast.last(key);
 // Points in the charts of a joint now (what was drawn).
 dash.drawn = (node) => joints[node].charts.reduce(
   (n, c) => n + c.data.datasets.reduce((m, d) => m + d.data.length, 0), 0);
+// Points drawn now in each of a joint's plots (the bands of its chart, top to bottom).
+dash.drawnPlots = (node) => kPlots.map((plot, band) => joints[node].charts[0].data.datasets
+  .filter((d) => d.yAxisID === 'y' + band).reduce((n, d) => n + d.data.length, 0));
 let paused = false;
 let windowS = 5;
 let dirty = false;
 
+// The four plots of a joint: bands of one chart, stacked top to bottom on one time axis (one
+// chart per joint costs about a third less to draw than a chart per plot: one layout, one set of
+// options resolved).
 const kPlots = [
   {title: 'joint torque, Nm', lines: [['tq', 'measured', '#1565c0'], ['sp', 'setpoint', '#ef6c00'],
     ['tr', 'reference', '#2e7d32', true]]},
@@ -116,6 +122,7 @@ const kPlots = [
   {title: 'motor side, Nm (FD layout)', lines: [['mt', 'motor torque', '#1565c0'],
     ['dob', 'DOB estimate', '#c62828']]},
 ];
+const kAxisWidth = 52;  // px: fixed, so the bands line up and a new tick label does not shift them
 
 // Charts drawn only while on screen (a page of many joints scrolls).
 const onScreen = new IntersectionObserver((entries) => {
@@ -127,23 +134,55 @@ const onScreen = new IntersectionObserver((entries) => {
   }
 });
 
-function makeChart(canvas, plot) {
+// Each band's legend (HTML in `heads`, one element per band) kept at the top left of its band;
+// written only when the layout moved it.
+const bandHeads = {
+  id: 'bandHeads',
+  afterLayout(chart) {
+    const heads = chart.$heads;
+    if (!heads) return;
+    heads.forEach((el, i) => {
+      const scale = chart.scales['y' + i];
+      const pos = `${Math.round(chart.chartArea.left + 4)},${Math.round(scale.top)}`;
+      if (el.dataset.pos === pos) return;
+      el.dataset.pos = pos;
+      el.style.left = Math.round(chart.chartArea.left + 4) + 'px';
+      el.style.top = Math.round(scale.top) + 'px';
+    });
+  },
+};
+
+// One chart of `plots` stacked as bands (y0 at the top) over one linear x axis.
+function makeChart(canvas, plots) {
   onScreen.observe(canvas);
+  const scales = {
+    // No vertical grid (the time is read from the labels well enough): grid lines cost drawing.
+    x: {type: 'linear', grid: {display: false},
+      // A fixed rotation and a tick count that fits saves fitting and skipping the labels.
+      ticks: {maxTicksLimit: 11, maxRotation: 0, minRotation: 0, autoSkip: false}},
+  };
+  plots.forEach((plot, i) => {
+    scales['y' + i] = {type: 'linear', position: 'left', stack: 'bands', offset: true,
+      // Left boxes of equal weight are placed last-defined first: the weight puts y0 on top.
+      weight: plots.length - i,
+      ticks: {maxTicksLimit: 4, autoSkip: false},
+      grid: {drawTicks: false, color: '#e6e6e6'},
+      afterFit: (scale) => { scale.width = kAxisWidth; }};
+  });
   return new Chart(canvas, {
     type: 'line',
     // The measurement (first) under the references drawn over it.
-    data: {datasets: plot.lines.map(([, label, color], i) => ({
+    data: {datasets: plots.flatMap((plot, band) => plot.lines.map(([, label, color], i) => ({
       label, data: [], borderColor: color, borderWidth: i ? 1.6 : 1, pointRadius: 0,
-      spanGaps: false, order: i ? 0 : 1,
-    }))},
+      spanGaps: false, order: i ? 0 : 1, yAxisID: 'y' + band,
+    })))},
+    plugins: [bandHeads],
     options: {
       animation: false, parsing: false, normalized: true, responsive: true, devicePixelRatio: 1,
       maintainAspectRatio: false, events: [],
-      // Title and legend are HTML above the canvas: Chart.js would lay them out on every frame.
+      // Titles and legends are HTML over the canvas: Chart.js would lay them out on every frame.
       plugins: {title: {display: false}, legend: {display: false}, tooltip: {enabled: false}},
-      // A fixed rotation saves fitting the labels on every frame.
-      scales: {x: {type: 'linear', ticks: {maxTicksLimit: 6, maxRotation: 0, minRotation: 0}},
-        y: {ticks: {maxTicksLimit: 6}}},
+      scales,
     },
   });
 }
@@ -196,20 +235,24 @@ function addJoint(node) {
     'step-run-' + node));
   c.appendChild(button('Sweep 1-50 Hz', () => post('/api/sweep', {node, amplitude: step.value}, node),
     'sweep-run-' + node));
-  const plots = $('plots-' + node);
-  const charts = kPlots.map((plot) => {
-    const cell = document.createElement('section');
+  // One chart, each band named by an HTML legend over its top left corner.
+  const holder = document.createElement('div');
+  holder.className = 'plot joint-plot';
+  const canvas = document.createElement('canvas');
+  holder.appendChild(canvas);
+  const heads = kPlots.map((plot) => {
     const head = document.createElement('div');
     head.className = 'plot-head';
     head.innerHTML = `<b>${plot.title}</b> ` + plot.lines.map(([, label, color]) =>
       `<span style="color:${color}">&#9644; ${label}</span>`).join(' ');
-    const holder = document.createElement('div');
-    holder.className = 'plot';
-    const canvas = document.createElement('canvas');
-    holder.appendChild(canvas); cell.appendChild(head); cell.appendChild(holder);
-    plots.appendChild(cell);
-    return makeChart(canvas, plot);
+    holder.appendChild(head);
+    return head;
   });
+  $('plots-' + node).appendChild(holder);
+  const chart = makeChart(canvas, kPlots);
+  chart.$heads = heads;
+  chart.update('none');
+  const charts = [chart];
   joints[node] = {fast: new Ring(kSeries), slow: new Ring(kSlow), charts, el};
   dash.samples[node] = 0;
   const opt = document.createElement('option');
@@ -343,8 +386,8 @@ function onStep(r) {
     `(5 %) ${fmt(r.settling_s * 1000, 0, ' ms')}, final error ${fmt(r.final_error_nm, 3, ' Nm')}`;
   const j = joints[r.node];
   if (!j.stepChart) {
-    j.stepChart = makeChart($('step-canvas-' + r.node), {title: 'step response',
-      lines: [['y', 'measured torque (10 ms mean)', '#1565c0']]});
+    j.stepChart = makeChart($('step-canvas-' + r.node), [{title: 'step response',
+      lines: [['y', 'measured torque (10 ms mean)', '#1565c0']]}]);
   }
   j.stepChart.data.datasets[0].data = r.t.map((t, i) => ({x: t, y: r.y[i]}));
   j.stepChart.options.scales.x.min = r.t[0];
@@ -359,9 +402,9 @@ function onSweep(r) {
   $('sweep-' + r.node).hidden = false;
   const j = joints[r.node];
   const bode = (id, title, values) => {
-    const chart = makeChart($(id), {title, lines: [['y', title, '#1565c0']]});
+    const chart = makeChart($(id), [{title, lines: [['y', title, '#1565c0']]}]);
     chart.options.scales.x = {type: 'logarithmic', title: {display: true, text: 'Hz'}};
-    chart.options.scales.y.title = {display: true, text: title};
+    chart.options.scales.y0.title = {display: true, text: title};
     chart.data.datasets[0].data = r.hz.map((f, i) => ({x: f, y: values[i]}));
     chart.data.datasets[0].pointRadius = 2;
     chart.update('none');
@@ -424,18 +467,21 @@ function drawFrame(now) {
     j.drawnEdge = t1;
     const t0 = t1 - windowS;
     const fast = j.fast.range('t', t0, t1), slow = j.slow.range('st', t0, t1);
-    j.charts.forEach((chart, i) => {
-      if (!chart.$visible) return;
-      kPlots[i].lines.forEach(([k, , , isSlow], d) => {
-        const data = chart.data.datasets[d].data;
-        if (isSlow) j.slow.points('st', k, slow, kMaxPoints, data);
-        else j.fast.points('t', k, fast, kMaxPoints, data);
-      });
+    for (const chart of j.charts) {
+      if (!chart.$visible) continue;
+      let d = 0;
+      for (const plot of kPlots) {
+        for (const [k, , , isSlow] of plot.lines) {
+          const data = chart.data.datasets[d++].data;
+          if (isSlow) j.slow.points('st', k, slow, kMaxPoints, data);
+          else j.fast.points('t', k, fast, kMaxPoints, data);
+        }
+      }
       chart.options.scales.x.min = t0;
       chart.options.scales.x.max = t1;
       chart.update('none');
       drew = true;
-    });
+    }
   }
   dirty = false;
   return drew;
