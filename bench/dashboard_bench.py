@@ -9,7 +9,7 @@ Chromium page open and the dashboard recording every frame to a candump log, and
     time spent drawing, and the CPU of all the browser's processes per frame drawn (on a shared
     machine the frame rate measures the scheduler; CPU per frame says what a free core draws);
   - the page's time handling the event stream (JSON parsing), and the CPU of the renderer's
-    main thread per frame when drawing every plot back to back (CPU time: what one frame costs,
+    main thread per frame when drawing every joint's chart (its four plots) back to back (CPU time: what one frame costs,
     which a loaded machine does not inflate);
   - telemetry samples that reached the page against those in the recording;
   - gaps in the recording: per joint, telemetry_fast frames more than 1.5 ms apart (on the
@@ -96,7 +96,7 @@ def thread_cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-# Draws `n` frames of every plot back to back (the window moved 33 ms each, the canvases
+# Draws `n` frames of every chart back to back (the window moved 33 ms each, the canvases
 # flushed), the page's own drawing paused meanwhile.
 FORCED_FRAMES = """
 paused = true;
@@ -217,7 +217,7 @@ def main():
           f"drawing; the browser's processes: {100 * browser_cpu / elapsed:.0f} % of one core, "
           f"{1000 * browser_cpu / max(frames, 1):.1f} ms CPU per frame drawn")
     print(f"page: the event stream (JSON parsing into the sample buffers) {event_ms / elapsed:.0f} "
-          f"ms per s; {plots} plots drawn back to back: {forced_ms:.1f} ms CPU per frame on the "
+          f"ms per s; {plots} charts ({4 * plots} plots) drawn back to back: {forced_ms:.1f} ms CPU per frame on the "
           f"renderer's main thread")
     print(f"telemetry: {samples} samples reached the page, {recorded} recorded "
           f"({recorded / elapsed / a.joints:.0f} per joint per s), gaps in the recording: "
