@@ -1,8 +1,14 @@
 #!/usr/bin/env python3
 """Writes an update image: the 512-byte header (firmware/boot/include/boot/image_header.hpp)
 followed by the application's raw binary (objcopy -O binary of an image linked at the slot's
-load address). The build runs it after each application link; jointctl update --inspect reads
-the result. The output never replaces the input; a failed write is an error (exit 1)."""
+load address). Two ways:
+  --template BIN: BIN starts with the application's own header template (its `.image_header`
+      section: magic, format, firmware version, spec hash, board id, load address, as the
+      firmware was compiled); size and CRCs are filled in. What the build runs after each link.
+  --bin BIN --firmware-version ... --board-id ... --load-address ...: BIN is the application
+      alone; the header is made from the arguments (tests, other boards).
+jointctl update --inspect reads the result. The output never replaces the input; a failed write
+is an error (exit 1)."""
 import argparse
 import os
 import re
@@ -29,6 +35,24 @@ def header(image: bytes, version: int, spec_hash: int, board: int, load: int) ->
     return bytes(h)
 
 
+def from_template(data: bytes, max_image_bytes: int):
+    """The template header's fields and the image after it; SystemExit naming what is wrong."""
+    if len(data) <= HEADER_BYTES:
+        raise SystemExit(f"make_image.py: --template: {len(data)} bytes, no image after the "
+                         f"{HEADER_BYTES}-byte header")
+    words = [int.from_bytes(data[i:i + 4], "little") for i in range(0, CHECKED_END, 4)]
+    if words[0] != MAGIC or words[1] != FORMAT_VERSION | (HEADER_BYTES << 16):
+        raise SystemExit("make_image.py: --template: no header template (magic/format) at the "
+                         "start: is the .image_header section linked first?")
+    if data[CONFIRM_AT:HEADER_BYTES] != b"\xff" * (HEADER_BYTES - CONFIRM_AT):
+        raise SystemExit("make_image.py: --template: confirm/trial words not erased")
+    image = data[HEADER_BYTES:]
+    if len(image) > max_image_bytes:
+        raise SystemExit(f"make_image.py: --template: {len(image)} bytes, the slot takes "
+                         f"{max_image_bytes}")
+    return words[4], words[5], words[6], words[7], image
+
+
 def number(text: str) -> int:
     value = int(text, 0)
     if not 0 <= value <= 0xFFFFFFFF:
@@ -46,30 +70,44 @@ def spec_hash_of(path: str) -> int:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--bin", required=True, help="the application's raw binary")
+    source = ap.add_mutually_exclusive_group(required=True)
+    source.add_argument("--bin", help="the application's raw binary (header from the arguments)")
+    source.add_argument("--template", help="the application's raw binary from its .image_header")
     ap.add_argument("--out", required=True, help="the update image to write")
-    ap.add_argument("--firmware-version", type=number, required=True,
-                    help="major << 16 | minor << 8 | patch")
-    spec = ap.add_mutually_exclusive_group(required=True)
+    ap.add_argument("--firmware-version", type=number, help="major << 16 | minor << 8 | patch")
+    spec = ap.add_mutually_exclusive_group()
     spec.add_argument("--spec-hash", type=number)
     spec.add_argument("--spec-header", help="the generated joint_protocol.hpp (its kSpecHash)")
-    ap.add_argument("--board-id", type=number, required=True)
-    ap.add_argument("--load-address", type=number, required=True)
+    ap.add_argument("--board-id", type=number)
+    ap.add_argument("--load-address", type=number)
     ap.add_argument("--max-image-bytes", type=number, default=96 * 1024)
     a = ap.parse_args()
-    if os.path.exists(a.out) and os.path.samefile(a.bin, a.out):
+    given = [a.firmware_version, a.spec_hash, a.spec_header, a.board_id, a.load_address]
+    if a.template is not None and any(v is not None for v in given):
+        ap.error("--template takes the header's fields from the template, not the arguments")
+    if a.bin is not None and (a.firmware_version is None or a.board_id is None or
+                              a.load_address is None or (a.spec_hash is None and
+                                                         a.spec_header is None)):
+        ap.error("--bin needs --firmware-version, --spec-hash/--spec-header, --board-id and "
+                 "--load-address")
+    src = a.bin if a.bin is not None else a.template
+    if os.path.exists(a.out) and os.path.samefile(src, a.out):
         print(f"make_image.py: --out {a.out} is the input", file=sys.stderr)
         return 1
-    with open(a.bin, "rb") as f:
+    with open(src, "rb") as f:
         image = f.read()
-    if not image:
-        print(f"make_image.py: {a.bin}: empty", file=sys.stderr)
-        return 1
-    if len(image) > a.max_image_bytes:
-        print(f"make_image.py: {a.bin}: {len(image)} bytes, the slot takes {a.max_image_bytes}",
-              file=sys.stderr)
-        return 1
-    spec_hash = a.spec_hash if a.spec_hash is not None else spec_hash_of(a.spec_header)
+    if a.template is not None:
+        version, spec_hash, board, load, image = from_template(image, a.max_image_bytes)
+        a.firmware_version, a.board_id, a.load_address = version, board, load
+    else:
+        if not image:
+            print(f"make_image.py: {a.bin}: empty", file=sys.stderr)
+            return 1
+        if len(image) > a.max_image_bytes:
+            print(f"make_image.py: {a.bin}: {len(image)} bytes, the slot takes "
+                  f"{a.max_image_bytes}", file=sys.stderr)
+            return 1
+        spec_hash = a.spec_hash if a.spec_hash is not None else spec_hash_of(a.spec_header)
     data = header(image, a.firmware_version, spec_hash, a.board_id, a.load_address) + image
     try:
         with open(a.out, "wb") as f:

@@ -46,6 +46,17 @@ foreach(preset stm32f405 cross-m3)
     FIXTURES_SETUP image_${preset} RESOURCE_LOCK build_${preset})
 endforeach()
 
+# The build's update image (issue 20): jointctl update --inspect passes it and refuses it with a
+# flipped byte.
+set(update_images ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/update_images.py)
+if(TARGET jointctl)
+  add_test(NAME qemu_stm32f405_update_image_inspect
+    COMMAND ${update_images} inspect --jointctl $<TARGET_FILE:jointctl>
+            --img ${f4}/tjc_joint_stm32f405.img)
+  set_tests_properties(qemu_stm32f405_update_image_inspect PROPERTIES LABELS qemu TIMEOUT 30
+    FIXTURES_REQUIRED image_stm32f405)
+endif()
+
 add_test(NAME qemu_stm32f405_boot
   COMMAND ${run} --machine netduinoplus2 --serial --elf ${f4}/tjc_joint_stm32f405_qemu.elf
           --timeout 60 --out ${logs}/qemu_stm32f405_boot.log

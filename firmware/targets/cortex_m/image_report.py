@@ -83,7 +83,9 @@ def main():
 
     lines = [f"image: {pathlib.Path(a.elf).name}",
              f"flash: {flash} B ({flash / 1024:.1f} KiB)" +
-             (f" of {a.flash_limit // 1024} KiB budget" if a.flash_limit else ""),
+             (f" of {a.flash_limit // 1024} KiB budget" if a.flash_limit else "") +
+             (f" (+ {sec['.image_header']} B update-image header before it)"
+              if sec.get(".image_header") else ""),
              f"ram_static: {ram} B (.data {sec.get('.data', 0)} + .bss {sec.get('.bss', 0)} + "
              f".noinit {sec.get('.noinit', 0)}), stack reserved {stack} B, total {ram + stack} B" +
              (f" of {a.ram_limit // 1024} KiB budget" if a.ram_limit else ""),

@@ -1,5 +1,8 @@
-# STM32F405 images.
+# STM32F405 images. stm32f405.ld: an image at the start of flash (the target-SIL, run alone in
+# QEMU); stm32f405_app.ld: the joint application in the bootloader's update slot.
 set(ld ${CMAKE_CURRENT_SOURCE_DIR}/stm32f405.ld)
+set(app_ld ${CMAKE_CURRENT_SOURCE_DIR}/stm32f405_app.ld)
+set(make_image ${PROJECT_SOURCE_DIR}/firmware/boot/make_image.py)
 set(tsil ${CMAKE_CURRENT_SOURCE_DIR}/../target_sil)
 
 # The sources that instantiate Joint::tick and the control core. -O3: -Os costs about twice the
@@ -30,19 +33,33 @@ foreach(variant real qemu)
     set(defs "")
     set(selftest "")
     set(flash_budget ${TJC_IMAGE_FLASH_BUDGET})
+    set(image_ld ${app_ld})
+    set(header_src image_header.cpp)
   else()
     set(name tjc_joint_stm32f405_qemu)
     set(defs TJC_QEMU_SELFTEST)
     set(selftest selftest.cpp)
     set(flash_budget ${TJC_SELFTEST_IMAGE_FLASH_BUDGET})
+    set(image_ld ${ld})
+    set(header_src "")
   endif()
   tjc_add_image(${name} REAL
-    LINKER_SCRIPT ${ld} STACK_SIZE 4096
+    LINKER_SCRIPT ${image_ld} STACK_SIZE 4096
     FLASH_LIMIT ${flash_budget} RAM_LIMIT ${TJC_IMAGE_RAM_BUDGET}
-    SOURCES main_joint.cpp image.cpp vectors.cpp ${selftest}
-    LIBS tjc_app tjc_hal_stm32f4 tjc_storage
+    SOURCES main_joint.cpp image.cpp vectors.cpp ${selftest} ${header_src}
+    LIBS tjc_app tjc_hal_stm32f4 tjc_storage tjc_boot
     DEFINES ${defs} TJC_HSE_HZ=${TJC_HSE_HZ}u TJC_BOARD_NAME="stm32f405")
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  if(header_src)
+    # The update image (header + application) next to the .elf/.bin: what the bootloader takes
+    # over CAN (jointctl update) and what `--target flash` writes at 0x08004000.
+    add_custom_command(TARGET ${name} POST_BUILD
+      COMMAND ${Python3_EXECUTABLE} ${make_image}
+              --template $<TARGET_FILE_DIR:${name}>/${name}.bin
+              --out $<TARGET_FILE_DIR:${name}>/${name}.img --max-image-bytes ${flash_budget}
+      COMMENT "${name}: update image ${name}.img"
+      VERBATIM)
+  endif()
 endforeach()
 set_source_files_properties(image.cpp PROPERTIES COMPILE_OPTIONS "${tick_options}")
 
