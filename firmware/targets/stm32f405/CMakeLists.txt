@@ -63,6 +63,17 @@ foreach(variant real qemu)
 endforeach()
 set_source_files_properties(image.cpp PROPERTIES COMPILE_OPTIONS "${tick_options}")
 
+# The bootloader (flash sector 0): the boot decision, the jump into the slot, the update session
+# over CAN (firmware/boot). Its budget is its sector.
+set(TJC_BOOTLOADER_FLASH_BUDGET 16384 CACHE STRING "Flash budget of the bootloader in bytes")
+tjc_add_image(tjc_bootloader_stm32f405 REAL
+  LINKER_SCRIPT ${CMAKE_CURRENT_SOURCE_DIR}/stm32f405_boot.ld STACK_SIZE 4096
+  FLASH_LIMIT ${TJC_BOOTLOADER_FLASH_BUDGET} RAM_LIMIT ${TJC_IMAGE_RAM_BUDGET}
+  SOURCES main_boot.cpp vectors.cpp
+  LIBS tjc_boot tjc_hal_stm32f4 tjc_storage tjc_app
+  DEFINES TJC_HSE_HZ=${TJC_HSE_HZ}u)
+target_include_directories(tjc_bootloader_stm32f405 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
 # `cmake --build <dir> --target flash`: writes the real image with openocd (default) or st-flash.
 # Probe and interface are cache variables; the tool is looked up when the target runs, not at
 # configure time (only a bench needs it: scripts/bootstrap.sh --bench installs openocd and

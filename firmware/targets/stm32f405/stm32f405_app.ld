@@ -3,8 +3,9 @@
    (image_header.cpp; make_image.py completes it into the .img), the vectors at 0x08004200
    (VTOR.TBLOFF: 512-aligned), then code and the .data load image. The budget (96 KiB after the
    header) is checked by image_report.py after the link; the slot's end and the parameter banks
-   (sectors 10-11 from 0x080C0000) are asserted here. RAM as stm32f405.ld, with the bootloader's
-   request word at its top (tjc_boot_request, boot_request.hpp). */
+   (sectors 10-11 from 0x080C0000) are asserted here. RAM: the lower 64 KiB (the bootloader's is
+   above it), the bootloader's request word at the top of SRAM (tjc_boot_request,
+   boot_request.hpp). */
 MEMORY
 {
   FLASH (rx)  : ORIGIN = 0x08004000, LENGTH = 112K
@@ -28,4 +29,5 @@ __param_bank_a = 0x080C0000;
 ASSERT(__flash_end <= __param_bank_a,
        "the image reaches the parameter banks (flash sectors 10-11 from 0x080C0000)")
 tjc_boot_request = ORIGIN(RAM) + LENGTH(RAM) - 4;
-ASSERT(__ram_used_end <= tjc_boot_request, "RAM runs into the bootloader's request word")
+ASSERT(__ram_used_end <= 0x20010000,
+       "RAM runs into the bootloader's (stm32f405_boot.ld): the fault record would not survive")
