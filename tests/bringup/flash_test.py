@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The `flash` target's script (firmware/targets/stm32f405/flash.cmake) against fake programmers:
 it finds the programmer on PATH when it runs (not at configure time), passes the image and the
-probe configuration, and turns the usual failures - no probe, no udev permission, no power - into
+probe configuration (the bootloader at 0x08000000 and the update image at the slot, 0x08004000),
+and turns the usual failures - no probe, no udev permission, no power - into
 a hint besides the tool's own message; a missing tool names `scripts/bootstrap.sh --bench`."""
 import argparse
 import os
@@ -31,15 +32,17 @@ def main():
         for tool in ("openocd", "st-flash"):
             path = os.path.join(bindir, tool)
             with open(path, "w") as f:
-                f.write('#!/bin/sh\nprintf "%s\\n" "$@" > "$FAKE_ARGS"\n'
+                f.write('#!/bin/sh\nprintf "%s\\n" "$@" -- >> "$FAKE_ARGS"\n'
                         'printf "%s\\n" "$FAKE_MSG" >&2\nexit "$FAKE_RC"\n')
             os.chmod(path, stat.S_IRWXU)
 
         def flash(tool, msg, rc, path=bindir):
             env = {"PATH": path, "FAKE_MSG": msg, "FAKE_RC": str(rc), "FAKE_ARGS": args_file,
                    "HOME": d}
-            p = subprocess.run([a.cmake, f"-DTOOL={tool}", "-DELF=/img/joint.elf",
-                                "-DBIN=/img/joint.bin", "-DOPENOCD_INTERFACE=interface/stlink.cfg",
+            if os.path.exists(args_file):
+                os.remove(args_file)
+            p = subprocess.run([a.cmake, f"-DTOOL={tool}", "-DBOOT_BIN=/img/boot.bin",
+                                "-DIMAGE=/img/joint.img", "-DOPENOCD_INTERFACE=interface/stlink.cfg",
                                 "-DOPENOCD_TARGET=target/stm32f4x.cfg", "-P", a.script],
                                capture_output=True, text=True, env=env)
             return p.returncode, " ".join((p.stdout + p.stderr).split())  # cmake wraps lines
@@ -50,8 +53,11 @@ def main():
         rc, out = flash("openocd", "** Programming Finished **", 0)
         argv = open(args_file).read().split("\n")
         check(rc == 0, f"openocd ok: exit {rc}: {out}")
-        check("program /img/joint.elf verify reset exit" in argv and "interface/stlink.cfg" in argv,
-              f"openocd argv: {argv}")
+        check(argv.count("--") == 1 and "program /img/boot.bin verify 0x08000000" in argv and
+              "program /img/joint.img verify reset exit 0x08004000" in argv and
+              argv.index("program /img/boot.bin verify 0x08000000") <
+              argv.index("program /img/joint.img verify reset exit 0x08004000") and
+              "interface/stlink.cfg" in argv, f"openocd argv: {argv}")
         cases = [
             ("openocd", "Error: open failed", "no probe found on USB"),
             ("openocd", "Error: libusb_open() failed with LIBUSB_ERROR_ACCESS", "udev"),
@@ -71,8 +77,13 @@ def main():
               f"unknown failure: {out}")
         rc, out = flash("st-flash", "", 0)
         argv = open(args_file).read().split("\n")
-        check(rc == 0 and argv[:4] == ["--reset", "write", "/img/joint.bin", "0x08000000"],
+        check(rc == 0 and argv == ["write", "/img/boot.bin", "0x08000000", "--", "--reset",
+                                   "write", "/img/joint.img", "0x08004000", "--", ""],
               f"st-flash argv: {argv}")
+        # A failed first write (the bootloader) stops there: the slot is not written.
+        rc, out = flash("st-flash", "Failed to enter SWD mode", 1)
+        argv = open(args_file).read().split("\n")
+        check(rc != 0 and argv.count("--") == 1, f"st-flash after a failed write: {argv}")
     print(f"{len(FAILURES)} failures")
     return 1 if FAILURES else 0
 

@@ -49,6 +49,7 @@ endforeach()
 # The build's update image (issue 20): jointctl update --inspect passes it and refuses it with a
 # flipped byte.
 set(update_images ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/update_images.py)
+string(REPLACE ";" " " update_images_sh "${update_images}")
 if(TARGET jointctl)
   add_test(NAME qemu_stm32f405_update_image_inspect
     COMMAND ${update_images} inspect --jointctl $<TARGET_FILE:jointctl>
@@ -57,12 +58,57 @@ if(TARGET jointctl)
     FIXTURES_REQUIRED image_stm32f405)
 endif()
 
+# The bootloader and an application together (issue 20): the bootloader at 0x08000000, an update
+# image at the slot (0x08004000), each a -device loader. QEMU's flash is ROM (no erase, no program:
+# the controller is not modelled) and its IWDG is not modelled either, so what runs here is the
+# boot decision on images as they lie in flash and the jump; the trial word a first boot programs
+# cannot be: the images the tests start are confirmed (update_images.py variants).
+set(boot_bin ${f4}/tjc_bootloader_stm32f405.bin@0x08000000)
+set(variants ${logs}/update_images)
+add_test(NAME qemu_stm32f405_update_variants
+  COMMAND sh -c "${update_images_sh} variants --img ${f4}/tjc_joint_stm32f405_qemu.img --out-dir ${variants}/qemu && ${update_images_sh} variants --img ${f4}/tjc_joint_stm32f405.img --out-dir ${variants}/real")
+set_tests_properties(qemu_stm32f405_update_variants PROPERTIES LABELS qemu TIMEOUT 30
+  FIXTURES_REQUIRED image_stm32f405 FIXTURES_SETUP update_variants)
+# A refused slot: the bootloader names the reason and stays; the application never starts.
+# no_image: nothing in the slot (QEMU's flash reads 0); flash_error: the image as built, whose
+# first boot would program a trial word (ROM here: the read back differs, so it stays).
+set(slot_no_image "")
+set(slot_bad_crc --load ${variants}/qemu/flipped.img@0x08004000)
+set(slot_wrong_board --load ${variants}/qemu/wrong_board.img@0x08004000)
+set(slot_flash_error --load ${f4}/tjc_joint_stm32f405_qemu.img@0x08004000)
+foreach(reason no_image bad_crc wrong_board flash_error)
+  set(slot ${slot_${reason}})
+  add_test(NAME qemu_bootloader_refuses_${reason}
+    COMMAND ${run} --machine netduinoplus2 --serial --load ${boot_bin} ${slot} --timeout 30
+            --done "bootloader: waiting for an update"
+            --expect "^tjc bootloader stm32f405"
+            --expect "^boot: staying in the bootloader: ${reason} .clock hsi, node 1."
+            --expect "^can: off the bus: fault no_crystal"
+            --reject "^boot: application" --reject "^tjc joint")
+  set_tests_properties(qemu_bootloader_refuses_${reason} PROPERTIES LABELS qemu TIMEOUT 45
+    FIXTURES_REQUIRED "image_stm32f405;update_variants")
+endforeach()
+# The real image (not the self-test variant) started by the bootloader from its slot.
+add_test(NAME qemu_bootloader_starts_real_image
+  COMMAND ${run} --machine netduinoplus2 --serial --timeout 30 --done "main_loop: entered"
+          --load ${boot_bin} --load ${variants}/real/confirmed.img@0x08004000
+          --expect "^boot: application at 0x08004200 firmware [0-9]+[.][0-9]+[.][0-9]+ .confirmed."
+          --expect "^vtor: 0x08004200 "
+          --expect "^params: no valid record")
+set_tests_properties(qemu_bootloader_starts_real_image PROPERTIES LABELS qemu TIMEOUT 45
+  FIXTURES_REQUIRED "image_stm32f405;update_variants")
+
+# The self-test image through the bootloader (after its fault reset too: the fault record in
+# the application's RAM survives the bootloader's start).
 add_test(NAME qemu_stm32f405_boot
-  COMMAND ${run} --machine netduinoplus2 --serial --elf ${f4}/tjc_joint_stm32f405_qemu.elf
+  COMMAND ${run} --machine netduinoplus2 --serial
+          --load ${boot_bin} --load ${variants}/qemu/confirmed.img@0x08004000
           --timeout 60 --out ${logs}/qemu_stm32f405_boot.log
+          --expect "^tjc bootloader stm32f405"
+          --expect "^boot: application at 0x08004200 firmware [0-9.]+ .confirmed."
           --expect "^tjc joint stm32f405 boot"
           --expect "^clock: hsi .*failure=hse_timeout"
-          --expect "^vtor: 0x08000000 brown_out_level3: already_set"
+          --expect "^vtor: 0x08004200 brown_out_level3: already_set"
           --expect "^can: off the bus: fault no_crystal"
           --expect "^previous boot: no crystal .hse_timeout."
           --expect "^params: no valid record .defaults.: bank A bad_magic"
@@ -81,7 +127,7 @@ add_test(NAME qemu_stm32f405_boot
           --expect "^after_actuation_instructions: [0-9]+ in command ticks"
           --expect "^stack_used: [0-9]+ of 4096")
 set_tests_properties(qemu_stm32f405_boot PROPERTIES LABELS qemu TIMEOUT 90
-  FIXTURES_REQUIRED image_stm32f405 FIXTURES_SETUP log_boot)
+  FIXTURES_REQUIRED "image_stm32f405;update_variants" FIXTURES_SETUP log_boot)
 
 add_test(NAME qemu_target_sil_stm32f405
   COMMAND sh -c "$<TARGET_FILE:joint_sil> --scenario paper --controller dob --summary-json ${logs}/host_paper_dob.json > /dev/null && ${run_sh} --machine netduinoplus2 --semihosting --elf ${f4}/tjc_target_sil_stm32f405.elf --timeout 120 --out ${logs}/qemu_target_sil_stm32f405.log --expect '^target_sil: .* scalar=float controller=dob' --expect '^tick_instructions: [0-9]+' && ${compare_sh} --target-log ${logs}/qemu_target_sil_stm32f405.log --host-json ${logs}/host_paper_dob.json"

@@ -10,7 +10,14 @@ calls. Prints instructions per call: total, by source line, by function.
 
     python3 tests/qemu/profile_tick.py --machine netduinoplus2 \
         --elf build/stm32f405/firmware/targets/stm32f405/tjc_joint_stm32f405_qemu.elf \
-        --function 'tick_body' --calls 200 --serial
+        --function 'tick_body' --calls 200 --serial \
+        --load build/stm32f405/firmware/targets/stm32f405/tjc_bootloader_stm32f405.bin@0x08000000 \
+        --load build/qemu-images/confirmed.img@0x08004000
+
+--load runs raw files (here the bootloader and the self-test image's update image, confirmed:
+`tests/qemu/update_images.py variants --img ..._qemu.img --out-dir build/qemu-images`) instead of
+-kernel ELF; --elf is still where the symbols
+come from. An image linked at the start of flash (the target-SIL) needs only --elf.
 
 The count is the trace's, not TIM2's: the same instructions the `tick_instructions` counter sees
 minus the few outside the function (the counter reads, the call); use it to find where a tick's
@@ -108,6 +115,8 @@ def source_frames(elf, prefix, pcs):
 def parse_args():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--elf", required=True)
+    ap.add_argument("--load", action="append", default=[], metavar="FILE@ADDR",
+                    help="run these raw files (-device loader) instead of -kernel ELF")
     ap.add_argument("--machine", required=True)
     ap.add_argument("--function", required=True, help="substring of the demangled name (unique)")
     ap.add_argument("--calls", type=int, default=100, help="profile this many calls, then stop")
@@ -167,8 +176,14 @@ def main():
     fifo_dir = tempfile.mkdtemp(prefix="tjc_profile_")
     fifo = os.path.join(fifo_dir, "trace")
     os.mkfifo(fifo)
+    image = ["-kernel", a.elf]
+    if a.load:
+        image = []
+        for item in a.load:
+            path, _, addr = item.rpartition("@")
+            image += ["-device", f"loader,file={path},addr={addr}"]
     cmd = [a.qemu, "-M", a.machine, "-nographic", "-monitor", "none", "-icount",
-           "shift=0,sleep=off", "-kernel", a.elf, "-serial", "stdio" if a.serial else "none",
+           "shift=0,sleep=off", *image, "-serial", "stdio" if a.serial else "none",
            "-singlestep", "-d", "exec,nochain", "-dfilter", dfilter, "-D", fifo]
     if a.semihosting:
         cmd += ["-semihosting-config", "enable=on,target=native"]

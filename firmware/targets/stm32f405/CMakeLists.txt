@@ -1,5 +1,6 @@
 # STM32F405 images. stm32f405.ld: an image at the start of flash (the target-SIL, run alone in
-# QEMU); stm32f405_app.ld: the joint application in the bootloader's update slot.
+# QEMU); stm32f405_app.ld: the joint application (both variants) in the bootloader's update slot;
+# stm32f405_boot.ld: the bootloader in sector 0.
 set(ld ${CMAKE_CURRENT_SOURCE_DIR}/stm32f405.ld)
 set(app_ld ${CMAKE_CURRENT_SOURCE_DIR}/stm32f405_app.ld)
 set(make_image ${PROJECT_SOURCE_DIR}/firmware/boot/make_image.py)
@@ -33,33 +34,27 @@ foreach(variant real qemu)
     set(defs "")
     set(selftest "")
     set(flash_budget ${TJC_IMAGE_FLASH_BUDGET})
-    set(image_ld ${app_ld})
-    set(header_src image_header.cpp)
   else()
     set(name tjc_joint_stm32f405_qemu)
     set(defs TJC_QEMU_SELFTEST)
     set(selftest selftest.cpp)
     set(flash_budget ${TJC_SELFTEST_IMAGE_FLASH_BUDGET})
-    set(image_ld ${ld})
-    set(header_src "")
   endif()
   tjc_add_image(${name} REAL
-    LINKER_SCRIPT ${image_ld} STACK_SIZE 4096
+    LINKER_SCRIPT ${app_ld} STACK_SIZE 4096
     FLASH_LIMIT ${flash_budget} RAM_LIMIT ${TJC_IMAGE_RAM_BUDGET}
-    SOURCES main_joint.cpp image.cpp vectors.cpp ${selftest} ${header_src}
+    SOURCES main_joint.cpp image.cpp vectors.cpp image_header.cpp ${selftest}
     LIBS tjc_app tjc_hal_stm32f4 tjc_storage tjc_boot
     DEFINES ${defs} TJC_HSE_HZ=${TJC_HSE_HZ}u TJC_BOARD_NAME="stm32f405")
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  if(header_src)
-    # The update image (header + application) next to the .elf/.bin: what the bootloader takes
-    # over CAN (jointctl update) and what `--target flash` writes at 0x08004000.
-    add_custom_command(TARGET ${name} POST_BUILD
-      COMMAND ${Python3_EXECUTABLE} ${make_image}
-              --template $<TARGET_FILE_DIR:${name}>/${name}.bin
-              --out $<TARGET_FILE_DIR:${name}>/${name}.img --max-image-bytes ${flash_budget}
-      COMMENT "${name}: update image ${name}.img"
-      VERBATIM)
-  endif()
+  # The update image (header + application) next to the .elf/.bin: what the bootloader takes
+  # over CAN (jointctl update), what `--target flash` writes at 0x08004000, what QEMU loads there.
+  add_custom_command(TARGET ${name} POST_BUILD
+    COMMAND ${Python3_EXECUTABLE} ${make_image}
+            --template $<TARGET_FILE_DIR:${name}>/${name}.bin
+            --out $<TARGET_FILE_DIR:${name}>/${name}.img --max-image-bytes ${flash_budget}
+    COMMENT "${name}: update image ${name}.img"
+    VERBATIM)
 endforeach()
 set_source_files_properties(image.cpp PROPERTIES COMPILE_OPTIONS "${tick_options}")
 
@@ -74,7 +69,8 @@ tjc_add_image(tjc_bootloader_stm32f405 REAL
   DEFINES TJC_HSE_HZ=${TJC_HSE_HZ}u)
 target_include_directories(tjc_bootloader_stm32f405 PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
-# `cmake --build <dir> --target flash`: writes the real image with openocd (default) or st-flash.
+# `cmake --build <dir> --target flash`: writes the bootloader and the real image's update image
+# with openocd (default) or st-flash.
 # Probe and interface are cache variables; the tool is looked up when the target runs, not at
 # configure time (only a bench needs it: scripts/bootstrap.sh --bench installs openocd and
 # stlink-tools).
@@ -84,13 +80,14 @@ set(TJC_OPENOCD_INTERFACE interface/stlink.cfg CACHE STRING "openocd interface (
 set(TJC_OPENOCD_TARGET target/stm32f4x.cfg CACHE STRING "openocd target config")
 set(TJC_OPENOCD_EXTRA "" CACHE STRING "extra openocd arguments, e.g. -c \"adapter serial XYZ\"")
 set(TJC_STFLASH_EXTRA "" CACHE STRING "extra st-flash arguments, e.g. --serial XYZ")
-set(flash_elf $<TARGET_FILE:tjc_joint_stm32f405>)
-set(flash_bin $<TARGET_FILE_DIR:tjc_joint_stm32f405>/tjc_joint_stm32f405.bin)
+set(flash_boot $<TARGET_FILE_DIR:tjc_bootloader_stm32f405>/tjc_bootloader_stm32f405.bin)
+set(flash_image $<TARGET_FILE_DIR:tjc_joint_stm32f405>/tjc_joint_stm32f405.img)
 # flash.cmake finds the programmer when the target runs and explains a probe that is absent,
 # unpowered or not permitted; tests/bringup runs it against fake programmers.
-set(flash_cmd ${CMAKE_COMMAND} -DTOOL=${TJC_FLASH_TOOL} -DELF=${flash_elf} -DBIN=${flash_bin}
+set(flash_cmd ${CMAKE_COMMAND} -DTOOL=${TJC_FLASH_TOOL} -DBOOT_BIN=${flash_boot} -DIMAGE=${flash_image}
     -DOPENOCD_INTERFACE=${TJC_OPENOCD_INTERFACE} -DOPENOCD_TARGET=${TJC_OPENOCD_TARGET}
     -DOPENOCD_EXTRA=${TJC_OPENOCD_EXTRA} -DSTFLASH_EXTRA=${TJC_STFLASH_EXTRA}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/flash.cmake)
-add_custom_target(flash COMMAND ${flash_cmd} DEPENDS tjc_joint_stm32f405 USES_TERMINAL VERBATIM
-  COMMENT "Flashing tjc_joint_stm32f405 with ${TJC_FLASH_TOOL}")
+add_custom_target(flash COMMAND ${flash_cmd}
+  DEPENDS tjc_bootloader_stm32f405 tjc_joint_stm32f405 USES_TERMINAL VERBATIM
+  COMMENT "Flashing tjc_bootloader_stm32f405 and tjc_joint_stm32f405.img with ${TJC_FLASH_TOOL}")

@@ -1,8 +1,11 @@
 # The `flash` target's work, run when the target runs (cmake -P): finds openocd / st-flash then
-# (installing one after configuring works: scripts/bootstrap.sh --bench), writes the image, and
-# when the programmer fails says what usually causes its message: no probe on USB, a probe
-# without udev permission, a board without power.
-#   cmake -DTOOL=openocd|st-flash -DELF=... -DBIN=... [-DOPENOCD_INTERFACE=...]
+# (installing one after configuring works: scripts/bootstrap.sh --bench), writes the bootloader
+# (BOOT_BIN, raw, at 0x08000000: sector 0) and the application's update image (IMAGE, the .img:
+# header + application, at the slot, 0x08004000: sectors 1-4), and when the programmer fails says
+# what usually causes its message: no probe on USB, a probe without udev permission, a board
+# without power. Each write erases only the sectors it covers: the parameter banks (sectors 10,
+# 11) survive.
+#   cmake -DTOOL=openocd|st-flash -DBOOT_BIN=... -DIMAGE=... [-DOPENOCD_INTERFACE=...]
 #         [-DOPENOCD_TARGET=...] [-DOPENOCD_EXTRA=...] [-DSTFLASH_EXTRA=...] -P flash.cmake
 if(NOT TOOL)
   set(TOOL openocd)
@@ -19,18 +22,31 @@ if(NOT programmer)
                       "--bench` (Debian: apt-get install ${package}); no reconfigure is needed. "
                       "Or choose the other programmer: cmake -DTJC_FLASH_TOOL=openocd|st-flash")
 endif()
+set(boot_address 0x08000000)
+set(slot_address 0x08004000)
 if(TOOL STREQUAL "st-flash")
   separate_arguments(extra UNIX_COMMAND "${STFLASH_EXTRA}")
-  set(cmd ${programmer} ${extra} --reset write ${BIN} 0x08000000)
+  set(cmd ${programmer} ${extra} write ${BOOT_BIN} ${boot_address})
+  set(cmd2 ${programmer} ${extra} --reset write ${IMAGE} ${slot_address})
 else()
   separate_arguments(extra UNIX_COMMAND "${OPENOCD_EXTRA}")
   set(cmd ${programmer} -f ${OPENOCD_INTERFACE} -f ${OPENOCD_TARGET} ${extra}
-      -c "program ${ELF} verify reset exit")
+      -c "program ${BOOT_BIN} verify ${boot_address}"
+      -c "program ${IMAGE} verify reset exit ${slot_address}")
+  set(cmd2 "")
 endif()
-string(REPLACE ";" " " shown "${cmd}")
-message(STATUS "flash: ${shown}")
-execute_process(COMMAND ${cmd} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-message("${out}${err}")
+foreach(step cmd cmd2)
+  if(NOT ${step})
+    continue()
+  endif()
+  string(REPLACE ";" " " shown "${${step}}")
+  message(STATUS "flash: ${shown}")
+  execute_process(COMMAND ${${step}} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  message("${out}${err}")
+  if(NOT rc EQUAL 0)
+    break()
+  endif()
+endforeach()
 if(rc EQUAL 0)
   message(STATUS "flash: done; the board resets and prints its boot lines on USART1 (docs/BRINGUP.md)")
   return()

@@ -15,6 +15,11 @@
 // before the joint is configured; store_parameters runs in the main loop through
 // app::ParamStoreFlow with the drive off only (every erase stalls the CPU, the tick included, for
 // up to 2 s on this single-bank flash) and the watchdog widened for it (store_watchdog.hpp).
+//
+// Update (docs/FIRMWARE.md, "Firmware update over CAN"): the bootloader in sector 0 started this
+// image from the slot; after the first heartbeat is on the bus the image confirms itself (ends
+// its trial boot), and update_command reset / enter_bootloader (answered by the endpoint, drive
+// off only) restart the MCU here, the latter through the bootloader's request word.
 #include <cstdint>
 
 #include "app/can_endpoint.hpp"
@@ -24,6 +29,8 @@
 #include "app/param_store_flow.hpp"
 #include "board.hpp"
 #include "board_variant.hpp"
+#include "boot/bootloader.hpp"
+#include "boot_request.hpp"
 #include "cortex_m.hpp"
 #include "hal/stm32f4/flash.hpp"
 #include "image.hpp"
@@ -175,6 +182,19 @@ uint32_t report_fault_record(Text& t) {
   say(t);
   tjc::target::clear_fault_record();
   return count;
+}
+
+// After update_command reset / enter_bootloader was answered: the answer out of its TX mailbox
+// (bounded: ~10 ms at 168 MHz), then the reset; the bootloader decides again.
+[[noreturn]] void restart(Text& t, tjc::app::RestartRequest r) {
+  if (r == tjc::app::RestartRequest::bootloader) board::request_bootloader();
+  (void)f4::wait_bits(f4::mmio::can<f4::addr::kCan1>().TSR, f4::can::kTsrTmeAll,
+                      f4::can::kTsrTmeAll, 100'000);
+  t << "restart: " << (r == tjc::app::RestartRequest::bootloader ? "into the bootloader" : "reset");
+  say(t);
+  (void)f4::wait_bits(f4::mmio::usart<f4::addr::kUsart1>().SR, f4::usart::kSrTc, f4::usart::kSrTc,
+                      100'000);
+  tjc::target::system_reset();
 }
 
 // The 1 kHz control tick: TIM3's update interrupt, which also starts the torque conversion
@@ -338,6 +358,9 @@ extern "C" int tjc_board_main() {
   say(t);
   static tjc::app::CanEndpoint<CanT, JointT> endpoint(can, g_joint, endpoint_config);
   endpoint.set_param_load_status(load.status);
+  endpoint.set_board_id(tjc::boot::kStm32f405Slot.board_id);
+  endpoint.enable_restart();
+  bool confirmed = false;  // the slot's image confirmed (after the first heartbeat)
 
   const board::selftest::Board selftest{
       t, say,
@@ -369,6 +392,17 @@ extern "C" int tjc_board_main() {
       endpoint.service_rx(g_hal.clock.now_us());
       const tjc::app::Telemetry telemetry = g_joint.telemetry();
       endpoint.publish(telemetry);
+      if (!confirmed && endpoint.heartbeats_sent() > 0) {
+        confirmed = true;  // one attempt: a failed program is said, and the next boot is a trial
+        t << "update image: "
+          << (tjc::boot::confirm_image(flash, tjc::boot::kStm32f405Slot) ? "confirmed"
+                                                                         : "confirm failed");
+        say(t);
+      }
+      if (const tjc::app::RestartRequest r = endpoint.take_restart_request();
+          r != tjc::app::RestartRequest::none) {
+        restart(t, r);
+      }
       tjc::hal::CanEvent ev;
       while (can.poll_event(ev)) {
       }

@@ -148,6 +148,8 @@ class CanEndpoint {
   uint32_t firmware_version() const noexcept { return firmware_version_; }
   // update_status.value answering op status: the board id the bootloader checks images against.
   void set_board_id(uint32_t id) noexcept { board_id_ = id; }
+  // Heartbeats the port took: a board confirms its update image after the first (its CAN works).
+  uint32_t heartbeats_sent() const noexcept { return heartbeats_sent_; }
   // A target whose main loop acts on take_restart_request() says so; until then reset and
   // enter_bootloader are answered wrong_state (no restart, no bootloader on this target).
   void enable_restart() noexcept { restart_supported_ = true; }
@@ -271,7 +273,7 @@ class CanEndpoint {
       hb.mode = fast.mode;
       hb.counter = heartbeat_counter_++;
       hb.rx_rejected_count = static_cast<uint16_t>(rejected_count());
-      send(hb);
+      if (send(hb)) ++heartbeats_sent_;
     }
   }
 
@@ -546,6 +548,7 @@ class CanEndpoint {
   uint32_t recovery_retries_ = 0;
   ParamLoadStatus load_status_ = ParamLoadStatus::no_storage;
   uint8_t heartbeat_counter_ = 0;
+  uint32_t heartbeats_sent_ = 0;
   uint8_t pending_node_ = config_.node;
   bool store_requested_ = false;
   bool store_pending_ = false;
