@@ -99,7 +99,8 @@ set_tests_properties(qemu_bootloader_starts_real_image PROPERTIES LABELS qemu TI
   FIXTURES_REQUIRED "image_stm32f405;update_variants")
 
 # The self-test image through the bootloader (after its fault reset too: the fault record in
-# the application's RAM survives the bootloader's start).
+# the application's RAM survives the bootloader's start), at its end restarted into the
+# bootloader through the request word (main_joint.cpp's enter_bootloader path).
 add_test(NAME qemu_stm32f405_boot
   COMMAND ${run} --machine netduinoplus2 --serial
           --load ${boot_bin} --load ${variants}/qemu/confirmed.img@0x08004000
@@ -125,7 +126,11 @@ add_test(NAME qemu_stm32f405_boot
           --expect "^selftest: parameter write with the drive off .a timeout.: ok"
           --expect "^tick_instructions: [0-9]+"
           --expect "^after_actuation_instructions: [0-9]+ in command ticks"
-          --expect "^stack_used: [0-9]+ of 4096")
+          --expect "^stack_used: [0-9]+ of 4096"
+          --expect "^TJC_DONE"
+          --done "bootloader: waiting for an update"
+          --expect "^restart: into the bootloader"
+          --expect "^boot: staying in the bootloader: requested")
 set_tests_properties(qemu_stm32f405_boot PROPERTIES LABELS qemu TIMEOUT 90
   FIXTURES_REQUIRED "image_stm32f405;update_variants" FIXTURES_SETUP log_boot)
 

@@ -363,9 +363,12 @@ extern "C" int tjc_board_main() {
   bool confirmed = false;  // the slot's image confirmed (after the first heartbeat)
 
   const board::selftest::Board selftest{
-      t, say,
+      t,
+      say,
       [](Text& text) { say_store(text, store_flow.store_now(g_joint, endpoint.parameters())); },
-      can_ok, faults_recorded};
+      can_ok,
+      faults_recorded,
+      [](Text& text) { restart(text, tjc::app::RestartRequest::bootloader); }};
   board::selftest::before_tick(selftest);
   if (!start_control_tick(clock)) {
     t << "control timer: 1 kHz not achievable";

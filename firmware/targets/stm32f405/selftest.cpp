@@ -10,7 +10,8 @@
 //   checks a store is refused with the drive on and that a stall latches control_overrun unless
 //   the timing checks are suspended; after 2000 ticks prints the tick costs, then raises one
 //   UsageFault to check that the fault record survives the reset and is reported by the next
-//   boot, and ends with TJC_DONE.
+//   boot, and ends with TJC_DONE; then restarts into the bootloader as update_command
+//   enter_bootloader does (the bootloader says it stays: `requested`).
 #include <bit>
 #include <cstdint>
 
@@ -207,6 +208,10 @@ void qemu::after_tick(const Board& b, uint32_t now) {
     }
     b.text << "TJC_DONE";
     b.say(b.text);
+    // Last: into the bootloader through the request word; it stays ("requested").
+    b.text << "selftest: restart into the bootloader";
+    b.say(b.text);
+    b.restart_into_bootloader(b.text);
   }
 }
 

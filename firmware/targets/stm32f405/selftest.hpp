@@ -18,6 +18,9 @@ struct Board {
   void (*store_parameters)(target::Text&);  // one store now, the board's rules, reported
   const bool& can_ok;                       // on the bus: the endpoint takes the joint's answers
   uint32_t faults_recorded;                 // the fault record's count at this boot (0: none)
+  // update_command enter_bootloader's restart as the board does it (no return): the request
+  // word, the reset, the bootloader staying (QEMU has no CAN to carry the command itself).
+  void (*restart_into_bootloader)(target::Text&);
 };
 
 // Defined in selftest.cpp; called only when kQemu (the real image has no definitions).
