@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The build step's image writer and `jointctl update --inspect` together: make_image.py wraps a
 raw binary in the header, jointctl reads it back field by field; a truncated, an oversized, a
-flipped-byte and a random file are refused before any bus is opened (exit 8, the reason named)."""
+flipped-byte and a random file are refused before any bus is opened (exit 8, the reason named);
+the build's --template mode writes the same image from a linked header template."""
 import os
 import random
 import subprocess
@@ -12,6 +13,41 @@ import zlib
 
 def run(argv):
     return subprocess.run(argv, capture_output=True, text=True, check=False)
+
+
+def template_cases(d, make_image, jointctl, good, payload):
+    """--template (the build's step): a .bin that starts with the application's header template
+    (size and CRCs zero) becomes the same image as from the arguments; a .bin without the template,
+    with programmed trial words or with nothing after the header is refused."""
+    failures = []
+    template = bytearray(good[:512])
+    for at in (8, 12, 60):  # size, image CRC, header CRC: what the template leaves to the step
+        template[at:at + 4] = bytes(4)
+    src = os.path.join(d, "linked.bin")
+    out = os.path.join(d, "linked.img")
+    with open(src, "wb") as f:
+        f.write(bytes(template) + payload)
+    r = run([sys.executable, make_image, "--template", src, "--out", out])
+    if r.returncode != 0 or open(out, "rb").read() != good:
+        failures.append(f"--template: rc {r.returncode} {r.stderr.strip()}, not the same image")
+    r = run([jointctl, "update", "--inspect", out])
+    if r.returncode != 0:
+        failures.append(f"--template image inspect: rc {r.returncode} {r.stdout}")
+    trial = bytearray(template)
+    trial[68:72] = bytes(4)
+    bad = {"no template": (payload, "no header template"),
+           "trial word": (bytes(trial) + payload, "confirm/trial words not erased"),
+           "header only": (bytes(template), "no image after")}
+    for name, (data, reason) in bad.items():
+        with open(src, "wb") as f:
+            f.write(data)
+        r = run([sys.executable, make_image, "--template", src, "--out", out])
+        if r.returncode == 0 or reason not in r.stderr:
+            failures.append(f"--template {name}: rc {r.returncode} {r.stderr.strip()}")
+    r = run([sys.executable, make_image, "--template", src, "--out", out, "--board-id", "1"])
+    if r.returncode == 0:
+        failures.append("--template with a header field given: accepted")
+    return failures
 
 
 def main() -> int:
@@ -59,6 +95,7 @@ def main() -> int:
                  "--spec-hash", "1", "--board-id", "1", "--load-address", "1"])
         if r.returncode == 0:
             failures.append("make_image.py overwrote its input")
+        failures += template_cases(d, make_image, jointctl, good, payload)
     for f in failures:
         print("FAIL:", f)
     return 1 if failures else 0
