@@ -71,12 +71,14 @@ set_tests_properties(qemu_stm32f405_update_variants PROPERTIES LABELS qemu TIMEO
   FIXTURES_REQUIRED image_stm32f405 FIXTURES_SETUP update_variants)
 # A refused slot: the bootloader names the reason and stays; the application never starts.
 # no_image: nothing in the slot (QEMU's flash reads 0); flash_error: the image as built, whose
-# first boot would program a trial word (ROM here: the read back differs, so it stays).
+# first boot would program a trial word (ROM here: the read back differs, so it stays);
+# trial_failed: an image started three times that never confirmed itself.
 set(slot_no_image "")
 set(slot_bad_crc --load ${variants}/qemu/flipped.img@0x08004000)
 set(slot_wrong_board --load ${variants}/qemu/wrong_board.img@0x08004000)
 set(slot_flash_error --load ${f4}/tjc_joint_stm32f405_qemu.img@0x08004000)
-foreach(reason no_image bad_crc wrong_board flash_error)
+set(slot_trial_failed --load ${variants}/qemu/trials_used.img@0x08004000)
+foreach(reason no_image bad_crc wrong_board flash_error trial_failed)
   set(slot ${slot_${reason}})
   add_test(NAME qemu_bootloader_refuses_${reason}
     COMMAND ${run} --machine netduinoplus2 --serial --load ${boot_bin} ${slot} --timeout 30

@@ -8,7 +8,9 @@
       what the QEMU bootloader tests load at the slot (0x08004000), from the build's .img:
       confirmed.img (the confirm word programmed, as after a first boot: QEMU cannot program the
       trial word), flipped.img (confirmed, one image byte flipped), wrong_board.img (confirmed,
-      another board id, the header's CRC recomputed so only the board check can refuse it)."""
+      another board id, the header's CRC recomputed so only the board check can refuse it),
+      trials_used.img (unconfirmed, its three trial words programmed: started three times without
+      confirming)."""
 import argparse
 import os
 import subprocess
@@ -20,6 +22,7 @@ HEADER_BYTES = 512
 BOARD_AT = 24
 HEADER_CRC_AT = 60
 CONFIRM_AT = 64
+TRIAL_AT = 68
 
 
 def le32(b: bytes, at: int) -> int:
@@ -65,6 +68,9 @@ def variants(a) -> int:
     if len(data) <= HEADER_BYTES or le32(data, 0) != 0x4B4D4A54:
         print(f"{a.img}: not an update image", file=sys.stderr)
         return 1
+    trials = bytearray(data)
+    for t in range(3):
+        put32(trials, TRIAL_AT + 4 * t, 0)
     put32(data, CONFIRM_AT, 0)
     flipped = bytearray(data)
     flipped[HEADER_BYTES + 1000] ^= 0x01  # in .text, past the vectors
@@ -72,7 +78,8 @@ def variants(a) -> int:
     put32(wrong, BOARD_AT, 0x0F405002)
     put32(wrong, HEADER_CRC_AT, zlib.crc32(bytes(wrong[:HEADER_CRC_AT])))
     os.makedirs(a.out_dir, exist_ok=True)
-    for name, content in (("confirmed", data), ("flipped", flipped), ("wrong_board", wrong)):
+    for name, content in (("confirmed", data), ("flipped", flipped), ("wrong_board", wrong),
+                          ("trials_used", trials)):
         path = os.path.join(a.out_dir, name + ".img")
         if os.path.exists(path) and os.path.samefile(path, a.img):
             print(f"{path} is the input", file=sys.stderr)
