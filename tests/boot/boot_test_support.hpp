@@ -78,6 +78,13 @@ protocol::UpdateResult run_update(Flash& flash, const SlotLayout& slot,
   return UpdateResult::ok;
 }
 
+// DS8626 (STM32F405 datasheet, flash at x32): the longest erase of a sector of `bytes`.
+constexpr uint64_t f405_erase_worst_us(uint32_t bytes) {
+  return bytes <= 16384 ? 500'000 : bytes <= 65536 ? 1'100'000 : 2'000'000;
+}
+// And the longest word program.
+inline constexpr uint64_t kF405ProgramWorstUs = 100;
+
 // A joint: at power-on the boot decision, then the bootloader on the bus or a stand-in
 // application (the endpoint's update_command answers, firmware_version, heartbeats, the confirm
 // after its first heartbeat).
@@ -106,19 +113,40 @@ class SimJoint {
   void step(uint64_t now_us) {
     if (!powered) return;
     if (restart_) {
-      if (port_.tx_pending() > 0) return;  // the answer goes out before the reset
+      if ((boot_ && !boot_->flush()) || port_.tx_pending() > 0) return;  // answers out first
       restart_ = false;
       power_on(now_us);
       return;
     }
     if (!in_app_) {
+      if (now_us < stalled_until_us_) return;  // the CPU waits for the flash
+      const Work before = work();
       if (boot_->service(now_us) != BootAction::none) restart_ = true;
+      const Work after = work();
+      const uint64_t programs =
+          after.operations - before.operations - (after.erases - before.erases);
+      stalled_until_us_ = now_us + (stall.erase ? after.erase_us - before.erase_us : 0) +
+                          programs * stall.program_us;
       return;
     }
     app_step(now_us);
   }
 
+  // The bootloader's CPU stalls while the flash erases or programs (its code runs from flash:
+  // RM0090 3.5, a read waits for the operation to end), so nothing is taken from the port, whose
+  // receive queue is then the bxCAN FIFO that fills and overruns. The stall follows the service
+  // call that did the work, so the answers sent in it leave up to one stall early and the frames
+  // that arrive during a call's several programs queue up at once: a pessimistic model.
+  struct Stall {
+    bool erase = false;       // DS8626's worst erase time per sector (f405_erase_worst_us)
+    uint64_t program_us = 0;  // per word
+  };
+  Stall stall;
+
   bool in_application() const { return in_app_; }
+  const BootloaderNode<sim::SimFlash, hal::VirtualCanPort>* bootloader() const {
+    return boot_ ? &*boot_ : nullptr;
+  }
   uint32_t version() const { return version_; }
   bool drive_enabled = false;
   bool powered = true;
@@ -136,6 +164,21 @@ class SimJoint {
     out.length = f.length;
     for (uint8_t i = 0; i < f.length; ++i) out.data[i] = f.data[i];
     (void)port_.send(out);
+  }
+
+  // The flash's work so far: operations, erases, and the erases' worst-case time.
+  struct Work {
+    uint64_t operations = 0;
+    uint64_t erases = 0;
+    uint64_t erase_us = 0;
+  };
+  Work work() const {
+    Work w{flash_.operations(), 0, 0};
+    for (uint32_t sec = 0; sec < flash_.sector_count(); ++sec) {
+      w.erases += flash_.erase_count(sec);
+      w.erase_us += flash_.erase_count(sec) * f405_erase_worst_us(flash_.sector_size(sec));
+    }
+    return w;
   }
 
   void app_step(uint64_t now_us) {
@@ -193,6 +236,7 @@ class SimJoint {
   uint32_t version_ = 0;
   uint64_t heartbeat_due_us_ = 0;
   uint32_t heartbeats_ = 0;
+  uint64_t stalled_until_us_ = 0;
   std::optional<BootloaderNode<sim::SimFlash, hal::VirtualCanPort>> boot_;
 };
 

@@ -5,6 +5,8 @@
 // power cut and then completed; an image that never starts loses the bootloader's trust.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <memory>
 
 #include "boot_test_support.hpp"
@@ -18,13 +20,14 @@ using test::make_image;
 
 struct Rig {
   explicit Rig(hal::VirtualCanBusConfig bus_config = {}, test::Mangle mangle = {}, bool fd = false,
-               int joints = 1)
+               int joints = 1, hal::VirtualCanPortConfig joint_port = {.rx_queue_capacity = 64})
       : bus(bus_config),
         host_port(bus.create_port({.fd = fd, .rx_queue_capacity = 256})),
         host(bus, host_port, mangle) {
     for (int i = 0; i < joints; ++i) {
       flashes.push_back(std::make_unique<SimFlash>(SimFlash::stm32f405()));
-      ports.push_back(&bus.create_port({.fd = fd, .rx_queue_capacity = 64}));
+      joint_port.fd = fd;
+      ports.push_back(&bus.create_port(joint_port));
       joints_.push_back(std::make_unique<test::SimJoint>(*flashes.back(), *ports.back(),
                                                          static_cast<uint8_t>(i + 1)));
       // The old firmware, installed and confirmed.
@@ -81,6 +84,90 @@ TEST(Updater, FdUpdateSendsSixtyOneBytesAFrame) {
   const update::Outcome out = run(rig, 1, v2, {.fd = true});
   ASSERT_TRUE(out.ok) << out.message;
   EXPECT_EQ(out.data_frames, (v2.size() + 60) / 61);
+}
+
+// A joint as the F405 bootloader meets the bus: bxCAN's 3-message receive FIFO and 3 transmit
+// mailboxes (the port's queues), the CPU stalled for DS8626's worst erase and program times.
+struct BxCanRig : Rig {
+  explicit BxCanRig(int joints = 1)
+      : Rig({}, {}, false, joints, {.rx_queue_capacity = 3, .tx_queue_capacity = 3}) {
+    for (int i = 0; i < joints; ++i) joint(i).stall = {true, test::kF405ProgramWorstUs};
+    host.on_step = [this](uint64_t) {
+      for (int i = 0; i < static_cast<int>(joints_.size()); ++i) {
+        const auto* b = joint(i).bootloader();
+        if (b == nullptr) continue;
+        most_queued = std::max(most_queued, b->tx_queued());
+        tx_failures = std::max<uint64_t>(tx_failures, b->tx_failures());
+        if (b->session().state() == protocol::BootState::receiving &&
+            b->session().status().next_offset == 0) {
+          rx_dropped_at_stream = ports[i]->stats().rx_dropped;
+        }
+      }
+    };
+  }
+  std::size_t most_queued = 0;
+  uint64_t tx_failures = 0;
+  uint64_t rx_dropped_at_stream = 0;
+};
+
+std::vector<uint8_t> read_slot(SimFlash& flash, std::size_t bytes) {
+  std::vector<uint8_t> slot(bytes);
+  EXPECT_EQ(slot_read(flash, kStm32f405Slot, 0, slot), hal::FlashStatus::ok);
+  return slot;
+}
+
+// The header's confirm and trial words are the joint's to program: the file's are erased.
+void expect_slot_holds(SimFlash& flash, const std::vector<uint8_t>& file) {
+  std::vector<uint8_t> slot = read_slot(flash, file.size());
+  for (uint32_t o = field::confirm; o < field::checked_end; ++o) slot[o] = file[o];
+  EXPECT_TRUE(slot == file);
+}
+
+TEST(Updater, BxCanJointWithTheDefaultWindowLosesNoDataFrameAndNoAnswer) {
+  BxCanRig rig;
+  const std::vector<uint8_t> v2 = make_image(64u * 1024u, test::kVersion2, 9);
+  const update::Outcome out = run(rig, 1, v2);
+  ASSERT_TRUE(out.ok) << out.message;
+  expect_slot_holds(*rig.flashes[0], v2);
+  // The erase stalls the CPU for seconds: the host's repeated requests overran the FIFO...
+  EXPECT_GT(rig.rx_dropped_at_stream, 0u);
+  // ...but none of the stream's frames was lost, though each frame's program stalls it too.
+  EXPECT_EQ(rig.ports[0]->stats().rx_dropped, rig.rx_dropped_at_stream);
+  EXPECT_EQ(out.retransmitted, 0u);
+  EXPECT_EQ(out.data_frames, (v2.size() + 4) / 5);
+  // Answers waited for a mailbox (the host's data frames win arbitration), none was dropped.
+  EXPECT_GT(rig.most_queued, 0u);
+  EXPECT_EQ(rig.tx_failures, 0u);
+  // Worst-case erase and program times, the bus at 1 Mbit/s: inside the 10 s goal.
+  EXPECT_LT(out.elapsed_us, 10'000'000u);
+  std::printf("64 KiB over the bxCAN model, window %u: %.2f s\n", update::Options{}.window,
+              static_cast<double>(out.elapsed_us) * 1e-6);
+}
+
+// Word programs 2.5 times DS8626's longest: a frame's 1.25 words stall the CPU longer than the
+// next frame takes on the bus, so a backlog builds. The default window still fits the FIFO; a
+// window past it loses frames, which the go-back sends again: at most a window per loss.
+TEST(Updater, BxCanJointWithSlowProgramsLosesFramesOnlyPastTheFifoDepth) {
+  const std::vector<uint8_t> v2 = make_image(16u * 1024u, test::kVersion2, 10);
+  for (const uint32_t window : {3u, 12u}) {
+    BxCanRig rig;
+    rig.joint(0).stall.program_us = 250;
+    const update::Outcome out = run(rig, 1, v2, {.window = window});
+    ASSERT_TRUE(out.ok) << window << ": " << out.message;
+    expect_slot_holds(*rig.flashes[0], v2);
+    const uint64_t lost = rig.ports[0]->stats().rx_dropped - rig.rx_dropped_at_stream;
+    if (window == 3) {
+      EXPECT_EQ(lost, 0u);
+      EXPECT_EQ(out.retransmitted, 0u);
+    } else {
+      EXPECT_GT(lost, 0u);
+      EXPECT_GT(out.retransmitted, 0u);
+      EXPECT_LE(out.retransmitted, lost * window);
+    }
+    std::printf("window %u: %llu frames lost, %llu sent again\n", window,
+                static_cast<unsigned long long>(lost),
+                static_cast<unsigned long long>(out.retransmitted));
+  }
 }
 
 TEST(Updater, SurvivesLossDuplicatesAndReordering) {

@@ -6,6 +6,7 @@ add_executable(test_stm32f4
   sensors_test.cpp
   adc_trigger_test.cpp
   bxcan_flash_test.cpp
+  bxcan_polled_test.cpp
   flash_sector_test.cpp
   store_watchdog_test.cpp)
 target_link_libraries(test_stm32f4 PRIVATE tjc_hal_stm32f4 tjc_storage tjc_app GTest::gtest_main

@@ -61,7 +61,11 @@ class BootedSilBoard {
 
   void step(uint64_t now_us) {
     if (loader_) {
-      if (loader_->service(now_us) != boot::BootAction::none) start(now_us);
+      if (!restarting_ && loader_->service(now_us) != boot::BootAction::none) restarting_ = true;
+      if (restarting_ && loader_->flush()) {  // its answers out first, as on the board
+        restarting_ = false;
+        start(now_us);
+      }
       return;
     }
     board_->step(now_us);
@@ -102,6 +106,7 @@ class BootedSilBoard {
   std::optional<boot::BootloaderNode<BootFlash, Port>> loader_;
   boot::BootDecision decision_{};
   bool stay_ = false;
+  bool restarting_ = false;
   bool confirmed_ = false;
   uint64_t started_us_ = 0;
   uint32_t starts_ = 0;

@@ -8,8 +8,10 @@
 //         1 Mbit/s on the node id of the stored parameters, and the update session
 //         (boot::BootloaderNode: update_status every 100 ms with why it stays, update_command and
 //         update_data answered) until a reset or boot request, which resets the MCU.
-// No interrupts: the loop polls bxCAN's FIFO (the driver's receive handler called from here), so
-// the jump leaves no interrupt enabled behind it. USART1 (115200 8N1) says what it decided.
+// No interrupts: the loop polls bxCAN's FIFO (PolledBxCan: the driver's receive handler before
+// every frame taken), so the jump leaves no interrupt enabled behind it. The filters pass only
+// this node's update_command and update_data, so the 3-message FIFO holds nothing else
+// (docs/FIRMWARE.md, "CAN flow on bxCAN"). USART1 (115200 8N1) says what it decided.
 #include <array>
 #include <cstdint>
 
@@ -19,6 +21,7 @@
 #include "boot_request.hpp"
 #include "cortex_m.hpp"
 #include "hal/stm32f4/bxcan.hpp"
+#include "hal/stm32f4/bxcan_polled.hpp"
 #include "hal/stm32f4/clock.hpp"
 #include "hal/stm32f4/flash.hpp"
 #include "hal/stm32f4/system.hpp"
@@ -37,7 +40,8 @@ static_assert(f4::plan_pll(TJC_HSE_HZ).valid, "TJC_HSE_HZ: see main_joint.cpp");
 namespace {
 
 using FlashT = f4::F4SectorFlash<f4::FlashBlock<f4::MmioReg>>;
-using CanT = f4::BxCan<f4::CanBlock<f4::MmioReg>, 8, 4>;
+using BxCanT = f4::BxCan<f4::CanBlock<f4::MmioReg>, 8, 4>;
+using CanT = f4::PolledBxCan<BxCanT>;
 using WatchdogT = f4::Watchdog<f4::IwdgBlock<f4::MmioReg>>;
 
 constexpr uint32_t kResetClockHz = 16'000'000;          // the HSI, what the MCU starts on
@@ -149,9 +153,16 @@ bool vectors_plausible(const boot::ImageHeader& h, uint32_t sp, uint32_t pc) {
   f4::configure_pin(gpio_b, 9, f4::gpio::Mode::alternate, 9);  // CAN1 TX
   f4::MicrosecondCounter<f4::TimBlock<f4::MmioReg>> us{f4::mmio::tim<f4::addr::kTim5>()};
   (void)us.start(clock.tim_apb1_hz);
-  static CanT can{f4::mmio::can<f4::addr::kCan1>()};
+  static BxCanT bxcan{f4::mmio::can<f4::addr::kCan1>()};
+  static CanT can{bxcan};
   const f4::BxCanClockPlan plan = f4::plan_can_for_clock(clock, kCanBitrate);
-  bool can_ok = plan.on_bus && can.open(plan.config) == tjc::hal::CanStatus::ok;
+  const std::array<tjc::hal::CanFilter, 2> filters{
+      {{protocol::UpdateCommand::can_id(node_id), tjc::hal::kCanStdIdMax, false},
+       {protocol::UpdateData::can_id(node_id), tjc::hal::kCanStdIdMax, false}}};
+  const auto open = [&] {
+    return bxcan.open(plan.config) == tjc::hal::CanStatus::ok && can.set_filters(filters);
+  };
+  bool can_ok = plan.on_bus && open();
   if (plan.on_bus) {
     t << "can: " << (can_ok ? "on the bus" : "init timeout, retried every second");
   } else {
@@ -175,16 +186,21 @@ bool vectors_plausible(const boot::ImageHeader& h, uint32_t sp, uint32_t pc) {
     if (!can_ok) {
       if (plan.on_bus && now_us >= retry_at) {
         retry_at = now_us + kCanRetryUs;
-        can_ok = can.open(plan.config) == tjc::hal::CanStatus::ok;
+        can_ok = open();
       }
       continue;
     }
-    can.on_rx_interrupt(now_us);  // polled: FIFO 0 into the driver's ring
+    can.set_time(now_us);
     if (loader.service(now_us) == boot::BootAction::none) continue;
-    // reset or boot (a verified image): the answer out of its mailbox, then the decision again.
+    // reset or boot (a verified image): the answers out of the queue and their mailboxes, then
+    // the decision again.
+    const uint32_t flush_start = us.now_us32();
+    while (!loader.flush() && us.now_us32() - flush_start < 50'000u) {  // 11 frames: 1.5 ms
+    }
     (void)f4::wait_bits(f4::mmio::can<f4::addr::kCan1>().TSR, f4::can::kTsrTmeAll,
                         f4::can::kTsrTmeAll, 100'000);
-    t << "bootloader: reset";
+    t << "bootloader: reset (rx overruns " << static_cast<uint32_t>(can.stats().rx_dropped)
+      << ", answers lost " << loader.tx_failures() << ")";
     say(t);
     drain_console();
     tjc::target::system_reset();

@@ -3,8 +3,18 @@
 // bootloader's heartbeat: its state and why it stays). Generic over the flash and the CAN port:
 // the board's bootloader main, joint_sil's simulated bootloader and the tests run this loop.
 // Everything else on the bus is ignored (the bootloader has no drive to command).
+//
+// Answers are never dropped for want of a transmit mailbox: bxCAN has three, and while the host's
+// window of update_data frames wins arbitration (function 21 before update_status's 22) the
+// answers to them wait. They wait in a queue of kBootTxQueue here, moved into the port whenever
+// it takes one (every pass and after every frame). The host keeps at most its window of frames
+// unanswered, so the queue holds at most window + 2 (a heartbeat, an erase's end): it overflows
+// only with a window above kBootTxQueue + 1, and then drops the oldest answer (the newer carries
+// the later next_offset), counted in tx_failures(). docs/FIRMWARE.md, "CAN flow on bxCAN".
 #pragma once
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 
 #include "boot/bootloader.hpp"
@@ -14,6 +24,7 @@
 namespace tjc::boot {
 
 inline constexpr uint64_t kBootHeartbeatPeriodUs = 100'000;
+inline constexpr std::size_t kBootTxQueue = 8;
 
 template <hal::SectorFlash Flash, hal::CanPort Port>
 class BootloaderNode {
@@ -26,6 +37,7 @@ class BootloaderNode {
   // one sector per pass), sends the heartbeat when due. Returns what the caller must do next.
   BootAction service(uint64_t now_us) {
     BootAction action = BootAction::none;
+    (void)flush();
     hal::CanFrame frame;
     while (action == BootAction::none && port_.receive(frame) == hal::CanStatus::ok) {
       if (frame.extended || frame.remote || protocol::node_of(frame.id) != node_) continue;
@@ -44,7 +56,25 @@ class BootloaderNode {
   }
 
   const UpdateSession<Flash>& session() const { return session_; }
+  // Answers lost: the queue overflowed, or the port refused one for another reason than a full
+  // transmit queue (bus-off, closed).
   uint32_t tx_failures() const { return tx_failures_; }
+  std::size_t tx_queued() const { return tx_count_; }
+
+  // Moves queued answers into the port while it takes them; true when none is left (the caller
+  // of a reset or boot action loops on it first, so the answer goes out before the reset).
+  bool flush() {
+    while (tx_count_ > 0) {
+      hal::CanFrame out{};
+      const hal::CanStatus st =
+          encode(tx_[tx_head_], out) ? port_.send(out) : hal::CanStatus::invalid_frame;
+      if (st == hal::CanStatus::would_block) return false;
+      if (st != hal::CanStatus::ok) ++tx_failures_;
+      tx_head_ = (tx_head_ + 1) % kBootTxQueue;
+      --tx_count_;
+    }
+    return true;
+  }
 
  private:
   struct Visitor {
@@ -62,17 +92,24 @@ class BootloaderNode {
     }
   };
 
-  void send(const protocol::UpdateStatus& s) {
+  bool encode(const protocol::UpdateStatus& s, hal::CanFrame& out) const {
     protocol::Frame f;
-    if (protocol::encode_frame(s, node_, false, f) != protocol::EncodeStatus::ok) {
-      ++tx_failures_;
-      return;
-    }
-    hal::CanFrame out{};
+    if (protocol::encode_frame(s, node_, false, f) != protocol::EncodeStatus::ok) return false;
     out.id = f.id;
     out.length = f.length;
     for (uint8_t i = 0; i < f.length; ++i) out.data[i] = f.data[i];
-    if (port_.send(out) != hal::CanStatus::ok) ++tx_failures_;
+    return true;
+  }
+
+  void send(const protocol::UpdateStatus& s) {
+    if (tx_count_ == kBootTxQueue) {  // the oldest goes: the newest carries the later offset
+      ++tx_failures_;
+      tx_head_ = (tx_head_ + 1) % kBootTxQueue;
+      --tx_count_;
+    }
+    tx_[(tx_head_ + tx_count_) % kBootTxQueue] = s;
+    ++tx_count_;
+    (void)flush();
   }
 
   UpdateSession<Flash> session_;
@@ -81,6 +118,9 @@ class BootloaderNode {
   bool started_ = false;
   uint64_t last_heartbeat_us_ = 0;
   uint32_t tx_failures_ = 0;
+  std::array<protocol::UpdateStatus, kBootTxQueue> tx_{};
+  std::size_t tx_head_ = 0;
+  std::size_t tx_count_ = 0;
 };
 
 }  // namespace tjc::boot
