@@ -1,12 +1,20 @@
-add_executable(test_commission identify_test.cpp loop_model_test.cpp tune_test.cpp)
+add_executable(test_commission identify_test.cpp loop_model_test.cpp raw_stream_test.cpp tune_test.cpp)
 target_link_libraries(test_commission PRIVATE tjc_commission GTest::gtest_main tjc_warnings)
 gtest_discover_tests(test_commission TEST_PREFIX "commission." PROPERTIES LABELS "commission;tools")
 
 # The command line: refusals and a bad model say why and write nothing.
-add_test(NAME commission.cli_commission_over_can_refused
-  COMMAND jointctl --can vcan0 commission --report ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(commission.cli_commission_over_can_refused PROPERTIES LABELS "commission;cli"
-  PASS_REGULAR_EXPRESSION "in-process SIL \\(--sil 1\\) only")
+# Over the bus (--sil --over-bus: the CAN flow on the in-process bus) and from a recorded log.
+add_executable(test_commission_cli identify_cli_test.cpp)
+target_compile_definitions(test_commission_cli PRIVATE JOINTCTL="$<TARGET_FILE:jointctl>")
+target_link_libraries(test_commission_cli PRIVATE GTest::gtest_main tjc_warnings)
+add_dependencies(test_commission_cli jointctl)
+gtest_discover_tests(test_commission_cli TEST_PREFIX "commission.cli."
+                     PROPERTIES LABELS "commission;cli;sil")
+add_test(NAME commission.cli_from_log_not_a_log
+  COMMAND jointctl identify --from-log ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_model.toml
+          --report ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(commission.cli_from_log_not_a_log PROPERTIES LABELS "commission;cli"
+  PASS_REGULAR_EXPRESSION "bad_model.toml:1: .*no raw ticks of node 1")
 add_test(NAME commission.cli_tune_rejects_bad_model
   COMMAND jointctl tune --model ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_model.toml --dry-run)
 set_tests_properties(commission.cli_tune_rejects_bad_model PROPERTIES LABELS "commission;cli"

@@ -11,6 +11,7 @@
 
 #include "calibration.hpp"
 #include "exit_status.hpp"
+#include "temporary_params.hpp"
 #include "tool_common/exit_codes.hpp"
 #include "tool_common/numbers.hpp"
 
@@ -48,45 +49,6 @@ double mean_tail(const std::vector<double>& v, std::size_t n) {
 double mean_all(const std::vector<double>& v) {
   return mean_tail(v, v.size());
 }
-
-// Parameters calibrate changes for the pulse, and changes back whatever happens after.
-class Temporary {
- public:
-  Temporary(JointClient& c, uint8_t node) : c_(c), node_(node) {}
-  Temporary(const Temporary&) = delete;
-  Temporary& operator=(const Temporary&) = delete;
-  ~Temporary() { restore(); }
-
-  client::Status set(const char* name, uint32_t bits) {
-    const uint16_t id = id_of(name);
-    const auto old = c_.get_param(node_, id);
-    if (!old) return old.error();
-    saved_.emplace_back(id, old->bits);
-    const auto v = c_.set_param(node_, id, bits);
-    if (!v) return v.error();
-    return client::Done{};
-  }
-  // The drive off first (a write is refused while it is on), then the saved values, last first.
-  bool restore() {
-    if (saved_.empty()) return true;
-    // In fault the drive is off already and a disable is refused: the writes say what matters.
-    (void)c_.disable(node_);
-    bool ok = true;
-    for (auto it = saved_.rbegin(); it != saved_.rend(); ++it) {
-      if (!c_.set_param(node_, it->first, it->second)) {
-        ok = false;
-        std::fprintf(stderr, "jointctl: calibrate: could not restore parameter %u\n", it->first);
-      }
-    }
-    saved_.clear();
-    return ok;
-  }
-
- private:
-  JointClient& c_;
-  uint8_t node_;
-  std::vector<std::pair<uint16_t, uint32_t>> saved_;
-};
 
 }  // namespace
 
@@ -218,7 +180,7 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
   const double rest_link = rest.link_mean_rad, rest_torque = rest.torque_mean_nm;
   commission::PulseDeltas d;
   {
-    Temporary temp(c, node);
+    TemporaryParams temp(c, node, "calibrate");
     for (const auto& [name, bits] : std::vector<std::pair<const char*, uint32_t>>{
              {"compensation", 0u},
              {"deflection_mismatch_nm", p::param_bits(0.0f)},

@@ -4,6 +4,7 @@
 
 #include <cstdio>
 
+#include "cmd_identify.hpp"
 #include "commission/commission.hpp"
 #include "commission/report.hpp"
 #include "sil_config.hpp"
@@ -60,9 +61,13 @@ int load_sil(const std::string& path, const std::string& plant, sil::SilConfig* 
 
 void add_commission_commands(CLI::App& app, CommissionArgs& a) {
   a.identify = app.add_subcommand(
-      "identify", "identify the joint's model (rest, locked and free multisines; --sil only)");
+      "identify",
+      "identify the joint's model: --sil (rest, locked and free multisines), over CAN or "
+      "--over-bus (rest and locked: the link in its fixture), or --from-log FILE");
   a.identify->add_option("--report", a.report_dir, "write DIR/model.toml and DIR/report.md")
       ->required();
+  a.identify->add_option("--from-log", a.from_log,
+                         "fit a candump log of an earlier identify run (its raw-tick stream)");
   a.tune = app.add_subcommand("tune", "design the torque loop from a model TOML");
   a.tune->add_option("--model", a.model_path, "model TOML (identify's model.toml)")->required();
   a.tune->add_option("-o,--output", a.tuned_out, "tuned joint_sil configuration to write");
@@ -70,11 +75,19 @@ void add_commission_commands(CLI::App& app, CommissionArgs& a) {
       ->check(tools::finite_range(1.0, 200.0));
   a.tune->add_flag("--dry-run", a.dry_run, "design and check, write nothing");
   a.commission = app.add_subcommand(
-      "commission", "calibrate -> identify -> tune -> verify in one run (--sil only)");
+      "commission", "calibrate -> identify -> tune -> verify in one run (--sil, CAN, --over-bus)");
   a.commission->add_option("--report", a.report_dir, "output directory (must exist)")->required();
   a.commission->add_option("--bandwidth", a.bandwidth_hz, "target bandwidth, Hz")
       ->check(tools::finite_range(1.0, 200.0));
-  a.commission->add_flag("--dry-run", a.dry_run, "run everything, write only report.md");
+  a.commission->add_flag("--dry-run", a.dry_run,
+                         "run everything, write nothing to the joint (--sil: only report.md)");
+  a.commission->add_flag("--coarse", a.coarse, "tune on a ~30x smaller grid (a slow host)");
+  a.commission->add_flag("--store", a.store, "over the bus: store the tuned parameters");
+  for (CLI::App* sub : {a.identify, a.commission}) {
+    sub->add_flag("--no-plots", a.no_plots, "report.md without its PNG plots");
+    sub->add_flag("--over-bus", a.over_bus,
+                  "with --sil: through the protocol as over CAN (rest and locked only)");
+  }
 }
 
 std::optional<int> run_commission_commands(const CommissionArgs& a, int sil,
@@ -87,20 +100,18 @@ std::optional<int> run_commission_commands(const CommissionArgs& a, int sil,
     std::fprintf(stderr, "jointctl: identify, tune and commission each run alone\n");
     return tools::kUsage;
   }
-  if ((identify || commission) && sil == 0) {
-    std::fprintf(stderr,
-                 "jointctl: %s runs on the in-process SIL (--sil 1) only in this version; over "
-                 "CAN it needs the model parameters (issue 18 item 1)\n",
-                 identify ? "identify" : "commission");
-    return tools::kUsage;
-  }
-  if ((identify || commission) && (sil != 1 || node != 1)) {
-    std::fprintf(stderr, "jointctl: commissioning takes one joint: --sil 1 (node 1)\n");
-    return tools::kUsage;
-  }
   if ((identify || commission) && !is_directory(a.report_dir)) {
     std::fprintf(stderr, "jointctl: --report %s: not a directory\n", a.report_dir.c_str());
     return tools::kOutput;
+  }
+  if (identify && !a.from_log.empty()) {
+    return run_identify_from_log(a, static_cast<uint8_t>(node), sil_config);
+  }
+  // Through the protocol: run in main's subcommand loop on its transport (run_commission_on_bus).
+  if ((identify || commission) && (sil == 0 || a.over_bus)) return std::nullopt;
+  if ((identify || commission) && (sil != 1 || node != 1)) {
+    std::fprintf(stderr, "jointctl: commissioning takes one joint: --sil 1 (node 1)\n");
+    return tools::kUsage;
   }
   commission::TuneOptions topts;
   topts.bandwidth_hz = a.bandwidth_hz;
@@ -116,33 +127,7 @@ std::optional<int> run_commission_commands(const CommissionArgs& a, int sil,
     c.identify = commission::identify_on_sil(truth, firmware, commission::scales_of(truth), true);
     c.problems = c.identify.id.problems;
     for (const auto& l : c.identify.log) std::printf("%s\n", l.c_str());
-    tools::OutputFile md;
-    if (!md.open(a.report_dir + "/report.md")) {
-      std::fprintf(stderr, "jointctl: %s\n", md.error().c_str());
-      return tools::kOutput;
-    }
-    md.write(commission::report_markdown(c));
-    if (!md.close()) {
-      std::fprintf(stderr, "jointctl: %s\n", md.error().c_str());
-      return tools::kOutput;
-    }
-    if (!c.ok()) {
-      for (const auto& p : c.problems) std::fprintf(stderr, "jointctl: identify: %s\n", p.c_str());
-      std::fprintf(stderr, "jointctl: identify: nothing written but report.md\n");
-      return tools::kNegative;
-    }
-    tools::OutputFile mt;
-    if (!mt.open(a.report_dir + "/model.toml")) {
-      std::fprintf(stderr, "jointctl: %s\n", mt.error().c_str());
-      return tools::kOutput;
-    }
-    mt.write(commission::model_to_toml(c.identify.id.model));
-    if (!mt.close()) {
-      std::fprintf(stderr, "jointctl: %s\n", mt.error().c_str());
-      return tools::kOutput;
-    }
-    std::printf("model: %s/model.toml\n", a.report_dir.c_str());
-    return tools::kOk;
+    return write_identification(a, c);
   }
 
   if (tune) {
@@ -209,6 +194,8 @@ std::optional<int> run_commission_commands(const CommissionArgs& a, int sil,
   } else if (std::string e = commission::write_report(a.report_dir, truth, c); !e.empty()) {
     std::fprintf(stderr, "jointctl: %s\n", e.c_str());
     return tools::kOutput;
+  } else if (const int rc = add_plots(a, c); rc != tools::kOk) {
+    return rc;
   }
   return c.ok() ? tools::kOk : tools::kNegative;
 }

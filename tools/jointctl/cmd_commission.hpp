@@ -1,7 +1,7 @@
 // jointctl identify / tune / commission: the commissioning flow (tools/commission). identify and
-// commission run on the in-process SIL joint (--sil, its plant from --sil-config); over CAN they
-// refuse for now (the flow needs the parameter writes of issue 18 item 1). tune needs no joint:
-// it designs from a model TOML.
+// commission run on the in-process SIL joint (--sil, its plant from --sil-config) experiment by
+// experiment, or through the protocol (over CAN, or --sil with --over-bus: cmd_identify.hpp);
+// identify --from-log fits a recorded log. tune needs no joint: it designs from a model TOML.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -19,6 +19,11 @@ struct CommissionArgs {
   std::string tuned_out;
   double bandwidth_hz = 0;
   bool dry_run = false;
+  std::string from_log;   // identify --from-log: a recorded candump log, no joint
+  bool no_plots = false;  // report.md without its PNGs (no plotter, e.g. in the VM)
+  bool over_bus = false;  // with --sil: through the protocol, as over CAN (cmd_identify.hpp)
+  bool coarse = false;    // tune on the small grid (a slow host: the VM)
+  bool store = false;     // commission over the bus: store the written parameters
 };
 
 void add_commission_commands(CLI::App& app, CommissionArgs& args);

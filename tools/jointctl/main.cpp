@@ -17,6 +17,7 @@
 #include "cmd_calibrate.hpp"
 #include "cmd_commission.hpp"
 #include "cmd_dashboard.hpp"
+#include "cmd_identify.hpp"
 #include "cmd_params_toml.hpp"
 #include "cmd_update.hpp"
 #include "exit_status.hpp"
@@ -471,6 +472,9 @@ int main(int argc, char** argv) {
       rc = jointctl::run_dashboard(c, recorder, *bus, log_iface, dashboard_args);
     } else if (sub == cmd_calibrate) {
       rc = jointctl::run_calibrate(c, node, calibrate_options);
+    } else if (const auto crc =
+                   jointctl::run_commission_on_bus(commission_args, sub, c, node, o.sil_config)) {
+      rc = *crc;
     } else if (sub == cmd_latency) {
       const auto st =
           c.latency(node, latency_count, static_cast<uint64_t>(latency_interval_ms * 1000));

@@ -5,6 +5,7 @@
 #include <complex>
 #include <cstdio>
 
+#include "commission/raw_stream.hpp"
 #include "scenarios.hpp"
 
 namespace tjc::commission {
@@ -57,7 +58,7 @@ IdentifyRun identify_on_sil(const sil::SilConfig& truth, const app::JointConfig&
   // Locked: 3-100 Hz, halving the amplitude while the drive saturates or the joint faults.
   LockedFit lf;
   for (double peak = 4.0; peak >= 0.49; peak /= 2) {
-    const Multisine ms = make_multisine(3, 100, 30, 1.0, peak);
+    const Multisine ms = locked_excitation(peak);
     Experiment x;
     x.duration_s = 4.0;
     x.reference = [&](double t) { return ms(t); };

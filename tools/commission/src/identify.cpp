@@ -275,6 +275,32 @@ LockedFit fit_locked(const Signals& s, double offset_nm, const Multisine& excita
   f.motor_residual_rms_nm = l.rms;
   f.motor_fit_r2 = l.r2;
   f.lines_hz = excitation.freq_hz;
+  {
+    // The model's u at the lines (the motor equation through the hold and delay, inverted),
+    // synthesised over the last period with the measured mean.
+    std::vector<C> um(lines);
+    for (size_t i = 0; i < lines; ++i) {
+      const double wT = 2 * kPi * excitation.freq_hz[i] * T;
+      const double om = 2 * kPi * excitation.freq_hz[i];
+      const C rhs = l.beta(0) * -om * om * th[i] + l.beta(1) * C(0, om) * th[i] +
+                    l.beta(2) * tq[i] + l.beta(3) * sg[i];
+      um[i] = rhs / (std::sin(wT / 2) / (wT / 2) * std::polar(1.0, -wT * d0));
+    }
+    double mean = 0;
+    for (size_t k = first; k < first + count; ++k) mean += s.u[k];
+    mean /= static_cast<double>(count);
+    const size_t a = first + count - per;
+    for (size_t k = a; k < first + count; ++k) {
+      double v = mean;
+      for (size_t i = 0; i < lines; ++i) {
+        const double wT = 2 * kPi * excitation.freq_hz[i] * T;
+        v += (um[i] * std::polar(1.0, wT * static_cast<double>(k - first))).real();
+      }
+      f.period_time_s.push_back(static_cast<double>(k - a) * T);
+      f.period_u_nm.push_back(s.u[k]);
+      f.period_model_nm.push_back(v);
+    }
+  }
   f.theta = th;
   f.tau = tq;
   f.u = u;

@@ -70,6 +70,9 @@ struct LockedFit {
   // The spectra at the excitation's lines (the report's measured frequency response).
   std::vector<double> lines_hz;
   std::vector<std::complex<double>> theta, tau, u;
+  // The last whole period in the time domain: the drive's torque as measured and as the fitted
+  // motor equation gives it from the measured motion and torque (the report's time-domain plot).
+  std::vector<double> period_time_s, period_u_nm, period_model_nm;
   std::string problem;
 };
 struct Multisine;

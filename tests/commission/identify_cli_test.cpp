@@ -1,0 +1,259 @@
+// jointctl identify / commission through the protocol (--sil --over-bus: the flow that runs over
+// CAN, on the in-process bus) and identify --from-log: the real binary, its files and its exit
+// status. The VM test (tests/commission/vm_commission.sh) runs the same flow over vcan.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path scratch(const std::string& name) {
+  const fs::path p =
+      fs::temp_directory_path() / ("identify_cli_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove_all(p);
+  return p;
+}
+
+fs::path dir(const std::string& name) {
+  const fs::path p = scratch(name);
+  fs::create_directories(p);
+  return p;
+}
+
+fs::path write(const std::string& name, const std::string& text) {
+  const fs::path p = scratch(name);
+  std::ofstream(p) << text;
+  return p;
+}
+
+struct Outcome {
+  int status;
+  std::string out;  // stdout and stderr
+};
+
+Outcome jointctl(const std::string& args) {
+  const std::string cmd = std::string(JOINTCTL) + " " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  EXPECT_NE(pipe, nullptr);
+  std::string out;
+  char buf[4096];
+  size_t n = 0;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
+  const int raw = pclose(pipe);
+  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, out};
+}
+
+std::string read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// model.toml's values by key ("gear_ratio" -> 99.7).
+std::map<std::string, double> model_values(const fs::path& p) {
+  std::map<std::string, double> v;
+  std::ifstream in(p);
+  std::string line, key;
+  while (std::getline(in, line)) {
+    if (line.rfind("[model.", 0) == 0) key = line.substr(7, line.size() - 8);
+    if (line.rfind("value = ", 0) == 0) v[key] = std::stod(line.substr(8));
+  }
+  return v;
+}
+
+// The parameters a file carries, as `params --format toml` prints them (the part from the first
+// table on: jointctl's own lines come before).
+std::string params_part(const std::string& out) {
+  const size_t at = out.find("\n[board]");
+  return at == std::string::npos ? std::string() : out.substr(at);
+}
+
+bool is_png(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  char magic[8] = {};
+  in.read(magic, 8);
+  return in && std::string(magic + 1, 3) == "PNG" && fs::file_size(p) > 2000;
+}
+
+// A joint unlike the paper's, its link in the fixture, a sensor offset.
+const char* kLockedJoint =
+    "[plant]\nlink_locked = true\ngear_ratio = 80\nmotor_inertia_kg_m2 = 4.33e-6\n"
+    "joint_stiffness_nm_per_rad = 37.0\n[torque_sensor]\noffset_nm = 0.4\n";
+
+// What a fresh joint carries (the same for every --sil 1 run: the firmware's defaults).
+const std::string& fresh_params() {
+  static const std::string p = params_part(jointctl("--sil 1 params --format toml").out);
+  return p;
+}
+
+TEST(IdentifyOverBus, FitsALockedJointAndRestoresItsParameters) {
+  const fs::path plant = write("locked.toml", kLockedJoint);
+  const fs::path report = dir("report");
+  const fs::path log = scratch("id.log");
+  const Outcome r =
+      jointctl("--sil 1 --plant " + plant.string() + " --record " + log.string() +
+               " identify --over-bus --report " + report.string() + " params --format toml");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("the joint is left disabled, its parameters as before (read back)"),
+            std::string::npos)
+      << r.out;
+  // Left as found: the identification controller and the raw stream were temporary.
+  ASSERT_FALSE(fresh_params().empty());
+  EXPECT_EQ(params_part(r.out), fresh_params());
+  const auto m = model_values(report / "model.toml");
+  // The locked record alone: n from the motor equation with the sensor gain taken as 1.
+  EXPECT_NEAR(m.at("gear_ratio") / 80, 1, 0.03);
+  EXPECT_NEAR(m.at("motor_inertia_kg_m2") / 4.33e-6, 1, 0.03);
+  EXPECT_NEAR(m.at("joint_stiffness_nm_per_rad") / 37.0, 1, 0.05);
+  EXPECT_NEAR(m.at("torque_offset_nm"), 0.4, 0.02);
+  EXPECT_NEAR(m.at("delay_s"), 1.5e-3, 0.1e-3);
+  // The report links its plots, relative to itself, and they are PNGs.
+  const std::string md = read(report / "report.md");
+  for (const char* png : {"bode.png", "time_fit.png", "residuals.png"}) {
+    EXPECT_NE(md.find(std::string("](") + png + ")"), std::string::npos) << png;
+    EXPECT_TRUE(is_png(report / png)) << png;
+  }
+
+  // The same record read back from jointctl's log: the same fit (the log's parts are cut from
+  // the drive states, a tick or two apart from the live run's).
+  const fs::path offline = dir("offline");
+  Outcome o =
+      jointctl("identify --from-log " + log.string() + " --no-plots --report " + offline.string());
+  ASSERT_EQ(o.status, 0) << o.out;
+  EXPECT_NE(o.out.find("0 lines rejected"), std::string::npos) << o.out;
+  const auto mo = model_values(offline / "model.toml");
+  for (const auto& [key, value] : m) {
+    EXPECT_NEAR(mo.at(key), value, 0.01 * std::fabs(value) + 2e-3 * (key == "torque_offset_nm"))
+        << key;
+  }
+  EXPECT_FALSE(fs::exists(offline / "bode.png"));
+
+  // A corrupt line and a lost tick: the line is rejected with its number, the tick filled, the
+  // fit still made.
+  std::ifstream in(log);
+  std::string text, line;
+  bool dropped = false;
+  for (int n = 1; std::getline(in, line); ++n) {
+    if (n == 4000) text += "(0000000000.983011) sil 281#zz R\n";
+    // One raw_tick_torque (0x2C1): half a tick lost.
+    if (n >= 8000 && !dropped && line.find(" 2C1#") != std::string::npos) {
+      dropped = true;
+      continue;
+    }
+    text += line + "\n";
+  }
+  const fs::path bad = write("bad.log", text);
+  const fs::path again = dir("again");
+  o = jointctl("identify --from-log " + bad.string() + " --no-plots --report " + again.string());
+  EXPECT_EQ(o.status, 0) << o.out;
+  EXPECT_NE(o.out.find("bad.log:4000:"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("1 lines rejected"), std::string::npos) << o.out;
+  EXPECT_NE(o.out.find("(1 lost and interpolated)"), std::string::npos) << o.out;
+  EXPECT_TRUE(fs::exists(again / "model.toml"));
+  fs::remove_all(report);
+  fs::remove_all(offline);
+  fs::remove_all(again);
+  fs::remove(log);
+  fs::remove(bad);
+}
+
+// What cannot be fitted says why, writes no model and leaves the joint as it was, disabled.
+TEST(IdentifyOverBus, RefusesWhatCannotBeFitted) {
+  struct Case {
+    const char* name;
+    const char* plant;
+    const char* why;
+  };
+  for (const Case& c : {
+           Case{"free", "[plant]\nlink_locked = false\n", "it is not locked (fixture?)"},
+           Case{"saturated", "[plant]\nlink_locked = true\n[drive]\nmax_torque_nm = 0.004\n",
+                "the drive saturated"},
+           Case{"noisy", "[plant]\nlink_locked = true\n[torque_sensor]\nnoise_std_nm = 0.6\n",
+                "noisy"},
+       }) {
+    const fs::path plant = write(std::string(c.name) + ".toml", c.plant);
+    const fs::path report = dir(std::string(c.name) + "_report");
+    const Outcome r = jointctl("--sil 1 --plant " + plant.string() +
+                               " identify --over-bus --no-plots --report " + report.string());
+    EXPECT_EQ(r.status, 1) << c.name << "\n" << r.out;
+    EXPECT_NE(r.out.find(c.why), std::string::npos) << c.name << "\n" << r.out;
+    EXPECT_NE(r.out.find("nothing written but report.md"), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(report / "model.toml")) << c.name;
+    EXPECT_TRUE(fs::exists(report / "report.md")) << c.name;
+    // Left as found, read back: the drive off (in fault for the noisy sensor, which trips the
+    // firmware's noise check), the parameters as before.
+    EXPECT_NE(r.out.find(", its parameters as before (read back)"), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find("the joint is left enabled"), std::string::npos) << r.out;
+    fs::remove_all(report);
+    fs::remove(plant);
+  }
+}
+
+TEST(IdentifyOverBus, RefusesAJointWithItsDriveEnabled) {
+  const fs::path plant = write("enabled.toml", "[plant]\nlink_locked = true\n");
+  const fs::path report = dir("enabled_report");
+  const Outcome r = jointctl("--sil 1 --plant " + plant.string() +
+                             " mode torque enable identify --over-bus --report " + report.string());
+  EXPECT_EQ(r.status, 4) << r.out;
+  EXPECT_NE(r.out.find("drive enabled: disable it first"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::is_empty(report));
+  fs::remove_all(report);
+  fs::remove(plant);
+}
+
+TEST(IdentifyFromLog, SaysWhatALogLacks) {
+  // A log without the raw stream (telemetry only).
+  const fs::path log = scratch("telemetry.log");
+  ASSERT_EQ(jointctl("--sil 1 record -d 0.2 -o " + log.string()).status, 0);
+  const fs::path report = dir("lacks");
+  Outcome r = jointctl("identify --from-log " + log.string() + " --report " + report.string());
+  EXPECT_EQ(r.status, 8) << r.out;
+  EXPECT_NE(r.out.find("has no raw ticks of node 1"), std::string::npos) << r.out;
+  r = jointctl("identify --from-log " + scratch("missing.log").string() + " --report " +
+               report.string());
+  EXPECT_EQ(r.status, 8) << r.out;
+  fs::remove(log);
+  fs::remove_all(report);
+}
+
+// commission through the protocol: identify, tune on the identified model, the tuned
+// parameters written to the joint (--dry-run: none).
+TEST(CommissionOverBus, WritesTheTunedParametersUnlessDryRun) {
+  const fs::path plant = write("commission.toml", kLockedJoint);
+  const fs::path report = dir("commission");
+  Outcome r = jointctl("--sil 1 --plant " + plant.string() +
+                       " commission --over-bus --coarse --dry-run --no-plots --report " +
+                       report.string() + " params --format toml");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("dry run: nothing written to the joint"), std::string::npos) << r.out;
+  EXPECT_EQ(params_part(r.out), fresh_params());
+  for (const char* f : {"model.toml", "tuned.toml", "report.md", "summary.json"}) {
+    EXPECT_TRUE(fs::exists(report / f)) << f;
+  }
+  r = jointctl("--sil 1 --plant " + plant.string() +
+               " commission --over-bus --coarse --no-plots --report " + report.string() +
+               " params --format toml");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("parameters written"), std::string::npos) << r.out;
+  const std::string after = params_part(r.out);
+  EXPECT_NE(after, fresh_params());
+  // The fault model follows the identified joint (n = 80, not the paper's 100).
+  const size_t at = after.find("gear_ratio = ");
+  ASSERT_NE(at, std::string::npos) << after;
+  EXPECT_NEAR(std::stod(after.substr(at + 13)), 80, 2.5) << after;
+  fs::remove_all(report);
+  fs::remove(plant);
+}
+
+}  // namespace

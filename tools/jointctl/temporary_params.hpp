@@ -1,0 +1,58 @@
+// Parameters a command changes for an experiment (calibrate's pulse, identify's fit) and changes
+// back whatever happens after: restore() (or the destructor) disables the drive first (a write is
+// refused while it is on), then writes the saved values, last first.
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <utility>
+#include <vector>
+
+#include "joint_client.hpp"
+
+namespace tjc::jointctl {
+
+class TemporaryParams {
+ public:
+  TemporaryParams(client::JointClient& c, uint8_t node, const char* who)
+      : c_(c), node_(node), who_(who) {}
+  TemporaryParams(const TemporaryParams&) = delete;
+  TemporaryParams& operator=(const TemporaryParams&) = delete;
+  ~TemporaryParams() { restore(); }
+
+  client::Status set(const char* name, uint32_t bits) {
+    const protocol::ParamInfo* info = client::JointClient::find_param(name);
+    if (info == nullptr) {
+      return client::ClientError{client::ErrorCode::invalid_argument,
+                                 std::string("no parameter ") + name};
+    }
+    const auto old = c_.get_param(node_, info->id);
+    if (!old) return old.error();
+    saved_.emplace_back(info->id, old->bits);
+    const auto v = c_.set_param(node_, info->id, bits);
+    if (!v) return v.error();
+    return client::Done{};
+  }
+  bool restore() {
+    if (saved_.empty()) return true;
+    // In fault the drive is off already and a disable is refused: the writes say what matters.
+    (void)c_.disable(node_);
+    bool ok = true;
+    for (auto it = saved_.rbegin(); it != saved_.rend(); ++it) {
+      if (!c_.set_param(node_, it->first, it->second)) {
+        ok = false;
+        std::fprintf(stderr, "jointctl: %s: could not restore parameter %u\n", who_, it->first);
+      }
+    }
+    saved_.clear();
+    return ok;
+  }
+
+ private:
+  client::JointClient& c_;
+  uint8_t node_;
+  const char* who_;
+  std::vector<std::pair<uint16_t, uint32_t>> saved_;
+};
+
+}  // namespace tjc::jointctl
