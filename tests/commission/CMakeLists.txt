@@ -27,3 +27,15 @@ add_test(NAME commission.cli_commission_report_dir_missing
   COMMAND jointctl --sil 1 commission --report ${CMAKE_CURRENT_BINARY_DIR}/does-not-exist)
 set_tests_properties(commission.cli_commission_report_dir_missing PROPERTIES
   LABELS "commission;cli" PASS_REGULAR_EXPRESSION "not a directory")
+
+# Over vcan in the VM (label vm): identify, --from-log, commission, calibrate against joint_sil
+# --can, and their refusals. The TIMEOUT is ~2.5x a run on a lightly loaded host.
+if(TARGET tjc::socketcan AND TARGET joint_sil)
+  tjc_add_vm_test(NAME commission_vcan SCRIPT vm_commission.sh PROGRAMS joint_sil jointctl
+                  FILES ${PROJECT_SOURCE_DIR}/tests/bus_tools/bus_lib.sh=/test/bus_lib.sh
+                        ${PROJECT_SOURCE_DIR}/tests/bus_tools/vm_joint.toml=/test/vm_joint.toml
+                        ${CMAKE_CURRENT_SOURCE_DIR}/data/plant_n80.toml=/test/plant_n80.toml
+                        ${CMAKE_CURRENT_SOURCE_DIR}/data/plant_offset.toml=/test/plant_offset.toml
+                        ${CMAKE_CURRENT_SOURCE_DIR}/data/plant_inverted.toml=/test/plant_inverted.toml
+                  TIMEOUT 900 LABELS commission)
+endif()

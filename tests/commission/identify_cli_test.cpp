@@ -125,8 +125,8 @@ TEST(IdentifyOverBus, FitsALockedJointAndRestoresItsParameters) {
     EXPECT_TRUE(is_png(report / png)) << png;
   }
 
-  // The same record read back from jointctl's log: the same fit (the log's parts are cut from
-  // the drive states, a tick or two apart from the live run's).
+  // The same record read back from jointctl's log: the same fit (the live run fits its whole
+  // record the way --from-log fits the log).
   const fs::path offline = dir("offline");
   Outcome o =
       jointctl("identify --from-log " + log.string() + " --no-plots --report " + offline.string());
@@ -134,8 +134,7 @@ TEST(IdentifyOverBus, FitsALockedJointAndRestoresItsParameters) {
   EXPECT_NE(o.out.find("0 lines rejected"), std::string::npos) << o.out;
   const auto mo = model_values(offline / "model.toml");
   for (const auto& [key, value] : m) {
-    EXPECT_NEAR(mo.at(key), value, 0.01 * std::fabs(value) + 2e-3 * (key == "torque_offset_nm"))
-        << key;
+    EXPECT_NEAR(mo.at(key), value, 1e-7 * std::fabs(value)) << key;
   }
   EXPECT_FALSE(fs::exists(offline / "bode.png"));
 

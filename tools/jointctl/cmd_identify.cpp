@@ -188,11 +188,11 @@ BusRun identify_on_bus(JointClient& c, uint8_t node, const sil::SilConfig& like,
     next_heartbeat = c.bus().now_us() + 20'000;
     return c.host_heartbeat(node);
   };
-  // Waits for `ticks` raw ticks (bus time bounded: a joint far slower than real time still
-  // finishes, a silent one does not hang).
+  // Waits until `ticks` raw ticks were seen since the record began (bus time bounded: a joint far
+  // slower than real time still finishes, a silent one does not hang).
   const auto collect = [&](uint64_t ticks, const std::function<client::Status()>& each,
                            std::string* problem) -> client::Status {
-    const uint64_t deadline = c.bus().now_us() + 60'000'000 + ticks * 50'000;
+    const uint64_t deadline = c.bus().now_us() + 60'000'000 + (ticks - raw.seen()) * 50'000;
     while (raw.seen() < ticks) {
       if (c.bus().now_us() > deadline) {
         *problem = fmt("the raw stream stopped (%.0f of %.0f ticks)",
@@ -207,7 +207,9 @@ BusRun identify_on_bus(JointClient& c, uint8_t node, const sil::SilConfig& like,
     return client::Done{};
   };
 
-  // 1. Rest, drive off.
+  // 1. Rest, drive off. One record from here on (raw_stream was the last write): the attempts'
+  // fits decide the amplitude, the identification is made from the whole record exactly as
+  // --from-log makes it from a log of the run.
   raw.clear();
   std::string problem;
   s = collect(
@@ -216,7 +218,6 @@ BusRun identify_on_bus(JointClient& c, uint8_t node, const sil::SilConfig& like,
     out.rc = say(s.error(), who);
     return out;
   }
-  raw.flush();
   const std::vector<RawTick> rest_ticks = raw.ticks();
   commission::RestFit rf = fit_rest(commission::to_signals(rest_ticks, *scales));
   if (!problem.empty()) rf.problem = problem;
@@ -234,15 +235,15 @@ BusRun identify_on_bus(JointClient& c, uint8_t node, const sil::SilConfig& like,
       const commission::Multisine ms = commission::locked_excitation(peak);
       if (s = c.select_mode(node, p::Mode::torque); !s) break;
       if (s = c.torque(node, 0.0f); !s) break;
+      const size_t attempt_from = raw.ticks().size();
       if (s = c.enable(node); !s) break;
-      raw.clear();
       const client::JointView& v = c.view(node);
       const double q0 = v.fast ? static_cast<double>(v.fast->link_angle_rad) : 0.0;
       const uint64_t start_us = c.bus().now_us();
       uint64_t sent_for = ~uint64_t{0};
       problem.clear();
       s = collect(
-          kLockedTicks + 50,
+          raw.seen() + kLockedTicks + 50,
           [&]() -> client::Status {
             if (v.fast && v.fast->state == p::State::fault) {
               const uint16_t faults = v.fault_report ? v.fault_report->faults : uint16_t{0};
@@ -262,14 +263,23 @@ BusRun identify_on_bus(JointClient& c, uint8_t node, const sil::SilConfig& like,
             return c.torque(node, static_cast<float>(ms(static_cast<double>(k + 1) * T)));
           },
           &problem);
+      // Unload the spring before the drive goes off (friction would hold it wound, and the next
+      // rest record would read the wound torque as the sensor's offset): zero torque for 0.3 s.
+      if (s && problem.empty()) {
+        const uint64_t until = raw.seen() + 300;
+        std::string late;
+        s = collect(
+            until, [&] { return c.torque(node, 0.0f); }, &late);
+      }
       (void)c.disable(node);
       c.listen(20'000);
-      raw.flush();
       if (!s) break;
-      const std::vector<RawTick> locked = enabled_run(raw.ticks());
+      const std::vector<RawTick> locked = enabled_run(std::vector<RawTick>(
+          raw.ticks().begin() + static_cast<long>(attempt_from), raw.ticks().end()));
       lf = fit_locked(commission::to_signals(locked, *scales), rf.offset_nm.value, ms);
       if (!problem.empty()) lf.problem = problem;
-      if (const std::string lost = filled_problem(raw.filled(), raw.ticks().size(), "locked");
+      if (const std::string lost =
+              filled_problem(raw.filled(), raw.ticks().size(), "rest and locked");
           lf.problem.empty() && !lost.empty()) {
         lf.problem = lost;
       }
@@ -313,7 +323,13 @@ BusRun identify_on_bus(JointClient& c, uint8_t node, const sil::SilConfig& like,
                     (now->state == p::State::fault ? "in fault (drive off)"
                                                    : std::string(p::to_string(now->state))) +
                     ", its parameters as before (read back)");
-  run.id = commission::combine(rf, lf, nullptr, *scales);
+  raw.flush();
+  const commission::RecordParts parts = commission::split_record(raw.ticks(), 200, 3000);
+  if (rf.problem.empty() && lf.problem.empty() && parts.problem.empty()) {
+    run.id = commission::identify_locked(parts.rest, parts.locked, *scales);
+  } else {
+    run.id = commission::combine(rf, lf, nullptr, *scales);
+  }
   return out;
 }
 
