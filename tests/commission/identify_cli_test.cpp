@@ -255,4 +255,13 @@ TEST(CommissionOverBus, WritesTheTunedParametersUnlessDryRun) {
   fs::remove(plant);
 }
 
+// calibrate's pulse leaves the free link swinging; the joint must still be disabled and free of
+// faults a second later (the parameters are restored with the link at rest: a spring-model zero
+// taken while it swings tripped the drift rule's deflection_mismatch after 0.5 s).
+TEST(Calibrate, LeavesTheJointDisabledWithoutAFault) {
+  const Outcome r = jointctl("--sil 1 calibrate --no-store stream -d 1 -o /dev/null faults");
+  EXPECT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("node 1: disabled, faults: none"), std::string::npos) << r.out;
+}
+
 }  // namespace

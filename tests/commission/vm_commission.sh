@@ -6,7 +6,7 @@
 #     commission writes the tuned parameters (the fault model's gear ratio becomes ~80).
 #  B. Link free: calibrate measures the sensor offset and link zero the plant has, writes them
 #     (not stored: no --param-store); identify refuses ("not locked") and changes nothing.
-#  C. Motor encoder mounted the wrong way: calibrate refuses and names the parameter.
+#  C. Motor encoder mounted the wrong way: calibrate refuses, names the parameter, writes nothing.
 # TCG runs joint_sil at 300-550 ticks/s beside jointctl, so every wait is bounded generously and
 # the fit is held to looser bounds than the host tests (tests/commission/identify_cli_test.cpp):
 # the flow and what is left on the joint are what this checks.
@@ -134,6 +134,10 @@ cat /tmp/inv.txt
 grep -q "motor_encoder_inverted = true" /tmp/inv.txt || fail "calibrate does not name the fix"
 params_toml /tmp/after.toml
 diff /tmp/before.toml /tmp/after.toml || fail "the refused calibrate changed the joint's parameters"
-expect_output "node 1: disabled" timeout 30 jointctl --can vcan0 $JC_TIMEOUT faults
+# The drive is off. With the motor encoder the wrong way round the restored deflection check sees
+# the sensors disagree, and the joint may latch deflection_mismatch: that is the check working.
+out=$(timeout 30 jointctl --can vcan0 $JC_TIMEOUT faults 2>&1) || true
+echo "$out"
+echo "$out" | grep -Eq "node 1: (disabled|fault)" || fail "the joint's drive is not off"
 stop_sil
 step "done"

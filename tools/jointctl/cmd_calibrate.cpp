@@ -213,6 +213,25 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
         break;
       }
     }
+    // The readings at the end of the pulse (what follows is the link swinging back).
+    d.joint_torque_nm = mean_tail(rec.torque, 10) - rest_torque;
+    d.link_angle_rad = mean_tail(rec.link, 10) - rest_link;
+    d.motor_angle_rad = mean_tail(rec.motor, 1) - rest_motor;
+    // Restored only once the link has come to rest (at most 5 s): a parameter write re-zeroes the
+    // firmware's spring model against the sensor, and a zero taken while the link still swings
+    // after the pulse is off by its damping torque, which the drift rule (deflection_drift_nm)
+    // then reports as a deflection_mismatch half a second later.
+    (void)c.disable(node);
+    {
+      const uint64_t give_up = c.bus().now_us() + 5'000'000;
+      uint64_t still_since = c.bus().now_us();
+      while (c.bus().now_us() < give_up && c.bus().now_us() - still_since < 100'000) {
+        c.listen(5'000);
+        const client::JointView& v = c.view(node);
+        if (v.fast && std::fabs(static_cast<double>(v.fast->link_velocity_rad_s)) > 0.02)
+          still_since = c.bus().now_us();
+      }
+    }
     if (!temp.restore()) {
       std::fprintf(stderr,
                    "jointctl: calibrate: node %u: the pulse's settings could not all be "
@@ -228,9 +247,6 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
                    node, client::fault_names(v.fault_report ? v.fault_report->faults : 0).c_str());
       return tools::kFault;
     }
-    d.joint_torque_nm = mean_tail(rec.torque, 10) - rest_torque;
-    d.link_angle_rad = mean_tail(rec.link, 10) - rest_link;
-    d.motor_angle_rad = mean_tail(rec.motor, 1) - rest_motor;
   }
   std::printf("  pulse %.3g Nm for %.3g s: motor %+.4f rad, link %+.5f rad, torque %+.4f Nm\n",
               o.pulse_nm, o.pulse_s, d.motor_angle_rad, d.link_angle_rad, d.joint_torque_nm);
