@@ -242,9 +242,14 @@ TEST(CommissionOverBus, WritesTheTunedParametersUnlessDryRun) {
   }
   r = jointctl("--sil 1 --plant " + plant.string() +
                " commission --over-bus --coarse --no-plots --report " + report.string() +
-               " params --format toml");
+               " faults params --format toml");
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("parameters written"), std::string::npos) << r.out;
+  // Kept only after a locked step on the joint with them: within 30 % (the SIL's joint: ~8 %).
+  const size_t os = r.out.find("on the joint: 2 Nm locked step, overshoot ");
+  ASSERT_NE(os, std::string::npos) << r.out;
+  EXPECT_LT(std::stod(r.out.substr(os + 42)), 30.0) << r.out;
+  EXPECT_NE(r.out.find("node 1: disabled"), std::string::npos) << r.out;
   const std::string after = params_part(r.out);
   EXPECT_NE(after, fresh_params());
   // The fault model follows the identified joint (n = 80, not the paper's 100).

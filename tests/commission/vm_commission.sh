@@ -3,7 +3,8 @@
 #     over CAN fits it from the raw-tick stream, leaves the joint disabled with every parameter as
 #     before; the same record read back from jointctl's --record log gives the same fit (the live
 #     run fits its whole record as --from-log fits the log);
-#     commission writes the tuned parameters (the fault model's gear ratio becomes ~80).
+#     commission writes the tuned parameters, keeps them after a locked 2 Nm step on the joint (the
+#     fault model's gear ratio becomes ~80).
 #  B. Link free: calibrate measures the sensor offset and link zero the plant has, writes them
 #     (not stored: no --param-store); identify refuses ("not locked") and changes nothing.
 #  C. Motor encoder mounted the wrong way: calibrate refuses, names the parameter, writes nothing.
@@ -84,6 +85,8 @@ timeout 600 jointctl --can vcan0 $JC_TIMEOUT commission --coarse --no-plots --re
   > /tmp/com.txt 2>&1 || { rc=$?; cat /tmp/com.txt; fail "commission: exit $rc"; }
 cat /tmp/com.txt
 grep -q "parameters written" /tmp/com.txt || fail "commission wrote nothing"
+grep -Eq "on the joint: 2 Nm locked step, overshoot [0-9.]+ %" /tmp/com.txt \
+  || fail "commission did not check the tuned parameters on the joint"
 for f in model.toml tuned.toml report.md summary.json; do
   [ -s /tmp/com/$f ] || fail "commission: no $f"
 done

@@ -333,6 +333,74 @@ BusRun identify_on_bus(JointClient& c, uint8_t node, const sil::SilConfig& like,
   return out;
 }
 
+// A torque step on the locked joint with the parameters it has now, from its telemetry: 0.1 s at
+// zero, `step_nm` for 0.5 s, zero for 0.3 s (the spring unloaded), then the disable. Ticks are
+// counted in telemetry_fast frames (1 kHz), not host time.
+struct StepCheck {
+  double overshoot_pct = 0;
+  size_t samples = 0;
+  std::string problem;  // a fault, a refused setpoint, a link that moved, no telemetry
+};
+client::Status locked_step(JointClient& c, uint8_t node, double step_nm, StepCheck* out) {
+  uint64_t frames = 0;
+  double peak = -1e300;
+  bool stepping = false;
+  const auto previous = c.on_frame;
+  c.on_frame = [&](const hal::CanFrame& f) {
+    if (previous) previous(f);
+    if (f.extended || f.remote || p::node_of(f.id) != node ||
+        p::function_of(f.id) != p::TelemetryFast::kFunction) {
+      return;
+    }
+    p::TelemetryFast t;
+    if (p::decode(f.payload(), &t) != p::DecodeStatus::ok) return;
+    ++frames;
+    if (stepping && t.state == p::State::enabled) {
+      peak = std::max(peak, static_cast<double>(t.joint_torque_nm));
+      ++out->samples;
+    }
+  };
+  struct Unhook {
+    JointClient& c;
+    std::function<void(const hal::CanFrame&)> previous;
+    ~Unhook() { c.on_frame = previous; }
+  } unhook{c, previous};
+  client::Status s = c.select_mode(node, p::Mode::torque);
+  if (s) s = c.torque(node, 0.0f);
+  if (s) s = c.enable(node);
+  const client::JointView& v = c.view(node);
+  const double q0 = v.fast ? static_cast<double>(v.fast->link_angle_rad) : 0.0;
+  const uint64_t start_us = c.bus().now_us();
+  const uint64_t deadline = start_us + 120'000'000;
+  uint64_t next_heartbeat = 0;
+  const uint64_t f0 = frames;
+  while (s && frames - f0 < 900 && out->problem.empty()) {
+    if (c.bus().now_us() > deadline) out->problem = "no telemetry";
+    const uint64_t k = frames - f0;
+    stepping = k >= 100 && k < 600;
+    s = c.torque(node, stepping ? static_cast<float>(step_nm) : 0.0f);
+    if (s && c.bus().now_us() >= next_heartbeat) {
+      next_heartbeat = c.bus().now_us() + 20'000;
+      s = c.host_heartbeat(node);
+    }
+    c.listen(1'000);
+    if (v.fast && v.fast->state == p::State::fault) {
+      out->problem = "the joint faulted (" +
+                     client::fault_names(v.fault_report ? v.fault_report->faults : 0) + ")";
+    } else if (v.error_report && v.error_time_us >= start_us) {
+      out->problem = "the joint refused a setpoint: " + client::describe(*v.error_report);
+    } else if (v.fast &&
+               std::fabs(static_cast<double>(v.fast->link_angle_rad) - q0) > kLockedWindowRad) {
+      out->problem = "the link moved: it is not locked (fixture?)";
+    }
+  }
+  (void)c.disable(node);
+  if (!s) return s;
+  if (out->problem.empty() && out->samples == 0) out->problem = "no telemetry while enabled";
+  out->overshoot_pct = std::max(0.0, 100.0 * (peak - step_nm) / step_nm);
+  return client::Done{};
+}
+
 int write_text(const std::string& path, const std::string& text) {
   tools::OutputFile f;
   if (!f.open(path)) {
@@ -475,16 +543,36 @@ std::optional<int> run_commission_on_bus(const CommissionArgs& a, const CLI::App
     std::printf("commission: dry run: nothing written to the joint\n");
     return tools::kOk;
   }
+  // Written as temporary parameters: kept once a locked step on the joint confirms them.
   int written = 0;
-  const client::Status s = write_differences(
+  TemporaryParams tuned(c, node, "commission");
+  client::Status s = write_differences(
       bus.board, r.tuned,
-      [&](const p::ParamInfo& info, uint32_t bits) -> client::Status {
-        const auto v = c.set_param(node, info.id, bits);
-        if (!v) return v.error();
-        return client::Done{};
+      [&](const p::ParamInfo& info, uint32_t bits) {
+        return tuned.set(std::string(info.name).c_str(), bits);
       },
       &written);
   if (!s) return say(s.error(), "commission");
+  StepCheck step;
+  if (s = locked_step(c, node, 2.0, &step); !s) return say(s.error(), "commission");
+  const double predicted = r.verification.overshoot_pct[1];
+  std::printf(
+      "on the joint: 2 Nm locked step, overshoot %.1f %% (predicted %.1f %%), %zu "
+      "telemetry samples%s%s\n",
+      step.overshoot_pct, predicted, step.samples, step.problem.empty() ? "" : ": ",
+      step.problem.c_str());
+  const double allowed = std::max(30.0, predicted + 15.0);
+  if (!step.problem.empty() || step.overshoot_pct > allowed) {
+    std::fprintf(stderr,
+                 "jointctl: commission: the tuned parameters fail on the joint (%s); the previous "
+                 "ones are restored\n",
+                 step.problem.empty()
+                     ? fmt("overshoot %.1f %% > %.0f %%", step.overshoot_pct, allowed).c_str()
+                     : step.problem.c_str());
+    (void)tuned.restore();  // says which it could not
+    return tools::kNegative;
+  }
+  tuned.keep();
   if (a.store) {
     const auto v = c.set_param(node, static_cast<uint16_t>(p::ParamId::store_parameters), 1);
     if (!v) return say(v.error(), "commission");

@@ -33,6 +33,8 @@ class TemporaryParams {
     if (!v) return v.error();
     return client::Done{};
   }
+  // The changes stay: nothing is restored.
+  void keep() { saved_.clear(); }
   bool restore() {
     if (saved_.empty()) return true;
     // In fault the drive is off already and a disable is refused: the writes say what matters.
