@@ -199,6 +199,18 @@ TEST(IdentifyOverBus, RefusesWhatCannotBeFitted) {
   }
 }
 
+// CAN FD: the whole tick in one raw_tick frame.
+TEST(IdentifyOverBus, FitsOverCanFdToo) {
+  const fs::path plant = write("fd.toml", kLockedJoint);
+  const fs::path report = dir("fd_report");
+  const Outcome r = jointctl("--sil 1 --fd --plant " + plant.string() +
+                             " identify --over-bus --no-plots --report " + report.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NEAR(model_values(report / "model.toml").at("gear_ratio") / 80, 1, 0.03);
+  fs::remove_all(report);
+  fs::remove(plant);
+}
+
 TEST(IdentifyOverBus, RefusesAJointWithItsDriveEnabled) {
   const fs::path plant = write("enabled.toml", "[plant]\nlink_locked = true\n");
   const fs::path report = dir("enabled_report");
