@@ -199,6 +199,31 @@ TEST(IdentifyOverBus, RefusesWhatCannotBeFitted) {
   }
 }
 
+// Without Coulomb friction the linear model the report plots is the joint: the measured response
+// at every line within 5 % of it (with the paper's friction: 38 % at 3 Hz), and the fitted Coulomb
+// friction, near zero of either sign, is taken as zero instead of refused.
+TEST(IdentifyOverBus, AFrictionlessJointIsTheLinearModel) {
+  const fs::path plant =
+      write("nofric.toml",
+            "[plant]\nlink_locked = true\n[plant.friction]\ncoulomb_nm = 0\nstribeck_nm = 0\n");
+  const fs::path report = dir("nofric_report");
+  const Outcome r = jointctl("--sil 1 --plant " + plant.string() +
+                             " identify --over-bus --report " + report.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_LT(model_values(report / "model.toml").at("coulomb_nm"), 2e-4);
+  std::ifstream bode(report / "identify_bode.csv");
+  std::string line;
+  std::getline(bode, line);
+  int lines = 0;
+  while (std::getline(bode, line)) {
+    ++lines;
+    EXPECT_LT(std::stod(line.substr(line.rfind(',') + 1)), 5.0) << line;
+  }
+  EXPECT_GE(lines, 25);
+  fs::remove_all(report);
+  fs::remove(plant);
+}
+
 // CAN FD: the whole tick in one raw_tick frame.
 TEST(IdentifyOverBus, FitsOverCanFdToo) {
   const fs::path plant = write("fd.toml", kLockedJoint);

@@ -99,7 +99,7 @@ stop_sil
 step "B: joint_sil, link free, sensor offset 0.3 Nm, link zero 0.1 rad"
 start_sil --link free --plant /test/plant_offset.toml
 step "B: calibrate over CAN (first: the link at rest where the plant puts it)"
-timeout 300 jointctl --can vcan0 $JC_TIMEOUT calibrate --no-store --pulse-time 0.4 \
+timeout 300 jointctl --can vcan0 $JC_TIMEOUT calibrate --no-store \
   > /tmp/cal.txt 2>&1 || { rc=$?; cat /tmp/cal.txt; fail "calibrate: exit $rc"; }
 cat /tmp/cal.txt
 code=$(param torque_sensor_offset_code)
@@ -129,7 +129,7 @@ step "C: motor encoder the wrong way round: calibrate refuses"
 start_sil --link free --plant /test/plant_inverted.toml
 params_toml /tmp/before.toml
 set +e
-timeout 300 jointctl --can vcan0 $JC_TIMEOUT calibrate --no-store --pulse-time 0.4 \
+timeout 300 jointctl --can vcan0 $JC_TIMEOUT calibrate --no-store \
   > /tmp/inv.txt 2>&1; rc=$?
 set -e
 cat /tmp/inv.txt

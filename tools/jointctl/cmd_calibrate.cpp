@@ -98,6 +98,7 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
   commission::SensorCalibration now;
   bool motor_inverted = false, link_inverted = false;
   double torque_ref_limit = 0;
+  uint32_t fast_divider = 1;  // telemetry_fast every this many ticks
   for (const auto& [name, apply] :
        std::vector<std::pair<const char*, std::function<void(const client::ParamValue&)>>>{
            {"torque_sensor_offset_code",
@@ -113,7 +114,9 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
            {"link_encoder_inverted",
             [&](const client::ParamValue& v) { link_inverted = v.bits != 0; }},
            {"torque_ref_limit_nm",
-            [&](const client::ParamValue& v) { torque_ref_limit = v.as_double(); }}}) {
+            [&](const client::ParamValue& v) { torque_ref_limit = v.as_double(); }},
+           {"telemetry_fast_divider",
+            [&](const client::ParamValue& v) { fast_divider = std::max<uint32_t>(1, v.bits); }}}) {
     const auto v = c.get_param(node, id_of(name));
     if (!v) return say_error(v.error());
     apply(*v);
@@ -146,7 +149,16 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
 
   // 2. At rest: the offset, the link zero, and whether the sensor can be trusted for them.
   std::printf("calibrate: node %u at rest, drive off, for %.2g s\n", node, o.rest_s);
-  c.listen(static_cast<uint64_t>(o.rest_s * 1e6));
+  // The windows are the joint's time, counted in its telemetry (1 ms ticks): a joint slower
+  // than real time (a loaded SIL) gets the same record. Bounded by 10x the wall time.
+  const auto telemetry_for = [&](double seconds) {
+    return static_cast<std::size_t>(seconds * 1000.0 / fast_divider);
+  };
+  {
+    const uint64_t give_up = c.bus().now_us() + static_cast<uint64_t>(10 * o.rest_s * 1e6);
+    while (rec.torque.size() < telemetry_for(o.rest_s) && c.bus().now_us() < give_up)
+      c.listen(2'000);
+  }
   commission::RestLimits rest_limits;
   rest_limits.max_noise_nm = o.max_noise_nm;
   rest_limits.max_drift_nm = o.max_drift_nm;
@@ -197,10 +209,10 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
     rec.clear();
     const auto ask = static_cast<float>(std::min(20.0, torque_ref_limit));
     const uint64_t start = c.bus().now_us();
-    const uint64_t end = start + static_cast<uint64_t>(o.pulse_s * 1e6);
+    const uint64_t give_up = start + static_cast<uint64_t>(10 * o.pulse_s * 1e6);
     uint64_t next_heartbeat = start;
     bool faulted = false;
-    while (c.bus().now_us() < end) {
+    while (rec.torque.size() < telemetry_for(o.pulse_s) && c.bus().now_us() < give_up) {
       if (client::Status s = c.torque(node, ask); !s) return say_error(s.error());
       if (c.bus().now_us() >= next_heartbeat) {
         if (client::Status s = c.host_heartbeat(node); !s) return say_error(s.error());
@@ -223,9 +235,9 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
     // then reports as a deflection_mismatch half a second later.
     (void)c.disable(node);
     {
-      const uint64_t give_up = c.bus().now_us() + 5'000'000;
+      const uint64_t rest_by = c.bus().now_us() + 5'000'000;
       uint64_t still_since = c.bus().now_us();
-      while (c.bus().now_us() < give_up && c.bus().now_us() - still_since < 100'000) {
+      while (c.bus().now_us() < rest_by && c.bus().now_us() - still_since < 100'000) {
         c.listen(5'000);
         const client::JointView& v = c.view(node);
         if (v.fast && std::fabs(static_cast<double>(v.fast->link_velocity_rad_s)) > 0.02)

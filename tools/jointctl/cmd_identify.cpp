@@ -464,7 +464,10 @@ int add_plots(const CommissionArgs& a, const CommissionResult& c) {
   }
   return write_text(a.report_dir + "/report.md",
                     commission::report_markdown(c) +
-                        "\n## Plots\n\n![Measured vs model frequency response, locked link]"
+                        "\n## Plots\n\nThe frequency response's model is the linear one tune "
+                        "designs on: below ~20 Hz the difference is mostly the Coulomb friction it "
+                        "does not have (the time-domain fit's motor equation has it).\n\n"
+                        "![Measured vs model frequency response, locked link]"
                         "(bode.png)\n\n![Time-domain fit, the last excitation period]"
                         "(time_fit.png)\n\n![Residuals](residuals.png)\n");
 }

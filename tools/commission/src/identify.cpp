@@ -416,7 +416,14 @@ Identification combine(const RestFit& rest, const LockedFit& locked, const FreeF
   m.torque_offset_nm = rest.offset_nm;
   m.torque_noise_nm = rest.noise_nm;
   if (kd <= 0) id.problems.push_back("the joint damping came out non-positive");
-  if (m.coulomb_nm.value < 0) id.problems.push_back("the Coulomb friction came out negative");
+  // A joint with (almost) no Coulomb friction fits a value near zero of either sign: zero within
+  // three sigma is zero; beyond that the fit is wrong.
+  if (m.coulomb_nm.value < 0 && m.coulomb_nm.value >= -3.0 * m.coulomb_nm.sigma) {
+    m.coulomb_nm.value = 0;
+  } else if (m.coulomb_nm.value < 0) {
+    id.problems.push_back(fmt("the Coulomb friction came out negative (%.3g +- %.2g Nm)",
+                              m.coulomb_nm.value, m.coulomb_nm.sigma));
+  }
   return id;
 }
 
