@@ -15,6 +15,13 @@ add_test(NAME commission.cli_from_log_not_a_log
           --report ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(commission.cli_from_log_not_a_log PROPERTIES LABELS "commission;cli"
   PASS_REGULAR_EXPRESSION "bad_model.toml:1: .*no raw ticks of node 1")
+# A report that would replace its input is refused before anything runs.
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/replace/model.toml "(0.0) vcan0 123#00\n")
+add_test(NAME commission.cli_report_would_replace_the_log
+  COMMAND jointctl identify --from-log ${CMAKE_CURRENT_BINARY_DIR}/replace/model.toml
+          --report ${CMAKE_CURRENT_BINARY_DIR}/replace)
+set_tests_properties(commission.cli_report_would_replace_the_log PROPERTIES
+  LABELS "commission;cli" PASS_REGULAR_EXPRESSION "is the input .*model.toml: refusing")
 add_test(NAME commission.cli_tune_rejects_bad_model
   COMMAND jointctl tune --model ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_model.toml --dry-run)
 set_tests_properties(commission.cli_tune_rejects_bad_model PROPERTIES LABELS "commission;cli"

@@ -104,6 +104,19 @@ std::optional<int> run_commission_commands(const CommissionArgs& a, int sil,
     std::fprintf(stderr, "jointctl: --report %s: not a directory\n", a.report_dir.c_str());
     return tools::kOutput;
   }
+  if (identify || commission) {
+    // No output replaces an input (a log or configuration kept in the report folder).
+    for (const char* name :
+         {"report.md", "model.toml", "tuned.toml", "summary.json", "identify_bode.csv",
+          "identify_time.csv", "bode.png", "time_fit.png", "residuals.png"}) {
+      if (std::string e = tools::check_not_an_input(a.report_dir + "/" + name,
+                                                    {a.from_log, sil_config, plant}, "--report");
+          !e.empty()) {
+        std::fprintf(stderr, "jointctl: %s\n", e.c_str());
+        return tools::kOutput;
+      }
+    }
+  }
   if (identify && !a.from_log.empty()) {
     return run_identify_from_log(a, static_cast<uint8_t>(node), sil_config);
   }
