@@ -36,7 +36,8 @@ set_tests_properties(commission.cli_commission_report_dir_missing PROPERTIES
   LABELS "commission;cli" PASS_REGULAR_EXPRESSION "not a directory")
 
 # Over vcan in the VM (label vm): identify, --from-log, commission, calibrate against joint_sil
-# --can, and their refusals. The TIMEOUT is ~2.5x a run on a lightly loaded host.
+# --can, and their refusals. The TIMEOUT is ~3x a run at TJC_VM_SLOWDOWN=5 (277 s; 65-72 s
+# without).
 if(TARGET tjc::socketcan AND TARGET joint_sil)
   tjc_add_vm_test(NAME commission_vcan SCRIPT vm_commission.sh PROGRAMS joint_sil jointctl
                   FILES ${PROJECT_SOURCE_DIR}/tests/bus_tools/bus_lib.sh=/test/bus_lib.sh
