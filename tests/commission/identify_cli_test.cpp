@@ -194,6 +194,10 @@ TEST(IdentifyOverBus, RefusesWhatCannotBeFitted) {
     // firmware's noise check), the parameters as before.
     EXPECT_NE(r.out.find(", its parameters as before (read back)"), std::string::npos) << r.out;
     EXPECT_EQ(r.out.find("the joint is left enabled"), std::string::npos) << r.out;
+    // The aborted free-link run leaves the link swinging: restored only at rest, no fault after.
+    if (std::string(c.name) == "free") {
+      EXPECT_NE(r.out.find("the joint is left disabled"), std::string::npos) << r.out;
+    }
     fs::remove_all(report);
     fs::remove(plant);
   }

@@ -229,21 +229,7 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
     d.joint_torque_nm = mean_tail(rec.torque, 10) - rest_torque;
     d.link_angle_rad = mean_tail(rec.link, 10) - rest_link;
     d.motor_angle_rad = mean_tail(rec.motor, 1) - rest_motor;
-    // Restored only once the link has come to rest (at most 5 s): a parameter write re-zeroes the
-    // firmware's spring model against the sensor, and a zero taken while the link still swings
-    // after the pulse is off by its damping torque, which the drift rule (deflection_drift_nm)
-    // then reports as a deflection_mismatch half a second later.
-    (void)c.disable(node);
-    {
-      const uint64_t rest_by = c.bus().now_us() + 5'000'000;
-      uint64_t still_since = c.bus().now_us();
-      while (c.bus().now_us() < rest_by && c.bus().now_us() - still_since < 100'000) {
-        c.listen(5'000);
-        const client::JointView& v = c.view(node);
-        if (v.fast && std::fabs(static_cast<double>(v.fast->link_velocity_rad_s)) > 0.02)
-          still_since = c.bus().now_us();
-      }
-    }
+    // restore() waits for the link to come to rest (temporary_params.hpp).
     if (!temp.restore()) {
       std::fprintf(stderr,
                    "jointctl: calibrate: node %u: the pulse's settings could not all be "

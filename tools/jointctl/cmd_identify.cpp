@@ -300,7 +300,12 @@ BusRun identify_on_bus(JointClient& c, uint8_t node, const sil::SilConfig& like,
     out.rc = tools::kNegative;
     return out;
   }
-  // Read back: the joint's drive is off and every parameter is what it was.
+  // Read back: the joint's drive is off and every parameter is what it was. After ~0.7 s of the
+  // joint's time (its frames counted): the drift rule latches a fault half a second late.
+  {
+    const uint64_t frames = c.view(node).frames, give_up = c.bus().now_us() + 10'000'000;
+    while (c.view(node).frames < frames + 700 && c.bus().now_us() < give_up) c.listen(5'000);
+  }
   const auto now = c.next_telemetry(node);
   const auto after = read_config(c, node, like);
   const auto stream = c.get_param(node, static_cast<uint16_t>(p::ParamId::raw_stream));

@@ -1,8 +1,10 @@
 // Parameters a command changes for an experiment (calibrate's pulse, identify's fit) and changes
 // back whatever happens after: restore() (or the destructor) disables the drive first (a write is
-// refused while it is on), then writes the saved values, last first.
+// refused while it is on), waits for the link to come to rest, then writes the saved values, last
+// first.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <utility>
@@ -39,6 +41,18 @@ class TemporaryParams {
     if (saved_.empty()) return true;
     // In fault the drive is off already and a disable is refused: the writes say what matters.
     (void)c_.disable(node_);
+    // The writes wait (at most 5 s) until the link is at rest: a parameter write re-zeroes the
+    // firmware's spring model against the sensor, and a zero taken while the link still swings
+    // is off by its damping torque, which the drift rule (deflection_drift_nm) reports as a
+    // deflection_mismatch half a second later.
+    const uint64_t give_up = c_.bus().now_us() + 5'000'000;
+    uint64_t still_since = c_.bus().now_us();
+    while (c_.bus().now_us() < give_up && c_.bus().now_us() - still_since < 100'000) {
+      c_.listen(5'000);
+      const client::JointView& v = c_.view(node_);
+      if (v.fast && std::fabs(static_cast<double>(v.fast->link_velocity_rad_s)) > 0.02)
+        still_since = c_.bus().now_us();
+    }
     bool ok = true;
     for (auto it = saved_.rbegin(); it != saved_.rend(); ++it) {
       if (!c_.set_param(node_, it->first, it->second)) {
