@@ -11,6 +11,7 @@
 
 #include "calibration.hpp"
 #include "exit_status.hpp"
+#include "temporary_params.hpp"
 #include "tool_common/exit_codes.hpp"
 #include "tool_common/numbers.hpp"
 
@@ -48,45 +49,6 @@ double mean_tail(const std::vector<double>& v, std::size_t n) {
 double mean_all(const std::vector<double>& v) {
   return mean_tail(v, v.size());
 }
-
-// Parameters calibrate changes for the pulse, and changes back whatever happens after.
-class Temporary {
- public:
-  Temporary(JointClient& c, uint8_t node) : c_(c), node_(node) {}
-  Temporary(const Temporary&) = delete;
-  Temporary& operator=(const Temporary&) = delete;
-  ~Temporary() { restore(); }
-
-  client::Status set(const char* name, uint32_t bits) {
-    const uint16_t id = id_of(name);
-    const auto old = c_.get_param(node_, id);
-    if (!old) return old.error();
-    saved_.emplace_back(id, old->bits);
-    const auto v = c_.set_param(node_, id, bits);
-    if (!v) return v.error();
-    return client::Done{};
-  }
-  // The drive off first (a write is refused while it is on), then the saved values, last first.
-  bool restore() {
-    if (saved_.empty()) return true;
-    // In fault the drive is off already and a disable is refused: the writes say what matters.
-    (void)c_.disable(node_);
-    bool ok = true;
-    for (auto it = saved_.rbegin(); it != saved_.rend(); ++it) {
-      if (!c_.set_param(node_, it->first, it->second)) {
-        ok = false;
-        std::fprintf(stderr, "jointctl: calibrate: could not restore parameter %u\n", it->first);
-      }
-    }
-    saved_.clear();
-    return ok;
-  }
-
- private:
-  JointClient& c_;
-  uint8_t node_;
-  std::vector<std::pair<uint16_t, uint32_t>> saved_;
-};
 
 }  // namespace
 
@@ -136,6 +98,7 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
   commission::SensorCalibration now;
   bool motor_inverted = false, link_inverted = false;
   double torque_ref_limit = 0;
+  uint32_t fast_divider = 1;  // telemetry_fast every this many ticks
   for (const auto& [name, apply] :
        std::vector<std::pair<const char*, std::function<void(const client::ParamValue&)>>>{
            {"torque_sensor_offset_code",
@@ -151,7 +114,9 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
            {"link_encoder_inverted",
             [&](const client::ParamValue& v) { link_inverted = v.bits != 0; }},
            {"torque_ref_limit_nm",
-            [&](const client::ParamValue& v) { torque_ref_limit = v.as_double(); }}}) {
+            [&](const client::ParamValue& v) { torque_ref_limit = v.as_double(); }},
+           {"telemetry_fast_divider",
+            [&](const client::ParamValue& v) { fast_divider = std::max<uint32_t>(1, v.bits); }}}) {
     const auto v = c.get_param(node, id_of(name));
     if (!v) return say_error(v.error());
     apply(*v);
@@ -184,7 +149,16 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
 
   // 2. At rest: the offset, the link zero, and whether the sensor can be trusted for them.
   std::printf("calibrate: node %u at rest, drive off, for %.2g s\n", node, o.rest_s);
-  c.listen(static_cast<uint64_t>(o.rest_s * 1e6));
+  // The windows are the joint's time, counted in its telemetry (1 ms ticks): a joint slower
+  // than real time (a loaded SIL) gets the same record. Bounded by 10x the wall time.
+  const auto telemetry_for = [&](double seconds) {
+    return static_cast<std::size_t>(seconds * 1000.0 / fast_divider);
+  };
+  {
+    const uint64_t give_up = c.bus().now_us() + static_cast<uint64_t>(10 * o.rest_s * 1e6);
+    while (rec.torque.size() < telemetry_for(o.rest_s) && c.bus().now_us() < give_up)
+      c.listen(2'000);
+  }
   commission::RestLimits rest_limits;
   rest_limits.max_noise_nm = o.max_noise_nm;
   rest_limits.max_drift_nm = o.max_drift_nm;
@@ -218,7 +192,7 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
   const double rest_link = rest.link_mean_rad, rest_torque = rest.torque_mean_nm;
   commission::PulseDeltas d;
   {
-    Temporary temp(c, node);
+    TemporaryParams temp(c, node, "calibrate");
     for (const auto& [name, bits] : std::vector<std::pair<const char*, uint32_t>>{
              {"compensation", 0u},
              {"deflection_mismatch_nm", p::param_bits(0.0f)},
@@ -235,10 +209,10 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
     rec.clear();
     const auto ask = static_cast<float>(std::min(20.0, torque_ref_limit));
     const uint64_t start = c.bus().now_us();
-    const uint64_t end = start + static_cast<uint64_t>(o.pulse_s * 1e6);
+    const uint64_t give_up = start + static_cast<uint64_t>(10 * o.pulse_s * 1e6);
     uint64_t next_heartbeat = start;
     bool faulted = false;
-    while (c.bus().now_us() < end) {
+    while (rec.torque.size() < telemetry_for(o.pulse_s) && c.bus().now_us() < give_up) {
       if (client::Status s = c.torque(node, ask); !s) return say_error(s.error());
       if (c.bus().now_us() >= next_heartbeat) {
         if (client::Status s = c.host_heartbeat(node); !s) return say_error(s.error());
@@ -251,6 +225,11 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
         break;
       }
     }
+    // The readings at the end of the pulse (what follows is the link swinging back).
+    d.joint_torque_nm = mean_tail(rec.torque, 10) - rest_torque;
+    d.link_angle_rad = mean_tail(rec.link, 10) - rest_link;
+    d.motor_angle_rad = mean_tail(rec.motor, 1) - rest_motor;
+    // restore() waits for the link to come to rest (temporary_params.hpp).
     if (!temp.restore()) {
       std::fprintf(stderr,
                    "jointctl: calibrate: node %u: the pulse's settings could not all be "
@@ -266,9 +245,6 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
                    node, client::fault_names(v.fault_report ? v.fault_report->faults : 0).c_str());
       return tools::kFault;
     }
-    d.joint_torque_nm = mean_tail(rec.torque, 10) - rest_torque;
-    d.link_angle_rad = mean_tail(rec.link, 10) - rest_link;
-    d.motor_angle_rad = mean_tail(rec.motor, 1) - rest_motor;
   }
   std::printf("  pulse %.3g Nm for %.3g s: motor %+.4f rad, link %+.5f rad, torque %+.4f Nm\n",
               o.pulse_nm, o.pulse_s, d.motor_angle_rad, d.link_angle_rad, d.joint_torque_nm);
