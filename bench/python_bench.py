@@ -3,16 +3,21 @@
 
 1. Six joints streamed at 1 kHz for 10 s (virtual time): torque setpoints to every joint each
    period, every telemetry_fast frame collected; counts the samples and the ones lost.
-2. Echo round trips from Python and from jointctl in the same run: the round trip on the bus
-   (virtual time, the same protocol exchange) and the host's wall time per request, from the
-   difference of a long and a short run (which takes out jointctl's start-up), interleaved, the best of seven each.
+2. Echo round trips from Python and from jointctl in the same run, the same exchange (one echo
+   request, wait for its answer, the next at once): a Python loop of 20000 j.echo() calls, each a
+   call through the binding, against jointctl latency --interval 0 (its C++ loop; the wall-time
+   difference of a 20000- and a 2000-request run takes out its start-up). Reported: the round trip
+   on the bus (virtual time) and the host's wall time per request, interleaved, best of seven.
 
     PYTHONPATH=build/host/python /usr/bin/python3 bench/python_bench.py build/host/tools/jointctl/jointctl
 """
+import os
 import re
+import statistics
 import subprocess
 import sys
 import time
+from typing import Tuple
 
 import tjc
 
@@ -45,42 +50,62 @@ def stream_six(fd: bool, seconds: float = 10.0) -> None:
           f"({seconds / wall:.1f}x real time)")
 
 
-def python_echo(count: int) -> float:
+def python_echo(count: int) -> Tuple[float, float]:
+    """A Python loop of `count` j.echo() calls (one request and its answer each): the host's wall
+    time per request in microseconds and the median round trip on the bus."""
     j = tjc.Bus.sil(nodes=[1]).joint(1)
+    j.echo()  # the first answer comes at another phase of the joint's tick
+    rtt = []
     t0 = time.perf_counter()
-    st = j.latency(count=count, interval_s=0.001)
+    for _ in range(count):
+        rtt.append(j.echo())
     wall = time.perf_counter() - t0
-    assert st["received"] == count
-    return wall, st["median_us"]
+    return wall / count * 1e6, statistics.median(rtt)
 
 
-def jointctl_echo(jointctl: str, count: int) -> float:
+def jointctl_run(jointctl: str, count: int) -> Tuple[float, float]:
     t0 = time.perf_counter()
-    out = subprocess.run([jointctl, "--sil", "1", "latency", "-c", str(count), "--interval", "1"],
+    out = subprocess.run([jointctl, "--sil", "1", "latency", "-c", str(count), "--interval", "0"],
                          capture_output=True, text=True, check=True).stdout
     wall = time.perf_counter() - t0
-    median = float(re.search(r"median (\d+) us", out).group(1))
-    return wall, median
+    m = re.search(r"(\d+) of (\d+) answered: .* median (\d+) us", out)
+    if m is None or m.group(1) != m.group(2):
+        raise SystemExit(f"jointctl latency: unexpected output: {out!r}")
+    return wall, float(m.group(3))
+
+
+def jointctl_echo(jointctl: str, short: int, long_: int) -> Tuple[float, float]:
+    """jointctl's wall time per request: the difference of a long and a short run (which takes
+    out its start-up), and its median round trip on the bus."""
+    ws, _ = jointctl_run(jointctl, short)
+    wl, median = jointctl_run(jointctl, long_)
+    return (wl - ws) / (long_ - short) * 1e6, median
 
 
 def main() -> None:
     jointctl = sys.argv[1]
+    load_before = os.getloadavg()
     stream_six(fd=False)
     stream_six(fd=True)
-    short, long_ = 2000, 20000
-    tools = (("python", python_echo), ("jointctl", lambda n: jointctl_echo(jointctl, n)))
-    best = {name: float("inf") for name, _ in tools}
+    count, rounds = 20000, 7
+    per = {"python": [], "jointctl": []}
     median = {}
-    for _ in range(7):  # interleaved, the best of seven each: the machine is shared
-        for name, f in tools:
-            (ws, _), (wl, median[name]) = f(short), f(long_)
-            best[name] = min(best[name], (wl - ws) / (long_ - short) * 1e6)
-    rows = [(name, median[name], best[name]) for name, _ in tools]
-    for name, median, per in rows:
-        print(f"echo {name:8s}: round trip on the bus (median) {median:.0f} us, "
-              f"host wall time per request {per:.2f} us")
-    print(f"python / jointctl: bus round trip {rows[0][1] / rows[1][1]:.3f}x, "
-          f"wall per request {rows[0][2] / rows[1][2]:.3f}x")
+    for r in range(rounds):  # interleaved, the best of seven each: the machine is shared
+        p, median["python"] = python_echo(count)
+        c, median["jointctl"] = jointctl_echo(jointctl, count // 10, count)
+        per["python"].append(p)
+        per["jointctl"].append(c)
+        print(f"  echo round {r + 1} of {rounds}: python {p:.2f} us, jointctl {c:.2f} us",
+              file=sys.stderr)
+    best = {name: min(v) for name, v in per.items()}
+    for name in per:
+        print(f"echo {name:8s}: round trip on the bus (median) {median[name]:.0f} us, "
+              f"host wall time per request best {best[name]:.2f} us "
+              f"(all {', '.join(f'{v:.2f}' for v in per[name])})")
+    print(f"python / jointctl: bus round trip {median['python'] / median['jointctl']:.3f}x, "
+          f"wall per request {best['python'] / best['jointctl']:.3f}x")
+    print(f"load average (1, 5, 15 min): before {', '.join(f'{x:.1f}' for x in load_before)}, "
+          f"after {', '.join(f'{x:.1f}' for x in os.getloadavg())}")
 
 
 if __name__ == "__main__":

@@ -454,6 +454,12 @@ class Bus {
                           latched ? fault_list(wait_faults(n)) : std::vector<std::string>{});
   }
 
+  // One echo request and its answer (a single request-answer exchange, for timing the Python call
+  // itself); the round trip on the bus's clock in microseconds.
+  double echo(int node) {
+    const uint8_t n = check_node(node);
+    return call([&] { return client_->latency(n, 1, 0); }, node)->min_us;
+  }
   py::dict latency(int node, int count, double interval_s) {
     if (count < 1 || count > 1'000'000) throw py::value_error("count is outside 1..1000000");
     const uint8_t n = check_node(node);
@@ -696,6 +702,7 @@ PYBIND11_MODULE(_core, m) {
       .def("set_param", &Bus::set_param)
       .def("telemetry", &Bus::telemetry)
       .def("faults", &Bus::faults)
+      .def("echo", &Bus::echo)
       .def("latency", &Bus::latency)
       .def("stream_start", &Bus::stream_start)
       .def("stream_stop", &Bus::stream_stop)

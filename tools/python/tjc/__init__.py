@@ -271,6 +271,11 @@ class Joint:
         """A context collecting this joint's telemetry into NumPy arrays (see Stream)."""
         return Stream(self.bus, self.node)
 
+    def echo(self) -> float:
+        """One echo request and its answer: the round trip in microseconds on the bus's clock.
+        JointTimeoutError if the joint does not answer."""
+        return self.bus._c.echo(self.node)
+
     def latency(self, count: int = 100, interval_s: float = 0.002) -> Dict[str, float]:
         """Round trip of `count` echo requests: min/median/p99/max/mean in microseconds."""
         return self.bus._c.latency(self.node, int(count), float(interval_s))
