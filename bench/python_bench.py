@@ -4,10 +4,10 @@
 1. Six joints streamed at 1 kHz for 10 s (virtual time): torque setpoints to every joint each
    period, every telemetry_fast frame collected; counts the samples and the ones lost.
 2. Echo round trips from Python and from jointctl in the same run, the same exchange (one echo
-   request, wait for its answer, the next at once): a Python loop of 20000 j.echo() calls, each a
+   request, wait for its answer, the next at once): a Python loop of 50000 j.echo() calls, each a
    call through the binding, against jointctl latency --interval 0 (its C++ loop; the wall-time
-   difference of a 20000- and a 2000-request run takes out its start-up). Reported: the round trip
-   on the bus (virtual time) and the host's wall time per request, interleaved, best of seven.
+   difference of a 50000- and a 5000-request run takes out its start-up). Reported: the round trip
+   on the bus (virtual time) and the host's wall time per request, interleaved, best of nine.
 
     PYTHONPATH=build/host/python /usr/bin/python3 bench/python_bench.py build/host/tools/jointctl/jointctl
 """
@@ -87,10 +87,10 @@ def main() -> None:
     load_before = os.getloadavg()
     stream_six(fd=False)
     stream_six(fd=True)
-    count, rounds = 20000, 7
+    count, rounds = 50000, 9
     per = {"python": [], "jointctl": []}
     median = {}
-    for r in range(rounds):  # interleaved, the best of seven each: the machine is shared
+    for r in range(rounds):  # interleaved, the best of nine each: the machine is shared
         p, median["python"] = python_echo(count)
         c, median["jointctl"] = jointctl_echo(jointctl, count // 10, count)
         per["python"].append(p)

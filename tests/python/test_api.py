@@ -183,6 +183,19 @@ def test_latency_echo_round_trip(bus):
     assert 0 < st["min_us"] <= st["median_us"] <= st["max_us"] < 5000
 
 
+def test_echo_is_one_exchange_timed_as_latency_times_it(bus):
+    j = bus.joint(1)
+    single = [j.echo() for _ in range(20)]
+    series = j.latency(count=20, interval_s=0.0)  # the same exchanges, back to back, in C++
+    assert all(0 < rtt < 5000 for rtt in single)
+    assert sorted(single)[10] == series["median_us"]
+
+
+def test_echo_without_an_answer_raises_a_timeout(bus):
+    with pytest.raises(tjc.JointTimeoutError, match="node 9"):
+        bus.joint(9).echo()
+
+
 def test_waits_release_the_gil():
     bus = tjc.Bus.sil(nodes=list(range(1, 7)))
     done = threading.Event()

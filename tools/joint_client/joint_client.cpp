@@ -449,30 +449,43 @@ Result<uint32_t> JointClient::parse_param_value(const p::ParamInfo& info, std::s
   return bits;
 }
 
+Result<double> JointClient::echo(uint8_t node) {
+  echo_node_ = node;
+  echoes_.clear();
+  const uint64_t sent = bus_.now_us();
+  p::EchoRequest m;
+  m.host_time_us = static_cast<uint32_t>(sent);
+  if (Status s = send(m, node); !s) {
+    echo_node_ = 0;
+    return s.error();
+  }
+  std::optional<double> rtt;
+  const auto answered = [&] {
+    for (const auto& [host_time, received] : echoes_) {
+      if (host_time == m.host_time_us) rtt = static_cast<double>(received - sent);
+    }
+    return rtt.has_value();
+  };
+  wait_for(sent + options_.timeout_us, answered);
+  echo_node_ = 0;
+  if (!rtt) {
+    return ClientError{ErrorCode::timeout, "no echo answer from node " + std::to_string(node)};
+  }
+  return *rtt;
+}
+
 Result<LatencyStats> JointClient::latency(uint8_t node, int count, uint64_t interval_us) {
   LatencyStats st;
   std::vector<double> rtt;
-  echo_node_ = node;
   for (int i = 0; i < count; ++i) {
-    echoes_.clear();
     const uint64_t sent = bus_.now_us();
-    p::EchoRequest m;
-    m.host_time_us = static_cast<uint32_t>(sent);
-    if (Status s = send(m, node); !s) return s.error();
+    const Result<double> r = echo(node);
+    if (!r && r.error().code != ErrorCode::timeout) return r.error();
     ++st.sent;
-    const auto answered = [&] {
-      return std::any_of(echoes_.begin(), echoes_.end(),
-                         [&](const auto& e) { return e.first == m.host_time_us; });
-    };
-    if (wait_for(sent + options_.timeout_us, answered)) {
-      for (const auto& [host_time, received] : echoes_) {
-        if (host_time == m.host_time_us) rtt.push_back(static_cast<double>(received - sent));
-      }
-    }
+    if (r) rtt.push_back(*r);
     const uint64_t next = sent + interval_us;
     if (bus_.now_us() < next) wait_for(next, [] { return false; });
   }
-  echo_node_ = 0;
   st.received = static_cast<int>(rtt.size());
   if (rtt.empty()) {
     return ClientError{ErrorCode::timeout, "node " + std::to_string(node) + " answered none of " +

@@ -126,6 +126,8 @@ class JointClient {
   static const protocol::ParamInfo* find_param(std::string_view name_or_id);
   static Result<uint32_t> parse_param_value(const protocol::ParamInfo& info, std::string_view text);
 
+  // One echo request and its answer: the round trip in microseconds on the bus's clock.
+  Result<double> echo(uint8_t node);
   Result<LatencyStats> latency(uint8_t node, int count, uint64_t interval_us = 1000);
 
   // Waits for a telemetry_fast newer than now (the joint is alive and streaming).

@@ -458,7 +458,7 @@ class Bus {
   // itself); the round trip on the bus's clock in microseconds.
   double echo(int node) {
     const uint8_t n = check_node(node);
-    return call([&] { return client_->latency(n, 1, 0); }, node)->min_us;
+    return *call([&] { return client_->echo(n); }, node);
   }
   py::dict latency(int node, int count, double interval_s) {
     if (count < 1 || count > 1'000'000) throw py::value_error("count is outside 1..1000000");
