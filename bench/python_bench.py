@@ -74,36 +74,36 @@ def jointctl_run(jointctl: str, count: int) -> Tuple[float, float]:
     return wall, float(m.group(3))
 
 
-def jointctl_echo(jointctl: str, short: int, long_: int) -> Tuple[float, float]:
-    """jointctl's wall time per request: the difference of a long and a short run (which takes
-    out its start-up), and its median round trip on the bus."""
-    ws, _ = jointctl_run(jointctl, short)
-    wl, median = jointctl_run(jointctl, long_)
-    return (wl - ws) / (long_ - short) * 1e6, median
-
-
 def main() -> None:
     jointctl = sys.argv[1]
     load_before = os.getloadavg()
     stream_six(fd=False)
     stream_six(fd=True)
-    count, rounds = 50000, 9
-    per = {"python": [], "jointctl": []}
+    count, short, rounds = 50000, 5000, 9
+    py, jc_short, jc_long = [], [], []
     median = {}
     for r in range(rounds):  # interleaved, the best of nine each: the machine is shared
         p, median["python"] = python_echo(count)
-        c, median["jointctl"] = jointctl_echo(jointctl, count // 10, count)
-        per["python"].append(p)
-        per["jointctl"].append(c)
-        print(f"  echo round {r + 1} of {rounds}: python {p:.2f} us, jointctl {c:.2f} us",
-              file=sys.stderr)
-    best = {name: min(v) for name, v in per.items()}
-    for name in per:
+        ws, _ = jointctl_run(jointctl, short)
+        wl, median["jointctl"] = jointctl_run(jointctl, count)
+        py.append(p)
+        jc_short.append(ws)
+        jc_long.append(wl)
+        print(f"  echo round {r + 1} of {rounds}: python {p:.2f} us, "
+              f"jointctl {(wl - ws) / (count - short) * 1e6:.2f} us", file=sys.stderr)
+    # jointctl's time per request: the difference of its fastest long and fastest short run
+    # (which takes out its start-up); the median of the rounds' differences beside it.
+    per_round = [(wl - ws) / (count - short) * 1e6 for ws, wl in zip(jc_short, jc_long)]
+    best = {"python": min(py),
+            "jointctl": (min(jc_long) - min(jc_short)) / (count - short) * 1e6}
+    typical = {"python": statistics.median(py), "jointctl": statistics.median(per_round)}
+    for name in best:
         print(f"echo {name:8s}: round trip on the bus (median) {median[name]:.0f} us, "
-              f"host wall time per request best {best[name]:.2f} us "
-              f"(all {', '.join(f'{v:.2f}' for v in per[name])})")
+              f"host wall time per request: best {best[name]:.2f} us, "
+              f"median of {rounds} rounds {typical[name]:.2f} us")
     print(f"python / jointctl: bus round trip {median['python'] / median['jointctl']:.3f}x, "
-          f"wall per request {best['python'] / best['jointctl']:.3f}x")
+          f"wall per request {best['python'] / best['jointctl']:.3f}x (best), "
+          f"{typical['python'] / typical['jointctl']:.3f}x (median)")
     print(f"load average (1, 5, 15 min): before {', '.join(f'{x:.1f}' for x in load_before)}, "
           f"after {', '.join(f'{x:.1f}' for x in os.getloadavg())}")
 
