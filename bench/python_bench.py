@@ -10,14 +10,18 @@
    on the bus (virtual time) and the host's wall time per request, interleaved, best of nine.
 
     PYTHONPATH=build/host/python /usr/bin/python3 bench/python_bench.py build/host/tools/jointctl/jointctl
+
+With --vcan IFACE, only part 2, over SocketCAN against joint_sil --can (node 1), 2000 and 200
+requests, best of five; in the SocketCAN VM: cmake --build build/host --target run_vm_python_bench
 """
+import argparse
 import os
 import re
 import statistics
 import subprocess
 import sys
 import time
-from typing import Tuple
+from typing import Optional, Tuple
 
 import tjc
 
@@ -50,10 +54,10 @@ def stream_six(fd: bool, seconds: float = 10.0) -> None:
           f"({seconds / wall:.1f}x real time)")
 
 
-def python_echo(count: int) -> Tuple[float, float]:
+def python_echo(count: int, vcan: Optional[str]) -> Tuple[float, float]:
     """A Python loop of `count` j.echo() calls (one request and its answer each): the host's wall
     time per request in microseconds and the median round trip on the bus."""
-    j = tjc.Bus.sil(nodes=[1]).joint(1)
+    j = (tjc.Bus.socketcan(vcan) if vcan else tjc.Bus.sil(nodes=[1])).joint(1)
     j.echo()  # the first answer comes at another phase of the joint's tick
     rtt = []
     t0 = time.perf_counter()
@@ -63,9 +67,10 @@ def python_echo(count: int) -> Tuple[float, float]:
     return wall / count * 1e6, statistics.median(rtt)
 
 
-def jointctl_run(jointctl: str, count: int) -> Tuple[float, float]:
+def jointctl_run(jointctl: str, count: int, vcan: Optional[str]) -> Tuple[float, float]:
+    bus = ["--can", vcan, "--node", "1", "--timeout", "2000"] if vcan else ["--sil", "1"]
     t0 = time.perf_counter()
-    out = subprocess.run([jointctl, "--sil", "1", "latency", "-c", str(count), "--interval", "0"],
+    out = subprocess.run([jointctl, *bus, "latency", "-c", str(count), "--interval", "0"],
                          capture_output=True, text=True, check=True).stdout
     wall = time.perf_counter() - t0
     m = re.search(r"(\d+) of (\d+) answered: .* median (\d+) us", out)
@@ -75,17 +80,26 @@ def jointctl_run(jointctl: str, count: int) -> Tuple[float, float]:
 
 
 def main() -> None:
-    jointctl = sys.argv[1]
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("jointctl", help="the jointctl to compare with")
+    ap.add_argument("--vcan", metavar="IFACE",
+                    help="echo over this SocketCAN interface (node 1, joint_sil --can) instead of "
+                         "the SIL; no stream part (tests/python/vm_python_bench.sh)")
+    args = ap.parse_args()
+    jointctl, vcan = args.jointctl, args.vcan
     load_before = os.getloadavg()
-    stream_six(fd=False)
-    stream_six(fd=True)
-    count, short, rounds = 50000, 5000, 9
+    if vcan:  # real time: each round trip waits for the joint's tick
+        count, short, rounds = 2000, 200, 5
+    else:
+        stream_six(fd=False)
+        stream_six(fd=True)
+        count, short, rounds = 50000, 5000, 9
     py, jc_short, jc_long = [], [], []
     median = {}
-    for r in range(rounds):  # interleaved, the best of nine each: the machine is shared
-        p, median["python"] = python_echo(count)
-        ws, _ = jointctl_run(jointctl, short)
-        wl, median["jointctl"] = jointctl_run(jointctl, count)
+    for r in range(rounds):  # interleaved, the best of each: the machine is shared
+        p, median["python"] = python_echo(count, vcan)
+        ws, _ = jointctl_run(jointctl, short, vcan)
+        wl, median["jointctl"] = jointctl_run(jointctl, count, vcan)
         py.append(p)
         jc_short.append(ws)
         jc_long.append(wl)

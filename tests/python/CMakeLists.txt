@@ -32,4 +32,17 @@ TJC_VCAN_TEST=${CMAKE_CURRENT_SOURCE_DIR}/test_vcan.py
   if(TEST vm.python_vcan)
     add_dependencies(vm_python_vcan tjc_python)  # the module the guest imports
   endif()
+  # Benchmark (not a test): cmake --build <dir> --target run_vm_python_bench
+  file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/vm_python_bench.env CONTENT
+       "TJC_PYTHONPATH=${TJC_PYTHON_BUILD_DIR}
+TJC_PYTHON_BENCH=${PROJECT_SOURCE_DIR}/bench/python_bench.py
+TJC_JOINTCTL=$<TARGET_FILE:jointctl>
+")
+  tjc_add_vm_run(NAME python_bench SCRIPT vm_python_bench.sh PROGRAMS joint_sil HOST_FS
+                 FILES ${CMAKE_CURRENT_BINARY_DIR}/vm_python_bench.env=/test/python.env
+                       ${PROJECT_SOURCE_DIR}/tests/bus_tools/vm_joint.toml=/test/vm_joint.toml
+                 TIMEOUT 480)
+  if(TARGET run_vm_python_bench)
+    add_dependencies(run_vm_python_bench tjc_python jointctl)
+  endif()
 endif()
