@@ -67,6 +67,18 @@ def python_echo(count: int, vcan: Optional[str]) -> Tuple[float, float]:
     return wall / count * 1e6, statistics.median(rtt)
 
 
+def python_series(count: int, vcan: Optional[str]) -> Tuple[float, float]:
+    """For comparison only: the same exchanges in one j.latency() call (the C++ loop jointctl
+    runs, in the Python process), wall time per request and the median round trip."""
+    j = (tjc.Bus.socketcan(vcan) if vcan else tjc.Bus.sil(nodes=[1])).joint(1)
+    j.echo()
+    t0 = time.perf_counter()
+    st = j.latency(count=count, interval_s=0.0)
+    wall = time.perf_counter() - t0
+    assert st["received"] == count, st
+    return wall / count * 1e6, st["median_us"]
+
+
 def jointctl_run(jointctl: str, count: int, vcan: Optional[str]) -> Tuple[float, float]:
     bus = ["--can", vcan, "--node", "1", "--timeout", "2000"] if vcan else ["--sil", "1"]
     t0 = time.perf_counter()
@@ -94,25 +106,30 @@ def main() -> None:
         stream_six(fd=False)
         stream_six(fd=True)
         count, short, rounds = 50000, 5000, 9
-    py, jc_short, jc_long = [], [], []
+    py, series, jc_short, jc_long = [], [], [], []
     median = {}
     for r in range(rounds):  # interleaved, the best of each: the machine is shared
         p, median["python"] = python_echo(count, vcan)
         ws, _ = jointctl_run(jointctl, short, vcan)
         wl, median["jointctl"] = jointctl_run(jointctl, count, vcan)
+        q, median["series"] = python_series(count, vcan)
         py.append(p)
+        series.append(q)
         jc_short.append(ws)
         jc_long.append(wl)
-        print(f"  echo round {r + 1} of {rounds}: python {p:.2f} us, "
+        print(f"  echo round {r + 1} of {rounds}: python {p:.2f} us, series {q:.2f} us, "
               f"jointctl {(wl - ws) / (count - short) * 1e6:.2f} us", file=sys.stderr)
     # jointctl's time per request: the difference of its fastest long and fastest short run
     # (which takes out its start-up); the median of the rounds' differences beside it.
     per_round = [(wl - ws) / (count - short) * 1e6 for ws, wl in zip(jc_short, jc_long)]
-    best = {"python": min(py),
+    best = {"python": min(py), "series": min(series),
             "jointctl": (min(jc_long) - min(jc_short)) / (count - short) * 1e6}
-    typical = {"python": statistics.median(py), "jointctl": statistics.median(per_round)}
+    typical = {"python": statistics.median(py), "series": statistics.median(series),
+               "jointctl": statistics.median(per_round)}
+    labels = {"python": "python, a loop of j.echo()  ", "series": "python, one j.latency() call",
+              "jointctl": "jointctl latency            "}
     for name in best:
-        print(f"echo {name:8s}: round trip on the bus (median) {median[name]:.0f} us, "
+        print(f"echo {labels[name]}: round trip on the bus (median) {median[name]:.0f} us, "
               f"host wall time per request: best {best[name]:.2f} us, "
               f"median of {rounds} rounds {typical[name]:.2f} us")
     print(f"python / jointctl: bus round trip {median['python'] / median['jointctl']:.3f}x, "
