@@ -3,16 +3,25 @@
 
 1. Six joints streamed at 1 kHz for 10 s (virtual time): torque setpoints to every joint each
    period, every telemetry_fast frame collected; counts the samples and the ones lost.
-2. Echo round trips from Python and from jointctl in the same run: the round trip on the bus
-   (virtual time, the same protocol exchange) and the host's wall time per request, from the
-   difference of a long and a short run (which takes out jointctl's start-up), interleaved, the best of seven each.
+2. Echo round trips from Python and from jointctl in the same run, the same exchange (one echo
+   request, wait for its answer, the next at once): a Python loop of 50000 j.echo() calls, each a
+   call through the binding, against jointctl latency --interval 0 (its C++ loop; the wall-time
+   difference of a 50000- and a 5000-request run takes out its start-up). Reported: the round trip
+   on the bus (virtual time) and the host's wall time per request, interleaved, best of nine.
 
     PYTHONPATH=build/host/python /usr/bin/python3 bench/python_bench.py build/host/tools/jointctl/jointctl
+
+With --vcan IFACE, only part 2, over SocketCAN against joint_sil --can (node 1), 2000 and 200
+requests, best of five; in the SocketCAN VM: cmake --build build/host --target run_vm_python_bench
 """
+import argparse
+import os
 import re
+import statistics
 import subprocess
 import sys
 import time
+from typing import Optional, Tuple
 
 import tjc
 
@@ -45,42 +54,89 @@ def stream_six(fd: bool, seconds: float = 10.0) -> None:
           f"({seconds / wall:.1f}x real time)")
 
 
-def python_echo(count: int) -> float:
-    j = tjc.Bus.sil(nodes=[1]).joint(1)
+def python_echo(count: int, vcan: Optional[str]) -> Tuple[float, float]:
+    """A Python loop of `count` j.echo() calls (one request and its answer each): the host's wall
+    time per request in microseconds and the median round trip on the bus."""
+    j = (tjc.Bus.socketcan(vcan) if vcan else tjc.Bus.sil(nodes=[1])).joint(1)
+    j.echo()  # the first answer comes at another phase of the joint's tick
+    rtt = []
     t0 = time.perf_counter()
-    st = j.latency(count=count, interval_s=0.001)
+    for _ in range(count):
+        rtt.append(j.echo())
     wall = time.perf_counter() - t0
-    assert st["received"] == count
-    return wall, st["median_us"]
+    return wall / count * 1e6, statistics.median(rtt)
 
 
-def jointctl_echo(jointctl: str, count: int) -> float:
+def python_series(count: int, vcan: Optional[str]) -> Tuple[float, float]:
+    """For comparison only: the same exchanges in one j.latency() call (the C++ loop jointctl
+    runs, in the Python process), wall time per request and the median round trip."""
+    j = (tjc.Bus.socketcan(vcan) if vcan else tjc.Bus.sil(nodes=[1])).joint(1)
+    j.echo()
     t0 = time.perf_counter()
-    out = subprocess.run([jointctl, "--sil", "1", "latency", "-c", str(count), "--interval", "1"],
+    st = j.latency(count=count, interval_s=0.0)
+    wall = time.perf_counter() - t0
+    assert st["received"] == count, st
+    return wall / count * 1e6, st["median_us"]
+
+
+def jointctl_run(jointctl: str, count: int, vcan: Optional[str]) -> Tuple[float, float]:
+    bus = ["--can", vcan, "--node", "1", "--timeout", "2000"] if vcan else ["--sil", "1"]
+    t0 = time.perf_counter()
+    out = subprocess.run([jointctl, *bus, "latency", "-c", str(count), "--interval", "0"],
                          capture_output=True, text=True, check=True).stdout
     wall = time.perf_counter() - t0
-    median = float(re.search(r"median (\d+) us", out).group(1))
-    return wall, median
+    m = re.search(r"(\d+) of (\d+) answered: .* median (\d+) us", out)
+    if m is None or m.group(1) != m.group(2):
+        raise SystemExit(f"jointctl latency: unexpected output: {out!r}")
+    return wall, float(m.group(3))
 
 
 def main() -> None:
-    jointctl = sys.argv[1]
-    stream_six(fd=False)
-    stream_six(fd=True)
-    short, long_ = 2000, 20000
-    tools = (("python", python_echo), ("jointctl", lambda n: jointctl_echo(jointctl, n)))
-    best = {name: float("inf") for name, _ in tools}
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("jointctl", help="the jointctl to compare with")
+    ap.add_argument("--vcan", metavar="IFACE",
+                    help="echo over this SocketCAN interface (node 1, joint_sil --can) instead of "
+                         "the SIL; no stream part (tests/python/vm_python_bench.sh)")
+    args = ap.parse_args()
+    jointctl, vcan = args.jointctl, args.vcan
+    load_before = os.getloadavg()
+    if vcan:  # real time: each round trip waits for the joint's tick
+        count, short, rounds = 2000, 200, 5
+    else:
+        stream_six(fd=False)
+        stream_six(fd=True)
+        count, short, rounds = 50000, 5000, 9
+    py, series, jc_short, jc_long = [], [], [], []
     median = {}
-    for _ in range(7):  # interleaved, the best of seven each: the machine is shared
-        for name, f in tools:
-            (ws, _), (wl, median[name]) = f(short), f(long_)
-            best[name] = min(best[name], (wl - ws) / (long_ - short) * 1e6)
-    rows = [(name, median[name], best[name]) for name, _ in tools]
-    for name, median, per in rows:
-        print(f"echo {name:8s}: round trip on the bus (median) {median:.0f} us, "
-              f"host wall time per request {per:.2f} us")
-    print(f"python / jointctl: bus round trip {rows[0][1] / rows[1][1]:.3f}x, "
-          f"wall per request {rows[0][2] / rows[1][2]:.3f}x")
+    for r in range(rounds):  # interleaved, the best of each: the machine is shared
+        p, median["python"] = python_echo(count, vcan)
+        ws, _ = jointctl_run(jointctl, short, vcan)
+        wl, median["jointctl"] = jointctl_run(jointctl, count, vcan)
+        q, median["series"] = python_series(count, vcan)
+        py.append(p)
+        series.append(q)
+        jc_short.append(ws)
+        jc_long.append(wl)
+        print(f"  echo round {r + 1} of {rounds}: python {p:.2f} us, series {q:.2f} us, "
+              f"jointctl {(wl - ws) / (count - short) * 1e6:.2f} us", file=sys.stderr)
+    # jointctl's time per request: the difference of its fastest long and fastest short run
+    # (which takes out its start-up); the median of the rounds' differences beside it.
+    per_round = [(wl - ws) / (count - short) * 1e6 for ws, wl in zip(jc_short, jc_long)]
+    best = {"python": min(py), "series": min(series),
+            "jointctl": (min(jc_long) - min(jc_short)) / (count - short) * 1e6}
+    typical = {"python": statistics.median(py), "series": statistics.median(series),
+               "jointctl": statistics.median(per_round)}
+    labels = {"python": "python, a loop of j.echo()  ", "series": "python, one j.latency() call",
+              "jointctl": "jointctl latency            "}
+    for name in best:
+        print(f"echo {labels[name]}: round trip on the bus (median) {median[name]:.0f} us, "
+              f"host wall time per request: best {best[name]:.2f} us, "
+              f"median of {rounds} rounds {typical[name]:.2f} us")
+    print(f"python / jointctl: bus round trip {median['python'] / median['jointctl']:.3f}x, "
+          f"wall per request {best['python'] / best['jointctl']:.3f}x (best), "
+          f"{typical['python'] / typical['jointctl']:.3f}x (median)")
+    print(f"load average (1, 5, 15 min): before {', '.join(f'{x:.1f}' for x in load_before)}, "
+          f"after {', '.join(f'{x:.1f}' for x in os.getloadavg())}")
 
 
 if __name__ == "__main__":
