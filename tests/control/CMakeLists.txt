@@ -7,6 +7,7 @@ add_executable(test_control
   dob_test.cpp
   fixed_point_reference_test.cpp
   fixed_point_test.cpp
+  friction_feedforward_test.cpp
   math_test.cpp
   pi_test.cpp
   precision_test.cpp

@@ -108,6 +108,10 @@ std::vector<FieldCase> field_cases() {
        [](C& c, double v) { c.friction.tanh_sharpness_s_per_rad = v; },
        {0.0, 1e-4, -70, 2e4},
        {70, 1e-3, 1e4}},
+      {"friction_ff.velocity_band_rad_s",
+       [](C& c, double v) { c.friction_ff.velocity_band_rad_s = v; },
+       {0.0, 1e-4, -5, 2e4},
+       {5, 1e-3, 1e4}},
   };
 }
 

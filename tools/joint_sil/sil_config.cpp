@@ -145,6 +145,10 @@ void visit_fields(Visitor& top, SilConfig& c) {
       f.number("viscous_nm_s_per_rad", k.friction.viscous_nm_s_per_rad, 0.0, 1.0);
       f.number("tanh_sharpness_s_per_rad", k.friction.tanh_sharpness_s_per_rad, 1e-3, 1e4);
     });
+    s.section("friction_ff", [&](auto& f) {
+      f.boolean("enabled", k.friction_ff.enabled);
+      f.number("velocity_band_rad_s", k.friction_ff.velocity_band_rad_s, 1e-3, 1e4);
+    });
   });
   top.section("gains", [&](auto& s) {
     s.section("dob", [&](auto& g) { visit_gains(g, c.dob_gains); });

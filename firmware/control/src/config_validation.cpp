@@ -69,6 +69,24 @@ ConfigError validate(const FrictionCompensatorConfig& c) noexcept {
   return {};
 }
 
+ConfigError validate(const FrictionFeedforwardConfig& c) noexcept {
+  if (auto e = check_range("friction_ff.velocity_band_rad_s", c.velocity_band_rad_s, 1e-3, 1e4,
+                           "1e-3..1e4 rad/s (> 0)")) {
+    return e;
+  }
+  return {};
+}
+
+ConfigError validate(const SpringGear& c) noexcept {
+  if (auto e = check_range("model.gear_ratio", c.gear_ratio, 1e-3, 1e4, "1e-3..1e4")) return e;
+  if (auto e = check_range("model.stiffness_nm_per_rad", c.stiffness_nm_per_rad, 1e-3, 1e6,
+                           "1e-3..1e6 Nm/rad (> 0)")) {
+    return e;
+  }
+  return check_range("model.damping_nm_s_per_rad", c.damping_nm_s_per_rad, 0.0, 1e4,
+                     "0..1e4 Nm s/rad");
+}
+
 ConfigError validate(const ControllerConfig& c) noexcept {
   if (auto e = check_range("period_s", c.period_s, 1e-5, 0.1, "1e-5..0.1 s")) return e;
   const auto comp = static_cast<unsigned>(c.compensation);
@@ -108,6 +126,7 @@ ConfigError validate(const ControllerConfig& c) noexcept {
   if (auto e = validate(c.pi, c.period_s)) return e;
   if (auto e = validate(c.dob, c.period_s)) return e;
   if (auto e = validate(c.pd)) return e;
+  if (auto e = validate(c.friction_ff)) return e;
   return validate(c.friction);
 }
 

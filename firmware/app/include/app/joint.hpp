@@ -191,7 +191,11 @@ class Joint {
   control::ConfigError prepare(const JointConfig& config, const JointConfig* current,
                                Prepared& p) noexcept {
     if (const control::ConfigError e = validate(config)) return e;
-    if (const control::ConfigError e = p.controller.configure(config.control)) return e;
+    if (const control::ConfigError e = p.controller.configure(
+            config.control, {config.model.gear_ratio, config.model.stiffness_nm_per_rad,
+                             config.model.damping_nm_s_per_rad})) {
+      return e;
+    }
     p.keep_observer = current != nullptr && control::JointController<S>::observer_unchanged(
                                                 config.control, current->control);
     p.config = config;

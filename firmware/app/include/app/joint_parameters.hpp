@@ -119,6 +119,12 @@ constexpr bool with_joint_field(Config& c, uint16_t id, F&& f) noexcept {
     case ParamId::friction_tanh_sharpness_s_per_rad:
       f(c.control.friction.tanh_sharpness_s_per_rad);
       return true;
+    case ParamId::friction_feedforward:
+      f(c.control.friction_ff.enabled);
+      return true;
+    case ParamId::friction_ff_velocity_band_rad_s:
+      f(c.control.friction_ff.velocity_band_rad_s);
+      return true;
     case ParamId::motor_encoder_inverted:
       f(c.control.motor_encoder_inverted);
       return true;

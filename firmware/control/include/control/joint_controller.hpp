@@ -37,6 +37,8 @@ struct ControllerConfig {
   DobConfig dob{};
   PdConfig pd{};
   FrictionCompensatorConfig friction{};
+  // With the DOB only: friction feed-forward from `friction`'s model (off by default).
+  FrictionFeedforwardConfig friction_ff{};
 };
 
 // Rejects anything non-finite, out of range or inconsistent, naming the field.
@@ -72,9 +74,11 @@ class JointController {
  public:
   using Ops = ScalarOps<S>;
 
-  // Rejects an invalid configuration (nothing changes then); the state starts afresh.
-  ConfigError configure(const ControllerConfig& config) noexcept {
+  // Rejects an invalid configuration (nothing changes then); the state starts afresh. `spring`:
+  // the joint's gear and stiffness, for the friction feed-forward's reference velocity.
+  ConfigError configure(const ControllerConfig& config, const SpringGear& spring = {}) noexcept {
     if (const ConfigError e = validate(config)) return e;
+    if (const ConfigError e = validate(spring)) return e;
     compensation_ = config.compensation;
     torque_ref_limit_ = Ops::from_double(config.torque_ref_limit_nm);
     const double motor_rad_per_count = motor_sign(config) * 2.0 * kPi / config.motor_counts_per_rev;
@@ -83,6 +87,8 @@ class JointController {
     pi_.configure(config.pi, config.period_s);
     pd_.configure(config.pd);
     friction_.configure(config.friction);
+    feedforward_.configure(config.friction_ff, config.friction, spring, config.period_s);
+    path_ = path_of(config);
     dob_.configure(config.dob, dob_signals(config));
     motor_velocity_.configure(motor_rad_per_count, config.period_s, config.motor_velocity_filter_s);
     link_velocity_.configure(link_rad_per_count, config.period_s, config.link_velocity_filter_s);
@@ -104,11 +110,13 @@ class JointController {
     pi_ = prepared.pi_;
     pd_ = prepared.pd_;
     friction_ = prepared.friction_;
+    feedforward_ = prepared.feedforward_;
     if (!keep_observer) dob_ = prepared.dob_;
     motor_velocity_ = prepared.motor_velocity_;
     link_velocity_ = prepared.link_velocity_;
     torque_ref_limit_ = prepared.torque_ref_limit_;
     compensation_ = prepared.compensation_;
+    path_ = prepared.path_;
     configured_ = prepared.configured_;
   }
 
@@ -119,6 +127,7 @@ class JointController {
   // from there. The velocity estimators keep their state (they run whether the drive is on or not).
   void reset(S applied_torque) noexcept {
     dob_.reset(applied_torque);
+    feedforward_.clear();
     pi_.reset(compensation_ == Compensation::dob ? S{} : applied_torque);
   }
   // The drive comes back on after estimate() ran while it was off: the observer is live (it kept
@@ -140,19 +149,30 @@ class JointController {
                             : in.torque_ref_nm;
     out.torque_ref_nm = clamp_symmetric(requested, torque_ref_limit_, out.torque_ref_limited);
     // Compensation; the DOB runs in every mode so it is converged when it is switched in.
-    const S dob_estimate = dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
-    out.dob_saturated = dob_.saturated();
-    switch (compensation_) {
-      case Compensation::dob:
-        out.compensation_nm = dob_estimate;
+    switch (path_) {
+      case Path::dob:
+        out.compensation_nm = dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
         break;
-      case Compensation::friction:
+      case Path::dob_friction_ff: {
+        const S ff = feedforward_.torque(feedforward_.reference_velocity(
+            out.torque_ref_nm, mode == LoopMode::position ? in.velocity_ref_rad_s : S{}));
+        // The observer sees the plant without the feed-forward, so it estimates what is left.
+        out.compensation_nm =
+            dob_.update(in.applied_motor_torque_nm - feedforward_.last(), in.motor_counts_delta) +
+            ff;
+        feedforward_.hold(ff);
+        break;
+      }
+      case Path::friction:
+        (void)dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
         out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
         out.compensation_nm = friction_.compensation(out.motor_velocity_rad_s);
         break;
-      case Compensation::none:
+      case Path::none:
+        (void)dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
         break;
     }
+    out.dob_saturated = dob_.saturated();
     // Torque loop.
     const PiOutput<S> pi = pi_.step(out.torque_ref_nm - in.joint_torque_nm, out.compensation_nm);
     out.motor_torque_nm = pi.total;
@@ -169,8 +189,10 @@ class JointController {
     // The observer too (the motor torque held is 0 with the drive off): it is converged when the
     // drive comes on, estimating what loads the motor then, so resume() need not reset it.
     (void)dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
-    if (compensation_ == Compensation::friction) {
+    if (path_ == Path::friction) {
       out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
+    } else if (path_ == Path::dob_friction_ff) {
+      feedforward_.clear();  // the drive holds none, and the reference starts again from 0
     }
     return out;
   }
@@ -188,7 +210,7 @@ class JointController {
   S compensation_nm() const noexcept {
     switch (compensation_) {
       case Compensation::dob:
-        return dob_.estimate();
+        return dob_.estimate() + feedforward_.last();
       case Compensation::friction:
         return friction_.compensation(motor_velocity_.velocity());
       case Compensation::none:
@@ -200,6 +222,19 @@ class JointController {
  private:
   static double motor_sign(const ControllerConfig& config) noexcept {
     return config.motor_encoder_inverted ? -1.0 : 1.0;
+  }
+  // What step() runs: the compensation, with the DOB with or without the friction feed-forward.
+  enum class Path : uint8_t { none, dob, friction, dob_friction_ff };
+  static Path path_of(const ControllerConfig& config) noexcept {
+    switch (config.compensation) {
+      case Compensation::dob:
+        return config.friction_ff.enabled ? Path::dob_friction_ff : Path::dob;
+      case Compensation::friction:
+        return Path::friction;
+      case Compensation::none:
+        break;
+    }
+    return Path::none;
   }
   static DobSignals dob_signals(const ControllerConfig& config) noexcept {
     DobSignals signals;
@@ -216,11 +251,13 @@ class JointController {
   PiController<S> pi_;
   PdPositionController<S> pd_;
   FrictionCompensator<S> friction_;
+  FrictionFeedforward<S> feedforward_;
   DisturbanceObserver<S> dob_;
   VelocityEstimator<S> motor_velocity_;
   VelocityEstimator<S> link_velocity_;
   S torque_ref_limit_{};
   Compensation compensation_ = Compensation::dob;
+  Path path_ = Path::dob;
   bool configured_ = false;
 };
 
