@@ -32,11 +32,11 @@ int main(int argc, char** argv) {
   std::printf(
       "| # | n | Jm | ks | kd | fric | off Nm | gain | err Jm %% | err ks %% | err n %% | err "
       "Fc %% | err off Nm | os 0.2/2/5 Nm %% | peak dB | bw 0.5/0.2/2 Nm Hz (2 Nm bound) | "
-      "paper RMS Nm | faults | robust os %% | pass |\n");
+      "paper RMS Nm | faults | robust os %% | compensation | pass |\n");
   std::printf(
-      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   int passed = 0, identified = 0, tuned = 0;
-  std::vector<double> rms;
+  std::vector<double> rms, bw05, bw02;
   for (int j = 0; j < joints; ++j) {
     sil::SilConfig truth = base;
     truth.seed = seed * 1000 + static_cast<uint64_t>(j);
@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
                 jm, ks, kd, fr, truth.torque_sensor.offset_nm, truth.torque_sensor.gain_error);
     if (!c.identify.id.ok() || !c.tune.ok) {
       const std::string why = c.problems.empty() ? "?" : c.problems.front();
-      std::printf(" %s | | | | | | | | | | | | FAIL |\n", why.c_str());
+      std::printf(" %s | | | | | | | | | | | | | FAIL |\n", why.c_str());
       continue;
     }
     const auto& m = c.identify.id.model;
@@ -84,20 +84,36 @@ int main(int argc, char** argv) {
     identified += id_ok;
     ++tuned;
     rms.push_back(v.paper_rms_nm);
+    bw05.push_back(v.bandwidth_hz[0]);
+    bw02.push_back(v.bandwidth_hz[1]);
+    // The compensation tune chose: the DOB, with the friction feed-forward (its Coulomb term's
+    // scale on the identified one and its sign's band), or the friction compensator.
+    const commission::LoopController& k = c.tune.design.controller;
+    char comp[64];
+    if (!k.dob)
+      std::snprintf(comp, sizeof comp, "friction");
+    else if (k.friction_ff)
+      std::snprintf(comp, sizeof comp, "DOB + ff x%.2f, %.0f rad/s", k.friction_ff_scale,
+                    k.friction_ff_band_rad_s);
+    else
+      std::snprintf(comp, sizeof comp, "DOB");
     std::printf(
         " %+.1f | %+.1f | %+.1f | %+.0f | %+.3f | %.0f/%.0f/%.0f | %.1f | %.0f/%.0f/%.0f (%.0f) | "
-        "%.4f | %d%s%s | %.0f%s | %s |\n",
+        "%.4f | %d%s%s | %.0f%s | %s | %s |\n",
         e_jm, e_ks, e_n, e_fc, e_off, v.overshoot_pct[0], v.overshoot_pct[1], v.overshoot_pct[2],
         v.peak_db, v.bandwidth_hz[0], v.bandwidth_hz[1], v.bandwidth_hz[2], bound, v.paper_rms_nm,
         v.scenario_faults, v.faulted.empty() ? "" : " ", v.faulted.c_str(), v.robust_overshoot_pct,
-        v.robust_stable ? "" : " unstable", id_ok && ctl_ok ? "yes" : "no");
+        v.robust_stable ? "" : " unstable", comp, id_ok && ctl_ok ? "yes" : "no");
     std::fflush(stdout);
   }
-  std::sort(rms.begin(), rms.end());
-  const double median = rms.empty() ? std::nan("") : rms[rms.size() / 2];
+  const auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? std::nan("") : v[v.size() / 2];
+  };
   std::printf(
       "\n%d of %d joints meet every bound; %d identified within the tolerances (Jm, ks, n 5 %%, "
-      "Fc 20 %%, offset 0.02 Nm); %d tuned; median paper-sine RMS %.4f Nm.\n",
-      passed, joints, identified, tuned, median);
+      "Fc 20 %%, offset 0.02 Nm); %d tuned; median paper-sine RMS %.4f Nm; median bandwidth "
+      "%.0f Hz at 0.5 Nm, %.0f Hz at 0.2 Nm.\n",
+      passed, joints, identified, tuned, median(rms), median(bw05), median(bw02));
   return 0;
 }

@@ -217,7 +217,13 @@ Verification verify(const sil::SilConfig& truth, const app::JointConfig& fw,
         t.plant.motor_inertia_kg_m2 *= i == 0 ? 0.7 : 1.3;
       else
         t.plant.joint_stiffness_nm_per_rad *= i == 2 ? 0.7 : 1.3;
-      const double os = step_overshoot_pct(t, fw, 2.0);
+      // The loop's robustness, not the fault checks': the spring model no longer matches the
+      // plant, which is what deflection_mismatch is there to find (and does, at 2 Nm).
+      app::JointConfig loop_only = fw;
+      loop_only.detection.deflection_mismatch_nm = 0;
+      loop_only.detection.deflection_drift_nm = 0;
+      loop_only.detection.torque_gain_drift = 0;
+      const double os = step_overshoot_pct(t, loop_only, 2.0);
       if (!std::isfinite(os)) v.robust_stable = false;
       // Still ringing at the end: not settled, count as unstable.
       v.robust_overshoot_pct = std::max(v.robust_overshoot_pct, os);
@@ -250,26 +256,58 @@ void choose_on_sil(const sil::SilConfig& identified, const app::JointConfig& fir
                    const IdentifiedModel& model, const SensorScales& scales, TuneResult* t) {
   // The linear model knows no friction: check the best designs of each compensation in the SIL
   // on the identified joint (its Coulomb friction included): steps of 0.2, 2 and 5 Nm and the
-  // small-amplitude gains at 40 and 35 Hz, the paper's sine. The best score wins: the smaller of
-  // those gains, less the overshoot beyond 15 % and the paper-sine RMS beyond 0.025 Nm.
+  // small-amplitude gains at 40 and 35 Hz (and lower frequencies), the paper's sine. The best score
+  // wins: the smallest of those gains, less the overshoot beyond 15 %, a gain beyond 1.3 (a peak
+  // near the 3 dB bound: an over-compensating feed-forward) and the paper-sine RMS beyond
+  // 0.025 Nm.
+  struct Scored {
+    double score, os;
+  };
+  const auto evaluate = [&](const Design& d) {
+    const app::JointConfig fw = tuned_joint_config(firmware, model, scales, d);
+    double os = 0;
+    for (double step : {0.2, 2.0, 5.0}) os = std::max(os, step_overshoot_pct(identified, fw, step));
+    // The bandwidth bounds' points, and lower frequencies on the way there (a feed-forward
+    // whose sign comes late pushes against the motion there).
+    double g_min = 1e300, g_max = 0;
+    for (const auto& [a, f] : {std::pair{0.5, 40.0}, {0.2, 35.0}, {0.5, 10.0}, {0.5, 20.0},
+                               {0.2, 7.0}, {0.2, 10.0}, {0.2, 15.0}, {0.2, 22.0}, {0.2, 28.0}}) {
+      const double g = sine_gain(identified, fw, a, f);
+      g_min = std::min(g_min, g);
+      g_max = std::max(g_max, g);
+    }
+    const double rms = paper_rms_nm(identified, fw);
+    return Scored{std::min(g_min, 1.0) - std::max(0.0, os - 15.0) / 100.0 -
+                      std::max(0.0, g_max - 1.3) - 10.0 * std::max(0.0, rms - 0.025),
+                  os};
+  };
   double best_score = -1e300, best_os = 1e300;
+  const auto consider = [&](const Design& d, const Scored& s) {
+    if (s.score > best_score) {
+      best_score = s.score;
+      best_os = s.os;
+      t->design = d;
+    }
+  };
   int tried_dob = 0, tried_friction = 0;
+  std::vector<std::pair<double, Design>> dob_designs;
   for (const Design& d : t->feasible) {
     int& tried = d.controller.dob ? tried_dob : tried_friction;
     if (tried >= 20) continue;
     ++tried;
-    const app::JointConfig fw = tuned_joint_config(firmware, model, scales, d);
-    double os = 0;
-    for (double step : {0.2, 2.0, 5.0}) os = std::max(os, step_overshoot_pct(identified, fw, step));
-    const double g =
-        std::min(sine_gain(identified, fw, 0.5, 40), sine_gain(identified, fw, 0.2, 35));
-    const double rms = paper_rms_nm(identified, fw);
-    const double score =
-        std::min(g, 1.0) - std::max(0.0, os - 15.0) / 100.0 - 10.0 * std::max(0.0, rms - 0.025);
-    if (score > best_score) {
-      best_score = score;
-      best_os = os;
-      t->design = d;
+    const Scored s = evaluate(d);
+    consider(d, s);
+    if (d.controller.dob) dob_designs.emplace_back(s.score, d);
+  }
+  // The friction feed-forward on the best few DOB designs (it moves the small-amplitude gains,
+  // not the loop the bounds were checked on).
+  std::stable_sort(dob_designs.begin(), dob_designs.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  for (std::size_t i = 0; i < std::min<std::size_t>(4, dob_designs.size()); ++i) {
+    for (const LoopController& c : friction_feedforward_variants(dob_designs[i].second.controller)) {
+      Design d = dob_designs[i].second;
+      d.controller = c;
+      consider(d, evaluate(d));
     }
   }
   t->sil_overshoot_pct = best_os;

@@ -62,6 +62,24 @@ LoopPlant loop_plant_of(const IdentifiedModel& m, const SensorScales& scales) {
   return p;
 }
 
+std::vector<LoopController> friction_feedforward_variants(const LoopController& d) {
+  std::vector<LoopController> v;
+  if (!d.dob) return v;
+  // The Coulomb term about the identified one (the multisine fits it at speed; a Stribeck
+  // breakaway on top is not identified). The band: a few rad/s, well below the 30-70 rad/s a
+  // 0.2 Nm sine at 30 Hz asks of the motor, so s(v) is a sign there.
+  for (double scale : {0.8, 1.0, 1.25}) {
+    for (double band : {2.0, 5.0}) {
+      LoopController c = d;
+      c.friction_ff = true;
+      c.friction_ff_scale = scale;
+      c.friction_ff_band_rad_s = band;
+      v.push_back(c);
+    }
+  }
+  return v;
+}
+
 TuneResult tune(const IdentifiedModel& model, const SensorScales& scales, const TuneOptions& o) {
   TuneResult r;
   const LoopPlant nominal = loop_plant_of(model, scales);
@@ -184,6 +202,15 @@ app::JointConfig tuned_joint_config(const app::JointConfig& base, const Identifi
   k.dob.nominal_damping_nm_s_per_rad = d.controller.nominal_damping_nm_s_per_rad;
   k.dob.filter_time_constant_s = d.controller.filter_time_constant_s;
   k.dob.q_shape = d.controller.q_shape;
+  // The friction feed-forward: the identified Coulomb friction, scaled. No viscous term: the
+  // DOB's nominal bm^ is the identified b (bm + viscous), so the observer would take a viscous
+  // feed-forward out again.
+  k.friction_ff.enabled = d.controller.dob && d.controller.friction_ff;
+  if (k.friction_ff.enabled) {
+    k.friction_ff.velocity_band_rad_s = d.controller.friction_ff_band_rad_s;
+    k.friction.coulomb_nm = d.controller.friction_ff_scale * std::max(0.0, m.coulomb_nm.value);
+    k.friction.viscous_nm_s_per_rad = 0.0;
+  }
   // The sensor reads g tau + offset: the firmware's scale and zero undo both.
   j.torque_sensor.nm_per_code = scales.torque_nm_per_code / m.torque_gain.value;
   j.torque_sensor.offset_code =
@@ -197,6 +224,13 @@ app::JointConfig tuned_joint_config(const app::JointConfig& base, const Identifi
       std::max(base.detection.torque_noise_limit_nm, 3.0 * 1.13 * m.torque_noise_nm);
   j.detection.deflection_mismatch_nm =
       std::max(base.detection.deflection_mismatch_nm, 10.0 * m.torque_noise_nm);
+  // The gain-drift rule compares the sensor with ks x deflection: a ks known to within sigma
+  // shows as a slope of up to 3 sigma / ks by itself, on top of what the rule allows an exact
+  // model (off stays off).
+  if (base.detection.torque_gain_drift > 0) {
+    j.detection.torque_gain_drift =
+        base.detection.torque_gain_drift + 3.0 * m.joint_stiffness_nm_per_rad.relative();
+  }
   return j;
 }
 

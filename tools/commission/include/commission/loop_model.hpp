@@ -31,6 +31,13 @@ struct LoopController {
   double nominal_damping_nm_s_per_rad = 1.14e-5;
   double filter_time_constant_s = 0.003;
   control::BinomialQShape q_shape{};
+  // The friction feed-forward beside the DOB (control::FrictionFeedforward), its Coulomb term
+  // `friction_ff_scale` x the identified one. It acts from the reference, outside the loop this
+  // model linearises (and it is a friction term, which the model does not know): analyse() ignores
+  // it, the SIL choice (commission::choose_on_sil) scores it.
+  bool friction_ff = false;
+  double friction_ff_scale = 1.0;
+  double friction_ff_band_rad_s = 5.0;
 };
 
 struct LoopAnalysis {

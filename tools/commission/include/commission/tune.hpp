@@ -41,6 +41,10 @@ struct TuneResult {
 };
 
 LoopPlant loop_plant_of(const IdentifiedModel& m, const SensorScales& scales);
+// A DOB design with the friction feed-forward's settings to try in the SIL (the linear bounds
+// hold for each unchanged: the feed-forward is outside the loop); empty for a design without
+// the DOB.
+std::vector<LoopController> friction_feedforward_variants(const LoopController& dob_design);
 TuneResult tune(const IdentifiedModel& model, const SensorScales& scales, const TuneOptions& o);
 
 // The firmware configuration for the design: `base` (limits, safety, PD) with the PI, the DOB,
