@@ -22,7 +22,8 @@ find_program(TJC_ARM_NM NAMES arm-none-eabi-nm HINTS ${_tjc_bin_dir} REQUIRED)
 find_program(TJC_ARM_OBJCOPY NAMES arm-none-eabi-objcopy HINTS ${_tjc_bin_dir} REQUIRED)
 find_program(TJC_ARM_SIZE NAMES arm-none-eabi-size HINTS ${_tjc_bin_dir} REQUIRED)
 
-set(TJC_IMAGE_FLASH_BUDGET 65536 CACHE STRING "Flash budget of the real image in bytes")
+# issue 20's application slot
+set(TJC_IMAGE_FLASH_BUDGET 98304 CACHE STRING "Flash budget of the real image in bytes")
 set(TJC_IMAGE_RAM_BUDGET 16384 CACHE STRING "Static RAM budget (incl. stack) of the real image")
 # The QEMU self-test variant is the real image plus its self-test (scripted host commands, the
 # tick-cost report): it may use flash sector 4 too. The real image keeps sectors 0-3.

@@ -1,7 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
+#include "commission/commission.hpp"
 #include "commission/report.hpp"
 #include "commission/tune.hpp"
 
@@ -67,6 +69,67 @@ TEST(Tune, SaysWhichBoundFails) {
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.failure.find("sensitivity peak"), std::string::npos) << r.failure;
   EXPECT_TRUE(r.feasible.empty());
+}
+
+// A design with the friction feed-forward carries it to the firmware: the identified Coulomb
+// friction scaled, no viscous term (the DOB's bm^ has it), the band; the gain-drift threshold
+// grows by 3 sigma of the identified ks.
+TEST(Tune, TheFrictionFeedForwardAndTheDriftThresholdReachTheFirmware) {
+  const IdentifiedModel m = paper_model();
+  Design d;  // a DOB design (the paper's)
+  const std::vector<LoopController> variants = friction_feedforward_variants(d.controller);
+  ASSERT_EQ(variants.size(), 6u);
+  d.controller = variants.back();
+  ASSERT_TRUE(d.controller.friction_ff);
+  const app::JointConfig base{};
+  const app::JointConfig j = tuned_joint_config(base, m, SensorScales{}, d);
+  EXPECT_FALSE(app::validate(j));
+  EXPECT_TRUE(j.control.friction_ff.enabled);
+  EXPECT_EQ(j.control.compensation, control::Compensation::dob);
+  EXPECT_DOUBLE_EQ(j.control.friction.coulomb_nm, d.controller.friction_ff_scale * 4e-3);
+  EXPECT_EQ(j.control.friction.viscous_nm_s_per_rad, 0.0);
+  EXPECT_EQ(j.control.friction_ff.velocity_band_rad_s, d.controller.friction_ff_band_rad_s);
+  EXPECT_NEAR(j.detection.torque_gain_drift, 0.03 + 3 * 0.1 / 52.846, 1e-12);
+  // Without the DOB there is nothing to add it to; a rule that is off stays off.
+  LoopController friction = d.controller;
+  friction.dob = false;
+  EXPECT_TRUE(friction_feedforward_variants(friction).empty());
+  app::JointConfig no_drift = base;
+  no_drift.detection.torque_gain_drift = 0;
+  EXPECT_EQ(tuned_joint_config(no_drift, m, SensorScales{}, d).detection.torque_gain_drift, 0.0);
+}
+
+// The reason it exists (issue 18): on the paper's joint with twice its friction, a 0.2 Nm, 30 Hz
+// torque sine with the link locked, in the SIL (sensor noise included). Tuned on the true model;
+// measured gain 0.13 with the DOB alone (the motor sticks), 0.93 without friction, 0.83 with the
+// feed-forward at the identified Coulomb friction.
+TEST(Tune, TheFrictionFeedForwardLiftsTheSmallAmplitudeGainOnAJointWithTwiceTheFriction) {
+  sil::SilConfig truth = sil::default_config();
+  sim::PlantParams& p = truth.plant;
+  p.friction.coulomb_nm *= 2;
+  p.friction.viscous_nm_s_per_rad *= 2;
+  p.friction.stribeck_nm *= 2;
+  IdentifiedModel m = paper_model();
+  m.motor_damping_nm_s_per_rad.value = p.motor_damping_nm_s_per_rad + p.friction.viscous_nm_s_per_rad;
+  m.coulomb_nm.value = p.friction.coulomb_nm;
+  m.torque_offset_nm.value = 0;
+  m.torque_gain.value = 1;
+  const SensorScales scales = scales_of(truth);
+  const TuneResult r = tune(m, scales, TuneOptions{});
+  ASSERT_TRUE(r.ok) << r.failure;
+  const auto best_dob = std::find_if(r.feasible.begin(), r.feasible.end(),
+                                     [](const Design& d) { return d.controller.dob; });
+  ASSERT_NE(best_dob, r.feasible.end());
+  const app::JointConfig paper = sil::joint_config_for(truth, control::Compensation::dob);
+  Design d = *best_dob;
+  const double off = sine_gain(truth, tuned_joint_config(paper, m, scales, d), 0.2, 30);
+  d.controller.friction_ff = true;
+  d.controller.friction_ff_scale = 1.0;
+  d.controller.friction_ff_band_rad_s = 5.0;
+  const double on = sine_gain(truth, tuned_joint_config(paper, m, scales, d), 0.2, 30);
+  EXPECT_LT(off, 0.25);
+  EXPECT_GT(on, 0.7);
+  EXPECT_LT(on, 1.41);  // not bought with a resonance (3 dB)
 }
 
 TEST(ModelToml, RoundTripsAndRejectsBadValues) {

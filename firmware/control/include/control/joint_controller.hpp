@@ -131,13 +131,27 @@ class JointController {
     pi_.reset(compensation_ == Compensation::dob ? S{} : applied_torque);
   }
   // The drive comes back on after estimate() ran while it was off: the observer is live (it kept
-  // running), and the torque loop restarts from the zero torque the drive held (bumpless). One
-  // store: app::Joint calls it in the tick that turns the drive on.
-  void resume() noexcept { pi_.reset_to_zero(); }
+  // running), and the torque loop restarts from the zero torque the drive held (bumpless). A few
+  // stores: app::Joint calls it in the tick that turns the drive on.
+  void resume() noexcept {
+    pi_.reset_to_zero();
+    feedforward_.clear();  // the drive held none, and the reference starts again from 0
+  }
 
   // One period. The inputs are finite: the caller checks what comes from outside (app::Joint:
   // integer sensors, setpoints checked when submitted, the drive's reply checked).
   ControlOutput<S> step(LoopMode mode, const ControlInput<S>& in) noexcept {
+    if (path_ == Path::dob_friction_ff) [[unlikely]]
+      return step_with_feedforward(mode, in);
+    return step_body<false>(mode, in);
+  }
+
+ private:
+  // One body for both: without the feed-forward it is the controller as it was before the
+  // feed-forward existed (the tick inlines it); with it, out of line.
+  template <bool kFeedforward>
+  [[gnu::always_inline]] ControlOutput<S> step_body(LoopMode mode,
+                                                    const ControlInput<S>& in) noexcept {
     ControlOutput<S> out;
     // Estimate (the motor velocity only for the friction compensator that uses it).
     out.link_velocity_rad_s = link_velocity_.update(in.link_counts_delta);
@@ -149,37 +163,42 @@ class JointController {
                             : in.torque_ref_nm;
     out.torque_ref_nm = clamp_symmetric(requested, torque_ref_limit_, out.torque_ref_limited);
     // Compensation; the DOB runs in every mode so it is converged when it is switched in.
-    switch (path_) {
-      case Path::dob:
-        out.compensation_nm = dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
+    // With the friction feed-forward the observer sees the plant without it, so it estimates
+    // what the feed-forward leaves.
+    const S dob_estimate =
+        kFeedforward
+            ? dob_.update(in.applied_motor_torque_nm - feedforward_.last(), in.motor_counts_delta)
+            : dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
+    out.dob_saturated = dob_.saturated();
+    switch (compensation_) {
+      case Compensation::dob:
+        out.compensation_nm = dob_estimate;
+        if constexpr (kFeedforward) {
+          const S ff = feedforward_.torque(feedforward_.reference_velocity(
+              out.torque_ref_nm, mode == LoopMode::position ? in.velocity_ref_rad_s : S{}));
+          feedforward_.hold(ff);  // the observer takes it out of the applied torque next period
+          out.compensation_nm = dob_estimate + ff;
+        }
         break;
-      case Path::dob_friction_ff: {
-        const S ff = feedforward_.torque(feedforward_.reference_velocity(
-            out.torque_ref_nm, mode == LoopMode::position ? in.velocity_ref_rad_s : S{}));
-        // The observer sees the plant without the feed-forward, so it estimates what is left.
-        out.compensation_nm =
-            dob_.update(in.applied_motor_torque_nm - feedforward_.last(), in.motor_counts_delta) +
-            ff;
-        feedforward_.hold(ff);
-        break;
-      }
-      case Path::friction:
-        (void)dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
+      case Compensation::friction:
         out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
         out.compensation_nm = friction_.compensation(out.motor_velocity_rad_s);
         break;
-      case Path::none:
-        (void)dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
+      case Compensation::none:
         break;
     }
-    out.dob_saturated = dob_.saturated();
     // Torque loop.
     const PiOutput<S> pi = pi_.step(out.torque_ref_nm - in.joint_torque_nm, out.compensation_nm);
     out.motor_torque_nm = pi.total;
     out.output_saturated = pi.saturated;
     return out;
   }
+  [[gnu::noinline]] ControlOutput<S> step_with_feedforward(LoopMode mode,
+                                                           const ControlInput<S>& in) noexcept {
+    return step_body<true>(mode, in);
+  }
 
+ public:
   // The drive is off: the estimators alone, the velocity estimators and the observer (their inputs
   // are integers and the torque the caller held, 0). The loops wait; resume() restarts them when
   // the drive comes on.
@@ -189,10 +208,8 @@ class JointController {
     // The observer too (the motor torque held is 0 with the drive off): it is converged when the
     // drive comes on, estimating what loads the motor then, so resume() need not reset it.
     (void)dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
-    if (path_ == Path::friction) {
+    if (compensation_ == Compensation::friction) {
       out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
-    } else if (path_ == Path::dob_friction_ff) {
-      feedforward_.clear();  // the drive holds none, and the reference starts again from 0
     }
     return out;
   }
@@ -251,14 +268,14 @@ class JointController {
   PiController<S> pi_;
   PdPositionController<S> pd_;
   FrictionCompensator<S> friction_;
-  FrictionFeedforward<S> feedforward_;
   DisturbanceObserver<S> dob_;
   VelocityEstimator<S> motor_velocity_;
   VelocityEstimator<S> link_velocity_;
   S torque_ref_limit_{};
   Compensation compensation_ = Compensation::dob;
-  Path path_ = Path::dob;
   bool configured_ = false;
+  Path path_ = Path::dob;
+  FrictionFeedforward<S> feedforward_;  // last: see app::Joint's member order
 };
 
 }  // namespace tjc::control
