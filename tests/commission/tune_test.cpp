@@ -110,7 +110,8 @@ TEST(Tune, TheFrictionFeedForwardLiftsTheSmallAmplitudeGainOnAJointWithTwiceTheF
   p.friction.viscous_nm_s_per_rad *= 2;
   p.friction.stribeck_nm *= 2;
   IdentifiedModel m = paper_model();
-  m.motor_damping_nm_s_per_rad.value = p.motor_damping_nm_s_per_rad + p.friction.viscous_nm_s_per_rad;
+  m.motor_damping_nm_s_per_rad.value =
+      p.motor_damping_nm_s_per_rad + p.friction.viscous_nm_s_per_rad;
   m.coulomb_nm.value = p.friction.coulomb_nm;
   m.torque_offset_nm.value = 0;
   m.torque_gain.value = 1;

@@ -77,16 +77,17 @@ TYPED_TEST(FrictionFeedforwardScalars, OffIsTheDobControllerBitForBit) {
 }
 
 // The feed-forward written out in double: v = n (q_r' + d'), d' = tau_r' / (ks + kd s) (tau_r'
-// from the reference's increments, through the spring's low-pass of time constant kd / ks), tau_ff = tau_C^ clamp(v / band, -1, 1) + tau_V^ v; it is what the
-// compensation adds to the observer's estimate, in both modes.
+// from the reference's increments, through the spring's low-pass of time constant kd / ks), tau_ff
+// = tau_C^ clamp(v / band, -1, 1) + tau_V^ v; it is what the compensation adds to the observer's
+// estimate, in both modes.
 TEST(FrictionFeedforward, AddsCoulombTimesTheReferenceVelocitysSignAndTheViscousTerm) {
   const ControllerConfig cfg = with_feedforward(true);
   const SpringGear spring{80.0, 40.0, 0.2};  // kd / ks = 5 ms
   JointController<double> c;
   ASSERT_FALSE(c.configure(cfg, spring));
   c.reset(0.0);
-  const double keep = std::exp(-cfg.period_s * spring.stiffness_nm_per_rad /
-                               spring.damping_nm_s_per_rad);
+  const double keep =
+      std::exp(-cfg.period_s * spring.stiffness_nm_per_rad / spring.damping_nm_s_per_rad);
   double rate = 0.0, last_ref = 0.0;
   int saturated_positive = 0, saturated_negative = 0, linear = 0;
   for (int k = 0; k < 600; ++k) {
@@ -160,7 +161,9 @@ TEST(FrictionFeedforward, FloatAndQ16AgreeWithDoubleInClosedLoop) {
   ctl.reset(plant.rest_at(0.0));
   const test::LoopRecord rec = test::run_closed_loop(
       ctl, plant, LoopMode::torque, cfg,
-      [](double t, ControlInput<double>& in) { in.torque_ref_nm = 0.3 * std::sin(2 * kPiRef * 30 * t); },
+      [](double t, ControlInput<double>& in) {
+        in.torque_ref_nm = 0.3 * std::sin(2 * kPiRef * 30 * t);
+      },
       600);
   double peak_ff = 0.0;
   const auto deviation = [&](auto scalar) {
@@ -172,8 +175,8 @@ TEST(FrictionFeedforward, FloatAndQ16AgreeWithDoubleInClosedLoop) {
     double worst = 0.0;
     for (std::size_t k = 0; k < rec.inputs.size(); ++k) {
       const ControlOutput<S> out = c.step(LoopMode::torque, test::convert_input<S>(rec.inputs[k]));
-      worst = std::fmax(worst, std::fabs(Ops::to_double(out.motor_torque_nm) -
-                                         rec.outputs[k].motor_torque_nm));
+      worst = std::fmax(
+          worst, std::fabs(Ops::to_double(out.motor_torque_nm) - rec.outputs[k].motor_torque_nm));
     }
     return worst;
   };

@@ -270,8 +270,15 @@ void choose_on_sil(const sil::SilConfig& identified, const app::JointConfig& fir
     // The bandwidth bounds' points, and lower frequencies on the way there (a feed-forward
     // whose sign comes late pushes against the motion there).
     double g_min = 1e300, g_max = 0;
-    for (const auto& [a, f] : {std::pair{0.5, 40.0}, {0.2, 35.0}, {0.5, 10.0}, {0.5, 20.0},
-                               {0.2, 7.0}, {0.2, 10.0}, {0.2, 15.0}, {0.2, 22.0}, {0.2, 28.0}}) {
+    for (const auto& [a, f] : {std::pair{0.5, 40.0},
+                               {0.2, 35.0},
+                               {0.5, 10.0},
+                               {0.5, 20.0},
+                               {0.2, 7.0},
+                               {0.2, 10.0},
+                               {0.2, 15.0},
+                               {0.2, 22.0},
+                               {0.2, 28.0}}) {
       const double g = sine_gain(identified, fw, a, f);
       g_min = std::min(g_min, g);
       g_max = std::max(g_max, g);
@@ -304,7 +311,8 @@ void choose_on_sil(const sil::SilConfig& identified, const app::JointConfig& fir
   std::stable_sort(dob_designs.begin(), dob_designs.end(),
                    [](const auto& a, const auto& b) { return a.first > b.first; });
   for (std::size_t i = 0; i < std::min<std::size_t>(4, dob_designs.size()); ++i) {
-    for (const LoopController& c : friction_feedforward_variants(dob_designs[i].second.controller)) {
+    for (const LoopController& c :
+         friction_feedforward_variants(dob_designs[i].second.controller)) {
       Design d = dob_designs[i].second;
       d.controller = c;
       consider(d, evaluate(d));

@@ -83,7 +83,8 @@ class FrictionFeedforward {
     const double keep = spring_s > 0.0 ? std::exp(-period_s / spring_s) : 0.0;
     keep_ = Ops::coef(keep);
     // The increment enters scaled by 1 - keep: the low-pass's DC gain is 1 (d' = tau_r' / ks).
-    ref_rate_ = Ops::coef((1.0 - keep) * spring.gear_ratio / (spring.stiffness_nm_per_rad * period_s));
+    ref_rate_ =
+        Ops::coef((1.0 - keep) * spring.gear_ratio / (spring.stiffness_nm_per_rad * period_s));
     clear();
   }
   // The reference's motor velocity: n q_r' (the link's reference velocity; 0 in torque mode,
