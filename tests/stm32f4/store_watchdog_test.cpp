@@ -29,11 +29,12 @@ TEST(StoreWatchdog, TheStoresSettingReachesTheIwdgAndTheRunningOneComesBack) {
   ASSERT_TRUE(store.widen_to_at_least_ms(kStoreSupervisionMs));
   EXPECT_EQ(w.PR.value, kStoreIwdg.prescaler_code);
   EXPECT_EQ(w.RLR.value, kStoreIwdg.reload);
-  // /128 and 2449 counts: 6.67 s at the fastest LSI (past the flash driver's longest BSY wait,
-  // 4.4 s), 9.8 s nominal (the driver's own figure).
+  // /128 and 2450 counts (the record with the friction feed-forward's two parameters): 6.67 s at
+  // the fastest LSI (past the flash driver's longest BSY wait, 4.4 s), 9.8 s nominal (the
+  // driver's own figure).
   EXPECT_EQ(w.PR.value, 5u);
-  EXPECT_EQ(w.RLR.value, 2448u);
-  EXPECT_EQ(Wd::nominal_timeout_ms(w.PR.value, w.RLR.value), 9796u);
+  EXPECT_EQ(w.RLR.value, 2449u);
+  EXPECT_EQ(Wd::nominal_timeout_ms(w.PR.value, w.RLR.value), 9800u);
   ASSERT_TRUE(store.restore_run_timeout());
   EXPECT_EQ(w.PR.value, 0u);
   EXPECT_EQ(w.RLR.value, 799u);
