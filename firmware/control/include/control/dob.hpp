@@ -75,9 +75,24 @@ class DisturbanceObserver {
   // for size. One indirect call per tick instead of a dispatch.
   S update(S applied_torque, int32_t counts_delta) noexcept {
     if (step_ == nullptr) [[unlikely]]
-      step_ = step_for(torque_branch_.order());
+      choose_steps();
     return step_(*this, applied_torque, counts_delta);
   }
+  // The same with the drive off: it held no feed-forward, so none is taken out.
+  S update_unheld(S applied_torque, int32_t counts_delta) noexcept {
+    if (step_ == nullptr) [[unlikely]]
+      choose_steps();
+    return unheld_step_(*this, applied_torque, counts_delta);
+  }
+  // A friction feed-forward is in the applied torque: update() takes the held part out (hold()),
+  // so the observer sees the plant without it. A separate step function, not a branch: the tick
+  // of a joint without the feed-forward runs the step it ran before (one indirect call).
+  void subtract_held(bool on) noexcept {
+    subtract_held_ = on;
+    held_ = S{};
+    step_ = nullptr;
+  }
+  void hold(S torque) noexcept { held_ = torque; }
 
   S estimate() const noexcept { return estimate_; }
   bool saturated() const noexcept { return saturated_; }
@@ -89,7 +104,15 @@ class DisturbanceObserver {
   static S step(DisturbanceObserver& d, S applied_torque, int32_t counts_delta) noexcept {
     return d.finish(d.template step_both<N>(applied_torque, counts_delta));
   }
+  template <std::size_t N>
+  static S step_held(DisturbanceObserver& d, S applied_torque, int32_t counts_delta) noexcept {
+    return d.finish(d.template step_both<N>(applied_torque - d.held_, counts_delta));
+  }
   static S not_configured(DisturbanceObserver& d, S, int32_t) noexcept { return d.estimate_; }
+  void choose_steps() noexcept {
+    unheld_step_ = step_for(torque_branch_.order());
+    step_ = subtract_held_ ? held_step_for(torque_branch_.order()) : unheld_step_;
+  }
   static StepFn step_for(std::size_t order) noexcept {
     switch (order) {
       case 1:
@@ -104,6 +127,24 @@ class DisturbanceObserver {
         return &step<5>;
       case 6:
         return &step<6>;
+      default:
+        return &not_configured;
+    }
+  }
+  static StepFn held_step_for(std::size_t order) noexcept {
+    switch (order) {
+      case 1:
+        return &step_held<1>;
+      case 2:
+        return &step_held<2>;
+      case 3:
+        return &step_held<3>;
+      case 4:
+        return &step_held<4>;
+      case 5:
+        return &step_held<5>;
+      case 6:
+        return &step_held<6>;
       default:
         return &not_configured;
     }
@@ -126,6 +167,9 @@ class DisturbanceObserver {
   S estimate_{};
   bool saturated_ = false;
   StepFn step_ = nullptr;
+  StepFn unheld_step_ = nullptr;
+  S held_{};  // the feed-forward in the torque the drive holds (subtract_held)
+  bool subtract_held_ = false;
 };
 
 }  // namespace tjc::control

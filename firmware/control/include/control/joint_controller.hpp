@@ -90,6 +90,7 @@ class JointController {
     feedforward_.configure(config.friction_ff, config.friction, spring, config.period_s);
     path_ = path_of(config);
     dob_.configure(config.dob, dob_signals(config));
+    dob_.subtract_held(path_ == Path::dob_friction_ff);
     motor_velocity_.configure(motor_rad_per_count, config.period_s, config.motor_velocity_filter_s);
     link_velocity_.configure(link_rad_per_count, config.period_s, config.link_velocity_filter_s);
     configured_ = true;
@@ -101,7 +102,11 @@ class JointController {
   // changed).
   static bool observer_unchanged(const ControllerConfig& next,
                                  const ControllerConfig& current) noexcept {
-    return next.dob == current.dob && dob_signals(next) == dob_signals(current);
+    // The feed-forward switched on or off changes what the observer takes out of its input.
+    const bool next_ff = path_of(next) == Path::dob_friction_ff;
+    const bool current_ff = path_of(current) == Path::dob_friction_ff;
+    return next.dob == current.dob && dob_signals(next) == dob_signals(current) &&
+           next_ff == current_ff;
   }
 
   // Takes over `prepared` (configured in another context: the observer's design is most of a
@@ -127,6 +132,7 @@ class JointController {
   // from there. The velocity estimators keep their state (they run whether the drive is on or not).
   void reset(S applied_torque) noexcept {
     dob_.reset(applied_torque);
+    dob_.hold(S{});
     feedforward_.clear();
     pi_.reset(compensation_ == Compensation::dob ? S{} : applied_torque);
   }
@@ -136,22 +142,12 @@ class JointController {
   void resume() noexcept {
     pi_.reset_to_zero();
     feedforward_.clear();  // the drive held none, and the reference starts again from 0
+    dob_.hold(S{});
   }
 
   // One period. The inputs are finite: the caller checks what comes from outside (app::Joint:
   // integer sensors, setpoints checked when submitted, the drive's reply checked).
   ControlOutput<S> step(LoopMode mode, const ControlInput<S>& in) noexcept {
-    if (path_ == Path::dob_friction_ff) [[unlikely]]
-      return step_with_feedforward(mode, in);
-    return step_body<false>(mode, in);
-  }
-
- private:
-  // One body for both: without the feed-forward it is the controller as it was before the
-  // feed-forward existed (the tick inlines it); with it, out of line.
-  template <bool kFeedforward>
-  [[gnu::always_inline]] ControlOutput<S> step_body(LoopMode mode,
-                                                    const ControlInput<S>& in) noexcept {
     ControlOutput<S> out;
     // Estimate (the motor velocity only for the friction compensator that uses it).
     out.link_velocity_rad_s = link_velocity_.update(in.link_counts_delta);
@@ -162,29 +158,26 @@ class JointController {
                                   in.torque_ff_nm
                             : in.torque_ref_nm;
     out.torque_ref_nm = clamp_symmetric(requested, torque_ref_limit_, out.torque_ref_limited);
-    // Compensation; the DOB runs in every mode so it is converged when it is switched in.
-    // With the friction feed-forward the observer sees the plant without it, so it estimates
-    // what the feed-forward leaves.
-    const S dob_estimate =
-        kFeedforward
-            ? dob_.update(in.applied_motor_torque_nm - feedforward_.last(), in.motor_counts_delta)
-            : dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
+    // Compensation; the DOB runs in every mode so it is converged when it is switched in. With
+    // the friction feed-forward the observer sees the plant without it (it takes the held
+    // feed-forward out of the applied torque), so it estimates what the feed-forward leaves.
+    const S dob_estimate = dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
     out.dob_saturated = dob_.saturated();
-    switch (compensation_) {
-      case Compensation::dob:
+    switch (path_) {
+      case Path::dob:
         out.compensation_nm = dob_estimate;
-        if constexpr (kFeedforward) {
-          const S ff = feedforward_.torque(feedforward_.reference_velocity(
-              out.torque_ref_nm, mode == LoopMode::position ? in.velocity_ref_rad_s : S{}));
-          feedforward_.hold(ff);  // the observer takes it out of the applied torque next period
-          out.compensation_nm = dob_estimate + ff;
-        }
         break;
-      case Compensation::friction:
+      case Path::dob_friction_ff:
+        out.compensation_nm =
+            dob_estimate + feedforward_step(out.torque_ref_nm, mode == LoopMode::position
+                                                                   ? in.velocity_ref_rad_s
+                                                                   : S{});
+        break;
+      case Path::friction:
         out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
         out.compensation_nm = friction_.compensation(out.motor_velocity_rad_s);
         break;
-      case Compensation::none:
+      case Path::none:
         break;
     }
     // Torque loop.
@@ -193,9 +186,15 @@ class JointController {
     out.output_saturated = pi.saturated;
     return out;
   }
-  [[gnu::noinline]] ControlOutput<S> step_with_feedforward(LoopMode mode,
-                                                           const ControlInput<S>& in) noexcept {
-    return step_body<true>(mode, in);
+
+ private:
+  // Out of line: the default path (the paper's DOB) keeps the tick's registers as they were.
+  [[gnu::noinline]] S feedforward_step(S torque_ref, S link_velocity_ref) noexcept {
+    const S ff =
+        feedforward_.torque(feedforward_.reference_velocity(torque_ref, link_velocity_ref));
+    feedforward_.hold(ff);
+    dob_.hold(ff);  // the observer takes it out of the applied torque next period
+    return ff;
   }
 
  public:
@@ -207,7 +206,7 @@ class JointController {
     out.link_velocity_rad_s = link_velocity_.update(in.link_counts_delta);
     // The observer too (the motor torque held is 0 with the drive off): it is converged when the
     // drive comes on, estimating what loads the motor then, so resume() need not reset it.
-    (void)dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
+    (void)dob_.update_unheld(in.applied_motor_torque_nm, in.motor_counts_delta);
     if (compensation_ == Compensation::friction) {
       out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
     }
