@@ -37,6 +37,8 @@ struct ControllerConfig {
   DobConfig dob{};
   PdConfig pd{};
   FrictionCompensatorConfig friction{};
+  // With the DOB only: friction feed-forward from `friction`'s model (off by default).
+  FrictionFeedforwardConfig friction_ff{};
 };
 
 // Rejects anything non-finite, out of range or inconsistent, naming the field.
@@ -72,9 +74,11 @@ class JointController {
  public:
   using Ops = ScalarOps<S>;
 
-  // Rejects an invalid configuration (nothing changes then); the state starts afresh.
-  ConfigError configure(const ControllerConfig& config) noexcept {
+  // Rejects an invalid configuration (nothing changes then); the state starts afresh. `spring`:
+  // the joint's gear and stiffness, for the friction feed-forward's reference velocity.
+  ConfigError configure(const ControllerConfig& config, const SpringGear& spring = {}) noexcept {
     if (const ConfigError e = validate(config)) return e;
+    if (const ConfigError e = validate(spring)) return e;
     compensation_ = config.compensation;
     torque_ref_limit_ = Ops::from_double(config.torque_ref_limit_nm);
     const double motor_rad_per_count = motor_sign(config) * 2.0 * kPi / config.motor_counts_per_rev;
@@ -83,7 +87,10 @@ class JointController {
     pi_.configure(config.pi, config.period_s);
     pd_.configure(config.pd);
     friction_.configure(config.friction);
+    feedforward_.configure(config.friction_ff, config.friction, spring, config.period_s);
+    path_ = path_of(config);
     dob_.configure(config.dob, dob_signals(config));
+    dob_.subtract_held(path_ == Path::dob_friction_ff);
     motor_velocity_.configure(motor_rad_per_count, config.period_s, config.motor_velocity_filter_s);
     link_velocity_.configure(link_rad_per_count, config.period_s, config.link_velocity_filter_s);
     configured_ = true;
@@ -95,7 +102,11 @@ class JointController {
   // changed).
   static bool observer_unchanged(const ControllerConfig& next,
                                  const ControllerConfig& current) noexcept {
-    return next.dob == current.dob && dob_signals(next) == dob_signals(current);
+    // The feed-forward switched on or off changes what the observer takes out of its input.
+    const bool next_ff = path_of(next) == Path::dob_friction_ff;
+    const bool current_ff = path_of(current) == Path::dob_friction_ff;
+    return next.dob == current.dob && dob_signals(next) == dob_signals(current) &&
+           next_ff == current_ff;
   }
 
   // Takes over `prepared` (configured in another context: the observer's design is most of a
@@ -104,11 +115,13 @@ class JointController {
     pi_ = prepared.pi_;
     pd_ = prepared.pd_;
     friction_ = prepared.friction_;
+    feedforward_ = prepared.feedforward_;
     if (!keep_observer) dob_ = prepared.dob_;
     motor_velocity_ = prepared.motor_velocity_;
     link_velocity_ = prepared.link_velocity_;
     torque_ref_limit_ = prepared.torque_ref_limit_;
     compensation_ = prepared.compensation_;
+    path_ = prepared.path_;
     configured_ = prepared.configured_;
   }
 
@@ -119,12 +132,18 @@ class JointController {
   // from there. The velocity estimators keep their state (they run whether the drive is on or not).
   void reset(S applied_torque) noexcept {
     dob_.reset(applied_torque);
+    dob_.hold(S{});
+    feedforward_.clear();
     pi_.reset(compensation_ == Compensation::dob ? S{} : applied_torque);
   }
   // The drive comes back on after estimate() ran while it was off: the observer is live (it kept
-  // running), and the torque loop restarts from the zero torque the drive held (bumpless). One
-  // store: app::Joint calls it in the tick that turns the drive on.
-  void resume() noexcept { pi_.reset_to_zero(); }
+  // running), and the torque loop restarts from the zero torque the drive held (bumpless). A few
+  // stores: app::Joint calls it in the tick that turns the drive on.
+  void resume() noexcept {
+    pi_.reset_to_zero();
+    feedforward_.clear();  // the drive held none, and the reference starts again from 0
+    dob_.hold(S{});
+  }
 
   // One period. The inputs are finite: the caller checks what comes from outside (app::Joint:
   // integer sensors, setpoints checked when submitted, the drive's reply checked).
@@ -139,18 +158,26 @@ class JointController {
                                   in.torque_ff_nm
                             : in.torque_ref_nm;
     out.torque_ref_nm = clamp_symmetric(requested, torque_ref_limit_, out.torque_ref_limited);
-    // Compensation; the DOB runs in every mode so it is converged when it is switched in.
+    // Compensation; the DOB runs in every mode so it is converged when it is switched in. With
+    // the friction feed-forward the observer sees the plant without it (it takes the held
+    // feed-forward out of the applied torque), so it estimates what the feed-forward leaves.
     const S dob_estimate = dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
     out.dob_saturated = dob_.saturated();
-    switch (compensation_) {
-      case Compensation::dob:
+    switch (path_) {
+      case Path::dob:
         out.compensation_nm = dob_estimate;
         break;
-      case Compensation::friction:
+      case Path::dob_friction_ff:
+        out.compensation_nm =
+            dob_estimate + feedforward_step(out.torque_ref_nm, mode == LoopMode::position
+                                                                   ? in.velocity_ref_rad_s
+                                                                   : S{});
+        break;
+      case Path::friction:
         out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
         out.compensation_nm = friction_.compensation(out.motor_velocity_rad_s);
         break;
-      case Compensation::none:
+      case Path::none:
         break;
     }
     // Torque loop.
@@ -160,6 +187,17 @@ class JointController {
     return out;
   }
 
+ private:
+  // Out of line: the default path (the paper's DOB) keeps the tick's registers as they were.
+  [[gnu::noinline]] S feedforward_step(S torque_ref, S link_velocity_ref) noexcept {
+    const S ff =
+        feedforward_.torque(feedforward_.reference_velocity(torque_ref, link_velocity_ref));
+    feedforward_.hold(ff);
+    dob_.hold(ff);  // the observer takes it out of the applied torque next period
+    return ff;
+  }
+
+ public:
   // The drive is off: the estimators alone, the velocity estimators and the observer (their inputs
   // are integers and the torque the caller held, 0). The loops wait; resume() restarts them when
   // the drive comes on.
@@ -168,7 +206,7 @@ class JointController {
     out.link_velocity_rad_s = link_velocity_.update(in.link_counts_delta);
     // The observer too (the motor torque held is 0 with the drive off): it is converged when the
     // drive comes on, estimating what loads the motor then, so resume() need not reset it.
-    (void)dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
+    (void)dob_.update_unheld(in.applied_motor_torque_nm, in.motor_counts_delta);
     if (compensation_ == Compensation::friction) {
       out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
     }
@@ -188,7 +226,7 @@ class JointController {
   S compensation_nm() const noexcept {
     switch (compensation_) {
       case Compensation::dob:
-        return dob_.estimate();
+        return dob_.estimate() + feedforward_.last();
       case Compensation::friction:
         return friction_.compensation(motor_velocity_.velocity());
       case Compensation::none:
@@ -200,6 +238,19 @@ class JointController {
  private:
   static double motor_sign(const ControllerConfig& config) noexcept {
     return config.motor_encoder_inverted ? -1.0 : 1.0;
+  }
+  // What step() runs: the compensation, with the DOB with or without the friction feed-forward.
+  enum class Path : uint8_t { none, dob, friction, dob_friction_ff };
+  static Path path_of(const ControllerConfig& config) noexcept {
+    switch (config.compensation) {
+      case Compensation::dob:
+        return config.friction_ff.enabled ? Path::dob_friction_ff : Path::dob;
+      case Compensation::friction:
+        return Path::friction;
+      case Compensation::none:
+        break;
+    }
+    return Path::none;
   }
   static DobSignals dob_signals(const ControllerConfig& config) noexcept {
     DobSignals signals;
@@ -222,6 +273,8 @@ class JointController {
   S torque_ref_limit_{};
   Compensation compensation_ = Compensation::dob;
   bool configured_ = false;
+  Path path_ = Path::dob;
+  FrictionFeedforward<S> feedforward_;  // last: see app::Joint's member order
 };
 
 }  // namespace tjc::control
