@@ -110,41 +110,24 @@ class DisturbanceObserver {
   }
   static S not_configured(DisturbanceObserver& d, S, int32_t) noexcept { return d.estimate_; }
   void choose_steps() noexcept {
-    unheld_step_ = step_for(torque_branch_.order());
-    step_ = subtract_held_ ? held_step_for(torque_branch_.order()) : unheld_step_;
+    unheld_step_ = step_for<false>(torque_branch_.order());
+    step_ = subtract_held_ ? step_for<true>(torque_branch_.order()) : unheld_step_;
   }
+  template <bool kHeld>
   static StepFn step_for(std::size_t order) noexcept {
     switch (order) {
       case 1:
-        return &step<1>;
+        return kHeld ? &step_held<1> : &step<1>;
       case 2:
-        return &step<2>;
+        return kHeld ? &step_held<2> : &step<2>;
       case 3:
-        return &step<3>;
+        return kHeld ? &step_held<3> : &step<3>;
       case 4:
-        return &step<4>;
+        return kHeld ? &step_held<4> : &step<4>;
       case 5:
-        return &step<5>;
+        return kHeld ? &step_held<5> : &step<5>;
       case 6:
-        return &step<6>;
-      default:
-        return &not_configured;
-    }
-  }
-  static StepFn held_step_for(std::size_t order) noexcept {
-    switch (order) {
-      case 1:
-        return &step_held<1>;
-      case 2:
-        return &step_held<2>;
-      case 3:
-        return &step_held<3>;
-      case 4:
-        return &step_held<4>;
-      case 5:
-        return &step_held<5>;
-      case 6:
-        return &step_held<6>;
+        return kHeld ? &step_held<6> : &step<6>;
       default:
         return &not_configured;
     }
