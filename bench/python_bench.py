@@ -5,9 +5,11 @@
    period, every telemetry_fast frame collected; counts the samples and the ones lost.
 2. Echo round trips from Python and from jointctl in the same run, the same exchange (one echo
    request, wait for its answer, the next at once): a Python loop of 50000 j.echo() calls, each a
-   call through the binding, against jointctl latency --interval 0 (its C++ loop; the wall-time
+   call through the binding, against jointctl latency --interval 0 (its C++ loop; the
    difference of a 50000- and a 5000-request run takes out its start-up). Reported: the round trip
-   on the bus (virtual time) and the host's wall time per request, interleaved, best of nine.
+   on the bus (virtual time) and the host's time per request, wall and CPU (the process's user +
+   system time: on a shared machine the wall time also counts the time other processes ran),
+   interleaved, best and median of nine rounds.
 
     PYTHONPATH=build/host/python /usr/bin/python3 bench/python_bench.py build/host/tools/jointctl/jointctl
 
@@ -21,7 +23,7 @@ import statistics
 import subprocess
 import sys
 import time
-from typing import Optional, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import tjc
 
@@ -54,41 +56,47 @@ def stream_six(fd: bool, seconds: float = 10.0) -> None:
           f"({seconds / wall:.1f}x real time)")
 
 
-def python_echo(count: int, vcan: Optional[str]) -> Tuple[float, float]:
+def python_echo(count: int, vcan: Optional[str]) -> Tuple[float, float, float]:
     """A Python loop of `count` j.echo() calls (one request and its answer each): the host's wall
-    time per request in microseconds and the median round trip on the bus."""
+    and CPU time per request in microseconds and the median round trip on the bus."""
     j = (tjc.Bus.socketcan(vcan) if vcan else tjc.Bus.sil(nodes=[1])).joint(1)
     j.echo()  # the first answer comes at another phase of the joint's tick
     rtt = []
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(count):
         rtt.append(j.echo())
-    wall = time.perf_counter() - t0
-    return wall / count * 1e6, statistics.median(rtt)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    return wall / count * 1e6, cpu / count * 1e6, statistics.median(rtt)
 
 
-def python_series(count: int, vcan: Optional[str]) -> Tuple[float, float]:
+def python_series(count: int, vcan: Optional[str]) -> Tuple[float, float, float]:
     """For comparison only: the same exchanges in one j.latency() call (the C++ loop jointctl
-    runs, in the Python process), wall time per request and the median round trip."""
+    runs, in the Python process), wall and CPU time per request and the median round trip."""
     j = (tjc.Bus.socketcan(vcan) if vcan else tjc.Bus.sil(nodes=[1])).joint(1)
     j.echo()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     st = j.latency(count=count, interval_s=0.0)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     assert st["received"] == count, st
-    return wall / count * 1e6, st["median_us"]
+    return wall / count * 1e6, cpu / count * 1e6, st["median_us"]
 
 
-def jointctl_run(jointctl: str, count: int, vcan: Optional[str]) -> Tuple[float, float]:
+def jointctl_run(jointctl: str, count: int, vcan: Optional[str]) -> Tuple[float, float, float]:
+    """jointctl latency: its wall and CPU time (user + system, from wait4) in seconds, whole run,
+    and the median round trip."""
     bus = ["--can", vcan, "--node", "1", "--timeout", "2000"] if vcan else ["--sil", "1"]
     t0 = time.perf_counter()
-    out = subprocess.run([jointctl, *bus, "latency", "-c", str(count), "--interval", "0"],
-                         capture_output=True, text=True, check=True).stdout
+    p = subprocess.Popen([jointctl, *bus, "latency", "-c", str(count), "--interval", "0"],
+                         stdout=subprocess.PIPE, text=True)
+    assert p.stdout is not None
+    out = p.stdout.read()
+    _, status, usage = os.wait4(p.pid, 0)
     wall = time.perf_counter() - t0
+    p.returncode = os.waitstatus_to_exitcode(status)
     m = re.search(r"(\d+) of (\d+) answered: .* median (\d+) us", out)
-    if m is None or m.group(1) != m.group(2):
-        raise SystemExit(f"jointctl latency: unexpected output: {out!r}")
-    return wall, float(m.group(3))
+    if p.returncode != 0 or m is None or m.group(1) != m.group(2):
+        raise SystemExit(f"jointctl latency: exit {p.returncode}, unexpected output: {out!r}")
+    return wall, usage.ru_utime + usage.ru_stime, float(m.group(3))
 
 
 def main() -> None:
@@ -106,35 +114,52 @@ def main() -> None:
         stream_six(fd=False)
         stream_six(fd=True)
         count, short, rounds = 50000, 5000, 9
-    py, series, jc_short, jc_long = [], [], [], []
+    names = ("python", "series", "jointctl")
+    # per request, in microseconds: wall and CPU time of each round
+    wall: Dict[str, List[float]] = {n: [] for n in names}
+    cpu: Dict[str, List[float]] = {n: [] for n in names}
+    jc: Dict[str, List[Tuple[float, float]]] = {"short": [], "long": []}
     median = {}
-    for r in range(rounds):  # interleaved, the best of each: the machine is shared
-        p, median["python"] = python_echo(count, vcan)
-        ws, _ = jointctl_run(jointctl, short, vcan)
-        wl, median["jointctl"] = jointctl_run(jointctl, count, vcan)
-        q, median["series"] = python_series(count, vcan)
-        py.append(p)
-        series.append(q)
-        jc_short.append(ws)
-        jc_long.append(wl)
-        print(f"  echo round {r + 1} of {rounds}: python {p:.2f} us, series {q:.2f} us, "
-              f"jointctl {(wl - ws) / (count - short) * 1e6:.2f} us", file=sys.stderr)
-    # jointctl's time per request: the difference of its fastest long and fastest short run
-    # (which takes out its start-up); the median of the rounds' differences beside it.
-    per_round = [(wl - ws) / (count - short) * 1e6 for ws, wl in zip(jc_short, jc_long)]
-    best = {"python": min(py), "series": min(series),
-            "jointctl": (min(jc_long) - min(jc_short)) / (count - short) * 1e6}
-    typical = {"python": statistics.median(py), "series": statistics.median(series),
-               "jointctl": statistics.median(per_round)}
+    for r in range(rounds):  # interleaved: the machine is shared
+        w, c, median["python"] = python_echo(count, vcan)
+        wall["python"].append(w)
+        cpu["python"].append(c)
+        ws, cs, _ = jointctl_run(jointctl, short, vcan)
+        wl, cl, median["jointctl"] = jointctl_run(jointctl, count, vcan)
+        jc["short"].append((ws, cs))
+        jc["long"].append((wl, cl))
+        # jointctl's time per request: the difference of a long and a short run (which takes
+        # out its start-up)
+        wall["jointctl"].append((wl - ws) / (count - short) * 1e6)
+        cpu["jointctl"].append((cl - cs) / (count - short) * 1e6)
+        w, c, median["series"] = python_series(count, vcan)
+        wall["series"].append(w)
+        cpu["series"].append(c)
+        print(f"  echo round {r + 1} of {rounds}: " + ", ".join(
+            f"{n} {wall[n][-1]:.2f} us wall / {cpu[n][-1]:.2f} us CPU" for n in names),
+            file=sys.stderr)
+    # Best: Python's fastest round; jointctl's fastest long run less its fastest short one.
+    best_jc = {k: [min(x[i] for x in jc[k]) for i in (0, 1)] for k in jc}
+    best = {
+        "wall": {"python": min(wall["python"]), "series": min(wall["series"]),
+                 "jointctl": (best_jc["long"][0] - best_jc["short"][0]) / (count - short) * 1e6},
+        "CPU": {"python": min(cpu["python"]), "series": min(cpu["series"]),
+                "jointctl": (best_jc["long"][1] - best_jc["short"][1]) / (count - short) * 1e6},
+    }
+    typical = {"wall": {n: statistics.median(wall[n]) for n in names},
+               "CPU": {n: statistics.median(cpu[n]) for n in names}}
     labels = {"python": "python, a loop of j.echo()  ", "series": "python, one j.latency() call",
               "jointctl": "jointctl latency            "}
-    for name in best:
-        print(f"echo {labels[name]}: round trip on the bus (median) {median[name]:.0f} us, "
-              f"host wall time per request: best {best[name]:.2f} us, "
-              f"median of {rounds} rounds {typical[name]:.2f} us")
-    print(f"python / jointctl: bus round trip {median['python'] / median['jointctl']:.3f}x, "
-          f"wall per request {best['python'] / best['jointctl']:.3f}x (best), "
-          f"{typical['python'] / typical['jointctl']:.3f}x (median)")
+    for name in names:
+        print(f"echo {labels[name]}: round trip on the bus (median) {median[name]:.0f} us; "
+              f"host time per request, best / median of {rounds} rounds: "
+              f"wall {best['wall'][name]:.2f} / {typical['wall'][name]:.2f} us, "
+              f"CPU {best['CPU'][name]:.2f} / {typical['CPU'][name]:.2f} us")
+    print(f"python / jointctl: bus round trip {median['python'] / median['jointctl']:.3f}x")
+    for kind in ("CPU", "wall"):
+        print(f"python / jointctl, {kind} time per request: "
+              f"{best[kind]['python'] / best[kind]['jointctl']:.3f}x (best), "
+              f"{typical[kind]['python'] / typical[kind]['jointctl']:.3f}x (median)")
     print(f"load average (1, 5, 15 min): before {', '.join(f'{x:.1f}' for x in load_before)}, "
           f"after {', '.join(f'{x:.1f}' for x in os.getloadavg())}")
 

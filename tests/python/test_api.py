@@ -1,7 +1,9 @@
 """The tjc API against the in-process SIL: what a script sees."""
 
 import os
+import sys
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -213,6 +215,66 @@ def test_waits_release_the_gil():
     t.join()
     counted.append(n)
     assert counted[0] > 1000  # the main thread ran while the other waited in C++
+
+
+def test_a_call_waiting_for_a_busy_bus_lets_other_threads_run():
+    # SIL exchanges keep the GIL, but not one that waits for another thread's hold on the bus.
+    bus = tjc.Bus.sil(nodes=list(range(1, 7)))
+    j = bus.joint(1)
+    stop = threading.Event()
+    ran = []  # when the counter ran
+
+    def counter():
+        n = 0
+        while not stop.is_set():
+            n += 1
+            if n % 1000 == 0:
+                ran.append(time.monotonic())
+
+    sleeper = threading.Thread(target=bus.sleep, args=(60.0,))
+    sleeper.start()
+    time.sleep(0.1)  # the sleeper is in its wait (60 s of six joints take ~0.5 s or more)
+    c = threading.Thread(target=counter)
+    c.start()
+    time.sleep(0.01)
+    t0 = time.monotonic()
+    j.echo()  # waits for the sleeper's bus.sleep to end
+    t1 = time.monotonic()
+    stop.set()
+    c.join()
+    sleeper.join()
+    during = [t for t in ran if t0 < t < t1]
+    assert t1 - t0 > 0.2  # the echo waited for the sleep
+    # The counter ran through the wait, not only in the switch interval (5 ms) after the echo
+    # came back (when a thread holding the GIL waits, the others stop).
+    assert during and during[-1] - during[0] > 0.5 * (t1 - t0)
+
+
+def test_joint_calls_hold_their_bus():
+    core = tjc._core.Bus.sil([1], [])
+    refs = sys.getrefcount(core)
+    calls = core.joint_calls(1)
+    assert sys.getrefcount(core) == refs + 1
+    assert 0 < calls.echo() < 5000
+    del calls
+    assert sys.getrefcount(core) == refs
+    with pytest.raises(ValueError, match="outside 1..63"):
+        core.joint_calls(64)
+    with pytest.raises(TypeError):
+        tjc._core.JointCalls()
+
+
+def test_setpoints_refuse_what_is_not_a_finite_number(bus):
+    j = bus.joint(1)
+    j.enable()
+    with pytest.raises(TypeError):
+        j.torque("1.0")
+    with pytest.raises(ValueError, match="not a finite number"):
+        j.torque(float("nan"))
+    with pytest.raises(ValueError, match="finite numbers"):
+        j.position(float("inf"))
+    j.torque(1)  # an int is a number
+    assert j.state == "enabled"
 
 
 def test_sil_configuration_and_plant_overrides():

@@ -249,8 +249,9 @@ sil::SilConfig sil_config_of(const std::vector<std::pair<std::string, std::strin
   return config;
 }
 
-// One bus: its transport, the recorder every frame passes, the client. Every call that waits
-// releases the GIL and holds the bus's mutex (one request at a time, as the client requires).
+// One bus: its transport, the recorder every frame passes, the client. Every call holds the bus's
+// mutex (one request at a time, as the client requires); one that waits on a device releases the
+// GIL (locked()).
 class Bus {
   static uint8_t check_node(int node) {
     if (node < 1 || node > 63)
@@ -274,15 +275,33 @@ class Bus {
     return latched_faults(v);
   }
 
-  // Runs f() without the GIL; raises its error (a fault with the node's faults).
+  // How long a call may wait on the bus, which decides whether it lets the GIL go.
+  enum class Wait {
+    none,      // only sends (setpoints)
+    exchange,  // one request and its answer
+    long_wait  // many exchanges, or a wait of the caller's length
+  };
+
+  // Runs f() holding the bus's mutex. A wait on a device (SocketCAN) runs without the GIL. The
+  // SIL never blocks (the simulator runs until the answer is in), so its exchanges keep the GIL,
+  // unless another thread holds the bus: letting the GIL go and taking it back costs about an
+  // eighth of an echo's 1.3 us. Whoever holds the mutex never waits for the GIL.
   template <class F>
-  auto call(F f, int node = 0) {
-    std::optional<decltype(f())> r;
-    {
-      py::gil_scoped_release release;
-      std::lock_guard lock(mutex_);
-      r.emplace(f());
+  auto locked(Wait wait, F f) {
+    if (wait == Wait::none || (wait == Wait::exchange && is_sil_)) {
+      std::unique_lock lock(mutex_, std::try_to_lock);
+      if (lock.owns_lock()) return f();
     }
+    py::gil_scoped_release release;
+    std::lock_guard lock(mutex_);
+    return f();
+  }
+
+  // Runs f() (see locked); raises its error (a fault with the node's faults).
+  template <class F>
+  auto call(F f, int node = 0, Wait wait = Wait::exchange) {
+    std::optional<decltype(f())> r;
+    r.emplace(locked(wait, f));
     if (!*r) {
       std::optional<uint16_t> faults;
       if (r->error().code == client::ErrorCode::fault && node >= 1 && node <= 63) {
@@ -301,12 +320,10 @@ class Bus {
   template <class F>
   void setpoint(int node, F f) {
     const uint8_t n = check_node(node);
-    client::Status s = client::Done{};
-    {
-      std::lock_guard lock(mutex_);
+    const client::Status s = locked(Wait::none, [&] {
       client_->poll();
-      s = f(n);
-    }
+      return f(n);
+    });
     if (!s) raise(s.error(), std::nullopt);
     const client::JointView& v = client_->view(n);
     if (v.fast && v.fast->state == p::State::fault) {
@@ -348,6 +365,9 @@ class Bus {
 #endif
   }
 
+  static void check(int node) {
+    check_node(node);
+  }
   bool is_sil() const {
     return is_sil_;
   }
@@ -359,7 +379,8 @@ class Bus {
   }
 
   py::list discover(double window_s) {
-    const auto r = call([&] { return client_->discover(static_cast<uint64_t>(window_s * 1e6)); });
+    const auto r = call([&] { return client_->discover(static_cast<uint64_t>(window_s * 1e6)); }, 0,
+                        Wait::long_wait);
     py::list out;
     for (const client::NodeInfo& n : *r) {
       py::dict d;
@@ -396,9 +417,13 @@ class Bus {
   }
 
   void torque(int node, double nm) {
+    if (!std::isfinite(nm)) throw py::value_error("torque_nm is not a finite number");
     setpoint(node, [&](uint8_t n) { return client_->torque(n, static_cast<float>(nm)); });
   }
   void position(int node, double angle, double velocity, double ff) {
+    if (!std::isfinite(angle) || !std::isfinite(velocity) || !std::isfinite(ff)) {
+      throw py::value_error("a position setpoint takes finite numbers");
+    }
     setpoint(node, [&](uint8_t n) {
       return client_->position(n, static_cast<float>(angle), static_cast<float>(velocity),
                                static_cast<float>(ff));
@@ -463,8 +488,9 @@ class Bus {
   py::dict latency(int node, int count, double interval_s) {
     if (count < 1 || count > 1'000'000) throw py::value_error("count is outside 1..1000000");
     const uint8_t n = check_node(node);
-    const auto r = call(
-        [&] { return client_->latency(n, count, static_cast<uint64_t>(interval_s * 1e6)); }, node);
+    const auto r =
+        call([&] { return client_->latency(n, count, static_cast<uint64_t>(interval_s * 1e6)); },
+             node, Wait::long_wait);
     py::dict d;
     d["sent"] = r->sent;
     d["received"] = r->received;
@@ -524,7 +550,8 @@ class Bus {
 
   std::string config_toml(int node) {
     const uint8_t n = check_node(node);
-    const auto values = call([&] { return client::read_file_params(*client_, n); }, node);
+    const auto values =
+        call([&] { return client::read_file_params(*client_, n); }, node, Wait::long_wait);
     const auto version = call(
         [&] { return client_->get_param(n, static_cast<uint16_t>(p::ParamId::firmware_version)); },
         node);
@@ -544,9 +571,8 @@ class Bus {
       for (const auto& i : parsed.issues) msg += (msg.empty() ? "" : "\n") + i.to_string();
       raise(errors.config, msg + "\n" + file_name + " refused, nothing written");
     }
-    status(node, [&](uint8_t) {
-      return client::write_params(*client_, n, parsed.entries, file_name, store);
-    });
+    call([&] { return client::write_params(*client_, n, parsed.entries, file_name, store); }, node,
+         Wait::long_wait);
     return parsed.entries.size();
   }
 
@@ -571,6 +597,100 @@ class Bus {
   std::optional<Collector> collector_;
   std::unique_ptr<client::FrameLog> log_;
 };
+
+// A joint's per-call methods (echo, torque, heartbeat) as plain CPython methods of a small object
+// bound to (bus, node), for loops that call them thousands of times a second. A SIL echo is
+// ~14,700 instructions; through a pybind11 method a Python loop of them took ~4,000 more a call
+// (a bound method and an argument tuple made, the overloads tried, the self type looked up, the
+// GIL let go and taken back), through this ~1,200, most of it the loop itself (callgrind).
+struct JointCalls {
+  PyObject ob_base;  // PyObject_HEAD
+  PyObject* owner;   // the _core.Bus, kept alive while this lives
+  Bus* bus;
+  int node;
+};
+PyObject* joint_calls_type = nullptr;
+
+// Runs f() for CPython: a C++ exception (a py::error_already_set the raise() helpers throw, a
+// py::value_error, ...) becomes the Python exception it stands for.
+template <class F>
+PyObject* guarded(F f) noexcept {
+  try {
+    return f();
+  } catch (py::error_already_set& e) {
+    e.restore();
+  } catch (const py::builtin_exception& e) {
+    e.set_error();
+  } catch (const std::exception& e) {
+    PyErr_SetString(PyExc_RuntimeError, e.what());
+  }
+  return nullptr;
+}
+
+JointCalls& joint_calls(PyObject* self) {
+  return *reinterpret_cast<JointCalls*>(self);
+}
+
+PyObject* joint_calls_echo(PyObject* self, PyObject* /*unused*/) {
+  return guarded([&] {
+    const JointCalls& c = joint_calls(self);
+    return PyFloat_FromDouble(c.bus->echo(c.node));
+  });
+}
+
+PyObject* joint_calls_torque(PyObject* self, PyObject* arg) {
+  const double nm = PyFloat_AsDouble(arg);
+  if (nm == -1.0 && PyErr_Occurred() != nullptr) return nullptr;
+  return guarded([&] {
+    const JointCalls& c = joint_calls(self);
+    c.bus->torque(c.node, nm);
+    Py_RETURN_NONE;
+  });
+}
+
+PyObject* joint_calls_heartbeat(PyObject* self, PyObject* /*unused*/) {
+  return guarded([&] {
+    const JointCalls& c = joint_calls(self);
+    c.bus->heartbeat(c.node);
+    Py_RETURN_NONE;
+  });
+}
+
+void joint_calls_dealloc(PyObject* self) {
+  PyTypeObject* type = Py_TYPE(self);
+  Py_XDECREF(joint_calls(self).owner);
+  type->tp_free(self);
+  Py_DECREF(type);
+}
+
+PyMethodDef joint_calls_methods[] = {
+    {"echo", joint_calls_echo, METH_NOARGS, "echo() -> round trip (us): as Bus.echo(node)"},
+    {"torque", joint_calls_torque, METH_O, "torque(nm): as Bus.torque(node, nm)"},
+    {"heartbeat", joint_calls_heartbeat, METH_NOARGS, "heartbeat(): as Bus.heartbeat(node)"},
+    {nullptr, nullptr, 0, nullptr}};
+
+PyType_Slot joint_calls_slots[] = {
+    {Py_tp_dealloc, reinterpret_cast<void*>(joint_calls_dealloc)},
+    {Py_tp_methods, joint_calls_methods},
+    {Py_tp_doc, const_cast<char*>("One joint's echo, torque and heartbeat (Bus.joint_calls)")},
+    {0, nullptr}};
+
+PyType_Spec joint_calls_spec = {"tjc._core.JointCalls", sizeof(JointCalls), 0,
+                                Py_TPFLAGS_DEFAULT | Py_TPFLAGS_DISALLOW_INSTANTIATION,
+                                joint_calls_slots};
+
+py::object make_joint_calls(const py::object& owner, int node) {
+  Bus& bus = owner.cast<Bus&>();
+  bus.check(node);
+  auto* type = reinterpret_cast<PyTypeObject*>(joint_calls_type);
+  PyObject* obj = type->tp_alloc(type, 0);
+  if (obj == nullptr) throw py::error_already_set();
+  JointCalls& c = joint_calls(obj);
+  c.owner = owner.inc_ref().ptr();
+  c.bus = &bus;
+  c.node = node;
+  return py::reinterpret_steal<py::object>(obj);
+}
 
 tjc::control::Compensation compensation_named(const std::string& name) {
   if (name == "dob") return tjc::control::Compensation::dob;
@@ -681,6 +801,10 @@ PYBIND11_MODULE(_core, m) {
       new_error(m, "ConfigError", "A configuration or parameter file was refused (file:line each).",
                 PyExc_ValueError);
 
+  joint_calls_type = PyType_FromSpec(&joint_calls_spec);
+  if (joint_calls_type == nullptr) throw py::error_already_set();
+  m.attr("JointCalls") = py::handle(joint_calls_type);
+
   py::class_<Bus>(m, "Bus")
       .def_static("sil", &Bus::sil, py::arg("nodes"), py::arg("layers"), py::arg("fd") = false)
       .def_static("socketcan", &Bus::socketcan, py::arg("iface"), py::arg("fd") = false)
@@ -703,6 +827,7 @@ PYBIND11_MODULE(_core, m) {
       .def("telemetry", &Bus::telemetry)
       .def("faults", &Bus::faults)
       .def("echo", &Bus::echo)
+      .def("joint_calls", &make_joint_calls, py::arg("node"))
       .def("latency", &Bus::latency)
       .def("stream_start", &Bus::stream_start)
       .def("stream_stop", &Bus::stream_stop)

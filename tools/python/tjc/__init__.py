@@ -185,6 +185,8 @@ class Joint:
             raise ValueError(f"node {node} is outside 1..63")
         self.bus = bus
         self.node = node
+        # echo, torque, heartbeat without pybind11's dispatch (per-period calls; tjc_module.cpp)
+        self._calls = bus._c.joint_calls(node)
 
     def __repr__(self) -> str:
         return f"<tjc.Joint node {self.node} on {self.bus.iface}>"
@@ -232,7 +234,7 @@ class Joint:
     def torque(self, torque_nm: float) -> None:
         """Send one joint torque setpoint (Nm). The joint holds it for command_timeout_s; use
         hold_torque() or repeat it faster than that. FaultError if the joint is in fault."""
-        self.bus._c.torque(self.node, float(torque_nm))
+        self._calls.torque(torque_nm)
 
     def position(self, angle_rad: float, velocity: float = 0.0, torque_ff: float = 0.0) -> None:
         """Send one position setpoint: link angle (rad), velocity feed-forward (rad/s), torque
@@ -241,7 +243,7 @@ class Joint:
 
     def heartbeat(self) -> None:
         """Send one host heartbeat (the joint's heartbeat_timeout_s watches them)."""
-        self.bus._c.heartbeat(self.node)
+        self._calls.heartbeat()
 
     def hold_torque(self, torque_nm: float, seconds: float, rate_hz: float = 1000.0) -> None:
         """Send the torque setpoint at rate_hz for `seconds` (with host heartbeats)."""
@@ -274,7 +276,7 @@ class Joint:
     def echo(self) -> float:
         """One echo request and its answer: the round trip in microseconds on the bus's clock.
         JointTimeoutError if the joint does not answer."""
-        return self.bus._c.echo(self.node)
+        return self._calls.echo()
 
     def latency(self, count: int = 100, interval_s: float = 0.002) -> Dict[str, float]:
         """Round trip of `count` echo requests: min/median/p99/max/mean in microseconds."""
@@ -357,8 +359,10 @@ _buses: "weakref.WeakSet[Bus]" = weakref.WeakSet()
 class Bus:
     """A CAN bus with joints: ``Bus.socketcan("can0")`` or simulated ``Bus.sil(nodes=[1, 2])``.
 
-    Calls wait on the bus with Python's GIL released. The SIL's clock is virtual: it moves while
-    the host waits, so scripts run as fast as the machine allows and deterministically.
+    Calls that wait on a device (SocketCAN), and the SIL's long ones (sleep, latency, discover),
+    release Python's GIL; so does a call waiting for another thread's use of the bus. The SIL's
+    clock is virtual: it moves while the host waits, so scripts run as fast as the machine allows
+    and deterministically.
     """
 
     def __init__(self, core: Any):
