@@ -37,9 +37,13 @@ stop_bg() {
   wait_exit "$1" 10 || true
 }
 
-# wait_frame IFACE FILTER SECONDS WHAT: one frame matching the candump filter within SECONDS.
+# wait_frame IFACE FILTER SECONDS WHAT [LOG]: one frame matching the candump filter within
+# SECONDS; on failure LOG (the sender's output) is printed first.
 wait_frame() {
-  timeout "$3" candump -n 1 "$1,$2" > /dev/null || fail "no $4 on $1 within $3 s"
+  timeout "$3" candump -n 1 "$1,$2" > /dev/null || {
+    [ -z "${5:-}" ] || cat "$5"
+    fail "no $4 on $1 within $3 s"
+  }
 }
 
 # wait_lines FILE N SECONDS: FILE has at least N lines within SECONDS.

@@ -28,6 +28,7 @@ TJC_VCAN_TEST=${CMAKE_CURRENT_SOURCE_DIR}/test_vcan.py
   tjc_add_vm_test(NAME python_vcan SCRIPT vm_python.sh PROGRAMS joint_sil HOST_FS
                   FILES ${CMAKE_CURRENT_BINARY_DIR}/vm_python.env=/test/python.env
                         ${PROJECT_SOURCE_DIR}/tests/bus_tools/vm_joint.toml=/test/vm_joint.toml
+                        ${PROJECT_SOURCE_DIR}/tests/bus_tools/bus_lib.sh=/test/bus_lib.sh
                   LABELS python TIMEOUT 480)  # a run: 30-45 s, 240 s at TJC_VM_SLOWDOWN=5
   if(TEST vm.python_vcan)
     add_dependencies(vm_python_vcan tjc_python)  # the module the guest imports
@@ -41,6 +42,7 @@ TJC_JOINTCTL=$<TARGET_FILE:jointctl>
   tjc_add_vm_run(NAME python_bench SCRIPT vm_python_bench.sh PROGRAMS joint_sil HOST_FS
                  FILES ${CMAKE_CURRENT_BINARY_DIR}/vm_python_bench.env=/test/python.env
                        ${PROJECT_SOURCE_DIR}/tests/bus_tools/vm_joint.toml=/test/vm_joint.toml
+                       ${PROJECT_SOURCE_DIR}/tests/bus_tools/bus_lib.sh=/test/bus_lib.sh
                  TIMEOUT 480)
   if(TARGET run_vm_python_bench)
     add_dependencies(run_vm_python_bench tjc_python jointctl)

@@ -2,19 +2,15 @@
 # over vcan0 against joint_sil (node 1) on the guest's kernel. The host's /usr and this project's
 # folders are mounted read-only at /host (HOST_FS); /test/python.env names the paths.
 . /test/lib.sh
+. /test/bus_lib.sh  # SIL_CONFIG (/test/vm_joint.toml), bg_add, wait_frame
 . /test/python.env
 echo 8388608 > /proc/sys/net/core/rmem_max
 echo 8388608 > /proc/sys/net/core/rmem_default
 
 step "joint_sil: node 1 on vcan0"
-joint_sil --config /test/vm_joint.toml --can vcan0 --node 1 > /tmp/sil.txt 2>&1 &
-sil=$!
-trap 'kill $sil 2>/dev/null || true' EXIT
-n=0
-until timeout 5 candump -n 1 vcan0,181:7FF > /dev/null 2>&1; do
-  n=$((n + 1))
-  [ $n -le 6 ] || { cat /tmp/sil.txt; fail "no telemetry_fast of node 1 within 30 s"; }
-done
+joint_sil $SIL_CONFIG --can vcan0 --node 1 > /tmp/sil.txt 2>&1 &
+bg_add $!
+wait_frame vcan0 181:7FF 30 "telemetry_fast of node 1" /tmp/sil.txt
 
 # One Python start only: importing numpy over 9p is most of the run (8 s idle, 60-80 s at
 # TJC_VM_SLOWDOWN=5); test_vcan.py checks that the tjc it imported is this build's.
