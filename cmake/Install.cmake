@@ -45,6 +45,12 @@ set(CPACK_DEBIAN_TOOLS_PACKAGE_RECOMMENDS "python3, python3-matplotlib")
 set(CPACK_DEBIAN_PYTHON_PACKAGE_NAME python3-tjc)
 set(CPACK_DEBIAN_PYTHON_PACKAGE_SECTION python)
 set(CPACK_DEBIAN_PYTHON_PACKAGE_DEPENDS "python3 (>= 3.11), python3 (<< 3.12), python3-numpy")
+# Byte-compiled on install and cleaned before removal, as dh_python3's scripts do: otherwise the
+# first import as root writes __pycache__ and removal leaves the package's folder behind (seen on
+# a fresh Debian 12: tests/install/fresh_debian_test.py).
+set(CPACK_DEBIAN_PYTHON_PACKAGE_CONTROL_EXTRA
+    ${CMAKE_CURRENT_LIST_DIR}/deb/python3-tjc/postinst ${CMAKE_CURRENT_LIST_DIR}/deb/python3-tjc/prerm)
+set(CPACK_DEBIAN_PACKAGE_CONTROL_STRICT_PERMISSION ON)
 set(CPACK_COMPONENT_TOOLS_DESCRIPTION "jointctl, joint_sil, hil_bench, can_replay, busload, canif; DBCs")
 set(CPACK_COMPONENT_PYTHON_DESCRIPTION "tjc: the joints and the SIL from Python")
 include(CPack)

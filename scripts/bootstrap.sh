@@ -29,6 +29,7 @@ packages=(
   libsocketcan-dev can-utils python3-can                   # SocketCAN driver, interop peers
   python3-canmatrix                                        # canconvert of the shipped DBCs (test)
   cppcheck                                                 # static analysis
+  debootstrap                                              # the packages on a fresh Debian 12 (test)
 )
 # The flash target (firmware/targets/stm32f405: `flash`) uses whichever it finds when it runs.
 [[ $bench -eq 1 ]] && packages+=(openocd stlink-tools)

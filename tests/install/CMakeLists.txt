@@ -20,3 +20,16 @@ if(TJC_DPKG_DEB AND TJC_APT_GET_DEB AND TARGET tjc_python_core)
   set_tests_properties(install.deb PROPERTIES LABELS install TIMEOUT 600
                        RESOURCE_LOCK install_prefix)
 endif()
+
+# The packages on a fresh Debian 12 (label fresh_debian; tests/install/fresh_debian_test.py): a
+# debootstrap'ed bookworm root, both packages installed by apt-get with their dependencies from
+# Debian's mirror, the installed tools and package run there, then removed. Skipped (exit 77, the
+# reason printed: ctest -V) without root, debootstrap or the mirror. A run takes 3-4 min (the
+# first: debootstrap downloads ~30 MB into the build's debootstrap-cache; apt then ~35 MB).
+if(TJC_DPKG_DEB AND TARGET tjc_python_core)
+  add_test(NAME install.fresh_debian
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fresh_debian_test.py ${CMAKE_BINARY_DIR}
+            ${CMAKE_CURRENT_BINARY_DIR}/fresh ${CMAKE_CURRENT_BINARY_DIR}/debootstrap-cache)
+  set_tests_properties(install.fresh_debian PROPERTIES LABELS "install;fresh_debian"
+                       TIMEOUT 1200 SKIP_RETURN_CODE 77 RESOURCE_LOCK install_prefix)
+endif()

@@ -10,8 +10,8 @@
 - both unpacked (dpkg-deb -x) into a temporary root and run from there: jointctl --help,
   joint_sil --plot finding its plot script in the unpacked share/tjc/plot, import tjc.
 
-Not proven here: an install on a fresh Debian 12 (dependencies resolved, but not downloaded and
-installed on a machine without them), maintainer scripts (there are none), lintian's checks.
+The install on a fresh Debian 12 (dependencies downloaded, maintainer scripts run, removal) is
+tests/install/fresh_debian_test.py. Not proven here or there: lintian's checks.
 
     deb_test.py BUILD_DIR WORK_DIR
 """
@@ -73,6 +73,9 @@ def main():
             check(lib in depends, f"{f['Package']}: Depends names {lib} ({f['Depends']})")
     check("python3-numpy" in python["Depends"], "python3-tjc depends on python3-numpy")
     check("python3-matplotlib" in tools.get("Recommends", ""), "tjc-tools recommends matplotlib")
+    info = run("dpkg-deb", "--info", debs["python3-tjc"])
+    for script in ("postinst", "prerm"):
+        check(f" {script} " in info and "#!/bin/sh" in info, f"python3-tjc has a {script} script")
 
     files = {name: contents(deb) for name, deb in debs.items()}
     for name, paths in files.items():

@@ -13,7 +13,10 @@ import csv
 import math
 import sys
 
-import matplotlib
+try:
+    import matplotlib
+except ImportError:  # tjc-tools only recommends it
+    sys.exit("plot_run.py: needs matplotlib (Debian: apt install python3-matplotlib)")
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402

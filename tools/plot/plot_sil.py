@@ -9,7 +9,10 @@ import argparse
 import csv
 import sys
 
-import matplotlib
+try:
+    import matplotlib
+except ImportError:  # tjc-tools only recommends it
+    sys.exit("plot_sil.py: needs matplotlib (Debian: apt install python3-matplotlib)")
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
