@@ -14,7 +14,7 @@
     PYTHONPATH=build/host/python /usr/bin/python3 bench/python_bench.py build/host/tools/jointctl/jointctl
 
 With --vcan IFACE, only part 2, over SocketCAN against joint_sil --can (node 1), 2000 and 200
-requests, best of five; in the SocketCAN VM: cmake --build build/host --target run_vm_python_bench
+requests, nine rounds; in the SocketCAN VM: cmake --build build/host --target run_vm_python_bench
 """
 import argparse
 import os
@@ -109,7 +109,7 @@ def main() -> None:
     jointctl, vcan = args.jointctl, args.vcan
     load_before = os.getloadavg()
     if vcan:  # real time: each round trip waits for the joint's tick
-        count, short, rounds = 2000, 200, 5
+        count, short, rounds = 2000, 200, 9
     else:
         stream_six(fd=False)
         stream_six(fd=True)
@@ -156,10 +156,13 @@ def main() -> None:
               f"wall {best['wall'][name]:.2f} / {typical['wall'][name]:.2f} us, "
               f"CPU {best['CPU'][name]:.2f} / {typical['CPU'][name]:.2f} us")
     print(f"python / jointctl: bus round trip {median['python'] / median['jointctl']:.3f}x")
-    for kind in ("CPU", "wall"):
+    for kind, times in (("CPU", cpu), ("wall", wall)):
+        # each round's ratio: the two loops of one round ran under the same load
+        rounds_ratio = statistics.median(p / j for p, j in zip(times["python"], times["jointctl"]))
         print(f"python / jointctl, {kind} time per request: "
               f"{best[kind]['python'] / best[kind]['jointctl']:.3f}x (best), "
-              f"{typical[kind]['python'] / typical[kind]['jointctl']:.3f}x (median)")
+              f"{typical[kind]['python'] / typical[kind]['jointctl']:.3f}x (median), "
+              f"{rounds_ratio:.3f}x (median of the rounds' ratios)")
     print(f"load average (1, 5, 15 min): before {', '.join(f'{x:.1f}' for x in load_before)}, "
           f"after {', '.join(f'{x:.1f}' for x in os.getloadavg())}")
 
