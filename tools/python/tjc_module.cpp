@@ -284,8 +284,8 @@ class Bus {
 
   // Runs f() holding the bus's mutex. A wait on a device (SocketCAN) runs without the GIL. The
   // SIL never blocks (the simulator runs until the answer is in), so its exchanges keep the GIL,
-  // unless another thread holds the bus: letting the GIL go and taking it back costs about an
-  // eighth of an echo's 1.3 us. Whoever holds the mutex never waits for the GIL.
+  // unless another thread holds the bus: letting the GIL go and taking it back was ~500 of the
+  // ~15,000 instructions of an echo (callgrind). Whoever holds the mutex never waits for the GIL.
   template <class F>
   auto locked(Wait wait, F f) {
     if (wait == Wait::none || (wait == Wait::exchange && is_sil_)) {
