@@ -7,10 +7,14 @@ Chromium page open and the dashboard recording every frame to a candump log, and
     simulating the four joints;
   - the page's drawn frames per second (the page's own count, dash.frames), its main-thread
     time spent drawing, and the CPU of all the browser's processes per frame drawn (on a shared
-    machine the frame rate measures the scheduler; CPU per frame says what a free core draws);
+    machine the frame rate measures the scheduler; CPU per frame says what a free core draws),
+    split by thread: the page's main thread, its compositor, its raster and GC workers, the
+    display compositor (software: headless Chromium has no GPU here), the rest;
+  - the browser's CPU with the page paused (the event stream and the status only), and from it
+    what a frame costs over that and how many frames one free core would draw;
   - the page's time handling the event stream (JSON parsing), and the CPU of the renderer's
-    main thread per frame when drawing every joint's chart (its four plots) back to back (CPU time: what one frame costs,
-    which a loaded machine does not inflate);
+    main thread per frame when drawing every joint's four plots back to back (CPU time: what
+    one frame costs, which a loaded machine does not inflate);
   - telemetry samples that reached the page against those in the recording;
   - gaps in the recording: per joint, telemetry_fast frames more than 1.5 ms apart (on the
     simulated clock) or a break in the 4-bit tick counter.
@@ -63,6 +67,17 @@ def tree_cpu_seconds(root):
     return total
 
 
+def process_type(pid):
+    """Chromium's --type= of a process ("browser" for the browser process itself); Chromium
+    rewrites its command line with spaces between the arguments."""
+    with open(f"/proc/{pid}/cmdline") as f:
+        cmd = f.read().replace("\0", " ")
+    for arg in cmd.split():
+        if arg.startswith("--type="):
+            return arg[len("--type="):]
+    return "browser"
+
+
 def renderer_main_threads(root):
     """pids of the renderer processes under `root` (their main thread has the process's id)."""
     out = []
@@ -70,9 +85,8 @@ def renderer_main_threads(root):
         if not d.isdigit():
             continue
         try:
-            with open(f"/proc/{d}/cmdline") as f:
-                if "--type=renderer" in f.read().replace("\0", " "):
-                    out.append(int(d))
+            if process_type(int(d)) == "renderer":
+                out.append(int(d))
         except OSError:
             continue
     return [pid for pid in out if is_under(pid, root)]
@@ -90,10 +104,49 @@ def is_under(pid, root):
     return False
 
 
-def thread_cpu_seconds(pid):
-    with open(f"/proc/{pid}/task/{pid}/stat") as f:
+def thread_cpu_seconds(pid, tid=None):
+    with open(f"/proc/{pid}/task/{tid or pid}/stat") as f:
         fields = f.read().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+# The browser's threads by what they do (thread names as Chromium sets them).
+THREAD_GROUPS = (
+    ("renderer", "chromium", "page main thread (script, canvas drawing, layout)"),
+    ("renderer", "Compositor", "page compositor"),
+    ("renderer", "ThreadPoolForeg", "page raster and GC workers"),
+    ("gpu-process", "VizCompositorTh", "display compositor (software)"),
+)
+
+
+def browser_threads(root):
+    """{(process type, thread name): CPU s} of every thread of the processes under `root`."""
+    out = {}
+    for d in os.listdir("/proc"):
+        if not d.isdigit() or not is_under(int(d), root):
+            continue
+        try:
+            kind = process_type(int(d))
+            for tid in os.listdir(f"/proc/{d}/task"):
+                with open(f"/proc/{d}/task/{tid}/comm") as f:
+                    name = f.read().strip()
+                key = (kind, name)
+                out[key] = out.get(key, 0.0) + thread_cpu_seconds(int(d), int(tid))
+        except OSError:
+            continue
+    return out
+
+
+def thread_report(before, after, frames):
+    """Lines: CPU ms per frame drawn of each group of THREAD_GROUPS and of the rest."""
+    used = {k: after[k] - before.get(k, 0.0) for k in after}
+    lines, rest = [], sum(used.values())
+    for kind, name, what in THREAD_GROUPS:
+        ms = 1000 * used.get((kind, name), 0.0) / max(frames, 1)
+        rest -= used.get((kind, name), 0.0)
+        lines.append(f"  {what}: {ms:.1f} ms")
+    lines.append(f"  the other threads: {1000 * rest / max(frames, 1):.1f} ms")
+    return lines
 
 
 # Draws `n` frames of every chart back to back (the window moved 33 ms each, the canvases
@@ -111,6 +164,19 @@ for (let i = 0; i < arguments[0]; ++i) {
 paused = false;
 return canvases.length;
 """
+
+
+def idle_cpu_ms_per_s(driver, browser_pid, seconds=5.0):
+    """CPU ms per s of the browser's processes with the page paused: the cost of the event
+    stream, the status and the display's frames, drawing nothing."""
+    driver.execute_script("document.getElementById('pause').click()")
+    time.sleep(0.5)
+    before, t0 = tree_cpu_seconds(browser_pid), time.monotonic()
+    time.sleep(seconds)
+    used = tree_cpu_seconds(browser_pid) - before
+    elapsed = time.monotonic() - t0
+    driver.execute_script("document.getElementById('pause').click()")
+    return 1000 * used / elapsed
 
 
 def forced_frame_cpu_ms(driver, browser_pid, n=200):
@@ -180,6 +246,7 @@ def main():
         cpu0 = cpu_seconds(server.proc.pid)
         browser_pid = driver.service.process.pid
         browser0 = tree_cpu_seconds(browser_pid)
+        threads0 = browser_threads(browser_pid)
         page0 = h.js(driver, "[dash.frames, dash.drawMs, Object.values(dash.samples), "
                      "dash.eventMs]")
         load0 = os.getloadavg()[0]
@@ -193,12 +260,14 @@ def main():
         elapsed = time.monotonic() - start
         cpu = cpu_seconds(server.proc.pid) - cpu0
         browser_cpu = tree_cpu_seconds(browser_pid) - browser0
+        threads1 = browser_threads(browser_pid)
         page1 = h.js(driver, "[dash.frames, dash.drawMs, Object.values(dash.samples), "
                      "dash.eventMs]")
         answer = post(server.url + "api/record", op="stop")
         if '"ok":true' not in answer:
             h.fail("cannot stop recording: " + answer)
         load1 = os.getloadavg()[0]
+        idle_ms = idle_cpu_ms_per_s(driver, browser_pid)
         forced_ms, plots = forced_frame_cpu_ms(driver, browser_pid)
     finally:
         driver.quit()
@@ -213,11 +282,19 @@ def main():
     total_gaps = sum(g for _, g in gaps.values())
     print(f"{a.joints} joints, {elapsed:.1f} s, load average {load0:.1f} -> {load1:.1f}")
     print(f"server CPU: {100 * cpu / elapsed:.1f} % of one core (simulation included)")
+    # What a frame costs beyond the page's upkeep (the event stream, the status, idle display
+    # frames), and so what one free core's worth of CPU would draw.
+    per_frame = (1000 * browser_cpu - idle_ms * elapsed) / max(frames, 1)
     print(f"page: {fps:.1f} frames/s drawn, {draw_ms / max(frames, 1):.1f} ms (wall) per frame "
           f"drawing; the browser's processes: {100 * browser_cpu / elapsed:.0f} % of one core, "
-          f"{1000 * browser_cpu / max(frames, 1):.1f} ms CPU per frame drawn")
+          f"{1000 * browser_cpu / max(frames, 1):.1f} ms CPU per frame drawn, of it by thread:")
+    for line in thread_report(threads0, threads1, frames):
+        print(line)
+    print(f"page paused (events and status only): the browser's processes {idle_ms:.0f} ms CPU "
+          f"per s; so a frame costs {per_frame:.1f} ms CPU over that, and one free core draws "
+          f"{(1000 - idle_ms) / max(per_frame, 0.1):.0f} frames/s (the page's cap: 40)")
     print(f"page: the event stream (JSON parsing into the sample buffers) {event_ms / elapsed:.0f} "
-          f"ms per s; {plots} charts ({4 * plots} plots) drawn back to back: {forced_ms:.1f} ms CPU per frame on the "
+          f"ms per s; {plots} plots drawn back to back: {forced_ms:.1f} ms CPU per frame on the "
           f"renderer's main thread")
     print(f"telemetry: {samples} samples reached the page, {recorded} recorded "
           f"({recorded / elapsed / a.joints:.0f} per joint per s), gaps in the recording: "

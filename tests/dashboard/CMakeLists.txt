@@ -11,7 +11,13 @@ if(TJC_DEBIAN_PYTHON)
     COMMAND ${TJC_DEBIAN_PYTHON} -B ${CMAKE_CURRENT_SOURCE_DIR}/resilience_test.py
       --jointctl $<TARGET_FILE:jointctl>
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-  set_tests_properties(dashboard.browser dashboard.resilience PROPERTIES LABELS browser
+  # Pause and zoom (the Window) while telemetry is recorded.
+  add_test(NAME dashboard.pause_zoom
+    COMMAND ${TJC_DEBIAN_PYTHON} -B ${CMAKE_CURRENT_SOURCE_DIR}/pause_zoom_test.py
+      --jointctl $<TARGET_FILE:jointctl>
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(dashboard.browser dashboard.resilience dashboard.pause_zoom
+                       PROPERTIES LABELS browser
                        TIMEOUT 180 SKIP_RETURN_CODE 77)
   # Access rules and request checks over plain HTTP (no browser: about a second).
   add_test(NAME dashboard.access

@@ -1,5 +1,6 @@
 # The live dashboard (docs/DASHBOARD.md): an HTTP server with server-sent events (Debian's
-# cpp-httplib) and the page it serves (assets/, drawn with Debian's libjs-chart.js at run time).
+# cpp-httplib) and the page it serves (assets/, drawn with uPlot from npm: package-lock.json here,
+# installed into node_modules/ by scripts/bootstrap.sh).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 find_package(Threads REQUIRED)
@@ -13,9 +14,16 @@ target_link_libraries(tjc_dashboard PUBLIC tjc_joint_client PRIVATE PkgConfig::H
 # tree (share/tjc/dashboard, found next to an installed bin/jointctl).
 set(TJC_DASHBOARD_ASSETS_DIR ${CMAKE_BINARY_DIR}/share/tjc/dashboard
     CACHE INTERNAL "the dashboard page's files in the build tree")
-set(TJC_CHART_JS /usr/share/javascript/chart.js/chart.min.js
-    CACHE FILEPATH "Chart.js that the dashboard serves (Debian package libjs-chart.js)")
+set(TJC_UPLOT_DIR ${CMAKE_CURRENT_SOURCE_DIR}/node_modules/uplot/dist
+    CACHE PATH "uPlot's dist/ that the dashboard serves (npm: tools/dashboard/package-lock.json)")
+set(uplot_files ${TJC_UPLOT_DIR}/uPlot.iife.min.js ${TJC_UPLOT_DIR}/uPlot.min.css)
+foreach(f IN LISTS uplot_files)
+  if(NOT EXISTS ${f})
+    message(FATAL_ERROR "${f} missing: run scripts/bootstrap.sh (npm ci in tools/dashboard)")
+  endif()
+endforeach()
 file(GLOB dashboard_assets CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/assets/*)
+list(APPEND dashboard_assets ${uplot_files})
 set(copied)
 foreach(asset IN LISTS dashboard_assets)
   get_filename_component(name ${asset} NAME)
@@ -28,5 +36,6 @@ endforeach()
 add_custom_target(tjc_dashboard_assets ALL DEPENDS ${copied})
 add_dependencies(tjc_dashboard tjc_dashboard_assets)
 target_compile_definitions(tjc_dashboard INTERFACE
-  TJC_DASHBOARD_BUILD_ASSETS="${TJC_DASHBOARD_ASSETS_DIR}" TJC_CHART_JS="${TJC_CHART_JS}")
+  TJC_DASHBOARD_BUILD_ASSETS="${TJC_DASHBOARD_ASSETS_DIR}")
 install(DIRECTORY assets/ DESTINATION share/tjc/dashboard)
+install(FILES ${uplot_files} DESTINATION share/tjc/dashboard)

@@ -343,7 +343,8 @@ struct Dashboard::Impl {
     http.Get("/", asset(a + "/index.html", "text/html; charset=utf-8"));
     http.Get("/dashboard.js", asset(a + "/dashboard.js", "text/javascript"));
     http.Get("/dashboard.css", asset(a + "/dashboard.css", "text/css"));
-    http.Get("/chart.js", asset(options.chart_js, "text/javascript"));
+    http.Get("/uPlot.iife.min.js", asset(a + "/uPlot.iife.min.js", "text/javascript"));
+    http.Get("/uPlot.min.css", asset(a + "/uPlot.min.css", "text/css"));
     http.Get("/events",
              [this](const httplib::Request& q, httplib::Response& r) { open_events(q, r); });
 

@@ -28,8 +28,7 @@ struct DashboardOptions {
   // `token` (query parameter or X-Tjc-Token header).
   bool allow_remote = false;
   std::string token;       // empty: none needed (loopback only)
-  std::string assets_dir;  // index.html, dashboard.js, dashboard.css
-  std::string chart_js;    // Chart.js (Debian's libjs-chart.js)
+  std::string assets_dir;  // index.html, dashboard.js, dashboard.css, uPlot's .js and .css
   std::string label;       // where the joints are: "sil (2 joints)", "can0"
   std::vector<uint8_t> nodes;
   double status_period_s = 0.1;

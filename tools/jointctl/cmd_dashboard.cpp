@@ -53,16 +53,12 @@ int run_dashboard(client::JointClient& c, client::RecordingBus& recorder, client
   o.port = args.port;
   o.allow_remote = args.remote;
   o.assets_dir = find_assets(args.assets);
-  o.chart_js = TJC_CHART_JS;
-  if (!std::filesystem::exists(o.assets_dir + "/index.html")) {
-    std::fprintf(stderr, "jointctl dashboard: no index.html in %s (--assets)\n",
-                 o.assets_dir.c_str());
-    return tools::kInput;
-  }
-  if (!std::filesystem::exists(o.chart_js)) {
-    std::fprintf(stderr, "jointctl dashboard: %s missing (Debian package libjs-chart.js)\n",
-                 o.chart_js.c_str());
-    return tools::kInput;
+  for (const char* name : {"index.html", "uPlot.iife.min.js"}) {
+    if (!std::filesystem::exists(o.assets_dir + "/" + name)) {
+      std::fprintf(stderr, "jointctl dashboard: no %s in %s (--assets)\n", name,
+                   o.assets_dir.c_str());
+      return tools::kInput;
+    }
   }
   const auto found = c.discover(std::max<uint64_t>(c.options().timeout_us, 50'000));
   if (!found) {

@@ -1,5 +1,5 @@
 // jointctl dashboard page: telemetry over server-sent events (every sample, kept for 30 s),
-// drawn decimated with Chart.js once per animation frame; commands as POST requests.
+// drawn decimated with uPlot once per animation frame; commands as POST requests.
 'use strict';
 
 const token = new URLSearchParams(location.search).get('token');
@@ -14,14 +14,10 @@ const dash = window.dash = {
   status: null, last: {},
 };
 
-// Titles, legends and tooltips are HTML or not wanted: plugins that would still run on every
-// update (the legend builds its labels even when hidden).
-Chart.unregister(Chart.Legend, Chart.Title, Chart.SubTitle, Chart.Tooltip, Chart.Filler,
-  Chart.Decimation);
-
 const kCapacity = 32768;  // > 30 s at 1 kHz
-// Points drawn per line: about one per pixel of a plot a quarter of a screen wide.
-const kMaxPoints = 250;
+// Samples per line drawn: a minimum and a maximum per kPxPerBucket pixels of the plot's width
+// (uPlot would decimate to the pixel itself, but only after being handed every sample).
+const kPxPerBucket = 4;
 const kSeries = ['t', 'tq', 'q', 'v', 'mt', 'dob', 'qr', 'sp'];
 const kSlow = ['st', 'tr'];
 class Ring {
@@ -58,62 +54,89 @@ class Ring {
     };
     return [lower((t) => t < t0), lower((t) => t <= t1)];
   }
-  // Column `k` of the samples [first, end) as points {x, y} in `out` (its objects reused: no
-  // garbage per frame), x from column `tk`. More than `max` samples: the minimum and maximum of
-  // each bucket of samples, the buckets aligned to the sample count so that they do not move
-  // as the window scrolls (no flicker, and a one-sample spike still shows). NaN: a gap (null).
-  points(tk, k, [first, end], max, out) {
-    const T = this.cols[tk], Y = this.cols[k];
-    let used = 0, values = 0;
-    const put = (at, y) => {
-      if (used === out.length) out.push({x: 0, y: 0});
-      const p = out[used++];
-      p.x = T[at]; p.y = y;
-    };
-    const step = Math.max(1, Math.ceil((end - first) / Math.max(1, max >> 1)));
-    const base = this.total - this.n;  // the count of the sample at index 0
-    for (let i = first; i < end;) {
-      const stop = Math.min(end, i + step - ((base + i) % step));
-      let lo = -1, hi = -1;
-      for (let m = i; m < stop; ++m) {
-        const y = Y[this.slot(m)];
-        if (Number.isNaN(y)) continue;
-        if (lo < 0 || y < Y[this.slot(lo)]) lo = m;
-        if (hi < 0 || y > Y[this.slot(hi)]) hi = m;
-      }
-      if (Number.isNaN(Y[this.slot(i)])) put(this.slot(i), null);
-      if (lo >= 0) {
-        const [a, b] = lo <= hi ? [lo, hi] : [hi, lo];
-        put(this.slot(a), Y[this.slot(a)]);
-        if (b !== a) put(this.slot(b), Y[this.slot(b)]);
-        values += 1;
-        if (stop - 1 > i && Number.isNaN(Y[this.slot(stop - 1)])) put(this.slot(stop - 1), null);
-      }
-      i = stop;
-    }
-    // A line with no value in the window (a reference while not driving) draws nothing.
-    out.length = values ? used : 0;
-    return out;
-  }
   last(k) { return this.n ? this.cols[k][(this.head - 1 + kCapacity) % kCapacity] : NaN; }
 }
 
-const joints = {};  // node -> {fast: Ring, slow: Ring, charts: [...], el}
+// One plot's data for uPlot ([x, y per line], its arrays reused: no garbage per frame) from the
+// samples [first, end) of `fast`: more than `buckets` samples, the minimum and maximum of each
+// line in each bucket of samples (x: the bucket's first and last sample), the buckets aligned to
+// the sample count so that they do not move as the window scrolls (no flicker, and a
+// one-sample spike still shows). A `slow` line (from telemetry_slow) holds its newest value at
+// each x. NaN: a gap (null). Returns the number of values (not gaps) put.
+function decimate(fast, slow, lines, [first, end], slowEnd, buckets, data) {
+  const X = data[0], T = fast.cols.t;
+  const step = Math.max(1, Math.ceil((end - first) / Math.max(1, buckets)));
+  const base = fast.total - fast.n;  // the count of the sample at index 0
+  const start = fast.slot(0);
+  let used = 0, values = 0;
+  for (let i = first; i < end;) {
+    const stop = Math.min(end, i + step - ((base + i) % step));
+    const a = (start + i) % kCapacity, b = (start + stop - 1) % kCapacity;
+    const two = stop - 1 > i;
+    X[used] = T[a];
+    if (two) X[used + 1] = T[b];
+    for (let l = 0; l < lines.length; ++l) {
+      const [k, , , isSlow] = lines[l];
+      if (isSlow) continue;
+      const Y = fast.cols[k], out = data[l + 1];
+      let lo = -1, hi = -1, ylo = Infinity, yhi = -Infinity;
+      for (let m = i, s = a; m < stop; ++m, s = s + 1 === kCapacity ? 0 : s + 1) {
+        const y = Y[s];
+        if (y < ylo) { ylo = y; lo = m; }
+        if (y > yhi) { yhi = y; hi = m; }
+      }
+      if (lo < 0) {
+        out[used] = null;
+        if (two) out[used + 1] = null;
+        continue;
+      }
+      values += two ? 2 : 1;
+      out[used] = lo <= hi ? ylo : yhi;
+      if (two) out[used + 1] = lo <= hi ? yhi : ylo;
+    }
+    used += two ? 2 : 1;
+    i = stop;
+  }
+  X.length = used;
+  for (let l = 0; l < lines.length; ++l) {
+    const [k, , , isSlow] = lines[l];
+    const out = data[l + 1];
+    if (isSlow) values += hold(slow, k, slowEnd, X, used, out);
+    out.length = used;
+  }
+  return values;
+}
+
+// Column `k` of `slow` at each of the `n` times X: its newest sample at or before the time (the
+// samples up to index `end`, the last one of the window). Returns the values put.
+function hold(slow, k, end, X, n, out) {
+  const T = slow.cols.st, Y = slow.cols[k];
+  let at = end - 1, values = 0;
+  for (let i = n - 1; i >= 0; --i) {
+    while (at >= 0 && T[slow.slot(at)] > X[i]) --at;
+    const y = at >= 0 ? Y[slow.slot(at)] : NaN;
+    out[i] = Number.isNaN(y) ? null : y;
+    if (out[i] !== null) ++values;
+  }
+  return values;
+}
+
+const joints = {};  // node -> {fast: Ring, slow: Ring, plots: [...], el}
 // The newest sample of a telemetry column (tests read the joint's motion with it).
 dash.value = (node, key) => joints[node].fast.last(key);
-// Points in the charts of a joint now (what was drawn).
-dash.drawn = (node) => joints[node].charts.reduce(
-  (n, c) => n + c.data.datasets.reduce((m, d) => m + d.data.length, 0), 0);
-// Points drawn now in each of a joint's plots (the bands of its chart, top to bottom).
-dash.drawnPlots = (node) => kPlots.map((plot, band) => joints[node].charts[0].data.datasets
-  .filter((d) => d.yAxisID === 'y' + band).reduce((n, d) => n + d.data.length, 0));
+// Values drawn now in each of a joint's plots (top to bottom).
+dash.drawnPlots = (node) => joints[node].plots.map((p) => p.drawn);
+// The time axis of each of a joint's plots as drawn now: [first, last] s.
+dash.view = (node) => joints[node].plots.map((p) => [p.u.scales.x.min, p.u.scales.x.max]);
+// The time of the oldest sample kept of a joint.
+dash.oldest = (node) => joints[node].fast.cols.t[joints[node].fast.slot(0)];
+// The first and last time drawn in each of a joint's plots.
+dash.drawnX = (node) => joints[node].plots.map((p) => [p.data[0][0], p.data[0].at(-1)]);
 let paused = false;
 let windowS = 5;
 let dirty = false;
 
-// The four plots of a joint: bands of one chart, stacked top to bottom on one time axis (one
-// chart per joint costs about a third less to draw than a chart per plot: one layout, one set of
-// options resolved).
+// The four plots of a joint, stacked top to bottom, the time axis labelled under the last.
 const kPlots = [
   {title: 'joint torque, Nm', lines: [['tq', 'measured', '#1565c0'], ['sp', 'setpoint', '#ef6c00'],
     ['tr', 'reference', '#2e7d32', true]]},
@@ -122,69 +145,63 @@ const kPlots = [
   {title: 'motor side, Nm (FD layout)', lines: [['mt', 'motor torque', '#1565c0'],
     ['dob', 'DOB estimate', '#c62828']]},
 ];
-const kAxisWidth = 52;  // px: fixed, so the bands line up and a new tick label does not shift them
+const kAxisWidth = 52;  // px: fixed, so the plots line up and a new tick label does not shift them
+const kPlotHeight = 88;  // px, each of a joint's plots
+const kTimeAxisHeight = 26;  // px, under a joint's last plot
 
-// Charts drawn only while on screen (a page of many joints scrolls).
+// Plots drawn only while on screen (a page of many joints scrolls).
 const onScreen = new IntersectionObserver((entries) => {
   for (const e of entries) {
-    const chart = Chart.getChart(e.target);
-    if (!chart) continue;
-    chart.$visible = e.isIntersecting;
+    e.target.$plot.visible = e.isIntersecting;
     if (e.isIntersecting) dirty = true;
   }
 });
+// Plots as wide as their holder.
+const resized = new ResizeObserver((entries) => {
+  for (const e of entries) {
+    for (const p of e.target.$plots) {
+      p.u.setSize({width: Math.floor(e.contentRect.width), height: p.u.height});
+    }
+    dirty = true;
+  }
+});
 
-// Each band's legend (HTML in `heads`, one element per band) kept at the top left of its band;
-// written only when the layout moved it.
-const bandHeads = {
-  id: 'bandHeads',
-  afterLayout(chart) {
-    const heads = chart.$heads;
-    if (!heads) return;
-    heads.forEach((el, i) => {
-      const scale = chart.scales['y' + i];
-      const pos = `${Math.round(chart.chartArea.left + 4)},${Math.round(scale.top)}`;
-      if (el.dataset.pos === pos) return;
-      el.dataset.pos = pos;
-      el.style.left = Math.round(chart.chartArea.left + 4) + 'px';
-      el.style.top = Math.round(scale.top) + 'px';
-    });
-  },
-};
+// A value axis's range: the lines' range and a margin; a flat line in the middle.
+function valueRange(u, min, max) {
+  if (min === null || max === null) return [-1, 1];
+  if (min === max) {
+    const d = Math.abs(min) * 0.1 || 0.1;
+    return [min - d, max + d];
+  }
+  return uPlot.rangeNum(min, max, 0.05, true);
+}
 
-// One chart of `plots` stacked as bands (y0 at the top) over one linear x axis.
-function makeChart(canvas, plots) {
-  onScreen.observe(canvas);
-  const scales = {
-    // No vertical grid (the time is read from the labels well enough): grid lines cost drawing.
-    x: {type: 'linear', grid: {display: false},
-      // A fixed rotation and a tick count that fits saves fitting and skipping the labels.
-      ticks: {maxTicksLimit: 11, maxRotation: 0, minRotation: 0, autoSkip: false}},
+// A uPlot in `holder` of `lines` ([key, label, color]) over a linear (or log: `log`) x axis,
+// `timeAxis` false: no x axis labels. No cursor, legend or selection: nothing that reacts to the
+// mouse or lays out HTML on every frame (titles and legends are HTML over it).
+function makeUplot(holder, lines, {height, timeAxis = true, log = false, points = false,
+  xLabel, yLabel, autoX = true}) {
+  const axisFont = '11px sans-serif';
+  const opts = {
+    width: Math.max(200, Math.floor(holder.clientWidth)), height,
+    cursor: {show: false}, legend: {show: false}, select: {show: false},
+    scales: {x: {time: false, auto: autoX, distr: log ? 3 : 1}, y: {range: valueRange}},
+    // Fixed padding (not fitted to the labels): the plots of a joint line up; room at the top
+    // for the legend.
+    padding: [16, 14, timeAxis ? 0 : 2, 0],
+    axes: [
+      // No vertical grid (the time is read from the labels well enough): grid lines cost drawing.
+      {show: timeAxis, size: kTimeAxisHeight, font: axisFont, grid: {show: false},
+        ticks: {size: 4}, label: xLabel, labelSize: xLabel ? 14 : 0, labelFont: axisFont},
+      {size: kAxisWidth, font: axisFont, space: 18, grid: {stroke: '#e6e6e6', width: 1},
+        ticks: {show: false},
+        label: yLabel, labelSize: yLabel ? 14 : 0, labelFont: axisFont},
+    ],
+    // The measurement (first) drawn first, the references over it.
+    series: [{}, ...lines.map(([, label, color], i) => ({label, stroke: color,
+      width: i ? 1.6 : 1, spanGaps: false, points: {show: points, size: 5, fill: color}}))],
   };
-  plots.forEach((plot, i) => {
-    scales['y' + i] = {type: 'linear', position: 'left', stack: 'bands', offset: true,
-      // Left boxes of equal weight are placed last-defined first: the weight puts y0 on top.
-      weight: plots.length - i,
-      ticks: {maxTicksLimit: 4, autoSkip: false},
-      grid: {drawTicks: false, color: '#e6e6e6'},
-      afterFit: (scale) => { scale.width = kAxisWidth; }};
-  });
-  return new Chart(canvas, {
-    type: 'line',
-    // The measurement (first) under the references drawn over it.
-    data: {datasets: plots.flatMap((plot, band) => plot.lines.map(([, label, color], i) => ({
-      label, data: [], borderColor: color, borderWidth: i ? 1.6 : 1, pointRadius: 0,
-      spanGaps: false, order: i ? 0 : 1, yAxisID: 'y' + band,
-    })))},
-    plugins: [bandHeads],
-    options: {
-      animation: false, parsing: false, normalized: true, responsive: true, devicePixelRatio: 1,
-      maintainAspectRatio: false, events: [],
-      // Titles and legends are HTML over the canvas: Chart.js would lay them out on every frame.
-      plugins: {title: {display: false}, legend: {display: false}, tooltip: {enabled: false}},
-      scales,
-    },
-  });
+  return new uPlot(opts, [[], ...lines.map(() => [])], holder);
 }
 
 function button(text, onclick, id) {
@@ -204,10 +221,10 @@ function addJoint(node) {
     <span class="controls" id="controls-${node}"></span></div>
     <div class="msg" id="msg-${node}"></div><div class="plots" id="plots-${node}"></div>
     <div class="step" id="step-${node}" hidden><div id="step-metrics-${node}"></div>
-    <div class="plot"><canvas id="step-canvas-${node}"></canvas></div></div>
+    <div class="plot" id="step-plot-${node}"></div></div>
     <div class="sweep" id="sweep-${node}" hidden><b>closed torque loop, measured (Bode)</b>
-    <div class="bode"><div class="plot"><canvas id="gain-canvas-${node}"></canvas></div>
-    <div class="plot"><canvas id="phase-canvas-${node}"></canvas></div></div></div>`;
+    <div class="bode"><div class="plot" id="gain-plot-${node}"></div>
+    <div class="plot" id="phase-plot-${node}"></div></div></div>`;
   $('joints').appendChild(el);
   const c = $('controls-' + node);
   for (const [op, text] of [['enable', 'Enable'], ['disable', 'Disable'],
@@ -235,25 +252,30 @@ function addJoint(node) {
     'step-run-' + node));
   c.appendChild(button('Sweep 1-50 Hz', () => post('/api/sweep', {node, amplitude: step.value}, node),
     'sweep-run-' + node));
-  // One chart, each band named by an HTML legend over its top left corner.
-  const holder = document.createElement('div');
-  holder.className = 'plot joint-plot';
-  const canvas = document.createElement('canvas');
-  holder.appendChild(canvas);
-  const heads = kPlots.map((plot) => {
+  // One uPlot (one canvas) per plot, each named by an HTML legend over its top left corner.
+  const holder = $('plots-' + node);
+  const plots = kPlots.map((plot, i) => {
+    const band = document.createElement('div');
+    band.className = 'plot-band';
     const head = document.createElement('div');
     head.className = 'plot-head';
+    head.style.left = (kAxisWidth + 4) + 'px';
     head.innerHTML = `<b>${plot.title}</b> ` + plot.lines.map(([, label, color]) =>
       `<span style="color:${color}">&#9644; ${label}</span>`).join(' ');
-    holder.appendChild(head);
-    return head;
+    band.appendChild(head);
+    holder.appendChild(band);
+    const last = i === kPlots.length - 1;
+    const u = makeUplot(holder, plot.lines, {autoX: false, timeAxis: last,
+      height: kPlotHeight + (last ? kTimeAxisHeight : 0)});
+    band.appendChild(u.root);
+    const p = {u, plot, data: u.data, drawn: 0, visible: false};
+    u.root.$plot = p;
+    onScreen.observe(u.root);
+    return p;
   });
-  $('plots-' + node).appendChild(holder);
-  const chart = makeChart(canvas, kPlots);
-  chart.$heads = heads;
-  chart.update('none');
-  const charts = [chart];
-  joints[node] = {fast: new Ring(kSeries), slow: new Ring(kSlow), charts, el};
+  holder.$plots = plots;
+  resized.observe(holder);
+  joints[node] = {fast: new Ring(kSeries), slow: new Ring(kSlow), plots, el};
   dash.samples[node] = 0;
   const opt = document.createElement('option');
   opt.textContent = node;
@@ -386,13 +408,11 @@ function onStep(r) {
     `(5 %) ${fmt(r.settling_s * 1000, 0, ' ms')}, final error ${fmt(r.final_error_nm, 3, ' Nm')}`;
   const j = joints[r.node];
   if (!j.stepChart) {
-    j.stepChart = makeChart($('step-canvas-' + r.node), [{title: 'step response',
-      lines: [['y', 'measured torque (10 ms mean)', '#1565c0']]}]);
+    j.stepChart = makeUplot($('step-plot-' + r.node),
+      [['y', 'measured torque (10 ms mean)', '#1565c0']],
+      {height: 160, xLabel: 's', yLabel: 'torque, Nm'});
   }
-  j.stepChart.data.datasets[0].data = r.t.map((t, i) => ({x: t, y: r.y[i]}));
-  j.stepChart.options.scales.x.min = r.t[0];
-  j.stepChart.options.scales.x.max = r.t[r.t.length - 1];
-  j.stepChart.update('none');
+  j.stepChart.setData([r.t, r.y]);
 }
 
 // A sweep's result: gain and phase of the measured torque against the setpoint per frequency.
@@ -402,13 +422,10 @@ function onSweep(r) {
   $('sweep-' + r.node).hidden = false;
   const j = joints[r.node];
   const bode = (id, title, values) => {
-    const chart = makeChart($(id), [{title, lines: [['y', title, '#1565c0']]}]);
-    chart.options.scales.x = {type: 'logarithmic', title: {display: true, text: 'Hz'}};
-    chart.options.scales.y0.title = {display: true, text: title};
-    chart.data.datasets[0].data = r.hz.map((f, i) => ({x: f, y: values[i]}));
-    chart.data.datasets[0].pointRadius = 2;
-    chart.update('none');
-    return chart;
+    const u = makeUplot($(id), [['y', title, '#1565c0']],
+      {height: 160, log: true, points: true, xLabel: 'Hz', yLabel: title});
+    u.setData([r.hz, values]);
+    return u;
   };
   if (j.bode) j.bode.forEach((c) => c.destroy());
   j.bode = [bode('gain-canvas-' + r.node, 'gain, dB', r.gain_db),
@@ -466,20 +483,16 @@ function drawFrame(now) {
     if (Number.isNaN(t1) || (t1 === j.drawnEdge && !dirty)) continue;
     j.drawnEdge = t1;
     const t0 = t1 - windowS;
-    const fast = j.fast.range('t', t0, t1), slow = j.slow.range('st', t0, t1);
-    for (const chart of j.charts) {
-      if (!chart.$visible) continue;
-      let d = 0;
-      for (const plot of kPlots) {
-        for (const [k, , , isSlow] of plot.lines) {
-          const data = chart.data.datasets[d++].data;
-          if (isSlow) j.slow.points('st', k, slow, kMaxPoints, data);
-          else j.fast.points('t', k, fast, kMaxPoints, data);
-        }
-      }
-      chart.options.scales.x.min = t0;
-      chart.options.scales.x.max = t1;
-      chart.update('none');
+    const fast = j.fast.range('t', t0, t1), slowEnd = j.slow.range('st', t0, t1)[1];
+    for (const p of j.plots) {
+      if (!p.visible) continue;
+      const buckets = Math.max(1, Math.floor(p.u.bbox.width / uPlot.pxRatio / kPxPerBucket));
+      p.drawn = decimate(j.fast, j.slow, p.plot.lines, fast, slowEnd, buckets, p.data);
+      // One redraw: the new data, the y axes ranged over it, the time axis the window.
+      p.u.batch(() => {
+        p.u.setData(p.data);
+        p.u.setScale('x', {min: t0, max: t1});
+      });
       drew = true;
     }
   }
