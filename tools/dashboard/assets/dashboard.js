@@ -188,7 +188,7 @@ function makeUplot(holder, lines, {height, timeAxis = true, log = false, points 
     scales: {x: {time: false, auto: autoX, distr: log ? 3 : 1}, y: {range: valueRange}},
     // Fixed padding (not fitted to the labels): the plots of a joint line up; room at the top
     // for the legend.
-    padding: [16, 14, timeAxis ? 0 : 2, 0],
+    padding: [16, 14, timeAxis ? 0 : 6, 0],
     axes: [
       // No vertical grid (the time is read from the labels well enough): grid lines cost drawing.
       {show: timeAxis, size: kTimeAxisHeight, font: axisFont, grid: {show: false},
@@ -201,7 +201,29 @@ function makeUplot(holder, lines, {height, timeAxis = true, log = false, points 
     series: [{}, ...lines.map(([, label, color], i) => ({label, stroke: color,
       width: i ? 1.6 : 1, spanGaps: false, points: {show: points, size: 5, fill: color}}))],
   };
-  return new uPlot(opts, [[], ...lines.map(() => [])], holder);
+  return opaqueUplot(opts, [[], ...lines.map(() => [])], holder);
+}
+
+// A uPlot whose canvas is opaque ({alpha: false}, painted white where uPlot clears it): the
+// compositor then copies it rather than blending it over the page (in Chromium's software
+// compositing 5.5 -> 2.2 ms of CPU a frame for the 16 plots). uPlot asks for its canvas's
+// context while it is built, so that request is amended for as long.
+function opaqueUplot(opts, data, holder) {
+  const getContext = HTMLCanvasElement.prototype.getContext;
+  HTMLCanvasElement.prototype.getContext = function (kind, attrs) {
+    return getContext.call(this, kind, kind === '2d' ? {...attrs, alpha: false} : attrs);
+  };
+  const white = (u) => {
+    u.ctx.save();  // uPlot caches the context's styles: leave them as they were
+    u.ctx.fillStyle = '#fff';
+    u.ctx.fillRect(0, 0, u.ctx.canvas.width, u.ctx.canvas.height);
+    u.ctx.restore();
+  };
+  try {
+    return new uPlot({...opts, hooks: {drawClear: [white]}}, data, holder);
+  } finally {
+    HTMLCanvasElement.prototype.getContext = getContext;
+  }
 }
 
 function button(text, onclick, id) {
