@@ -149,7 +149,7 @@ def thread_report(before, after, frames):
     return lines
 
 
-# Draws `n` frames of every chart back to back (the window moved 33 ms each, the canvases
+# Draws `n` frames of every plot back to back (the window moved 33 ms each, the canvases
 # flushed), the page's own drawing paused meanwhile.
 FORCED_FRAMES = """
 paused = true;

@@ -129,6 +129,10 @@ def main():
             h.fail(f"sweep: gain {sweep['gain_db']} dB, phase {sweep['phase_deg']} deg")
         if h.js(driver, "document.getElementById('sweep-1').hidden"):
             h.fail("the Bode plot is not shown")
+        drawn = h.js(driver, "dash.results(1)")
+        if drawn["step"] != len(step["t"]) or drawn["bode"] != [len(sweep["hz"])] * 2:
+            h.fail(f"the step response and Bode plots draw {drawn}, not the results' "
+                   f"{len(step['t'])} and {len(sweep['hz'])} points")
         frames = h.js(driver, "dash.frames")
         h.wait("a frame with the Bode plot", lambda: h.js(driver, "dash.frames") > frames + 2)
         driver.save_screenshot(a.screenshot)

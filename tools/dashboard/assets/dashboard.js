@@ -128,6 +128,9 @@ dash.value = (node, key) => joints[node].fast.last(key);
 dash.drawnPlots = (node) => joints[node].plots.map((p) => p.drawn);
 // The time axis of each of a joint's plots as drawn now: [first, last] s.
 dash.view = (node) => joints[node].plots.map((p) => [p.u.scales.x.min, p.u.scales.x.max]);
+// Points drawn in a joint's step response and Bode plots (gain, phase); undefined: none.
+dash.results = (node) => ({step: joints[node].stepChart?.data[1].length,
+  bode: joints[node].bode?.map((u) => u.data[1].length)});
 // The time of the oldest sample kept of a joint.
 dash.oldest = (node) => joints[node].fast.cols.t[joints[node].fast.slot(0)];
 // The first and last time drawn in each of a joint's plots.
@@ -432,7 +435,7 @@ function onStep(r) {
   if (!j.stepChart) {
     j.stepChart = makeUplot($('step-plot-' + r.node),
       [['y', 'measured torque (10 ms mean)', '#1565c0']],
-      {height: 160, xLabel: 's', yLabel: 'torque, Nm'});
+      {height: 150, yLabel: 'torque, Nm'});
   }
   j.stepChart.setData([r.t, r.y]);
 }
@@ -445,13 +448,13 @@ function onSweep(r) {
   const j = joints[r.node];
   const bode = (id, title, values) => {
     const u = makeUplot($(id), [['y', title, '#1565c0']],
-      {height: 160, log: true, points: true, xLabel: 'Hz', yLabel: title});
+      {height: 150, log: true, points: true, xLabel: 'Hz', yLabel: title});
     u.setData([r.hz, values]);
     return u;
   };
   if (j.bode) j.bode.forEach((c) => c.destroy());
-  j.bode = [bode('gain-canvas-' + r.node, 'gain, dB', r.gain_db),
-    bode('phase-canvas-' + r.node, 'phase, deg', r.phase_deg)];
+  j.bode = [bode('gain-plot-' + r.node, 'gain, dB', r.gain_db),
+    bode('phase-plot-' + r.node, 'phase, deg', r.phase_deg)];
 }
 
 function connect() {
