@@ -24,8 +24,9 @@ bool as_scaled_integer(double x, int d, int64_t& out) {
 }
 
 // Integers as integers; scaled signals whose scale and offset are short decimals as the exact
-// decimal of raw * scale + offset (fewer than three decimals printed as three: the trailing
-// zeros are dropped again, and three take their fraction from a table); the rest as floats.
+// decimal of raw * scale + offset (printed with 3, 6 or 9 decimals, the next at or above the
+// scale's: the trailing zeros are dropped again, and put_decimal takes three at a time from a
+// table); the rest as floats.
 ValueFormat value_format(const SignalInfo& s) {
   ValueFormat f;
   if (s.type == SignalType::float32) {
@@ -38,10 +39,10 @@ ValueFormat value_format(const SignalInfo& s) {
     int64_t mul = 0;
     int64_t add = 0;
     if (as_scaled_integer(s.scale, d, mul) && as_scaled_integer(s.offset, d, add)) {
-      const auto widen =
-          static_cast<int64_t>(d < 3 ? kPow10Table[static_cast<std::size_t>(3 - d)] : 1);
+      const int printed = d <= 3 ? 3 : d <= 6 ? 6 : 9;  // what put_decimal takes
+      const auto widen = static_cast<int64_t>(kPow10Table[static_cast<std::size_t>(printed - d)]);
       f.kind = ValueFormat::decimal;
-      f.decimals = static_cast<uint8_t>(d < 3 ? 3 : d);
+      f.decimals = static_cast<uint8_t>(printed);
       f.mul = mul * widen;
       f.add = add * widen;
       f.offset = s.offset;

@@ -74,16 +74,13 @@ class Appender {
     std::memcpy(pos_, a.data(), N);
     pos_ += n;
   }
-  // Exactly `n` bytes of `s`, copied as a whole block of kBlock bytes when n fits in it (the
-  // caller reserved the block and `s` holds kBlock readable bytes).
+  // Exactly `n` bytes of `s`, copied in whole blocks of kBlock bytes (no library call: the
+  // caller reserved n + kBlock bytes and `s` holds as many readable).
   static constexpr std::size_t kBlock = 64;
   void put_block(const char* s, std::size_t n) {
-    if (n <= kBlock) {
-      std::memcpy(pos_, s, kBlock);
-      pos_ += n;
-    } else {
-      put(std::string_view(s, n));
-    }
+    std::memcpy(pos_, s, kBlock);
+    for (std::size_t i = kBlock; i < n; i += kBlock) std::memcpy(pos_ + i, s + i, kBlock);
+    pos_ += n;
   }
   template <class T>
   void put_number(T v) {
@@ -217,26 +214,54 @@ inline constexpr std::array<FractionText, 1000> make_fraction_texts() {
 }
 inline constexpr std::array<FractionText, 1000> kFractionTexts = make_fraction_texts();
 
-// mag / 10^decimals, trailing zeros and a bare point dropped: 6 -> "0.006" for 3 decimals,
-// 1500 -> "1.5".
+// mag / 10^decimals (3, 6 or 9: value_format widens the rest), trailing zeros and a bare point
+// dropped: 6 -> "0.006" for 3 decimals, 1500 -> "1.5". The fraction goes three digits at a time
+// through kFractionTexts, every division by a constant.
 inline void put_decimal(Appender& out, uint64_t mag, unsigned decimals) {
-  if (decimals == 3) {  // most scaled signals: a division by a constant, the fraction's text
-    out.put_unsigned(mag / 1000u);  // from the table
-    const FractionText& f = kFractionTexts[mag % 1000u];
-    out.put_head(f.text, f.length);
-    return;
+  const auto put_group = [&out](uint32_t g) {  // ".ddd"
+    out.put_head(kFractionTexts[g].text, 4);
+  };
+  const auto put_last = [&out](uint32_t g) {  // the stripped digits of a last group g != 0
+    const FractionText& f = kFractionTexts[g];
+    const std::array<char, 4> digits = {f.text[1], f.text[2], f.text[3], '\0'};
+    out.put_head(digits, f.length - 1u);
+  };
+  const auto put_inner = [&out](uint32_t g) {  // the three digits of an inner group
+    const FractionText& f = kFractionTexts[g];
+    const std::array<char, 4> digits = {f.text[1], f.text[2], f.text[3], '\0'};
+    out.put_head(digits, 3);
+  };
+  uint32_t frac = 0;
+  if (decimals == 3) {
+    out.put_unsigned(mag / 1000u);
+    frac = static_cast<uint32_t>(mag % 1000u);
+  } else if (decimals == 6) {
+    out.put_unsigned(mag / 1'000'000u);
+    frac = static_cast<uint32_t>(mag % 1'000'000u);
+    if (frac % 1000u != 0) {
+      put_group(frac / 1000u);
+      put_last(frac % 1000u);
+      return;
+    }
+    frac /= 1000u;
+  } else {  // 9
+    out.put_unsigned(mag / 1'000'000'000u);
+    frac = static_cast<uint32_t>(mag % 1'000'000'000u);
+    if (frac % 1000u != 0) {
+      put_group(frac / 1'000'000u);
+      put_inner(frac / 1000u % 1000u);
+      put_last(frac % 1000u);
+      return;
+    }
+    if (frac % 1'000'000u != 0) {
+      put_group(frac / 1'000'000u);
+      put_last(frac / 1000u % 1000u);
+      return;
+    }
+    frac /= 1'000'000u;
   }
-  const uint64_t div = kPow10Table[decimals];
-  out.put_unsigned(mag / div);
-  uint64_t fraction = mag % div;
-  if (fraction == 0) return;
-  unsigned digits = decimals;
-  while (fraction % 10 == 0) {
-    fraction /= 10;
-    --digits;
-  }
-  out.put('.');
-  out.put_zero_padded(fraction, static_cast<int>(digits));
+  const FractionText& f = kFractionTexts[frac];
+  out.put_head(f.text, f.length);
 }
 
 // The value's text (format_value's): inline, the CSV and JSON loops keep the appender in

@@ -56,8 +56,8 @@ void CsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
   const std::size_t shared = static_cast<std::size_t>(s.pos() - shared_.data());
 
   // Per row: the shared block, the name's slot, the value, the tail's slot.
-  const std::size_t row_room = (shared > text::Appender::kBlock ? shared : text::Appender::kBlock) +
-                               t.longest_row_room + text::kMaxValueText;
+  const std::size_t row_room =
+      shared + text::Appender::kBlock + t.longest_row_room + text::kMaxValueText;
   char* const start = out_.reserve(d.count * row_room);
   text::Appender o(start, start + d.count * row_room);
   for (const DecodedSignal& sig : d.view()) {
