@@ -386,9 +386,46 @@ bool is_blank_line(std::string_view line) {
   return true;
 }
 
+namespace {
+
+// The lines candump -L writes, "(SSSSSSSSSS.UUUUUU) IFACE ID#DATA": ten and six digits, one
+// blank before the interface and one before the frame, which ends the line. The time in three
+// word loads instead of the digit scans, then the frame token as below. True when the line is
+// one and parsed (exactly what parse_line gives for it); false sends it the general way.
+bool parse_canonical(const char* s, std::size_t n, LogFrame& out) {
+  if (n < 26 || s[0] != '(' || s[11] != '.' || s[18] != ')' || s[19] != ' ' || is_blank(s[20]))
+    return false;
+  const uint64_t head = load8(s + 1);        // seconds digits 1..8
+  const uint64_t tail = load8(s + 3);        // seconds digits 3..10
+  const uint64_t frac = load8(s + 11) >> 8;  // six fraction digits, ')'
+  if ((non_digit_bytes(head) | non_digit_bytes(tail) |
+       (non_digit_bytes(frac) & 0x8080'8080'8080u)) != 0)
+    return false;
+  const std::size_t i = skip_non_blank(s, 20, n);
+  const std::size_t iface_len = i - 20;
+  if (iface_len > kMaxIfaceLength || n - i < 3 || is_blank(s[i + 1]) || is_blank(s[n - 1]) ||
+      is_blank(s[n - 2]) || !parse_frame_token(s, i + 1, n, out).ok) {
+    return false;
+  }
+  out.timestamp_ns = (digits_value(head, 8) * 100 + digits_value(tail >> 48, 2)) * 1'000'000'000u +
+                     digits_value(frac, 6) * 1000u;
+  if (iface_len <= 16 && n - 20 >= 16) {
+    std::memcpy(out.iface.data(), s + 20, 16);  // fixed size: no library call
+  } else {
+    std::memcpy(out.iface.data(), s + 20, iface_len);
+  }
+  out.iface[iface_len] = '\0';
+  out.iface_length = static_cast<uint8_t>(iface_len);
+  out.direction = Direction::unknown;
+  return true;
+}
+
+}  // namespace
+
 ParseResult parse_line(std::string_view line, LogFrame& out) {
   const char* const s = line.data();
   std::size_t n = line.size();
+  if (parse_canonical(s, n, out)) return ParseResult{};
   if (n > 0 && s[n - 1] == '\r') --n;
   std::size_t i = 0;
   while (i < n && is_blank(s[i])) ++i;
