@@ -10,6 +10,7 @@
 #include <mutex>
 #include <system_error>
 #include <thread>
+#include <utility>
 
 #include "signal_format.hpp"
 
@@ -32,13 +33,17 @@ struct Collect {
     out->node = node;
     out->fd_layout = fd;
     uint8_t n = 0;
-    for (std::size_t i = 0; i < Msg::kSignalCount; ++i) {
-      const std::size_t idx = Msg::kFirstSignal + i;
-      if (kSignals[idx].fd_only && !fd) continue;
-      out->signals[n].index = static_cast<uint16_t>(idx);
-      out->signals[n].value = protocol::get_signal(m, i);
-      ++n;
+    // Unrolled at compile time: each signal's index, layout test and field read are constants.
+    [&]<std::size_t... I>(std::index_sequence<I...>) {
+      const auto put = [&](std::size_t i) {
+        out->signals[n].index = static_cast<uint16_t>(Msg::kFirstSignal + i);
+        out->signals[n].value = protocol::get_signal(m, i);
+        ++n;
+      };
+      static_cast<void>(put);  // a message without signals
+      ((kSignals[Msg::kFirstSignal + I].fd_only && !fd ? void() : put(I)), ...);
     }
+    (std::make_index_sequence<Msg::kSignalCount>{});
     out->count = n;
   }
 };

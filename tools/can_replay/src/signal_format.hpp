@@ -74,12 +74,13 @@ class Appender {
     std::memcpy(pos_, a.data(), N);
     pos_ += n;
   }
-  // Exactly `n` bytes of `s`, copied in whole blocks of kBlock bytes (no library call: the
-  // caller reserved n + kBlock bytes and `s` holds as many readable).
+  // Exactly `n` bytes of `s`, copied in whole blocks (no library call: the caller reserved
+  // n + kBlock bytes and `s` holds as many readable): 16 bytes for the short runs (most
+  // separators between a message's columns), then 64 at a time.
   static constexpr std::size_t kBlock = 64;
   void put_block(const char* s, std::size_t n) {
-    std::memcpy(pos_, s, kBlock);
-    for (std::size_t i = kBlock; i < n; i += kBlock) std::memcpy(pos_ + i, s + i, kBlock);
+    std::memcpy(pos_, s, 16);
+    for (std::size_t i = 16; i < n; i += kBlock) std::memcpy(pos_ + i, s + i, kBlock);
     pos_ += n;
   }
   template <class T>
