@@ -3,12 +3,16 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <random>
+#include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "app/joint_types.hpp"
@@ -128,6 +132,83 @@ std::string reference_decimal(int64_t raw, double scale, double offset) {
 // Every signal of the spec with random raw values (and the small ones and the limits): integers
 // print as snprintf's %lld, scaled values as the reference decimal, and every text reads back
 // (strtod) to the float the codec decoded; float32 values read back exactly.
+// decode_signals reads the spec's layout itself; the generated codec (decode_frame, every signal
+// through get_signal) is the reference: the same status and values for random payloads of every
+// message at its lengths and others, and for payloads whose fields all hold legal raw values.
+struct CodecSignals {
+  std::vector<std::pair<uint16_t, double>> signals;
+  bool fd = false;
+  template <class Msg>
+  void on(const Msg& m, uint8_t) {
+    if constexpr (requires { m.fd; }) fd = m.fd;
+    for (std::size_t i = 0; i < Msg::kSignalCount; ++i) {
+      if (p::kSignals[Msg::kFirstSignal + i].fd_only && !fd) continue;
+      signals.emplace_back(static_cast<uint16_t>(Msg::kFirstSignal + i), p::get_signal(m, i));
+    }
+  }
+};
+
+TEST(SignalDecode, SameStatusAndValuesAsTheCodec) {
+  std::mt19937_64 rng(24);
+  std::size_t decoded = 0;
+  std::array<std::size_t, 8> statuses{};
+  for (const p::MessageInfo& m : p::kMessages) {
+    const uint8_t node = m.nodes == p::NodeScope::broadcast ? 0 : 3;
+    const std::array<int, 6> lengths = {m.classic_length,     m.fd_length, m.classic_length + 1,
+                                        m.classic_length - 1, 0,           64};
+    for (const int length : lengths) {
+      if (length < 0 || length > 64) continue;
+      for (int k = 0; k < 3000; ++k) {
+        LogFrame f;
+        f.id = p::make_can_id(m.function, k % 50 == 0 ? uint8_t{0x3F} : node);
+        f.fd = length > 8;
+        f.length = static_cast<uint8_t>(length);
+        for (uint8_t& b : f.data) b = static_cast<uint8_t>(rng());
+        if (k % 2 == 0) {  // every field a legal raw value
+          for (std::size_t i = m.first_signal; i < m.first_signal + m.signal_count; ++i) {
+            const p::SignalInfo& s = p::kSignals[i];
+            if (s.start + s.length > 8u * static_cast<unsigned>(length)) continue;
+            uint64_t raw = rng() % 4;  // bool, enum: mostly defined values
+            if (s.type == p::SignalType::float32) {
+              raw = std::bit_cast<uint32_t>(std::uniform_real_distribution<float>(
+                  static_cast<float>(s.min), static_cast<float>(s.max))(rng));
+            } else if (s.type == p::SignalType::scaled || s.type == p::SignalType::integer) {
+              raw = static_cast<uint64_t>(
+                  std::uniform_int_distribution<int64_t>(s.raw_min, s.raw_max)(rng));
+            }
+            p::detail::put_bits(std::span<uint8_t>(f.data.data(), f.length), s.start, s.length,
+                                raw & ((uint64_t{1} << s.length) - 1u));
+          }
+        }
+        DecodedFrame d;
+        const p::DecodeStatus st = decode_signals(f, d);
+        CodecSignals ref;
+        const p::DecodeStatus ref_st =
+            p::decode_frame(f.id, std::span<const uint8_t>(f.data.data(), f.length), ref);
+        ASSERT_EQ(st, ref_st) << m.name << " length " << length << " frame " << k;
+        ++statuses[static_cast<std::size_t>(st) % statuses.size()];
+        if (st != p::DecodeStatus::ok) continue;
+        ++decoded;
+        EXPECT_EQ(d.message, &m);
+        EXPECT_EQ(d.node, p::node_of(f.id));
+        EXPECT_EQ(d.fd_layout, ref.fd);
+        ASSERT_EQ(d.count, ref.signals.size()) << m.name;
+        for (std::size_t i = 0; i < d.count; ++i) {
+          EXPECT_EQ(d.signals[i].index, ref.signals[i].first) << m.name;
+          EXPECT_EQ(std::bit_cast<uint64_t>(d.signals[i].value),
+                    std::bit_cast<uint64_t>(ref.signals[i].second))
+              << p::kSignals[ref.signals[i].first].name;
+        }
+      }
+    }
+  }
+  EXPECT_GT(decoded, 50'000u);  // the comparison covered decoded frames, not only rejections
+  for (const p::DecodeStatus st : {p::DecodeStatus::wrong_length, p::DecodeStatus::out_of_range,
+                                   p::DecodeStatus::bad_enum, p::DecodeStatus::unknown_id}) {
+    EXPECT_GT(statuses[static_cast<std::size_t>(st) % statuses.size()], 0u);
+  }
+}
+
 TEST(SignalDecode, ValueTextsMatchTheReferenceAndReadBack) {
   std::mt19937_64 rng(2026);
   char buf[40];

@@ -1,11 +1,13 @@
-// Decoding a log's frames through the generated codec into signals, and the decode loop (read,
-// select, decode, hand to a sink; optionally the sink on a second thread). The text of the
-// signals is signal_format.cpp's, the CSV and JSON writers signal_sinks.cpp's.
+// Decoding a log's frames into signals (the generated codec's checks and values), and the decode
+// loop (read, select, decode, hand to a sink; optionally the sink on a second thread). The text of
+// the signals is signal_format.cpp's, the CSV and JSON writers signal_sinks.cpp's.
 #include "can_replay/signal_decode.hpp"
 
+#include <bit>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <mutex>
 #include <system_error>
@@ -21,42 +23,135 @@ namespace {
 using protocol::kMessages;
 using protocol::kSignals;
 
-struct Collect {
-  DecodedFrame* out;
+// The generated codec's decode() and get_signal() in one, per message: a fold over its signals
+// with each one's layout and limits as constants from the spec's table (a field is one word
+// load, shift and mask; the codec reads it bit run by bit run). The same checks in the same
+// order (the classic layout's signals, then the FD-only ones), so the same status, and the same
+// values: signal_decode_test.cpp compares the two frame by frame.
 
-  template <class Msg>
-  void on(const Msg& m, uint8_t node) {
-    static_assert(Msg::kSignalCount <= kMaxSignalsPerMessage);
-    bool fd = false;
-    if constexpr (requires { m.fd; }) fd = m.fd;
-    out->message = text::tables().by_function[Msg::kFunction];
-    out->node = node;
-    out->fd_layout = fd;
-    uint8_t n = 0;
-    // Unrolled at compile time: each signal's index, layout test and field read are constants.
-    [&]<std::size_t... I>(std::index_sequence<I...>) {
-      const auto put = [&](std::size_t i) {
-        out->signals[n].index = static_cast<uint16_t>(Msg::kFirstSignal + i);
-        out->signals[n].value = protocol::get_signal(m, i);
-        ++n;
-      };
-      static_cast<void>(put);  // a message without signals
-      ((kSignals[Msg::kFirstSignal + I].fd_only && !fd ? void() : put(I)), ...);
-    }
-    (std::make_index_sequence<Msg::kSignalCount>{});
-    out->count = n;
+// Bit v set when v is a value of the signal's enum.
+constexpr uint64_t enum_mask(std::string_view enum_name) {
+  uint64_t m = 0;
+  for (const protocol::EnumValueInfo& v : protocol::kEnumValues) {
+    if (v.enum_name == enum_name && v.value < 64) m |= uint64_t{1} << v.value;
   }
+  return m;
+}
+
+template <std::size_t Idx>
+inline protocol::DecodeStatus read_signal(const uint8_t* data, double& value) {
+  using protocol::DecodeStatus;
+  using protocol::SignalType;
+  constexpr protocol::SignalInfo s = kSignals[Idx];
+  constexpr unsigned kByte = s.start / 8u;
+  constexpr unsigned kShift = s.start % 8u;
+  static_assert(s.length >= 1 && s.length <= 32);
+  uint64_t u = 0;
+  if constexpr (kByte + 8u <= hal::kCanFdMaxLength) {  // the 64 data bytes hold the word
+    std::memcpy(&u, data + kByte, 8);
+    if constexpr (std::endian::native == std::endian::big) u = __builtin_bswap64(u);
+    u = (u >> kShift) & ((uint64_t{1} << s.length) - 1u);
+  } else {
+    for (unsigned b = 0; b < s.length; ++b) {
+      const unsigned bit = s.start + b;
+      u |= uint64_t{(data[bit / 8u] >> (bit % 8u)) & 1u} << b;
+    }
+  }
+  if constexpr (s.type == SignalType::float32) {
+    const float v = std::bit_cast<float>(static_cast<uint32_t>(u));
+    if (!(v >= static_cast<float>(s.min) && v <= static_cast<float>(s.max)))
+      return DecodeStatus::out_of_range;
+    value = static_cast<double>(v);
+  } else if constexpr (s.type == SignalType::boolean) {
+    value = u != 0 ? 1.0 : 0.0;
+  } else if constexpr (s.type == SignalType::enumeration) {
+    constexpr uint64_t kValues = enum_mask(s.enum_name);
+    const auto v = static_cast<uint8_t>(u);  // the enums' underlying type
+    if (v >= 64 || ((kValues >> v) & 1u) == 0) return DecodeStatus::bad_enum;
+    value = static_cast<double>(v);
+  } else {
+    int64_t r = static_cast<int64_t>(u);
+    if constexpr (s.is_signed) {
+      constexpr unsigned kUp = 64u - s.length;
+      r = static_cast<int64_t>(u << kUp) >> kUp;
+    }
+    if (r < s.raw_min || r > s.raw_max) return DecodeStatus::out_of_range;
+    if constexpr (s.type == SignalType::scaled) {
+      value = static_cast<double>(static_cast<float>(static_cast<double>(r) * s.scale + s.offset));
+    } else {
+      value = static_cast<double>(r);
+    }
+  }
+  return DecodeStatus::ok;
+}
+
+template <class Msg>
+protocol::DecodeStatus decode_message(const LogFrame& frame, DecodedFrame& out) {
+  using protocol::DecodeStatus;
+  constexpr std::size_t kFirst = Msg::kFirstSignal;
+  const bool fd = Msg::kFdLength != Msg::kClassicLength && frame.length == Msg::kFdLength;
+  if (frame.length != Msg::kClassicLength && !fd) return DecodeStatus::wrong_length;
+  const uint8_t* const data = frame.data.data();
+  DecodeStatus st = DecodeStatus::ok;
+  uint8_t n = 0;
+  // Each signal's slot: its place among the signals the frame's layout has.
+  const auto read = [&]<std::size_t I>(std::integral_constant<std::size_t, I>, bool fd_pass) {
+    constexpr bool kFdOnly = kSignals[kFirst + I].fd_only;
+    if (st != DecodeStatus::ok || kFdOnly != fd_pass) return;
+    constexpr std::size_t kClassicSlot = [] {
+      std::size_t k = 0;
+      for (std::size_t j = 0; j < I; ++j) k += kSignals[Msg::kFirstSignal + j].fd_only ? 0u : 1u;
+      return k;
+    }();
+    DecodedSignal& d = out.signals[fd ? I : kClassicSlot];
+    d.index = static_cast<uint16_t>(kFirst + I);
+    st = read_signal<kFirst + I>(data, d.value);
+    ++n;
+  };
+  [&]<std::size_t... I>(std::index_sequence<I...>) {
+    static_cast<void>(read);  // a message without signals
+    (read(std::integral_constant<std::size_t, I>{}, false), ...);
+    if (fd) (read(std::integral_constant<std::size_t, I>{}, true), ...);
+  }
+  (std::make_index_sequence<Msg::kSignalCount>{});
+  if (st != DecodeStatus::ok) return st;
+  out.fd_layout = fd;
+  out.count = n;
+  return DecodeStatus::ok;
+}
+
+struct Decoder {
+  protocol::NodeScope nodes = protocol::NodeScope::unicast;
+  protocol::DecodeStatus (*decode)(const LogFrame&, DecodedFrame&) = nullptr;
 };
+
+// Indexed by function code.
+constexpr std::array<Decoder, protocol::kFunctionCount> kDecoders = [] {
+  std::array<Decoder, protocol::kFunctionCount> t{};
+  protocol::for_each_in(protocol::AllMessages{}, [&]<class Msg>(std::type_identity<Msg>) {
+    t[Msg::kFunction] = {Msg::kNodes, &decode_message<Msg>};
+  });
+  return t;
+}();
 
 }  // namespace
 
 protocol::DecodeStatus decode_signals(const LogFrame& frame, DecodedFrame& out) {
   out.count = 0;
   out.message = nullptr;
-  if (frame.extended || frame.remote || frame.error) return protocol::DecodeStatus::unknown_id;
-  Collect c{&out};
-  return protocol::decode_frame(frame.id, std::span<const uint8_t>(frame.data.data(), frame.length),
-                                c);
+  if (frame.extended || frame.remote || frame.error || frame.id > protocol::kMaxStandardId)
+    return protocol::DecodeStatus::unknown_id;
+  const uint8_t function = protocol::function_of(frame.id);
+  const Decoder& d = kDecoders[function];
+  const uint8_t node = protocol::node_of(frame.id);
+  if (d.decode == nullptr || !protocol::node_in_scope(d.nodes, node))
+    return protocol::DecodeStatus::unknown_id;
+  const protocol::DecodeStatus st = d.decode(frame, out);
+  if (st == protocol::DecodeStatus::ok) {
+    out.message = text::tables().by_function[function];
+    out.node = node;
+  }
+  return st;
 }
 
 const protocol::MessageInfo* find_message_by_name(std::string_view name) {
