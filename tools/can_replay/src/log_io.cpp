@@ -264,6 +264,13 @@ void OutputBuffer::open_string() {
   string_.clear();
 }
 
+void OutputBuffer::set_fill(char c) {
+  flush_buffer();
+  fill_ = true;
+  fill_byte_ = c;
+  std::memset(buffer_.get(), c, capacity_);
+}
+
 void OutputBuffer::write(std::string_view s) {
   while (!s.empty()) {
     const std::size_t room = capacity_ - used_;
@@ -296,6 +303,8 @@ void OutputBuffer::flush_buffer() {
       left -= static_cast<std::size_t>(n);
     }
   }
+  // All of it: appenders may write past what they commit (block copies).
+  if (fill_) std::memset(buffer_.get(), fill_byte_, capacity_);
   used_ = 0;
 }
 

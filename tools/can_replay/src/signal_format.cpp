@@ -147,6 +147,7 @@ std::size_t TimeFormatter::format(uint64_t timestamp_ns, char* out) {
     const uint64_t secs = timestamp_ns / 1'000'000'000u;
     second_ns_ = secs * 1'000'000'000u;
     ns = timestamp_ns - second_ns_;
+    text_.fill(',');  // copied past the text: what a wide CSV row holds there until written
     text::Appender s(text_.data(), text_.data() + text_.size());
     s.put_number(secs);
     s.put('.');

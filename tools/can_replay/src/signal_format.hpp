@@ -55,6 +55,8 @@ class Appender {
   // Counts `n` bytes a formatter wrote at pos() itself (TimeFormatter, with its own bound).
   void put_number_text(std::size_t n) { pos_ += n; }
   void put(char c) { *pos_++ = c; }
+  // Past n bytes the buffer already holds (OutputBuffer::set_fill).
+  void skip(std::size_t n) { pos_ += n; }
   void put(std::string_view s) {
     copy_exact(pos_, s.data(), s.size());
     pos_ += s.size();
@@ -198,7 +200,8 @@ inline constexpr std::array<uint64_t, 10> kPow10Table = {
     1, 10, 100, 1000, 10000, 100000, 1000000, 10000000, 100000000, 1000000000};
 
 // The text of each fraction of three decimals, trailing zeros and a bare point dropped: 685 ->
-// ".685", 820 -> ".82", 0 -> "".
+// ".685", 820 -> ".82", 0 -> "". The dropped characters are ',' in `text` (written past the
+// length by a 4-byte copy: the wide CSV's next empty column, or overwritten).
 struct FractionText {
   std::array<char, 4> text{};
   uint8_t length = 0;
@@ -207,29 +210,39 @@ inline constexpr std::array<FractionText, 1000> make_fraction_texts() {
   std::array<FractionText, 1000> t{};
   for (int f = 0; f < 1000; ++f) {
     FractionText& e = t[static_cast<std::size_t>(f)];
+    e.length = static_cast<uint8_t>(f == 0 ? 0 : f % 10 != 0 ? 4 : f % 100 != 0 ? 3 : 2);
     e.text = {'.', static_cast<char>('0' + f / 100), static_cast<char>('0' + f / 10 % 10),
               static_cast<char>('0' + f % 10)};
-    e.length = static_cast<uint8_t>(f == 0 ? 0 : f % 10 != 0 ? 4 : f % 100 != 0 ? 3 : 2);
+    for (std::size_t k = e.length; k < e.text.size(); ++k) e.text[k] = ',';
   }
   return t;
 }
 inline constexpr std::array<FractionText, 1000> kFractionTexts = make_fraction_texts();
+// ".ddd" of each group of three decimals, no digit dropped.
+inline constexpr std::array<std::array<char, 4>, 1000> kGroupTexts = [] {
+  std::array<std::array<char, 4>, 1000> t{};
+  for (int g = 0; g < 1000; ++g) {
+    t[static_cast<std::size_t>(g)] = {'.', static_cast<char>('0' + g / 100),
+                                      static_cast<char>('0' + g / 10 % 10),
+                                      static_cast<char>('0' + g % 10)};
+  }
+  return t;
+}();
 
 // mag / 10^decimals (3, 6 or 9: value_format widens the rest), trailing zeros and a bare point
 // dropped: 6 -> "0.006" for 3 decimals, 1500 -> "1.5". The fraction goes three digits at a time
 // through kFractionTexts, every division by a constant.
 inline void put_decimal(Appender& out, uint64_t mag, unsigned decimals) {
-  const auto put_group = [&out](uint32_t g) {  // ".ddd"
-    out.put_head(kFractionTexts[g].text, 4);
-  };
+  // Every copy writes 4 bytes, any past the text ',' (see kFractionTexts).
+  const auto put_group = [&out](uint32_t g) { out.put_head(kGroupTexts[g], 4); };  // ".ddd"
   const auto put_last = [&out](uint32_t g) {  // the stripped digits of a last group g != 0
     const FractionText& f = kFractionTexts[g];
-    const std::array<char, 4> digits = {f.text[1], f.text[2], f.text[3], '\0'};
+    const std::array<char, 4> digits = {f.text[1], f.text[2], f.text[3], ','};
     out.put_head(digits, f.length - 1u);
   };
   const auto put_inner = [&out](uint32_t g) {  // the three digits of an inner group
-    const FractionText& f = kFractionTexts[g];
-    const std::array<char, 4> digits = {f.text[1], f.text[2], f.text[3], '\0'};
+    const std::array<char, 4>& t = kGroupTexts[g];
+    const std::array<char, 4> digits = {t[1], t[2], t[3], ','};
     out.put_head(digits, 3);
   };
   uint32_t frac = 0;

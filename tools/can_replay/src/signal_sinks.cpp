@@ -236,14 +236,14 @@ WideCsvSink::WideCsvSink(OutputBuffer& out, const protocol::MessageInfo* only) :
           cell.append(std::to_string(v));
           if (!is_bool) cell.append(",").append(text::tables().labels[i][v]);
           if (cell.size() > texts.text[v].size()) continue;  // written the long way
-          texts.text[v].fill('\0');
+          texts.text[v].fill(',');  // the next empty column, when copied past the text
           std::memcpy(texts.text[v].data(), cell.data(), cell.size());
           texts.length[v] = static_cast<uint8_t>(cell.size());
         }
       }
     }
   }
-  commas_.assign(columns_.size() + text::Appender::kBlock, ',');
+  iface_field_.fill(',');
   id_text_.resize(std::size_t{1} << 11);
   id_length_.assign(std::size_t{1} << 11, 0);
 }
@@ -253,11 +253,14 @@ void WideCsvSink::begin() {
   for (const std::string& c : columns_) header.append(",").append(c);
   header.push_back('\n');
   out_.write(header);
+  // The rows' empty columns are the buffer's commas, skipped; every text is written exactly or
+  // from a slot padded with commas.
+  out_.set_fill(',');
 }
 
 void WideCsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
   const text::Tables& t = text::tables();
-  const std::size_t room = kFrameColumnsRoom + d.message->name.size() + commas_.size() + 1 +
+  const std::size_t room = kFrameColumnsRoom + d.message->name.size() + columns_.size() + 1 +
                            d.count * (text::kMaxValueText + longest_names_ + 2);
   char* const start = out_.reserve(room);
   text::Appender o(start, start + room);
@@ -266,6 +269,7 @@ void WideCsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
   const std::string_view iface = f.interface_name();
   if (iface != iface_name_) {  // the interface's CSV field, kept while it repeats
     iface_name_.assign(iface);
+    iface_field_.fill(',');
     text::Appender a(iface_field_.data(), iface_field_.data() + iface_field_.size());
     text::put_csv_interface(a, iface);
     iface_field_length_ = static_cast<std::size_t>(a.pos() - iface_field_.data());
@@ -275,7 +279,7 @@ void WideCsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
   const std::size_t id = f.id & 0x7FFu;
   if (id_length_[id] == 0) {
     std::array<char, 64>& slot = id_text_[id];
-    slot.fill('\0');
+    slot.fill(',');
     text::Appender a(slot.data(), slot.data() + slot.size());
     a.put(',');
     text::put_hex_id(a, f);
@@ -289,7 +293,6 @@ void WideCsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
   // Each column is a comma and its text; the columns of other messages and the signals this
   // frame's layout lacks are their commas only. The tables in locals: the appender's stores
   // could alias the members, which the compiler would otherwise load again after each.
-  const char* const commas = commas_.data();
   const Column* const columns = signal_column_.data();
   const SmallTexts* const small_texts = small_.data();
   std::size_t column = 0;
@@ -302,13 +305,13 @@ void WideCsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
       const auto v = static_cast<unsigned>(sig.value);
       const uint8_t n = small.length[v];
       if (n != 0) {
-        o.put_block(commas, c - column);
+        o.skip(c - column);
         o.put_head(small.text[v], n);
         column = c + (col.names == Names::none ? 1 : 2);
         continue;
       }
     }
-    o.put_block(commas, c - column + 1);
+    o.skip(c - column + 1);
     text::put_value(o, t, sig.index, sig.value);
     column = c + 1;
     if (col.names == Names::none) continue;
@@ -325,7 +328,7 @@ void WideCsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
       }
     }
   }
-  o.put_block(commas, columns_.size() - column);
+  o.skip(columns_.size() - column);
   o.put('\n');
   out_.commit(static_cast<std::size_t>(o.pos() - start));
 }

@@ -113,6 +113,10 @@ class OutputBuffer {
     return buffer_.get() + used_;
   }
   void commit(std::size_t n) { used_ += n; }
+  // From now on every byte reserve() hands out holds `c` until written: the buffer is filled
+  // with it now and again after each flush (the wide CSV's empty columns are then skipped, not
+  // written).
+  void set_fill(char c);
   void write(std::string_view s);
   void put(char c) {
     *reserve(1) = c;
@@ -133,6 +137,8 @@ class OutputBuffer {
   int fd_ = -1;
   bool own_fd_ = false;
   bool to_string_ = false;
+  bool fill_ = false;
+  char fill_byte_ = 0;
   std::string string_;
   std::string path_;
   std::string error_;

@@ -130,7 +130,6 @@ class WideCsvSink final : public SignalSink {
   // 64-byte block.
   std::vector<std::array<char, 64>> id_text_;
   std::vector<uint8_t> id_length_;  // 0: not built yet
-  std::string commas_;              // enough commas for a whole row and a block copy
   std::size_t longest_names_ = 0;   // the longest text of a names column
   std::string iface_name_;
   std::array<char, 2 + 2 * kMaxIfaceLength> iface_field_{};
