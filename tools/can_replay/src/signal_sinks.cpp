@@ -11,6 +11,7 @@
 
 #include "can_replay/signal_decode.hpp"
 #include "signal_format.hpp"
+#include "word_ops.hpp"
 
 namespace tjc::can_log {
 
@@ -22,6 +23,27 @@ namespace {
 constexpr std::size_t kFrameColumnsRoom = 160;
 
 }  // namespace
+
+inline const std::array<char, 2 + 2 * kMaxIfaceLength>& InterfaceField::field(const LogFrame& f,
+                                                                              std::size_t& length) {
+  // The first name_length_ bytes compared a word at a time (the bytes past a name are not set).
+  uint64_t diff = f.iface_length ^ name_length_;
+  for (std::size_t i = 0; i < name_.size(); i += 8) {
+    const std::size_t k = name_length_ > i ? name_length_ - i : 0;  // bytes of this word
+    const uint64_t mask = k >= 8 ? ~uint64_t{0} : (uint64_t{1} << (8 * k)) - 1u;
+    diff |= (word::load8(f.iface.data() + i) ^ word::load8(name_.data() + i)) & mask;
+  }
+  if (diff != 0) {
+    name_ = f.iface;
+    name_length_ = f.iface_length;
+    field_.fill(',');
+    text::Appender a(field_.data(), field_.data() + field_.size());
+    text::put_csv_interface(a, f.interface_name());
+    length_ = static_cast<std::size_t>(a.pos() - field_.data());
+  }
+  length = length_;
+  return field_;
+}
 
 // ---- CSV ----
 
@@ -39,14 +61,9 @@ void CsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
   text::Appender s(shared_.data(), shared_.data() + shared_.size());
   s.put_number_text(time_.format(f.timestamp_ns, s.pos()));
   s.put(',');
-  const std::string_view iface = f.interface_name();
-  if (iface != iface_name_) {  // the interface's CSV field, kept while it repeats
-    iface_name_.assign(iface);
-    text::Appender a(iface_field_.data(), iface_field_.data() + iface_field_.size());
-    text::put_csv_interface(a, iface);
-    iface_field_length_ = static_cast<std::size_t>(a.pos() - iface_field_.data());
-  }
-  s.put_head(iface_field_, iface_field_length_);
+  std::size_t iface_length = 0;
+  const auto& iface = iface_.field(f, iface_length);
+  s.put_head(iface, iface_length);
   s.put(',');
   text::put_hex_id(s, f);
   s.put(',');
@@ -243,7 +260,6 @@ WideCsvSink::WideCsvSink(OutputBuffer& out, const protocol::MessageInfo* only) :
       }
     }
   }
-  iface_field_.fill(',');
   id_text_.resize(std::size_t{1} << 11);
   id_length_.assign(std::size_t{1} << 11, 0);
 }
@@ -266,15 +282,9 @@ void WideCsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
   text::Appender o(start, start + room);
   o.put_number_text(time_.format(f.timestamp_ns, o.pos()));
   o.put(f.direction == Direction::rx ? ",R," : f.direction == Direction::tx ? ",T," : ",,");
-  const std::string_view iface = f.interface_name();
-  if (iface != iface_name_) {  // the interface's CSV field, kept while it repeats
-    iface_name_.assign(iface);
-    iface_field_.fill(',');
-    text::Appender a(iface_field_.data(), iface_field_.data() + iface_field_.size());
-    text::put_csv_interface(a, iface);
-    iface_field_length_ = static_cast<std::size_t>(a.pos() - iface_field_.data());
-  }
-  o.put_head(iface_field_, iface_field_length_);
+  std::size_t iface_length = 0;
+  const auto& iface = iface_.field(f, iface_length);
+  o.put_head(iface, iface_length);
   // The frame's id, node and message: decoded frames have standard ids.
   const std::size_t id = f.id & 0x7FFu;
   if (id_length_[id] == 0) {

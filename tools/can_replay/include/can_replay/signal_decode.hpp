@@ -66,6 +66,22 @@ class TimeFormatter {
   std::size_t length_ = 0;
 };
 
+// The CSV field of the last frame's interface (quoted when it must be), kept while the interface
+// repeats: the CSV sinks' per-frame check, without a library call.
+class InterfaceField {
+ public:
+  InterfaceField() { field_.fill(','); }
+  // The field of f's interface, its length in `length`; padded with commas (what a wide CSV row
+  // holds past it until written).
+  const std::array<char, 2 + 2 * kMaxIfaceLength>& field(const LogFrame& f, std::size_t& length);
+
+ private:
+  std::array<char, kMaxIfaceLength + 1> name_{};
+  uint8_t name_length_ = 0xFF;  // none yet
+  std::array<char, 2 + 2 * kMaxIfaceLength> field_{};
+  std::size_t length_ = 0;
+};
+
 class SignalSink {
  public:
   virtual ~SignalSink() = default;
@@ -84,10 +100,8 @@ class CsvSink final : public SignalSink {
  private:
   OutputBuffer& out_;
   TimeFormatter time_;
-  std::string shared_;      // the current frame's shared columns (and room to copy them by block)
-  std::string iface_name_;  // the last frame's interface
-  std::array<char, 2 + 2 * kMaxIfaceLength> iface_field_{};  // and its CSV field (quoted at most)
-  std::size_t iface_field_length_ = 0;
+  std::string shared_;  // the current frame's shared columns (and room to copy them by block)
+  InterfaceField iface_;
 };
 
 // The wide CSV: one row per frame, a column per signal (what pandas, PlotJuggler's CSV loader and
@@ -131,9 +145,7 @@ class WideCsvSink final : public SignalSink {
   std::vector<std::array<char, 64>> id_text_;
   std::vector<uint8_t> id_length_;  // 0: not built yet
   std::size_t longest_names_ = 0;   // the longest text of a names column
-  std::string iface_name_;
-  std::array<char, 2 + 2 * kMaxIfaceLength> iface_field_{};
-  std::size_t iface_field_length_ = 0;
+  InterfaceField iface_;
 };
 
 // Names of the bits set in a fault word (enum fault) or a tick's status bits (app::StatusBit),
