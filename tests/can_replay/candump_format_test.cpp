@@ -2,7 +2,10 @@
 // writes it, and every kind of bad line refused with its error kind and column.
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <random>
 #include <string>
+#include <utility>
 
 #include "can_replay/candump_format.hpp"
 
@@ -168,6 +171,61 @@ INSTANTIATE_TEST_SUITE_P(
                       BadLine{"(1.0) can0 20000080##100", ErrorKind::malformed, 0},
                       BadLine{"(1.0) can0 123#11..22", ErrorKind::malformed, 0},
                       BadLine{"", ErrorKind::malformed, 1}));
+
+// candump -L's own lines take a fast path in parse_line; the same frame spelt so that it cannot
+// (a leading blank, a CR, nine fraction digits, two blanks, a direction) goes the general way.
+// Both must give the same frame, and lines the fast path refuses the general way's error.
+TEST(CandumpFormat, CanonicalLinesParseAsTheirOtherSpellings) {
+  std::mt19937 rng(24);
+  const char* const kIfaces[] = {"can0", "c", "vcan12", "abcdefg", "abcdefgh"};
+  for (int k = 0; k < 4000; ++k) {
+    const unsigned id = rng() % 0x800;
+    const std::size_t bytes = rng() % 9;
+    std::string data;
+    for (std::size_t b = 0; b < bytes; ++b) {
+      char hex[3];
+      std::snprintf(hex, sizeof hex, k % 3 == 0 ? "%02x" : "%02X",
+                    static_cast<unsigned>(rng() % 256));
+      data += hex;
+    }
+    char head[64];
+    const unsigned long secs = k % 5 == 0 ? rng() % 1000 : 1'700'000'000ul + rng() % 100000;
+    const unsigned long micros = rng() % 1'000'000;
+    const char* const iface = kIfaces[k % 5];
+    std::snprintf(head, sizeof head, "(%010lu.%06lu) %s %03X#", secs, micros, iface, id);
+    const std::string line = head + data;
+    char other[64];
+    std::snprintf(other, sizeof other, "(%010lu.%06lu000)  %s\t%03X#", secs, micros, iface, id);
+    const LogFrame fast = parse_ok(line);
+    EXPECT_EQ(fast, parse_ok(" " + line + "\r")) << line;
+    EXPECT_EQ(fast, parse_ok(std::string(other) + data)) << line;
+    LogFrame rx = parse_ok(line + " R");
+    EXPECT_EQ(rx.direction, Direction::rx);
+    rx.direction = Direction::unknown;
+    EXPECT_EQ(fast, rx) << line;
+    EXPECT_EQ(fast.timestamp_ns, secs * 1'000'000'000ull + micros * 1000ull);
+    EXPECT_EQ(fast.id, id);
+    EXPECT_EQ(fast.length, bytes);
+    if (k % 3 != 0) {  // upper-case hex: candump's own text
+      EXPECT_EQ(format(fast), line + "\n");
+    }
+  }
+  // What the fast path turns away, the general way refuses for its own reason.
+  const std::pair<const char*, ErrorKind> kBad[] = {
+      {"(1700000000.000001) can0 800#00", ErrorKind::bad_id},
+      {"(1700000000.000001) can0 123#001", ErrorKind::bad_length},
+      {"(1700000000.000001) can0 123#001122334455667788", ErrorKind::bad_length},
+      {"(1700000000.000001) can0 123#00G1", ErrorKind::bad_hex},
+      {"(1700000000.00000x) can0 123#0011", ErrorKind::bad_timestamp},
+      {"(1700000000.000001) can0 123#0011 X", ErrorKind::malformed},
+      {"(1700000000.000001) can0 12G#0011", ErrorKind::bad_id},
+  };
+  for (const auto& [line, kind] : kBad) {
+    const ParseResult r = parse_bad(line);
+    EXPECT_FALSE(r.ok) << line;
+    EXPECT_EQ(r.kind, kind) << line;
+  }
+}
 
 TEST(CandumpFormat, HalFrameConversionKeepsFlags) {
   LogFrame f = parse_ok("(2.000003) can1 123##3AABB");

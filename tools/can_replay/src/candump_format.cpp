@@ -388,34 +388,71 @@ bool is_blank_line(std::string_view line) {
 
 namespace {
 
-// The lines candump -L writes, "(SSSSSSSSSS.UUUUUU) IFACE ID#DATA": ten and six digits, one
-// blank before the interface and one before the frame, which ends the line. The time in three
-// word loads instead of the digit scans, then the frame token as below. True when the line is
-// one and parsed (exactly what parse_line gives for it); false sends it the general way.
+// The lines candump -L writes, "(SSSSSSSSSS.UUUUUU) IFACE III#DATA": ten and six time digits,
+// one blank before an interface of at most 7 characters and one before the frame, a standard
+// data frame of 0..8 bytes in plain hex digits that ends the line. Word loads and no scan, no
+// call. True when the line is one and parsed: exactly the frame the general procedure below
+// gives for it (signal_decode_test and candump_format_test compare the two spellings); false
+// sends the line the general way, which also finds what is wrong with it.
 bool parse_canonical(const char* s, std::size_t n, LogFrame& out) {
-  if (n < 26 || s[0] != '(' || s[11] != '.' || s[18] != ')' || s[19] != ' ' || is_blank(s[20]))
-    return false;
+  if (n < 28 || s[0] != '(' || s[11] != '.' || s[18] != ')' || s[19] != ' ') return false;
   const uint64_t head = load8(s + 1);        // seconds digits 1..8
   const uint64_t tail = load8(s + 3);        // seconds digits 3..10
   const uint64_t frac = load8(s + 11) >> 8;  // six fraction digits, ')'
   if ((non_digit_bytes(head) | non_digit_bytes(tail) |
-       (non_digit_bytes(frac) & 0x8080'8080'8080u)) != 0)
-    return false;
-  const std::size_t i = skip_non_blank(s, 20, n);
-  const std::size_t iface_len = i - 20;
-  if (iface_len > kMaxIfaceLength || n - i < 3 || is_blank(s[i + 1]) || is_blank(s[n - 1]) ||
-      is_blank(s[n - 2]) || !parse_frame_token(s, i + 1, n, out).ok) {
+       (non_digit_bytes(frac) & 0x8080'8080'8080u)) != 0) {
     return false;
   }
+  const uint64_t iface_word = load8(s + 20);
+  const uint64_t blanks = blank_bytes(iface_word);
+  if (blanks == 0) return false;  // an interface of 8 or more characters
+  const auto iface_len = static_cast<std::size_t>(std::countr_zero(blanks)) / 8;
+  const std::size_t tok = 20 + iface_len + 1;
+  if (iface_len == 0 || n < tok + 4 || s[tok + 3] != '#') return false;
+  const uint8_t a = hexval(s[tok]);
+  const uint8_t b = hexval(s[tok + 1]);
+  const uint8_t c = hexval(s[tok + 2]);
+  const auto id = static_cast<uint32_t>(a << 8 | b << 4 | c);
+  if ((a | b | c) > 15 || id > hal::kCanStdIdMax) return false;
+  // The data: 0..16 hex digits to the end of the line, as two words of 8 ('0'-padded).
+  const std::size_t p = tok + 4;
+  const std::size_t digits = n - p;
+  if (digits > 16 || digits % 2 != 0) return false;
+  uint32_t lo = 0;
+  uint32_t hi = 0;
+  if (digits > 8) {
+    const std::size_t r = digits - 8;
+    if (!hex_bytes4(load8(s + p), lo) ||
+        !hex_bytes4(r == 8 ? load8(s + p + 8) : load_tail(s + n, r) | ((kOnes * '0') << (8 * r)),
+                    hi)) {
+      return false;
+    }
+  } else if (digits > 0) {
+    if (!hex_bytes4(
+            digits == 8 ? load8(s + p) : load_tail(s + n, digits) | ((kOnes * '0') << (8 * digits)),
+            lo)) {
+      return false;
+    }
+  }
+  if constexpr (std::endian::native == std::endian::big) {
+    lo = __builtin_bswap32(lo);
+    hi = __builtin_bswap32(hi);
+  }
+  std::memcpy(out.data.data(), &lo, 4);
+  std::memcpy(out.data.data() + 4, &hi, 4);
   out.timestamp_ns = (digits_value(head, 8) * 100 + digits_value(tail >> 48, 2)) * 1'000'000'000u +
                      digits_value(frac, 6) * 1000u;
-  if (iface_len <= 16 && n - 20 >= 16) {
-    std::memcpy(out.iface.data(), s + 20, 16);  // fixed size: no library call
-  } else {
-    std::memcpy(out.iface.data(), s + 20, iface_len);
-  }
+  std::memcpy(out.iface.data(), &iface_word, 8);  // the name and what follows: cut below
   out.iface[iface_len] = '\0';
   out.iface_length = static_cast<uint8_t>(iface_len);
+  out.id = id;
+  out.extended = false;
+  out.fd = false;
+  out.remote = false;
+  out.error = false;
+  out.fd_flags = 0;
+  out.length = static_cast<uint8_t>(digits / 2);
+  out.len8_dlc = 0;
   out.direction = Direction::unknown;
   return true;
 }
