@@ -26,14 +26,16 @@ constexpr std::size_t kFrameColumnsRoom = 160;
 
 inline const std::array<char, 2 + 2 * kMaxIfaceLength>& InterfaceField::field(const LogFrame& f,
                                                                               std::size_t& length) {
-  // The first name_length_ bytes compared a word at a time (the bytes past a name are not set).
-  uint64_t diff = f.iface_length ^ name_length_;
-  for (std::size_t i = 0; i < name_.size(); i += 8) {
-    const std::size_t k = name_length_ > i ? name_length_ - i : 0;  // bytes of this word
-    const uint64_t mask = k >= 8 ? ~uint64_t{0} : (uint64_t{1} << (8 * k)) - 1u;
-    diff |= (word::load8(f.iface.data() + i) ^ word::load8(name_.data() + i)) & mask;
+  // The first name_length_ bytes compared (the bytes past a name are not set): one masked word
+  // for the usual short names.
+  bool same = f.iface_length == name_length_;
+  if (same && name_length_ < 8) {
+    const uint64_t mask = (uint64_t{1} << (8 * name_length_)) - 1u;
+    same = ((word::load8(f.iface.data()) ^ word::load8(name_.data())) & mask) == 0;
+  } else if (same) {
+    same = std::memcmp(f.iface.data(), name_.data(), name_length_) == 0;
   }
-  if (diff != 0) {
+  if (!same) {
     name_ = f.iface;
     name_length_ = f.iface_length;
     field_.fill(',');
