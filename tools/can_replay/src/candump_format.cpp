@@ -459,6 +459,19 @@ bool parse_canonical(const char* s, std::size_t n, LogFrame& out) {
 
 }  // namespace
 
+std::size_t parse_canonical_line(const char* s, LogFrame& out) {
+  // The newline from the interface on: the 20 bytes before it are the time's, which
+  // parse_canonical checks hold no newline.
+  for (std::size_t i = 20; i + 8 <= kCanonicalPeek; i += 8) {
+    const uint64_t z = zero_bytes(load8(s + i) ^ (kOnes * '\n'));
+    if (z != 0) {
+      const std::size_t n = i + static_cast<std::size_t>(std::countr_zero(z)) / 8;
+      return parse_canonical(s, n, out) ? n : 0;
+    }
+  }
+  return 0;
+}
+
 ParseResult parse_line(std::string_view line, LogFrame& out) {
   const char* const s = line.data();
   std::size_t n = line.size();

@@ -180,6 +180,17 @@ ReadStatus LogReader::report(ErrorKind kind, std::string_view message, std::size
 }
 
 ReadStatus LogReader::next(LogFrame& frame) {
+  // candump -L's own lines parsed where they are, their end found by the parser.
+  if (avail_ >= kCanonicalPeek) {
+    const std::size_t n = parse_canonical_line(data_, frame);
+    if (n != 0) {
+      data_ += n + 1;
+      avail_ -= n + 1;
+      consumed_ += n + 1;
+      ++line_;
+      return accept(frame);
+    }
+  }
   for (;;) {
     std::string_view line;
     bool complete = true;
@@ -209,16 +220,19 @@ ReadStatus LogReader::next(LogFrame& frame) {
       }
       return report(r.kind, r.message, r.column, false);
     }
-    ++frames_;
-    if (options_.check_monotonic && have_last_time_ && frame.timestamp_ns < last_time_ns_) {
-      last_time_ns_ = frame.timestamp_ns;
-      return report(ErrorKind::non_monotonic, "timestamp earlier than the previous frame's", 2,
-                    true);
-    }
-    have_last_time_ = true;
-    last_time_ns_ = frame.timestamp_ns;
-    return ReadStatus::frame;
+    return accept(frame);
   }
+}
+
+ReadStatus LogReader::accept(const LogFrame& frame) {
+  ++frames_;
+  if (options_.check_monotonic && have_last_time_ && frame.timestamp_ns < last_time_ns_) {
+    last_time_ns_ = frame.timestamp_ns;
+    return report(ErrorKind::non_monotonic, "timestamp earlier than the previous frame's", 2, true);
+  }
+  have_last_time_ = true;
+  last_time_ns_ = frame.timestamp_ns;
+  return ReadStatus::frame;
 }
 
 // ---- OutputBuffer

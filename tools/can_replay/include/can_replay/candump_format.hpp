@@ -127,6 +127,14 @@ ParseResult parse_line(std::string_view line, LogFrame& out);
 
 bool is_blank_line(std::string_view line);
 
+// The bytes parse_canonical_line may read.
+inline constexpr std::size_t kCanonicalPeek = 64;
+// A line as candump -L writes it at the start of `text` (kCanonicalPeek readable bytes, the line
+// and what follows): parsed into `out` (what parse_line gives for it) and its length to the '\n'
+// returned, without a search for the newline first; 0 when it is no such line (then split it
+// off and parse_line it).
+std::size_t parse_canonical_line(const char* text, LogFrame& out);
+
 // Writes `f` as candump -L does ("(%010lu.%06lu) iface id#data", 9 fraction digits when the time
 // has sub-microsecond digits, " R"/" T" when the direction is known) and a '\n' into `out`
 // (at least kMaxFormattedLine bytes). Returns the bytes written.

@@ -68,6 +68,8 @@ class LogReader {
   bool next_line(std::string_view& line, bool& complete, bool& too_long);
   bool fill();
   ReadStatus report(ErrorKind kind, std::string_view message, std::size_t column, bool frame_valid);
+  // A parsed frame: counted, its time checked against the previous frame's.
+  ReadStatus accept(const LogFrame& frame);
 
   ReaderOptions options_;
   int fd_ = -1;
