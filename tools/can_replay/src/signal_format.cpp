@@ -124,7 +124,7 @@ namespace {
 
 // The fraction of a second: 6 digits when the time is whole microseconds, else 9 (as candump).
 void put_fraction(text::Appender& out, uint32_t ns) {
-  if (ns % 1000u == 0) {
+  if (ns % 1000u == 0) {  // (candump's own times)
     out.put_zero_padded(ns / 1000u, 6);
   } else {
     out.put_zero_padded(ns, 9);

@@ -101,8 +101,9 @@ class Appender {
       put_number(v);
     }
   }
-  // v in exactly `width` decimal digits, leading zeros kept (v < 10^width), two at a time.
-  void put_zero_padded(uint64_t v, int width) {
+  // v in exactly `width` decimal digits, leading zeros kept (v < 10^width), two at a time
+  // (inline: the times' 6 and 9 digits unrolled).
+  [[gnu::always_inline]] void put_zero_padded(uint64_t v, int width) {
     int i = width;
     while (i >= 2) {
       i -= 2;

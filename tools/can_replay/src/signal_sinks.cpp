@@ -283,7 +283,12 @@ void WideCsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
   char* const start = out_.reserve(room);
   text::Appender o(start, start + room);
   o.put_number_text(time_.format(f.timestamp_ns, o.pos()));
-  o.put(f.direction == Direction::rx ? ",R," : f.direction == Direction::tx ? ",T," : ",,");
+  // ",R," / ",T," / ",," as one 4-byte copy (a comma past the text).
+  static constexpr std::array<std::array<char, 4>, 3> kDirection = {
+      {{',', ',', ',', ','}, {',', 'R', ',', ','}, {',', 'T', ',', ','}}};
+  static_assert(static_cast<int>(Direction::rx) == 1 && static_cast<int>(Direction::tx) == 2);
+  const auto dir = static_cast<std::size_t>(f.direction);
+  o.put_head(kDirection[dir < 3 ? dir : 0], dir == 0 || dir >= 3 ? 2 : 3);
   std::size_t iface_length = 0;
   const auto& iface = iface_.field(f, iface_length);
   o.put_head(iface, iface_length);
