@@ -68,7 +68,7 @@ inline uint64_t digits_value(uint64_t w, unsigned k) {
 
 // The 4 bytes eight hex digits spell (first digit pair in the low byte), or false when one of
 // them is not a hex digit.
-inline bool hex_bytes4(uint64_t w, uint32_t& out) {
+[[gnu::always_inline]] inline bool hex_bytes4(uint64_t w, uint32_t& out) {
   const uint64_t digit = ~non_digit_bytes(w) & kHigh;
   const uint64_t lower = (w | (kOnes * 0x20)) & ~kHigh;  // 'A'..'F' -> 'a'..'f'
   const uint64_t letter =
