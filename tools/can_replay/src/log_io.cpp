@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <bit>
 #include <cerrno>
 #include <cstring>
@@ -317,8 +318,9 @@ void OutputBuffer::flush_buffer() {
       left -= static_cast<std::size_t>(n);
     }
   }
-  // All of it: appenders may write past what they commit (block copies).
-  if (fill_) std::memset(buffer_.get(), fill_byte_, capacity_);
+  // What was written, and past it what an appender's last block copy may have touched (a slot of
+  // at most 64 bytes past its text): the rest still holds the fill.
+  if (fill_) std::memset(buffer_.get(), fill_byte_, std::min(capacity_, used_ + kFillSlack));
   used_ = 0;
 }
 

@@ -277,6 +277,7 @@ void WideCsvSink::begin() {
 }
 
 void WideCsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
+  if (!out_.filled()) out_.set_fill(',');  // (rows without begin(): tests, the fuzzer)
   const text::Tables& t = text::tables();
   const std::size_t room = kFrameColumnsRoom + d.message->name.size() + columns_.size() + 1 +
                            d.count * (text::kMaxValueText + longest_names_ + 2);

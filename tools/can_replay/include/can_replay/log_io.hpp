@@ -119,6 +119,7 @@ class OutputBuffer {
   // with it now and again after each flush (the wide CSV's empty columns are then skipped, not
   // written).
   void set_fill(char c);
+  bool filled() const { return fill_; }
   void write(std::string_view s);
   void put(char c) {
     *reserve(1) = c;
@@ -132,6 +133,7 @@ class OutputBuffer {
 
  private:
   void flush_buffer();
+  static constexpr std::size_t kFillSlack = 256;
 
   std::unique_ptr<char[]> buffer_;
   std::size_t capacity_;
