@@ -198,6 +198,13 @@ TEST(SignalDecode, SameStatusAndValuesAsTheCodec) {
           EXPECT_EQ(std::bit_cast<uint64_t>(d.signals[i].value),
                     std::bit_cast<uint64_t>(ref.signals[i].second))
               << p::kSignals[ref.signals[i].first].name;
+          const p::SignalInfo& s = p::kSignals[d.signals[i].index];
+          if (s.type == p::SignalType::scaled) {  // the raw field the wide CSV writes from
+            EXPECT_EQ(d.signals[i].value,
+                      static_cast<double>(static_cast<float>(
+                          static_cast<double>(d.signals[i].raw) * s.scale + s.offset)))
+                << s.name;
+          }
         }
       }
     }

@@ -39,13 +39,14 @@ constexpr uint64_t enum_mask(std::string_view enum_name) {
 }
 
 template <std::size_t Idx>
-inline protocol::DecodeStatus read_signal(const uint8_t* data, double& value) {
+inline protocol::DecodeStatus read_signal(const uint8_t* data, DecodedSignal& out) {
   using protocol::DecodeStatus;
   using protocol::SignalType;
   constexpr protocol::SignalInfo s = kSignals[Idx];
   constexpr unsigned kByte = s.start / 8u;
   constexpr unsigned kShift = s.start % 8u;
   static_assert(s.length >= 1 && s.length <= 32);
+  double& value = out.value;
   uint64_t u = 0;
   if constexpr (kByte + 8u <= hal::kCanFdMaxLength) {  // the 64 data bytes hold the word
     std::memcpy(&u, data + kByte, 8);
@@ -77,6 +78,8 @@ inline protocol::DecodeStatus read_signal(const uint8_t* data, double& value) {
     }
     if (r < s.raw_min || r > s.raw_max) return DecodeStatus::out_of_range;
     if constexpr (s.type == SignalType::scaled) {
+      static_assert(s.raw_min >= INT32_MIN && s.raw_max <= INT32_MAX);
+      out.raw = static_cast<int32_t>(r);
       value = static_cast<double>(static_cast<float>(static_cast<double>(r) * s.scale + s.offset));
     } else {
       value = static_cast<double>(r);
@@ -105,7 +108,7 @@ protocol::DecodeStatus decode_message(const LogFrame& frame, DecodedFrame& out) 
     }();
     DecodedSignal& d = out.signals[fd ? I : kClassicSlot];
     d.index = static_cast<uint16_t>(kFirst + I);
-    st = read_signal<kFirst + I>(data, d.value);
+    st = read_signal<kFirst + I>(data, d);
     ++n;
   };
   [&]<std::size_t... I>(std::index_sequence<I...>) {

@@ -245,6 +245,8 @@ WideCsvSink::WideCsvSink(OutputBuffer& out, const protocol::MessageInfo* only) :
         }
       }
       longest_names_ = std::max(longest_names_, longest);
+      col.from_raw = s.type == protocol::SignalType::scaled &&
+                     text::tables().formats[i].kind == text::ValueFormat::decimal;
       const bool is_bool = s.type == protocol::SignalType::boolean;
       if (is_bool || s.type == protocol::SignalType::enumeration) {
         col.small = static_cast<int32_t>(small_.size());
@@ -330,7 +332,15 @@ void WideCsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
       }
     }
     o.skip(c - column + 1);
-    text::put_value(o, t, sig.index, sig.value);
+    if (col.from_raw) {  // put_value's decimal, from the raw field instead of the value
+      const text::ValueFormat& vf = t.formats[sig.index];
+      const int64_t n = int64_t{sig.raw} * vf.mul + vf.add;
+      if (n < 0) o.put('-');
+      text::put_decimal(o, n < 0 ? 0u - static_cast<uint64_t>(n) : static_cast<uint64_t>(n),
+                        vf.decimals);
+    } else {
+      text::put_value(o, t, sig.index, sig.value);
+    }
     column = c + 1;
     if (col.names == Names::none) continue;
     o.put(',');

@@ -24,6 +24,7 @@ inline constexpr std::size_t kMaxSignalsPerMessage = 64;
 
 struct DecodedSignal {
   uint16_t index = 0;  // in protocol::kSignals
+  int32_t raw = 0;     // scaled signals: the field (value is raw * scale + offset as a float)
   double value = 0.0;  // physical value (the codec's float, widened)
 };
 
@@ -128,6 +129,7 @@ class WideCsvSink final : public SignalSink {
     int32_t column = -1;        // its value's column (-1: not a column)
     int32_t small = -1;         // its entry in small_ (-1: none)
     Names names = Names::none;  // the column of names beside it
+    bool from_raw = false;      // a scaled signal written as the decimal of its raw field
   };
   OutputBuffer& out_;
   TimeFormatter time_;
