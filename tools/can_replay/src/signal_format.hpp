@@ -77,8 +77,7 @@ class Appender {
     pos_ += n;
   }
   // Exactly `n` bytes of `s`, copied in whole blocks (no library call: the caller reserved
-  // n + kBlock bytes and `s` holds as many readable): 16 bytes for the short runs (most
-  // separators between a message's columns), then 64 at a time.
+  // n + kBlock bytes and `s` holds as many readable): 16 bytes first, then 64 at a time.
   static constexpr std::size_t kBlock = 64;
   void put_block(const char* s, std::size_t n) {
     std::memcpy(pos_, s, 16);

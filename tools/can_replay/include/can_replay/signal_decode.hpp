@@ -113,7 +113,9 @@ class CsvSink final : public SignalSink {
 // message's. An enum signal has a column of its value's name beside the raw value (<signal>_name),
 // a fault or status bit word one of the set bits' names joined by '|' (<signal>_names). dir is R
 // or T where the log has it, else empty; a signal the frame's layout lacks (FD-only on a classic
-// frame) is an empty cell, never 0.
+// frame) is an empty cell, never 0. The empty cells are not written: the output buffer is kept
+// filled with commas (OutputBuffer::set_fill, from begin() or the first row on), so nothing else
+// writes to it while the sink does.
 class WideCsvSink final : public SignalSink {
  public:
   WideCsvSink(OutputBuffer& out, const protocol::MessageInfo* only);
@@ -135,7 +137,7 @@ class WideCsvSink final : public SignalSink {
   TimeFormatter time_;
   std::vector<std::string> columns_;  // after time,dir,iface,id,node,message
   std::array<Column, protocol::kSignals.size()> signal_column_{};
-  // Per spec signal with few values (enums, bools): ",value,name" of each value, zero-padded to
+  // Per spec signal with few values (enums, bools): ",value,name" of each value, comma-padded to
   // a 32-byte slot when it fits (one copy instead of a number's and a name's text).
   struct SmallTexts {
     std::array<std::array<char, 32>, 33> text;
