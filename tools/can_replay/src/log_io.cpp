@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <bit>
 #include <cerrno>
 #include <cstring>
@@ -180,6 +181,17 @@ ReadStatus LogReader::report(ErrorKind kind, std::string_view message, std::size
 }
 
 ReadStatus LogReader::next(LogFrame& frame) {
+  // candump -L's own lines parsed where they are, their end found by the parser.
+  if (avail_ >= kCanonicalPeek) {
+    const std::size_t n = parse_canonical_line(data_, frame);
+    if (n != 0) {
+      data_ += n + 1;
+      avail_ -= n + 1;
+      consumed_ += n + 1;
+      ++line_;
+      return accept(frame);
+    }
+  }
   for (;;) {
     std::string_view line;
     bool complete = true;
@@ -209,16 +221,19 @@ ReadStatus LogReader::next(LogFrame& frame) {
       }
       return report(r.kind, r.message, r.column, false);
     }
-    ++frames_;
-    if (options_.check_monotonic && have_last_time_ && frame.timestamp_ns < last_time_ns_) {
-      last_time_ns_ = frame.timestamp_ns;
-      return report(ErrorKind::non_monotonic, "timestamp earlier than the previous frame's", 2,
-                    true);
-    }
-    have_last_time_ = true;
-    last_time_ns_ = frame.timestamp_ns;
-    return ReadStatus::frame;
+    return accept(frame);
   }
+}
+
+ReadStatus LogReader::accept(const LogFrame& frame) {
+  ++frames_;
+  if (options_.check_monotonic && have_last_time_ && frame.timestamp_ns < last_time_ns_) {
+    last_time_ns_ = frame.timestamp_ns;
+    return report(ErrorKind::non_monotonic, "timestamp earlier than the previous frame's", 2, true);
+  }
+  have_last_time_ = true;
+  last_time_ns_ = frame.timestamp_ns;
+  return ReadStatus::frame;
 }
 
 // ---- OutputBuffer
@@ -264,6 +279,13 @@ void OutputBuffer::open_string() {
   string_.clear();
 }
 
+void OutputBuffer::set_fill(char c) {
+  flush_buffer();
+  fill_ = true;
+  fill_byte_ = c;
+  std::memset(buffer_.get(), c, capacity_);
+}
+
 void OutputBuffer::write(std::string_view s) {
   while (!s.empty()) {
     const std::size_t room = capacity_ - used_;
@@ -296,6 +318,9 @@ void OutputBuffer::flush_buffer() {
       left -= static_cast<std::size_t>(n);
     }
   }
+  // What was written, and past it what an appender's last block copy may have touched (a slot of
+  // at most 64 bytes past its text): the rest still holds the fill.
+  if (fill_) std::memset(buffer_.get(), fill_byte_, std::min(capacity_, used_ + kFillSlack));
   used_ = 0;
 }
 

@@ -24,8 +24,9 @@ bool as_scaled_integer(double x, int d, int64_t& out) {
 }
 
 // Integers as integers; scaled signals whose scale and offset are short decimals as the exact
-// decimal of raw * scale + offset (fewer than three decimals printed as three: the trailing
-// zeros are dropped again, and three take their fraction from a table); the rest as floats.
+// decimal of raw * scale + offset (printed with 3, 6 or 9 decimals, the next at or above the
+// scale's: the trailing zeros are dropped again, and put_decimal takes three at a time from a
+// table); the rest as floats.
 ValueFormat value_format(const SignalInfo& s) {
   ValueFormat f;
   if (s.type == SignalType::float32) {
@@ -38,10 +39,10 @@ ValueFormat value_format(const SignalInfo& s) {
     int64_t mul = 0;
     int64_t add = 0;
     if (as_scaled_integer(s.scale, d, mul) && as_scaled_integer(s.offset, d, add)) {
-      const auto widen =
-          static_cast<int64_t>(d < 3 ? kPow10Table[static_cast<std::size_t>(3 - d)] : 1);
+      const int printed = d <= 3 ? 3 : d <= 6 ? 6 : 9;  // what put_decimal takes
+      const auto widen = static_cast<int64_t>(kPow10Table[static_cast<std::size_t>(printed - d)]);
       f.kind = ValueFormat::decimal;
-      f.decimals = static_cast<uint8_t>(d < 3 ? 3 : d);
+      f.decimals = static_cast<uint8_t>(printed);
       f.mul = mul * widen;
       f.add = add * widen;
       f.offset = s.offset;
@@ -123,7 +124,7 @@ namespace {
 
 // The fraction of a second: 6 digits when the time is whole microseconds, else 9 (as candump).
 void put_fraction(text::Appender& out, uint32_t ns) {
-  if (ns % 1000u == 0) {
+  if (ns % 1000u == 0) {  // (candump's own times)
     out.put_zero_padded(ns / 1000u, 6);
   } else {
     out.put_zero_padded(ns, 9);
@@ -146,6 +147,7 @@ std::size_t TimeFormatter::format(uint64_t timestamp_ns, char* out) {
     const uint64_t secs = timestamp_ns / 1'000'000'000u;
     second_ns_ = secs * 1'000'000'000u;
     ns = timestamp_ns - second_ns_;
+    text_.fill(',');  // copied past the text: what a wide CSV row holds there until written
     text::Appender s(text_.data(), text_.data() + text_.size());
     s.put_number(secs);
     s.put('.');

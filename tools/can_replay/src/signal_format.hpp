@@ -55,6 +55,8 @@ class Appender {
   // Counts `n` bytes a formatter wrote at pos() itself (TimeFormatter, with its own bound).
   void put_number_text(std::size_t n) { pos_ += n; }
   void put(char c) { *pos_++ = c; }
+  // Past n bytes the buffer already holds (OutputBuffer::set_fill).
+  void skip(std::size_t n) { pos_ += n; }
   void put(std::string_view s) {
     copy_exact(pos_, s.data(), s.size());
     pos_ += s.size();
@@ -74,16 +76,13 @@ class Appender {
     std::memcpy(pos_, a.data(), N);
     pos_ += n;
   }
-  // Exactly `n` bytes of `s`, copied as a whole block of kBlock bytes when n fits in it (the
-  // caller reserved the block and `s` holds kBlock readable bytes).
+  // Exactly `n` bytes of `s`, copied in whole blocks (no library call: the caller reserved
+  // n + kBlock bytes and `s` holds as many readable): 16 bytes first, then 64 at a time.
   static constexpr std::size_t kBlock = 64;
   void put_block(const char* s, std::size_t n) {
-    if (n <= kBlock) {
-      std::memcpy(pos_, s, kBlock);
-      pos_ += n;
-    } else {
-      put(std::string_view(s, n));
-    }
+    std::memcpy(pos_, s, 16);
+    for (std::size_t i = 16; i < n; i += kBlock) std::memcpy(pos_ + i, s + i, kBlock);
+    pos_ += n;
   }
   template <class T>
   void put_number(T v) {
@@ -101,8 +100,9 @@ class Appender {
       put_number(v);
     }
   }
-  // v in exactly `width` decimal digits, leading zeros kept (v < 10^width), two at a time.
-  void put_zero_padded(uint64_t v, int width) {
+  // v in exactly `width` decimal digits, leading zeros kept (v < 10^width), two at a time
+  // (inline: the times' 6 and 9 digits unrolled).
+  [[gnu::always_inline]] void put_zero_padded(uint64_t v, int width) {
     int i = width;
     while (i >= 2) {
       i -= 2;
@@ -200,7 +200,8 @@ inline constexpr std::array<uint64_t, 10> kPow10Table = {
     1, 10, 100, 1000, 10000, 100000, 1000000, 10000000, 100000000, 1000000000};
 
 // The text of each fraction of three decimals, trailing zeros and a bare point dropped: 685 ->
-// ".685", 820 -> ".82", 0 -> "".
+// ".685", 820 -> ".82", 0 -> "". The dropped characters are ',' in `text` (written past the
+// length by a 4-byte copy: the wide CSV's next empty column, or overwritten).
 struct FractionText {
   std::array<char, 4> text{};
   uint8_t length = 0;
@@ -209,34 +210,72 @@ inline constexpr std::array<FractionText, 1000> make_fraction_texts() {
   std::array<FractionText, 1000> t{};
   for (int f = 0; f < 1000; ++f) {
     FractionText& e = t[static_cast<std::size_t>(f)];
+    e.length = static_cast<uint8_t>(f == 0 ? 0 : f % 10 != 0 ? 4 : f % 100 != 0 ? 3 : 2);
     e.text = {'.', static_cast<char>('0' + f / 100), static_cast<char>('0' + f / 10 % 10),
               static_cast<char>('0' + f % 10)};
-    e.length = static_cast<uint8_t>(f == 0 ? 0 : f % 10 != 0 ? 4 : f % 100 != 0 ? 3 : 2);
+    for (std::size_t k = e.length; k < e.text.size(); ++k) e.text[k] = ',';
   }
   return t;
 }
 inline constexpr std::array<FractionText, 1000> kFractionTexts = make_fraction_texts();
+// ".ddd" of each group of three decimals, no digit dropped.
+inline constexpr std::array<std::array<char, 4>, 1000> kGroupTexts = [] {
+  std::array<std::array<char, 4>, 1000> t{};
+  for (int g = 0; g < 1000; ++g) {
+    t[static_cast<std::size_t>(g)] = {'.', static_cast<char>('0' + g / 100),
+                                      static_cast<char>('0' + g / 10 % 10),
+                                      static_cast<char>('0' + g % 10)};
+  }
+  return t;
+}();
 
-// mag / 10^decimals, trailing zeros and a bare point dropped: 6 -> "0.006" for 3 decimals,
-// 1500 -> "1.5".
+// mag / 10^decimals (3, 6 or 9: value_format widens the rest), trailing zeros and a bare point
+// dropped: 6 -> "0.006" for 3 decimals, 1500 -> "1.5". The fraction goes three digits at a time
+// through kFractionTexts, every division by a constant.
 inline void put_decimal(Appender& out, uint64_t mag, unsigned decimals) {
-  if (decimals == 3) {  // most scaled signals: a division by a constant, the fraction's text
-    out.put_unsigned(mag / 1000u);  // from the table
-    const FractionText& f = kFractionTexts[mag % 1000u];
-    out.put_head(f.text, f.length);
-    return;
+  // Every copy writes 4 bytes, any past the text ',' (see kFractionTexts).
+  const auto put_group = [&out](uint32_t g) { out.put_head(kGroupTexts[g], 4); };  // ".ddd"
+  const auto put_last = [&out](uint32_t g) {  // the stripped digits of a last group g != 0
+    const FractionText& f = kFractionTexts[g];
+    const std::array<char, 4> digits = {f.text[1], f.text[2], f.text[3], ','};
+    out.put_head(digits, f.length - 1u);
+  };
+  const auto put_inner = [&out](uint32_t g) {  // the three digits of an inner group
+    const std::array<char, 4>& t = kGroupTexts[g];
+    const std::array<char, 4> digits = {t[1], t[2], t[3], ','};
+    out.put_head(digits, 3);
+  };
+  uint32_t frac = 0;
+  if (decimals == 3) {
+    out.put_unsigned(mag / 1000u);
+    frac = static_cast<uint32_t>(mag % 1000u);
+  } else if (decimals == 6) {
+    out.put_unsigned(mag / 1'000'000u);
+    frac = static_cast<uint32_t>(mag % 1'000'000u);
+    if (frac % 1000u != 0) {
+      put_group(frac / 1000u);
+      put_last(frac % 1000u);
+      return;
+    }
+    frac /= 1000u;
+  } else {  // 9
+    out.put_unsigned(mag / 1'000'000'000u);
+    frac = static_cast<uint32_t>(mag % 1'000'000'000u);
+    if (frac % 1000u != 0) {
+      put_group(frac / 1'000'000u);
+      put_inner(frac / 1000u % 1000u);
+      put_last(frac % 1000u);
+      return;
+    }
+    if (frac % 1'000'000u != 0) {
+      put_group(frac / 1'000'000u);
+      put_last(frac / 1000u % 1000u);
+      return;
+    }
+    frac /= 1'000'000u;
   }
-  const uint64_t div = kPow10Table[decimals];
-  out.put_unsigned(mag / div);
-  uint64_t fraction = mag % div;
-  if (fraction == 0) return;
-  unsigned digits = decimals;
-  while (fraction % 10 == 0) {
-    fraction /= 10;
-    --digits;
-  }
-  out.put('.');
-  out.put_zero_padded(fraction, static_cast<int>(digits));
+  const FractionText& f = kFractionTexts[frac];
+  out.put_head(f.text, f.length);
 }
 
 // The value's text (format_value's): inline, the CSV and JSON loops keep the appender in

@@ -11,6 +11,7 @@
 
 #include "can_replay/signal_decode.hpp"
 #include "signal_format.hpp"
+#include "word_ops.hpp"
 
 namespace tjc::can_log {
 
@@ -22,6 +23,29 @@ namespace {
 constexpr std::size_t kFrameColumnsRoom = 160;
 
 }  // namespace
+
+inline const std::array<char, 2 + 2 * kMaxIfaceLength>& InterfaceField::field(const LogFrame& f,
+                                                                              std::size_t& length) {
+  // The first name_length_ bytes compared (the bytes past a name are not set): one masked word
+  // for the usual short names.
+  bool same = f.iface_length == name_length_;
+  if (same && name_length_ < 8) {
+    const uint64_t mask = (uint64_t{1} << (8 * name_length_)) - 1u;
+    same = ((word::load8(f.iface.data()) ^ word::load8(name_.data())) & mask) == 0;
+  } else if (same) {
+    same = std::memcmp(f.iface.data(), name_.data(), name_length_) == 0;
+  }
+  if (!same) {
+    name_ = f.iface;
+    name_length_ = f.iface_length;
+    field_.fill(',');
+    text::Appender a(field_.data(), field_.data() + field_.size());
+    text::put_csv_interface(a, f.interface_name());
+    length_ = static_cast<std::size_t>(a.pos() - field_.data());
+  }
+  length = length_;
+  return field_;
+}
 
 // ---- CSV ----
 
@@ -39,14 +63,9 @@ void CsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
   text::Appender s(shared_.data(), shared_.data() + shared_.size());
   s.put_number_text(time_.format(f.timestamp_ns, s.pos()));
   s.put(',');
-  const std::string_view iface = f.interface_name();
-  if (iface != iface_name_) {  // the interface's CSV field, kept while it repeats
-    iface_name_.assign(iface);
-    text::Appender a(iface_field_.data(), iface_field_.data() + iface_field_.size());
-    text::put_csv_interface(a, iface);
-    iface_field_length_ = static_cast<std::size_t>(a.pos() - iface_field_.data());
-  }
-  s.put_head(iface_field_, iface_field_length_);
+  std::size_t iface_length = 0;
+  const auto& iface = iface_.field(f, iface_length);
+  s.put_head(iface, iface_length);
   s.put(',');
   text::put_hex_id(s, f);
   s.put(',');
@@ -56,8 +75,8 @@ void CsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
   const std::size_t shared = static_cast<std::size_t>(s.pos() - shared_.data());
 
   // Per row: the shared block, the name's slot, the value, the tail's slot.
-  const std::size_t row_room = (shared > text::Appender::kBlock ? shared : text::Appender::kBlock) +
-                               t.longest_row_room + text::kMaxValueText;
+  const std::size_t row_room =
+      shared + text::Appender::kBlock + t.longest_row_room + text::kMaxValueText;
   char* const start = out_.reserve(d.count * row_room);
   text::Appender o(start, start + d.count * row_room);
   for (const DecodedSignal& sig : d.view()) {
@@ -226,6 +245,8 @@ WideCsvSink::WideCsvSink(OutputBuffer& out, const protocol::MessageInfo* only) :
         }
       }
       longest_names_ = std::max(longest_names_, longest);
+      col.from_raw = s.type == protocol::SignalType::scaled &&
+                     text::tables().formats[i].kind == text::ValueFormat::decimal;
       const bool is_bool = s.type == protocol::SignalType::boolean;
       if (is_bool || s.type == protocol::SignalType::enumeration) {
         col.small = static_cast<int32_t>(small_.size());
@@ -236,14 +257,13 @@ WideCsvSink::WideCsvSink(OutputBuffer& out, const protocol::MessageInfo* only) :
           cell.append(std::to_string(v));
           if (!is_bool) cell.append(",").append(text::tables().labels[i][v]);
           if (cell.size() > texts.text[v].size()) continue;  // written the long way
-          texts.text[v].fill('\0');
+          texts.text[v].fill(',');  // the next empty column, when copied past the text
           std::memcpy(texts.text[v].data(), cell.data(), cell.size());
           texts.length[v] = static_cast<uint8_t>(cell.size());
         }
       }
     }
   }
-  commas_.assign(columns_.size() + text::Appender::kBlock, ',');
   id_text_.resize(std::size_t{1} << 11);
   id_length_.assign(std::size_t{1} << 11, 0);
 }
@@ -253,29 +273,33 @@ void WideCsvSink::begin() {
   for (const std::string& c : columns_) header.append(",").append(c);
   header.push_back('\n');
   out_.write(header);
+  // The rows' empty columns are the buffer's commas, skipped; every text is written exactly or
+  // from a slot padded with commas.
+  out_.set_fill(',');
 }
 
 void WideCsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
+  if (!out_.filled()) out_.set_fill(',');  // (rows without begin(): tests, the fuzzer)
   const text::Tables& t = text::tables();
-  const std::size_t room = kFrameColumnsRoom + d.message->name.size() + commas_.size() + 1 +
+  const std::size_t room = kFrameColumnsRoom + d.message->name.size() + columns_.size() + 1 +
                            d.count * (text::kMaxValueText + longest_names_ + 2);
   char* const start = out_.reserve(room);
   text::Appender o(start, start + room);
   o.put_number_text(time_.format(f.timestamp_ns, o.pos()));
-  o.put(f.direction == Direction::rx ? ",R," : f.direction == Direction::tx ? ",T," : ",,");
-  const std::string_view iface = f.interface_name();
-  if (iface != iface_name_) {  // the interface's CSV field, kept while it repeats
-    iface_name_.assign(iface);
-    text::Appender a(iface_field_.data(), iface_field_.data() + iface_field_.size());
-    text::put_csv_interface(a, iface);
-    iface_field_length_ = static_cast<std::size_t>(a.pos() - iface_field_.data());
-  }
-  o.put_head(iface_field_, iface_field_length_);
+  // ",R," / ",T," / ",," as one 4-byte copy (a comma past the text).
+  static constexpr std::array<std::array<char, 4>, 3> kDirection = {
+      {{',', ',', ',', ','}, {',', 'R', ',', ','}, {',', 'T', ',', ','}}};
+  static_assert(static_cast<int>(Direction::rx) == 1 && static_cast<int>(Direction::tx) == 2);
+  const auto dir = static_cast<std::size_t>(f.direction);
+  o.put_head(kDirection[dir < 3 ? dir : 0], dir == 0 || dir >= 3 ? 2 : 3);
+  std::size_t iface_length = 0;
+  const auto& iface = iface_.field(f, iface_length);
+  o.put_head(iface, iface_length);
   // The frame's id, node and message: decoded frames have standard ids.
   const std::size_t id = f.id & 0x7FFu;
   if (id_length_[id] == 0) {
     std::array<char, 64>& slot = id_text_[id];
-    slot.fill('\0');
+    slot.fill(',');
     text::Appender a(slot.data(), slot.data() + slot.size());
     a.put(',');
     text::put_hex_id(a, f);
@@ -289,7 +313,6 @@ void WideCsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
   // Each column is a comma and its text; the columns of other messages and the signals this
   // frame's layout lacks are their commas only. The tables in locals: the appender's stores
   // could alias the members, which the compiler would otherwise load again after each.
-  const char* const commas = commas_.data();
   const Column* const columns = signal_column_.data();
   const SmallTexts* const small_texts = small_.data();
   std::size_t column = 0;
@@ -302,14 +325,22 @@ void WideCsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
       const auto v = static_cast<unsigned>(sig.value);
       const uint8_t n = small.length[v];
       if (n != 0) {
-        o.put_block(commas, c - column);
+        o.skip(c - column);
         o.put_head(small.text[v], n);
         column = c + (col.names == Names::none ? 1 : 2);
         continue;
       }
     }
-    o.put_block(commas, c - column + 1);
-    text::put_value(o, t, sig.index, sig.value);
+    o.skip(c - column + 1);
+    if (col.from_raw) {  // put_value's decimal, from the raw field instead of the value
+      const text::ValueFormat& vf = t.formats[sig.index];
+      const int64_t n = int64_t{sig.raw} * vf.mul + vf.add;
+      if (n < 0) o.put('-');
+      text::put_decimal(o, n < 0 ? 0u - static_cast<uint64_t>(n) : static_cast<uint64_t>(n),
+                        vf.decimals);
+    } else {
+      text::put_value(o, t, sig.index, sig.value);
+    }
     column = c + 1;
     if (col.names == Names::none) continue;
     o.put(',');
@@ -325,7 +356,7 @@ void WideCsvSink::frame(const LogFrame& f, const DecodedFrame& d) {
       }
     }
   }
-  o.put_block(commas, columns_.size() - column);
+  o.skip(columns_.size() - column);
   o.put('\n');
   out_.commit(static_cast<std::size_t>(o.pos() - start));
 }

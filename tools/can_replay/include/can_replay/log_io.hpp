@@ -68,6 +68,8 @@ class LogReader {
   bool next_line(std::string_view& line, bool& complete, bool& too_long);
   bool fill();
   ReadStatus report(ErrorKind kind, std::string_view message, std::size_t column, bool frame_valid);
+  // A parsed frame: counted, its time checked against the previous frame's.
+  ReadStatus accept(const LogFrame& frame);
 
   ReaderOptions options_;
   int fd_ = -1;
@@ -113,6 +115,11 @@ class OutputBuffer {
     return buffer_.get() + used_;
   }
   void commit(std::size_t n) { used_ += n; }
+  // From now on every byte reserve() hands out holds `c` until written: the buffer is filled
+  // with it now and again after each flush (the wide CSV's empty columns are then skipped, not
+  // written).
+  void set_fill(char c);
+  bool filled() const { return fill_; }
   void write(std::string_view s);
   void put(char c) {
     *reserve(1) = c;
@@ -126,6 +133,7 @@ class OutputBuffer {
 
  private:
   void flush_buffer();
+  static constexpr std::size_t kFillSlack = 256;
 
   std::unique_ptr<char[]> buffer_;
   std::size_t capacity_;
@@ -133,6 +141,8 @@ class OutputBuffer {
   int fd_ = -1;
   bool own_fd_ = false;
   bool to_string_ = false;
+  bool fill_ = false;
+  char fill_byte_ = 0;
   std::string string_;
   std::string path_;
   std::string error_;

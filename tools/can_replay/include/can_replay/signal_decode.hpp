@@ -24,6 +24,7 @@ inline constexpr std::size_t kMaxSignalsPerMessage = 64;
 
 struct DecodedSignal {
   uint16_t index = 0;  // in protocol::kSignals
+  int32_t raw = 0;     // scaled signals: the field (value is raw * scale + offset as a float)
   double value = 0.0;  // physical value (the codec's float, widened)
 };
 
@@ -66,6 +67,22 @@ class TimeFormatter {
   std::size_t length_ = 0;
 };
 
+// The CSV field of the last frame's interface (quoted when it must be), kept while the interface
+// repeats: the CSV sinks' per-frame check, without a library call.
+class InterfaceField {
+ public:
+  InterfaceField() { field_.fill(','); }
+  // The field of f's interface, its length in `length`; padded with commas (what a wide CSV row
+  // holds past it until written).
+  const std::array<char, 2 + 2 * kMaxIfaceLength>& field(const LogFrame& f, std::size_t& length);
+
+ private:
+  std::array<char, kMaxIfaceLength + 1> name_{};
+  uint8_t name_length_ = 0xFF;  // none yet
+  std::array<char, 2 + 2 * kMaxIfaceLength> field_{};
+  std::size_t length_ = 0;
+};
+
 class SignalSink {
  public:
   virtual ~SignalSink() = default;
@@ -84,10 +101,8 @@ class CsvSink final : public SignalSink {
  private:
   OutputBuffer& out_;
   TimeFormatter time_;
-  std::string shared_;      // the current frame's shared columns (and room to copy them by block)
-  std::string iface_name_;  // the last frame's interface
-  std::array<char, 2 + 2 * kMaxIfaceLength> iface_field_{};  // and its CSV field (quoted at most)
-  std::size_t iface_field_length_ = 0;
+  std::string shared_;  // the current frame's shared columns (and room to copy them by block)
+  InterfaceField iface_;
 };
 
 // The wide CSV: one row per frame, a column per signal (what pandas, PlotJuggler's CSV loader and
@@ -98,7 +113,9 @@ class CsvSink final : public SignalSink {
 // message's. An enum signal has a column of its value's name beside the raw value (<signal>_name),
 // a fault or status bit word one of the set bits' names joined by '|' (<signal>_names). dir is R
 // or T where the log has it, else empty; a signal the frame's layout lacks (FD-only on a classic
-// frame) is an empty cell, never 0.
+// frame) is an empty cell, never 0. The empty cells are not written: the output buffer is kept
+// filled with commas (OutputBuffer::set_fill, from begin() or the first row on), so nothing else
+// writes to it while the sink does.
 class WideCsvSink final : public SignalSink {
  public:
   WideCsvSink(OutputBuffer& out, const protocol::MessageInfo* only);
@@ -114,12 +131,13 @@ class WideCsvSink final : public SignalSink {
     int32_t column = -1;        // its value's column (-1: not a column)
     int32_t small = -1;         // its entry in small_ (-1: none)
     Names names = Names::none;  // the column of names beside it
+    bool from_raw = false;      // a scaled signal written as the decimal of its raw field
   };
   OutputBuffer& out_;
   TimeFormatter time_;
   std::vector<std::string> columns_;  // after time,dir,iface,id,node,message
   std::array<Column, protocol::kSignals.size()> signal_column_{};
-  // Per spec signal with few values (enums, bools): ",value,name" of each value, zero-padded to
+  // Per spec signal with few values (enums, bools): ",value,name" of each value, comma-padded to
   // a 32-byte slot when it fits (one copy instead of a number's and a name's text).
   struct SmallTexts {
     std::array<std::array<char, 32>, 33> text;
@@ -130,11 +148,8 @@ class WideCsvSink final : public SignalSink {
   // 64-byte block.
   std::vector<std::array<char, 64>> id_text_;
   std::vector<uint8_t> id_length_;  // 0: not built yet
-  std::string commas_;              // enough commas for a whole row and a block copy
   std::size_t longest_names_ = 0;   // the longest text of a names column
-  std::string iface_name_;
-  std::array<char, 2 + 2 * kMaxIfaceLength> iface_field_{};
-  std::size_t iface_field_length_ = 0;
+  InterfaceField iface_;
 };
 
 // Names of the bits set in a fault word (enum fault) or a tick's status bits (app::StatusBit),
