@@ -216,7 +216,8 @@ class Joint {
     checks_.rezero();
   }
 
-  enum class Run : uint8_t { unconfigured, first_tick, running, timing_suspended };
+  // 32 bits: an atomic byte's load is followed by a zero extension the compiler cannot drop.
+  enum class Run : uint32_t { unconfigured, first_tick, running, timing_suspended };
 
   // A clock that has them reads the low 32 bits itself (hal::LowWordClock).
   template <class Clock>

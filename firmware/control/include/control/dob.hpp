@@ -55,7 +55,7 @@ class DisturbanceObserver {
         design_cascade(multiply(q, inverse_plant), config.q_shape.order, tau, signals.period_s),
         signals.max_counts_per_period);
     limit_ = Ops::from_double(config.estimate_limit_nm);
-    step_ = nullptr;  // chosen by the first update(), see there
+    step_ = unheld_step_ = nullptr;  // chosen by the first update(), see there
     reset(S{});
   }
 
@@ -78,9 +78,10 @@ class DisturbanceObserver {
       choose_steps();
     return step_(*this, applied_torque, counts_delta);
   }
-  // The same with the drive off: it held no feed-forward, so none is taken out.
+  // The same with the drive off: it held no feed-forward, so none is taken out. (Set and cleared
+  // with step_: testing the pointer it calls saves reloading it.)
   S update_unheld(S applied_torque, int32_t counts_delta) noexcept {
-    if (step_ == nullptr) [[unlikely]]
+    if (unheld_step_ == nullptr) [[unlikely]]
       choose_steps();
     return unheld_step_(*this, applied_torque, counts_delta);
   }
@@ -90,7 +91,7 @@ class DisturbanceObserver {
   void subtract_held(bool on) noexcept {
     subtract_held_ = on;
     held_ = S{};
-    step_ = nullptr;
+    step_ = unheld_step_ = nullptr;
   }
   void hold(S torque) noexcept { held_ = torque; }
 

@@ -152,33 +152,30 @@ class JointController {
     // Estimate (the motor velocity only for the friction compensator that uses it).
     out.link_velocity_rad_s = link_velocity_.update(in.link_counts_delta);
     // Reference.
-    const S requested = mode == LoopMode::position
-                            ? pd_.step(in.angle_ref_rad, in.velocity_ref_rad_s, in.link_angle_rad,
-                                       out.link_velocity_rad_s) +
-                                  in.torque_ff_nm
-                            : in.torque_ref_nm;
+    // The friction feed-forward's link velocity reference: none in torque mode. Chosen here, not
+    // from `mode` after the observer's call: that would keep the mode in a register across it.
+    S ff_velocity_ref{};
+    S requested = in.torque_ref_nm;
+    if (mode == LoopMode::position) {
+      requested = pd_.step(in.angle_ref_rad, in.velocity_ref_rad_s, in.link_angle_rad,
+                           out.link_velocity_rad_s) +
+                  in.torque_ff_nm;
+      ff_velocity_ref = in.velocity_ref_rad_s;
+    }
     out.torque_ref_nm = clamp_symmetric(requested, torque_ref_limit_, out.torque_ref_limited);
     // Compensation; the DOB runs in every mode so it is converged when it is switched in. With
     // the friction feed-forward the observer sees the plant without it (it takes the held
     // feed-forward out of the applied torque), so it estimates what the feed-forward leaves.
     const S dob_estimate = dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
     out.dob_saturated = dob_.saturated();
-    switch (path_) {
-      case Path::dob:
-        out.compensation_nm = dob_estimate;
-        break;
-      case Path::dob_friction_ff:
-        out.compensation_nm =
-            dob_estimate + feedforward_step(out.torque_ref_nm, mode == LoopMode::position
-                                                                   ? in.velocity_ref_rad_s
-                                                                   : S{});
-        break;
-      case Path::friction:
-        out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
-        out.compensation_nm = friction_.compensation(out.motor_velocity_rad_s);
-        break;
-      case Path::none:
-        break;
+    // The paper's DOB first, tested alone: one compare with zero (Path::dob is 0).
+    if (path_ == Path::dob) [[likely]] {
+      out.compensation_nm = dob_estimate;
+    } else if (path_ == Path::dob_friction_ff) {
+      out.compensation_nm = with_feedforward(dob_estimate, out.torque_ref_nm, ff_velocity_ref);
+    } else if (path_ == Path::friction) {
+      out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
+      out.compensation_nm = friction_.compensation(out.motor_velocity_rad_s);
     }
     // Torque loop.
     const PiOutput<S> pi = pi_.step(out.torque_ref_nm - in.joint_torque_nm, out.compensation_nm);
@@ -188,13 +185,14 @@ class JointController {
   }
 
  private:
-  // Out of line: the default path (the paper's DOB) keeps the tick's registers as they were.
-  [[gnu::noinline]] S feedforward_step(S torque_ref, S link_velocity_ref) noexcept {
+  // The observer's estimate plus the friction feed-forward: out of line, the sum returned from
+  // here (inline, or returning the feed-forward alone, it cost the default path registers).
+  [[gnu::noinline]] S with_feedforward(S dob_estimate, S torque_ref, S link_velocity_ref) noexcept {
     const S ff =
         feedforward_.torque(feedforward_.reference_velocity(torque_ref, link_velocity_ref));
     feedforward_.hold(ff);
     dob_.hold(ff);  // the observer takes it out of the applied torque next period
-    return ff;
+    return dob_estimate + ff;
   }
 
  public:
@@ -240,7 +238,7 @@ class JointController {
     return config.motor_encoder_inverted ? -1.0 : 1.0;
   }
   // What step() runs: the compensation, with the DOB with or without the friction feed-forward.
-  enum class Path : uint8_t { none, dob, friction, dob_friction_ff };
+  enum class Path : uint8_t { dob, none, friction, dob_friction_ff };
   static Path path_of(const ControllerConfig& config) noexcept {
     switch (config.compensation) {
       case Compensation::dob:
