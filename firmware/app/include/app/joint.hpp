@@ -331,9 +331,6 @@ class Joint {
           drive_reply_invalid();
       }
     }
-    ++command_age_ticks_;
-    ++heartbeat_age_ticks_;
-
     // 7. Telemetry snapshot: what exists only in this tick; telemetry() reads the rest from the
     // members and converts.
     ++tick_count_;
@@ -360,7 +357,7 @@ class Joint {
     t.faults = faults_;
     t.status = status();
     t.last_sequence = static_cast<uint8_t>(last_sequence_);
-    t.command_age_ticks = command_age_ticks_;
+    t.command_age_ticks = command_age_ticks();
     t.refused_commands = refusals_.count;
     t.last_refused_id = refusals_.id;
     t.last_refused_length = refusals_.length;
@@ -434,8 +431,12 @@ class Joint {
   bool stale(uint8_t sequence) const noexcept { return sequence == last_sequence_; }
   void fresh_setpoint(uint8_t sequence) noexcept {
     last_sequence_ = sequence;
-    command_age_ticks_ = 0;
+    command_age_from_ = tick_count_;
   }
+  // The ticks since the last fresh setpoint / heartbeat (or the session's start): the tick count
+  // then kept instead of counting each tick (two increments fewer per tick).
+  uint32_t command_age_ticks() const noexcept { return tick_count_ - command_age_from_; }
+  uint32_t heartbeat_age_ticks() const noexcept { return tick_count_ - heartbeat_age_from_; }
 
   void hold_here() noexcept {
     angle_ref_ = link_angle();
@@ -449,11 +450,11 @@ class Joint {
   // age exceeds).
   void check_timeouts() noexcept {
     if (state_ == DriveState::enabled) {
-      if (command_age_ticks_ > tuning_.command_timeout_ticks) raise_fault(kFaultCommandTimeout);
+      if (command_age_ticks() > tuning_.command_timeout_ticks) raise_fault(kFaultCommandTimeout);
     } else if (state_ != DriveState::quick_stop) {
       return;
     }
-    if (heartbeat_age_ticks_ > tuning_.heartbeat_timeout_ticks) raise_fault(kFaultHeartbeatLoss);
+    if (heartbeat_age_ticks() > tuning_.heartbeat_timeout_ticks) raise_fault(kFaultHeartbeatLoss);
   }
 
   // Latches the bits. The fault that takes the joint into the fault state chooses the reaction
@@ -511,12 +512,12 @@ class Joint {
       hold_here();
       // A new session: the first setpoint is fresh whatever its number (telemetry keeps the last).
       last_sequence_ = static_cast<uint16_t>(kNoSequence | (last_sequence_ & 0xFFu));
-      command_age_ticks_ = 0;
-      heartbeat_age_ticks_ = 0;
+      command_age_from_ = tick_count_;
+      heartbeat_age_from_ = tick_count_;
     }
     if (next == DriveState::enabled && state_ == DriveState::quick_stop) {
       hold_here();
-      command_age_ticks_ = 0;
+      command_age_from_ = tick_count_;
     }
     if (next == DriveState::quick_stop) quick_stop_holding_ = false;
     state_ = next;
@@ -565,9 +566,9 @@ class Joint {
   int32_t last_motor_counts_ = 0;
   uint32_t last_link_code_ = 0;
   int32_t link_counts_ = 0;
-  uint32_t tick_count_ = 0;  // ticks run
-  uint32_t command_age_ticks_ = 0;
-  uint32_t heartbeat_age_ticks_ = 0;
+  uint32_t tick_count_ = 0;        // ticks run
+  uint32_t command_age_from_ = 0;  // tick_count_ when the command age was 0
+  uint32_t heartbeat_age_from_ = 0;
   uint16_t faults_ = 0;
   // The last accepted setpoint's sequence number in the low byte, kNoSequence set when none of this
   // session (no uint8_t then equals it: the stale test is one compare).

@@ -78,7 +78,7 @@ inline auto Joint<Hal, S>::apply_streamed(const QueuedCommand& c) noexcept -> Ou
   using K = Command::Kind;
   switch (c.kind) {
     case K::heartbeat:
-      heartbeat_age_ticks_ = 0;
+      heartbeat_age_from_ = tick_count_;
       return Outcome::accepted;
     // Checked in S after the conversion (saturating: a huge value stays out of range).
     case K::torque_setpoint: {

@@ -44,7 +44,7 @@ inline auto Joint<Hal, S>::read_parameter(uint16_t id) const noexcept -> ParamRe
       r.bits = timing_.overruns;
       return r;
     case protocol::ParamId::command_age_ms: {
-      const uint64_t us = uint64_t{command_age_ticks_} * tuning_.period_us;
+      const uint64_t us = uint64_t{command_age_ticks()} * tuning_.period_us;
       r.bits = us / 1000u > 0xFFFF'FFFFu ? 0xFFFF'FFFFu : static_cast<uint32_t>(us / 1000u);
       return r;
     }
