@@ -3,6 +3,8 @@
 // instantiation is the one linked.
 #include "image.hpp"
 
+#include <atomic>
+
 namespace tjc::board {
 
 volatile uint32_t g_ticks = 0;
@@ -25,6 +27,9 @@ void on_tick(void*) {
   const app::DriveState state = g_joint.state();
   const app::ControlMode mode = g_joint.mode();
   const uint16_t faults = g_joint.faults();
+  // The three loads above are the probe's, not the tick's: kept out of the timed window (the
+  // compiler would otherwise schedule them after the counter's read).
+  std::atomic_signal_fence(std::memory_order_seq_cst);
   const uint32_t t0 = g_counter.now();
   g_joint.tick();
   const uint32_t end = g_counter.now();
