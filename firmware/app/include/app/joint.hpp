@@ -114,13 +114,14 @@ class Joint {
     const uint32_t dev = dt > period ? dt - period : period - dt;
     timing_.jitter_last_us = dev;
     if (dev > timing_.jitter_max_us) timing_.jitter_max_us = dev;
-    bool overrun = false;
+    // The overrun as its fault bit, the first of the tick's faults (no flag to test later).
+    uint32_t timing_faults = 0;
     if (dt > tuning_.overrun_us) {
       ++timing_.overruns;
-      overrun = true;
+      timing_faults = kFaultControlOverrun;
     }
     last_tick_us_ = now_us;
-    tick_body(motor_counts, link_code, torque_code, overrun);
+    tick_body(motor_counts, link_code, torque_code, timing_faults);
     if constexpr (hal::HasTickProbe<Hal>) hal_.tick_probe.actuated();
     if (commands_waiting_) [[unlikely]]
       apply_waiting_commands();
@@ -245,7 +246,7 @@ class Joint {
 
   // Inlined into tick(): one function, one prologue.
   [[gnu::always_inline]] void tick_body(int32_t motor_counts, uint32_t link_code,
-                                        int32_t torque_code, bool overrun) noexcept {
+                                        int32_t torque_code, uint32_t timing_faults) noexcept {
     // 2. Estimate: increments (wrap-safe), multi-turn angles, calibrated torque.
     const auto motor_delta = static_cast<int32_t>(static_cast<uint32_t>(motor_counts) -
                                                   static_cast<uint32_t>(last_motor_counts_));
@@ -280,7 +281,7 @@ class Joint {
     link_velocity_ = out.link_velocity_rad_s;
 
     // 5. Limits and faults.
-    uint32_t new_faults = 0;  // 32 bits while collecting: no narrowing after each bit
+    uint32_t new_faults = timing_faults;  // 32 bits while collecting: no narrowing after each bit
     if (Checks::abs(in.joint_torque_nm) > tuning_.max_torque) new_faults |= kFaultOverTorque;
     // Range checks on integers as one unsigned compare: x outside [lo, hi] <=> x - lo > hi - lo.
     if (static_cast<uint32_t>(torque_code) + tuning_.torque_code_bias > tuning_.torque_code_span) {
@@ -304,7 +305,9 @@ class Joint {
     new_faults |= checks_.check_control(
         tuning_, tick_count_, state_ == DriveState::enabled && mode_ == ControlMode::position,
         b.active(), in, controller_);
-    if (overrun) new_faults |= kFaultControlOverrun;
+    // Counted here, not with the snapshot: nothing below reads it, and the count need not live
+    // across the calls below (a spill and a reload in a fault's tick).
+    ++tick_count_;
     if ((new_faults & ~uint32_t{faults_}) != 0)
       raise_fault(static_cast<uint16_t>(new_faults),
                   in.link_angle_rad);  // latched ones change nothing
@@ -333,7 +336,6 @@ class Joint {
     }
     // 7. Telemetry snapshot: what exists only in this tick; telemetry() reads the rest from the
     // members and converts.
-    ++tick_count_;
     snapshot_.torque_ref = out.torque_ref_nm;  // telemetry() shows 0 while the drive is off
     snapshot_.motor_torque = command;
     snapshot_.angle_ref = in.angle_ref_rad;  // the status bits: status(), from these values
