@@ -8,8 +8,9 @@
 // - after each tick plays the host (a position setpoint per tick, as it would arrive over CAN,
 //   and every state and mode change a host can ask for), writes parameters with the drive off,
 //   checks a store is refused with the drive on and that a stall latches control_overrun unless
-//   the timing checks are suspended; after 2000 ticks prints the tick costs, then raises one
-//   UsageFault to check that the fault record survives the reset and is reported by the next
+//   the timing checks are suspended, then clears the faults and runs on with the friction
+//   feed-forward on (its ticks timed apart); after 2000 ticks prints the tick costs, then raises
+//   one UsageFault to check that the fault record survives the reset and is reported by the next
 //   boot, and ends with TJC_DONE; then restarts into the bootloader as update_command
 //   enter_bootloader does (the bootloader says it stays: `requested`).
 #include <bit>
@@ -35,6 +36,13 @@ void write_parameter(protocol::ParamId id, float value) {
   w.param_id = static_cast<uint16_t>(id);
   w.param_type = protocol::ParamType::float32;
   w.param_bits = std::bit_cast<uint32_t>(value);
+  g_joint.submit(w);
+}
+void write_parameter(protocol::ParamId id, bool value) {
+  app::Command w{Kind::write_parameter};
+  w.param_id = static_cast<uint16_t>(id);
+  w.param_type = protocol::ParamType::boolean;
+  w.param_bits = value ? 1u : 0u;
   g_joint.submit(w);
 }
 
@@ -140,6 +148,30 @@ void play_stalls(const Board& b, uint32_t now) {
   }
 }
 
+// The tick with the friction feed-forward on (issue 18: tune chooses it on half the joints), after
+// the stalls: the faults cleared (the drive is off), the feed-forward switched on (a write, so
+// with the drive off), enabled again in position mode; from there to the end every tick counts
+// as friction_ff (image.hpp TickCosts), its control ticks, its commands' and a fault's alike.
+void play_friction_ff(const Board& b, uint32_t now) {
+  switch (now) {
+    case 1700:
+      g_joint.submit({Kind::clear_faults});
+      write_parameter(protocol::ParamId::friction_feedforward, true);
+      break;
+    case 1705: {
+      app::ParamResult r;
+      const bool answered = !b.can_ok && g_joint.take_param_result(r);  // else the endpoint's
+      b.text << "selftest: friction feed-forward on (drive off): "
+             << (answered ? (r.status == protocol::ParamStatus::ok ? "ok" : "failed") : "sent");
+      b.say(b.text);
+      g_joint.submit({Kind::enable});
+      break;
+    }
+    default:
+      break;
+  }
+}
+
 void report_costs(const Board& b, uint32_t now) {
   Text& t = b.text;
   const app::Telemetry tm = g_joint.telemetry();
@@ -160,6 +192,9 @@ void report_costs(const Board& b, uint32_t now) {
   t << "after_actuation_instructions: " << c.command.after_max << " in command ticks, "
     << c.control.after_max << " in control ticks (the parameter write's), " << c.fault.after_max
     << " in fault ticks";
+  b.say(t);
+  t << "friction_ff_tick_instructions: " << c.friction_ff.max << "  (" << c.friction_ff.ticks
+    << " ticks with the friction feed-forward on, every kind)";
   b.say(t);
   t << "stack_used: " << static_cast<uint32_t>(target::stack_used()) << " of "
     << static_cast<uint32_t>(target::stack_size());
@@ -191,6 +226,7 @@ void qemu::after_tick(const Board& b, uint32_t now) {
   g_joint.submit(c);
   play_commands(b, now);
   play_stalls(b, now);
+  play_friction_ff(b, now);
   if (now == 1000) {
     b.text << "selftest: store with the drive "
            << (app::store_allowed(g_joint.state()) ? "off" : "on");
