@@ -29,8 +29,13 @@ endif()
 set(TJC_IMAGE_FLASH_BUDGET 98304 CACHE STRING "Flash budget of the real image in bytes")
 set(TJC_IMAGE_RAM_BUDGET 16384 CACHE STRING "Static RAM budget (incl. stack) of the real image")
 # The QEMU self-test variant is the real image plus its self-test (scripted host commands, the
-# tick-cost report): 80 KiB.
-set(TJC_SELFTEST_IMAGE_FLASH_BUDGET 81920 CACHE STRING
+# tick-cost report). It is linked in the same slot (stm32f405_app.ld asserts its end) and never
+# flashed to a board, so its budget is the whole slot after the header: 112 KiB - 512 B. (It was
+# 80 KiB, which the self-test's growth with each feature had nearly used up.)
+if(TJC_SELFTEST_IMAGE_FLASH_BUDGET EQUAL 81920)  # a build directory's cache: the old default
+  unset(TJC_SELFTEST_IMAGE_FLASH_BUDGET CACHE)
+endif()
+set(TJC_SELFTEST_IMAGE_FLASH_BUDGET 114176 CACHE STRING
     "Flash budget of the QEMU self-test image in bytes")
 
 # Startup, fault record, stack painting: compiled into every image.
