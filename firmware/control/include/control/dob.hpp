@@ -94,6 +94,7 @@ class DisturbanceObserver {
     step_ = unheld_step_ = nullptr;
   }
   void hold(S torque) noexcept { held_ = torque; }
+  S held() const noexcept { return held_; }
 
   S estimate() const noexcept { return estimate_; }
   bool saturated() const noexcept { return saturated_; }

@@ -100,12 +100,9 @@ class FrictionFeedforward {
     const S one = Ops::from_double(1.0);
     return clamp(velocity * inv_band_, -one, one) * coulomb_ + velocity * viscous_;
   }
-  // The feed-forward in the command the drive holds next (the observer takes it out then).
-  void hold(S ff) noexcept { last_ff_ = ff; }
-  S last() const noexcept { return last_ff_; }
-  // The drive is off: it holds no feed-forward, and the reference restarts from 0.
+  // The drive is off: the reference restarts from 0. (The feed-forward the drive holds is kept
+  // once, by the observer that takes it out: DisturbanceObserver::held().)
   void clear() noexcept {
-    last_ff_ = S{};
     last_ref_ = S{};
     deflection_rate_ = S{};
   }
@@ -117,7 +114,6 @@ class FrictionFeedforward {
   CoefOf<S> ref_rate_{};
   CoefOf<S> gear_{};
   CoefOf<S> keep_{};
-  S last_ff_{};
   S last_ref_{};
   S deflection_rate_{};  // n d'
 };

@@ -190,7 +190,6 @@ class JointController {
   [[gnu::noinline]] S with_feedforward(S dob_estimate, S torque_ref, S link_velocity_ref) noexcept {
     const S ff =
         feedforward_.torque(feedforward_.reference_velocity(torque_ref, link_velocity_ref));
-    feedforward_.hold(ff);
     dob_.hold(ff);  // the observer takes it out of the applied torque next period
     return dob_estimate + ff;
   }
@@ -224,7 +223,7 @@ class JointController {
   S compensation_nm() const noexcept {
     switch (compensation_) {
       case Compensation::dob:
-        return dob_.estimate() + feedforward_.last();
+        return dob_.estimate() + dob_.held();  // the feed-forward held: 0 without it
       case Compensation::friction:
         return friction_.compensation(motor_velocity_.velocity());
       case Compensation::none:
