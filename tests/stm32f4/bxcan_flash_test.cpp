@@ -5,6 +5,7 @@
 #include <array>
 #include <map>
 
+#include "fake_bxcan.hpp"
 #include "fake_registers.hpp"
 #include "hal/stm32f4/bxcan.hpp"
 #include "hal/stm32f4/flash.hpp"
@@ -21,20 +22,10 @@ namespace {
 static_assert(tjc::hal::CanPort<f4::BxCan<CanRegs>>);
 static_assert(tjc::hal::RecoverableCanPort<f4::BxCan<CanRegs>>);
 
-struct CanFixture {
-  FakeBus bus;
-  CanRegs can{};
-  bool acknowledges = true;
+struct CanFixture : tjc::test::FakeBxCan {
   CanFixture() {
-    bus.add_block(can, "CAN");
     can.MCR.value = f4::can::kMcrSleep;  // reset value: sleep
     can.MSR.value = f4::can::kMsrSlak;
-    can.TSR.value = f4::can::kTsrTmeAll;  // all mailboxes empty, CODE = 0
-    // INAK follows INRQ once the controller sees 11 recessive bits (instantly here).
-    bus.on_write(can.MCR, [this](uint32_t v) {
-      if (!acknowledges) return;
-      can.MSR.value = (v & f4::can::kMcrInrq) ? f4::can::kMsrInak : 0u;
-    });
   }
 };
 

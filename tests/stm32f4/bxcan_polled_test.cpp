@@ -9,6 +9,7 @@
 #include <deque>
 #include <vector>
 
+#include "fake_bxcan.hpp"
 #include "fake_registers.hpp"
 #include "hal/stm32f4/bxcan.hpp"
 #include "hal/stm32f4/bxcan_polled.hpp"
@@ -17,7 +18,6 @@
 namespace f4 = tjc::hal::stm32f4;
 using tjc::hal::CanFrame;
 using tjc::hal::CanStatus;
-using tjc::test::FakeBus;
 using tjc::test::FakeReg;
 using CanRegs = f4::CanBlock<FakeReg>;
 
@@ -26,17 +26,10 @@ namespace {
 static_assert(tjc::hal::CanPort<f4::PolledBxCan<f4::BxCan<CanRegs>>>);
 
 // CAN1 with a FIFO 0 of three messages: arrive() is a frame off the bus.
-struct FifoFixture {
-  FakeBus bus;
-  CanRegs can{};
+struct FifoFixture : tjc::test::FakeBxCan {
   std::deque<uint32_t> fifo;  // the data word of each stored message
   bool overrun = false;
   FifoFixture() {
-    bus.add_block(can, "CAN");
-    can.TSR.value = f4::can::kTsrTmeAll;
-    bus.on_write(can.MCR, [this](uint32_t v) {
-      can.MSR.value = (v & f4::can::kMcrInrq) ? f4::can::kMsrInak : 0u;
-    });
     bus.on_write(can.RF0R, [this](uint32_t v) {
       if (v & f4::can::kRfrFovr) overrun = false;  // rc_w1
       if ((v & f4::can::kRfrRfom) && !fifo.empty()) fifo.pop_front();
