@@ -177,8 +177,8 @@ foreach(kind fault command)
     LABELS "qemu;budget" TIMEOUT 10 FIXTURES_REQUIRED log_boot)
 endforeach()
 # The ticks with the friction feed-forward on (tune chooses it on about half the joints), every
-# kind together, against the same budget. Disabled while over it: 524 instructions at the last
-# measurement (docs/PERFORMANCE.md), about 41 more than the feed-forward off (its out-of-line
+# kind together, against the same budget. Disabled while over it: 523 instructions at the last
+# measurement (docs/PERFORMANCE.md), about 40 more than the feed-forward off (its out-of-line
 # step and the observer's held input); enable it once the path is under the budget.
 add_test(NAME qemu_tick_budget_m4f_float_real_drivers_friction_ff_tick
   COMMAND ${budget} --log ${logs}/qemu_stm32f405_boot.log

@@ -97,8 +97,10 @@ class FrictionFeedforward {
     return deflection_rate_ + link_velocity_ref * gear_;
   }
   S torque(S velocity) const noexcept {
-    const S one = Ops::from_double(1.0);
-    return clamp(velocity * inv_band_, -one, one) * coulomb_ + velocity * viscous_;
+    // clamp_symmetric: clamp(x, -1, 1) with one compare of |x| (the same values, NaN included).
+    bool beyond_band = false;
+    const S sign = clamp_symmetric(velocity * inv_band_, Ops::from_double(1.0), beyond_band);
+    return sign * coulomb_ + velocity * viscous_;
   }
   // The drive is off: the reference restarts from 0. (The feed-forward the drive holds is kept
   // once, by the observer that takes it out: DisturbanceObserver::held().)
