@@ -114,13 +114,14 @@ class Joint {
     const uint32_t dev = dt > period ? dt - period : period - dt;
     timing_.jitter_last_us = dev;
     if (dev > timing_.jitter_max_us) timing_.jitter_max_us = dev;
-    bool overrun = false;
+    // The overrun as its fault bit, the first of the tick's faults (no flag to test later).
+    uint32_t timing_faults = 0;
     if (dt > tuning_.overrun_us) {
       ++timing_.overruns;
-      overrun = true;
+      timing_faults = kFaultControlOverrun;
     }
     last_tick_us_ = now_us;
-    tick_body(motor_counts, link_code, torque_code, overrun);
+    tick_body(motor_counts, link_code, torque_code, timing_faults);
     if constexpr (hal::HasTickProbe<Hal>) hal_.tick_probe.actuated();
     if (commands_waiting_) [[unlikely]]
       apply_waiting_commands();
@@ -216,7 +217,8 @@ class Joint {
     checks_.rezero();
   }
 
-  enum class Run : uint8_t { unconfigured, first_tick, running, timing_suspended };
+  // 32 bits: an atomic byte's load is followed by a zero extension the compiler cannot drop.
+  enum class Run : uint32_t { unconfigured, first_tick, running, timing_suspended };
 
   // A clock that has them reads the low 32 bits itself (hal::LowWordClock).
   template <class Clock>
@@ -244,7 +246,7 @@ class Joint {
 
   // Inlined into tick(): one function, one prologue.
   [[gnu::always_inline]] void tick_body(int32_t motor_counts, uint32_t link_code,
-                                        int32_t torque_code, bool overrun) noexcept {
+                                        int32_t torque_code, uint32_t timing_faults) noexcept {
     // 2. Estimate: increments (wrap-safe), multi-turn angles, calibrated torque.
     const auto motor_delta = static_cast<int32_t>(static_cast<uint32_t>(motor_counts) -
                                                   static_cast<uint32_t>(last_motor_counts_));
@@ -279,7 +281,7 @@ class Joint {
     link_velocity_ = out.link_velocity_rad_s;
 
     // 5. Limits and faults.
-    uint32_t new_faults = 0;  // 32 bits while collecting: no narrowing after each bit
+    uint32_t new_faults = timing_faults;  // 32 bits while collecting: no narrowing after each bit
     if (Checks::abs(in.joint_torque_nm) > tuning_.max_torque) new_faults |= kFaultOverTorque;
     // Range checks on integers as one unsigned compare: x outside [lo, hi] <=> x - lo > hi - lo.
     if (static_cast<uint32_t>(torque_code) + tuning_.torque_code_bias > tuning_.torque_code_span) {
@@ -303,7 +305,9 @@ class Joint {
     new_faults |= checks_.check_control(
         tuning_, tick_count_, state_ == DriveState::enabled && mode_ == ControlMode::position,
         b.active(), in, controller_);
-    if (overrun) new_faults |= kFaultControlOverrun;
+    // Counted here, not with the snapshot: nothing below reads it, and the count need not live
+    // across the calls below (a spill and a reload in a fault's tick).
+    ++tick_count_;
     if ((new_faults & ~uint32_t{faults_}) != 0)
       raise_fault(static_cast<uint16_t>(new_faults),
                   in.link_angle_rad);  // latched ones change nothing
@@ -330,12 +334,8 @@ class Joint {
           drive_reply_invalid();
       }
     }
-    ++command_age_ticks_;
-    ++heartbeat_age_ticks_;
-
     // 7. Telemetry snapshot: what exists only in this tick; telemetry() reads the rest from the
     // members and converts.
-    ++tick_count_;
     snapshot_.torque_ref = out.torque_ref_nm;  // telemetry() shows 0 while the drive is off
     snapshot_.motor_torque = command;
     snapshot_.angle_ref = in.angle_ref_rad;  // the status bits: status(), from these values
@@ -359,7 +359,7 @@ class Joint {
     t.faults = faults_;
     t.status = status();
     t.last_sequence = static_cast<uint8_t>(last_sequence_);
-    t.command_age_ticks = command_age_ticks_;
+    t.command_age_ticks = command_age_ticks();
     t.refused_commands = refusals_.count;
     t.last_refused_id = refusals_.id;
     t.last_refused_length = refusals_.length;
@@ -433,8 +433,12 @@ class Joint {
   bool stale(uint8_t sequence) const noexcept { return sequence == last_sequence_; }
   void fresh_setpoint(uint8_t sequence) noexcept {
     last_sequence_ = sequence;
-    command_age_ticks_ = 0;
+    command_age_from_ = tick_count_;
   }
+  // The ticks since the last fresh setpoint / heartbeat (or the session's start): the tick count
+  // then kept instead of counting each tick (two increments fewer per tick).
+  uint32_t command_age_ticks() const noexcept { return tick_count_ - command_age_from_; }
+  uint32_t heartbeat_age_ticks() const noexcept { return tick_count_ - heartbeat_age_from_; }
 
   void hold_here() noexcept {
     angle_ref_ = link_angle();
@@ -448,11 +452,11 @@ class Joint {
   // age exceeds).
   void check_timeouts() noexcept {
     if (state_ == DriveState::enabled) {
-      if (command_age_ticks_ > tuning_.command_timeout_ticks) raise_fault(kFaultCommandTimeout);
+      if (command_age_ticks() > tuning_.command_timeout_ticks) raise_fault(kFaultCommandTimeout);
     } else if (state_ != DriveState::quick_stop) {
       return;
     }
-    if (heartbeat_age_ticks_ > tuning_.heartbeat_timeout_ticks) raise_fault(kFaultHeartbeatLoss);
+    if (heartbeat_age_ticks() > tuning_.heartbeat_timeout_ticks) raise_fault(kFaultHeartbeatLoss);
   }
 
   // Latches the bits. The fault that takes the joint into the fault state chooses the reaction
@@ -510,12 +514,12 @@ class Joint {
       hold_here();
       // A new session: the first setpoint is fresh whatever its number (telemetry keeps the last).
       last_sequence_ = static_cast<uint16_t>(kNoSequence | (last_sequence_ & 0xFFu));
-      command_age_ticks_ = 0;
-      heartbeat_age_ticks_ = 0;
+      command_age_from_ = tick_count_;
+      heartbeat_age_from_ = tick_count_;
     }
     if (next == DriveState::enabled && state_ == DriveState::quick_stop) {
       hold_here();
-      command_age_ticks_ = 0;
+      command_age_from_ = tick_count_;
     }
     if (next == DriveState::quick_stop) quick_stop_holding_ = false;
     state_ = next;
@@ -564,9 +568,9 @@ class Joint {
   int32_t last_motor_counts_ = 0;
   uint32_t last_link_code_ = 0;
   int32_t link_counts_ = 0;
-  uint32_t tick_count_ = 0;  // ticks run
-  uint32_t command_age_ticks_ = 0;
-  uint32_t heartbeat_age_ticks_ = 0;
+  uint32_t tick_count_ = 0;        // ticks run
+  uint32_t command_age_from_ = 0;  // tick_count_ when the command age was 0
+  uint32_t heartbeat_age_from_ = 0;
   uint16_t faults_ = 0;
   // The last accepted setpoint's sequence number in the low byte, kNoSequence set when none of this
   // session (no uint8_t then equals it: the stale test is one compare).
