@@ -8,6 +8,7 @@ add_executable(test_control
   fixed_point_reference_test.cpp
   fixed_point_test.cpp
   friction_feedforward_test.cpp
+  reference_feedforward_test.cpp
   math_test.cpp
   pi_test.cpp
   precision_test.cpp

@@ -149,6 +149,10 @@ void visit_fields(Visitor& top, SilConfig& c) {
       f.boolean("enabled", k.friction_ff.enabled);
       f.number("velocity_band_rad_s", k.friction_ff.velocity_band_rad_s, 1e-3, 1e4);
     });
+    s.section("reference_ff", [&](auto& f) {
+      f.boolean("enabled", k.reference_ff.enabled);
+      f.number("prefilter_time_constant_s", k.reference_ff.prefilter_time_constant_s, 1e-4, 1.0);
+    });
   });
   top.section("gains", [&](auto& s) {
     s.section("dob", [&](auto& g) { visit_gains(g, c.dob_gains); });

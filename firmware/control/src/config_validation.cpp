@@ -127,6 +127,9 @@ ConfigError validate(const ControllerConfig& c) noexcept {
   if (auto e = validate(c.dob, c.period_s)) return e;
   if (auto e = validate(c.pd)) return e;
   if (auto e = validate(c.friction_ff)) return e;
+  if (c.reference_ff.enabled) {
+    if (auto e = validate(c.reference_ff, c.period_s)) return e;
+  }
   return validate(c.friction);
 }
 

@@ -125,6 +125,12 @@ constexpr bool with_joint_field(Config& c, uint16_t id, F&& f) noexcept {
     case ParamId::friction_ff_velocity_band_rad_s:
       f(c.control.friction_ff.velocity_band_rad_s);
       return true;
+    case ParamId::reference_feedforward:
+      f(c.control.reference_ff.enabled);
+      return true;
+    case ParamId::reference_prefilter_s:
+      f(c.control.reference_ff.prefilter_time_constant_s);
+      return true;
     case ParamId::motor_encoder_inverted:
       f(c.control.motor_encoder_inverted);
       return true;

@@ -12,6 +12,7 @@
 #include "control/math.hpp"
 #include "control/pd_position_controller.hpp"
 #include "control/pi_controller.hpp"
+#include "control/reference_feedforward.hpp"
 #include "control/scalar.hpp"
 #include "control/velocity_estimator.hpp"
 
@@ -39,6 +40,9 @@ struct ControllerConfig {
   FrictionCompensatorConfig friction{};
   // With the DOB only: friction feed-forward from `friction`'s model (off by default).
   FrictionFeedforwardConfig friction_ff{};
+  // Any compensation: the reference through a prefilter and the locked joint's nominal model
+  // (2-DOF; off by default).
+  ReferenceFeedforwardConfig reference_ff{};
 };
 
 // Rejects anything non-finite, out of range or inconsistent, naming the field.
@@ -61,7 +65,7 @@ template <typename S>
 struct ControlOutput {
   S motor_torque_nm{};  // tau_m command, within the PI output limits
   S torque_ref_nm{};    // tau_r the torque loop tracked
-  S compensation_nm{};  // tau_e (DOB) or tau_F^ (friction), 0 for none
+  S compensation_nm{};  // tau_e (DOB) or tau_F^ (friction), 0 for none; + u_ff (reference_ff)
   S link_velocity_rad_s{};
   S motor_velocity_rad_s{};  // the friction compensator's input: 0 with the other compensations
   bool output_saturated = false;
@@ -79,6 +83,9 @@ class JointController {
   ConfigError configure(const ControllerConfig& config, const SpringGear& spring = {}) noexcept {
     if (const ConfigError e = validate(config)) return e;
     if (const ConfigError e = validate(spring)) return e;
+    if (config.reference_ff.enabled) {
+      if (const ConfigError e = validate_reference_spring(spring, config.period_s)) return e;
+    }
     compensation_ = config.compensation;
     torque_ref_limit_ = Ops::from_double(config.torque_ref_limit_nm);
     const double motor_rad_per_count = motor_sign(config) * 2.0 * kPi / config.motor_counts_per_rev;
@@ -88,9 +95,13 @@ class JointController {
     pd_.configure(config.pd);
     friction_.configure(config.friction);
     feedforward_.configure(config.friction_ff, config.friction, spring, config.period_s);
+    reference_.configure(design_reference_feedforward(
+        config.reference_ff, config.dob.nominal_inertia_kg_m2,
+        config.dob.nominal_damping_nm_s_per_rad, spring, config.period_s));
     path_ = path_of(config);
+    reference_on_ = config.reference_ff.enabled;
     dob_.configure(config.dob, dob_signals(config));
-    dob_.subtract_held(path_ == Path::dob_friction_ff);
+    dob_.subtract_held(subtracts_held(path_));
     motor_velocity_.configure(motor_rad_per_count, config.period_s, config.motor_velocity_filter_s);
     link_velocity_.configure(link_rad_per_count, config.period_s, config.link_velocity_filter_s);
     configured_ = true;
@@ -102,9 +113,9 @@ class JointController {
   // changed).
   static bool observer_unchanged(const ControllerConfig& next,
                                  const ControllerConfig& current) noexcept {
-    // The feed-forward switched on or off changes what the observer takes out of its input.
-    const bool next_ff = path_of(next) == Path::dob_friction_ff;
-    const bool current_ff = path_of(current) == Path::dob_friction_ff;
+    // A feed-forward switched on or off changes what the observer takes out of its input.
+    const bool next_ff = subtracts_held(path_of(next));
+    const bool current_ff = subtracts_held(path_of(current));
     return next.dob == current.dob && dob_signals(next) == dob_signals(current) &&
            next_ff == current_ff;
   }
@@ -116,12 +127,14 @@ class JointController {
     pd_ = prepared.pd_;
     friction_ = prepared.friction_;
     feedforward_ = prepared.feedforward_;
+    reference_ = prepared.reference_;
     if (!keep_observer) dob_ = prepared.dob_;
     motor_velocity_ = prepared.motor_velocity_;
     link_velocity_ = prepared.link_velocity_;
     torque_ref_limit_ = prepared.torque_ref_limit_;
     compensation_ = prepared.compensation_;
     path_ = prepared.path_;
+    reference_on_ = prepared.reference_on_;
     configured_ = prepared.configured_;
   }
 
@@ -134,6 +147,7 @@ class JointController {
     dob_.reset(applied_torque);
     dob_.hold(S{});
     feedforward_.clear();
+    reference_.clear();
     pi_.reset(compensation_ == Compensation::dob ? S{} : applied_torque);
   }
   // The drive comes back on after estimate() ran while it was off: the observer is live (it kept
@@ -142,6 +156,7 @@ class JointController {
   void resume() noexcept {
     pi_.reset_to_zero();
     feedforward_.clear();  // the drive held none, and the reference starts again from 0
+    reference_.clear();
     dob_.hold(S{});
   }
 
@@ -163,6 +178,7 @@ class JointController {
     // feed-forward out of the applied torque), so it estimates what the feed-forward leaves.
     const S dob_estimate = dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
     out.dob_saturated = dob_.saturated();
+    S tracked = out.torque_ref_nm;  // what the PI tracks: the prefiltered reference with 2-DOF
     switch (path_) {
       case Path::dob:
         out.compensation_nm = dob_estimate;
@@ -179,9 +195,12 @@ class JointController {
         break;
       case Path::none:
         break;
+      default:  // the reference feed-forward (2-DOF) with one of the above
+        out.compensation_nm = two_dof_step(mode, in, dob_estimate, out, tracked);
+        break;
     }
     // Torque loop.
-    const PiOutput<S> pi = pi_.step(out.torque_ref_nm - in.joint_torque_nm, out.compensation_nm);
+    const PiOutput<S> pi = pi_.step(tracked - in.joint_torque_nm, out.compensation_nm);
     out.motor_torque_nm = pi.total;
     out.output_saturated = pi.saturated;
     return out;
@@ -195,6 +214,32 @@ class JointController {
     feedforward_.hold(ff);
     dob_.hold(ff);  // the observer takes it out of the applied torque next period
     return ff;
+  }
+  // The 2-DOF paths, out of line for the same reason: the reference through the prefilter and the
+  // nominal model, then the compensation as on the 1-DOF path. The observer takes the spring part
+  // of the feed-forward out of its input (and the friction feed-forward, when on).
+  [[gnu::noinline]] S two_dof_step(LoopMode mode, const ControlInput<S>& in, S dob_estimate,
+                                   ControlOutput<S>& out, S& tracked) noexcept {
+    const S link_velocity_ref = mode == LoopMode::position ? in.velocity_ref_rad_s : S{};
+    const S ff = reference_.step(out.torque_ref_nm, link_velocity_ref);
+    tracked = reference_.filtered();
+    switch (path_) {
+      case Path::dob_2dof:
+        dob_.hold(reference_.spring_part());
+        return ff + dob_estimate;
+      case Path::dob_friction_ff_2dof: {
+        // At the model's motor velocity for tau_f (the same motion, without a second filter).
+        const S friction = feedforward_.torque(reference_.motor_velocity());
+        feedforward_.hold(friction);
+        dob_.hold(reference_.spring_part() + friction);
+        return ff + dob_estimate + friction;
+      }
+      case Path::friction_2dof:
+        out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
+        return ff + friction_.compensation(out.motor_velocity_rad_s);
+      default:
+        return ff;
+    }
   }
 
  public:
@@ -224,6 +269,12 @@ class JointController {
   bool dob_saturated() const noexcept { return dob_.saturated(); }
   // The last step's compensation_nm, from the state it left (the same value, computed again).
   S compensation_nm() const noexcept {
+    const S c = compensation_only();
+    return reference_on_ ? c + reference_.last() : c;
+  }
+
+ private:
+  S compensation_only() const noexcept {
     switch (compensation_) {
       case Compensation::dob:
         return dob_.estimate() + feedforward_.last();
@@ -234,23 +285,39 @@ class JointController {
     }
     return S{};
   }
-
- private:
   static double motor_sign(const ControllerConfig& config) noexcept {
     return config.motor_encoder_inverted ? -1.0 : 1.0;
   }
-  // What step() runs: the compensation, with the DOB with or without the friction feed-forward.
-  enum class Path : uint8_t { none, dob, friction, dob_friction_ff };
+  // What step() runs: the compensation, with the DOB with or without the friction feed-forward;
+  // the same four with the reference feed-forward (2-DOF).
+  enum class Path : uint8_t {
+    none,
+    dob,
+    friction,
+    dob_friction_ff,
+    none_2dof,
+    dob_2dof,
+    friction_2dof,
+    dob_friction_ff_2dof
+  };
   static Path path_of(const ControllerConfig& config) noexcept {
+    Path p = Path::none;
     switch (config.compensation) {
       case Compensation::dob:
-        return config.friction_ff.enabled ? Path::dob_friction_ff : Path::dob;
+        p = config.friction_ff.enabled ? Path::dob_friction_ff : Path::dob;
+        break;
       case Compensation::friction:
-        return Path::friction;
+        p = Path::friction;
+        break;
       case Compensation::none:
         break;
     }
-    return Path::none;
+    if (!config.reference_ff.enabled) return p;
+    return static_cast<Path>(static_cast<uint8_t>(p) + 4);
+  }
+  // The observer takes a held feed-forward out of the applied torque.
+  static bool subtracts_held(Path p) noexcept {
+    return p == Path::dob_friction_ff || p == Path::dob_2dof || p == Path::dob_friction_ff_2dof;
   }
   static DobSignals dob_signals(const ControllerConfig& config) noexcept {
     DobSignals signals;
@@ -274,7 +341,9 @@ class JointController {
   Compensation compensation_ = Compensation::dob;
   bool configured_ = false;
   Path path_ = Path::dob;
+  bool reference_on_ = false;
   FrictionFeedforward<S> feedforward_;  // last: see app::Joint's member order
+  ReferenceFeedforward<S> reference_;
 };
 
 }  // namespace tjc::control
