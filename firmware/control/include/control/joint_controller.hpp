@@ -156,7 +156,7 @@ class JointController {
   void resume() noexcept {
     pi_.reset_to_zero();
     feedforward_.clear();  // the drive held none, and the reference starts again from 0
-    reference_.clear();
+    if (reference_on_) reference_.clear();  // a test, not its stores, when off
     dob_.hold(S{});
   }
 
@@ -178,7 +178,6 @@ class JointController {
     // feed-forward out of the applied torque), so it estimates what the feed-forward leaves.
     const S dob_estimate = dob_.update(in.applied_motor_torque_nm, in.motor_counts_delta);
     out.dob_saturated = dob_.saturated();
-    S tracked = out.torque_ref_nm;  // what the PI tracks: the prefiltered reference with 2-DOF
     switch (path_) {
       case Path::dob:
         out.compensation_nm = dob_estimate;
@@ -195,12 +194,17 @@ class JointController {
         break;
       case Path::none:
         break;
-      default:  // the reference feed-forward (2-DOF) with one of the above
-        out.compensation_nm = two_dof_step(mode, in, dob_estimate, out, tracked);
-        break;
+      default:  // the reference feed-forward (2-DOF) with one of the above, and its PI
+        two_dof_step(out.torque_ref_nm, mode == LoopMode::position ? in.velocity_ref_rad_s : S{},
+                     in.motor_counts_delta, in.joint_torque_nm, dob_estimate);
+        out.compensation_nm = two_dof_.compensation;
+        out.motor_torque_nm = two_dof_.motor_torque;
+        out.motor_velocity_rad_s = two_dof_.motor_velocity;
+        out.output_saturated = two_dof_.saturated;
+        return out;
     }
     // Torque loop.
-    const PiOutput<S> pi = pi_.step(tracked - in.joint_torque_nm, out.compensation_nm);
+    const PiOutput<S> pi = pi_.step(out.torque_ref_nm - in.joint_torque_nm, out.compensation_nm);
     out.motor_torque_nm = pi.total;
     out.output_saturated = pi.saturated;
     return out;
@@ -215,31 +219,38 @@ class JointController {
     dob_.hold(ff);  // the observer takes it out of the applied torque next period
     return ff;
   }
-  // The 2-DOF paths, out of line for the same reason: the reference through the prefilter and the
-  // nominal model, then the compensation as on the 1-DOF path. The observer takes the spring part
-  // of the feed-forward out of its input (and the friction feed-forward, when on).
-  [[gnu::noinline]] S two_dof_step(LoopMode mode, const ControlInput<S>& in, S dob_estimate,
-                                   ControlOutput<S>& out, S& tracked) noexcept {
-    const S link_velocity_ref = mode == LoopMode::position ? in.velocity_ref_rad_s : S{};
-    const S ff = reference_.step(out.torque_ref_nm, link_velocity_ref);
-    tracked = reference_.filtered();
+  // The 2-DOF paths, out of line for the same reason, the torque loop included (the 1-DOF paths
+  // keep theirs as it was): the reference through the prefilter and the nominal model, then the
+  // compensation as on the 1-DOF path, and the PI on the prefiltered reference. The observer takes
+  // the spring part of the feed-forward out of its input (and the friction feed-forward, when on).
+  // Values in, the result in a member: nothing of the 1-DOF paths' locals escapes to memory.
+  [[gnu::noinline]] void two_dof_step(S torque_ref, S link_velocity_ref, int32_t motor_counts,
+                                      S joint_torque, S dob_estimate) noexcept {
+    const S ff = reference_.step(torque_ref, link_velocity_ref);
+    S compensation = ff;
+    S motor_velocity{};
     switch (path_) {
       case Path::dob_2dof:
         dob_.hold(reference_.spring_part());
-        return ff + dob_estimate;
+        compensation = ff + dob_estimate;
+        break;
       case Path::dob_friction_ff_2dof: {
         // At the model's motor velocity for tau_f (the same motion, without a second filter).
         const S friction = feedforward_.torque(reference_.motor_velocity());
         feedforward_.hold(friction);
         dob_.hold(reference_.spring_part() + friction);
-        return ff + dob_estimate + friction;
+        compensation = ff + dob_estimate + friction;
+        break;
       }
       case Path::friction_2dof:
-        out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
-        return ff + friction_.compensation(out.motor_velocity_rad_s);
+        motor_velocity = motor_velocity_.update(motor_counts);
+        compensation = ff + friction_.compensation(motor_velocity);
+        break;
       default:
-        return ff;
+        break;
     }
+    const PiOutput<S> pi = pi_.step(reference_.filtered() - joint_torque, compensation);
+    two_dof_ = {compensation, pi.total, motor_velocity, pi.saturated};
   }
 
  public:
@@ -344,6 +355,11 @@ class JointController {
   bool reference_on_ = false;
   FrictionFeedforward<S> feedforward_;  // last: see app::Joint's member order
   ReferenceFeedforward<S> reference_;
+  struct TwoDofResult {
+    S compensation, motor_torque, motor_velocity;
+    bool saturated;
+  };
+  TwoDofResult two_dof_{};  // two_dof_step()'s
 };
 
 }  // namespace tjc::control

@@ -96,14 +96,13 @@ class ReferenceFeedforward {
   S motor_velocity() const noexcept { return deflection_ * deflection_velocity_ + w_ * gear_; }
   S spring_part() const noexcept { return spring_part_; }
   S last() const noexcept { return last_; }
-  // The drive is off: the reference restarts from 0.
+  // The drive is off: the reference restarts from 0 (deflection_ and spring_part_ are set by the
+  // step before they are read).
   void clear() noexcept {
     x1_ = S{};
     x2_ = S{};
     z_ = S{};
     w_ = S{};
-    deflection_ = S{};
-    spring_part_ = S{};
     last_ = S{};
   }
 
