@@ -31,7 +31,8 @@ int main(int argc, char** argv) {
   const double ratios[5] = {50, 80, 100, 120, 160};
   std::printf(
       "| # | n | Jm | ks | kd | fric | off Nm | gain | err Jm %% | err ks %% | err n %% | err "
-      "Fc %% | err off Nm | os 0.2/2/5 Nm %% | peak dB | bw 0.5/0.2/2 Nm Hz (2 Nm bound) | "
+      "Fc %% | err off Nm | os 0.2/2/5 Nm %% (one record) | peak dB | bw 0.5/0.2/2 Nm Hz (2 Nm "
+      "bound) | "
       "paper RMS Nm | faults | robust os %% | compensation | pass |\n");
   std::printf(
       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
@@ -88,8 +89,9 @@ int main(int argc, char** argv) {
     bw02.push_back(v.bandwidth_hz[1]);
     // The compensation tune chose: the DOB, with the friction feed-forward (its Coulomb term's
     // scale on the identified one and its sign's band), or the friction compensator.
+    // With the reference feed-forward: "2-DOF tf ms".
     const commission::LoopController& k = c.tune.design.controller;
-    char comp[64];
+    char comp[96];
     if (!k.dob)
       std::snprintf(comp, sizeof comp, "friction");
     else if (k.friction_ff)
@@ -97,11 +99,17 @@ int main(int argc, char** argv) {
                     k.friction_ff_band_rad_s);
     else
       std::snprintf(comp, sizeof comp, "DOB");
+    if (k.reference_ff) {
+      const std::string one(comp);
+      std::snprintf(comp, sizeof comp, "%s, 2-DOF %.1f ms", one.c_str(), 1e3 * k.prefilter_s);
+    }
     std::printf(
-        " %+.1f | %+.1f | %+.1f | %+.0f | %+.3f | %.0f/%.0f/%.0f | %.1f | %.0f/%.0f/%.0f (%.0f) | "
+        " %+.1f | %+.1f | %+.1f | %+.0f | %+.3f | %.0f/%.0f/%.0f (%.0f/%.0f/%.0f) | %.1f | "
+        "%.0f/%.0f/%.0f (%.0f) | "
         "%.4f | %d%s%s | %.0f%s | %s | %s |\n",
         e_jm, e_ks, e_n, e_fc, e_off, v.overshoot_pct[0], v.overshoot_pct[1], v.overshoot_pct[2],
-        v.peak_db, v.bandwidth_hz[0], v.bandwidth_hz[1], v.bandwidth_hz[2], bound, v.paper_rms_nm,
+        v.single_overshoot_pct[0], v.single_overshoot_pct[1], v.single_overshoot_pct[2], v.peak_db,
+        v.bandwidth_hz[0], v.bandwidth_hz[1], v.bandwidth_hz[2], bound, v.paper_rms_nm,
         v.scenario_faults, v.faulted.empty() ? "" : " ", v.faulted.c_str(), v.robust_overshoot_pct,
         v.robust_stable ? "" : " unstable", comp, id_ok && ctl_ok ? "yes" : "no");
     std::fflush(stdout);

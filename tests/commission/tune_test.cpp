@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "commission/commission.hpp"
+#include "commission/experiment.hpp"
 #include "commission/report.hpp"
 #include "commission/tune.hpp"
 
@@ -131,6 +132,109 @@ TEST(Tune, TheFrictionFeedForwardLiftsTheSmallAmplitudeGainOnAJointWithTwiceTheF
   EXPECT_LT(off, 0.25);
   EXPECT_GT(on, 0.7);
   EXPECT_LT(on, 1.41);  // not bought with a resonance (3 dB)
+}
+
+// The reference feed-forward (2-DOF) in the loop model: the loop broken at the command is the
+// feedback's alone (margins and sensitivity unchanged, to the last bit of the transfer), the
+// closed loop is not.
+TEST(LoopModel, TheReferenceFeedForwardLeavesTheLoopGainAndMovesTheClosedLoop) {
+  const IdentifiedModel m = paper_model();
+  const LoopPlant plant = loop_plant_of(m, SensorScales{});
+  LoopController feedback;
+  feedback.kp = 0.02;
+  feedback.ki = 0.3;
+  const std::vector<LoopController> two_dof = reference_feedforward_variants(feedback, m);
+  ASSERT_EQ(two_dof.size(), 4u);
+  const std::vector<double> f = {1, 5, 12, 30, 60, 120, 300};
+  const auto a = loop_response(plant, feedback, f);
+  const auto b = loop_response(plant, two_dof[1], f);
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    EXPECT_NEAR(std::abs(a[i].loop_gain - b[i].loop_gain), 0.0, 1e-9 * std::abs(a[i].loop_gain));
+  }
+  const LoopAnalysis la = analyse(plant, feedback), lb = analyse(plant, two_dof[1]);
+  EXPECT_DOUBLE_EQ(la.phase_margin_deg, lb.phase_margin_deg);
+  EXPECT_DOUBLE_EQ(la.sensitivity_peak_db, lb.sensitivity_peak_db);
+  EXPECT_DOUBLE_EQ(la.noise_gain, lb.noise_gain);  // the sensor's noise sees the feedback only
+  // This slow feedback alone is a ~10 Hz loop; with the feed-forward the prefilter's ~50 Hz.
+  EXPECT_LT(la.bandwidth_hz, 20);
+  EXPECT_GT(lb.bandwidth_hz, 40);
+  EXPECT_LT(lb.overshoot_pct, 25);  // measured 18 %
+}
+
+// The SIL's joint without friction and sensor noise, the firmware tuned to its exact model with a
+// 2-DOF design: the loop model's closed loop is what the SIL measures (the sines' gains and the
+// step), and its noise gain is the true torque's noise per sensor noise that the SIL shows.
+TEST(LoopModel, ReproducesTheSilWithTheReferenceFeedForward) {
+  sil::SilConfig truth = sil::default_config();
+  sim::PlantParams& p = truth.plant;
+  p.friction.coulomb_nm = 0;
+  p.friction.viscous_nm_s_per_rad = 0;
+  p.friction.stribeck_nm = 0;
+  truth.torque_sensor.noise_std_nm = 0;
+  IdentifiedModel m = paper_model();
+  m.motor_inertia_kg_m2.value = p.motor_inertia_kg_m2;
+  m.motor_damping_nm_s_per_rad.value = p.motor_damping_nm_s_per_rad;
+  m.joint_stiffness_nm_per_rad.value = p.joint_stiffness_nm_per_rad;
+  m.joint_damping_nm_s_per_rad.value = p.joint_damping_nm_s_per_rad;
+  m.gear_ratio.value = p.gear_ratio;
+  m.coulomb_nm.value = 0;
+  m.torque_offset_nm.value = 0;
+  m.torque_gain.value = 1;
+  const SensorScales scales = scales_of(truth);
+  const LoopPlant plant = loop_plant_of(m, scales);
+  ASSERT_EQ(plant.drive_delay_ticks, truth.drive.delay_ticks);
+  Design d;
+  d.controller.kp = 0.02;
+  d.controller.ki = 0.3;
+  d.controller.nominal_inertia_kg_m2 = p.motor_inertia_kg_m2;
+  d.controller.nominal_damping_nm_s_per_rad = p.motor_damping_nm_s_per_rad;
+  d.controller = reference_feedforward_variants(d.controller, m)[1];
+  const app::JointConfig paper = sil::joint_config_for(truth, control::Compensation::dob);
+  const app::JointConfig fw = tuned_joint_config(paper, m, scales, d);
+  ASSERT_TRUE(fw.control.reference_ff.enabled);
+  const std::vector<double> f = {10, 30, 50};
+  const auto model = loop_response(plant, d.controller, f);
+  for (std::size_t i = 0; i < f.size(); ++i) {
+    const double sil_gain = sine_gain(truth, fw, 0.5, f[i]);
+    EXPECT_NEAR(sil_gain, std::abs(model[i].closed_loop), 0.03) << f[i] << " Hz";
+  }
+  const LoopAnalysis a = analyse(plant, d.controller);
+  EXPECT_NEAR(step_overshoot_pct(truth, fw, 2.0), a.overshoot_pct, 2.0);
+  // Noise: a zero reference, the sensor's noise on, the true torque's RMS after the start.
+  truth.torque_sensor.noise_std_nm = 0.05;
+  Experiment x;
+  x.duration_s = 2.0;
+  x.reference = [](double) { return 0.0; };
+  const ExperimentResult r = run_experiment(truth, fw, x);
+  ASSERT_FALSE(r.aborted) << r.problem;
+  double sq = 0;
+  int n = 0;
+  for (const RawTick& t : r.ticks) {
+    if (t.t_s < 0.2) continue;
+    sq += t.tau_true_nm * t.tau_true_nm;
+    ++n;
+  }
+  const double measured = std::sqrt(sq / n) / 0.05;
+  EXPECT_NEAR(measured, a.noise_gain, 0.15 * a.noise_gain) << measured;
+}
+
+// A 2-DOF design carries the prefilter and its switch to the firmware, for either compensation.
+TEST(Tune, TheReferenceFeedForwardReachesTheFirmware) {
+  const IdentifiedModel m = paper_model();
+  Design d;
+  d.controller = reference_feedforward_variants(d.controller, m).back();
+  const app::JointConfig base{};
+  app::JointConfig j = tuned_joint_config(base, m, SensorScales{}, d);
+  EXPECT_FALSE(app::validate(j));
+  EXPECT_TRUE(j.control.reference_ff.enabled);
+  EXPECT_DOUBLE_EQ(j.control.reference_ff.prefilter_time_constant_s, d.controller.prefilter_s);
+  EXPECT_DOUBLE_EQ(d.controller.reference_spring.stiffness_nm_per_rad, 52.846);
+  d.controller.dob = false;
+  j = tuned_joint_config(base, m, SensorScales{}, d);
+  EXPECT_TRUE(j.control.reference_ff.enabled);
+  EXPECT_EQ(j.control.compensation, control::Compensation::friction);
+  // The 1-DOF design leaves it off.
+  EXPECT_FALSE(tuned_joint_config(base, m, SensorScales{}, Design{}).control.reference_ff.enabled);
 }
 
 TEST(ModelToml, RoundTripsAndRejectsBadValues) {

@@ -93,18 +93,43 @@ IdentifyRun identify_on_sil(const sil::SilConfig& truth, const app::JointConfig&
   return run;
 }
 
-double step_overshoot_pct(const sil::SilConfig& truth, const app::JointConfig& fw, double step) {
-  Experiment x;
-  x.duration_s = 0.6;
-  x.reference = [step](double t) { return t >= 0.1 ? step : 0.0; };
-  x.seed_offset = 10;
-  const ExperimentResult r = run_experiment(truth, fw, x);
-  if (r.aborted) return std::numeric_limits<double>::infinity();
-  double peak = -1e300;
-  for (const RawTick& t : r.ticks) {
-    if (t.t_s >= 0.1) peak = std::max(peak, t.tau_true_nm);
+StepOvershoot step_overshoot(const sil::SilConfig& truth, const app::JointConfig& fw, double step,
+                             int records) {
+  StepOvershoot o;
+  std::vector<double> sum;
+  const auto overshoot = [step](const std::vector<double>& tau) {
+    double peak = -1e300;
+    for (double v : tau) peak = std::max(peak, v);
+    return std::max(0.0, 100.0 * (peak - step) / step);
+  };
+  for (int i = 0; i < records; ++i) {
+    Experiment x;
+    x.duration_s = 0.6;
+    x.reference = [step](double t) { return t >= 0.1 ? step : 0.0; };
+    // The first record is the one a single-record measurement always used (seed offset 10).
+    x.seed_offset = 10 + 100 * static_cast<uint64_t>(i);
+    const ExperimentResult r = run_experiment(truth, fw, x);
+    if (r.aborted) {
+      o.ensemble_pct = o.single_pct = std::numeric_limits<double>::infinity();
+      return o;
+    }
+    std::vector<double> tau;
+    for (const RawTick& t : r.ticks) {
+      if (t.t_s >= 0.1) tau.push_back(t.tau_true_nm);
+    }
+    if (i == 0) {
+      o.single_pct = overshoot(tau);
+      sum.assign(tau.size(), 0.0);
+    }
+    for (std::size_t k = 0; k < std::min(tau.size(), sum.size()); ++k) sum[k] += tau[k];
   }
-  return std::max(0.0, 100.0 * (peak - step) / step);
+  for (double& v : sum) v /= records;
+  o.ensemble_pct = overshoot(sum);
+  return o;
+}
+
+double step_overshoot_pct(const sil::SilConfig& truth, const app::JointConfig& fw, double step) {
+  return step_overshoot(truth, fw, step, kStepRecords).ensemble_pct;
 }
 
 double sine_gain(const sil::SilConfig& truth, const app::JointConfig& fw, double a, double f) {
@@ -175,7 +200,11 @@ Verification verify(const sil::SilConfig& truth, const app::JointConfig& fw,
                     const VerifyOptions& o) {
   Verification v;
   const double steps[3] = {0.2, 2.0, 5.0};
-  for (int i = 0; i < 3; ++i) v.overshoot_pct[i] = step_overshoot_pct(truth, fw, steps[i]);
+  for (int i = 0; i < 3; ++i) {
+    const StepOvershoot s = step_overshoot(truth, fw, steps[i], kStepRecords);
+    v.overshoot_pct[i] = s.ensemble_pct;
+    v.single_overshoot_pct[i] = s.single_pct;
+  }
   if (o.bandwidth) {
     const double amps[3] = {0.5, 0.2, 2.0};
     v.peak_db = -100;
@@ -258,7 +287,8 @@ void choose_on_sil(const sil::SilConfig& identified, const app::JointConfig& fir
   // The linear model knows no friction: check the best designs of each compensation in the SIL
   // on the identified joint (its Coulomb friction included): steps of 0.2, 2 and 5 Nm and the
   // small-amplitude gains at 40 and 35 Hz (and lower frequencies), the paper's sine. The best score
-  // wins: the smallest of those gains, less the overshoot beyond 15 %, a gain beyond 1.3 (a peak
+  // wins: the smallest of those gains, less the overshoot beyond 15 % (the ensemble average of 4
+  // steps: one record's peak is mostly the sensor's noise; 0.04 per %), a gain beyond 1.3 (a peak
   // near the 3 dB bound: an over-compensating feed-forward) and the paper-sine RMS beyond
   // 0.025 Nm.
   struct Scored {
@@ -267,7 +297,9 @@ void choose_on_sil(const sil::SilConfig& identified, const app::JointConfig& fir
   const auto evaluate = [&](const Design& d) {
     const app::JointConfig fw = tuned_joint_config(firmware, model, scales, d);
     double os = 0;
-    for (double step : {0.2, 2.0, 5.0}) os = std::max(os, step_overshoot_pct(identified, fw, step));
+    for (double step : {0.2, 2.0, 5.0}) {
+      os = std::max(os, step_overshoot(identified, fw, step, 4).ensemble_pct);
+    }
     // The bandwidth bounds' points, and lower frequencies on the way there (a feed-forward
     // whose sign comes late pushes against the motion there).
     double g_min = 1e300, g_max = 0;
@@ -285,7 +317,7 @@ void choose_on_sil(const sil::SilConfig& identified, const app::JointConfig& fir
       g_max = std::max(g_max, g);
     }
     const double rms = paper_rms_nm(identified, fw);
-    return Scored{std::min(g_min, 1.0) - std::max(0.0, os - 15.0) / 100.0 -
+    return Scored{std::min(g_min, 1.0) - std::max(0.0, os - 15.0) / 25.0 -
                       std::max(0.0, g_max - 1.3) - 10.0 * std::max(0.0, rms - 0.025),
                   os};
   };
@@ -299,9 +331,37 @@ void choose_on_sil(const sil::SilConfig& identified, const app::JointConfig& fir
   };
   int tried_dob = 0, tried_friction = 0;
   std::vector<std::pair<double, Design>> dob_designs;
+  // The 2-DOF designs, the quietest first: one per feedback gain and compensation (the quietest
+  // of its filters and prefilters), at most 8 of each compensation.
+  int tried_two_dof[2] = {0, 0};
+  std::vector<std::pair<bool, double>> seen;
+  std::vector<std::pair<double, Design>> two_dof_dob;
+  for (const Design& d : t->two_dof) {
+    const std::pair<bool, double> key{d.controller.dob, d.controller.kp};
+    if (std::find(seen.begin(), seen.end(), key) != seen.end()) continue;
+    int& tried = tried_two_dof[d.controller.dob ? 1 : 0];
+    if (tried >= 8) continue;
+    seen.push_back(key);
+    ++tried;
+    const Scored s = evaluate(d);
+    consider(d, s);
+    if (d.controller.dob) two_dof_dob.emplace_back(s.score, d);
+  }
+  // With the friction feed-forward: at small amplitude the friction is most of what the motor
+  // must overcome, and neither the model nor the observer (Q's lag) has it.
+  std::stable_sort(two_dof_dob.begin(), two_dof_dob.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  for (std::size_t i = 0; i < std::min<std::size_t>(4, two_dof_dob.size()); ++i) {
+    for (const LoopController& c :
+         friction_feedforward_variants(two_dof_dob[i].second.controller)) {
+      Design d = two_dof_dob[i].second;
+      d.controller = c;
+      consider(d, evaluate(d));
+    }
+  }
   for (const Design& d : t->feasible) {
     int& tried = d.controller.dob ? tried_dob : tried_friction;
-    if (tried >= 20) continue;
+    if (tried >= 12) continue;
     ++tried;
     const Scored s = evaluate(d);
     consider(d, s);

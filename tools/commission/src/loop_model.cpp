@@ -7,6 +7,8 @@
 #include <limits>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "control/reference_feedforward.hpp"
+
 namespace tjc::commission {
 
 namespace {
@@ -14,9 +16,11 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 using C = std::complex<double>;
 
-// The linear tick: state layout [th, w | drive delay line | u_prev, th_prev, sum | Q | Q/Pn].
+// The linear tick: state layout [th, w | drive delay line | u_prev, th_prev, sum | Q | Q/Pn |
+// the reference feed-forward's x1, x2, z and held spring part, when on].
 struct Layout {
   int delay, order;
+  bool reference_ff;
   int th() const { return 0; }
   int line(int i) const { return 2 + i; }
   int u_prev() const { return 2 + delay; }
@@ -24,7 +28,11 @@ struct Layout {
   int sum() const { return u_prev() + 2; }
   int torque_branch(int i) const { return u_prev() + 3 + i; }
   int velocity_branch(int i) const { return u_prev() + 3 + order + i; }
-  int size() const { return u_prev() + 3 + 2 * order; }
+  int x1() const { return u_prev() + 3 + 2 * order; }
+  int x2() const { return x1() + 1; }
+  int z() const { return x1() + 2; }
+  int held() const { return x1() + 3; }
+  int size() const { return x1() + (reference_ff ? 4 : 0); }
 };
 
 struct Discrete {
@@ -63,7 +71,15 @@ Discrete discretise(const LoopPlant& p, const LoopController& k) {
     inv.coeff[1] = k.nominal_inertia_kg_m2 / tau * velocity_per_count;
     qv = control::design_cascade(control::multiply(q, inv), order, tau, T);
   }
-  const Layout L{p.drive_delay_ticks, order};
+  const Layout L{p.drive_delay_ticks, order, k.reference_ff};
+  control::ReferenceFeedforwardDesign rf{};
+  if (k.reference_ff) {
+    control::ReferenceFeedforwardConfig rc;
+    rc.enabled = true;
+    rc.prefilter_time_constant_s = k.prefilter_s;
+    rf = control::design_reference_feedforward(
+        rc, k.nominal_inertia_kg_m2, k.nominal_damping_nm_s_per_rad, k.reference_spring, T);
+  }
   const int N = L.size();
   const double ks = p.stiffness_nm_per_rad, kd = p.damping_nm_s_per_rad;
   // One tick: next state, the torque measured and the command computed, for state x, reference r
@@ -74,9 +90,25 @@ Discrete discretise(const LoopPlant& p, const LoopController& k) {
     const double th = x(0), w = x(1);
     const double tau = (ks * th + kd * w) / n;
     double tau_e = 0;
+    // The reference feed-forward as control::ReferenceFeedforward::step computes it.
+    double tracked = r, ff = 0;
+    if (k.reference_ff) {
+      const double x1 = x(L.x1()) + (r - x(L.x1())) * rf.prefilter_gain;
+      const double d1 = x1 - x(L.x2());
+      const double x2 = x(L.x2()) + d1 * rf.prefilter_gain;
+      const double d2 = x2 - x(L.z());
+      const double z = x(L.z()) + d2 * rf.spring_gain;
+      const double spring_part = x2 * rf.inverse_gear;
+      ff = d1 * rf.rate + spring_part + d2 * rf.spring;
+      tracked = x2;
+      (*next)(L.x1()) = x1;
+      (*next)(L.x2()) = x2;
+      (*next)(L.z()) = z;
+      (*next)(L.held()) = k.dob ? spring_part : 0.0;
+    }
     if (k.dob) {
       const double counts = (th - x(L.th_prev())) / p.motor_rad_per_count;
-      double up_t = x(L.u_prev()), up_v = counts;
+      double up_t = x(L.u_prev()) - (k.reference_ff ? x(L.held()) : 0.0), up_v = counts;
       for (int i = 0; i < order; ++i) {
         const double ot = x(L.torque_branch(i)), ov = x(L.velocity_branch(i));
         const double nt = ot + (up_t - ot) * qt.section_gain;
@@ -88,10 +120,10 @@ Discrete discretise(const LoopPlant& p, const LoopController& k) {
         up_v = ov;
       }
     }
-    const double err = r - tau;
+    const double err = tracked - tau;
     const double sum = x(L.sum()) + err;
     (*next)(L.sum()) = sum;
-    const double u = k.kp * err + k.ki * T * sum + tau_e;
+    const double u = k.kp * err + k.ki * T * sum + tau_e + ff;
     const double down = open ? v : u;
     double held = down;
     if (L.delay > 0) {
@@ -146,6 +178,24 @@ std::vector<double> grid(double period_s) {
   constexpr int kPoints = 100;
   for (int i = 0; i < kPoints; ++i) f.push_back(lo * std::pow(hi / lo, i / (kPoints - 1.0)));
   return f;
+}
+
+// The sensor's noise n enters as the measured torque tau + n: its path to tau is the 1-DOF loop's
+// -tau / tau_ref (the feed-forward acts on the reference only). Parseval on the impulse response.
+double noise_gain(const LoopPlant& plant, const LoopController& controller) {
+  LoopController feedback = controller;
+  feedback.reference_ff = false;
+  const Discrete d = discretise(plant, feedback);
+  if (d.a.eigenvalues().cwiseAbs().maxCoeff() >= 1.0)
+    return std::numeric_limits<double>::infinity();
+  Eigen::VectorXd x = d.b;
+  double sq = 0;
+  for (int k = 0; k < 4000; ++k) {
+    const double y = d.c * x;
+    sq += y * y;
+    x = d.a * x;
+  }
+  return std::sqrt(sq);
 }
 
 }  // namespace
@@ -207,6 +257,7 @@ LoopAnalysis analyse(const LoopPlant& plant, const LoopController& controller) {
   } else {
     r.overshoot_pct = std::numeric_limits<double>::infinity();
   }
+  r.noise_gain = noise_gain(plant, controller);
   return r;
 }
 

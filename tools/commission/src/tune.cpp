@@ -16,7 +16,9 @@ struct Bounds {
   std::string failing;
 };
 
-Bounds check(const Design& d, const TuneOptions& o) {
+// `closed_loop`: the nominal closed-loop peak and step overshoot too (false: the margins and the
+// sensitivity alone, which the reference feed-forward does not change).
+Bounds check(const Design& d, const TuneOptions& o, bool closed_loop = true) {
   Bounds b{true, 1e9, ""};
   const auto bound = [&](double value, double limit, bool upper, const char* what) {
     const double s =
@@ -40,9 +42,25 @@ Bounds check(const Design& d, const TuneOptions& o) {
   bound(d.worst.phase_margin_deg, o.min_phase_margin_deg, false, "phase margin (deg)");
   bound(d.worst.gain_margin_db, o.min_gain_margin_db, false, "gain margin (dB)");
   bound(d.worst.sensitivity_peak_db, o.max_sensitivity_db, true, "sensitivity peak (dB)");
+  if (!closed_loop) return b;
   bound(d.nominal.closed_loop_peak_db, o.max_closed_loop_peak_db, true, "closed-loop peak (dB)");
   bound(d.nominal.overshoot_pct, o.max_overshoot_pct, true, "step overshoot (%)");
   return b;
+}
+
+// The reference feed-forward's step at the plant's Jm and ks moved by the verification's +-30 %
+// (the firmware's model stays the identified one): the worst linear overshoot.
+double robust_two_dof_overshoot(const LoopPlant& nominal, const LoopController& c) {
+  double worst = 0;
+  for (int i = 0; i < 4; ++i) {
+    LoopPlant p = nominal;
+    if (i < 2)
+      p.motor_inertia_kg_m2 *= i == 0 ? 0.7 : 1.3;
+    else
+      p.stiffness_nm_per_rad *= i == 2 ? 0.7 : 1.3;
+    worst = std::max(worst, analyse(p, c).overshoot_pct);
+  }
+  return worst;
 }
 
 }  // namespace
@@ -80,6 +98,21 @@ std::vector<LoopController> friction_feedforward_variants(const LoopController& 
   return v;
 }
 
+std::vector<LoopController> reference_feedforward_variants(const LoopController& d,
+                                                           const IdentifiedModel& m) {
+  std::vector<LoopController> v;
+  // tf: the prefilter's -3 dB point is 0.1 / tf, 68-34 Hz.
+  for (double tf : {0.0015, 0.002, 0.0025, 0.003}) {
+    LoopController c = d;
+    c.reference_ff = true;
+    c.prefilter_s = tf;
+    c.reference_spring = {m.gear_ratio.value, m.joint_stiffness_nm_per_rad.value,
+                          m.joint_damping_nm_s_per_rad.value};
+    v.push_back(c);
+  }
+  return v;
+}
+
 TuneResult tune(const IdentifiedModel& model, const SensorScales& scales, const TuneOptions& o) {
   TuneResult r;
   const LoopPlant nominal = loop_plant_of(model, scales);
@@ -98,6 +131,7 @@ TuneResult tune(const IdentifiedModel& model, const SensorScales& scales, const 
   const double kp40 = 2 * kPi * 40 * nominal.gear_ratio * nominal.motor_inertia_kg_m2 /
                       nominal.damping_nm_s_per_rad;
   std::vector<std::pair<double, Design>> scored;
+  std::vector<std::pair<double, Design>> two_dof;
   bool have = false;
   double best_score = -1e300;
   Bounds closest{false, -1e300, "no design evaluated"};
@@ -121,7 +155,9 @@ TuneResult tune(const IdentifiedModel& model, const SensorScales& scales, const 
   for (const Variant& var : variants) {
     const control::BinomialQShape q = var.q;
     const double fc = var.fc, jn = var.jn;
-    for (int i = 0; i < 10; ++i) {
+    // Down to ~0.1 kp40: a slow, quiet feedback is what the 2-DOF designs want (the tracking
+    // bandwidth is the feed-forward's); only they go below 0.3 kp40.
+    for (int i = o.reference_feedforward ? -3 : 0; i < 10; ++i) {
       const double kp = kp40 * 0.3 * std::pow(10.0 / 0.3, i / 9.0);
       for (double zero_rad_s : {3.0, 10.0, 30.0, 60.0}) {
         Design d;
@@ -135,7 +171,8 @@ TuneResult tune(const IdentifiedModel& model, const SensorScales& scales, const 
         d.nominal = analyse(nominal, d.controller);
         ++r.evaluated;
         d.worst = d.nominal;
-        Bounds b = check(d, o);
+        // The margins first: they hold for the 2-DOF variants below as they are.
+        Bounds b = check(d, o, false);
         if (b.ok) {
           for (const LoopPlant& c : corners) {
             const LoopAnalysis a = analyse(c, d.controller);
@@ -148,7 +185,27 @@ TuneResult tune(const IdentifiedModel& model, const SensorScales& scales, const 
             d.worst.overshoot_pct = std::max(d.worst.overshoot_pct, a.overshoot_pct);
             if (!d.worst.stable) break;
           }
-          b = check(d, o);
+          b = check(d, o, false);
+          if (b.ok && o.reference_feedforward) {
+            for (const LoopController& c : reference_feedforward_variants(d.controller, model)) {
+              Design v = d;
+              v.controller = c;
+              v.nominal = analyse(nominal, c);
+              ++r.evaluated;
+              v.worst.overshoot_pct = robust_two_dof_overshoot(nominal, c);
+              r.evaluated += 4;
+              const Bounds bv = check(v, o);
+              if (!bv.ok || v.worst.overshoot_pct > o.max_robust_two_dof_overshoot_pct) continue;
+              // The tracking bandwidth comes from the feed-forward: among those reaching the
+              // target (default 50 Hz), the quietest feedback.
+              const double target = o.bandwidth_hz > 0 ? o.bandwidth_hz : 50.0;
+              const double score = v.nominal.bandwidth_hz >= target
+                                       ? 1e3 - 1e3 * v.nominal.noise_gain
+                                       : v.nominal.bandwidth_hz - 1e3 * v.nominal.noise_gain;
+              two_dof.emplace_back(score, v);
+            }
+          }
+          if (b.ok) b = check(d, o);
         }
         if (!b.ok) {
           if (b.slack > closest.slack) closest = b;
@@ -168,13 +225,20 @@ TuneResult tune(const IdentifiedModel& model, const SensorScales& scales, const 
       }
     }
   }
+  const auto by_score = [](const auto& a, const auto& b) { return a.first > b.first; };
+  std::stable_sort(two_dof.begin(), two_dof.end(), by_score);
+  for (const auto& [score, d] : two_dof) r.two_dof.push_back(d);
+  if (!have && !two_dof.empty()) {
+    // Only 2-DOF designs meet the closed-loop bounds: the best of them.
+    have = true;
+    r.design = two_dof.front().second;
+  }
   if (!have) {
     r.failure = "no design meets every bound; the closest fails on " + closest.failing;
     return r;
   }
   r.ok = true;
-  std::stable_sort(scored.begin(), scored.end(),
-                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::stable_sort(scored.begin(), scored.end(), by_score);
   for (const auto& [score, d] : scored) r.feasible.push_back(d);
   if (o.bandwidth_hz > 0 && r.design.nominal.bandwidth_hz < o.bandwidth_hz) {
     char buf[160];
@@ -205,6 +269,8 @@ app::JointConfig tuned_joint_config(const app::JointConfig& base, const Identifi
   // The friction feed-forward: the identified Coulomb friction, scaled. No viscous term: the
   // DOB's nominal bm^ is the identified b (bm + viscous), so the observer would take a viscous
   // feed-forward out again.
+  k.reference_ff.enabled = d.controller.reference_ff;
+  k.reference_ff.prefilter_time_constant_s = d.controller.prefilter_s;
   k.friction_ff.enabled = d.controller.dob && d.controller.friction_ff;
   if (k.friction_ff.enabled) {
     k.friction_ff.velocity_band_rad_s = d.controller.friction_ff_band_rad_s;

@@ -25,13 +25,14 @@ IdentifyRun identify_on_sil(const sil::SilConfig& truth, const app::JointConfig&
 
 // Locked-link checks of a firmware configuration against the true joint.
 struct Verification {
-  double overshoot_pct[3] = {0, 0, 0};  // steps of 0.2, 2, 5 Nm
-  double bandwidth_hz[3] = {0, 0, 0};   // at 0.5, 0.2, 2 Nm amplitude
-  double peak_db = 0;                   // the largest closed-loop gain seen in those sweeps
-  double paper_rms_nm = 0;              // the paper's sine, tau_ref - tau_true
-  int scenario_faults = 0;              // of the six SIL scenarios, how many faulted
-  std::string faulted;                  // their names
-  double robust_overshoot_pct = 0;      // worst 2 Nm step with Jm, ks +-30 %
+  double overshoot_pct[3] = {0, 0, 0};         // steps of 0.2, 2, 5 Nm: the ensemble average's
+  double single_overshoot_pct[3] = {0, 0, 0};  // the same steps' first record alone
+  double bandwidth_hz[3] = {0, 0, 0};          // at 0.5, 0.2, 2 Nm amplitude
+  double peak_db = 0;                          // the largest closed-loop gain seen in those sweeps
+  double paper_rms_nm = 0;                     // the paper's sine, tau_ref - tau_true
+  int scenario_faults = 0;                     // of the six SIL scenarios, how many faulted
+  std::string faulted;                         // their names
+  double robust_overshoot_pct = 0;             // worst 2 Nm step with Jm, ks +-30 %
   bool robust_stable = true;
 };
 struct VerifyOptions {
@@ -41,8 +42,20 @@ struct VerifyOptions {
 };
 Verification verify(const sil::SilConfig& truth, const app::JointConfig& firmware,
                     const VerifyOptions& options = {});
-// One locked torque step's overshoot (% of the step) and one sine's gain (tau_true / reference).
+// A locked torque step's overshoot (% of the step). With sensor noise one record's peak is the
+// step response's plus the noise's largest excursion over the record (docs/CONTROL.md): the step
+// response is the ensemble average of `records` steps with different noise seeds, the overshoot
+// its peak; single_pct is the first record's peak alone (the measurement before the ensemble).
+struct StepOvershoot {
+  double ensemble_pct = 0;
+  double single_pct = 0;
+};
+inline constexpr int kStepRecords = 8;
+StepOvershoot step_overshoot(const sil::SilConfig& truth, const app::JointConfig& fw,
+                             double step_nm, int records);
+// step_overshoot(...).ensemble_pct with kStepRecords records.
 double step_overshoot_pct(const sil::SilConfig& truth, const app::JointConfig& fw, double step_nm);
+// One sine's gain (tau_true / reference).
 // The paper's experiment (position mode, free link): RMS of tau_ref - tau_true from t = 1 s.
 double paper_rms_nm(const sil::SilConfig& truth, const app::JointConfig& fw);
 double sine_gain(const sil::SilConfig& truth, const app::JointConfig& fw, double amplitude_nm,

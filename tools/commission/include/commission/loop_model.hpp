@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "control/cascade_design.hpp"
+#include "control/friction_compensator.hpp"
 
 namespace tjc::commission {
 
@@ -38,6 +39,13 @@ struct LoopController {
   bool friction_ff = false;
   double friction_ff_scale = 1.0;
   double friction_ff_band_rad_s = 5.0;
+  // The reference feed-forward (2-DOF, control::ReferenceFeedforward): the prefilter's tf and the
+  // firmware's spring model (the identified one; the plant may differ from it). It is in the
+  // model: the margins and the sensitivity (the loop broken at the command) do not depend on it,
+  // the closed loop, the bandwidth and the step do.
+  bool reference_ff = false;
+  double prefilter_s = 0.002;
+  control::SpringGear reference_spring{};
 };
 
 struct LoopAnalysis {
@@ -49,6 +57,9 @@ struct LoopAnalysis {
   double closed_loop_peak_db = 0;  // max |T| (tau / tau_ref)
   double bandwidth_hz = 0;         // first frequency where |T| < -3 dB
   double overshoot_pct = 0;        // linear step response
+  // RMS of the true torque per RMS of white torque-sensor noise (the feedback's complementary
+  // sensitivity, by Parseval): what the loop puts of the sensor's noise on the joint.
+  double noise_gain = 0;
 };
 
 LoopAnalysis analyse(const LoopPlant& plant, const LoopController& controller);

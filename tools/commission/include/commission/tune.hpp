@@ -21,6 +21,10 @@ struct TuneOptions {
   double max_overshoot_pct = 15;         // nominal, linear step
   double inertia_range = 0.5;            // robust over Jm (1 +- this)
   double stiffness_range = 0.3;          // and ks (1 +- this)
+  // Also design 2-DOF controllers (control::ReferenceFeedforward): every feedback meeting the
+  // margins with each prefilter, the closed-loop bounds on the 2-DOF response.
+  bool reference_feedforward = true;
+  double max_robust_two_dof_overshoot_pct = 25;  // linear, Jm or ks +-30 %
   bool coarse = false;  // a grid ~30x smaller (the tests, under the sanitizers too)
 };
 
@@ -37,6 +41,7 @@ struct TuneResult {
   std::string note;     // e.g. the target bandwidth was not reached
   int evaluated = 0;
   std::vector<Design> feasible;   // every design meeting the bounds, the best (by score) first
+  std::vector<Design> two_dof;    // the same with the reference feed-forward, the quietest first
   double sil_overshoot_pct = -1;  // the chosen design's worst step on the identified SIL joint
 };
 
@@ -45,6 +50,9 @@ LoopPlant loop_plant_of(const IdentifiedModel& m, const SensorScales& scales);
 // hold for each unchanged: the feed-forward is outside the loop); empty for a design without
 // the DOB.
 std::vector<LoopController> friction_feedforward_variants(const LoopController& dob_design);
+// The 2-DOF variants of a feedback design: the prefilter's tf, the spring model the identified one.
+std::vector<LoopController> reference_feedforward_variants(const LoopController& feedback,
+                                                           const IdentifiedModel& m);
 TuneResult tune(const IdentifiedModel& model, const SensorScales& scales, const TuneOptions& o);
 
 // The firmware configuration for the design: `base` (limits, safety, PD) with the PI, the DOB,
