@@ -12,6 +12,7 @@
 #include "control/math.hpp"
 #include "control/pd_position_controller.hpp"
 #include "control/pi_controller.hpp"
+#include "control/reference_feedforward.hpp"
 #include "control/scalar.hpp"
 #include "control/velocity_estimator.hpp"
 
@@ -39,6 +40,9 @@ struct ControllerConfig {
   FrictionCompensatorConfig friction{};
   // With the DOB only: friction feed-forward from `friction`'s model (off by default).
   FrictionFeedforwardConfig friction_ff{};
+  // Any compensation: the reference through a prefilter and the locked joint's nominal model
+  // (2-DOF; off by default).
+  ReferenceFeedforwardConfig reference_ff{};
 };
 
 // Rejects anything non-finite, out of range or inconsistent, naming the field.
@@ -61,7 +65,7 @@ template <typename S>
 struct ControlOutput {
   S motor_torque_nm{};  // tau_m command, within the PI output limits
   S torque_ref_nm{};    // tau_r the torque loop tracked
-  S compensation_nm{};  // tau_e (DOB) or tau_F^ (friction), 0 for none
+  S compensation_nm{};  // tau_e (DOB) or tau_F^ (friction), 0 for none; + u_ff (reference_ff)
   S link_velocity_rad_s{};
   S motor_velocity_rad_s{};  // the friction compensator's input: 0 with the other compensations
   bool output_saturated = false;
@@ -79,6 +83,9 @@ class JointController {
   ConfigError configure(const ControllerConfig& config, const SpringGear& spring = {}) noexcept {
     if (const ConfigError e = validate(config)) return e;
     if (const ConfigError e = validate(spring)) return e;
+    if (config.reference_ff.enabled) {
+      if (const ConfigError e = validate_reference_spring(spring, config.period_s)) return e;
+    }
     compensation_ = config.compensation;
     torque_ref_limit_ = Ops::from_double(config.torque_ref_limit_nm);
     const double motor_rad_per_count = motor_sign(config) * 2.0 * kPi / config.motor_counts_per_rev;
@@ -88,9 +95,13 @@ class JointController {
     pd_.configure(config.pd);
     friction_.configure(config.friction);
     feedforward_.configure(config.friction_ff, config.friction, spring, config.period_s);
+    reference_.configure(design_reference_feedforward(
+        config.reference_ff, config.dob.nominal_inertia_kg_m2,
+        config.dob.nominal_damping_nm_s_per_rad, spring, config.period_s));
     path_ = path_of(config);
+    reference_on_ = config.reference_ff.enabled;
     dob_.configure(config.dob, dob_signals(config));
-    dob_.subtract_held(path_ == Path::dob_friction_ff);
+    dob_.subtract_held(subtracts_held(path_));
     motor_velocity_.configure(motor_rad_per_count, config.period_s, config.motor_velocity_filter_s);
     link_velocity_.configure(link_rad_per_count, config.period_s, config.link_velocity_filter_s);
     configured_ = true;
@@ -102,9 +113,9 @@ class JointController {
   // changed).
   static bool observer_unchanged(const ControllerConfig& next,
                                  const ControllerConfig& current) noexcept {
-    // The feed-forward switched on or off changes what the observer takes out of its input.
-    const bool next_ff = path_of(next) == Path::dob_friction_ff;
-    const bool current_ff = path_of(current) == Path::dob_friction_ff;
+    // A feed-forward switched on or off changes what the observer takes out of its input.
+    const bool next_ff = subtracts_held(path_of(next));
+    const bool current_ff = subtracts_held(path_of(current));
     return next.dob == current.dob && dob_signals(next) == dob_signals(current) &&
            next_ff == current_ff;
   }
@@ -116,12 +127,14 @@ class JointController {
     pd_ = prepared.pd_;
     friction_ = prepared.friction_;
     feedforward_ = prepared.feedforward_;
+    reference_ = prepared.reference_;
     if (!keep_observer) dob_ = prepared.dob_;
     motor_velocity_ = prepared.motor_velocity_;
     link_velocity_ = prepared.link_velocity_;
     torque_ref_limit_ = prepared.torque_ref_limit_;
     compensation_ = prepared.compensation_;
     path_ = prepared.path_;
+    reference_on_ = prepared.reference_on_;
     configured_ = prepared.configured_;
   }
 
@@ -134,6 +147,7 @@ class JointController {
     dob_.reset(applied_torque);
     dob_.hold(S{});
     feedforward_.clear();
+    reference_.clear();
     pi_.reset(compensation_ == Compensation::dob ? S{} : applied_torque);
   }
   // The drive comes back on after estimate() ran while it was off: the observer is live (it kept
@@ -142,6 +156,7 @@ class JointController {
   void resume() noexcept {
     pi_.reset_to_zero();
     feedforward_.clear();  // the drive held none, and the reference starts again from 0
+    if (reference_on_) reference_.clear();  // a test, not its stores, when off
     dob_.hold(S{});
   }
 
@@ -176,6 +191,14 @@ class JointController {
     } else if (path_ == Path::friction) {
       out.motor_velocity_rad_s = motor_velocity_.update(in.motor_counts_delta);
       out.compensation_nm = friction_.compensation(out.motor_velocity_rad_s);
+    } else if (path_ != Path::none) {  // the reference feed-forward (2-DOF), its PI included
+      two_dof_step(out.torque_ref_nm, ff_velocity_ref, in.motor_counts_delta, in.joint_torque_nm,
+                   dob_estimate);
+      out.compensation_nm = two_dof_.compensation;
+      out.motor_torque_nm = two_dof_.motor_torque;
+      out.motor_velocity_rad_s = two_dof_.motor_velocity;
+      out.output_saturated = two_dof_.saturated;
+      return out;
     }
     // Torque loop.
     const PiOutput<S> pi = pi_.step(out.torque_ref_nm - in.joint_torque_nm, out.compensation_nm);
@@ -192,6 +215,38 @@ class JointController {
         feedforward_.torque(feedforward_.reference_velocity(torque_ref, link_velocity_ref));
     dob_.hold(ff);  // the observer takes it out of the applied torque next period
     return dob_estimate + ff;
+  }
+  // The 2-DOF paths, out of line for the same reason, the torque loop included (the 1-DOF paths
+  // keep theirs as it was): the reference through the prefilter and the nominal model, then the
+  // compensation as on the 1-DOF path, and the PI on the prefiltered reference. The observer takes
+  // the spring part of the feed-forward out of its input (and the friction feed-forward, when on).
+  // Values in, the result in a member: nothing of the 1-DOF paths' locals escapes to memory.
+  [[gnu::noinline]] void two_dof_step(S torque_ref, S link_velocity_ref, int32_t motor_counts,
+                                      S joint_torque, S dob_estimate) noexcept {
+    const S ff = reference_.step(torque_ref, link_velocity_ref);
+    S compensation = ff;
+    S motor_velocity{};
+    switch (path_) {
+      case Path::dob_2dof:
+        dob_.hold(reference_.spring_part());
+        compensation = ff + dob_estimate;
+        break;
+      case Path::dob_friction_ff_2dof: {
+        // At the model's motor velocity for tau_f (the same motion, without a second filter).
+        const S friction = feedforward_.torque(reference_.motor_velocity());
+        dob_.hold(reference_.spring_part() + friction);
+        compensation = ff + dob_estimate + friction;
+        break;
+      }
+      case Path::friction_2dof:
+        motor_velocity = motor_velocity_.update(motor_counts);
+        compensation = ff + friction_.compensation(motor_velocity);
+        break;
+      default:
+        break;
+    }
+    const PiOutput<S> pi = pi_.step(reference_.filtered() - joint_torque, compensation);
+    two_dof_ = {compensation, pi.total, motor_velocity, pi.saturated};
   }
 
  public:
@@ -221,9 +276,18 @@ class JointController {
   bool dob_saturated() const noexcept { return dob_.saturated(); }
   // The last step's compensation_nm, from the state it left (the same value, computed again).
   S compensation_nm() const noexcept {
+    const S c = compensation_only();
+    return reference_on_ ? c + reference_.last() : c;
+  }
+
+ private:
+  S compensation_only() const noexcept {
     switch (compensation_) {
       case Compensation::dob:
-        return dob_.estimate() + dob_.held();  // the feed-forward held: 0 without it
+        // The friction feed-forward held (0 without it); with the reference feed-forward the
+        // observer holds its spring part too, which is not compensation.
+        return dob_.estimate() +
+               (reference_on_ ? dob_.held() - reference_.spring_part() : dob_.held());
       case Compensation::friction:
         return friction_.compensation(motor_velocity_.velocity());
       case Compensation::none:
@@ -231,23 +295,39 @@ class JointController {
     }
     return S{};
   }
-
- private:
   static double motor_sign(const ControllerConfig& config) noexcept {
     return config.motor_encoder_inverted ? -1.0 : 1.0;
   }
-  // What step() runs: the compensation, with the DOB with or without the friction feed-forward.
-  enum class Path : uint8_t { dob, none, friction, dob_friction_ff };
+  // What step() runs: the compensation, with the DOB with or without the friction feed-forward;
+  // the same four with the reference feed-forward (2-DOF), 4 further (path_of adds 4).
+  enum class Path : uint8_t {
+    dob,
+    none,
+    friction,
+    dob_friction_ff,
+    dob_2dof,
+    none_2dof,
+    friction_2dof,
+    dob_friction_ff_2dof
+  };
   static Path path_of(const ControllerConfig& config) noexcept {
+    Path p = Path::none;
     switch (config.compensation) {
       case Compensation::dob:
-        return config.friction_ff.enabled ? Path::dob_friction_ff : Path::dob;
+        p = config.friction_ff.enabled ? Path::dob_friction_ff : Path::dob;
+        break;
       case Compensation::friction:
-        return Path::friction;
+        p = Path::friction;
+        break;
       case Compensation::none:
         break;
     }
-    return Path::none;
+    if (!config.reference_ff.enabled) return p;
+    return static_cast<Path>(static_cast<uint8_t>(p) + 4);
+  }
+  // The observer takes a held feed-forward out of the applied torque.
+  static bool subtracts_held(Path p) noexcept {
+    return p == Path::dob_friction_ff || p == Path::dob_2dof || p == Path::dob_friction_ff_2dof;
   }
   static DobSignals dob_signals(const ControllerConfig& config) noexcept {
     DobSignals signals;
@@ -271,7 +351,14 @@ class JointController {
   Compensation compensation_ = Compensation::dob;
   bool configured_ = false;
   Path path_ = Path::dob;
+  bool reference_on_ = false;
   FrictionFeedforward<S> feedforward_;  // last: see app::Joint's member order
+  ReferenceFeedforward<S> reference_;
+  struct TwoDofResult {
+    S compensation, motor_torque, motor_velocity;
+    bool saturated;
+  };
+  TwoDofResult two_dof_{};  // two_dof_step()'s
 };
 
 }  // namespace tjc::control
