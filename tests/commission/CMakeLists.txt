@@ -6,6 +6,7 @@ gtest_discover_tests(test_commission TEST_PREFIX "commission." PROPERTIES LABELS
 # Over the bus (--sil --over-bus: the CAN flow on the in-process bus) and from a recorded log.
 add_executable(test_commission_cli identify_cli_test.cpp)
 target_compile_definitions(test_commission_cli PRIVATE JOINTCTL="$<TARGET_FILE:jointctl>")
+target_include_directories(test_commission_cli PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_link_libraries(test_commission_cli PRIVATE GTest::gtest_main tjc_warnings)
 add_dependencies(test_commission_cli jointctl)
 gtest_discover_tests(test_commission_cli TEST_PREFIX "commission.cli."

@@ -2,7 +2,6 @@
 // CAN, on the in-process bus) and identify --from-log: the real binary, its files and its exit
 // status. The VM test (tests/commission/vm_commission.sh) runs the same flow over vcan.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -12,6 +11,8 @@
 #include <map>
 #include <sstream>
 #include <string>
+
+#include "run_command.hpp"
 
 namespace {
 
@@ -36,21 +37,10 @@ fs::path write(const std::string& name, const std::string& text) {
   return p;
 }
 
-struct Outcome {
-  int status;
-  std::string out;  // stdout and stderr
-};
+using tjc::test::Outcome;
 
 Outcome jointctl(const std::string& args) {
-  const std::string cmd = std::string(JOINTCTL) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  EXPECT_NE(pipe, nullptr);
-  std::string out;
-  char buf[4096];
-  size_t n = 0;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
-  const int raw = pclose(pipe);
-  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, out};
+  return tjc::test::run_command(std::string(JOINTCTL) + " " + args);
 }
 
 std::string read(const fs::path& p) {
@@ -286,6 +276,13 @@ TEST(CommissionOverBus, WritesTheTunedParametersUnlessDryRun) {
                " faults params --format toml");
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("parameters written"), std::string::npos) << r.out;
+  // calibrate ran first, the link in the fixture (its encoder not judged), and did not store.
+  const size_t cal = r.out.find(
+      "directions: motor encoder and torque sensor agree with the drive "
+      "(the link is locked");
+  ASSERT_NE(cal, std::string::npos) << r.out;
+  EXPECT_LT(cal, r.out.find("locked multisine 3-100 Hz")) << r.out;
+  EXPECT_NE(r.out.find("calibrate: written (not stored)"), std::string::npos) << r.out;
   // Kept only after a locked step on the joint with them: within 30 % (the SIL's joint: ~8 %).
   const size_t os = r.out.find("on the joint: 2 Nm locked step, overshoot ");
   ASSERT_NE(os, std::string::npos) << r.out;
@@ -297,6 +294,27 @@ TEST(CommissionOverBus, WritesTheTunedParametersUnlessDryRun) {
   const size_t at = after.find("gear_ratio = ");
   ASSERT_NE(at, std::string::npos) << after;
   EXPECT_NEAR(std::stod(after.substr(at + 13)), 80, 2.5) << after;
+  fs::remove_all(report);
+  fs::remove(plant);
+}
+
+// commission's calibrate step refuses a torque sensor that reads against the drive: nothing is
+// identified, nothing written.
+TEST(CommissionOverBus, StopsAtCalibrateWhenTheSensorsDisagree) {
+  const fs::path plant = write("inverted.toml", std::string(kLockedJoint) + "inverted = true\n");
+  const fs::path report = dir("inverted_report");
+  const Outcome r = jointctl("--sil 1 --plant " + plant.string() +
+                             " commission --over-bus --coarse --no-plots --report " +
+                             report.string() + " params --format toml");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("the torque sensor runs against the drive's torque: set "
+                       "torque_sensor_inverted = true"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("calibrate failed; nothing identified"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("locked multisine 3-100 Hz"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("directions disagree"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::is_empty(report));
   fs::remove_all(report);
   fs::remove(plant);
 }

@@ -121,8 +121,10 @@ DirectionResult judge_directions(const PulseDeltas& d, bool motor_inverted, bool
   };
   judge(d.motor_angle_rad, limits.min_motor_rad, motor_inverted, "the motor encoder",
         "motor_encoder_inverted", out.motor_ok);
-  judge(d.link_angle_rad, limits.min_link_rad, link_inverted, "the link encoder",
-        "link_encoder_inverted", out.link_ok);
+  if (!limits.link_locked) {
+    judge(d.link_angle_rad, limits.min_link_rad, link_inverted, "the link encoder",
+          "link_encoder_inverted", out.link_ok);
+  }
   judge(d.joint_torque_nm, limits.min_torque_nm, torque_inverted, "the torque sensor",
         "torque_sensor_inverted", out.torque_ok);
   if (!wrong.empty()) {

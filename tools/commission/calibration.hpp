@@ -67,6 +67,9 @@ struct PulseLimits {
   double min_motor_rad = 0.1;  // motor side
   double min_link_rad = 1e-3;
   double min_torque_nm = 0.1;
+  // The link is in its fixture (commission's calibrate, before the locked identification): the
+  // link encoder cannot move, its direction is not judged.
+  bool link_locked = false;
 };
 
 struct DirectionResult {

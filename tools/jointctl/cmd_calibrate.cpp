@@ -74,12 +74,17 @@ CLI::App* add_calibrate_command(CLI::App& app, CalibrateOptions& o) {
       ->capture_default_str();
   cmd->add_flag("--keep-link-zero", o.keep_link_zero,
                 "the link is not at its zero now: leave link_zero_offset_rad as it is");
+  cmd->add_flag("--link-locked", o.link_locked,
+                "the link is in its fixture: its encoder's direction is not checked and the "
+                "link zero is kept (commission runs calibrate so)");
   cmd->add_flag("--dry-run", o.dry_run, "measure and report; write and store nothing");
   cmd->add_flag("--no-store", o.no_store, "write the parameters but do not store them");
   return cmd;
 }
 
-int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
+int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& options) {
+  CalibrateOptions o = options;
+  if (o.link_locked) o.keep_link_zero = true;  // the fixture's angle is not the link's zero
   // 1. Only a joint with its drive off.
   const auto first = c.next_telemetry(node);
   if (!first) return say_error(first.error());
@@ -200,7 +205,11 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
              {"torque_stuck_change_nm", p::param_bits(0.0f)},
              {"torque_noise_limit_nm", p::param_bits(0.0f)},
              {"dob_fault_limit_nm", p::param_bits(0.0f)},
-             {"pi_output_min_nm", p::param_bits(0.0f)},
+             {"deflection_drift_nm", p::param_bits(0.0f)},
+             {"torque_gain_drift", p::param_bits(0.0f)},
+             // Locked, the spring must be unwound after the pulse (below): the loop may pull.
+             {"pi_output_min_nm",
+              p::param_bits(o.link_locked ? -static_cast<float>(o.pulse_nm) : 0.0f)},
              {"pi_output_max_nm", p::param_bits(static_cast<float>(o.pulse_nm))}}) {
       if (client::Status s = temp.set(name, bits); !s) return say_error(s.error());
     }
@@ -229,6 +238,28 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
     d.joint_torque_nm = mean_tail(rec.torque, 10) - rest_torque;
     d.link_angle_rad = mean_tail(rec.link, 10) - rest_link;
     d.motor_angle_rad = mean_tail(rec.motor, 1) - rest_motor;
+    // Locked, friction would hold the spring wound by up to n (Fc + Fs) once the drive is off,
+    // and the next rest record (identify's) would read that as the sensor's offset: the torque
+    // loop brings the joint torque back to what it read at rest first (the offset is not
+    // written yet: the reading's zero is the old one), 0.6 s.
+    if (o.link_locked && !faulted) {
+      const std::size_t until = rec.torque.size() + telemetry_for(0.6);
+      const uint64_t stop = c.bus().now_us() + 3'000'000;
+      while (rec.torque.size() < until && c.bus().now_us() < stop) {
+        if (client::Status s = c.torque(node, static_cast<float>(rest_torque)); !s)
+          return say_error(s.error());
+        if (c.bus().now_us() >= next_heartbeat) {
+          if (client::Status s = c.host_heartbeat(node); !s) return say_error(s.error());
+          next_heartbeat = c.bus().now_us() + 20'000;
+        }
+        c.listen(2'000);
+        const client::JointView& v = c.view(node);
+        if (v.fast && v.fast->state == p::State::fault) {
+          faulted = true;
+          break;
+        }
+      }
+    }
     // restore() waits for the link to come to rest (temporary_params.hpp).
     if (!temp.restore()) {
       std::fprintf(stderr,
@@ -248,13 +279,18 @@ int run_calibrate(JointClient& c, uint8_t node, const CalibrateOptions& o) {
   }
   std::printf("  pulse %.3g Nm for %.3g s: motor %+.4f rad, link %+.5f rad, torque %+.4f Nm\n",
               o.pulse_nm, o.pulse_s, d.motor_angle_rad, d.link_angle_rad, d.joint_torque_nm);
-  const commission::DirectionResult dirs =
-      commission::judge_directions(d, motor_inverted, link_inverted, now.torque_inverted);
+  commission::PulseLimits pulse_limits;
+  pulse_limits.link_locked = o.link_locked;
+  const commission::DirectionResult dirs = commission::judge_directions(
+      d, motor_inverted, link_inverted, now.torque_inverted, pulse_limits);
   if (!dirs.error.empty()) {
     std::fprintf(stderr, "jointctl: calibrate: %s; nothing written\n", dirs.error.c_str());
     return tools::kNegative;
   }
-  std::printf("  directions: motor encoder, link encoder and torque sensor agree with the drive\n");
+  std::printf(o.link_locked ? "  directions: motor encoder and torque sensor agree with the drive "
+                              "(the link is locked: its encoder is not checked)\n"
+                            : "  directions: motor encoder, link encoder and torque sensor agree "
+                              "with the drive\n");
 
   // 4. Write and store.
   if (o.dry_run) {

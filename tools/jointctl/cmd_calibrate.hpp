@@ -18,6 +18,7 @@ struct CalibrateOptions {
   double max_noise_nm = 0.2;    // torque reading's standard deviation at rest
   double max_drift_nm = 0.05;   // change of its mean across the rest window
   bool keep_link_zero = false;  // the link is not at its zero: leave link_zero_offset_rad
+  bool link_locked = false;     // the link in its fixture: link direction not checked, zero kept
   bool dry_run = false;         // measure and report; write and store nothing
   bool no_store = false;        // write, but do not store (a joint without storage: the SIL)
 };

@@ -9,6 +9,7 @@
 
 #include "app/joint_parameters.hpp"
 #include "can_replay/log_io.hpp"
+#include "cmd_calibrate.hpp"
 #include "commission/raw_stream.hpp"
 #include "commission/report.hpp"
 #include "exit_status.hpp"
@@ -506,6 +507,20 @@ std::optional<int> run_commission_on_bus(const CommissionArgs& a, const CLI::App
   const sil::SilConfig like = load_like(sil_config, &rc);
   if (rc != tools::kOk) return rc;
   commission::SensorScales scales = commission::scales_of(like);
+  if (commission) {
+    // 1. calibrate, as `jointctl calibrate --link-locked` (the link is already in the fixture):
+    // the torque sensor's offset at rest and the motor's and sensor's directions; a joint whose
+    // sensors disagree with the drive is refused before anything is identified.
+    CalibrateOptions co;
+    co.link_locked = true;
+    co.dry_run = a.dry_run;
+    co.no_store = !a.store;
+    std::fprintf(stderr, "commission: node %u: calibrate (link in the fixture) ...\n", node);
+    if (const int crc = run_calibrate(c, node, co); crc != tools::kOk) {
+      std::fprintf(stderr, "jointctl: commission: calibrate failed; nothing identified\n");
+      return crc;
+    }
+  }
   std::fprintf(stderr, "%s: node %u: rest, then a locked multisine (link in the fixture) ...\n",
                identify ? "identify" : "commission", node);
   BusRun bus = identify_on_bus(c, node, like, &scales);
