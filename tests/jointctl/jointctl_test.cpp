@@ -1,6 +1,5 @@
 // jointctl against simulated joints on the in-process bus (--sil): exit codes and output.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -10,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "run_command.hpp"
+
 namespace {
 
 // A file of this test process (ctest runs the tests in parallel, and other builds may too).
@@ -18,21 +19,10 @@ std::filesystem::path scratch(const std::string& name) {
          ("jointctl_test_" + std::to_string(::getpid()) + "_" + name);
 }
 
-struct Outcome {
-  int status;
-  std::string out;  // stdout and stderr
-};
+using tjc::test::Outcome;
 
 Outcome jointctl(const std::string& args) {
-  const std::string cmd = std::string(JOINTCTL) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  EXPECT_NE(pipe, nullptr);
-  std::string out;
-  char buf[4096];
-  size_t n = 0;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
-  const int raw = pclose(pipe);
-  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, out};
+  return tjc::test::run_command(std::string(JOINTCTL) + " " + args);
 }
 
 int count(const std::string& text, const std::string& what) {
@@ -134,15 +124,7 @@ std::vector<LogLine> read_log(const std::filesystem::path& path) {
 
 // can_replay's decode of a log (CSV on stdout), and its exit status (0: no error of any kind).
 Outcome decode(const std::filesystem::path& log) {
-  const std::string cmd = std::string(CAN_REPLAY) + " decode --quiet " + log.string();
-  FILE* pipe = popen(cmd.c_str(), "r");
-  EXPECT_NE(pipe, nullptr);
-  std::string out;
-  char buf[4096];
-  size_t n = 0;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
-  const int raw = pclose(pipe);
-  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, out};
+  return tjc::test::run_command(std::string(CAN_REPLAY) + " decode --quiet " + log.string(), false);
 }
 
 std::vector<std::string> csv_cells(const std::string& row) {

@@ -9,4 +9,4 @@ target_link_libraries(jointctl PRIVATE tjc_joint_transports tjc_dashboard tjc_ca
                       tjc_commission tjc_update CLI11::CLI11 tjc_warnings)
 # The identification report's plots (cmd_identify.cpp): one plotter process, spawned with an argv.
 target_compile_definitions(jointctl PRIVATE
-  TJC_IDENTIFY_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/tools/commission/plot_identify.py")
+  TJC_IDENTIFY_PLOT_SCRIPT="${PROJECT_SOURCE_DIR}/tools/plot/plot_identify.py")

@@ -3,7 +3,7 @@
 // with its link in the fixture, under a soft identification controller with the model-based fault
 // checks off (parameter writes, restored after); `identify --from-log FILE` fits such a record
 // read back from a candump log. The report's plots (--report DIR) come from
-// tools/commission/plot_identify.py.
+// tools/plot/plot_identify.py.
 #pragma once
 
 #include <CLI/CLI.hpp>

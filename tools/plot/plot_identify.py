@@ -7,32 +7,21 @@ residuals of both (residuals.png).
 usage: plot_identify.py --bode BODE.csv --time TIME.csv --out-dir DIR
 """
 import argparse
-import csv
 import os
-import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from plot_common import load_csv, plt, save
 
 BODE = ["f_hz", "measured_db", "measured_deg", "model_db", "model_deg", "error_pct"]
 TIME = ["t_s", "u_measured_nm", "u_model_nm"]
 
 
-def load(path, columns):
-    with open(path, newline="") as f:
-        reader = csv.reader(f)
-        header = next(reader, None)
-        if header != columns:
-            sys.exit(f"{path}: unexpected columns {header}")
-        cols = {name: [] for name in columns}
-        for row in reader:
-            for name, value in zip(columns, row):
-                cols[name].append(float(value))
-    if not cols[columns[0]]:
-        sys.exit(f"{path}: no rows")
-    return cols
+def measured_vs_model(ax, b, quantity, ylabel, labels=False):
+    """One Bode panel: the measured lines as dots, the model as a line."""
+    ax.semilogx(b["f_hz"], b[f"measured_{quantity}"], "o", ms=4,
+                label="measured (excitation lines)" if labels else None)
+    ax.semilogx(b["f_hz"], b[f"model_{quantity}"], "-", label="identified model" if labels else None)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, which="both", alpha=0.3)
 
 
 def main():
@@ -41,24 +30,16 @@ def main():
     ap.add_argument("--time", required=True)
     ap.add_argument("--out-dir", required=True)
     args = ap.parse_args()
-    b = load(args.bode, BODE)
-    t = load(args.time, TIME)
+    b = load_csv(args.bode, BODE)
+    t = load_csv(args.time, TIME)
 
     fig, (mag, ph) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    mag.semilogx(b["f_hz"], b["measured_db"], "o", ms=4, label="measured (excitation lines)")
-    mag.semilogx(b["f_hz"], b["model_db"], "-", label="identified model")
-    mag.set_ylabel("|tau / u| [dB]")
+    measured_vs_model(mag, b, "db", "|tau / u| [dB]", labels=True)
     mag.set_title("Locked joint: joint torque per motor torque")
     mag.legend(fontsize=8)
-    mag.grid(True, which="both", alpha=0.3)
-    ph.semilogx(b["f_hz"], b["measured_deg"], "o", ms=4)
-    ph.semilogx(b["f_hz"], b["model_deg"], "-")
-    ph.set_ylabel("phase [deg]")
+    measured_vs_model(ph, b, "deg", "phase [deg]")
     ph.set_xlabel("frequency [Hz]")
-    ph.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(args.out_dir, "bode.png"), dpi=100)
-    plt.close(fig)
+    save(fig, os.path.join(args.out_dir, "bode.png"))
 
     fig, ax = plt.subplots(figsize=(8, 3.5))
     ax.plot(t["t_s"], t["u_measured_nm"], lw=0.8, label="measured (drive reply)")
@@ -67,9 +48,7 @@ def main():
     ax.set_ylabel("motor torque [Nm]")
     ax.set_title("Time-domain fit, the last excitation period")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(os.path.join(args.out_dir, "time_fit.png"), dpi=100)
-    plt.close(fig)
+    save(fig, os.path.join(args.out_dir, "time_fit.png"))
 
     fig, (rt, rf) = plt.subplots(2, 1, figsize=(8, 5.5))
     resid = [m - p for m, p in zip(t["u_measured_nm"], t["u_model_nm"])]
@@ -81,9 +60,7 @@ def main():
     rf.set_xlabel("frequency [Hz]")
     rf.set_ylabel("|measured - model| / |model| [%]")
     rf.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(args.out_dir, "residuals.png"), dpi=100)
-    plt.close(fig)
+    save(fig, os.path.join(args.out_dir, "residuals.png"))
 
 
 if __name__ == "__main__":

@@ -6,29 +6,11 @@ link angle against its reference for position scenarios).
 usage: plot_sil.py --out OUT.png [--title T] LABEL=FILE.csv [LABEL=FILE.csv ...]
 """
 import argparse
-import csv
-import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from plot_common import load_csv, plt
 
 COLUMNS = ["t", "q", "q_ref", "dq", "theta_m", "tau", "tau_true", "tau_ref", "tau_m", "tau_e",
            "mode", "fault", "status"]
-
-
-def load(path):
-    with open(path, newline="") as f:
-        reader = csv.reader(f)
-        header = next(reader)
-        if header != COLUMNS:
-            sys.exit(f"{path}: unexpected columns {header}")
-        cols = {name: [] for name in header}
-        for row in reader:
-            for name, value in zip(header, row):
-                cols[name].append(float(value))
-    return cols
 
 
 def main():
@@ -42,7 +24,7 @@ def main():
     runs = []
     for spec in args.runs:
         label, _, path = spec.partition("=")
-        runs.append((label, load(path)))
+        runs.append((label, load_csv(path, COLUMNS)))
 
     position = any(max(abs(v) for v in d["q_ref"]) > 0 for _, d in runs)
     rows = len(runs) + 1 + (1 if position else 0)
