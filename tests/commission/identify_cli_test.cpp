@@ -298,6 +298,41 @@ TEST(CommissionOverBus, WritesTheTunedParametersUnlessDryRun) {
   fs::remove(plant);
 }
 
+// The rollback: a joint on which the tuned set fails its 2 Nm locked step gets its previous
+// parameters back. A load grabs the motor (0.2 Nm, a step at 8.5 s of the joint's time: after the
+// identification, which ends at ~8.1 s, and within the step check, 8.15-9.05 s): the tuned DOB's
+// bound trips. The parameters read back after the rollback are a fresh joint's but for the
+// offset calibrate wrote (calibrate is its own step and stays).
+TEST(CommissionOverBus, RestoresThePreviousParametersWhenTheStepFails) {
+  const fs::path plant =
+      write("grab.toml",
+            std::string(kLockedJoint) + "[plant.disturbance]\nstep_nm = 0.2\nstep_time_s = 8.5\n");
+  const fs::path report = dir("grab_report");
+  const Outcome r =
+      jointctl("--sil 1 --plant " + plant.string() +
+               " commission --over-bus --coarse --no-plots --report " + report.string());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("the tuned parameters fail on the joint (the joint faulted (dob_bound))"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("tuned parameters rolled back; read back, 0 differ from before"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("parameters written"), std::string::npos) << r.out;
+  const size_t code = r.out.find("offset code 0 -> ");
+  ASSERT_NE(code, std::string::npos) << r.out;
+  const int calibrated = std::stoi(r.out.substr(code + 17));
+  EXPECT_NEAR(calibrated * 50.0 / 32768, 0.4, 0.02);
+  std::string expected = fresh_params();
+  const std::string key = "torque_sensor_offset_code = ";
+  const size_t at = expected.find(key + "0 ");
+  ASSERT_NE(at, std::string::npos) << expected;
+  expected.replace(at + key.size(), 1, std::to_string(calibrated));
+  EXPECT_EQ(params_part(r.out), expected);
+  fs::remove_all(report);
+  fs::remove(plant);
+}
+
 // commission's calibrate step refuses a torque sensor that reads against the drive: nothing is
 // identified, nothing written.
 TEST(CommissionOverBus, StopsAtCalibrateWhenTheSensorsDisagree) {

@@ -10,6 +10,7 @@
 #include "app/joint_parameters.hpp"
 #include "can_replay/log_io.hpp"
 #include "cmd_calibrate.hpp"
+#include "cmd_params_toml.hpp"
 #include "commission/raw_stream.hpp"
 #include "commission/report.hpp"
 #include "exit_status.hpp"
@@ -391,8 +392,10 @@ client::Status locked_step(JointClient& c, uint8_t node, double step_nm, StepChe
     }
     c.listen(1'000);
     if (v.fast && v.fast->state == p::State::fault) {
-      out->problem = "the joint faulted (" +
-                     client::fault_names(v.fault_report ? v.fault_report->faults : 0) + ")";
+      c.listen(20'000);  // its fault_report or a telemetry_slow: the fault's name
+      const uint16_t faults =
+          v.fault_report ? v.fault_report->faults : (v.slow ? v.slow->faults : uint16_t{0});
+      out->problem = "the joint faulted (" + client::fault_names(faults) + ")";
     } else if (v.error_report && v.error_time_us >= start_us) {
       out->problem = "the joint refused a setpoint: " + client::describe(*v.error_report);
     } else if (v.fast &&
@@ -592,7 +595,28 @@ std::optional<int> run_commission_on_bus(const CommissionArgs& a, const CLI::App
                  step.problem.empty()
                      ? fmt("overshoot %.1f %% > %.0f %%", step.overshoot_pct, allowed).c_str()
                      : step.problem.c_str());
+    // A fault's reaction may hold the drive on (damp), and a write is refused then: the fault
+    // is named above; it is cleared so that the parameters can go back.
+    if (const client::JointView& v = c.view(node); v.fast && v.fast->state == p::State::fault) {
+      if (client::Status cs = c.clear_faults(node); !cs) return say(cs.error(), "commission");
+      std::printf("commission: the joint's faults cleared to restore its parameters\n");
+    }
     (void)tuned.restore();  // says which it could not
+    // Read back: every parameter as it was before the tuned set (the calibration stays), shown.
+    const auto after = read_config(c, node, like);
+    if (!after) return say(after.error(), "commission");
+    int differ = 0;
+    (void)write_differences(
+        *after, bus.board,
+        [&](const p::ParamInfo& info, uint32_t) {
+          std::fprintf(stderr, "jointctl: commission: %s was not restored\n",
+                       std::string(info.name).c_str());
+          return client::Status(client::Done{});
+        },
+        &differ);
+    std::printf("commission: %d tuned parameters rolled back; read back, %d differ from before:\n",
+                written, differ);
+    if (client::Status ps = print_params_toml(c, node); !ps) return say(ps.error(), "commission");
     return tools::kNegative;
   }
   tuned.keep();

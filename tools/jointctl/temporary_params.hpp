@@ -55,9 +55,10 @@ class TemporaryParams {
     }
     bool ok = true;
     for (auto it = saved_.rbegin(); it != saved_.rend(); ++it) {
-      if (!c_.set_param(node_, it->first, it->second)) {
+      if (const auto v = c_.set_param(node_, it->first, it->second); !v) {
         ok = false;
-        std::fprintf(stderr, "jointctl: %s: could not restore parameter %u\n", who_, it->first);
+        std::fprintf(stderr, "jointctl: %s: could not restore parameter %u: %s\n", who_, it->first,
+                     v.error().message.c_str());
       }
     }
     saved_.clear();
