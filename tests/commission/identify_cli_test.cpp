@@ -242,6 +242,102 @@ TEST(IdentifyOverBus, RefusesAJointWithItsDriveEnabled) {
   fs::remove(plant);
 }
 
+// The free-link experiment over the bus, its own run (the fixture removed), then the locked run
+// with its free.toml: the gear ratio from the encoders and the sensor's 4 % gain error from the
+// motor equation. Without it, n and ks absorb the gain (n 3.3 %, ks 7 % off here).
+TEST(IdentifyOverBus, TakesTheGearRatioFromAFreeLinkRun) {
+  const std::string joint =
+      "gear_ratio = 80\nmotor_inertia_kg_m2 = 4.33e-6\njoint_stiffness_nm_per_rad = 37.0\n"
+      "[torque_sensor]\noffset_nm = 0.4\ngain_error = 0.04\n";
+  const fs::path free_plant = write("free.toml", "[plant]\nlink_locked = false\n" + joint);
+  const fs::path locked_plant = write("locked2.toml", "[plant]\nlink_locked = true\n" + joint);
+  const fs::path free_dir = dir("free_run");
+  Outcome r = jointctl("--sil 1 --plant " + free_plant.string() +
+                       " identify --over-bus --link free --report " + free_dir.string() +
+                       " params --format toml");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("free multisine 2-20 Hz, peak 0.80 Nm"), std::string::npos) << r.out;
+  EXPECT_EQ(params_part(r.out), fresh_params());
+  EXPECT_TRUE(fs::exists(free_dir / "free.toml"));
+  EXPECT_FALSE(fs::exists(free_dir / "model.toml"));
+
+  const fs::path with = dir("with_free"), without = dir("without_free");
+  const fs::path log = scratch("locked2.log");
+  r = jointctl("--sil 1 --plant " + locked_plant.string() + " --record " + log.string() +
+               " identify --over-bus --no-plots --free " + (free_dir / "free.toml").string() +
+               " --report " + with.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto m = model_values(with / "model.toml");
+  EXPECT_NEAR(m.at("gear_ratio") / 80, 1, 0.005);
+  EXPECT_NEAR(m.at("torque_gain"), 1.04, 0.01);
+  EXPECT_NEAR(m.at("joint_stiffness_nm_per_rad") / 37, 1, 0.02);
+  EXPECT_NE(read(with / "model.toml").find("gear_ratio_from_encoders = true"), std::string::npos);
+  r = jointctl("--sil 1 --plant " + locked_plant.string() +
+               " identify --over-bus --no-plots --report " + without.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto g1 = model_values(without / "model.toml");
+  EXPECT_NEAR(g1.at("gear_ratio") / 80, 1.04, 0.01);
+  EXPECT_EQ(g1.at("torque_gain"), 1.0);
+  // The log of the locked run with the same free.toml: the same model.
+  const fs::path offline = dir("free_offline");
+  r = jointctl("identify --from-log " + log.string() + " --no-plots --free " +
+               (free_dir / "free.toml").string() + " --report " + offline.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto mo = model_values(offline / "model.toml");
+  for (const auto& [key, value] : m) EXPECT_NEAR(mo.at(key), value, 1e-7 * std::fabs(value)) << key;
+
+  // Another joint's free.toml (ks 52.8, not 37) is refused, nothing but report.md written.
+  const fs::path other = write("other.toml", "[plant]\nlink_locked = true\ngear_ratio = 80\n");
+  const fs::path mixed = dir("mixed");
+  r = jointctl("--sil 1 --plant " + other.string() + " identify --over-bus --no-plots --free " +
+               (free_dir / "free.toml").string() + " --report " + mixed.string());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("are they of one joint?"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(mixed / "model.toml"));
+  for (const fs::path& p : {free_dir, with, without, offline, mixed}) fs::remove_all(p);
+  for (const fs::path& p : {free_plant, locked_plant, log, other}) fs::remove(p);
+}
+
+// The free run's abort rules: a light link leaves the speed limit, then the window; the amplitude
+// is halved until it stays inside (each attempt from rest). A link in its fixture is refused,
+// and neither run leaves the joint other than it was.
+TEST(IdentifyOverBus, FreeRunKeepsTheLinkInItsBoundsAndRefusesALockedOne) {
+  const fs::path light = write("light.toml",
+                               "[plant]\nlink_locked = false\nlink_inertia_kg_m2 = 0.0002\n"
+                               "link_mass_kg = 0.01\n");
+  const fs::path report = dir("light_report");
+  Outcome r =
+      jointctl("--sil 1 --plant " + light.string() + " identify --over-bus --link free --report " +
+               report.string() + " faults params --format toml");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const size_t speed = r.out.find("peak 0.80 Nm, ");
+  const size_t window = r.out.find("peak 0.40 Nm, ");
+  ASSERT_NE(speed, std::string::npos) << r.out;
+  ASSERT_NE(window, std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("the link exceeded 3 rad/s", speed), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("the link left its window (+-0.5 rad)", window), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("peak 0.20 Nm, 4051 ticks enabled: fitted"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("node 1: disabled, faults: none"), std::string::npos) << r.out;
+  EXPECT_EQ(params_part(r.out), fresh_params());
+  fs::remove_all(report);
+
+  const fs::path locked = write("fixture.toml", "[plant]\nlink_locked = true\n");
+  const fs::path refused = dir("fixture_report");
+  r = jointctl("--sil 1 --plant " + locked.string() + " identify --over-bus --link free --report " +
+               refused.string());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("is it locked?"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("its parameters as before (read back)"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::is_empty(refused));
+  // In-process, --sil runs the free experiment itself.
+  r = jointctl("--sil 1 identify --link free --report " + refused.string());
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("are for the bus"), std::string::npos) << r.out;
+  fs::remove_all(refused);
+  fs::remove(light);
+  fs::remove(locked);
+}
+
 TEST(IdentifyFromLog, SaysWhatALogLacks) {
   // A log without the raw stream (telemetry only).
   const fs::path log = scratch("telemetry.log");

@@ -83,7 +83,15 @@ void add_commission_commands(CLI::App& app, CommissionArgs& a) {
                          "run everything, write nothing to the joint (--sil: only report.md)");
   a.commission->add_flag("--coarse", a.coarse, "tune on a ~30x smaller grid (a slow host)");
   a.commission->add_flag("--store", a.store, "over the bus: store the tuned parameters");
+  a.identify
+      ->add_option("--link", a.link,
+                   "over the bus: locked (the fixture on; the default) or free (the fixture "
+                   "removed: DIR/free.toml, the gear ratio from the encoders, for --free)")
+      ->check(CLI::IsMember({"locked", "free"}));
   for (CLI::App* sub : {a.identify, a.commission}) {
+    sub->add_option("--free", a.free_path,
+                    "over the bus or --from-log: an earlier `identify --link free` run's "
+                    "free.toml (n from the encoders, the sensor's gain from the motor equation)");
     sub->add_flag("--no-plots", a.no_plots, "report.md without its PNG plots");
     sub->add_flag("--over-bus", a.over_bus,
                   "with --sil: through the protocol as over CAN (rest and locked only)");
@@ -107,10 +115,10 @@ std::optional<int> run_commission_commands(const CommissionArgs& a, int sil,
   if (identify || commission) {
     // No output replaces an input (a log or configuration kept in the report folder).
     for (const char* name :
-         {"report.md", "model.toml", "tuned.toml", "summary.json", "identify_bode.csv",
+         {"report.md", "model.toml", "tuned.toml", "summary.json", "free.toml", "identify_bode.csv",
           "identify_time.csv", "bode.png", "time_fit.png", "residuals.png"}) {
-      if (std::string e = tools::check_not_an_input(a.report_dir + "/" + name,
-                                                    {a.from_log, sil_config, plant}, "--report");
+      if (std::string e = tools::check_not_an_input(
+              a.report_dir + "/" + name, {a.from_log, sil_config, plant, a.free_path}, "--report");
           !e.empty()) {
         std::fprintf(stderr, "jointctl: %s\n", e.c_str());
         return tools::kOutput;
@@ -122,6 +130,12 @@ std::optional<int> run_commission_commands(const CommissionArgs& a, int sil,
   }
   // Through the protocol: run in main's subcommand loop on its transport (run_commission_on_bus).
   if ((identify || commission) && (sil == 0 || a.over_bus)) return std::nullopt;
+  if ((identify || commission) && (a.link == "free" || !a.free_path.empty())) {
+    std::fprintf(stderr,
+                 "jointctl: --link free and --free are for the bus (CAN, or --sil with "
+                 "--over-bus): --sil runs the free experiment itself\n");
+    return tools::kUsage;
+  }
   if ((identify || commission) && (sil != 1 || node != 1)) {
     std::fprintf(stderr, "jointctl: commissioning takes one joint: --sil 1 (node 1)\n");
     return tools::kUsage;

@@ -19,11 +19,13 @@ struct CommissionArgs {
   std::string tuned_out;
   double bandwidth_hz = 0;
   bool dry_run = false;
-  std::string from_log;   // identify --from-log: a recorded candump log, no joint
-  bool no_plots = false;  // report.md without its PNGs (no plotter, e.g. in the VM)
-  bool over_bus = false;  // with --sil: through the protocol, as over CAN (cmd_identify.hpp)
-  bool coarse = false;    // tune on the small grid (a slow host: the VM)
-  bool store = false;     // commission over the bus: store the written parameters
+  std::string from_log;         // identify --from-log: a recorded candump log, no joint
+  bool no_plots = false;        // report.md without its PNGs (no plotter, e.g. in the VM)
+  bool over_bus = false;        // with --sil: through the protocol, as over CAN (cmd_identify.hpp)
+  bool coarse = false;          // tune on the small grid (a slow host: the VM)
+  bool store = false;           // commission over the bus: store the written parameters
+  std::string link = "locked";  // identify over the bus: which experiment (free: its own run)
+  std::string free_path;        // a free run's free.toml for the locked run (n from the encoders)
 };
 
 void add_commission_commands(CLI::App& app, CommissionArgs& args);

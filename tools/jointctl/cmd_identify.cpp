@@ -4,6 +4,7 @@
 #include <cmath>
 #include <complex>
 #include <cstdio>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -32,6 +33,9 @@ using commission::RawTick;
 constexpr size_t kRestTicks = 1000;    // 1 s at rest
 constexpr size_t kLockedTicks = 4000;  // 4 excitation periods
 constexpr double kLockedWindowRad = 0.02;
+// The free-link experiment's bounds (the in-process SIL's identify_on_sil uses the same).
+constexpr double kFreeWindowRad = 0.5;
+constexpr double kFreeVelocityRadS = 3.0;
 // Lost ticks are interpolated; more than this share of a record and the fit is refused.
 constexpr double kMaxFilled = 0.01;
 
@@ -119,13 +123,16 @@ client::Status write_differences(const app::JointConfig& from, const app::JointC
 struct BusRun {
   int rc = tools::kOk;  // a bus or joint error (the run did not finish)
   commission::IdentifyRun run;
+  commission::FreeFit free;  // free_link: the fit (run.id is not set)
   app::JointConfig board{};
 };
 
-// The rest and locked experiments on the joint. The joint is left disabled with its parameters
-// as they were.
+// The rest and then the locked (or, free_link, the free) experiments on the joint. The joint is
+// left disabled with its parameters as they were. `free`: an earlier free-link run's fit to
+// combine with the locked one (n from the encoders).
 BusRun identify_on_bus(JointClient& c, uint8_t node, const sil::SilConfig& like,
-                       commission::SensorScales* scales) {
+                       commission::SensorScales* scales, bool free_link,
+                       const commission::FreeFit* free) {
   BusRun out;
   const char* who = "identify";
   const auto first = c.next_telemetry(node);
@@ -230,11 +237,14 @@ BusRun identify_on_bus(JointClient& c, uint8_t node, const sil::SilConfig& like,
   run.log.push_back(fmt("rest: %.0f ticks, drive off: offset %.4f Nm, noise %.4f Nm",
                         static_cast<double>(rest_ticks.size()), rf.offset_nm.value, rf.noise_nm));
 
-  // 2. Locked multisines, halving the amplitude while the drive saturates.
+  // 2. Locked multisines, halving the amplitude while the drive saturates; or free ones, halving
+  // it while the drive saturates or the link leaves its window or speed.
   commission::LockedFit lf;
+  commission::FreeFit& ff = out.free;
   if (rf.problem.empty()) {
-    for (double peak = 4.0; peak >= 0.49; peak /= 2) {
-      const commission::Multisine ms = commission::locked_excitation(peak);
+    for (double peak = free_link ? 0.8 : 4.0; peak >= (free_link ? 0.19 : 0.49); peak /= 2) {
+      const commission::Multisine ms =
+          free_link ? commission::free_excitation(peak) : commission::locked_excitation(peak);
       if (s = c.select_mode(node, p::Mode::torque); !s) break;
       if (s = c.torque(node, 0.0f); !s) break;
       const size_t attempt_from = raw.ticks().size();
@@ -244,6 +254,7 @@ BusRun identify_on_bus(JointClient& c, uint8_t node, const sil::SilConfig& like,
       const uint64_t start_us = c.bus().now_us();
       uint64_t sent_for = ~uint64_t{0};
       problem.clear();
+      bool bounded = false;  // free: it left the window or speed (a smaller amplitude may not)
       s = collect(
           raw.seen() + kLockedTicks + 50,
           [&]() -> client::Status {
@@ -252,10 +263,21 @@ BusRun identify_on_bus(JointClient& c, uint8_t node, const sil::SilConfig& like,
               problem = "the joint faulted (" + client::fault_names(faults) + ")";
             } else if (v.error_report && v.error_time_us >= start_us) {
               problem = "the joint refused a setpoint: " + client::describe(*v.error_report);
-            } else if (v.fast && std::fabs(static_cast<double>(v.fast->link_angle_rad) - q0) >
-                                     kLockedWindowRad) {
+            } else if (v.fast && !free_link &&
+                       std::fabs(static_cast<double>(v.fast->link_angle_rad) - q0) >
+                           kLockedWindowRad) {
               problem = fmt("the link moved more than %.3g rad: it is not locked (fixture?)",
                             kLockedWindowRad);
+            } else if (v.fast && free_link &&
+                       std::fabs(static_cast<double>(v.fast->link_angle_rad) - q0) >
+                           kFreeWindowRad) {
+              problem = fmt("the link left its window (+-%.3g rad)", kFreeWindowRad);
+              bounded = true;
+            } else if (v.fast && free_link &&
+                       std::fabs(static_cast<double>(v.fast->link_velocity_rad_s)) >
+                           kFreeVelocityRadS) {
+              problem = fmt("the link exceeded %.3g rad/s", kFreeVelocityRadS);
+              bounded = true;
             }
             if (!problem.empty()) return client::Done{};
             // One setpoint per tick the joint has run, a tick ahead of it.
@@ -267,7 +289,7 @@ BusRun identify_on_bus(JointClient& c, uint8_t node, const sil::SilConfig& like,
           &problem);
       // Unload the spring before the drive goes off (friction would hold it wound, and the next
       // rest record would read the wound torque as the sensor's offset): zero torque for 0.3 s.
-      if (s && problem.empty()) {
+      if (s && problem.empty() && !free_link) {
         const uint64_t until = raw.seen() + 300;
         std::string late;
         s = collect(
@@ -276,22 +298,40 @@ BusRun identify_on_bus(JointClient& c, uint8_t node, const sil::SilConfig& like,
       (void)c.disable(node);
       c.listen(20'000);
       if (!s) break;
-      const std::vector<RawTick> locked = enabled_run(std::vector<RawTick>(
+      const std::vector<RawTick> record = enabled_run(std::vector<RawTick>(
           raw.ticks().begin() + static_cast<long>(attempt_from), raw.ticks().end()));
-      lf = fit_locked(commission::to_signals(locked, *scales), rf.offset_nm.value, ms);
-      if (!problem.empty()) lf.problem = problem;
-      if (const std::string lost =
-              filled_problem(raw.filled(), raw.ticks().size(), "rest and locked");
-          lf.problem.empty() && !lost.empty()) {
-        lf.problem = lost;
+      const commission::Signals sig = commission::to_signals(record, *scales);
+      std::string& why = free_link ? ff.problem : lf.problem;
+      if (free_link) {
+        ff = fit_free(sig, rf.offset_nm.value);
+      } else {
+        lf = fit_locked(sig, rf.offset_nm.value, ms);
       }
-      run.log.push_back(fmt("locked multisine 3-100 Hz, peak %.2f Nm, %.0f ticks enabled: ", peak,
-                            static_cast<double>(locked.size())) +
-                        (lf.problem.empty() ? "fitted" : lf.problem));
-      if (lf.problem.find("saturated") == std::string::npos || !problem.empty()) break;
+      if (!problem.empty()) why = problem;
+      if (const std::string lost = filled_problem(raw.filled(), raw.ticks().size(),
+                                                  free_link ? "rest and free" : "rest and locked");
+          why.empty() && !lost.empty()) {
+        why = lost;
+      }
+      run.log.push_back(fmt(free_link ? "free multisine 2-20 Hz, peak %.2f Nm, %.0f ticks enabled: "
+                                      : "locked multisine 3-100 Hz, peak %.2f Nm, %.0f ticks "
+                                        "enabled: ",
+                            peak, static_cast<double>(record.size())) +
+                        (why.empty() ? "fitted" : why));
+      if (!problem.empty() && !bounded) break;
+      if (why.find("saturated") == std::string::npos && !bounded) break;
+      // The next, smaller attempt starts with the link at rest.
+      const uint64_t give_up = c.bus().now_us() + 5'000'000;
+      uint64_t still_since = c.bus().now_us();
+      while (c.bus().now_us() < give_up && c.bus().now_us() - still_since < 100'000) {
+        if (client::Status hs = heartbeat(); !hs) break;
+        c.listen(5'000);
+        if (v.fast && std::fabs(static_cast<double>(v.fast->link_velocity_rad_s)) > 0.02)
+          still_since = c.bus().now_us();
+      }
     }
   } else {
-    lf.problem = "not run (the rest record is not usable)";
+    (free_link ? ff.problem : lf.problem) = "not run (the rest record is not usable)";
   }
   const bool restored = temp.restore();
   if (!s) {
@@ -331,11 +371,15 @@ BusRun identify_on_bus(JointClient& c, uint8_t node, const sil::SilConfig& like,
                                                    : std::string(p::to_string(now->state))) +
                     ", its parameters as before (read back)");
   raw.flush();
+  if (free_link) {
+    if (ff.problem.empty() && !rf.problem.empty()) ff.problem = "rest: " + rf.problem;
+    return out;
+  }
   const commission::RecordParts parts = commission::split_record(raw.ticks(), 200, 3000);
   if (rf.problem.empty() && lf.problem.empty() && parts.problem.empty()) {
-    run.id = commission::identify_locked(parts.rest, parts.locked, *scales);
+    run.id = commission::identify_locked(parts.rest, parts.locked, *scales, free);
   } else {
-    run.id = commission::combine(rf, lf, nullptr, *scales);
+    run.id = commission::combine(rf, lf, free, *scales);
   }
   return out;
 }
@@ -421,6 +465,44 @@ int write_text(const std::string& path, const std::string& text) {
     std::fprintf(stderr, "jointctl: %s\n", f.error().c_str());
     return tools::kOutput;
   }
+  return tools::kOk;
+}
+
+// --free FILE: the free run's fit (nullptr without one; *rc set when the file is refused).
+std::optional<commission::FreeFit> load_free(const std::string& path, int* rc) {
+  *rc = tools::kOk;
+  if (path.empty()) return std::nullopt;
+  std::string text;
+  commission::FreeFit f;
+  std::string e = tools::read_regular_file(path, tools::kMaxConfigBytes, &text);
+  if (e.empty()) e = commission::free_from_toml(text, path, &f);
+  if (!e.empty()) {
+    std::fprintf(stderr, "jointctl: --free: %s\n", e.c_str());
+    *rc = tools::kInput;
+    return std::nullopt;
+  }
+  return f;
+}
+
+// identify --link free: the fit, written to DIR/free.toml when it is usable.
+int write_free(const CommissionArgs& a, const BusRun& bus) {
+  const commission::FreeFit& f = bus.free;
+  if (!f.problem.empty()) {
+    std::fprintf(stderr, "jointctl: identify: free: %s\n", f.problem.c_str());
+    std::fprintf(stderr, "jointctl: identify: nothing written\n");
+    return tools::kNegative;
+  }
+  std::printf(
+      "free: gear ratio %.5g +- %.2g (from the encoders), g ks %.5g +- %.2g Nm/rad, g kd %.4g "
+      "Nm s/rad, the link over %.3f rad\n",
+      f.gear_ratio.value, f.gear_ratio.sigma, f.stiffness.value, f.stiffness.sigma, f.damping.value,
+      f.link_range_rad);
+  if (const int rc = write_text(a.report_dir + "/free.toml", commission::free_to_toml(f));
+      rc != tools::kOk) {
+    return rc;
+  }
+  std::printf("free fit: %s/free.toml (give it to the locked run: identify/commission --free)\n",
+              a.report_dir.c_str());
   return tools::kOk;
 }
 
@@ -510,6 +592,25 @@ std::optional<int> run_commission_on_bus(const CommissionArgs& a, const CLI::App
   const sil::SilConfig like = load_like(sil_config, &rc);
   if (rc != tools::kOk) return rc;
   commission::SensorScales scales = commission::scales_of(like);
+  const bool free_link = identify && a.link == "free";
+  const std::optional<commission::FreeFit> free = load_free(a.free_path, &rc);
+  if (rc != tools::kOk) return rc;
+  if (free_link && free) {
+    std::fprintf(stderr, "jointctl: identify: --link free makes the free fit; --free takes one\n");
+    return tools::kUsage;
+  }
+  if (free_link) {
+    // Its own run: the fixture must be off (the fit refuses a link that does not move, the
+    // locked run one that does), with nobody at a prompt to say so.
+    std::fprintf(stderr,
+                 "identify: node %u: rest, then a free multisine (the fixture removed; the link "
+                 "within +-%.2g rad and %.2g rad/s) ...\n",
+                 node, kFreeWindowRad, kFreeVelocityRadS);
+    const BusRun bus = identify_on_bus(c, node, like, &scales, true, nullptr);
+    if (bus.rc != tools::kOk) return bus.rc;
+    for (const auto& l : bus.run.log) std::printf("%s\n", l.c_str());
+    return write_free(a, bus);
+  }
   if (commission) {
     // 1. calibrate, as `jointctl calibrate --link-locked` (the link is already in the fixture):
     // the torque sensor's offset at rest and the motor's and sensor's directions; a joint whose
@@ -526,7 +627,7 @@ std::optional<int> run_commission_on_bus(const CommissionArgs& a, const CLI::App
   }
   std::fprintf(stderr, "%s: node %u: rest, then a locked multisine (link in the fixture) ...\n",
                identify ? "identify" : "commission", node);
-  BusRun bus = identify_on_bus(c, node, like, &scales);
+  BusRun bus = identify_on_bus(c, node, like, &scales, false, free ? &*free : nullptr);
   if (bus.rc != tools::kOk) return bus.rc;
   CommissionResult r;
   r.identify = bus.run;
@@ -595,13 +696,7 @@ std::optional<int> run_commission_on_bus(const CommissionArgs& a, const CLI::App
                  step.problem.empty()
                      ? fmt("overshoot %.1f %% > %.0f %%", step.overshoot_pct, allowed).c_str()
                      : step.problem.c_str());
-    // A fault's reaction may hold the drive on (damp), and a write is refused then: the fault
-    // is named above; it is cleared so that the parameters can go back.
-    if (const client::JointView& v = c.view(node); v.fast && v.fast->state == p::State::fault) {
-      if (client::Status cs = c.clear_faults(node); !cs) return say(cs.error(), "commission");
-      std::printf("commission: the joint's faults cleared to restore its parameters\n");
-    }
-    (void)tuned.restore();  // says which it could not
+    (void)tuned.restore();  // clears a fault first; says which it could not
     // Read back: every parameter as it was before the tuned set (the calibration stays), shown.
     const auto after = read_config(c, node, like);
     if (!after) return say(after.error(), "commission");
@@ -633,6 +728,8 @@ int run_identify_from_log(const CommissionArgs& a, uint8_t node, const std::stri
   const sil::SilConfig like = load_like(sil_config, &rc);
   if (rc != tools::kOk) return rc;
   commission::SensorScales scales = commission::scales_of(like);
+  const std::optional<commission::FreeFit> free = load_free(a.free_path, &rc);
+  if (rc != tools::kOk) return rc;
   can_log::LogReader reader;
   if (!reader.open_file(a.from_log)) {
     std::fprintf(stderr, "jointctl: identify: %s\n", reader.open_error().c_str());
@@ -680,7 +777,8 @@ int run_identify_from_log(const CommissionArgs& a, uint8_t node, const std::stri
              !lost.empty()) {
     r.problems.push_back("log: " + lost);
   } else {
-    r.identify.id = commission::identify_locked(parts.rest, parts.locked, scales);
+    r.identify.id =
+        commission::identify_locked(parts.rest, parts.locked, scales, free ? &*free : nullptr);
     r.problems = r.identify.id.problems;
     r.identify.log.push_back("from " + a.from_log + ": rest " + std::to_string(parts.rest.size()) +
                              " ticks, locked " + std::to_string(parts.locked.size()) + " ticks");

@@ -1,7 +1,8 @@
 // Parameters a command changes for an experiment (calibrate's pulse, identify's fit) and changes
 // back whatever happens after: restore() (or the destructor) disables the drive first (a write is
-// refused while it is on), waits for the link to come to rest, then writes the saved values, last
-// first.
+// refused while it is on), waits for the link to come to rest, clears a latched fault (its damp
+// reaction holds the drive on, and the writes would be refused), then writes the saved values,
+// last first.
 #pragma once
 
 #include <cmath>
@@ -52,6 +53,15 @@ class TemporaryParams {
       const client::JointView& v = c_.view(node_);
       if (v.fast && std::fabs(static_cast<double>(v.fast->link_velocity_rad_s)) > 0.02)
         still_since = c_.bus().now_us();
+    }
+    if (const client::JointView& v = c_.view(node_);
+        v.fast && v.fast->state == protocol::State::fault) {
+      const uint16_t faults =
+          v.fault_report ? v.fault_report->faults : (v.slow ? v.slow->faults : uint16_t{0});
+      if (c_.clear_faults(node_)) {
+        std::printf("%s: node %u's fault (%s) cleared to restore its parameters\n", who_, node_,
+                    client::fault_names(faults).c_str());
+      }
     }
     bool ok = true;
     for (auto it = saved_.rbegin(); it != saved_.rend(); ++it) {

@@ -73,7 +73,7 @@ IdentifyRun identify_on_sil(const sil::SilConfig& truth, const app::JointConfig&
   FreeFit ff;
   if (free_link) {
     for (double peak = 0.8; peak >= 0.19; peak /= 2) {
-      const Multisine ms = make_multisine(2, 20, 12, 1.0, peak);
+      const Multisine ms = free_excitation(peak);
       Experiment x;
       x.link_locked = false;
       x.duration_s = 4.0;

@@ -387,6 +387,17 @@ Identification combine(const RestFit& rest, const LockedFit& locked, const FreeF
   if (!rest.problem.empty()) id.problems.push_back("rest: " + rest.problem);
   if (!locked.problem.empty()) id.problems.push_back("locked: " + locked.problem);
   if (free != nullptr && !free->problem.empty()) id.problems.push_back("free: " + free->problem);
+  // Both records see the spring: g ks directly in the free one, g ks / n in the locked one. They
+  // disagree when the free record is another joint's (or the fixture slipped).
+  if (free != nullptr && id.problems.empty()) {
+    const double ratio = locked.spring.value * free->gear_ratio.value / free->stiffness.value;
+    if (!(std::fabs(ratio - 1.0) <= std::max(0.15, 3.0 * free->stiffness.relative()))) {
+      id.problems.push_back(
+          fmt("the free record's stiffness (g ks %.4g Nm/rad) is not the locked record's (%.4g): "
+              "are they of one joint?",
+              free->stiffness.value, locked.spring.value * free->gear_ratio.value));
+    }
+  }
   if (!id.problems.empty()) return id;
   IdentifiedModel& m = id.model;
   m.period_s = scales.period_s;

@@ -207,12 +207,16 @@ Multisine locked_excitation(double peak_nm) {
   return make_multisine(3, 100, 30, 1.0, peak_nm);
 }
 
+Multisine free_excitation(double peak_nm) {
+  return make_multisine(2, 20, 12, 1.0, peak_nm);
+}
+
 Identification identify_locked(const std::vector<RawTick>& rest, const std::vector<RawTick>& locked,
-                               const SensorScales& scales) {
+                               const SensorScales& scales, const FreeFit* free) {
   const RestFit rf = fit_rest(to_signals(rest, scales));
   const LockedFit lf =
       fit_locked(to_signals(locked, scales), rf.offset_nm.value, locked_excitation(1.0));
-  return combine(rf, lf, nullptr, scales);
+  return combine(rf, lf, free, scales);
 }
 
 }  // namespace tjc::commission

@@ -53,6 +53,70 @@ std::string model_to_toml(const IdentifiedModel& m) {
   return o.str();
 }
 
+namespace {
+struct FreeField {
+  const char* key;
+  Estimate FreeFit::*member;
+  const char* unit;
+};
+constexpr FreeField kFreeFields[] = {
+    {"gear_ratio", &FreeFit::gear_ratio, ""},
+    {"spring", &FreeFit::spring, "Nm/rad motor: g ks / n"},
+    {"stiffness", &FreeFit::stiffness, "Nm/rad: g ks"},
+    {"damping", &FreeFit::damping, "Nm s/rad: g kd"},
+};
+}  // namespace
+
+std::string free_to_toml(const FreeFit& f) {
+  std::ostringstream o;
+  o << "# The free-link fit (jointctl identify --link free): the gear ratio from the encoders and\n"
+       "# the spring with the sensor's gain g in it. Give it to the locked run: --free FILE.\n"
+       "[free]\nlink_range_rad = "
+    << num(f.link_range_rad) << "\n";
+  for (const FreeField& k : kFreeFields) {
+    const Estimate& e = f.*k.member;
+    o << "\n[free." << k.key << "]\nvalue = " << num(e.value) << "\nsigma = " << num(e.sigma)
+      << (k.unit[0] ? std::string("  # ") + k.unit : std::string()) << "\n";
+  }
+  return o.str();
+}
+
+std::string free_from_toml(const std::string& text, const std::string& file, FreeFit* out) {
+  toml::table t;
+  try {
+    t = toml::parse(text, file);
+  } catch (const toml::parse_error& e) {
+    return file + ": " + std::string(e.description());
+  }
+  const auto* table = t["free"].as_table();
+  if (table == nullptr) return file + ": no [free] table (identify --link free's free.toml)";
+  const toml::node_view<const toml::node> fv{table};
+  FreeFit f;
+  const auto number = [&](const toml::node_view<const toml::node>& n, const std::string& key,
+                          double lo, double hi, double* v) -> std::string {
+    const auto x = n.value<double>();
+    if (!x || !std::isfinite(*x) || *x < lo || *x > hi) {
+      return file + ": free." + key + " must be a number in [" + num(lo) + ", " + num(hi) + "]";
+    }
+    *v = *x;
+    return {};
+  };
+  if (auto e = number(fv["link_range_rad"], "link_range_rad", 0, 10, &f.link_range_rad); !e.empty())
+    return e;
+  for (const FreeField& k : kFreeFields) {
+    Estimate& e = f.*k.member;
+    const std::string key = k.key;
+    // The gear ratio and both stiffnesses are positive (fit_free refuses the record otherwise).
+    const double lo = key == "damping" ? -1e6 : 1e-9;
+    if (auto err = number(fv[key]["value"], key + ".value", lo, 1e6, &e.value); !err.empty())
+      return err;
+    if (auto err = number(fv[key]["sigma"], key + ".sigma", 0, 1e6, &e.sigma); !err.empty())
+      return err;
+  }
+  *out = f;
+  return {};
+}
+
 std::string model_from_toml(const std::string& text, const std::string& file,
                             IdentifiedModel* out) {
   toml::table t;

@@ -61,12 +61,14 @@ struct RecordParts {
 RecordParts split_record(const std::vector<RawTick>& ticks, size_t min_rest_ticks,
                          size_t min_locked_ticks);
 
-// The excitation `jointctl identify` uses on a locked link (the fit needs its lines only).
+// The excitations `jointctl identify` uses on a locked link (the fit needs its lines only) and on
+// a free one.
 Multisine locked_excitation(double peak_nm);
+Multisine free_excitation(double peak_nm);
 
-// Rest and locked records to an identification (no free-link record: the gear ratio from the
-// motor equation with the sensor gain taken as 1).
+// Rest and locked records to an identification; `free`: an earlier free-link run's fit (null:
+// the gear ratio from the motor equation with the sensor gain taken as 1).
 Identification identify_locked(const std::vector<RawTick>& rest, const std::vector<RawTick>& locked,
-                               const SensorScales& scales);
+                               const SensorScales& scales, const FreeFit* free = nullptr);
 
 }  // namespace tjc::commission

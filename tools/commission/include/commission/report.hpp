@@ -12,6 +12,11 @@ std::string model_to_toml(const IdentifiedModel& m);
 // Empty on success, else what is wrong (key, value) in `file`.
 std::string model_from_toml(const std::string& text, const std::string& file, IdentifiedModel* m);
 
+// The free-link run's fit (`jointctl identify --link free`: DIR/free.toml), for a later locked
+// run's --free. from_toml: empty on success, else what is wrong in `file`.
+std::string free_to_toml(const FreeFit& f);
+std::string free_from_toml(const std::string& text, const std::string& file, FreeFit* f);
+
 // `like`: the SIL configuration the tuned one is based on (sensors, limits, PD gains). The
 // result loads with `joint_sil --config`; its plant is the identified joint.
 std::string tuned_to_toml(const sil::SilConfig& like, const IdentifiedModel& m, const Design& d);
