@@ -380,6 +380,9 @@ class JointObserverAcrossWritesTest : public JointTest {
   // The estimate at the enable after 300 accelerating ticks with `id` written at tick 290,
   // relative to the converged value (1 = converged).
   double estimate_after_writing(protocol::ParamId id, float value) {
+    return estimate_after_writing(id, protocol::ParamType::float32, std::bit_cast<uint32_t>(value));
+  }
+  double estimate_after_writing(protocol::ParamId id, protocol::ParamType type, uint32_t bits) {
     const app::JointConfig config = test_config();
     const double rad_per_count = 2.0 * M_PI / config.control.motor_counts_per_rev;
     const double a = rad_per_count / (1e-3 * 1e-3);
@@ -392,8 +395,8 @@ class JointObserverAcrossWritesTest : public JointTest {
       if (i == 290) {
         Command w{Command::Kind::write_parameter};
         w.param_id = static_cast<uint16_t>(id);
-        w.param_type = protocol::ParamType::float32;
-        w.param_bits = std::bit_cast<uint32_t>(value);
+        w.param_type = type;
+        w.param_bits = bits;
         EXPECT_TRUE(joint.submit(w));
       }
       joint.tick();
@@ -419,6 +422,33 @@ TEST_F(JointObserverAcrossWritesTest, AWriteElsewhereKeepsTheObserverConverged) 
 TEST_F(JointObserverAcrossWritesTest, AWriteOfItsFilterRedesignsItAndItStartsOver) {
   const double r = estimate_after_writing(protocol::ParamId::dob_filter_time_constant_s, 0.004f);
   EXPECT_GT(std::abs(r - 1.0), 0.2) << "10 ticks after the restart it is not where it was";
+}
+
+// Switching the friction feed-forward changes what the observer takes out of its input (the
+// applied torque minus the feed-forward): the write redesigns it and it starts over, the same as a
+// write of its filter. The feed-forward's velocity band is not the observer's: a write of it keeps
+// the converged estimate.
+TEST_F(JointObserverAcrossWritesTest, SwitchingTheFrictionFeedForwardRedesignsIt) {
+  const double r = estimate_after_writing(protocol::ParamId::friction_feedforward,
+                                          protocol::ParamType::boolean, 1);
+  EXPECT_GT(std::abs(r - 1.0), 0.2) << "10 ticks after the restart it is not where it was";
+}
+
+TEST_F(JointObserverAcrossWritesTest, SwitchingTheFrictionFeedForwardOffRedesignsItToo) {
+  app::JointConfig on = test_config();
+  on.control.friction_ff.enabled = true;
+  ASSERT_FALSE(joint.configure(on));
+  const double r = estimate_after_writing(protocol::ParamId::friction_feedforward,
+                                          protocol::ParamType::boolean, 0);
+  EXPECT_GT(std::abs(r - 1.0), 0.2);
+}
+
+TEST_F(JointObserverAcrossWritesTest, AWriteOfTheFeedForwardsBandKeepsItConverged) {
+  app::JointConfig on = test_config();
+  on.control.friction_ff.enabled = true;
+  ASSERT_FALSE(joint.configure(on));
+  EXPECT_NEAR(estimate_after_writing(protocol::ParamId::friction_ff_velocity_band_rad_s, 2.0f), 1.0,
+              0.05);
 }
 
 TEST_F(JointTest, QuickStopDampsThenHoldsAndEnableResumes) {
