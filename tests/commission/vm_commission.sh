@@ -6,7 +6,8 @@
 #     commission writes the tuned parameters, keeps them after a locked 2 Nm step on the joint (the
 #     fault model's gear ratio becomes ~80).
 #  B. Link free: calibrate measures the sensor offset and link zero the plant has, writes them
-#     (not stored: no --param-store); identify refuses ("not locked") and changes nothing.
+#     (not stored: no --param-store); identify refuses ("not locked") and changes nothing;
+#     identify --link free gives n from the encoders and changes nothing.
 #  C. Motor encoder mounted the wrong way: calibrate refuses, names the parameter, writes nothing.
 # TCG runs joint_sil at 300-550 ticks/s beside jointctl, so every wait is bounded generously and
 # the fit is held to looser bounds than the host tests (tests/commission/identify_cli_test.cpp):
@@ -121,6 +122,19 @@ grep -q "it is not locked (fixture?)" /tmp/free.txt || fail "identify does not s
 [ ! -e /tmp/free/model.toml ] || fail "identify wrote a model it could not fit"
 params_toml /tmp/after.toml
 diff /tmp/before.toml /tmp/after.toml || fail "the refused identify changed the joint's parameters"
+expect_output "node 1: disabled" timeout 30 jointctl --can vcan0 $JC_TIMEOUT faults
+step "B: the free-link run over CAN: n from the encoders"
+mkdir -p /tmp/freerun
+timeout 400 jointctl --can vcan0 $JC_TIMEOUT identify --link free --report /tmp/freerun \
+  > /tmp/freerun.txt 2>&1 || { rc=$?; cat /tmp/freerun.txt; fail "identify --link free: exit $rc"; }
+cat /tmp/freerun.txt
+grep -q "its parameters as before (read back)" /tmp/freerun.txt \
+  || fail "identify --link free did not read back the joint as it was"
+n=$(sed -n '/^\[free.gear_ratio\]/,/^value/s/^value = //p' /tmp/freerun/free.toml)
+echo "free run: gear ratio $n (the plant's 100)"
+near "$n" 100 0.05 || fail "free run: n = $n, want ~100"
+params_toml /tmp/after.toml
+diff /tmp/before.toml /tmp/after.toml || fail "the free run changed the joint's parameters"
 expect_output "node 1: disabled" timeout 30 jointctl --can vcan0 $JC_TIMEOUT faults
 
 stop_sil
