@@ -23,6 +23,16 @@ add_test(NAME commission.cli_report_would_replace_the_log
           --report ${CMAKE_CURRENT_BINARY_DIR}/replace)
 set_tests_properties(commission.cli_report_would_replace_the_log PROPERTIES
   LABELS "commission;cli" PASS_REGULAR_EXPRESSION "is the input .*model.toml: refusing")
+add_test(NAME commission.cli_from_log_not_a_free_run
+  COMMAND jointctl identify --link free --from-log ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_model.toml
+          --report ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(commission.cli_from_log_not_a_free_run PROPERTIES LABELS "commission;cli"
+  PASS_REGULAR_EXPRESSION "--from-log fits a locked run's log")
+add_test(NAME commission.cli_free_file_refused
+  COMMAND jointctl identify --free ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_model.toml
+          --from-log ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_model.toml --report ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(commission.cli_free_file_refused PROPERTIES LABELS "commission;cli"
+  PASS_REGULAR_EXPRESSION "--free: .*bad_model.toml: no \\[free\\] table")
 add_test(NAME commission.cli_tune_rejects_bad_model
   COMMAND jointctl tune --model ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_model.toml --dry-run)
 set_tests_properties(commission.cli_tune_rejects_bad_model PROPERTIES LABELS "commission;cli"

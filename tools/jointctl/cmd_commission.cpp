@@ -125,6 +125,12 @@ std::optional<int> run_commission_commands(const CommissionArgs& a, int sil,
       }
     }
   }
+  if (identify && !a.from_log.empty() && a.link == "free") {
+    std::fprintf(stderr,
+                 "jointctl: identify: --from-log fits a locked run's log; --link free runs on the "
+                 "joint\n");
+    return tools::kUsage;
+  }
   if (identify && !a.from_log.empty()) {
     return run_identify_from_log(a, static_cast<uint8_t>(node), sil_config);
   }
