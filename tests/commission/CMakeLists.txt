@@ -6,6 +6,7 @@ gtest_discover_tests(test_commission TEST_PREFIX "commission." PROPERTIES LABELS
 # Over the bus (--sil --over-bus: the CAN flow on the in-process bus) and from a recorded log.
 add_executable(test_commission_cli identify_cli_test.cpp)
 target_compile_definitions(test_commission_cli PRIVATE JOINTCTL="$<TARGET_FILE:jointctl>")
+target_include_directories(test_commission_cli PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 target_link_libraries(test_commission_cli PRIVATE GTest::gtest_main tjc_warnings)
 add_dependencies(test_commission_cli jointctl)
 gtest_discover_tests(test_commission_cli TEST_PREFIX "commission.cli."
@@ -22,6 +23,16 @@ add_test(NAME commission.cli_report_would_replace_the_log
           --report ${CMAKE_CURRENT_BINARY_DIR}/replace)
 set_tests_properties(commission.cli_report_would_replace_the_log PROPERTIES
   LABELS "commission;cli" PASS_REGULAR_EXPRESSION "is the input .*model.toml: refusing")
+add_test(NAME commission.cli_from_log_not_a_free_run
+  COMMAND jointctl identify --link free --from-log ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_model.toml
+          --report ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(commission.cli_from_log_not_a_free_run PROPERTIES LABELS "commission;cli"
+  PASS_REGULAR_EXPRESSION "--from-log fits a locked run's log")
+add_test(NAME commission.cli_free_file_refused
+  COMMAND jointctl identify --free ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_model.toml
+          --from-log ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_model.toml --report ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(commission.cli_free_file_refused PROPERTIES LABELS "commission;cli"
+  PASS_REGULAR_EXPRESSION "--free: .*bad_model.toml: no \\[free\\] table")
 add_test(NAME commission.cli_tune_rejects_bad_model
   COMMAND jointctl tune --model ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_model.toml --dry-run)
 set_tests_properties(commission.cli_tune_rejects_bad_model PROPERTIES LABELS "commission;cli"

@@ -2,7 +2,6 @@
 // CAN, on the in-process bus) and identify --from-log: the real binary, its files and its exit
 // status. The VM test (tests/commission/vm_commission.sh) runs the same flow over vcan.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -12,6 +11,8 @@
 #include <map>
 #include <sstream>
 #include <string>
+
+#include "run_command.hpp"
 
 namespace {
 
@@ -36,21 +37,10 @@ fs::path write(const std::string& name, const std::string& text) {
   return p;
 }
 
-struct Outcome {
-  int status;
-  std::string out;  // stdout and stderr
-};
+using tjc::test::Outcome;
 
 Outcome jointctl(const std::string& args) {
-  const std::string cmd = std::string(JOINTCTL) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  EXPECT_NE(pipe, nullptr);
-  std::string out;
-  char buf[4096];
-  size_t n = 0;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
-  const int raw = pclose(pipe);
-  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, out};
+  return tjc::test::run_command(std::string(JOINTCTL) + " " + args);
 }
 
 std::string read(const fs::path& p) {
@@ -252,6 +242,102 @@ TEST(IdentifyOverBus, RefusesAJointWithItsDriveEnabled) {
   fs::remove(plant);
 }
 
+// The free-link experiment over the bus, its own run (the fixture removed), then the locked run
+// with its free.toml: the gear ratio from the encoders and the sensor's 4 % gain error from the
+// motor equation. Without it, n and ks absorb the gain (n 3.3 %, ks 7 % off here).
+TEST(IdentifyOverBus, TakesTheGearRatioFromAFreeLinkRun) {
+  const std::string joint =
+      "gear_ratio = 80\nmotor_inertia_kg_m2 = 4.33e-6\njoint_stiffness_nm_per_rad = 37.0\n"
+      "[torque_sensor]\noffset_nm = 0.4\ngain_error = 0.04\n";
+  const fs::path free_plant = write("free.toml", "[plant]\nlink_locked = false\n" + joint);
+  const fs::path locked_plant = write("locked2.toml", "[plant]\nlink_locked = true\n" + joint);
+  const fs::path free_dir = dir("free_run");
+  Outcome r = jointctl("--sil 1 --plant " + free_plant.string() +
+                       " identify --over-bus --link free --report " + free_dir.string() +
+                       " params --format toml");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("free multisine 2-20 Hz, peak 0.80 Nm"), std::string::npos) << r.out;
+  EXPECT_EQ(params_part(r.out), fresh_params());
+  EXPECT_TRUE(fs::exists(free_dir / "free.toml"));
+  EXPECT_FALSE(fs::exists(free_dir / "model.toml"));
+
+  const fs::path with = dir("with_free"), without = dir("without_free");
+  const fs::path log = scratch("locked2.log");
+  r = jointctl("--sil 1 --plant " + locked_plant.string() + " --record " + log.string() +
+               " identify --over-bus --no-plots --free " + (free_dir / "free.toml").string() +
+               " --report " + with.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto m = model_values(with / "model.toml");
+  EXPECT_NEAR(m.at("gear_ratio") / 80, 1, 0.005);
+  EXPECT_NEAR(m.at("torque_gain"), 1.04, 0.01);
+  EXPECT_NEAR(m.at("joint_stiffness_nm_per_rad") / 37, 1, 0.02);
+  EXPECT_NE(read(with / "model.toml").find("gear_ratio_from_encoders = true"), std::string::npos);
+  r = jointctl("--sil 1 --plant " + locked_plant.string() +
+               " identify --over-bus --no-plots --report " + without.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto g1 = model_values(without / "model.toml");
+  EXPECT_NEAR(g1.at("gear_ratio") / 80, 1.04, 0.01);
+  EXPECT_EQ(g1.at("torque_gain"), 1.0);
+  // The log of the locked run with the same free.toml: the same model.
+  const fs::path offline = dir("free_offline");
+  r = jointctl("identify --from-log " + log.string() + " --no-plots --free " +
+               (free_dir / "free.toml").string() + " --report " + offline.string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto mo = model_values(offline / "model.toml");
+  for (const auto& [key, value] : m) EXPECT_NEAR(mo.at(key), value, 1e-7 * std::fabs(value)) << key;
+
+  // Another joint's free.toml (ks 52.8, not 37) is refused, nothing but report.md written.
+  const fs::path other = write("other.toml", "[plant]\nlink_locked = true\ngear_ratio = 80\n");
+  const fs::path mixed = dir("mixed");
+  r = jointctl("--sil 1 --plant " + other.string() + " identify --over-bus --no-plots --free " +
+               (free_dir / "free.toml").string() + " --report " + mixed.string());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("are they of one joint?"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(mixed / "model.toml"));
+  for (const fs::path& p : {free_dir, with, without, offline, mixed}) fs::remove_all(p);
+  for (const fs::path& p : {free_plant, locked_plant, log, other}) fs::remove(p);
+}
+
+// The free run's abort rules: a light link leaves the speed limit, then the window; the amplitude
+// is halved until it stays inside (each attempt from rest). A link in its fixture is refused,
+// and neither run leaves the joint other than it was.
+TEST(IdentifyOverBus, FreeRunKeepsTheLinkInItsBoundsAndRefusesALockedOne) {
+  const fs::path light = write("light.toml",
+                               "[plant]\nlink_locked = false\nlink_inertia_kg_m2 = 0.0002\n"
+                               "link_mass_kg = 0.01\n");
+  const fs::path report = dir("light_report");
+  Outcome r =
+      jointctl("--sil 1 --plant " + light.string() + " identify --over-bus --link free --report " +
+               report.string() + " faults params --format toml");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const size_t speed = r.out.find("peak 0.80 Nm, ");
+  const size_t window = r.out.find("peak 0.40 Nm, ");
+  ASSERT_NE(speed, std::string::npos) << r.out;
+  ASSERT_NE(window, std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("the link exceeded 3 rad/s", speed), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("the link left its window (+-0.5 rad)", window), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("peak 0.20 Nm, 4051 ticks enabled: fitted"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("node 1: disabled, faults: none"), std::string::npos) << r.out;
+  EXPECT_EQ(params_part(r.out), fresh_params());
+  fs::remove_all(report);
+
+  const fs::path locked = write("fixture.toml", "[plant]\nlink_locked = true\n");
+  const fs::path refused = dir("fixture_report");
+  r = jointctl("--sil 1 --plant " + locked.string() + " identify --over-bus --link free --report " +
+               refused.string());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("is it locked?"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("its parameters as before (read back)"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::is_empty(refused));
+  // In-process, --sil runs the free experiment itself.
+  r = jointctl("--sil 1 identify --link free --report " + refused.string());
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("are for the bus"), std::string::npos) << r.out;
+  fs::remove_all(refused);
+  fs::remove(light);
+  fs::remove(locked);
+}
+
 TEST(IdentifyFromLog, SaysWhatALogLacks) {
   // A log without the raw stream (telemetry only).
   const fs::path log = scratch("telemetry.log");
@@ -286,6 +372,13 @@ TEST(CommissionOverBus, WritesTheTunedParametersUnlessDryRun) {
                " faults params --format toml");
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("parameters written"), std::string::npos) << r.out;
+  // calibrate ran first, the link in the fixture (its encoder not judged), and did not store.
+  const size_t cal = r.out.find(
+      "directions: motor encoder and torque sensor agree with the drive "
+      "(the link is locked");
+  ASSERT_NE(cal, std::string::npos) << r.out;
+  EXPECT_LT(cal, r.out.find("locked multisine 3-100 Hz")) << r.out;
+  EXPECT_NE(r.out.find("calibrate: written (not stored)"), std::string::npos) << r.out;
   // Kept only after a locked step on the joint with them: within 30 % (the SIL's joint: ~8 %).
   const size_t os = r.out.find("on the joint: 2 Nm locked step, overshoot ");
   ASSERT_NE(os, std::string::npos) << r.out;
@@ -297,6 +390,62 @@ TEST(CommissionOverBus, WritesTheTunedParametersUnlessDryRun) {
   const size_t at = after.find("gear_ratio = ");
   ASSERT_NE(at, std::string::npos) << after;
   EXPECT_NEAR(std::stod(after.substr(at + 13)), 80, 2.5) << after;
+  fs::remove_all(report);
+  fs::remove(plant);
+}
+
+// The rollback: a joint on which the tuned set fails its 2 Nm locked step gets its previous
+// parameters back. A load grabs the motor (0.2 Nm, a step at 8.5 s of the joint's time: after the
+// identification, which ends at ~8.1 s, and within the step check, 8.15-9.05 s): the tuned DOB's
+// bound trips. The parameters read back after the rollback are a fresh joint's but for the
+// offset calibrate wrote (calibrate is its own step and stays).
+TEST(CommissionOverBus, RestoresThePreviousParametersWhenTheStepFails) {
+  const fs::path plant =
+      write("grab.toml",
+            std::string(kLockedJoint) + "[plant.disturbance]\nstep_nm = 0.2\nstep_time_s = 8.5\n");
+  const fs::path report = dir("grab_report");
+  const Outcome r =
+      jointctl("--sil 1 --plant " + plant.string() +
+               " commission --over-bus --coarse --no-plots --report " + report.string());
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("the tuned parameters fail on the joint (the joint faulted (dob_bound))"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("tuned parameters rolled back; read back, 0 differ from before"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.out.find("parameters written"), std::string::npos) << r.out;
+  const size_t code = r.out.find("offset code 0 -> ");
+  ASSERT_NE(code, std::string::npos) << r.out;
+  const int calibrated = std::stoi(r.out.substr(code + 17));
+  EXPECT_NEAR(calibrated * 50.0 / 32768, 0.4, 0.02);
+  std::string expected = fresh_params();
+  const std::string key = "torque_sensor_offset_code = ";
+  const size_t at = expected.find(key + "0 ");
+  ASSERT_NE(at, std::string::npos) << expected;
+  expected.replace(at + key.size(), 1, std::to_string(calibrated));
+  EXPECT_EQ(params_part(r.out), expected);
+  fs::remove_all(report);
+  fs::remove(plant);
+}
+
+// commission's calibrate step refuses a torque sensor that reads against the drive: nothing is
+// identified, nothing written.
+TEST(CommissionOverBus, StopsAtCalibrateWhenTheSensorsDisagree) {
+  const fs::path plant = write("inverted.toml", std::string(kLockedJoint) + "inverted = true\n");
+  const fs::path report = dir("inverted_report");
+  const Outcome r = jointctl("--sil 1 --plant " + plant.string() +
+                             " commission --over-bus --coarse --no-plots --report " +
+                             report.string() + " params --format toml");
+  EXPECT_EQ(r.status, 1) << r.out;
+  EXPECT_NE(r.out.find("the torque sensor runs against the drive's torque: set "
+                       "torque_sensor_inverted = true"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("calibrate failed; nothing identified"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("locked multisine 3-100 Hz"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("directions disagree"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::is_empty(report));
   fs::remove_all(report);
   fs::remove(plant);
 }
