@@ -13,7 +13,9 @@
 #   mode, after_actuation_instructions for the commands each kind of tick applies at its end,
 #   friction_ff_tick_instructions for every tick after it has cleared the faults and switched the
 #   friction feed-forward on (issue 18's parameter 60, enabled again: its control ticks, a
-#   command's and a fault's), and the painted stack;
+#   command's and a fault's), reference_ff_tick_instructions likewise for the ticks after it has
+#   switched the friction feed-forward off and the 2-DOF reference feed-forward (parameter 74) on,
+#   and the painted stack;
 # - qemu_target_sil_stm32f405: the float target-SIL (paper scenario, DOB) on netduinoplus2, its
 #   metrics compared with the host joint_sil's summary JSON (compare_metrics.py: tolerances);
 # - qemu_target_sil_mps2_q16: the Q16 target-SIL on the Cortex-M3 machine mps2-an385, compared
@@ -127,13 +129,15 @@ add_test(NAME qemu_stm32f405_boot
           --expect "^selftest: a 3 ms stall: overruns .1, control_overrun latched"
           --expect "^joint: state=fault mode=position faults=dob_bound$"
           --expect "^selftest: friction feed-forward on .drive off.: ok"
-          --expect "^ticks: 2000 state=fault mode=position faults=dob_bound$"
+          --expect "^selftest: reference feed-forward on .drive off.: ok"
+          --expect "^ticks: 2300 state=fault mode=position faults=dob_bound$"
           --expect "^fault_record: exception=6 .*cfsr=0x00010000"
           --expect "^selftest: parameter write with the drive off .the observer's filter.: ok"
           --expect "^selftest: parameter write with the drive off .a timeout.: ok"
           --expect "^tick_instructions: [0-9]+"
           --expect "^after_actuation_instructions: [0-9]+ in command ticks"
           --expect "^friction_ff_tick_instructions: [0-9]+"
+          --expect "^reference_ff_tick_instructions: [0-9]+"
           --expect "^stack_used: [0-9]+ of 4096"
           --expect "^TJC_DONE"
           --done "bootloader: waiting for an update"
@@ -184,6 +188,13 @@ add_test(NAME qemu_tick_budget_m4f_float_real_drivers_friction_ff_tick
   COMMAND ${budget} --log ${logs}/qemu_stm32f405_boot.log
           --name friction_ff_tick_instructions --max ${TJC_TICK_BUDGET_M4F})
 set_tests_properties(qemu_tick_budget_m4f_float_real_drivers_friction_ff_tick PROPERTIES
+  LABELS "qemu;budget" TIMEOUT 10 FIXTURES_REQUIRED log_boot DISABLED TRUE)
+# The same with the 2-DOF reference feed-forward on (the DOB, the friction feed-forward off).
+# Disabled while over the budget: 556 instructions at the last measurement (docs/PERFORMANCE.md).
+add_test(NAME qemu_tick_budget_m4f_float_real_drivers_reference_ff_tick
+  COMMAND ${budget} --log ${logs}/qemu_stm32f405_boot.log
+          --name reference_ff_tick_instructions --max ${TJC_TICK_BUDGET_M4F})
+set_tests_properties(qemu_tick_budget_m4f_float_real_drivers_reference_ff_tick PROPERTIES
   LABELS "qemu;budget" TIMEOUT 10 FIXTURES_REQUIRED log_boot DISABLED TRUE)
 # The tick's share of a parameter write (issue 19: <= 2,000 instructions): the longest part after
 # the actuation of any control tick, where the self-test's writes are handed to the main loop and,

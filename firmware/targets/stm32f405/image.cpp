@@ -29,6 +29,7 @@ void on_tick(void*) {
   const uint16_t faults = g_joint.faults();
   const control::ControllerConfig& cc = g_joint.config().control;
   const bool friction_ff = cc.compensation == control::Compensation::dob && cc.friction_ff.enabled;
+  const bool reference_ff = cc.reference_ff.enabled;
   // The loads above are the probe's, not the tick's: kept out of the timed window (the
   // compiler would otherwise schedule them after the counter's read).
   std::atomic_signal_fence(std::memory_order_seq_cst);
@@ -40,7 +41,8 @@ void on_tick(void*) {
   c.last = actuated - t0;
   c.last_after = end - actuated;
   if (g_ticks > 0) {  // the first tick also sets the encoders' references (Joint::start)
-    TickCosts::Kind& k = friction_ff                                          ? c.friction_ff
+    TickCosts::Kind& k = reference_ff                                         ? c.reference_ff
+                         : friction_ff                                        ? c.friction_ff
                          : g_joint.faults() != faults                         ? c.fault
                          : g_joint.state() != state || g_joint.mode() != mode ? c.command
                                                                               : c.control;

@@ -19,14 +19,15 @@ extern volatile uint32_t g_ticks;
 // quick stop, mode select, clear faults). `max`: from the start to the actuation and the snapshot
 // (Joint::tick's on_actuated); `after_max`: the rest, the commands applied at the end of the tick
 // and the sequence count's release. `friction_ff`: every tick that started with the friction
-// feed-forward on (issue 18's parameter 60), whatever its kind, apart from the others.
+// feed-forward on (issue 18's parameter 60), whatever its kind, apart from the others;
+// `reference_ff` likewise with the 2-DOF reference feed-forward on (parameter 74).
 struct TickCosts {
   struct Kind {
     uint32_t max = 0;
     uint32_t after_max = 0;
     uint32_t ticks = 0;
   };
-  Kind control, fault, command, friction_ff;
+  Kind control, fault, command, friction_ff, reference_ff;
   uint32_t last = 0, last_after = 0;  // the last tick's
 };
 extern TickCosts g_tick_costs;

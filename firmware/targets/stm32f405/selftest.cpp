@@ -9,7 +9,8 @@
 //   and every state and mode change a host can ask for), writes parameters with the drive off,
 //   checks a store is refused with the drive on and that a stall latches control_overrun unless
 //   the timing checks are suspended, then clears the faults and runs on with the friction
-//   feed-forward on (its ticks timed apart); after 2000 ticks prints the tick costs, then raises
+//   feed-forward on (its ticks timed apart), then likewise with the 2-DOF reference feed-forward
+//   on instead; after 2300 ticks prints the tick costs, then raises
 //   one UsageFault to check that the fault record survives the reset and is reported by the next
 //   boot, and ends with TJC_DONE; then restarts into the bootloader as update_command
 //   enter_bootloader does (the bootloader says it stays: `requested`).
@@ -172,6 +173,35 @@ void play_friction_ff(const Board& b, uint32_t now) {
   }
 }
 
+// The same with the 2-DOF reference feed-forward (parameter 74) on instead, from tick 2000: the
+// faults cleared, the friction feed-forward off and the reference's on, enabled again; every tick
+// from there counts as reference_ff.
+void play_reference_ff(const Board& b, uint32_t now) {
+  switch (now) {
+    case 2000:
+      g_joint.submit({Kind::clear_faults});
+      write_parameter(protocol::ParamId::friction_feedforward, false);
+      break;
+    case 2003:
+      write_parameter(protocol::ParamId::reference_feedforward, true);
+      break;
+    case 2006: {
+      app::ParamResult r;
+      bool ok = !b.can_ok;  // else the endpoint answers
+      for (int i = 0; i < 2 && ok; ++i) {
+        ok = g_joint.take_param_result(r) && r.status == protocol::ParamStatus::ok;
+      }
+      b.text << "selftest: reference feed-forward on (drive off): "
+             << (b.can_ok ? "sent" : (ok ? "ok" : "failed"));
+      b.say(b.text);
+      g_joint.submit({Kind::enable});
+      break;
+    }
+    default:
+      break;
+  }
+}
+
 void report_costs(const Board& b, uint32_t now) {
   Text& t = b.text;
   const app::Telemetry tm = g_joint.telemetry();
@@ -195,6 +225,9 @@ void report_costs(const Board& b, uint32_t now) {
   b.say(t);
   t << "friction_ff_tick_instructions: " << c.friction_ff.max << "  (" << c.friction_ff.ticks
     << " ticks with the friction feed-forward on, every kind)";
+  b.say(t);
+  t << "reference_ff_tick_instructions: " << c.reference_ff.max << "  (" << c.reference_ff.ticks
+    << " ticks with the reference feed-forward on, every kind)";
   b.say(t);
   t << "stack_used: " << static_cast<uint32_t>(target::stack_used()) << " of "
     << static_cast<uint32_t>(target::stack_size());
@@ -227,13 +260,14 @@ void qemu::after_tick(const Board& b, uint32_t now) {
   play_commands(b, now);
   play_stalls(b, now);
   play_friction_ff(b, now);
+  play_reference_ff(b, now);
   if (now == 1000) {
     b.text << "selftest: store with the drive "
            << (app::store_allowed(g_joint.state()) ? "off" : "on");
     b.say(b.text);
     b.store_parameters(b.text);
   }
-  if (now == 2000) {
+  if (now == 2300) {
     report_costs(b, now);
     if (b.faults_recorded == 0) {
       b.text << "selftest: raising a UsageFault (undefined instruction)";
