@@ -428,8 +428,13 @@ Identification combine(const RestFit& rest, const LockedFit& locked, const FreeF
   m.torque_noise_nm = rest.noise_nm;
   if (kd <= 0) id.problems.push_back("the joint damping came out non-positive");
   // A joint with (almost) no Coulomb friction fits a value near zero of either sign: zero within
-  // three sigma is zero; beyond that the fit is wrong.
-  if (m.coulomb_nm.value < 0 && m.coulomb_nm.value >= -3.0 * m.coulomb_nm.sigma) {
+  // three sigma, or within 0.5 mNm, is zero; beyond that the fit is wrong. The floor because the
+  // least-squares sigma takes the residuals as white, which they are not (the noise goes round
+  // the loop), so it is optimistic: a frictionless SIL joint fitted -3.3 sigma, -0.1 mNm. 0.5 mNm
+  // is under a tenth of the paper's Coulomb friction (6.4 mNm) and 0.2 % of the 0.3 Nm drive.
+  constexpr double kCoulombZeroFloorNm = 5e-4;
+  if (m.coulomb_nm.value < 0 &&
+      m.coulomb_nm.value >= -std::max(3.0 * m.coulomb_nm.sigma, kCoulombZeroFloorNm)) {
     m.coulomb_nm.value = 0;
   } else if (m.coulomb_nm.value < 0) {
     id.problems.push_back(fmt("the Coulomb friction came out negative (%.3g +- %.2g Nm)",
