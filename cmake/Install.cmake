@@ -10,7 +10,8 @@ foreach(tool IN ITEMS jointctl joint_sil hil_bench can_replay busload canif)
 endforeach()
 # The plot scripts of joint_sil --plot, hil_bench and can_replay firmware --plot: an installed
 # tool finds them in share/tjc/plot from its bin folder (tool_common/shipped_files.hpp).
-install(FILES tools/plot/plot_sil.py tools/plot/plot_common.py tools/hil_bench/plot_run.py tools/can_replay/plot_replay.py
+install(FILES tools/plot/plot_sil.py tools/plot/plot_common.py tools/plot/plot_identify.py
+              tools/hil_bench/plot_run.py tools/can_replay/plot_replay.py
         DESTINATION ${CMAKE_INSTALL_DATADIR}/tjc/plot COMPONENT tools)
 install(FILES ${TJC_PROTOCOL_DBC} ${TJC_PROTOCOL_DBC_FD}
         DESTINATION ${CMAKE_INSTALL_DATADIR}/tjc/dbc COMPONENT tools)

@@ -10,8 +10,8 @@ function(run)
   set(out "${out}" PARENT_SCOPE)
 endfunction()
 run(${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${PREFIX})
-foreach(f bin/jointctl bin/joint_sil share/tjc/plot/plot_sil.py share/tjc/dbc/joint_protocol.dbc
-          share/tjc/dbc/joint_protocol_fd.dbc share/doc/tjc/README.md share/doc/tjc/JOINTCTL.md)
+foreach(f bin/jointctl bin/joint_sil share/tjc/plot/plot_sil.py share/tjc/plot/plot_common.py share/tjc/dbc/joint_protocol.dbc
+          share/tjc/plot/plot_identify.py share/tjc/dbc/joint_protocol_fd.dbc share/doc/tjc/README.md share/doc/tjc/JOINTCTL.md)
   if(NOT EXISTS ${PREFIX}/${f})
     message(FATAL_ERROR "not installed: ${f}")
   endif()

@@ -227,7 +227,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> plot_errors;
   // The plots are made at the end, all by one plotter process (starting Python and matplotlib
   // once instead of once per scenario): CSV, PNG, title and events of each.
-  std::vector<std::string> plot_argv = {TJC_PYTHON,
+  std::vector<std::string> plot_argv = {TJC_PYTHON, "-B",  // no bytecode beside the script
                                         tools::shipped_plot_script("plot_run.py", TJC_PLOT_SCRIPT)};
   if (info.simulated) plot_argv.emplace_back("--simulated");
   std::vector<std::pair<size_t, fs::path>> plot_jobs;  // scenario index, PNG

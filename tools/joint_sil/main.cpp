@@ -350,7 +350,9 @@ int main(int argc, char** argv) {
   if (!plot.empty()) {
     const double run_s = duration > 0 ? duration : scenario.default_duration_s;
     // An argv, no shell: the paths reach the plotter as they are, quotes and $(...) included.
+    // -B: plot_sil.py imports plot_common.py, and no bytecode goes beside an installed script.
     std::vector<std::string> plot_argv{"/usr/bin/python3",
+                                       "-B",
                                        tools::shipped_plot_script("plot_sil.py", TJC_PLOT_SCRIPT),
                                        "--title",
                                        scenario.name,

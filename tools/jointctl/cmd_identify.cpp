@@ -19,6 +19,7 @@
 #include "temporary_params.hpp"
 #include "tool_common/exit_codes.hpp"
 #include "tool_common/files.hpp"
+#include "tool_common/shipped_files.hpp"
 #include "tool_common/spawn.hpp"
 
 namespace tjc::jointctl {
@@ -541,10 +542,13 @@ std::string write_plots(const std::string& dir, const CommissionResult& c) {
     f.write(text);
     if (!f.close()) return f.error();
   }
-  // One plotter process with an argv (no shell).
-  return tools::run_helper({"/usr/bin/python3", TJC_IDENTIFY_PLOT_SCRIPT, "--bode", bode_csv,
-                            "--time", time_csv, "--out-dir", dir},
-                           {true});
+  // One plotter process with an argv (no shell); -B: no bytecode written beside the script (an
+  // installed share/tjc/plot is the package's, left as the package put it).
+  return tools::run_helper(
+      {"/usr/bin/python3", "-B",
+       tools::shipped_plot_script("plot_identify.py", TJC_IDENTIFY_PLOT_SCRIPT), "--bode", bode_csv,
+       "--time", time_csv, "--out-dir", dir},
+      {true});
 }
 
 int add_plots(const CommissionArgs& a, const CommissionResult& c) {

@@ -702,9 +702,10 @@ int run_firmware_command(const FirmwareArgs& a) {
   }
   if (!a.plot.empty()) {
     // An argv, no shell: the paths reach the plotter as they are written.
-    const std::string error = tools::run_helper(
-        {"/usr/bin/python3", tools::shipped_plot_script("plot_replay.py", TJC_PLOT_REPLAY_SCRIPT),
-         "--report", report_path, "--out", a.plot});
+    const std::string error =
+        tools::run_helper({"/usr/bin/python3", "-B",
+                           tools::shipped_plot_script("plot_replay.py", TJC_PLOT_REPLAY_SCRIPT),
+                           "--report", report_path, "--out", a.plot});
     if (temp_report) std::remove(report_path.c_str());
     if (!error.empty()) {
       std::fprintf(stderr, "can_replay firmware: plotting %s failed: %s\n", a.plot.c_str(),
