@@ -105,10 +105,10 @@ def main():
         # The joint refuses parameter writes while enabled: its answer is shown.
         h.act(driver, "pin-pi_kp", "0.02")
         h.act(driver, "pset-pi_kp")
-        answer = h.wait("the write while enabled is answered", lambda: h.text(driver, "pr-pi_kp")
-                        if "outside" not in h.text(driver, "pr-pi_kp") else None)
-        if "refused" not in answer:
-            h.fail("pi_kp written while enabled answered: " + answer)
+        # Waits for the refusal itself: the cell still shows the restore's "ok" until the answer
+        # arrives, and reading that raced the answer (an accepted write times out here).
+        h.wait("the write while enabled is refused",
+               lambda: "refused" in h.text(driver, "pr-pi_kp"))
         # A 1 Nm step test from the setpoint: its metrics come from the measured response.
         h.act(driver, "step-amp-1", "1")
         h.act(driver, "step-run-1")
